@@ -1,0 +1,1 @@
+"""The ROS-free core of gridnav_ros: worlds, kinematics, rewards, agents, metrics."""

@@ -1,0 +1,28 @@
+"""The one exception type the core raises for bad user input.
+
+Entry points (``gridnav`` and the ROS nodes) catch :class:`ConfigError`,
+print its one-line message and exit with status 2, so a user never sees a
+traceback for a typo in a map, a flag or a YAML file.
+"""
+
+
+class ConfigError(ValueError):
+    """Bad user input: the message names the bad value in one line."""
+
+
+def check_range(name: str, value: float, low: float, high: float,
+                low_open: bool = False) -> float:
+    """Return ``value`` if it lies in [low, high] (or (low, high]), else raise.
+
+    >>> check_range("alpha", 0.5, 0.0, 1.0, low_open=True)
+    0.5
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number, got {value!r}") from None
+    ok = (low < v if low_open else low <= v) and v <= high
+    if not ok or v != v:
+        bracket = "(" if low_open else "["
+        raise ConfigError(f"{name}={value!r} is outside {bracket}{low}, {high}]")
+    return v

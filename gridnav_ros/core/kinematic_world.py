@@ -1,0 +1,69 @@
+"""The kinematic grid world: the skid-steer robot of seed 003 on a grid map.
+
+State = (cell, heading bin), flattened as ``cell_index * heading_bins + bin``.
+Actions are the thesis's four wheel-speed commands
+(:class:`~gridnav_ros.core.ssmr.SSMRAction`: forward, backward, spin left,
+spin right), each held for one control period chosen by
+:func:`~gridnav_ros.core.ssmr.default_control` so that forward/backward move
+exactly one cell along the heading and a spin turns exactly one bin.  After
+each action the pose is snapped to the cell and bin centres, so the discrete
+state is a deterministic function of the last state and action (the
+continuous pose, lateral slip included, is what the ROS ``sim_node``
+integrates; see :mod:`gridnav_ros.core.ssmr`).
+
+Moving into an obstacle or off the map is blocked: the robot keeps its cell
+and heading and the step counts as a collision.  Rewards, goal, holes and
+cliffs work as in :class:`~gridnav_ros.core.env.GridWorld`, by cell.
+"""
+
+from __future__ import annotations
+
+from .env import GridWorld
+from .grid import WALL, Cell, GridMap
+from .ssmr import Arena, KinematicModel, SSMRAction, SSMRParams
+
+
+class KinematicGridWorld(GridWorld):
+    """A :class:`GridWorld` whose robot is a skid-steer vehicle with a heading."""
+
+    def __init__(self, grid: GridMap, reward="thesis", *, heading_bins: int = 8,
+                 start_heading: int = 0, arena_m: float = 4.0,
+                 params: SSMRParams | None = None, **kwargs) -> None:
+        self.heading_bins = int(heading_bins)
+        self.start_heading = int(start_heading) % self.heading_bins
+        self.arena = Arena(arena_m * grid.cols / max(grid.shape), arena_m * grid.rows / max(grid.shape),
+                           grid.rows, grid.cols, self.heading_bins)
+        self.kinematics = KinematicModel(self.arena, params or SSMRParams())
+        kwargs["actions"] = ("up", "down", "left", "right")   # placeholders: 4 commands
+        super().__init__(grid, reward, **kwargs)
+        self.action_names = tuple(a.name.lower() for a in SSMRAction)
+
+    @property
+    def n_states(self) -> int:
+        return self.grid.rows * self.grid.cols * self.heading_bins
+
+    def state_of(self, cell: Cell, heading: int | None = None) -> int:
+        h = self.start_heading if heading is None else int(heading)
+        return self.grid.index(cell) * self.heading_bins + h
+
+    def cell_of(self, state: int) -> Cell:
+        return self.grid.cell(int(state) // self.heading_bins)
+
+    def heading_of(self, state: int) -> int:
+        return int(state) % self.heading_bins
+
+    def start_states(self) -> list[int]:
+        return [self.state_of(c, h) for c in self.grid.free_cells() for h in range(self.heading_bins)]
+
+    def optimal_steps(self, start: int | None = None) -> int | None:
+        from .metrics import mdp_shortest_steps
+
+        return mdp_shortest_steps(self.mdp(), self.start_state if start is None else start, self.is_goal)
+
+    def _successors(self, s: int, a: int) -> list[tuple[float, int, bool]]:
+        r, c = self.cell_of(s)
+        h = self.heading_of(s)
+        r2, c2, h2 = self.kinematics.step_discrete(r, c, h, SSMRAction(a))
+        if not self.arena.contains(r2, c2) or self.grid.cells[r2, c2] == WALL:
+            return [(1.0, s, True)]
+        return [(1.0, self.state_of((r2, c2), h2), False)]

@@ -1,0 +1,162 @@
+"""The tabular model of a world and exact dynamic programming over it.
+
+A :class:`TabularMDP` stores, for each state ``s`` and action ``a``, up to
+``K`` outcomes ``(probability, next state, reward, terminal)``.  That sparse
+form scales to the kinematic world's thousands of states; :meth:`TabularMDP.T`
+gives seed 000's dense ``T[s, s', a]`` and :meth:`TabularMDP.R` the expected
+reward ``R[s, a]``.  :meth:`TabularMDP.from_dense` takes seed 000's own
+convention, ``T[s, s', a]`` and a state reward ``R(s')`` earned on entering
+``s'``, and checks that every ``T[s, :, a]`` sums to 1.
+
+Value iteration (Bellman optimality) gives V*, Q*, π*; policy evaluation
+(Bellman expectation) gives V^π.  Terminal outcomes contribute no future value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class TabularMDP:
+    """Outcome arrays of shape ``(S, A, K)``; unused outcome slots have probability 0."""
+
+    prob: np.ndarray
+    next_state: np.ndarray
+    reward: np.ndarray
+    terminal: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.check()
+
+    @property
+    def n_states(self) -> int:
+        return int(self.prob.shape[0])
+
+    @property
+    def n_actions(self) -> int:
+        return int(self.prob.shape[1])
+
+    @property
+    def deterministic(self) -> bool:
+        return bool(np.all((self.prob == 0) | (self.prob == 1)))
+
+    def check(self, atol: float = 1e-9) -> None:
+        """Raise :class:`ConfigError` naming the first (s, a) whose outcomes don't sum to 1."""
+        sums = self.prob.sum(axis=2)
+        bad = np.argwhere(np.abs(sums - 1.0) > atol)
+        if len(bad):
+            s, a = (int(v) for v in bad[0])
+            raise ConfigError(f"transition probabilities T[{s}, :, {a}] sum to {sums[s, a]:.6g}, not 1")
+
+    @classmethod
+    def from_dense(cls, T: np.ndarray, R: np.ndarray, terminal_states=()) -> "TabularMDP":
+        """Seed 000's convention: ``T[s, s', a]`` and reward ``R[s']`` for entering ``s'``.
+
+        Rows of terminal states may be all zero (nothing leaves them); they get a
+        self-loop so the arrays stay well formed.
+        """
+        T = np.asarray(T, dtype=np.float64)
+        R = np.asarray(R, dtype=np.float64).reshape(-1)
+        S, S2, A = T.shape
+        if S != S2 or R.shape[0] != S:
+            raise ConfigError(f"T has shape {T.shape} and R {R.shape}: need T[S, S, A] and R[S]")
+        terminal = np.zeros(S, dtype=bool)
+        terminal[list(terminal_states)] = True
+        T = T.copy()
+        for s in np.flatnonzero(terminal):
+            for a in range(A):
+                if T[s, :, a].sum() == 0:
+                    T[s, s, a] = 1.0
+        K = max(1, int((T > 0).sum(axis=1).max()))
+        prob = np.zeros((S, A, K))
+        nxt = np.zeros((S, A, K), dtype=np.int64)
+        for s in range(S):
+            for a in range(A):
+                succ = np.flatnonzero(T[s, :, a] > 0)
+                prob[s, a, : len(succ)] = T[s, succ, a]
+                nxt[s, a, : len(succ)] = succ
+        return cls(prob, nxt, R[nxt] * (prob > 0), terminal[nxt] & (prob > 0))
+
+    def T(self) -> np.ndarray:
+        """Dense ``T[s, s', a]`` (seed 000's convention)."""
+        S, A, K = self.prob.shape
+        T = np.zeros((S, S, A))
+        s_idx = np.repeat(np.arange(S), A * K)
+        a_idx = np.tile(np.repeat(np.arange(A), K), S)
+        np.add.at(T, (s_idx, self.next_state.reshape(-1), a_idx), self.prob.reshape(-1))
+        return T
+
+    def R(self) -> np.ndarray:
+        """Expected immediate reward ``R[s, a]``."""
+        return (self.prob * self.reward).sum(axis=2)
+
+    def backup(self, V: np.ndarray, gamma: float) -> np.ndarray:
+        """One Bellman backup: ``Q[s, a] = Σ_k p (r + γ (1 − done) V[s'])``."""
+        future = np.where(self.terminal, 0.0, V[self.next_state])
+        return (self.prob * (self.reward + gamma * future)).sum(axis=2)
+
+
+def value_iteration(mdp: TabularMDP, gamma: float, tol: float = 1e-10,
+                    max_iter: int = 100_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return ``(V*, Q*, π*)`` by iterating the Bellman optimality equation.
+
+    π* breaks ties towards the lowest action index.
+    """
+    V = np.zeros(mdp.n_states)
+    for _ in range(max_iter):
+        Q = mdp.backup(V, gamma)
+        V_new = Q.max(axis=1)
+        if np.max(np.abs(V_new - V)) < tol:
+            V = V_new
+            break
+        V = V_new
+    Q = mdp.backup(V, gamma)
+    return V, Q, Q.argmax(axis=1)
+
+
+def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: float = 1e-10,
+                      max_iter: int = 100_000) -> np.ndarray:
+    """V^π for a deterministic policy (``policy[s]`` = action) or a stochastic one
+    (``policy[s, a]`` = probability), by iterating the Bellman expectation equation."""
+    policy = np.asarray(policy)
+    if policy.ndim == 1:
+        pi = np.zeros((mdp.n_states, mdp.n_actions))
+        pi[np.arange(mdp.n_states), policy] = 1.0
+    else:
+        pi = policy
+    V = np.zeros(mdp.n_states)
+    for _ in range(max_iter):
+        V_new = (pi * mdp.backup(V, gamma)).sum(axis=1)
+        if np.max(np.abs(V_new - V)) < tol:
+            return V_new
+        V = V_new
+    return V
+
+
+def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,
+                       max_steps: int = 10_000) -> int | None:
+    """Steps the greedy policy of ``Q`` takes from ``start`` to a successful end.
+
+    Only meaningful in a deterministic world: follows the most likely outcome.
+    ``success(s)`` says whether ending in ``s`` is a success (the goal).  Returns
+    None if the policy loops, ends in a failure, or exceeds ``max_steps``.  Ties
+    go to the lowest action index.
+    """
+    s = int(start)
+    visited = {s}
+    greedy = np.argmax(Q, axis=1)
+    for step in range(1, max_steps + 1):
+        a = int(greedy[s])
+        k = int(np.argmax(mdp.prob[s, a]))
+        s, done = int(mdp.next_state[s, a, k]), bool(mdp.terminal[s, a, k])
+        if done:
+            return step if success(s) else None
+        if s in visited:        # a deterministic policy that revisits a state loops forever
+            return None
+        visited.add(s)
+    return None

@@ -1,0 +1,55 @@
+"""The headless training loop: world → observation → agent → action → world.
+
+:func:`run_episode` plays one episode and returns its :class:`EpisodeRecord`;
+:func:`train` runs many, scoring the greedy policy after each against the
+exact optimum (:class:`~gridnav_ros.core.metrics.PolicyScorer`), and calls an
+optional callback with each record (progress bars, JSONL writers, ROS
+publishers).  The ROS ``agent_node`` drives the same agent methods in the
+same order, which is why a lock-step ROS run reproduces a headless one.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from .metrics import EpisodeRecord, PolicyScorer
+from .rewards import Event
+
+
+def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord:
+    """Play episode ``episode`` (0-based index); the record says ``episode + 1``."""
+    t0 = time.perf_counter()
+    agent.begin_episode(episode)
+    s, _ = world.reset()
+    ret, steps, collisions, success = 0.0, 0, 0, False
+    while True:
+        a = agent.act(s)
+        s2, r, terminated, truncated, info = world.step(a)
+        if learn:
+            agent.observe(s, a, r, s2, terminated, truncated)
+        ret += r
+        steps += 1
+        event = info["event"]
+        collisions += event == Event.COLLISION
+        s = s2
+        if terminated or truncated:
+            success = event == Event.GOAL
+            break
+    return EpisodeRecord(episode + 1, steps, float(ret), bool(success), int(collisions),
+                         float(agent.epsilon), time.perf_counter() - t0)
+
+
+def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
+          callback: Callable[[EpisodeRecord], None] | None = None,
+          start_episode: int = 0) -> list[EpisodeRecord]:
+    """Train ``agent`` for ``episodes`` episodes; returns every record."""
+    records = []
+    for ep in range(start_episode, start_episode + episodes):
+        rec = run_episode(world, agent, ep)
+        if scorer is not None:
+            rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values())   # not timed: evaluation
+        records.append(rec)
+        if callback is not None:
+            callback(rec)
+    return records

@@ -1,0 +1,37 @@
+"""ament_python packaging: a colcon build installs executables to lib/gridnav_ros and
+package.xml, the ament index marker, config/, launch/ and maps/ to share/gridnav_ros."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "gridnav_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        (f"share/{PACKAGE}/maps", glob("maps/*")),
+    ],
+    package_data={PACKAGE: ["data/*"]},
+    install_requires=["setuptools", "numpy", "pyyaml"],
+    zip_safe=True,
+    maintainer="gridnav_ros developers",
+    maintainer_email="gridnav@example.org",
+    description="Reinforcement-learning grid navigation for ROS 2 (sim, agent and trainer nodes).",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "gridnav = gridnav_ros.cli:main",
+            "sim_node = gridnav_ros.nodes.sim_node:main",
+            "agent_node = gridnav_ros.nodes.agent_node:main",
+            "trainer_node = gridnav_ros.nodes.trainer_node:main",
+        ],
+    },
+)
