@@ -18,9 +18,9 @@ Dyna-Q's *n* planning steps after each real step are applied as one
 vectorised :func:`td_update` over *n* transitions sampled from the model (all
 targets computed from the Q-table as it stood before the batch; if a pair is
 drawn twice the last draw wins).  That is a synchronous variant of Sutton &
-Barto's sequential loop which is ~50x faster in numpy and learns the same
-(see ``bench/bench_tabular.py``); ``planning="sequential"`` gives the
-textbook loop.
+Barto's sequential loop which is several times faster in numpy and learns
+as fast (``bench/bench_tabular.py`` measures both side by side);
+``planning="sequential"`` gives the textbook loop.
 """
 
 from __future__ import annotations
@@ -79,6 +79,11 @@ def td_update(Q: np.ndarray, s, a, r, s2, done, alpha: float, gamma: float, a2=N
     Target: ``r + γ (1 − done) max_a' Q[s2, a']`` (Q-learning), or
     ``r + γ (1 − done) Q[s2, a2]`` when ``a2`` is given (SARSA).  Returns the TD error.
     """
+    if np.ndim(s) == 0:     # one real step: plain floats are ~5x faster than 0-d arrays
+        nxt = 0.0 if done else float(Q[s2].max() if a2 is None else Q[s2, a2])
+        delta = r + gamma * nxt - Q[s, a]
+        Q[s, a] += alpha * delta
+        return delta
     nxt = Q[s2].max(axis=-1) if a2 is None else Q[s2, a2]
     target = r + gamma * np.where(done, 0.0, nxt)
     delta = target - Q[s, a]
@@ -104,9 +109,10 @@ class DynaModel:
     def __init__(self, n_states: int, n_actions: int) -> None:
         self.n_actions = n_actions
         self.index = np.full(n_states * n_actions, -1, dtype=np.int64)   # sa -> slot
-        self.pairs: list[int] = []
-        # first-seen outcome per slot, in arrays for vectorised sampling
+        self.n = 0
+        # the pairs and their first-seen outcome per slot, in arrays for vectorised sampling
         size = 64
+        self._sa = np.zeros(size, dtype=np.int64)
         self._s2 = np.zeros(size, dtype=np.int64)
         self._r = np.zeros(size)
         self._done = np.zeros(size, dtype=bool)
@@ -114,21 +120,20 @@ class DynaModel:
         self._counts: dict[int, dict[tuple[int, float, bool], int]] = {}
 
     def __len__(self) -> int:
-        return len(self.pairs)
+        return self.n
 
     def feed(self, s: int, a: int, r: float, s2: int, done: bool) -> None:
         sa = s * self.n_actions + a
         slot = int(self.index[sa])
         key = (int(s2), float(r), bool(done))
         if slot < 0:
-            slot = len(self.pairs)
+            slot = self.n
+            self.n += 1
             self.index[sa] = slot
-            self.pairs.append(sa)
             if slot >= len(self._s2):
-                grow = len(self._s2)
-                self._s2 = np.concatenate([self._s2, np.zeros(grow, dtype=np.int64)])
-                self._r = np.concatenate([self._r, np.zeros(grow)])
-                self._done = np.concatenate([self._done, np.zeros(grow, dtype=bool)])
+                self._sa, self._s2, self._r, self._done = (
+                    np.concatenate([x, np.zeros_like(x)]) for x in (self._sa, self._s2, self._r, self._done))
+            self._sa[slot] = sa
             self._s2[slot], self._r[slot], self._done[slot] = key
             self._counts[slot] = {key: 1}
             return
@@ -139,8 +144,8 @@ class DynaModel:
 
     def sample(self, n: int, rng: np.random.Generator):
         """Arrays ``(s, a, r, s2, done)`` of ``n`` simulated transitions."""
-        slots = rng.integers(len(self.pairs), size=n)
-        sa = np.asarray(self.pairs)[slots] if n > 1 else np.array([self.pairs[int(slots[0])]])
+        slots = rng.integers(self.n, size=n)
+        sa = self._sa[slots]
         s2, r, done = self._s2[slots].copy(), self._r[slots].copy(), self._done[slots].copy()
         if self._multi:
             for i, slot in enumerate(slots):

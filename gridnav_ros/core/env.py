@@ -82,6 +82,9 @@ class GridWorld:
         self.cliff_penalty = float(cliff_penalty)
         self.max_steps = None if max_steps is None else int(max_steps)
         self.np_random = np.random.default_rng(seed)
+        if bfs_distances(grid, grid.goal, self.wrap, self.moves)[grid.start] < 0:
+            raise ConfigError(f"goal {grid.goal} is unreachable from the start {grid.start} "
+                              f"in map {grid.name!r}")
         self._goal_dist = self._euclid_to_goal()
         self._outcomes = [[self._enumerate(s, a) for a in range(self.n_actions)]
                           for s in range(self.n_states)]

@@ -1,0 +1,217 @@
+"""``gridnav``: train agents headless, list worlds, run the seeds' studies.
+
+Examples::
+
+    gridnav train --world maze25 --algo dyna_q --planning-steps 100 --episodes 1000 --seed 1
+    gridnav train --world grid20 --algo sarsa --alpha 0.1 --gamma 0.95 --json
+    gridnav train --config config/train.yaml --episodes 200
+    gridnav worlds
+    gridnav experiment list
+
+Bad input (an unknown world, α outside (0, 1], a ragged map, ...) prints one
+line ``gridnav: error: ...`` naming the bad value and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Sequence
+
+from .core.errors import ConfigError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _train_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("world")
+    g.add_argument("--world", help="built-in world name or map file (ASCII or map_server YAML); default maze25")
+    g.add_argument("--env", help="a Gymnasium environment id instead of a world (e.g. FrozenLake-v1)")
+    g.add_argument("--reward", help="thesis | step | closer | sparse (default: the world's own)")
+    g.add_argument("--max-steps", type=int, help="steps per episode before truncation (maze25: 500)")
+    g.add_argument("--random-start", action="store_true", default=None,
+                   help="start each episode in a random free cell")
+    g.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"))
+    g.add_argument("--goal", type=int, nargs=2, metavar=("ROW", "COL"))
+    g = p.add_argument_group("agent")
+    g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn (default dyna_q)")
+    g.add_argument("--episodes", type=int)
+    g.add_argument("--seed", type=int)
+    g.add_argument("--alpha", type=float, help="learning rate, (0, 1] (default 0.8)")
+    g.add_argument("--gamma", type=float, help="discount, [0, 1] (default 0.9)")
+    g.add_argument("--epsilon", type=float, help="initial ε, [0, 1] (default 0.7)")
+    g.add_argument("--epsilon-min", type=float, help="ε floor (default 0.01)")
+    g.add_argument("--epsilon-decay", type=float, help="ε factor per episode (default 0.9)")
+    g.add_argument("--epsilon-schedule", help="exponential | linear | constant")
+    g.add_argument("--epsilon-decay-episodes", type=int, help="episodes of the linear schedule")
+    g.add_argument("--planning-steps", type=int, help="Dyna-Q planning steps n (default 100)")
+    g.add_argument("--planning", help="vectorized | sequential Dyna-Q planning")
+    g.add_argument("--q-init", type=float, help="initial Q value (default 0)")
+    g.add_argument("--policy", help="start from this Q-table (.npz) or DQN checkpoint (.pt)")
+    g.add_argument("--dqn-preset", help="DQN preset: default | thesis")
+    g.add_argument("--dqn", action="append", default=[], metavar="KEY=VALUE",
+                   help="a DQN option, e.g. --dqn double=true --dqn lr=5e-4 (repeatable)")
+    g = p.add_argument_group("output")
+    g.add_argument("--config", help="YAML file of settings (flat keys or a ROS params file)")
+    g.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
+    g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
+    g.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
+    import yaml
+
+    opts: dict[str, Any] = {}
+    if args.dqn_preset:
+        opts["preset"] = args.dqn_preset
+    for item in args.dqn:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--dqn {item!r} is not KEY=VALUE")
+        opts[key.strip()] = yaml.safe_load(value)
+    return opts or None
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    keys = ("world", "env", "reward", "max_steps", "random_start", "start", "goal", "algo",
+            "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
+            "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
+            "policy")
+    out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    dqn = _dqn_options(args)
+    if dqn:
+        out["dqn"] = dqn
+    return out
+
+
+class Progress:
+    """A one-line progress bar on stderr (a line every 10 % when stderr is not a terminal)."""
+
+    def __init__(self, total: int, enabled: bool = True, stream=sys.stderr) -> None:
+        self.total, self.enabled, self.stream = total, enabled, stream
+        self.tty = stream.isatty()
+        self.every = max(1, total // 10)
+
+    def __call__(self, rec: dict[str, Any]) -> None:
+        if not self.enabled:
+            return
+        n = rec["episode"]
+        done = n / self.total
+        bar = "#" * int(24 * done) + "." * (24 - int(24 * done))
+        conv = rec.get("convergence_episode")
+        line = (f"[{bar}] {n}/{self.total}  steps {rec['steps']:>4}  return {rec['return']:9.2f}  "
+                f"ε {rec['epsilon']:.3f}  success {rec['success_rate']:.0%}  "
+                f"converged {'@' + str(conv) if conv else '-'}")
+        if self.tty:
+            self.stream.write("\r" + line + ("\n" if n == self.total else ""))
+            self.stream.flush()
+        elif n % self.every == 0 or n == self.total:
+            self.stream.write(line + "\n")
+            self.stream.flush()
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The results table (seed 003's Table 4.3 measures and the gap to the optimum)."""
+    def fmt(v):
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.3f}"
+        return str(v)
+
+    rows = [
+        ("world / algorithm / seed", f"{s.get('world')} / {s.get('algo')} / {s.get('seed')}"),
+        ("episodes", fmt(s["episodes"])),
+        ("maximum cumulative reward", fmt(s["max_return"])),
+        ("convergence episode", fmt(s["convergence_episode"])),
+        ("  (thesis's measure)", fmt(s["thesis_convergence_episode"])),
+        ("success rate", f"{s['success_rate']:.1%}"),
+        ("greedy path length", fmt(s["greedy_steps"])),
+        ("optimal path length (BFS)", fmt(s["optimal_steps"])),
+        ("gap to optimum", fmt(s["greedy_gap"])),
+        ("training time [s]", fmt(s["wall_time_s"])),
+        ("time to converge [s]", fmt(s["time_to_converge_s"])),
+    ]
+    if s.get("run_dir"):
+        rows.append(("run folder", s["run_dir"]))
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from .core.config import load_config
+    from .core.run import run_training
+
+    cfg = load_config(args.config, _overrides(args))
+    progress = Progress(cfg.episodes, enabled=not args.no_progress)
+    summary, _, _ = run_training(cfg, out=args.out, on_episode=progress)
+    if args.json:
+        from .core.runlog import dumps
+
+        print(dumps(summary))
+    else:
+        print(format_summary(summary))
+    return 0
+
+
+def cmd_worlds(args: argparse.Namespace) -> int:
+    from .core.worlds import BUILTIN_WORLDS, make_world
+
+    print(f"{'name':<13} {'size':>7} {'states':>6} {'acts':>4} {'optimal':>7}  {'source':<10} description")
+    for name, spec in BUILTIN_WORLDS.items():
+        w = make_world(name)
+        size = f"{w.grid.rows}x{w.grid.cols}"
+        print(f"{name:<13} {size:>7} {w.n_states:>6} {w.n_actions:>4} {str(w.optimal_steps()):>7}  "
+              f"{spec.source.split(' (')[0]:<10} {spec.description}")
+    return 0
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from .experiments.cli import run_cli
+
+    return run_cli(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="gridnav", description=__doc__.split("\n")[0],
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = sub.add_parser("train", help="train an agent headless and write a run folder")
+    _train_args(p)
+    p.set_defaults(func=cmd_train)
+    p = sub.add_parser("worlds", help="list the built-in worlds")
+    p.set_defaults(func=cmd_worlds)
+    try:
+        from .experiments.cli import add_arguments
+    except ImportError:
+        add_arguments = None
+    if add_arguments is not None:
+        p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
+        add_arguments(p)
+        p.set_defaults(func=cmd_experiment)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"gridnav: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("gridnav: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

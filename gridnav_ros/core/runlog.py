@@ -1,0 +1,120 @@
+"""The run folder: ``episodes.jsonl``, ``episodes.csv``, ``summary.json`` and ``curves.png``.
+
+:class:`RunLogger` appends one record per episode to both episode files and
+flushes them at once, so a crash loses nothing already reported; ``finish``
+writes the summary and the learning-curve plot.  ``gridnav train`` and the
+ROS ``trainer_node`` write the same files through it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
+              "greedy_steps", "greedy_optimal")
+
+
+def default_run_dir(base: str | Path, world: str, algo: str, seed: int) -> Path:
+    """``base/<world>-<algo>-s<seed>-<UTC timestamp>`` (a new folder per run)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    name = f"{Path(world).stem}-{algo}-s{seed}-{stamp}"
+    path = Path(base) / name
+    n = 1
+    while path.exists():
+        n += 1
+        path = Path(base) / f"{name}-{n}"
+    return path
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if hasattr(value, "item"):
+        return value.item()
+    return value
+
+
+def dumps(record: dict[str, Any]) -> str:
+    """One compact JSON line (NaN/inf as null, numpy scalars as numbers)."""
+    return json.dumps({k: _jsonable(v) for k, v in record.items()}, separators=(",", ":"))
+
+
+class RunLogger:
+    """Writes a run folder; use as a context manager or call :meth:`finish`."""
+
+    def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
+                 csv_fields: Iterable[str] = CSV_FIELDS) -> None:
+        self.dir = Path(out_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.records: list[dict[str, Any]] = []
+        self._jsonl = open(self.dir / "episodes.jsonl", "w")
+        self._csv_file = open(self.dir / "episodes.csv", "w", newline="")
+        self._csv = csv.DictWriter(self._csv_file, fieldnames=list(csv_fields), extrasaction="ignore")
+        self._csv.writeheader()
+        if config is not None:
+            write_json(self.dir / "config.json", config)
+
+    def write(self, record: dict[str, Any]) -> None:
+        self.records.append(record)
+        self._jsonl.write(dumps(record) + "\n")
+        self._jsonl.flush()
+        self._csv.writerow({k: _jsonable(v) for k, v in record.items()})
+        self._csv_file.flush()
+
+    def finish(self, summary: dict[str, Any], plot: bool = True) -> None:
+        self.close()
+        write_json(self.dir / "summary.json", summary)
+        if plot and self.records:
+            plot_curves(self.records, self.dir / "curves.png",
+                        title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
+
+    def close(self) -> None:
+        for fh in (self._jsonl, self._csv_file):
+            if not fh.closed:
+                fh.close()
+
+    def __enter__(self) -> "RunLogger":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def write_json(path: str | Path, data: dict[str, Any]) -> None:
+    """Write JSON atomically (temp file + rename)."""
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps({k: _jsonable(v) for k, v in data.items()}, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = "") -> None:
+    """Steps, return and ε per episode, stacked, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = [r["episode"] for r in records]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for ax, key, label in zip(axes, ("steps", "return", "epsilon"),
+                              ("steps per episode", "return", "ε")):
+        ax.plot(ep, [r[key] for r in records], lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    opt = next((r.get("optimal_steps") for r in records if r.get("optimal_steps")), None)
+    if opt:
+        axes[0].axhline(opt, color="tab:green", ls="--", lw=0.8, label=f"optimal ({opt})")
+        axes[0].legend(loc="upper right")
+    axes[-1].set_xlabel("episode")
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

@@ -1,0 +1,118 @@
+"""The ``gridnav`` entry point: run folder, --json, config files and bad input."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gridnav_ros.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+JSON_KEYS = {"world", "algo", "seed", "episodes", "convergence_episode", "success_rate",
+             "max_return", "greedy_steps", "optimal_steps", "wall_time_s"}
+
+
+def test_train_writes_the_run_folder_and_json(tmp_path, capsys):
+    rc = main(["train", "--world", "grid4", "--algo", "dyna_q", "--planning-steps", "10",
+               "--episodes", "40", "--seed", "3", "--out", str(tmp_path / "run"), "--json",
+               "--no-progress"])
+    assert rc == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    summary = json.loads(out[0])
+    assert JSON_KEYS <= summary.keys()
+    assert summary["world"] == "grid4" and summary["episodes"] == 40
+    assert summary["greedy_steps"] == summary["optimal_steps"] == 6
+    run = tmp_path / "run"
+    for name in ("episodes.jsonl", "episodes.csv", "summary.json", "curves.png", "q_table.npz",
+                 "config.json"):
+        assert (run / name).is_file(), name
+    lines = (run / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 40 and json.loads(lines[0])["episode"] == 1
+    assert len((run / "episodes.csv").read_text().splitlines()) == 41
+    assert json.loads((run / "summary.json").read_text())["seed"] == 3
+
+
+def test_same_seed_same_jsonl(tmp_path):
+    args = ["train", "--world", "windy5", "--algo", "q_learning", "--episodes", "30", "--seed", "9",
+            "--no-progress", "--json"]
+    for name in ("a", "b"):
+        assert main(args + ["--out", str(tmp_path / name)]) == 0
+
+    def curve(name):
+        return [(r["steps"], r["return"]) for r in
+                map(json.loads, (tmp_path / name / "episodes.jsonl").read_text().splitlines())]
+    assert curve("a") == curve("b")
+
+
+def test_config_file_and_flags_override(tmp_path, capsys):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("world: grid3\nalgo: sarsa\nepisodes: 7\nalpha: 0.4\n")
+    assert main(["train", "--config", str(cfg), "--episodes", "5", "--json", "--no-progress",
+                 "--out", str(tmp_path / "r")]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert (s["world"], s["algo"], s["episodes"]) == ("grid3", "sarsa", 5)
+    ros = tmp_path / "ros.yaml"
+    ros.write_text("agent_node:\n  ros__parameters:\n    algo: q_learning\n    episodes: 3\n    world: grid3\n")
+    assert main(["train", "--config", str(ros), "--json", "--no-progress", "--out", str(tmp_path / "r2")]) == 0
+    assert json.loads(capsys.readouterr().out)["algo"] == "q_learning"
+
+
+BAD = [
+    (["--world", "nowhere"], "unknown world 'nowhere'"),
+    (["--algo", "ppo"], "unknown algorithm 'ppo'"),
+    (["--reward", "shiny"], "unknown reward 'shiny'"),
+    (["--alpha", "0"], "alpha=0.0 is outside (0.0, 1.0]"),
+    (["--alpha", "1.5"], "alpha=1.5"),
+    (["--gamma", "1.1"], "gamma=1.1"),
+    (["--epsilon", "-0.1"], "epsilon=-0.1"),
+    (["--planning-steps", "-1"], "planning_steps=-1"),
+    (["--episodes", "abc"], "invalid int value: 'abc'"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD)
+def test_bad_flags_one_line_exit_2(args, message, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--no-progress",
+                           "--out", str(tmp_path / "r"), *args],
+                          capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("text, message", [
+    ("S.x\n..G\n", "unknown character 'x'"),
+    ("S..\n.G\n", "ragged rows"),
+    ("...\n..G\n", "no start"),
+    ("S..\n...\n", "no goal"),
+    ("S#.\n##G\n", "goal (1, 2) is unreachable"),
+])
+def test_bad_maps_exit_2(tmp_path, capsys, text, message):
+    path = tmp_path / "m.txt"
+    path.write_text(text)
+    assert main(["train", "--world", str(path), "--no-progress", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_bad_config_file(tmp_path, capsys):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("wrld: grid3\n")
+    assert main(["train", "--config", str(cfg), "--no-progress"]) == 2
+    assert "unknown setting 'wrld'" in capsys.readouterr().err
+    cfg.write_text("episodes: [1, 2\n")
+    assert main(["train", "--config", str(cfg), "--no-progress"]) == 2
+    assert "not valid YAML" in capsys.readouterr().err
+
+
+def test_worlds_lists_every_builtin(capsys):
+    from gridnav_ros.core.worlds import WORLD_NAMES
+
+    assert main(["worlds"]) == 0
+    out = capsys.readouterr().out
+    for name in WORLD_NAMES:
+        assert name in out

@@ -1,0 +1,91 @@
+"""Maps: parsing, files, map_server maps, BFS and the seeded maze generator."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.grid import (WALL, bfs_distances, generate_maze, load_map, parse_map,
+                                   save_map_server, shortest_path_length)
+from gridnav_ros.core.worlds import MAZE25_DENSITY, MAZE25_SEED, world_grid
+
+MAPS = Path(__file__).resolve().parents[1] / "maps"
+
+
+def test_parse_roundtrip():
+    rows = ["S.#", ".H.", "C.G"]
+    g = parse_map(rows)
+    assert g.start == (0, 0) and g.goal == (2, 2)
+    assert g.cells[0, 2] == WALL
+    assert g.to_strings() == rows
+
+
+@pytest.mark.parametrize("rows, message", [
+    (["S.x", "..G"], "unknown character 'x' at row 0, col 2"),
+    (["S..", ".G"], "ragged rows: row 1 has 2 cells"),
+    (["...", "..G"], "no start"),
+    (["S..", "..."], "no goal"),
+    (["S.S", "..G"], "two starts"),
+    ([], "empty"),
+])
+def test_parse_errors_name_the_bad_value(rows, message):
+    with pytest.raises(ConfigError, match=message):
+        parse_map(rows)
+
+
+def test_bfs_and_unreachable():
+    g = parse_map(["S#G", ".#.", "..."])
+    assert shortest_path_length(g) == 6
+    blocked = parse_map(["S#G", "##.", "..."])
+    assert shortest_path_length(blocked) is None
+    wrapped = parse_map(["S.#G"])
+    assert shortest_path_length(wrapped, wrap=True) == 1     # left off the edge enters G
+    d = bfs_distances(g, g.goal)
+    assert d[g.start] == 6 and d[0, 1] == -1
+
+
+def test_generator_is_seeded_and_solvable():
+    a = generate_maze(15, 0.3, seed=3)
+    b = generate_maze(15, 0.3, seed=3)
+    c = generate_maze(15, 0.3, seed=4)
+    assert np.array_equal(a.cells, b.cells) and a.start == b.start and a.goal == b.goal
+    assert not np.array_equal(a.cells, c.cells)
+    for seed in range(20):
+        g = generate_maze(12, 0.35, seed=seed)
+        assert shortest_path_length(g) is not None and shortest_path_length(g) >= 12
+
+
+def test_maze25_is_the_checked_in_map():
+    g = world_grid("maze25")
+    assert g.shape == (25, 25)
+    assert g.to_strings() == (MAPS / "maze25.txt").read_text().split()
+    assert g.to_strings() == generate_maze(25, MAZE25_DENSITY, MAZE25_SEED).to_strings()
+
+
+def test_map_server_yaml_roundtrip(tmp_path):
+    g = world_grid("maze25")
+    save_map_server(g, tmp_path / "m.yaml")
+    back = load_map(tmp_path / "m.yaml")
+    assert np.array_equal(back.cells, g.cells)
+    assert (back.start, back.goal, back.resolution) == (g.start, g.goal, g.resolution)
+    shipped = load_map(MAPS / "maze25.yaml")
+    assert np.array_equal(shipped.cells, g.cells)
+
+
+def test_map_server_without_endpoints_needs_them(tmp_path):
+    g = world_grid("grid3")
+    save_map_server(g, tmp_path / "m.yaml")
+    text = (tmp_path / "m.yaml").read_text().split("start:")[0]
+    (tmp_path / "m.yaml").write_text(text)
+    with pytest.raises(ConfigError, match="needs a start and a goal"):
+        load_map(tmp_path / "m.yaml")
+    assert load_map(tmp_path / "m.yaml", start=(0, 0), goal=(2, 2)).goal == (2, 2)
+
+
+def test_ascii_map_file(tmp_path):
+    (tmp_path / "m.txt").write_text("S..\n.#.\n..G\n")
+    g = load_map(tmp_path / "m.txt")
+    assert shortest_path_length(g) == 4
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_map(tmp_path / "missing.txt")
