@@ -1,0 +1,62 @@
+"""The skid-steer kinematic grid world."""
+
+import numpy as np
+
+from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent
+from gridnav_ros.core.grid import parse_map
+from gridnav_ros.core.kinematic_world import KinematicGridWorld
+from gridnav_ros.core.metrics import PolicyScorer
+from gridnav_ros.core.rewards import Event
+from gridnav_ros.core.ssmr import SSMRAction
+from gridnav_ros.core.train import train
+from gridnav_ros.core.worlds import make_world
+
+
+def test_state_is_cell_and_heading_and_every_action_changes_it():
+    w = make_world("ssmr_maze25")
+    assert w.n_states == 625 * 8 and w.n_actions == 4
+    assert w.cell_of(w.start_state) == w.grid.start and w.heading_of(w.start_state) == 0
+    for s in w.start_states()[:400]:
+        for a in range(4):
+            (o,) = w.outcomes(s, a)
+            assert o.state != s or o.event in (Event.COLLISION, Event.GOAL)
+
+
+def test_forward_moves_one_cell_along_the_heading_and_spins_turn_one_bin():
+    g = parse_map(["....", ".S..", "...G"])
+    w = KinematicGridWorld(g, "thesis", heading_bins=8)
+    s = w.state_of((1, 1), 0)                      # facing east
+    (o,) = w.outcomes(s, SSMRAction.FORWARD)
+    assert w.cell_of(o.state) == (1, 2) and w.heading_of(o.state) == 0
+    (o,) = w.outcomes(s, SSMRAction.BACKWARD)
+    assert w.cell_of(o.state) == (1, 0)
+    (o,) = w.outcomes(s, SSMRAction.SPIN_LEFT)
+    assert w.cell_of(o.state) == (1, 1) and w.heading_of(o.state) == 1
+    (o,) = w.outcomes(s, SSMRAction.SPIN_RIGHT)
+    assert w.heading_of(o.state) == 7
+    north = w.state_of((1, 1), 2)                  # 90 degrees: up on the printed map
+    (o,) = w.outcomes(north, SSMRAction.FORWARD)
+    assert w.cell_of(o.state) == (0, 1)
+
+
+def test_obstacles_block_the_robot():
+    g = parse_map(["S#G", "..."])
+    w = KinematicGridWorld(g, "thesis")
+    (o,) = w.outcomes(w.state_of((0, 0), 0), SSMRAction.FORWARD)
+    assert o.event == Event.COLLISION and o.state == w.state_of((0, 0), 0) and o.reward == -10.0
+    (o,) = w.outcomes(w.state_of((0, 0), 4), SSMRAction.FORWARD)   # facing west: off the map
+    assert o.event == Event.COLLISION
+
+
+def test_dyna_q_drives_the_robot_to_the_goal():
+    g = parse_map(["S...#", ".##.#", "...#G", "#...."])
+    w = KinematicGridWorld(g, "thesis", seed=0, max_steps=200)
+    # slow epsilon decay, as the thesis does for its robot (table 3.3: x0.99 per episode)
+    agent = TabularAgent(w.n_states, w.n_actions, algorithm="dyna_q", n_planning=30,
+                         epsilon=EpsilonSchedule("exponential", 0.7, 0.01, 0.995),
+                         rng=np.random.default_rng(0))
+    scorer = PolicyScorer(w, agent.gamma)
+    recs = train(w, agent, 300, scorer=scorer)
+    assert sum(r.success for r in recs[-20:]) >= 18
+    assert scorer.optimal_steps == 5
+    assert scorer.score(agent.Q) == (5, True)
