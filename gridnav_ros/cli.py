@@ -211,6 +211,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("gridnav: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:          # e.g. `gridnav worlds | head`
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":
