@@ -1,0 +1,23 @@
+"""The seeds' studies, reproducible: ``gridnav experiment list | run NAME | run all``.
+
+Python API::
+
+    from gridnav_ros.experiments import list_studies, run_study, run_all
+    for study in list_studies():
+        print(study.name, study.title)
+    result = run_study("s000_cliff", "runs/experiments", smoke=False, seeds=None)
+    result.report          # runs/experiments/s000_cliff/report.md
+    result.headline        # the study's headline figures (also in results.json)
+
+Each study writes ``report.md`` (tables, the seed's figures beside ours and
+the optimum), its PNG plots and ``results.json`` into ``out_dir/NAME/``.
+``smoke=True`` runs a tiny size (seconds; what the tests use); ``seeds``
+replaces the study's own seeds.  ``run_all`` also writes ``out_dir/index.md``.
+"""
+
+from __future__ import annotations
+
+from .runner import StudyResult, get_study, list_studies, run_all, run_study
+from .study import Study, StudyContext
+
+__all__ = ["Study", "StudyContext", "StudyResult", "get_study", "list_studies", "run_all", "run_study"]

@@ -1,0 +1,296 @@
+"""What every study uses: building agents, training seeded runs, scoring against the optimum.
+
+A study trains one :class:`Run` per (setting, seed) with :func:`train_run`
+and turns the runs into curves (``(seeds, episodes)`` arrays) and table
+cells.  The optimum always comes from the exact model: BFS path lengths
+(:func:`~gridnav_ros.core.metrics.mdp_shortest_steps`), value iteration
+(:func:`~gridnav_ros.core.mdp.value_iteration`) and the greedy rollout of
+Q* (:func:`rollout`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ..core.agents import EpsilonSchedule, TabularAgent
+from ..core.mdp import TabularMDP, value_iteration
+from ..core.metrics import EpisodeRecord, PolicyScorer, summarize
+from ..core.train import run_episode
+
+
+# ------------------------------------------------------------------ agents
+
+def agent_seed(seed: int, salt: int = 1) -> np.random.Generator:
+    """The agent's generator for run ``seed`` (independent of the world's)."""
+    return np.random.default_rng([int(seed), int(salt)])
+
+
+def tabular_agent(world, algo: str, *, seed: int, alpha: float, gamma: float,
+                  epsilon: EpsilonSchedule | float = 0.0, n_planning: int = 0,
+                  q_init: float | tuple[float, float] = 0.0, planning: str = "vectorized",
+                  check: bool = True) -> TabularAgent:
+    """A :class:`TabularAgent` for ``world``; ``q_init=(low, high)`` draws Q uniformly (seed 000)."""
+    if not isinstance(epsilon, EpsilonSchedule):
+        epsilon = EpsilonSchedule("constant", float(epsilon))
+    rng = agent_seed(seed)
+    agent = TabularAgent(world.n_states, world.n_actions, algorithm=algo, alpha=alpha, gamma=gamma,
+                         n_planning=n_planning, epsilon=epsilon, planning=planning, rng=rng,
+                         q_init=0.0 if isinstance(q_init, tuple) else q_init, check=check)
+    if isinstance(q_init, tuple):
+        agent.Q = rng.uniform(q_init[0], q_init[1], size=agent.Q.shape)
+    return agent
+
+
+# ------------------------------------------------------------------ training
+
+class ThesisCap:
+    """Seed 003's shrinking step limit, applied between episodes.
+
+    ``shortest`` (table 3.1): after a success the limit becomes the shortest
+    successful episode so far.  ``average`` (table 3.3, the robot): the mean
+    of that and the latest successful episode, rounded up.
+    """
+
+    def __init__(self, kind: str = "shortest") -> None:
+        self.kind = kind
+        self.shortest: int | None = None
+
+    def update(self, world, rec: EpisodeRecord) -> None:
+        if not rec.success:
+            return
+        self.shortest = rec.steps if self.shortest is None else min(self.shortest, rec.steps)
+        limit = self.shortest if self.kind == "shortest" else math.ceil((self.shortest + rec.steps) / 2)
+        world.max_steps = max(1, int(limit))
+
+
+class _StartRecorder:
+    """Passes everything to ``world`` and remembers each episode's start state."""
+
+    def __init__(self, world) -> None:
+        self._world = world
+        self.starts: list[int] = []
+
+    def reset(self, **kwargs):
+        s, info = self._world.reset(**kwargs)
+        self.starts.append(s)
+        return s, info
+
+    def __getattr__(self, name: str):
+        return getattr(self._world, name)
+
+
+@dataclass
+class Run:
+    """One seeded training run."""
+
+    records: list[EpisodeRecord]
+    agent: Any
+    elapsed_s: float
+    starts: list[int] = field(default_factory=list)
+    diverged_at: int | None = None            # episode whose Q-table went non-finite
+    evals: dict[int, float] = field(default_factory=dict)   # episode -> custom evaluation
+
+    def curve(self, name: str, episodes: int | None = None) -> np.ndarray:
+        """Per-episode ``return``/``steps``/``success``/``epsilon``/``greedy_steps``, NaN-padded."""
+        key = "return_" if name == "return" else name
+        vals = [np.nan if getattr(r, key) is None else float(getattr(r, key)) for r in self.records]
+        n = episodes or len(vals)
+        return np.array(vals + [np.nan] * (n - len(vals)))
+
+    def summary(self, scorer: PolicyScorer | None = None, **context) -> dict[str, Any]:
+        final = scorer.greedy_steps(self.agent.q_values()) if scorer and self.diverged_at is None else None
+        out = summarize(self.records, optimal_steps=scorer.optimal_steps if scorer else None,
+                        final_greedy_steps=final, **context)
+        out["elapsed_s"] = self.elapsed_s
+        out["diverged_at"] = self.diverged_at
+        return out
+
+
+def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
+              score_every: int = 1, cap: ThesisCap | None = None, start_episode: int = 0,
+              evaluate: Callable[[Any], float] | None = None, eval_every: int = 10) -> Run:
+    """Train ``agent`` in ``world`` for ``episodes`` episodes (the core's :func:`run_episode`).
+
+    ``scorer`` scores the greedy policy every ``score_every`` episodes (and
+    after the last); ``evaluate(agent)`` is called every ``eval_every``.  A
+    Q-table that turns NaN/inf (α > 1) stops the run: ``diverged_at``.
+    """
+    rec_world = _StartRecorder(world)
+    records: list[EpisodeRecord] = []
+    run = Run(records, agent, 0.0)
+    t0 = time.perf_counter()
+    last = start_episode + episodes - 1
+    for ep in range(start_episode, start_episode + episodes):
+        with np.errstate(over="ignore", invalid="ignore"):
+            try:
+                rec = run_episode(rec_world, agent, ep)
+            except (ValueError, IndexError):      # argmax over a NaN row
+                run.diverged_at = ep + 1
+                break
+        q = agent.q_values() if hasattr(agent, "q_values") else None
+        if q is not None and hasattr(q, "dtype") and not np.all(np.isfinite(q)):
+            records.append(rec)
+            run.diverged_at = ep + 1
+            break
+        if scorer is not None and ((ep - start_episode) % score_every == 0 or ep == last):
+            rec.greedy_steps, rec.greedy_optimal = scorer.score(q)
+        if evaluate is not None and ((ep - start_episode + 1) % eval_every == 0 or ep == last):
+            run.evals[ep + 1] = float(evaluate(agent))
+        if cap is not None:
+            cap.update(world, rec)
+        records.append(rec)
+    run.elapsed_s = time.perf_counter() - t0
+    run.starts = rec_world.starts
+    return run
+
+
+def stack(runs: Sequence[Run], name: str, episodes: int | None = None) -> np.ndarray:
+    """``(seeds, episodes)`` array of one per-episode field."""
+    n = episodes or max(len(r.records) for r in runs)
+    return np.vstack([r.curve(name, n) for r in runs])
+
+
+# ------------------------------------------------------------------ scoring
+
+@dataclass(frozen=True)
+class Rollout:
+    success: bool
+    steps: int
+    return_: float
+    states: tuple[int, ...]
+
+
+def rollout(mdp: TabularMDP, Q: np.ndarray, start: int, is_goal, max_steps: int = 10_000) -> Rollout:
+    """Follow the greedy policy of ``Q`` (ties: lowest action) along the most likely outcomes."""
+    s, ret, states = int(start), 0.0, [int(start)]
+    greedy = np.argmax(Q, axis=1)
+    seen = {s}
+    for step in range(1, max_steps + 1):
+        a = int(greedy[s])
+        k = int(np.argmax(mdp.prob[s, a]))
+        ret += float(mdp.reward[s, a, k])
+        s, done = int(mdp.next_state[s, a, k]), bool(mdp.terminal[s, a, k])
+        states.append(s)
+        if done:
+            return Rollout(bool(is_goal(s)), step, ret, tuple(states))
+        if s in seen:
+            return Rollout(False, step, ret, tuple(states))
+        seen.add(s)
+    return Rollout(False, max_steps, ret, tuple(states))
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """The exact optimum of a world from its start state."""
+
+    steps: int | None          # fewest steps to the goal (BFS over the model)
+    return_: float | None      # undiscounted return of the optimal greedy path (deterministic worlds)
+    value: float               # V*(start), discounted by gamma
+    Q: np.ndarray
+
+
+def optimum(world, gamma: float) -> Optimum:
+    """Value iteration on ``world.mdp()``, plus the path that Q* follows from the start."""
+    from ..core.metrics import mdp_shortest_steps
+
+    mdp = world.mdp()
+    V, Q, _ = value_iteration(mdp, gamma, tol=1e-9)
+    steps = mdp_shortest_steps(mdp, world.start_state, world.is_goal)
+    ret = None
+    if mdp.deterministic:
+        r = rollout(mdp, Q, world.start_state, world.is_goal)
+        ret = r.return_ if r.success else None
+    return Optimum(steps, ret, float(V[world.start_state]), Q)
+
+
+def goal_distances(mdp: TabularMDP, is_goal) -> np.ndarray:
+    """Fewest steps from every state to a goal (over outcomes with p > 0); -1 if unreachable."""
+    S, A, K = mdp.prob.shape
+    dist = np.full(S, -1, dtype=np.int64)
+    preds: list[list[int]] = [[] for _ in range(S)]
+    for s, a, k in zip(*np.nonzero(mdp.prob > 0)):
+        s2 = int(mdp.next_state[s, a, k])
+        if not mdp.terminal[s, a, k] or is_goal(s2):
+            preds[s2].append(int(s))
+    frontier = deque(s for s in range(S) if is_goal(s))
+    for s in frontier:
+        dist[s] = 0
+    while frontier:
+        s2 = frontier.popleft()
+        for s in preds[s2]:
+            if dist[s] < 0:
+                dist[s] = dist[s2] + 1
+                frontier.append(s)
+    return dist
+
+
+def greedy_optimal_fraction(mdp: TabularMDP, Q: np.ndarray, starts: Sequence[int], is_goal,
+                            dist: np.ndarray) -> float:
+    """Fraction of ``starts`` from which the greedy path of ``Q`` is a shortest path."""
+    ok = 0
+    for s in starts:
+        r = rollout(mdp, Q, s, is_goal, max_steps=int(dist.max()) + 2)
+        ok += r.success and r.steps == dist[s]
+    return ok / max(1, len(starts))
+
+
+def first_sustained(values: Sequence[bool | None]) -> int | None:
+    """1-based index from which every later value is True (None if the last is not)."""
+    idx = None
+    for i, v in enumerate(values, start=1):
+        if v:
+            idx = idx or i
+        else:
+            idx = None
+    return idx
+
+
+def convergence_episode(run: Run) -> int | None:
+    """The episode from which the scored greedy policy stayed optimal to the end (None if not)."""
+    if run.diverged_at is not None:
+        return None
+    idx = None
+    for rec in run.records:
+        if rec.greedy_optimal is None:
+            continue
+        idx = (idx or rec.episode) if rec.greedy_optimal else None
+    return idx
+
+
+def convergence_episodes(runs: Sequence[Run]) -> list[int | None]:
+    return [convergence_episode(run) for run in runs]
+
+
+def window_mean(arr: np.ndarray, start: int, stop: int | None = None) -> list[float]:
+    """Per-seed mean of episodes ``start..stop`` (0-based slice) ignoring NaN."""
+    with np.errstate(all="ignore"):
+        out = []
+        for row in np.atleast_2d(arr):
+            part = row[start:stop]
+            part = part[np.isfinite(part)]
+            out.append(float(part.mean()) if part.size else float("nan"))
+        return out
+
+
+def run_seeds(seeds: Sequence[int], make_world: Callable[[int], Any],
+              make_agent: Callable[[Any, int], Any], episodes: int, *,
+              gamma: float | None = None, **train_kwargs) -> list[Run]:
+    """One :func:`train_run` per seed; scored against the optimum when ``gamma`` is given."""
+    runs = []
+    scorer = None
+    for seed in seeds:
+        world = make_world(seed)
+        if gamma is not None and scorer is None:
+            scorer = PolicyScorer(world, gamma)
+        runs.append(train_run(world, make_agent(world, seed), episodes, scorer=scorer, **train_kwargs))
+    return runs
+
+
+def success_rate(run: Run) -> float:
+    return sum(r.success for r in run.records) / max(1, len(run.records))

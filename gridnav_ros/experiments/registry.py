@@ -1,0 +1,44 @@
+"""The named studies, in the order ``run all`` runs them."""
+
+from __future__ import annotations
+
+from . import dyna_maze, seed000, seed001, seed002, seed003
+from .study import Study
+
+_TEN = tuple(range(1, 11))
+
+STUDIES: tuple[Study, ...] = (
+    Study("s000_random_vs_q", "000", "Random vs Q-learning on the 3x3 and 20x20 grids", seed000.random_vs_q),
+    Study("s000_random_start", "000", "Fixed vs random start", seed000.random_start),
+    Study("s000_learning_rate", "000", "Learning-rate sweep (α = 0.01 … 1.9)", seed000.learning_rate),
+    Study("s000_discount", "000", "Discount 0.1 vs 0.95", seed000.discount, seeds=(1, 2, 3)),
+    Study("s000_epsilon", "000", "ε-greedy exploration: 0.1, 0.5, 0.9, 0.9 decaying", seed000.epsilon),
+    Study("s000_transfer", "000", "Transfer static ↔ wrapping grid", seed000.transfer),
+    Study("s000_cliff", "000", "SARSA vs Q-learning on the cliff", seed000.cliff, seeds=_TEN,
+          smoke_seeds=(1, 2, 3)),
+    Study("s000_goal_centre", "000", "Wrapping grid: goal in the corner vs the centre",
+          seed000.wrap_goal_centre, seeds=_TEN),
+    Study("s000_dqn_encoding", "000", "DQN: one-hot vs coordinate state input", seed000.dqn_encoding,
+          seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch",)),
+    Study("s001_grid4", "001", "The 4x4 grid with ±1 shaping: ε, reward and the Q-table", seed001.grid4),
+    Study("s002_frozenlake", "002", "Slippery FrozenLake: learned vs optimal success rate",
+          seed002.frozenlake, seeds=(1, 2, 3)),
+    Study("s002_cartpole", "002", "CartPole-v1: hard-coded policy and replay-buffer DQN", seed002.cartpole,
+          seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch", "gymnasium")),
+    Study("s003_table43", "003", "Table 4.3: Q-learning vs Dyna-Q vs DQN on maze25", seed003.table43,
+          smoke_seeds=(1,)),
+    Study("s003_planning", "003", "Planning steps n = 0, 5, 50, 100", seed003.planning_sweep,
+          smoke_seeds=(1,)),
+    Study("s003_random_start", "003", "Dyna-Q with a random start", seed003.random_start,
+          seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("s003_maps", "003", "Map invariance: three other seeded mazes", seed003.map_invariance,
+          seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("s003_ssmr", "003", "Table 4.8: the skid-steer robot with Dyna-Q", seed003.ssmr_robot,
+          seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("sb_dyna_maze", "S&B", "Dyna maze, Sutton & Barto fig. 8.2 (reference check)",
+          dyna_maze.dyna_maze, seeds=tuple(range(1, 31)), smoke_seeds=(1, 2)),
+)
+
+
+def study_names() -> tuple[str, ...]:
+    return tuple(s.name for s in STUDIES)

@@ -1,0 +1,163 @@
+"""A study's report: markdown text, tables and PNG plots in its run folder.
+
+:class:`Report` collects sections while a study runs and writes
+``report.md`` at the end; every plot is a PNG next to it, drawn with
+matplotlib's Agg backend (no display needed).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+
+def fmt(value: Any, digits: int = 3) -> str:
+    """A number (or None, a bool, a string) as a short table cell."""
+    if value is None:
+        return "—"
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if not math.isfinite(v):
+            return "diverged" if math.isnan(v) else ("∞" if v > 0 else "−∞")
+        if v != 0 and (abs(v) >= 10 ** 6 or abs(v) < 10 ** -digits):
+            return f"{v:.{digits}g}"
+        if abs(v) >= 100:
+            return f"{v:.1f}"
+        return f"{v:.{digits}g}" if abs(v) < 1 else f"{v:.{digits}f}".rstrip("0").rstrip(".")
+    return str(value)
+
+
+def mean_std(values: Iterable[float | None], digits: int = 3) -> str:
+    """``mean ± std`` over seeds (``k/n`` none when some runs have no value)."""
+    vals = list(values)
+    got = [float(v) for v in vals if v is not None and not (isinstance(v, float) and math.isnan(v))]
+    if not got:
+        return "—"
+    text = fmt(float(np.mean(got)), digits)
+    if len(got) > 1:
+        text += f" ± {fmt(float(np.std(got)), digits)}"
+    if len(got) < len(vals):
+        text += f" ({len(vals) - len(got)}/{len(vals)} none)"
+    return text
+
+
+def mean_or_none(values: Iterable[float | None]) -> float | None:
+    got = [float(v) for v in values if v is not None]
+    return float(np.mean(got)) if got else None
+
+
+def smooth(y: np.ndarray, window: int) -> np.ndarray:
+    """Trailing moving average along the last axis (the first points average what exists)."""
+    y = np.asarray(y, dtype=np.float64)
+    if window <= 1 or y.shape[-1] < 2:
+        return y
+    c = np.cumsum(np.insert(y, 0, 0.0, axis=-1), axis=-1)
+    n = y.shape[-1]
+    idx = np.arange(1, n + 1)
+    lo = np.maximum(0, idx - window)
+    return (c[..., idx] - c[..., lo]) / (idx - lo)
+
+
+class Report:
+    """Markdown sections plus PNG plots, written to ``out_dir/report.md``."""
+
+    def __init__(self, out_dir: str | Path, title: str) -> None:
+        self.out_dir = Path(out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.title = title
+        self._parts: list[str] = [f"# {title}\n"]
+        self.plots: list[Path] = []
+
+    def text(self, markdown: str) -> None:
+        self._parts.append(markdown.strip() + "\n")
+
+    def heading(self, text: str, level: int = 2) -> None:
+        self._parts.append(f"{'#' * level} {text}\n")
+
+    def table(self, headers: Sequence[str], rows: Iterable[Sequence[Any]], caption: str | None = None) -> None:
+        lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+        for row in rows:
+            lines.append("| " + " | ".join(c if isinstance(c, str) else fmt(c) for c in row) + " |")
+        if caption:
+            lines.append(f"\n*{caption}*")
+        self._parts.append("\n".join(lines) + "\n")
+
+    def code(self, text: str) -> None:
+        self._parts.append("```\n" + text.rstrip("\n") + "\n```\n")
+
+    def plot_curves(self, filename: str, curves: Mapping[str, np.ndarray], *, ylabel: str,
+                    title: str, xlabel: str = "episode", window: int = 1,
+                    x: np.ndarray | None = None, hlines: Mapping[str, float] | None = None,
+                    logy: bool = False, ylim: tuple[float, float] | None = None,
+                    caption: str | None = None) -> Path:
+        """Mean (line) and ±1 std over seeds (band) of each ``(seeds, episodes)`` array."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for label, arr in curves.items():
+            arr = np.atleast_2d(np.asarray(arr, dtype=np.float64))
+            ys = smooth(arr, window)
+            xs = np.arange(1, ys.shape[1] + 1) if x is None else x
+            m = ys.mean(axis=0)
+            line, = ax.plot(xs, m, label=label, lw=1.4)
+            if ys.shape[0] > 1:
+                sd = ys.std(axis=0)
+                ax.fill_between(xs, m - sd, m + sd, color=line.get_color(), alpha=0.15, lw=0)
+        for label, y in (hlines or {}).items():
+            ax.axhline(y, ls="--", color="k", lw=0.9, alpha=0.7)
+            ax.annotate(label, (0.99, y), xycoords=("axes fraction", "data"), ha="right",
+                        va="bottom", fontsize=8)
+        if logy:
+            ax.set_yscale("log")
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel + (f" (moving average over {window})" if window > 1 else ""))
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        if len(curves) > 1:
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = self.out_dir / filename
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        self.plots.append(path)
+        self._parts.append(f"![{title}]({filename})\n" + (f"\n*{caption}*\n" if caption else ""))
+        return path
+
+    def write(self, results: Mapping[str, Any] | None = None, name: str = "report") -> Path:
+        """Write ``<name>.md`` (and ``<name>.json``, or ``results.json`` for a report, with ``results``)."""
+        path = self.out_dir / f"{name}.md"
+        path.write_text("\n".join(self._parts))
+        if results is not None:
+            data = self.out_dir / ("results.json" if name == "report" else f"{name}.json")
+            data.write_text(json.dumps(_jsonable(results), indent=2) + "\n")
+        return path
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    return value

@@ -1,0 +1,114 @@
+"""Running studies: one by name, or all of them with an index."""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from ..core.errors import ConfigError
+from .report import Report, fmt
+from .study import Study, StudyContext
+
+
+@dataclass
+class StudyResult:
+    """What one study run produced."""
+
+    name: str
+    out_dir: Path
+    report: Path
+    headline: dict[str, Any]
+    elapsed_s: float
+    skipped: str | None = None          # why it did not run (a missing optional dependency)
+    plots: list[Path] = field(default_factory=list)
+
+
+def available(module: str) -> bool:
+    """Whether ``module`` can be imported (without importing it)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):        # a parent missing, or a module blocked in sys.modules
+        return False
+
+
+def list_studies() -> tuple[Study, ...]:
+    """Every study, in the order ``run all`` runs them."""
+    from .registry import STUDIES
+
+    return STUDIES
+
+
+def get_study(name: str) -> Study:
+    """The study called ``name`` (ConfigError naming it if there is none)."""
+    for study in list_studies():
+        if study.name == name:
+            return study
+    names = ", ".join(s.name for s in list_studies())
+    raise ConfigError(f"unknown study {name!r} (choose from {names}, or all)")
+
+
+def _check_seeds(seeds: Sequence[int] | None) -> tuple[int, ...] | None:
+    if seeds is None:
+        return None
+    try:
+        out = tuple(int(s) for s in seeds)
+    except (TypeError, ValueError):
+        raise ConfigError(f"seeds={seeds!r} must be integers") from None
+    if not out:
+        raise ConfigError("seeds=[] is empty: give at least one seed")
+    if any(s < 0 for s in out):
+        raise ConfigError(f"seeds={list(out)!r} must not be negative")
+    return out
+
+
+def run_study(name: str, out_dir: str | Path, smoke: bool = False,
+              seeds: Sequence[int] | None = None) -> StudyResult:
+    """Run study ``name``; writes ``out_dir/name/{report.md, results.json, *.png}``."""
+    study = get_study(name)
+    seeds = _check_seeds(seeds) or (study.smoke_seeds if smoke else study.seeds)
+    folder = Path(out_dir) / study.name
+    report = Report(folder, f"{study.title} (seed {study.seed_doc})")
+    missing = [m for m in study.needs if not available(m)]
+    if missing:
+        report.text(f"Skipped: this study needs {', '.join(f'`{m}`' for m in missing)}, not installed.")
+        return StudyResult(study.name, folder, report.write({"study": study.name, "skipped": missing}), {},
+                           0.0, skipped=f"needs {', '.join(missing)}")
+    ctx = StudyContext(study.name, folder, bool(smoke), seeds, report)
+    report.text(f"Study `{study.name}`, size {'smoke' if smoke else 'full'}, seeds {list(seeds)}.  "
+                f"Regenerate with `gridnav experiment run {study.name}"
+                f"{' --smoke' if smoke else ''}`.")
+    t0 = time.perf_counter()
+    headline = study.func(ctx)
+    elapsed = time.perf_counter() - t0
+    report.text(f"Wall time: {elapsed:.1f} s.")
+    path = report.write({"study": study.name, "seed": study.seed_doc, "size": "smoke" if smoke else "full",
+                         "seeds": list(seeds), "elapsed_s": elapsed, "headline": headline})
+    return StudyResult(study.name, folder, path, headline, elapsed, plots=list(report.plots))
+
+
+def run_all(out_dir: str | Path, smoke: bool = False, seeds: Sequence[int] | None = None,
+            on_result: Callable[[StudyResult], None] | None = None) -> list[StudyResult]:
+    """Run every study in turn; writes ``out_dir/index.md`` (and ``index.json``) linking their reports."""
+    results = []
+    t0 = time.perf_counter()
+    for study in list_studies():
+        res = run_study(study.name, out_dir, smoke=smoke, seeds=seeds)
+        results.append(res)
+        if on_result:
+            on_result(res)
+    total = time.perf_counter() - t0
+    _write_index(Path(out_dir), results, total, smoke)
+    return results
+
+
+def _write_index(out_dir: Path, results: list[StudyResult], total: float, smoke: bool) -> Path:
+    report = Report(out_dir, "gridnav studies")
+    report.text(f"Size {'smoke' if smoke else 'full'}; total wall time {total:.1f} s.")
+    studies = {s.name: s for s in list_studies()}
+    report.table(["study", "seed", "title", "time (s)", "report"],
+                 [[r.name, studies[r.name].seed_doc, studies[r.name].title,
+                   r.skipped or fmt(r.elapsed_s), f"[report]({r.name}/report.md)"] for r in results])
+    return report.write({"total_s": total, "studies": {r.name: r.headline for r in results}}, name="index")

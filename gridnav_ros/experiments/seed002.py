@@ -1,0 +1,232 @@
+"""Seed 002 (RL lecture: FrozenLake and CartPole with OpenAI Gym).
+
+* FrozenLake (slippery 4x4): Q-learning, and the learned greedy policy's
+  probability of reaching the goal beside the optimal policy's, both exact
+  (policy evaluation / value iteration over the model, sparse reward, γ = 1)
+  and estimated by greedy episodes.  It runs on gridnav's ``frozenlake4``
+  and on Gymnasium's own ``FrozenLake-v1`` (through the adapter), after
+  checking that the two models are the same.
+* CartPole-v1: the seed's hard-coded policy (push towards the side the pole
+  leans to) and its replay-buffer DQN, on Box observations through
+  :mod:`gridnav_ros.gym.box_dqn`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from ..core.agents import EpsilonSchedule
+from ..core.mdp import TabularMDP
+from ..core.worlds import make_world
+from .common import run_seeds, stack, success_rate, tabular_agent, window_mean
+from .report import fmt, mean_or_none, mean_std
+from .runner import available
+from .study import StudyContext
+
+# gridnav's actions are (up, down, left, right); FrozenLake's are (left, down, right, up)
+GYM_ACTION_OF = (3, 1, 0, 2)
+HORIZON = 100
+
+
+def success_probability(mdp: TabularMDP, policy: np.ndarray | None, horizon: int | None = None,
+                        tol: float = 1e-12, max_iter: int = 200_000) -> np.ndarray:
+    """P(reach a +1 terminal) from every state: of ``policy``, or the best one if None.
+
+    Sparse-reward worlds pay 1 exactly on entering the goal, so the
+    undiscounted value is the success probability.  ``horizon`` limits the
+    episode to that many steps (the 100-step limit); otherwise iterate to
+    convergence.
+    """
+    V = np.zeros(mdp.n_states)
+    for i in range(horizon or max_iter):
+        Q = mdp.backup(V, 1.0)
+        V_new = Q.max(axis=1) if policy is None else Q[np.arange(mdp.n_states), policy]
+        if horizon is None and np.max(np.abs(V_new - V)) < tol:
+            return V_new
+        V = V_new
+    return V
+
+
+def _greedy_episodes(world, Q: np.ndarray, episodes: int, seed: int) -> float:
+    """Fraction of ``episodes`` greedy episodes (ties: lowest action) that reach the goal."""
+    wins = 0
+    greedy = np.argmax(Q, axis=1)
+    world.reset(seed=seed)
+    for _ in range(episodes):
+        s, _ = world.reset()
+        while True:
+            s, r, term, trunc, info = world.step(int(greedy[s]))
+            if term or trunc:
+                wins += bool(term and r > 0)
+                break
+    return wins / episodes
+
+
+def _model_difference(ours: TabularMDP, theirs: TabularMDP) -> tuple[float, float]:
+    """max |ΔT| and max |ΔR| between gridnav's model and FrozenLake-v1's, actions mapped."""
+    T1, T2 = ours.T(), theirs.T()[:, :, list(GYM_ACTION_OF)]
+    R1, R2 = ours.R(), theirs.R()[:, list(GYM_ACTION_OF)]
+    return float(np.abs(T1 - T2).max()), float(np.abs(R1 - R2).max())
+
+
+def frozenlake(ctx: StudyContext) -> dict[str, Any]:
+    """Slippery FrozenLake: the learned policy's success rate beside the optimal policy's."""
+    episodes = ctx.pick(5000, 300)
+    evals = ctx.pick(1000, 100)
+    alpha, gamma = 0.1, 0.99
+    schedule = EpsilonSchedule("exponential", 1.0, 0.01, 0.999)
+    rep = ctx.report
+    ours = make_world("frozenlake4", seed=0)
+    builders: dict[str, Callable[[int], Any]] = {"frozenlake4": lambda s: make_world("frozenlake4", seed=s)}
+    rep.text(f"Q-learning, α={alpha}, γ={gamma}, Q₀ = 0, ε = max(0.01, 0.999^k), {episodes} "
+             f"episodes of at most {HORIZON} steps, {len(ctx.seeds)} seeds.  *P(success)* is exact: "
+             f"the greedy policy's probability of reaching the goal from the start, within {HORIZON} "
+             f"steps and with no limit; *greedy episodes* is the fraction of {evals} greedy episodes "
+             f"that reached it.  The optimum is value iteration's.")
+    dT = dR = None
+    if not available("gymnasium"):
+        rep.text("Gymnasium is not installed: only gridnav's `frozenlake4` runs.")
+    else:
+        from ..gym.adapter import make_gym_world
+
+        builders["FrozenLake-v1"] = lambda s: make_gym_world("FrozenLake-v1", seed=s)
+        dT, dR = _model_difference(ours.mdp(), make_gym_world("FrozenLake-v1", seed=0).mdp())
+        rep.text(f"Both gridnav's `frozenlake4` and Gymnasium's `FrozenLake-v1` (through "
+                 f"`make_gym_world`) run; their models agree: max |ΔT| = {dT:.3g}, max |ΔR| = "
+                 f"{dR:.3g} (actions mapped).")
+    mdp = ours.mdp()
+    best_h = float(success_probability(mdp, None, HORIZON)[ours.start_state])
+    best = float(success_probability(mdp, None)[ours.start_state])
+    rows, curves, out = [], {}, {"model_max_dT": dT, "model_max_dR": dR,
+                                 "optimal_p100": best_h, "optimal_p": best}
+    for name, build in builders.items():
+        runs = run_seeds(ctx.seeds, build, lambda w, s: tabular_agent(
+            w, "q_learning", seed=s, alpha=alpha, gamma=gamma, epsilon=schedule), episodes)
+        model = build(0).mdp()
+        start = build(0).start_state
+        p100 = [float(success_probability(model, np.argmax(r.agent.Q, 1), HORIZON)[start]) for r in runs]
+        p = [float(success_probability(model, np.argmax(r.agent.Q, 1))[start]) for r in runs]
+        emp = [_greedy_episodes(build(s), r.agent.Q, evals, 10_000 + s) for s, r in zip(ctx.seeds, runs)]
+        succ = stack(runs, "success", episodes)
+        curves[name] = succ
+        rows.append([name, mean_std([success_rate(r) for r in runs]), mean_std(p100), mean_std(emp),
+                     mean_std(p), fmt(best_h), fmt(best)])
+        out[f"{name}_p100"] = mean_or_none(p100)
+        out[f"{name}_greedy_episodes"] = mean_or_none(emp)
+        out[f"{name}_p"] = mean_or_none(p)
+    rep.table(["world", "success while learning", f"P(success ≤ {HORIZON} steps)", "greedy episodes",
+               "P(success), no limit", f"optimal P(≤ {HORIZON})", "optimal P"], rows)
+    rep.plot_curves("success.png", curves, ylabel="success", window=ctx.pick(100, 10),
+                    title="slippery FrozenLake: success per episode while learning",
+                    hlines={f"optimal policy (≤ {HORIZON} steps)": best_h})
+    ctx.claim([("the agent learns to cross the slippery lake", "(no figure given)",
+                f"greedy P(success) {fmt(out['frozenlake4_p100'])} (frozenlake4), "
+                f"{fmt(out.get('FrozenLake-v1_p100'))} (FrozenLake-v1)", fmt(best_h))])
+    return out
+
+
+# ----------------------------------------------------------------- CartPole
+
+SEED_DQN = dict(hidden=[32, 32], activation="elu", lr=1e-3, gamma=0.95, loss="mse", grad_clip=0.0,
+                double=False, n_step=1, buffer_size=2000, batch_size=32, warmup=1000, train_freq=0,
+                gradient_steps=1, target_update=1, epsilon=1.0, epsilon_min=0.01,
+                epsilon_schedule="linear", epsilon_decay_episodes=500, deterministic=True)
+"""Seed 002's DQN: 32-32 ELU MLP, Adam 1e-3, MSE, γ 0.95, a 2000-step deque, batches of 32,
+ε = max(1 − episode/500, 0.01), one gradient step per episode once ~50 episodes (≈ 1000 steps)
+are stored, targets from the same network (target copied every update)."""
+
+PER_STEP_DQN = dict(hidden=[64, 64], activation="relu", lr=1e-3, gamma=0.99, loss="huber",
+                    grad_clip=10.0, double=True, n_step=3, buffer_size=50_000, batch_size=64,
+                    warmup=500, train_freq=1, gradient_steps=1, target_update=100, epsilon=1.0,
+                    epsilon_min=0.01, epsilon_schedule="linear", epsilon_decay_episodes=150)
+"""gridnav's DQN defaults (one update per step, Double DQN, 3-step returns, a target network
+copied every 100 updates) on the same network input."""
+
+
+def basic_policy(obs) -> int:
+    """The seed's hard-coded policy: push left when the pole leans left, else right."""
+    return 0 if obs[2] < 0 else 1
+
+
+def _basic_policy_returns(episodes: int, seed: int, max_steps: int) -> np.ndarray:
+    from ..gym.adapter import make_gym_world
+
+    world = make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps)
+    returns = []
+    for _ in range(episodes):
+        obs, _ = world.reset()
+        total = 0.0
+        while True:
+            obs, r, term, trunc, _ = world.step(basic_policy(obs))
+            total += r
+            if term or trunc:
+                break
+        returns.append(total)
+    return np.array(returns)
+
+
+def _dqn_run(options: dict, episodes: int, seed: int, max_steps: int):
+    from ..core.train import run_episode
+    from ..gym.adapter import make_gym_world
+    from ..gym.box_dqn import make_box_dqn
+
+    ring, agent = make_box_dqn(make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps),
+                               options, seed=seed)
+    t0 = time.perf_counter()
+    returns = [run_episode(ring, agent, ep).return_ for ep in range(episodes)]
+    return np.array(returns), time.perf_counter() - t0
+
+
+def cartpole(ctx: StudyContext) -> dict[str, Any]:
+    """CartPole-v1: the seed's hard-coded policy and its replay-buffer DQN (Box observations)."""
+    max_steps = 200
+    basic_eps = ctx.pick(500, 20)
+    seed_eps = ctx.pick(600, 15)
+    step_eps = ctx.pick(150, 8)
+    step_seeds = ctx.seeds[:ctx.pick(2, 1)]
+    rep = ctx.report
+    rep.text(f"CartPole-v1 with episodes cut at {max_steps} steps, as in the seed's loops (so the "
+             f"best return is {max_steps}).  The DQN input is the 4-float observation (cart "
+             f"position and velocity, pole angle and angular velocity), through the core's "
+             f"`DQNAgent` with an observation ring (`gridnav_ros.gym.box_dqn`).")
+    basic = [_basic_policy_returns(basic_eps, s, max_steps) for s in ctx.seeds]
+    allb = np.concatenate(basic)
+    out = {"basic_mean": float(allb.mean()), "basic_std": float(allb.std()),
+           "basic_min": float(allb.min()), "basic_max": float(allb.max())}
+    curves, rows = {}, []
+    for label, options, episodes, seeds in (("seed 002's DQN", SEED_DQN, seed_eps, ctx.seeds),
+                                            ("per-step DQN (gridnav defaults)", PER_STEP_DQN, step_eps,
+                                             step_seeds)):
+        results = [_dqn_run(options, episodes, s, max_steps) for s in seeds]
+        ret = np.vstack([r for r, _ in results])
+        curves[label] = ret
+        tail = max(1, min(100, episodes // 4))
+        best_window = [float(np.max(np.convolve(r, np.ones(tail) / tail, mode="valid"))) for r in ret]
+        rows.append([label, episodes, len(seeds), mean_std([r.max() for r in ret]),
+                     mean_std(best_window), mean_std(window_mean(ret, -tail)),
+                     mean_std([float((r >= max_steps).mean()) for r in ret]),
+                     mean_std([t for _, t in results])])
+        key = "seed_dqn" if options is SEED_DQN else "step_dqn"
+        out[f"{key}_max"] = mean_or_none([r.max() for r in ret])
+        out[f"{key}_best_window"] = mean_or_none(best_window)
+        out[f"{key}_final"] = mean_or_none(window_mean(ret, -tail))
+    rep.table(["policy", "return mean", "std", "min", "max"],
+              [[f"hard-coded (pole angle), {basic_eps} episodes × {len(ctx.seeds)} seeds",
+                fmt(out["basic_mean"]), fmt(out["basic_std"]), fmt(out["basic_min"]), fmt(out["basic_max"])]],
+              caption="seed 002: mean 41.718, std 8.858, min 24, max 68 over 500 episodes")
+    rep.table(["DQN", "episodes", "seeds", "max return", "best moving mean (window = ¼ of the run, ≤ 100)",
+               "final moving mean", "episodes at the 200 limit", "wall time (s)"], rows)
+    rep.plot_curves("cartpole_dqn.png", curves, ylabel="return", window=ctx.pick(10, 1),
+                    title="CartPole-v1: DQN return per episode",
+                    hlines={"hard-coded policy": out["basic_mean"], f"limit {max_steps}": max_steps})
+    ctx.claim([("hard-coded policy", "mean 41.7, std 8.9, min 24, max 68",
+                f"mean {fmt(out['basic_mean'])}, std {fmt(out['basic_std'])}, min {fmt(out['basic_min'])}, "
+                f"max {fmt(out['basic_max'])}", f"{max_steps}"),
+               ("replay-buffer DQN learns, then forgets (catastrophic forgetting)", "yes (learning curve)",
+                f"seed recipe: max {fmt(out['seed_dqn_max'])}, best moving mean "
+                f"{fmt(out['seed_dqn_best_window'])}, final {fmt(out['seed_dqn_final'])}; per-step DQN: "
+                f"max {fmt(out['step_dqn_max'])}, final {fmt(out['step_dqn_final'])}", f"{max_steps}")])
+    return out

@@ -1,0 +1,18 @@
+"""Gymnasium, both ways: the gridnav worlds as Gymnasium environments, and
+gridnav agents on any Gymnasium environment.
+
+``import gridnav_ros.gym`` registers the ``gridnav/`` ids
+(:mod:`gridnav_ros.gym.registration`); :class:`GridNavEnv` is the
+environment class; :func:`make_gym_world` wraps any Gymnasium id as a world
+the core's trainer and scorer accept (:mod:`gridnav_ros.gym.adapter`).
+"""
+
+from .adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld, make_gym_world,
+                      mdp_from_P)
+from .env import GridNavEnv
+from .registration import ENV_IDS, WORLD_IDS, register_envs
+
+register_envs()
+
+__all__ = ["BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld", "SuccessRule", "TabularGymWorld",
+           "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_envs"]

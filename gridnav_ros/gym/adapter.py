@@ -1,0 +1,394 @@
+"""Train gridnav agents on any Gymnasium environment.
+
+:func:`make_gym_world` turns an environment id into a *world*: an object with
+the attributes and methods the core's trainer and scorer use
+(:func:`~gridnav_ros.core.train.run_episode`,
+:class:`~gridnav_ros.core.metrics.PolicyScorer`)::
+
+    from gridnav_ros.gym.adapter import make_gym_world
+    world = make_gym_world("FrozenLake-v1", seed=1, max_steps=100, is_slippery=False)
+    world.n_states, world.n_actions          # 16, 4
+    s, info = world.reset()
+    s2, r, terminated, truncated, info = world.step(2)
+    info["event"]                            # an Event: GOAL, HOLE, CLIFF, COLLISION or MOVE
+
+Three kinds of world come back:
+
+* :class:`TabularGymWorld` -- Discrete observations and actions and an exact
+  model ``env.unwrapped.P`` (FrozenLake, CliffWalking, Taxi, the gridnav/
+  ids): it also offers ``mdp()``, ``start_state``, ``is_goal`` and
+  ``optimal_steps()``, so the greedy policy is scored against the optimum.
+* :class:`GymWorld` -- Discrete spaces, no model: trains, but is not scored.
+* :class:`BoxGymWorld` -- a Box observation (CartPole): for DQN only;
+  observations are float32 vectors and ``n_states`` is their length.
+
+Success.  Gymnasium has no notion of "reaching the goal", so each
+environment family has a rule (:data:`SUCCESS_RULES`) deciding when a
+terminating step is a success (``info["event"] == Event.GOAL``):
+
+=================  ===========================================================
+family             success
+=================  ===========================================================
+FrozenLake         terminated with reward > 0 (the goal; a hole gives 0)
+CliffWalking       terminated (its only terminal cell is the goal); a -100
+                   step is reported as ``Event.CLIFF``
+Taxi               terminated with reward 20 (the passenger delivered)
+CartPole           the episode reached the step limit (pole still up)
+MountainCar,       terminated (the flag / the target height)
+Acrobot
+gridnav/*          the world's own events (goal, hole, cliff, collision)
+anything else      terminated with reward > 0
+=================  ===========================================================
+
+``success=`` overrides the rule: ``"positive"``, ``"terminated"``,
+``"survive"`` or ``"reward>=X"``.  A non-terminal step that leaves a
+Discrete observation unchanged is a ``COLLISION`` (a bump into a wall).
+
+Step limit: ``max_steps`` (default: the environment's own limit, or 1000 if
+it has none, e.g. CliffWalking-v1) becomes the ``TimeLimit`` of
+``gymnasium.make``.  Seeding: the first ``reset()`` uses ``seed``; later ones
+continue the same generator, as Gymnasium intends.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ..core.errors import ConfigError
+from ..core.mdp import TabularMDP
+from ..core.rewards import Event
+
+DEFAULT_MAX_STEPS = 1000
+
+
+# ------------------------------------------------------------ success rules
+
+@dataclass(frozen=True)
+class SuccessRule:
+    """When does a step end the episode as a success?
+
+    ``kind``: ``positive`` (terminated, reward > 0), ``terminated`` (any
+    termination), ``threshold`` (terminated, reward >= ``threshold``),
+    ``survive`` (truncated by the step limit without terminating), ``events``
+    (trust ``info["event"]``, gridnav's own envs).  A step with reward <=
+    ``cliff_reward`` (when set) is reported as a cliff.
+    """
+
+    kind: str = "positive"
+    threshold: float = 0.0
+    cliff_reward: float | None = None
+
+    def success(self, reward: float, terminated: bool, truncated: bool) -> bool:
+        if self.kind == "survive":
+            return truncated and not terminated
+        if not terminated:
+            return False
+        if self.kind == "terminated":
+            return True
+        if self.kind == "threshold":
+            return reward >= self.threshold
+        return reward > 0
+
+    def describe(self) -> str:
+        return {"positive": "terminated with reward > 0", "terminated": "terminated",
+                "threshold": f"terminated with reward >= {self.threshold:g}",
+                "survive": "reached the step limit without terminating",
+                "events": "the environment's own info['event']"}[self.kind]
+
+
+#: environment family (the id without namespace and version) -> rule
+SUCCESS_RULES: dict[str, SuccessRule] = {
+    "FrozenLake": SuccessRule("positive"),
+    "FrozenLake8x8": SuccessRule("positive"),
+    "CliffWalking": SuccessRule("terminated", cliff_reward=-100.0),
+    "CliffWalkingSlippery": SuccessRule("terminated", cliff_reward=-100.0),
+    "Taxi": SuccessRule("threshold", threshold=20.0),
+    "CartPole": SuccessRule("survive"),
+    "MountainCar": SuccessRule("terminated"),
+    "Acrobot": SuccessRule("terminated"),
+}
+
+
+def parse_success(spec: str | SuccessRule | None, env_id: str) -> SuccessRule:
+    """The success rule for ``env_id``: ``spec`` if given, else its family's, else ``positive``."""
+    if isinstance(spec, SuccessRule):
+        return spec
+    if spec is None:
+        try:
+            ns, name, _ = gymnasium.envs.registration.parse_env_id(env_id.split(":")[-1])
+        except gymnasium.error.Error:
+            raise ConfigError(f"malformed Gymnasium id {env_id!r} (expected [namespace/]Name-vN)") from None
+        if ns == "gridnav":
+            return SuccessRule("events")
+        return SUCCESS_RULES.get(name, SuccessRule("positive"))
+    text = str(spec).strip()
+    if text in ("positive", "terminated", "survive", "events"):
+        return SuccessRule(text)
+    if text.startswith("reward>="):
+        try:
+            return SuccessRule("threshold", threshold=float(text[len("reward>="):]))
+        except ValueError:
+            pass
+    raise ConfigError(f"unknown success rule {spec!r} (choose from positive, terminated, survive, "
+                      f"events, reward>=X)")
+
+
+# ------------------------------------------------------------------ worlds
+
+class GymWorld:
+    """A Gymnasium environment with Discrete spaces, seen as a gridnav world.
+
+    ``reset()`` returns ``(state, info)``; ``step(a)`` returns Gymnasium's
+    5-tuple with ``info["event"]`` set (see the module docstring).
+    """
+
+    def __init__(self, env: gymnasium.Env, *, name: str, seed: int | None = None,
+                 success: SuccessRule | None = None) -> None:
+        self.env = env
+        self.name = name
+        self.success_rule = success or SuccessRule("positive")
+        self.max_steps = _time_limit(env)
+        self._seed = seed
+        self._last_obs: Any = None
+        self.steps = 0
+        env.action_space.seed(seed)
+        self._check_spaces()
+
+    def _check_spaces(self) -> None:
+        if not isinstance(self.env.action_space, spaces.Discrete):
+            raise ConfigError(f"environment {self.name!r} has action space {self.env.action_space}, "
+                              f"gridnav agents need Discrete actions")
+        if not isinstance(self.env.observation_space, spaces.Discrete):
+            raise ConfigError(f"environment {self.name!r} has observation space "
+                              f"{self.env.observation_space}; tabular agents need Discrete "
+                              f"observations (DQN takes Box ones: use BoxGymWorld)")
+
+    @property
+    def n_states(self) -> int:
+        return int(self.env.observation_space.n)
+
+    @property
+    def n_actions(self) -> int:
+        return int(self.env.action_space.n)
+
+    def _obs(self, obs):
+        return int(obs) - int(getattr(self.env.observation_space, "start", 0))
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode (the first one with the world's seed)."""
+        if seed is None and self._seed is not None:
+            seed, self._seed = self._seed, None
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._last_obs = self._obs(obs)
+        self.steps = 0
+        return self._last_obs, dict(info)
+
+    def step(self, action: int):
+        obs, reward, terminated, truncated, info = self.env.step(int(action))
+        obs = self._obs(obs)
+        reward, terminated, truncated = float(reward), bool(terminated), bool(truncated)
+        info = dict(info)
+        info["event"] = self._event(obs, reward, terminated, truncated, info)
+        self._last_obs = obs
+        self.steps += 1
+        return obs, reward, terminated, truncated, info
+
+    def _event(self, obs, reward: float, terminated: bool, truncated: bool, info: dict) -> Event:
+        rule = self.success_rule
+        if rule.kind == "events" and "event" in info:
+            return Event(info["event"])
+        if rule.success(reward, terminated, truncated):
+            return Event.GOAL
+        if terminated:
+            return Event.HOLE
+        if rule.cliff_reward is not None and reward <= rule.cliff_reward:
+            return Event.CLIFF
+        if self._same_obs(obs):
+            return Event.COLLISION
+        return Event.MOVE
+
+    def _same_obs(self, obs) -> bool:
+        return obs == self._last_obs
+
+    def render(self):
+        return self.env.render()
+
+    def close(self) -> None:
+        self.env.close()
+
+
+class TabularGymWorld(GymWorld):
+    """A :class:`GymWorld` whose environment exposes its model ``unwrapped.P``.
+
+    Adds what :class:`~gridnav_ros.core.metrics.PolicyScorer` needs:
+    ``mdp()``, ``start_state`` (the most likely reset state; Taxi resets
+    uniformly over ``start_states()``, so its score is from that one state),
+    ``is_goal(s)`` (``s`` is the end of a successful terminating transition
+    of the model) and ``optimal_steps()``.
+    """
+
+    def __init__(self, env: gymnasium.Env, **kwargs) -> None:
+        super().__init__(env, **kwargs)
+        self._mdp = mdp_from_P(env.unwrapped.P, self.n_states, self.n_actions)
+        self._goals = self._goal_states()
+        self._initial = _initial_distribution(env, self.n_states)
+
+    def mdp(self) -> TabularMDP:
+        """The environment's exact model, from ``unwrapped.P``."""
+        return self._mdp
+
+    @property
+    def start_state(self) -> int:
+        return int(np.argmax(self._initial))
+
+    def start_states(self) -> list[int]:
+        return [int(s) for s in np.flatnonzero(self._initial > 0)]
+
+    def is_goal(self, state: int) -> bool:
+        return int(state) in self._goals
+
+    def optimal_steps(self, start: int | None = None) -> int | None:
+        from ..core.metrics import mdp_shortest_steps
+
+        return mdp_shortest_steps(self._mdp, self.start_state if start is None else start, self.is_goal)
+
+    def _goal_states(self) -> frozenset[int]:
+        m, rule = self._mdp, self.success_rule
+        goals = set()
+        for s, a, k in zip(*np.nonzero((m.prob > 0) & m.terminal)):
+            s2 = int(m.next_state[s, a, k])
+            if rule.kind == "events":
+                if self.env.unwrapped.is_goal(s2):
+                    goals.add(s2)
+            elif rule.success(float(m.reward[s, a, k]), True, False):
+                goals.add(s2)
+        return frozenset(goals)
+
+
+class BoxGymWorld(GymWorld):
+    """A Gymnasium environment with a Box observation (e.g. CartPole), for DQN.
+
+    Observations are float32 vectors; ``n_states`` is their length
+    (``obs_dim``).  There is no exact model, so runs are not scored.
+    """
+
+    def _check_spaces(self) -> None:
+        if not isinstance(self.env.action_space, spaces.Discrete):
+            raise ConfigError(f"environment {self.name!r} has action space {self.env.action_space}, "
+                              f"gridnav agents need Discrete actions")
+        if not isinstance(self.env.observation_space, spaces.Box):
+            raise ConfigError(f"environment {self.name!r} has observation space "
+                              f"{self.env.observation_space}, not a Box")
+
+    @property
+    def obs_dim(self) -> int:
+        return int(np.prod(self.env.observation_space.shape))
+
+    @property
+    def n_states(self) -> int:
+        return self.obs_dim
+
+    def _obs(self, obs):
+        return np.asarray(obs, dtype=np.float32).reshape(-1)
+
+    def _same_obs(self, obs) -> bool:
+        return False
+
+
+# --------------------------------------------------------------- factories
+
+def mdp_from_P(P: dict, n_states: int, n_actions: int) -> TabularMDP:
+    """A :class:`TabularMDP` from Gymnasium's toy-text model ``P[s][a] = [(p, s2, r, done), ...]``."""
+    K = max(len(P[s][a]) for s in range(n_states) for a in range(n_actions))
+    prob = np.zeros((n_states, n_actions, K))
+    nxt = np.zeros((n_states, n_actions, K), dtype=np.int64)
+    rew = np.zeros((n_states, n_actions, K))
+    term = np.zeros((n_states, n_actions, K), dtype=bool)
+    for s in range(n_states):
+        for a in range(n_actions):
+            for k, (p, s2, r, done) in enumerate(P[s][a]):
+                prob[s, a, k], nxt[s, a, k], rew[s, a, k], term[s, a, k] = p, s2, r, done
+    return TabularMDP(prob, nxt, rew, term)
+
+
+def _time_limit(env: gymnasium.Env) -> int | None:
+    spec = getattr(env, "spec", None)
+    return None if spec is None or spec.max_episode_steps is None else int(spec.max_episode_steps)
+
+
+def _initial_distribution(env: gymnasium.Env, n_states: int) -> np.ndarray:
+    u = env.unwrapped
+    for attr in ("initial_state_distrib", "initial_state_distribution"):
+        d = getattr(u, attr, None)
+        if callable(d):
+            d = d()
+        if d is not None:
+            return np.asarray(d, dtype=np.float64).reshape(n_states)
+    start = getattr(u, "start_state_index", None)
+    if start is None:
+        start, _ = env.reset(seed=0)
+    dist = np.zeros(n_states)
+    dist[int(start)] = 1.0
+    return dist
+
+
+def _import_prefix(env_id: str) -> str:
+    """Handle Gymnasium's ``module:EnvId`` form: import ``module``, return ``EnvId``."""
+    if ":" not in env_id:
+        return env_id
+    module, _, bare = env_id.partition(":")
+    try:
+        importlib.import_module(module)
+    except ImportError as exc:
+        raise ConfigError(f"cannot import {module!r} for environment {env_id!r}: {exc}") from None
+    return bare
+
+
+def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None = None,
+                   success: str | SuccessRule | None = None, **env_kwargs: Any) -> GymWorld:
+    """Build a world from a Gymnasium id (``FrozenLake-v1``, ``gridnav/Maze25-v0``, ...).
+
+    ``env_kwargs`` go to ``gymnasium.make`` (e.g. ``is_slippery=False``);
+    ``max_steps`` sets its ``TimeLimit`` (default: the env's own, or
+    1000); ``success`` overrides the success rule.  Raises
+    :class:`~gridnav_ros.core.errors.ConfigError` for an unknown id or
+    unsupported spaces.
+    """
+    from . import register_envs
+
+    register_envs()
+    env_id = _import_prefix(env_id)
+    if max_steps is not None and int(max_steps) < 1:
+        raise ConfigError(f"max_steps={max_steps!r} must be at least 1")
+    rule = parse_success(success, env_id)
+    try:
+        spec = gymnasium.spec(env_id)
+    except gymnasium.error.Error as exc:
+        raise ConfigError(f"unknown Gymnasium environment {env_id!r} ({str(exc).splitlines()[0]})") from None
+    limit = max_steps or spec.max_episode_steps or (None if rule.kind == "events" else DEFAULT_MAX_STEPS)
+    kwargs = dict(env_kwargs)
+    if rule.kind == "events":
+        if max_steps is not None:
+            kwargs["max_steps"] = int(max_steps)       # gridnav envs truncate themselves
+    elif limit is not None:
+        kwargs["max_episode_steps"] = int(limit)
+    try:
+        env = gymnasium.make(env_id, **kwargs)
+    except TypeError as exc:
+        raise ConfigError(f"bad option for {env_id!r}: {exc}") from None
+    if rule.kind == "events":
+        world = TabularGymWorld(env, name=env_id, seed=seed, success=rule)
+        world.max_steps = env.unwrapped.world.max_steps
+        return world
+    if isinstance(env.observation_space, spaces.Box):
+        return BoxGymWorld(env, name=env_id, seed=seed, success=rule)
+    if hasattr(env.unwrapped, "P"):
+        return TabularGymWorld(env, name=env_id, seed=seed, success=rule)
+    return GymWorld(env, name=env_id, seed=seed, success=rule)
+

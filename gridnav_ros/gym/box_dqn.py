@@ -1,0 +1,141 @@
+"""DQN on Box observations (CartPole): the core's DQN, fed through an observation ring.
+
+The core's :class:`~gridnav_ros.core.dqn.DQNAgent` learns over *integer*
+states: its Q-network looks each state's features up in an encoding table,
+and its replay buffer stores state numbers.  :class:`BoxDQNAgent` keeps that
+machinery unchanged and makes the table an **observation ring**: every
+observation the world returns is written into the next row of the table and
+the agent sees that row's number as the state.  The replay buffer then
+stores row numbers, and a sampled transition's features are exactly the
+observations it was made of.  The ring holds ``2 · buffer_size + 2``
+observations, so no transition still in the replay buffer points at an
+overwritten row.
+
+    world = BoxObservationRing(make_gym_world("CartPole-v1", seed=1), capacity)
+    agent = BoxDQNAgent(world, {"hidden": [32, 32], "gamma": 0.95, ...}, seed=1)
+    run_episode(world, agent, episode)          # the core's trainer, unchanged
+
+``q_values()`` of this agent is over ring rows, not states: there is no
+table of states to score, so Box runs are not compared with an optimum.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+import numpy as np
+import torch
+
+from ..core.dqn import DQNAgent, DQNConfig, make_config
+from ..core.dqn import agent as _dqn_agent_module
+
+
+class BoxObservationRing:
+    """A world whose observations are vectors, seen as integer ring rows.
+
+    Wraps a :class:`~gridnav_ros.gym.adapter.BoxGymWorld` (anything with
+    ``reset``/``step`` returning float vectors): ``reset``/``step`` return
+    the row where the observation was written.  :meth:`attach` points the
+    rows at an agent's network tables.
+    """
+
+    def __init__(self, world, rows: int) -> None:
+        self.world = world
+        self.rows = int(rows)
+        self.obs_dim = int(world.obs_dim)
+        self.table = torch.zeros(self.rows, self.obs_dim)
+        self._next = 0
+
+    @property
+    def n_states(self) -> int:
+        return self.rows
+
+    @property
+    def n_actions(self) -> int:
+        return int(self.world.n_actions)
+
+    @property
+    def max_steps(self):
+        return self.world.max_steps
+
+    def _store(self, obs) -> int:
+        row = self._next
+        self.table[row] = torch.as_tensor(np.asarray(obs, dtype=np.float32))
+        self._next = (row + 1) % self.rows
+        return row
+
+    def reset(self, **kwargs):
+        obs, info = self.world.reset(**kwargs)
+        info["observation"] = obs
+        return self._store(obs), info
+
+    def step(self, action: int):
+        obs, r, term, trunc, info = self.world.step(action)
+        info["observation"] = obs
+        return self._store(obs), r, term, trunc, info
+
+    def render(self):
+        return self.world.render()
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class BoxDQNAgent(DQNAgent):
+    """:class:`~gridnav_ros.core.dqn.DQNAgent` over a :class:`BoxObservationRing`'s rows.
+
+    ``options`` are the core's DQN options (:mod:`gridnav_ros.core.dqn.presets`);
+    ``encoding`` is ignored (the observation is the input).  Use
+    :func:`box_ring_rows` to size the ring for the buffer.
+    """
+
+    def __init__(self, ring: BoxObservationRing, options: DQNConfig | dict | None = None, *,
+                 seed: int = 0) -> None:
+        self.ring = ring
+        config = options if isinstance(options, DQNConfig) else make_config(dict(options or {}))
+        super().__init__(ring.rows, ring.n_actions, config, world=None, seed=seed)
+
+    def _build(self) -> None:
+        """The core's build, with the ring's (shared, mutable) table as the encoding table.
+
+        The core builds its encoding table with ``dqn.agent.encoding_table``; while
+        it builds, that name returns a zero table of the ring's shape (the one-hot
+        table of the ring's rows would be rows² floats), then both networks are
+        pointed at the ring's own tensor.
+        """
+        shape = (self.ring.rows, self.ring.obs_dim)
+        with _encoding_source(lambda *args, **kwargs: np.zeros(shape, dtype=np.float32)):
+            super()._build()
+        for net in (self.online, self.target):
+            net.input.table = self.ring.table            # rows = observations, shared
+
+    def q_of(self, observations) -> np.ndarray:
+        """Q-values ``(B, n_actions)`` of raw observation vectors."""
+        x = torch.as_tensor(np.asarray(observations, dtype=np.float32)).reshape(-1, self.ring.obs_dim)
+        with torch.inference_mode():
+            return self.online.forward_features(x).double().numpy()
+
+
+@contextmanager
+def _encoding_source(fn: Callable[..., np.ndarray]) -> Iterator[None]:
+    """Let the core's DQN build its encoding table with ``fn`` for the duration of the block."""
+    original = _dqn_agent_module.encoding_table
+    _dqn_agent_module.encoding_table = fn
+    try:
+        yield
+    finally:
+        _dqn_agent_module.encoding_table = original
+
+
+def box_ring_rows(options: dict[str, Any] | DQNConfig) -> int:
+    """Ring rows enough for the replay buffer of ``options`` (2 · buffer_size + n_step + 2)."""
+    c = options if isinstance(options, DQNConfig) else make_config(dict(options))
+    return 2 * int(c.buffer_size) + int(c.n_step) + 2
+
+
+def make_box_dqn(world, options: dict[str, Any] | None = None, seed: int = 0):
+    """``(ring_world, agent)`` for DQN on a Box-observation world (e.g. ``BoxGymWorld``)."""
+    options = dict(options or {})
+    ring = BoxObservationRing(world, box_ring_rows(options))
+    return ring, BoxDQNAgent(ring, options, seed=seed)

@@ -1,0 +1,124 @@
+"""The gridnav worlds as Gymnasium environments.
+
+:class:`GridNavEnv` wraps any world :func:`~gridnav_ros.core.worlds.make_world`
+builds (a built-in name or a map file)::
+
+    import gymnasium as gym
+    import gridnav_ros.gym                      # registers the gridnav/ ids
+    env = gym.make("gridnav/Maze25-v0", render_mode="ansi")
+    obs, info = env.reset(seed=3)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    print(env.render())                         # the map with the robot as '@'
+    P = env.unwrapped.P                         # P[s][a] = [(p, s2, r, done), ...]
+
+Spaces: observation ``Discrete(n_states)`` (the flat cell index, or
+``cell * heading_bins + heading`` in the kinematic world), action
+``Discrete(n_actions)`` (the world's moves, named in ``action_names``).
+
+Seeding: the environment and its world share one generator.
+``reset(seed=s)`` reseeds it; slips, wind and random starts all draw from
+it, so a seeded reset followed by the same actions replays exactly.
+
+Episodes end (``terminated``) at the goal or in a hole; the world's own
+``max_steps`` truncates them (``truncated``), so ``gymnasium.make`` adds no
+``TimeLimit`` on top.  ``info`` carries ``event`` (a
+:class:`~gridnav_ros.core.rewards.Event`) and ``cell`` ``(row, col)``.
+
+The exact model is data: :meth:`GridNavEnv.mdp` returns the world's
+:class:`~gridnav_ros.core.mdp.TabularMDP` and :attr:`GridNavEnv.P` the same
+outcomes in FrozenLake's dict form.  They are the tables that drive
+:meth:`step`, so they never disagree with the simulator.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ..core.errors import ConfigError
+from ..core.mdp import TabularMDP
+from ..core.worlds import make_world
+
+RENDER_MODES = ("ansi",)
+
+
+class GridNavEnv(gymnasium.Env):
+    """A gridnav world behind Gymnasium's API.
+
+    ``world`` is a built-in world name (``gridnav worlds`` lists them) or a
+    map file; every other keyword goes to
+    :func:`~gridnav_ros.core.worlds.make_world` (``reward``, ``max_steps``,
+    ``slip``, ``random_start``, ``start``, ``goal``, ...).  ``seed`` seeds the
+    world before the first ``reset``.
+    """
+
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
+
+    def __init__(self, world: str = "maze25", render_mode: str | None = None,
+                 seed: int | None = None, **world_kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ConfigError(f"render_mode={render_mode!r} is not supported (choose from ansi)")
+        self.world = make_world(world, seed=seed, **world_kwargs)
+        self.render_mode = render_mode
+        self.observation_space = spaces.Discrete(self.world.n_states)
+        self.action_space = spaces.Discrete(self.world.n_actions)
+        self._np_random = self.world.np_random      # one generator for env and world
+        self._P: dict[int, dict[int, list[tuple[float, int, float, bool]]]] | None = None
+
+    # ------------------------------------------------------------ Gymnasium
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode; ``options`` may hold ``state`` or ``random_start``."""
+        super().reset(seed=seed)
+        self.world.np_random = self._np_random
+        state, info = self.world.reset(options=options)
+        return int(state), dict(info)
+
+    def step(self, action):
+        """One move: ``(obs, reward, terminated, truncated, info)``."""
+        a = int(action)
+        if not 0 <= a < self.world.n_actions:
+            raise ConfigError(f"action {action!r} is outside Discrete({self.world.n_actions})")
+        s2, r, terminated, truncated, info = self.world.step(a)
+        return int(s2), float(r), bool(terminated), bool(truncated), dict(info)
+
+    def render(self) -> str | None:
+        """The map as text with the robot as ``@`` (``render_mode="ansi"``), else None."""
+        if self.render_mode == "ansi":
+            return self.world.render() + "\n"
+        return None
+
+    # ------------------------------------------------------------ the model
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return tuple(self.world.action_names)
+
+    @property
+    def start_state(self) -> int:
+        return int(self.world.start_state)
+
+    def is_goal(self, state: int) -> bool:
+        return bool(self.world.is_goal(state))
+
+    def mdp(self) -> TabularMDP:
+        """The exact tabular model of the world (what value iteration solves)."""
+        return self.world.mdp()
+
+    @property
+    def P(self) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
+        """``P[s][a] = [(probability, next_state, reward, terminated), ...]`` (FrozenLake's form)."""
+        if self._P is None:
+            self._P = {s: {a: [(float(o.prob), int(o.state), float(o.reward), bool(o.terminated))
+                               for o in self.world.outcomes(s, a)]
+                           for a in range(self.world.n_actions)}
+                       for s in range(self.world.n_states)}
+        return self._P
+
+    def initial_state_distribution(self) -> np.ndarray:
+        """Probability of each state at ``reset()`` (uniform over free cells with ``random_start``)."""
+        dist = np.zeros(self.world.n_states)
+        starts = self.world.start_states() if self.world.random_start else [self.world.start_state]
+        dist[starts] = 1.0 / len(starts)
+        return dist

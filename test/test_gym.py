@@ -1,0 +1,271 @@
+"""Gymnasium, both ways: the gridnav/ environments and the adapter for any Gymnasium env."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import gridnav_ros.gym as gg  # noqa: E402
+from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.metrics import PolicyScorer
+from gridnav_ros.core.rewards import Event
+from gridnav_ros.core.train import train
+from gridnav_ros.core.worlds import WORLD_NAMES
+from gridnav_ros.gym.adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld,
+                                     make_gym_world, parse_success)
+
+ISSUE_WORLDS = ("linear4", "grid3", "grid20", "grid4", "wrap5", "windy5", "cliff", "frozenlake4",
+                "maze25", "ssmr_maze25", "dyna_maze")
+
+
+# ------------------------------------------------------------ registration
+
+def test_every_issue_world_has_an_id_in_the_gridnav_namespace():
+    assert set(ISSUE_WORLDS) <= set(gg.WORLD_IDS)
+    assert set(gg.WORLD_IDS) <= set(WORLD_NAMES)
+    for env_id in gg.ENV_IDS:
+        assert env_id.startswith("gridnav/") and env_id in gym.registry
+    assert gg.WORLD_IDS["maze25"] == "gridnav/Maze25-v0"
+    assert gg.register_envs() == gg.ENV_IDS          # idempotent
+
+
+@pytest.mark.parametrize("env_id", gg.ENV_IDS)
+def test_each_registered_env_passes_check_env_without_warnings(env_id):
+    env = gym.make(env_id, render_mode="ansi")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    world = env.unwrapped.world
+    assert env.observation_space == gym.spaces.Discrete(world.n_states)
+    assert env.action_space == gym.spaces.Discrete(world.n_actions)
+    env.close()
+
+
+def test_module_prefixed_id_imports_and_makes_the_env():
+    env = gym.make("gridnav_ros.gym:gridnav/Cliff-v0")
+    assert env.unwrapped.world.name == "cliff"
+
+
+def test_reset_seed_seeds_the_world_generator_and_replays_exactly():
+    def trajectory(seed):
+        env = gym.make("gridnav/FrozenLake4-v0")
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for a in [1, 2, 1, 2, 1, 2, 3, 0] * 3:
+            obs, r, term, trunc, _ = env.step(a)
+            out.append(obs)
+            if term or trunc:
+                obs, _ = env.reset()
+                out.append(("reset", obs))
+        return out
+
+    assert trajectory(3) == trajectory(3)
+    assert len({str(trajectory(s)) for s in range(6)}) > 1     # the slips really are random
+    env = gym.make("gridnav/Windy5-v0").unwrapped
+    env.reset(seed=5)
+    assert env.world.np_random is env.np_random
+
+
+def test_step_returns_the_5_tuple_and_info_event():
+    env = gym.make("gridnav/Cliff-v0")
+    obs, info = env.reset(seed=0)
+    assert obs == 36 and info["cell"] == (3, 0)
+    obs, r, term, trunc, info = env.step(3)          # right: onto the cliff, back to the start
+    assert (obs, r, term, trunc, info["event"]) == (36, -100.0, False, False, Event.CLIFF)
+    obs, r, term, trunc, info = env.step(0)          # up
+    assert (obs, r, info["event"]) == (24, -1.0, Event.MOVE)
+
+
+def test_truncation_comes_from_the_world_limit():
+    env = gym.make("gridnav/Grid3-v0", max_steps=3)
+    env.reset(seed=0)
+    results = [env.step(0)[3] for _ in range(3)]      # bump the top wall
+    assert results == [False, False, True]
+
+
+def test_render_ansi_draws_the_robot():
+    env = gym.make("gridnav/Maze25-v0", render_mode="ansi")
+    env.reset(seed=0)
+    text = env.render()
+    assert isinstance(text, str) and text.count("@") == 1 and "G" in text and "#" in text
+    assert gym.make("gridnav/Maze25-v0").unwrapped.render() is None
+    with pytest.raises(ConfigError, match="render_mode='human'"):
+        gg.GridNavEnv("grid3", render_mode="human")
+
+
+@pytest.mark.parametrize("world", ["frozenlake4", "windy5", "cliff", "ssmr_maze25"])
+def test_P_is_the_exact_model(world):
+    env = gg.GridNavEnv(world, seed=0)
+    mdp = env.mdp()
+    P = env.P
+    assert len(P) == mdp.n_states and all(len(P[s]) == mdp.n_actions for s in P)
+    for s in range(0, mdp.n_states, max(1, mdp.n_states // 50)):
+        for a in range(mdp.n_actions):
+            assert sum(p for p, *_ in P[s][a]) == pytest.approx(1.0)
+            k = mdp.prob[s, a] > 0
+            assert sorted((round(p, 12), s2, r, d) for p, s2, r, d in P[s][a]) == sorted(
+                zip(np.round(mdp.prob[s, a][k], 12), mdp.next_state[s, a][k].tolist(),
+                    mdp.reward[s, a][k].tolist(), mdp.terminal[s, a][k].tolist()))
+
+
+def test_sampled_steps_are_outcomes_of_P():
+    env = gg.GridNavEnv("frozenlake4")
+    s, _ = env.reset(seed=11)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        a = int(rng.integers(4))
+        s2, r, term, trunc, _ = env.step(a)
+        assert (s2, r, term) in {(o[1], o[2], o[3]) for o in env.P[s][a]}
+        s = env.reset()[0] if term or trunc else s2
+
+
+def test_frozenlake4_is_gymnasiums_frozenlake_with_actions_renamed():
+    ours = gg.GridNavEnv("frozenlake4").mdp()
+    theirs = make_gym_world("FrozenLake-v1").mdp()
+    perm = [3, 1, 0, 2]            # up, down, left, right -> FrozenLake's action numbers
+    np.testing.assert_allclose(ours.T(), theirs.T()[:, :, perm], atol=1e-12)
+    np.testing.assert_allclose(ours.R(), theirs.R()[:, perm], atol=1e-12)
+
+
+# ------------------------------------------------------------ the adapter
+
+def _solve(world, episodes, alpha=0.5, gamma=0.99, seed=1):
+    agent = TabularAgent(world.n_states, world.n_actions, algorithm="q_learning", alpha=alpha, gamma=gamma,
+                         epsilon=EpsilonSchedule("exponential", 1.0, 0.05, 0.98),
+                         rng=np.random.default_rng(seed))
+    scorer = PolicyScorer(world, gamma)
+    records = train(world, agent, episodes, scorer=scorer)
+    return agent, scorer, records
+
+
+def test_tabular_agent_solves_frozenlake_not_slippery():
+    world = make_gym_world("FrozenLake-v1", seed=1, is_slippery=False)
+    assert isinstance(world, TabularGymWorld) and (world.n_states, world.n_actions) == (16, 4)
+    assert world.start_state == 0 and world.is_goal(15) and not world.is_goal(5)
+    agent, scorer, records = _solve(world, 300)
+    assert scorer.optimal_steps == 6
+    assert scorer.greedy_steps(agent.Q) == 6 and records[-1].greedy_optimal
+    assert sum(r.success for r in records[-50:]) >= 40
+
+
+def test_tabular_agent_solves_cliffwalking():
+    world = make_gym_world("CliffWalking-v1", seed=2)
+    assert world.max_steps == 1000               # CliffWalking-v1 has no limit of its own
+    agent, scorer, records = _solve(world, 300)
+    assert scorer.optimal_steps == 13
+    assert scorer.greedy_steps(agent.Q) == 13 and records[-1].greedy_optimal
+    assert records[-1].success
+
+
+def test_success_rules_map_to_events():
+    lake = make_gym_world("FrozenLake-v1", seed=0, is_slippery=False)
+    lake.reset()
+    assert lake.step(0)[4]["event"] == Event.COLLISION       # left at the corner: a bump
+    assert lake.step(1)[4]["event"] == Event.MOVE            # down to state 4
+    *_, info = lake.step(2)                                   # right into the hole 5
+    assert info["event"] == Event.HOLE
+    lake.reset()
+    for a in (2, 2, 1, 1, 1):
+        lake.step(a)
+    s, r, term, _, info = lake.step(2)
+    assert (s, r, term, info["event"]) == (15, 1.0, True, Event.GOAL)
+
+    cliff = make_gym_world("CliffWalking-v1", seed=0)
+    cliff.reset()
+    assert cliff.step(1)[4]["event"] == Event.CLIFF          # right from the start: the cliff
+    taxi = make_gym_world("Taxi-v4", seed=0)
+    assert taxi.success_rule == SuccessRule("threshold", threshold=20.0)
+    assert len(taxi.start_states()) > 1 and taxi.optimal_steps() is not None
+
+
+def test_success_rule_parsing():
+    assert parse_success(None, "FrozenLake-v1").kind == "positive"
+    assert parse_success(None, "CliffWalking-v1").kind == "terminated"
+    assert parse_success(None, "gridnav/Maze25-v0").kind == "events"
+    assert parse_success("reward>=20", "Taxi-v4").threshold == 20.0
+    assert SuccessRule("survive").success(1.0, False, True)
+    assert not SuccessRule("survive").success(1.0, True, False)
+    with pytest.raises(ConfigError, match="'bogus'"):
+        parse_success("bogus", "FrozenLake-v1")
+
+
+def test_first_reset_uses_the_seed():
+    def starts(seed):
+        world = make_gym_world("Taxi-v4", seed=seed)         # Taxi starts at random
+        return [world.reset()[0] for _ in range(8)]
+
+    assert starts(7) == starts(7)
+    assert starts(7) != starts(8)
+
+
+def test_gridnav_ids_through_the_adapter_keep_their_events():
+    world = make_gym_world("gridnav/Cliff-v0", seed=0, max_steps=50)
+    assert world.max_steps == 50 and world.start_state == 36 and world.is_goal(47)
+    world.reset()
+    assert world.step(3)[4]["event"] == Event.CLIFF
+    assert world.optimal_steps() == 13
+
+
+def test_box_observations_become_a_box_world():
+    world = make_gym_world("CartPole-v1", seed=0, max_steps=30)
+    assert isinstance(world, BoxGymWorld) and world.n_states == 4 and world.n_actions == 2
+    obs, _ = world.reset()
+    assert obs.shape == (4,) and obs.dtype == np.float32
+    assert not hasattr(world, "mdp")
+    steps = 0
+    while True:
+        _, _, term, trunc, info = world.step(steps % 2)
+        steps += 1
+        if term or trunc:
+            break
+    assert steps <= 30 and info["event"] == (Event.GOAL if trunc and not term else Event.HOLE)
+
+
+def test_bad_environments_are_config_errors():
+    with pytest.raises(ConfigError, match="'NoSuchEnv-v0'"):
+        make_gym_world("NoSuchEnv-v0")
+    with pytest.raises(ConfigError, match="Pendulum-v1"):
+        make_gym_world("Pendulum-v1")                          # Box actions
+    with pytest.raises(ConfigError, match="max_steps=0"):
+        make_gym_world("FrozenLake-v1", max_steps=0)
+    with pytest.raises(ConfigError, match="not a Box|Discrete"):
+        BoxGymWorld(gym.make("FrozenLake-v1"), name="FrozenLake-v1")
+    assert isinstance(GymWorld(gym.make("FrozenLake-v1"), name="x"), GymWorld)
+
+
+def test_the_trainer_runs_on_a_gymnasium_id():
+    from gridnav_ros.core.config import load_config
+    from gridnav_ros.core.run import run_training
+
+    cfg = load_config(overrides={"env": "CliffWalking-v1", "algo": "q_learning", "episodes": 200,
+                                 "alpha": 0.5, "gamma": 0.99, "epsilon": 1.0, "epsilon_decay": 0.97})
+    summary, agent, records = run_training(cfg, write=False)
+    assert summary["optimal_steps"] == 13 and summary["greedy_steps"] == 13
+
+
+# ------------------------------------------------------------ DQN on Box observations
+
+def test_box_dqn_ring_feeds_the_core_dqn():
+    torch = pytest.importorskip("torch")
+    from gridnav_ros.core.train import run_episode
+    from gridnav_ros.gym.box_dqn import box_ring_rows, make_box_dqn
+
+    options = {"hidden": [16], "buffer_size": 64, "batch_size": 8, "warmup": 8, "n_step": 1}
+    assert box_ring_rows(options) == 2 * 64 + 1 + 2
+    ring, agent = make_box_dqn(make_gym_world("CartPole-v1", seed=3, max_steps=40), options, seed=3)
+    row, info = ring.reset()
+    np.testing.assert_allclose(ring.table[row].numpy(), info["observation"])
+    assert agent.online.input.table is ring.table and agent.target.input.table is ring.table
+    q_row = agent.online(torch.tensor([row])).detach().numpy()
+    np.testing.assert_allclose(agent.q_of(info["observation"]), q_row, rtol=1e-5, atol=1e-6)
+    recs = [run_episode(ring, agent, ep) for ep in range(4)]
+    assert agent.updates > 0 and len(agent.buffer) == min(64, sum(r.steps for r in recs))
+    assert all(1 <= r.steps <= 40 for r in recs)
+    states = agent.buffer.states[:len(agent.buffer)]
+    assert states.max() < ring.rows
