@@ -1,0 +1,315 @@
+"""``gridnav_launch``: start sim_node, agent_node and trainer_node from one YAML file.
+
+The stand-in for ``ros2 launch gridnav_ros train.launch.py`` where the
+``launch`` package is not installed (PyPI wheels)::
+
+    python -m gridnav_ros.launcher --config config/train.yaml --world grid4 --episodes 20
+    gridnav_launch --algo q_learning --seed 3 --out runs/q3 --set agent_node.alpha=0.5
+
+It checks the parameters file against every node's declared parameters (a bad
+value or an unknown key: one line, exit 2), writes the merged file to a
+temporary folder, leases a free ROS_DOMAIN_ID (``--domain-id`` to choose one)
+with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, starts the three nodes
+(``sys.executable -m gridnav_ros.nodes.<node>``), prints each /episode_stats
+JSON line as the trainer reports it, and when the trainer exits stops the
+other two with SIGINT and exits with the trainer's status.  A node that dies
+first stops the run with that node's status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from .core.errors import ConfigError
+
+EXIT_USAGE = 2
+NODES = ("sim_node", "agent_node", "trainer_node")
+SHARED = "/**"
+STOP_GRACE_S = 5.0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="gridnav_launch", description=__doc__.split("\n")[0])
+    p.add_argument("--config", help="ROS parameters file (default: the package's config/train.yaml)")
+    p.add_argument("--world", help="built-in world or map file (all nodes)")
+    p.add_argument("--episodes", type=int, help="episodes to train (agent and trainer)")
+    p.add_argument("--algo", help="q_learning | sarsa | dyna_q | dqn | random")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--robot", help="holonomic | ssmr")
+    p.add_argument("--stepping", help="lockstep | realtime")
+    p.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
+    p.add_argument("--set", action="append", default=[], metavar="[NODE.]KEY=VALUE",
+                   help="one more parameter, YAML-typed; without NODE it goes to every node "
+                        "(e.g. --set control_period=0.5 --set agent_node.alpha=0.5)")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a free one)")
+    p.add_argument("--quiet", action="store_true", help="nodes log warnings and errors only")
+    p.add_argument("--timeout", type=float, default=0.0,
+                   help="stop everything and exit 1 after this many seconds (default: no limit)")
+    return p
+
+
+# ------------------------------------------------------------- parameters
+
+def default_config() -> Path:
+    """The package's config/train.yaml: the installed share folder, else the source tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        share = Path(get_package_share_directory("gridnav_ros")) / "config" / "train.yaml"
+        if share.is_file():
+            return share
+    except Exception:  # noqa: BLE001 - not installed, no AMENT_PREFIX_PATH: use the source tree
+        pass
+    src = Path(__file__).resolve().parent.parent / "config" / "train.yaml"
+    if src.is_file():
+        return src
+    raise ConfigError("no --config given and no config/train.yaml found")
+
+
+def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """``{node or '/**': {param: value}}`` of a ROS parameters file."""
+    import yaml
+
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {str(path)!r} must map node names to ros__parameters")
+    out: dict[str, dict[str, Any]] = {}
+    for name, section in data.items():
+        key = str(name).lstrip("/") or SHARED
+        key = SHARED if key in ("**", SHARED) else key
+        if not isinstance(section, dict) or set(section) != {"ros__parameters"} or \
+                not isinstance(section["ros__parameters"], dict):
+            raise ConfigError(f"config file {str(path)!r}: {name!r} must hold only a "
+                              "ros__parameters mapping")
+        if key != SHARED and key not in NODES:
+            raise ConfigError(f"config file {str(path)!r}: unknown node {name!r} "
+                              f"(nodes: {', '.join(NODES)}, or /** for all)")
+        out.setdefault(key, {}).update(section["ros__parameters"])
+    return out
+
+
+def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> None:
+    """Put the command-line settings into the parameters (shared ones under /**)."""
+    import yaml
+
+    shared = params.setdefault(SHARED, {})
+    for flag, key in (("world", "world"), ("episodes", "episodes"), ("algo", "algorithm"),
+                      ("seed", "seed"), ("robot", "robot"), ("stepping", "stepping")):
+        value = getattr(args, flag)
+        if value is not None:
+            shared[key] = value
+            for node in NODES:                  # a node's own value would win over /**
+                params.get(node, {}).pop(key, None)
+    if args.out:
+        params.setdefault("trainer_node", {})["run_dir"] = args.out
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r} is not [NODE.]KEY=VALUE")
+        node, dot, name = key.rpartition(".")
+        if dot and node not in NODES:
+            raise ConfigError(f"--set {item!r}: unknown node {node!r} (nodes: {', '.join(NODES)})")
+        try:
+            value = yaml.safe_load(text) if text else ""
+        except yaml.YAMLError:
+            value = text
+        params.setdefault(node if dot else SHARED, {})[name] = value
+
+
+def effective(params: dict[str, dict[str, Any]], node: str) -> dict[str, Any]:
+    """What ``node`` gets: the /** values it declares, then its own section."""
+    from .nodes.params import NODE_SPECS
+
+    declared = {s.name for s in NODE_SPECS[node]()}
+    out = {k: v for k, v in params.get(SHARED, {}).items() if k in declared}
+    out.update(params.get(node, {}))
+    return out
+
+
+def check_params(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Every node's checked parameters; ConfigError (one line) on the first bad one."""
+    from .nodes.params import NODE_SPECS, train_config, validate
+    from .nodes.worlds import build_world
+
+    known = set().union(*({s.name for s in f()} for f in NODE_SPECS.values()))
+    for key in params.get(SHARED, {}):
+        if key not in known:
+            raise ConfigError(f"unknown parameter {key!r} under /** (no node declares it)")
+    checked = {}
+    for node in NODES:
+        try:
+            values = validate(NODE_SPECS[node](), effective(params, node), node, unknown=True)
+            train_config(values)        # the settings the core checks (epsilon schedule, ...)
+        except ConfigError as exc:
+            raise ConfigError(f"{node}: {exc}") from None
+        checked[node] = values
+    sim = checked["sim_node"]
+    build_world(train_config(sim), sim["robot"], sim["heading_bins"])   # the map, robot and endpoints
+    if checked["agent_node"]["mode"] == "eval" and not checked["agent_node"]["policy"]:
+        raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
+    return checked
+
+
+def write_params_file(params: dict[str, dict[str, Any]], folder: Path) -> Path:
+    import yaml
+
+    path = folder / "params.yaml"
+    data = {name: {"ros__parameters": values} for name, values in params.items() if values}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+# -------------------------------------------------------------- processes
+
+def _node_command(node: str, params_file: Path, quiet: bool) -> list[str]:
+    cmd = [sys.executable, "-m", f"gridnav_ros.nodes.{node}", "--ros-args", "--params-file", str(params_file)]
+    if quiet:
+        cmd += ["--log-level", "warn"]
+    return cmd
+
+
+def _stream(pipe, out) -> None:
+    for line in iter(pipe.readline, ""):
+        out.write(line)
+        out.flush()
+    pipe.close()
+
+
+def stop_process(proc: subprocess.Popen, grace: float = STOP_GRACE_S) -> int:
+    """SIGINT, then SIGTERM, then SIGKILL; the exit status."""
+    for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        if proc.poll() is not None:
+            break
+        try:
+            proc.send_signal(sig)
+            proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+        except ProcessLookupError:
+            break
+    return proc.wait()
+
+
+def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeout: float = 0.0,
+              out=None) -> int:
+    """Start the three nodes, stream the trainer's stdout to ``out``; the trainer's status."""
+    out = out or sys.stdout
+    procs = {}
+    for node in NODES:
+        procs[node] = subprocess.Popen(
+            _node_command(node, params_file, quiet), env=env, text=True,
+            stdout=subprocess.PIPE if node == "trainer_node" else None)
+    reader = threading.Thread(target=_stream, args=(procs["trainer_node"].stdout, out), daemon=True)
+    reader.start()
+    t_end = time.monotonic() + timeout if timeout > 0 else None
+    status = None
+    old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        while status is None:
+            code = procs["trainer_node"].poll()
+            if code is not None:
+                status = code
+                break
+            for node in ("sim_node", "agent_node"):
+                code = procs[node].poll()
+                if code is not None:
+                    if code != EXIT_USAGE:      # a bad parameter: the node said so in one line
+                        print(f"gridnav_launch: {node} exited with status {code}; stopping", file=sys.stderr)
+                    status = code or 1
+            if t_end is not None and time.monotonic() > t_end and status is None:
+                print(f"gridnav_launch: error: no result after {timeout:g} s; stopping", file=sys.stderr)
+                status = 1
+            if status is None:
+                time.sleep(0.05)        # polling the children's exit status
+    except KeyboardInterrupt:
+        status = 130
+    finally:
+        for node in ("trainer_node", "agent_node", "sim_node"):
+            code = stop_process(procs[node])
+            if node == "trainer_node" and status == 130:
+                status = code if code else 130
+        reader.join(timeout=2.0)
+        signal.signal(signal.SIGTERM, old_term)
+    return status
+
+
+def _raise_interrupt(_signum, _frame):
+    raise KeyboardInterrupt
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console script ``gridnav_launch`` (``python -m gridnav_ros.launcher``)."""
+    args = build_parser().parse_args(argv)
+    try:
+        config = Path(args.config) if args.config else default_config()
+        params = read_params_file(config)
+        apply_overrides(params, args)
+        checked = check_params(params)
+        if not params.get("trainer_node", {}).get("run_dir"):
+            from .core.runlog import default_run_dir
+
+            t = checked["trainer_node"]
+            params.setdefault("trainer_node", {})["run_dir"] = str(
+                default_run_dir(t["out"], t["world"] or "map", t["algorithm"], t["seed"]))
+        a = checked["agent_node"]
+        if not a["policy_out"]:     # the agent saves straight into the run folder
+            name = "policy.pt" if a["algorithm"] == "dqn" else "q_table.npz"
+            params.setdefault("agent_node", {})["policy_out"] = str(Path(params["trainer_node"]["run_dir"]) / name)
+        from .nodes.domain import lease_domain
+
+        lease = lease_domain(args.domain_id)
+    except ConfigError as exc:
+        print(f"gridnav_launch: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    run_dir = params["trainer_node"]["run_dir"]
+    print(f"gridnav_launch: {config} -> run folder {run_dir} (ROS_DOMAIN_ID={lease.domain_id})",
+          file=sys.stderr, flush=True)
+    env = lease.env()
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    with lease, tempfile.TemporaryDirectory(prefix="gridnav_launch_") as tmp:
+        params_file = write_params_file(params, Path(tmp))
+        status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout)
+    print(f"gridnav_launch: finished with status {status}; run folder {run_dir}", file=sys.stderr, flush=True)
+    _print_summary(Path(run_dir) / "summary.json")
+    return status
+
+
+def _print_summary(path: Path) -> None:
+    """The results table, on stderr (stdout carries only the /episode_stats JSON lines)."""
+    import json
+
+    from .cli import format_summary
+
+    try:
+        summary = json.loads(path.read_text())
+        print(format_summary(summary), file=sys.stderr, flush=True)
+    except (OSError, ValueError, KeyError):
+        pass        # no summary (the run stopped early): the status line said so
+
+
+if __name__ == "__main__":
+    sys.exit(main())

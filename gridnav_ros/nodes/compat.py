@@ -1,0 +1,127 @@
+"""What differs between the rclpy releases gridnav runs on (Jazzy's 7.x, Kilted's 9.x, Rolling).
+
+* ``rclpy.init()`` returns a context manager only from Kilted on: :func:`init_context`
+  always returns a fresh :class:`rclpy.context.Context`, shut down by :func:`shutdown`.
+* Both have ``rclpy.try_shutdown`` and ``rclpy.executors.ExternalShutdownException``
+  (imported here once, with a fallback for older releases).
+* The distribution is ``$ROS_DISTRO`` on a sourced install; PyPI wheels do not
+  set it, so :func:`ros_distro` falls back to rclpy's version (7 → jazzy,
+  9 → kilted, ≥ 10 → rolling).
+* ``tf2_msgs`` has no PyPI wheel: :func:`tf_message_type` returns None without it.
+
+Signals: the nodes install their own SIGINT/SIGTERM handlers
+(:class:`StopRequest`) and tell rclpy not to, so that a node can still publish
+(a zero Twist, a last odometry) after Ctrl-C and before its context is shut down.
+"""
+
+from __future__ import annotations
+
+import signal
+from typing import Callable, Sequence
+
+import rclpy
+from rclpy.context import Context
+
+from .distro import DISTROS, default_stamped_cmd_vel, rclpy_version, ros_distro
+
+__all__ = ["DISTROS", "ExternalShutdownException", "SignalHandlerOptions", "StopRequest",
+           "default_stamped_cmd_vel", "init_context", "make_executor", "rclpy_version", "ros_distro",
+           "shutdown", "spin_until", "tf_message_type"]
+
+try:  # rclpy >= 3 (Humble); defined here for anything older
+    from rclpy.executors import ExternalShutdownException
+except ImportError:  # pragma: no cover
+    class ExternalShutdownException(Exception):  # type: ignore[no-redef]
+        """Raised by an executor whose context was shut down elsewhere."""
+
+try:
+    from rclpy.signals import SignalHandlerOptions
+except ImportError:  # pragma: no cover - rclpy < 3
+    SignalHandlerOptions = None  # type: ignore[assignment]
+
+def init_context(args: Sequence[str] | None) -> Context:
+    """``rclpy.init`` on a new context, without rclpy's signal handlers."""
+    ctx = Context()
+    kwargs = {}
+    if SignalHandlerOptions is not None:
+        kwargs["signal_handler_options"] = SignalHandlerOptions.NO
+    rclpy.init(args=list(args) if args is not None else None, context=ctx, **kwargs)
+    return ctx
+
+
+def shutdown(ctx: Context | None) -> None:
+    """Shut ``ctx`` down if it is still up (never raises)."""
+    if ctx is None:
+        return
+    try:
+        rclpy.try_shutdown(context=ctx)
+    except Exception:  # noqa: BLE001 - shutting down must not fail
+        pass
+
+
+def tf_message_type():
+    """``tf2_msgs.msg.TFMessage``, or None where tf2_msgs is not installed."""
+    try:
+        from tf2_msgs.msg import TFMessage
+    except ImportError:
+        return None
+    return TFMessage
+
+
+class StopRequest:
+    """SIGINT/SIGTERM handlers that only record the request (restored by :meth:`restore`)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+        self._old = {}
+        for sig in self.SIGNALS:
+            try:
+                self._old[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread (e.g. inside a test): no handlers
+                break
+
+    def _handle(self, signum, _frame) -> None:
+        if self.signal is not None and signum == signal.SIGINT:
+            raise KeyboardInterrupt     # a second Ctrl-C: stop now
+        self.signal = signum
+
+    @property
+    def requested(self) -> bool:
+        return self.signal is not None
+
+    def restore(self) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+
+
+def make_executor(ctx: Context, kind: str = "events"):
+    """An executor for ``ctx``: ``events`` (rclpy.experimental.EventsExecutor, C++ dispatch,
+    about half the CPU per message of the Python one) where rclpy has it, else a
+    ``SingleThreadedExecutor``."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            EventsExecutor = None
+        if EventsExecutor is not None:
+            return EventsExecutor(context=ctx)
+    return SingleThreadedExecutor(context=ctx)
+
+
+def spin_until(executor, ctx: Context, done: Callable[[], bool], poll: float = 0.1) -> None:
+    """Run callbacks until ``done()`` or the context shuts down.
+
+    Waits at most ``poll`` seconds at a time, so a stop request is seen within
+    ``poll``; spin_once reuses its wait set between calls, so this is as fast
+    as ``executor.spin()``.
+    """
+    try:
+        while ctx.ok() and not done():
+            executor.spin_once(timeout_sec=poll)
+    except ExternalShutdownException:
+        pass

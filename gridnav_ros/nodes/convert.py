@@ -1,0 +1,100 @@
+"""Conversions between ROS messages and the core's grids, cells and poses.
+
+Only message packages are imported here (no rclpy node API).  Poses are
+``(x, y, yaw)`` in the map frame; a quaternion is ``(x, y, z, w)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from nav_msgs.msg import OccupancyGrid
+
+from ..core.grid import GridMap
+from .robots import MapFrame, Pose
+from .worlds import cells_from_occupancy, occupancy_values
+
+NS_PER_S = 1_000_000_000
+
+
+def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """The quaternion of a rotation by ``yaw`` about ``z``."""
+    return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+
+
+def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rotation about ``z``) of a quaternion, in (-pi, pi]."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def stamp(ns: int) -> Time:
+    """A ``builtin_interfaces/Time`` for ``ns`` nanoseconds."""
+    return Time(sec=int(ns // NS_PER_S), nanosec=int(ns % NS_PER_S))
+
+
+def stamp_seconds(t: Time) -> float:
+    return t.sec + t.nanosec * 1e-9
+
+
+def occupancy_grid(grid: GridMap, frame_id: str, time_ns: int = 0) -> OccupancyGrid:
+    """``grid`` as a nav_msgs/OccupancyGrid: 0 free, 100 occupied, row 0 at the origin (bottom).
+
+    Holes and cliffs are free (0): they are not obstacles, and an
+    OccupancyGrid has no value for them.
+    """
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp(time_ns)
+    msg.info.map_load_time = stamp(time_ns)
+    msg.info.resolution = float(grid.resolution)
+    msg.info.width = grid.cols
+    msg.info.height = grid.rows
+    msg.info.origin.position.x = float(grid.origin[0])
+    msg.info.origin.position.y = float(grid.origin[1])
+    msg.info.origin.orientation.w = 1.0
+    msg.data = occupancy_values(grid).tolist()
+    return msg
+
+
+def map_from_occupancy(msg: OccupancyGrid):
+    """``(walls, MapFrame)`` of an OccupancyGrid: cells top row first (WALL/FREE)."""
+    info = msg.info
+    q = info.origin.orientation
+    if abs(quaternion_to_yaw(q.x, q.y, q.z, q.w)) > 1e-6:
+        from ..core.errors import ConfigError
+
+        raise ConfigError("/map has a rotated origin, which gridnav does not support")
+    rows, cols = int(info.height), int(info.width)
+    frame = MapFrame(rows, cols, float(info.resolution), float(info.origin.position.x),
+                     float(info.origin.position.y))
+    return cells_from_occupancy(msg.data, rows, cols), frame
+
+
+def pose_stamped(frame_id: str, pose: Pose, time_ns: int = 0) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp(time_ns)
+    msg.pose.position.x, msg.pose.position.y = float(pose[0]), float(pose[1])
+    _, _, qz, qw = yaw_to_quaternion(pose[2])
+    msg.pose.orientation.z, msg.pose.orientation.w = qz, qw
+    return msg
+
+
+def pose_of(pose_msg) -> Pose:
+    """``(x, y, yaw)`` of a geometry_msgs/Pose."""
+    p, q = pose_msg.position, pose_msg.orientation
+    return p.x, p.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)
+
+
+def twist_message(vx: float, vy: float, wz: float, stamped: bool, frame_id: str):
+    """A Twist (or TwistStamped with ``frame_id``) commanding body velocities."""
+    if stamped:
+        msg = TwistStamped()
+        msg.header.frame_id = frame_id
+        twist = msg.twist
+    else:
+        msg = twist = Twist()
+    twist.linear.x, twist.linear.y, twist.angular.z = float(vx), float(vy), float(wz)
+    return msg

@@ -1,0 +1,384 @@
+"""Robot models: how a Twist becomes a grid action, and a grid state a pose (no rclpy).
+
+Frames and units (REP-103, REP-105): metres, radians, ``x`` east, ``y``
+north, yaw counter-clockwise from ``+x``.  The map frame's origin is the
+lower-left corner of the map (OccupancyGrid ``info.origin``); grid row 0 is
+the TOP row, so cell ``(row, col)`` has its centre at::
+
+    x = origin_x + (col + 0.5) * resolution
+    y = origin_y + (rows - 1 - row + 0.5) * resolution
+
+``sim_node`` publishes map → odom as the identity, so odometry poses are map
+poses.
+
+holonomic robot (the thesis's grid moves)
+-----------------------------------------
+The robot never turns (yaw 0, so base_link axes are the map axes).  A command
+``Twist(linear.x = vx, linear.y = vy)`` held for one control period ``T``
+would move it ``ux = vx T / res`` cells east and ``uy = vy T / res`` cells north:
+
+* ``max(|ux|, |uy|) < 0.5``: no move (a stop; ``angular.z`` is ignored);
+* otherwise the dominant axis decides, ``x`` on a tie: ``ux > 0`` → right,
+  ``ux < 0`` → left, ``uy > 0`` → up (row − 1), ``uy < 0`` → down (row + 1);
+* exactly one cell per command, whatever the speed; the world decides what
+  happens (walls block, slip and wind deflect, cliffs send back...).
+
+So the agent's command for each action is ``res / T`` m/s along the axis:
+with 0.16 m cells and ``T = 1 s``, ``up`` is ``linear.y = +0.16``.  A move
+the world does not offer (``linear4`` has only left/right) is ignored.
+
+ssmr robot (skid-steer, :mod:`gridnav_ros.core.ssmr`)
+-----------------------------------------------------
+``u = linear.x / v0`` and ``w = angular.z / w0`` with ``v0 = res / T`` (one
+cell per period) and ``w0 = (2 pi / heading_bins) / T`` (one bin per period):
+
+* ``max(|u|, |w|) < 0.5``: no move;
+* ``|u| >= |w|``: FORWARD if ``u > 0`` else BACKWARD;
+* otherwise SPIN_LEFT if ``w > 0`` else SPIN_RIGHT (``linear.y`` is ignored:
+  a skid-steer robot cannot be commanded sideways).
+
+The pose is the snapped discrete state: the cell centre and the heading-bin
+centre (:class:`~gridnav_ros.core.kinematic_world.KinematicGridWorld`).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+from ..core.grid import WALL
+from ..core.ssmr import SSMRAction, bin_heading, heading_bin, wrap_angle
+
+Pose = tuple[float, float, float]
+Velocity = tuple[float, float, float]
+"""``(linear.x, linear.y, angular.z)`` in the body frame."""
+
+ZERO: Velocity = (0.0, 0.0, 0.0)
+
+
+class RobotKind(str, enum.Enum):
+    HOLONOMIC = "holonomic"
+    SSMR = "ssmr"
+
+
+class CommandKind(enum.Enum):
+    """What one velocity command asks for."""
+
+    MOVE = "move"            # one of the world's actions
+    STOP = "stop"            # too slow to be a move: stand still
+    INVALID = "invalid"      # NaN or infinite
+    UNAVAILABLE = "unavailable"   # a move this world does not offer
+
+
+@dataclass(frozen=True)
+class Command:
+    kind: CommandKind
+    action: int = -1
+
+
+STOP = Command(CommandKind.STOP)
+INVALID = Command(CommandKind.INVALID)
+UNAVAILABLE = Command(CommandKind.UNAVAILABLE)
+
+
+@dataclass(frozen=True)
+class MapFrame:
+    """Where the grid lies in the map frame."""
+
+    rows: int
+    cols: int
+    resolution: float
+    origin_x: float = 0.0
+    origin_y: float = 0.0
+
+    def centre(self, row: int, col: int) -> tuple[float, float]:
+        """Map coordinates of the centre of cell ``(row, col)``."""
+        return (self.origin_x + (col + 0.5) * self.resolution,
+                self.origin_y + (self.rows - 1 - row + 0.5) * self.resolution)
+
+    def cell(self, x: float, y: float) -> tuple[int, int] | None:
+        """The cell containing ``(x, y)``, or None outside the map."""
+        fc = math.floor((x - self.origin_x) / self.resolution)
+        fr = math.floor((y - self.origin_y) / self.resolution)
+        if not (0 <= fc < self.cols and 0 <= fr < self.rows):
+            return None
+        return self.rows - 1 - fr, fc
+
+
+def _capped(vx: float, vy: float, wz: float, v_max: float, w_max: float) -> Velocity:
+    speed = math.hypot(vx, vy)
+    if speed > v_max > 0.0:
+        vx, vy = vx * v_max / speed, vy * v_max / speed
+    if abs(wz) > w_max > 0.0:
+        wz = math.copysign(w_max, wz)
+    return vx, vy, wz
+
+
+class RobotModel:
+    """The link between a world's states/actions and poses/velocities (see the module docstring)."""
+
+    kind: RobotKind
+
+    def __init__(self, world, frame: MapFrame, period: float) -> None:
+        self.world = world
+        self.frame = frame
+        self.period = float(period)
+        self.n_actions = world.n_actions
+        n = world.n_states
+        self._poses = [self._compute_pose(s) for s in range(n)]
+        self.v_nominal = frame.resolution / self.period
+
+    # -- poses
+    def pose(self, state: int) -> Pose:
+        """The pose that discrete ``state`` stands for (precomputed)."""
+        return self._poses[state]
+
+    def _compute_pose(self, state: int) -> Pose:
+        raise NotImplementedError
+
+    def state_at(self, x: float, y: float, yaw: float) -> int | None:
+        """The discrete state of a pose, or None off the map."""
+        raise NotImplementedError
+
+    # -- commands
+    def command(self, action: int) -> Velocity:
+        """The velocity that performs ``action`` in one control period."""
+        raise NotImplementedError
+
+    def decode(self, vx: float, vy: float, wz: float) -> Command:
+        """The action a velocity command asks for (see the module docstring)."""
+        raise NotImplementedError
+
+    def cap(self, vx: float, vy: float, wz: float, v_max: float, w_max: float) -> Velocity:
+        return _capped(vx, vy, wz, v_max, w_max)
+
+    def target(self, state: int, action: int) -> int | None:
+        """The state ``action`` aims for from ``state`` (no noise), None if a wall blocks it."""
+        raise NotImplementedError
+
+    def motion(self, state: int, action: int, next_state: int) -> Velocity:
+        """Body velocity of the motion from ``state`` to ``next_state`` (zero if it did not move)."""
+        raise NotImplementedError
+
+    def displacement(self, action: int) -> tuple[float, float]:
+        """Map-frame displacement ``action`` aims for (holonomic), unwrapped."""
+        return 0.0, 0.0
+
+
+class HolonomicModel(RobotModel):
+    """Grid moves with a constant heading (the thesis's grid worlds)."""
+
+    kind = RobotKind.HOLONOMIC
+
+    def __init__(self, world, frame: MapFrame, period: float) -> None:
+        super().__init__(world, frame, period)
+        self._dir = {name: i for i, name in enumerate(world.action_names)}
+        self._commands = [self._velocity_of(move) for move in world.moves]
+        self._decoded = {name: Command(CommandKind.MOVE, i) for name, i in self._dir.items()}
+
+    def _velocity_of(self, move: tuple[int, int]) -> Velocity:
+        dr, dc = move
+        return dc * self.v_nominal, -dr * self.v_nominal, 0.0
+
+    def _compute_pose(self, state: int) -> Pose:
+        x, y = self.frame.centre(*self.world.cell_of(state))
+        return x, y, 0.0
+
+    def state_at(self, x: float, y: float, yaw: float) -> int | None:
+        cell = self.frame.cell(x, y)
+        return None if cell is None else self.world.state_of(cell)
+
+    def command(self, action: int) -> Velocity:
+        return self._commands[action]
+
+    def decode(self, vx: float, vy: float, wz: float) -> Command:
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
+            return INVALID
+        scale = self.period / self.frame.resolution
+        ux, uy = vx * scale, vy * scale
+        if max(abs(ux), abs(uy)) < 0.5:
+            return STOP
+        if abs(ux) >= abs(uy):
+            name = "right" if ux > 0 else "left"
+        else:
+            name = "up" if uy > 0 else "down"
+        return self._decoded.get(name, UNAVAILABLE)
+
+    def target(self, state: int, action: int) -> int | None:
+        grid = self.world.grid
+        r, c = self.world.cell_of(state)
+        dr, dc = self.world.moves[action]
+        r2, c2 = r + dr, c + dc
+        if self.world.wrap:
+            r2, c2 = r2 % grid.rows, c2 % grid.cols
+        elif not (0 <= r2 < grid.rows and 0 <= c2 < grid.cols):
+            return None
+        if grid.cells[r2, c2] == WALL:
+            return None
+        return self.world.state_of((r2, c2))
+
+    def motion(self, state: int, action: int, next_state: int) -> Velocity:
+        if next_state == state:
+            return ZERO
+        x0, y0, _ = self._poses[state]
+        x1, y1, _ = self._poses[next_state]
+        if abs(x1 - x0) > 1.5 * self.frame.resolution or abs(y1 - y0) > 1.5 * self.frame.resolution:
+            return ZERO             # wrapped around, or sent back to the start: not a velocity
+        return (x1 - x0) / self.period, (y1 - y0) / self.period, 0.0
+
+    def displacement(self, action: int) -> tuple[float, float]:
+        vx, vy, _ = self._commands[action]
+        return vx * self.period, vy * self.period
+
+
+class SkidSteerModel(RobotModel):
+    """The skid-steer robot of :class:`~gridnav_ros.core.kinematic_world.KinematicGridWorld`."""
+
+    kind = RobotKind.SSMR
+
+    def __init__(self, world, frame: MapFrame, period: float) -> None:
+        self.bins = int(world.heading_bins)
+        super().__init__(world, frame, period)
+        self.w_nominal = (2.0 * math.pi / self.bins) / self.period
+        v, w = self.v_nominal, self.w_nominal
+        self._commands = {SSMRAction.FORWARD: (v, 0.0, 0.0), SSMRAction.BACKWARD: (-v, 0.0, 0.0),
+                          SSMRAction.SPIN_LEFT: (0.0, 0.0, w), SSMRAction.SPIN_RIGHT: (0.0, 0.0, -w)}
+        self._decoded = {a: Command(CommandKind.MOVE, int(a)) for a in SSMRAction}
+
+    def _compute_pose(self, state: int) -> Pose:
+        x, y = self.frame.centre(*self.world.cell_of(state))
+        return x, y, bin_heading(self.world.heading_of(state), self.bins)
+
+    def state_at(self, x: float, y: float, yaw: float) -> int | None:
+        cell = self.frame.cell(x, y)
+        if cell is None or not math.isfinite(yaw):
+            return None
+        return self.world.state_of(cell, heading_bin(yaw, self.bins))
+
+    def command(self, action: int) -> Velocity:
+        return self._commands[SSMRAction(action)]
+
+    def decode(self, vx: float, vy: float, wz: float) -> Command:
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
+            return INVALID
+        u, w = vx / self.v_nominal, wz / self.w_nominal
+        if max(abs(u), abs(w)) < 0.5:
+            return STOP
+        if abs(u) >= abs(w):
+            return self._decoded[SSMRAction.FORWARD if u > 0 else SSMRAction.BACKWARD]
+        return self._decoded[SSMRAction.SPIN_LEFT if w > 0 else SSMRAction.SPIN_RIGHT]
+
+    def cap(self, vx: float, vy: float, wz: float, v_max: float, w_max: float) -> Velocity:
+        return _capped(vx, 0.0, wz, v_max, w_max)
+
+    def target(self, state: int, action: int) -> int | None:
+        r, c = self.world.cell_of(state)
+        r2, c2, h2 = self.world.kinematics.step_discrete(r, c, self.world.heading_of(state), action)
+        grid = self.world.grid
+        if not (0 <= r2 < grid.rows and 0 <= c2 < grid.cols) or grid.cells[r2, c2] == WALL:
+            return None
+        return self.world.state_of((r2, c2), h2)
+
+    def motion(self, state: int, action: int, next_state: int) -> Velocity:
+        if next_state == state:
+            return ZERO
+        x0, y0, t0 = self._poses[state]
+        x1, y1, t1 = self._poses[next_state]
+        dist = math.hypot(x1 - x0, y1 - y0)
+        if dist > 1.5 * math.sqrt(2.0) * self.frame.resolution:
+            return ZERO             # sent back to the start: not a velocity
+        sign = -1.0 if action == SSMRAction.BACKWARD else 1.0
+        return sign * dist / self.period, 0.0, wrap_angle(t1 - t0) / self.period
+
+
+def make_model(world, frame: MapFrame, period: float) -> RobotModel:
+    """The robot model matching ``world`` (kinematic worlds have a heading)."""
+    if hasattr(world, "heading_bins"):
+        return SkidSteerModel(world, frame, period)
+    return HolonomicModel(world, frame, period)
+
+
+# ----------------------------------------------------------- realtime moves
+
+class MoveTracker:
+    """Closed-loop execution of one action on a robot that moves continuously (realtime mode).
+
+    :meth:`begin` aims at the state the action leads to without noise;
+    :meth:`update` returns the velocity to send for the latest pose, or None
+    when the move is over: the robot is within ``position_tolerance`` (of a
+    cell) and ``heading_tolerance`` (of a heading bin) of the target, or it
+    ended up in a state that is neither the start nor the target (the world
+    deflected it).  Speeds never exceed one cell (one bin) per control period,
+    and a proportional law with gain ``gain / period`` slows the robot down
+    near the target, so a robot that integrates velocity arrives without
+    overshoot and a stepping simulator sees exactly one move.
+    """
+
+    def __init__(self, model: RobotModel, position_tolerance: float = 0.05,
+                 heading_tolerance: float = 0.05, gain: float = 3.0) -> None:
+        self.model = model
+        self.tol_xy = position_tolerance * model.frame.resolution
+        bins = getattr(model, "bins", 1)
+        self.tol_yaw = heading_tolerance * 2.0 * math.pi / bins
+        self.k = gain / model.period
+        self.start_state = self.target_state = -1
+        self.action = -1
+        self._goal_xy = (0.0, 0.0)
+
+    def begin(self, state: int, action: int, pose: Pose) -> bool:
+        """Start ``action`` from ``state``; False if a wall blocks it (nothing to drive)."""
+        target = self.model.target(state, action)
+        if target is None:
+            return False
+        self.start_state, self.target_state, self.action = state, target, action
+        if isinstance(self.model, HolonomicModel):
+            dx, dy = self.model.displacement(action)
+            x0, y0, _ = self.model.pose(state)
+            self._goal_xy = (x0 + dx, y0 + dy)      # unwrapped, for wrapping edges
+        else:
+            self._goal_xy = self.model.pose(target)[:2]
+        return True
+
+    def update(self, pose: Pose, state: int | None) -> Velocity | None:
+        """The command for ``pose`` (whose discrete state is ``state``), or None: move over."""
+        if state is not None and state != self.start_state and state != self.target_state:
+            return None
+        tx, ty, tyaw = self.model.pose(self.target_state)
+        x, y, yaw = pose
+        yaw_err = wrap_angle(tyaw - yaw)
+        if state == self.target_state and math.hypot(tx - x, ty - y) < self.tol_xy \
+                and abs(yaw_err) < self.tol_yaw:
+            return None
+        if isinstance(self.model, HolonomicModel):
+            return self._holonomic(x, y)
+        return self._skid_steer(x, y, yaw, tyaw)
+
+    def _holonomic(self, x: float, y: float) -> Velocity:
+        gx, gy = self._goal_xy
+        if self.model.pose(self.target_state)[:2] != self._goal_xy and \
+                self.model.state_at(x, y, 0.0) == self.target_state:
+            gx, gy = self.model.pose(self.target_state)[:2]   # arrived across a wrapping edge
+        vx, vy = self.k * (gx - x), self.k * (gy - y)
+        return _capped(vx, vy, 0.0, self.model.v_nominal, 0.0)
+
+    def _skid_steer(self, x: float, y: float, yaw: float, tyaw: float) -> Velocity:
+        m = self.model
+        w_max = m.w_nominal
+        if self.action in (SSMRAction.SPIN_LEFT, SSMRAction.SPIN_RIGHT):
+            return 0.0, 0.0, _clamp(self.k * wrap_angle(tyaw - yaw), w_max)
+        gx, gy = self._goal_xy
+        ex, ey = gx - x, gy - y
+        dist = math.hypot(ex, ey)
+        backward = self.action == SSMRAction.BACKWARD
+        if dist > 0.25 * m.frame.resolution:        # steer towards the target point
+            bearing = math.atan2(ey, ex) + (math.pi if backward else 0.0)
+            err = wrap_angle(bearing - yaw)
+            speed = min(m.v_nominal, self.k * dist) * max(0.0, math.cos(err))
+            return (-speed if backward else speed), 0.0, _clamp(self.k * err, w_max)
+        along = ex * math.cos(yaw) + ey * math.sin(yaw)   # close: settle on the centre and heading
+        return _clamp(self.k * along, m.v_nominal), 0.0, _clamp(self.k * wrap_angle(tyaw - yaw), w_max)
+
+
+def _clamp(v: float, limit: float) -> float:
+    return max(-limit, min(limit, v))

@@ -1,0 +1,199 @@
+"""The core worlds the nodes run: the simulator's, and the agent's model of what it observes.
+
+No rclpy here.  ``sim_node`` and ``gridnav train`` build the same world from
+the same settings (:func:`build_world`), which is why a lock-step ROS run
+reproduces a headless one.  ``agent_node`` rebuilds a world from what a robot
+offers -- the /map walls and the /goal_pose cell (:func:`model_world`) -- and
+reads rewards and episode ends off that world's outcome table
+(:class:`OutcomeTable`), so it never needs the simulator's internals.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..core.config import TrainConfig
+from ..core.env import GridWorld
+from ..core.errors import ConfigError
+from ..core.factory import build_world as factory_build_world
+from ..core.grid import CLIFF, FREE, HOLE, WALL, GridMap
+from ..core.kinematic_world import KinematicGridWorld
+from ..core.rewards import Event
+from ..core.worlds import BUILTIN_WORLDS, make_world
+from .robots import MapFrame, RobotKind
+
+#: OccupancyGrid values at or above this (and unknown, -1) are obstacles.
+OCCUPIED_THRESHOLD = 50
+
+
+def build_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int = 8,
+                seed: int | None = None) -> GridWorld:
+    """The world ``cfg`` names, driven by ``robot``.
+
+    A holonomic robot gets exactly the world ``gridnav train`` builds; a
+    skid-steer robot gets the kinematic world (``ssmr_maze25`` as is, any other
+    map wrapped in a :class:`KinematicGridWorld` with that map's reward, step
+    limit and cliffs; slip and wind do not apply to it).
+    """
+    robot = RobotKind(robot)
+    spec = BUILTIN_WORLDS.get(cfg.world)
+    kinematic_spec = bool(spec and spec.kinematic)
+    if robot is RobotKind.HOLONOMIC:
+        if kinematic_spec:
+            raise ConfigError(f"world {cfg.world!r} is a skid-steer world: set robot to ssmr")
+        return factory_build_world(cfg, seed)
+    if kinematic_spec:
+        if heading_bins == 8:
+            return factory_build_world(cfg, seed)
+        return make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps,
+                          seed=cfg.seed if seed is None else seed,
+                          start=tuple(cfg.start) if cfg.start else None,
+                          goal=tuple(cfg.goal) if cfg.goal else None,
+                          heading_bins=heading_bins, random_start=cfg.random_start)
+    flat = factory_build_world(cfg, seed)
+    return kinematic_from(flat, heading_bins, seed=cfg.seed if seed is None else seed)
+
+
+def kinematic_from(world: GridWorld, heading_bins: int, seed: int | None = None) -> KinematicGridWorld:
+    """A skid-steer version of a grid world: same map, reward, step limit and cliffs."""
+    grid = world.grid
+    return KinematicGridWorld(grid, world.reward_fn, heading_bins=heading_bins,
+                              arena_m=grid.resolution * max(grid.shape),
+                              max_steps=world.max_steps, random_start=world.random_start,
+                              cliff_penalty=world.cliff_penalty, seed=seed, name=world.name)
+
+
+def map_frame(grid: GridMap) -> MapFrame:
+    """Where ``grid`` lies in the map frame."""
+    return MapFrame(grid.rows, grid.cols, float(grid.resolution), float(grid.origin[0]),
+                    float(grid.origin[1]))
+
+
+def occupancy_values(grid: GridMap) -> np.ndarray:
+    """OccupancyGrid data of ``grid``: 100 for walls, 0 otherwise, BOTTOM row first."""
+    occ = np.where(grid.cells == WALL, 100, 0).astype(np.int8)
+    return occ[::-1].reshape(-1)
+
+
+def cells_from_occupancy(data, rows: int, cols: int) -> np.ndarray:
+    """Grid cells (top row first) from OccupancyGrid data (bottom row first)."""
+    values = np.asarray(data, dtype=np.int16)
+    if values.size != rows * cols:
+        raise ConfigError(f"/map has {values.size} cells, its info says {rows}x{cols}")
+    occupied = (values >= OCCUPIED_THRESHOLD) | (values < 0)
+    return np.where(occupied, WALL, FREE).astype(np.uint8).reshape(rows, cols)[::-1].copy()
+
+
+def model_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int, walls: np.ndarray,
+                frame: MapFrame, goal: tuple[int, int], start: tuple[int, int],
+                use_world: bool = True) -> tuple[GridWorld, str]:
+    """The agent's world model for an observed map and goal, and where it came from.
+
+    The second item says ``world <name>`` or ``/map`` (with the reason the
+    named world was not used, if one was named).
+
+    With ``use_world`` and a world named in ``cfg`` whose walls and goal match
+    the observation, that world itself (holes, cliffs, noise, reward and step
+    limit included: an OccupancyGrid cannot carry them).  Otherwise a world
+    built from the map alone: bounded edges, no noise, ``cfg.reward`` (default
+    thesis) and ``cfg.max_steps`` (default 500).
+    """
+    robot = RobotKind(robot)
+    if use_world and cfg.world:
+        try:
+            ref = build_world(cfg, robot, heading_bins)
+        except ConfigError as exc:
+            ref, why = None, str(exc)
+        else:
+            why = _mismatch(ref.grid, walls, frame, goal)
+        if ref is not None and not why:
+            return ref, f"world {cfg.world}"
+        source = f"/map (not world {cfg.world}: {why})"
+    else:
+        source = "/map"
+    cells = np.asarray(walls, dtype=np.uint8)
+    if cells[goal] == WALL:
+        raise ConfigError(f"the goal {goal} is inside an obstacle of /map")
+    if cells[start] == WALL:
+        raise ConfigError(f"the robot stands in an obstacle of /map at {start}")
+    grid = GridMap(cells, start, goal, resolution=frame.resolution,
+                   origin=(frame.origin_x, frame.origin_y), name="map")
+    reward = cfg.reward or "thesis"
+    max_steps = cfg.max_steps or 500
+    if robot is RobotKind.SSMR:
+        world = KinematicGridWorld(grid, reward, heading_bins=heading_bins,
+                                   arena_m=frame.resolution * max(grid.shape), max_steps=max_steps)
+    else:
+        world = GridWorld(grid, reward, max_steps=max_steps)
+    return world, source
+
+
+def _mismatch(grid: GridMap, walls: np.ndarray, frame: MapFrame, goal) -> str:
+    if grid.shape != tuple(walls.shape):
+        return f"its map is {grid.rows}x{grid.cols}, /map is {walls.shape[0]}x{walls.shape[1]}"
+    if not np.array_equal(grid.cells == WALL, np.asarray(walls) == WALL):
+        return "its walls differ from /map"
+    if tuple(grid.goal) != tuple(goal):
+        return f"its goal is {grid.goal}, /goal_pose is {tuple(goal)}"
+    if abs(grid.resolution - frame.resolution) > 1e-6 * grid.resolution:   # float32 in the message
+        return f"its resolution is {grid.resolution}, /map's is {frame.resolution}"
+    return ""
+
+
+class OutcomeTable:
+    """Reward, termination and event of an observed transition, from the world's own outcomes.
+
+    For ``(s, a)`` and the state ``s2`` the robot was seen in afterwards, the
+    world's enumerated outcome that leads to ``s2`` (the most probable one if
+    several do).  A transition the world cannot produce (a real robot pushed
+    aside, a realtime double move) is scored by the cell it ended in: goal,
+    hole or cliff, a collision if the state did not change, else a move -- with
+    the world's reward function.
+    """
+
+    def __init__(self, world: GridWorld) -> None:
+        self.world = world
+        grid = world.grid
+        rr, cc = np.indices(grid.shape)
+        self._dist = np.hypot(rr - grid.goal[0], cc - grid.goal[1])
+        self._table: list[list[dict[int, tuple[float, bool, Event]]]] = []
+        for s in range(world.n_states):
+            row = []
+            for a in range(world.n_actions):
+                best: dict[int, tuple[float, float, bool, Event]] = {}
+                for o in world.outcomes(s, a):
+                    if o.state not in best or o.prob > best[o.state][0]:
+                        best[o.state] = (o.prob, o.reward, o.terminated, o.event)
+                row.append({s2: v[1:] for s2, v in best.items()})
+            self._table.append(row)
+
+    def lookup(self, s: int, a: int, s2: int) -> tuple[float, bool, Event]:
+        """``(reward, terminated, event)`` of having gone from ``s`` to ``s2`` by ``a``."""
+        hit = self._table[s][a].get(s2)
+        return hit if hit is not None else self.infer(s, s2)
+
+    def infer(self, s: int, s2: int) -> tuple[float, bool, Event]:
+        w = self.world
+        c, c2 = w.cell_of(s), w.cell_of(s2)
+        code = w.grid.cells[c2]
+        if c2 == w.grid.goal:
+            event = Event.GOAL
+        elif code == HOLE:
+            event = Event.HOLE
+        elif code == CLIFF:
+            return w.cliff_penalty, False, Event.CLIFF
+        elif s2 == s:
+            event = Event.COLLISION
+        else:
+            event = Event.MOVE
+        return float(w.reward_fn(event, self._dist[c], self._dist[c2])), event in (Event.GOAL, Event.HOLE), event
+
+
+def describe_state(world: GridWorld, state: int) -> dict[str, Any]:
+    """``{"cell": [row, col]}`` (plus ``"heading": bin`` in a kinematic world)."""
+    out: dict[str, Any] = {"cell": list(world.cell_of(state))}
+    if hasattr(world, "heading_of"):
+        out["heading"] = world.heading_of(state)
+    return out

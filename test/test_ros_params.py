@@ -1,0 +1,47 @@
+"""Every node exits with status 2 and one line naming the parameter on a bad value (no traceback)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
+from ros_harness import NodeProcess, node_env  # noqa: E402
+
+CASES = [
+    ("sim_node", ["-p", "control_period:=-1.0"], "parameter control_period=-1.0 must be > 0"),
+    ("sim_node", ["-p", "world:=no_such_world"], "unknown world 'no_such_world'"),
+    ("sim_node", ["-p", "robot:=tank"], "parameter robot='tank' is not one of: holonomic, ssmr"),
+    ("sim_node", ["-p", "world:=ssmr_maze25"], "world 'ssmr_maze25' is a skid-steer world"),
+    ("agent_node", ["-p", "alpha:=2.0"], "parameter alpha=2.0 must be <= 1"),
+    ("agent_node", ["-p", "algorithm:=ppo"], "parameter algorithm='ppo' is not one of"),
+    ("agent_node", ["-p", "mode:=eval"], "parameter policy must name a policy file in mode eval"),
+    ("agent_node", ["-p", "start:=[1]"], "parameter start=[1] must be a cell [row, col]"),
+    ("trainer_node", ["-p", "episodes:=0"], "parameter episodes=0 must be >= 1"),
+    ("trainer_node", ["-p", "seed:=abc"], "parameter seed='abc' must be an integer"),
+    ("trainer_node", ["-p", "plot:=3"], "parameter plot=3 must be true or false"),
+]
+
+
+def test_bad_parameters_exit_2_with_one_line(tmp_path):
+    with lease_domain() as lease:
+        env = node_env(lease)
+        procs = [(NodeProcess.node(node, env, None, args, cwd=tmp_path), node, text)
+                 for node, args, text in CASES]          # all at once: each costs a process start
+        for proc, node, text in procs:
+            rc = proc.wait()
+            lines = proc.stderr.strip().splitlines()
+            assert rc == 2, (node, text, proc.stderr)
+            assert "Traceback" not in proc.stderr
+            assert len(lines) == 1 and lines[0].startswith(f"{node}: error: ") and text in lines[0], lines
+
+
+def test_unreadable_params_file_exits_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sim_node: {ros__parameters: [unclosed\n")
+    with lease_domain() as lease:
+        proc = NodeProcess.node("sim_node", node_env(lease), bad, cwd=tmp_path)
+        rc = proc.wait()
+    assert rc == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith("sim_node: error: cannot start ROS")

@@ -1,0 +1,287 @@
+"""The ROS layer's pure parts, without processes: parameters, robot models, worlds, the episode runner,
+domains and the launcher's checks.  Most of this runs without rclpy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gridnav_ros.core.config import load_config
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.factory import agent_rng, build_agent, build_world as headless_world
+from gridnav_ros.core.grid import WALL, parse_map
+from gridnav_ros.core.metrics import PolicyScorer
+from gridnav_ros.core.rewards import Event
+from gridnav_ros.core.ssmr import SSMRAction, wrap_angle
+from gridnav_ros.core.train import train
+from gridnav_ros.nodes.distro import default_stamped_cmd_vel
+from gridnav_ros.nodes.domain import lease_domain
+from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
+from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
+from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, RobotKind, make_model
+from gridnav_ros.nodes.worlds import (OutcomeTable, build_world, cells_from_occupancy, map_frame,
+                                      model_world, occupancy_values)
+
+# ------------------------------------------------------------------ params
+
+
+def test_parameters_are_coerced_and_checked():
+    p = validate(sim_specs(), {"control_period": 1, "seed": 3.0, "start": [1, 2]})
+    assert p["control_period"] == 1.0 and isinstance(p["control_period"], float)
+    assert p["seed"] == 3 and p["start"] == [1, 2] and p["goal"] is None
+    for bad, text in [({"seed": 1.5}, "must be an integer"), ({"random_start": "yes"}, "true or false"),
+                      ({"control_period": 0.0}, "must be > 0"), ({"stepping": "fast"}, "not one of"),
+                      ({"start": [1, -1]}, "two non-negative integers"),
+                      ({"max_linear_speed": math.inf}, "must be finite")]:
+        with pytest.raises(ConfigError, match=text):
+            validate(sim_specs(), bad)
+    with pytest.raises(ConfigError, match="unknown parameter 'alhpa'"):
+        validate(agent_specs(), {"alhpa": 0.5}, "agent_node", unknown=True)
+
+
+def test_agent_parameters_make_the_train_config():
+    p = validate(agent_specs(), {"world": "grid4", "algorithm": "sarsa", "alpha": 0.5,
+                                 "max_steps": 0, "reward": "", "dqn_options": "{double: true}"})
+    cfg = train_config(p)
+    assert (cfg.world, cfg.algo, cfg.alpha, cfg.max_steps, cfg.reward) == ("grid4", "sarsa", 0.5, None, None)
+    assert cfg.dqn == {"double": True}
+    with pytest.raises(ConfigError, match="dqn_options"):
+        train_config(validate(agent_specs(), {"dqn_options": "[1, 2]"}))
+
+
+@pytest.mark.parametrize("distro, stamped", [("humble", False), ("jazzy", False), ("kilted", True),
+                                             ("rolling", True)])
+def test_stamped_cmd_vel_default_follows_nav2(distro, stamped):
+    assert default_stamped_cmd_vel(distro) is stamped
+
+
+# ---------------------------------------------------------- robot models
+
+def _holonomic(world="grid4", res=0.16, period=1.0):
+    w = headless_world(load_config(None, {"world": world}))
+    return w, make_model(w, map_frame(w.grid), period)
+
+
+@pytest.mark.parametrize("vx, vy, name", [
+    (0.16, 0.0, "right"), (-0.16, 0.0, "left"), (0.0, 0.16, "up"), (0.0, -0.16, "down"),
+    (0.1, 0.1, "right"),        # a tie goes to x
+    (0.09, -0.1, "down"), (5.0, 0.0, "right"),
+    (0.079, 0.0, None), (0.0, 0.0, None)])     # under half a cell per period: a stop
+def test_holonomic_twist_mapping(vx, vy, name):
+    w, m = _holonomic()
+    cmd = m.decode(vx, vy, 0.3)
+    if name is None:
+        assert cmd.kind is CommandKind.STOP
+    else:
+        assert cmd.kind is CommandKind.MOVE and w.action_names[cmd.action] == name
+
+
+def test_holonomic_commands_states_and_targets():
+    w, m = _holonomic()
+    assert m.decode(math.nan, 0, 0).kind is CommandKind.INVALID
+    for a in range(w.n_actions):
+        assert m.decode(*m.command(a)).action == a
+    for s in range(w.n_states):
+        assert m.state_at(*m.pose(s)) == s
+    assert m.pose(w.state_of((0, 0)))[:2] == pytest.approx((0.08, 0.56))   # row 0 is the top row
+    up = w.action_names.index("up")
+    assert m.target(w.state_of((0, 0)), up) is None                          # off the map
+    lw, lm = _holonomic("linear4")
+    assert lm.decode(0.0, 0.16, 0.0).kind is CommandKind.UNAVAILABLE          # linear4 has no "up"
+
+
+def test_skid_steer_twist_mapping_and_states():
+    w = build_world(load_config(None, {"world": "ssmr_maze25"}), RobotKind.SSMR)
+    m = make_model(w, map_frame(w.grid), 1.0)
+    v, om = m.v_nominal, m.w_nominal
+    assert v == pytest.approx(0.16) and om == pytest.approx(math.pi / 4)
+    expect = {(v, 0): SSMRAction.FORWARD, (-v, 0): SSMRAction.BACKWARD, (0, om): SSMRAction.SPIN_LEFT,
+              (0, -om): SSMRAction.SPIN_RIGHT, (v, 0.9 * om): SSMRAction.FORWARD,
+              (0.3 * v, -om): SSMRAction.SPIN_RIGHT}
+    for (vx, wz), action in expect.items():
+        assert m.decode(vx, 7.0, wz).action == int(action)        # linear.y is ignored
+    assert m.decode(0.4 * v, 0, 0.4 * om).kind is CommandKind.STOP
+    for s in range(0, w.n_states, 7):
+        assert m.state_at(*m.pose(s)) == s
+
+
+def test_map_frame_cells():
+    f = MapFrame(3, 4, 0.5, -1.0, 2.0)
+    assert f.centre(0, 0) == (-0.75, 3.25)
+    assert f.cell(-0.75, 3.25) == (0, 0) and f.cell(0.99, 2.01) == (2, 3)
+    assert f.cell(-1.01, 2.5) is None and f.cell(0.0, 3.51) is None
+
+
+def test_occupancy_rows_bottom_first_and_unknown_is_occupied():
+    grid = parse_map(["S.#", "...", "#.G"])
+    data = occupancy_values(grid)
+    assert list(data) == [100, 0, 0, 0, 0, 0, 0, 0, 100]
+    assert np.array_equal(cells_from_occupancy(data, 3, 3) == WALL, grid.cells == WALL)
+    cells = cells_from_occupancy([-1, 0, 0, 0, 0, 0, 0, 0, 49], 3, 3)
+    assert cells[2, 0] == WALL and cells[0, 2] != WALL
+
+
+def test_message_conversions():
+    pytest.importorskip("geometry_msgs")
+    from gridnav_ros.nodes.convert import (map_from_occupancy, occupancy_grid, quaternion_to_yaw,
+                                           yaw_to_quaternion)
+
+    for yaw in (0.0, 1.0, -2.5, math.pi):
+        assert wrap_angle(quaternion_to_yaw(*yaw_to_quaternion(yaw)) - yaw) == pytest.approx(0.0, abs=1e-12)
+    grid = parse_map(["S.#.", "...G"])
+    walls, frame = map_from_occupancy(occupancy_grid(grid, "map"))
+    assert np.array_equal(walls == WALL, grid.cells == WALL)
+    assert (frame.rows, frame.cols) == (2, 4) and frame.resolution == pytest.approx(0.16)
+
+
+# ------------------------------------------------------------- the model
+
+def test_agent_model_uses_the_named_world_only_when_it_matches():
+    cfg = load_config(None, {"world": "frozenlake4"})
+    ref = build_world(cfg, RobotKind.HOLONOMIC)
+    walls = np.where(ref.grid.cells == WALL, WALL, 0).astype(np.uint8)
+    frame = map_frame(ref.grid)
+    world, source = model_world(cfg, "holonomic", 8, walls, frame, ref.grid.goal, ref.grid.start)
+    assert source == "world frozenlake4" and world.slip > 0
+    world, source = model_world(cfg, "holonomic", 8, walls, frame, (0, 3), (0, 0))
+    assert source.startswith("/map (not world frozenlake4: its goal") and world.slip == 0
+    with pytest.raises(ConfigError, match="obstacle"):
+        blocked = walls.copy()
+        blocked[0, 0] = WALL
+        model_world(cfg, "holonomic", 8, blocked, frame, (3, 3), (0, 0), use_world=False)
+
+
+def test_outcome_table_matches_the_world():
+    w = headless_world(load_config(None, {"world": "frozenlake4", "seed": 2}))
+    table = OutcomeTable(w)
+    w.reset()
+    for _ in range(300):
+        s = w.state
+        a = int(w.np_random.integers(w.n_actions))
+        s2, r, term, trunc, info = w.step(a)
+        assert table.lookup(s, a, s2) == (r, term, info["event"])
+        if term or trunc:
+            w.reset()
+
+
+def test_outcome_table_scores_the_impossible_by_cell():
+    w = headless_world(load_config(None, {"world": "cliff"}))
+    table = OutcomeTable(w)
+    start = w.start_state
+    far = w.state_of((0, 11))
+    assert table.lookup(start, 0, far)[2] is Event.MOVE                 # a teleport: scored as a move
+    assert table.lookup(far, 0, far)[2] is Event.COLLISION
+    r, term, event = table.lookup(far, 1, w.state_of(w.grid.goal))
+    assert event is Event.GOAL and term
+
+
+@pytest.mark.parametrize("settings", [
+    {"world": "frozenlake4", "algo": "dyna_q", "random_start": True, "seed": 3},
+    {"world": "cliff", "algo": "sarsa", "seed": 1},
+    {"world": "windy5", "algo": "q_learning", "seed": 2}])
+def test_episode_runner_reproduces_run_episode(settings):
+    """The agent calls of core.train.run_episode, driven by observed states only."""
+    cfg = load_config(None, dict(settings, episodes=15))
+    ref_world = headless_world(cfg)
+    ref_agent = build_agent(cfg, ref_world.n_states, ref_world.n_actions, ref_world)
+    ref = train(ref_world, ref_agent, cfg.episodes, scorer=PolicyScorer(ref_world, cfg.gamma))
+
+    sim = headless_world(cfg)                               # what sim_node steps
+    model = build_world(cfg, RobotKind.HOLONOMIC)           # what agent_node models
+    agent = build_agent(cfg, model.n_states, model.n_actions, model)
+    runner = EpisodeRunner(agent, OutcomeTable(model), model.max_steps)
+    scorer = PolicyScorer(model, cfg.gamma)
+    got = []
+    for ep in range(cfg.episodes):
+        s, _ = sim.reset()
+        a = runner.begin(ep, s)
+        while a is not None:
+            a = runner.step(sim.step(a)[0])
+        res = runner.result()
+        res.greedy_steps, res.greedy_optimal = scorer.score(agent.q_values())
+        got.append(res)
+    assert [(r.steps, r.return_, r.success, r.collisions, r.greedy_steps) for r in ref] == \
+        [(r.steps, r.return_, r.success, r.collisions, r.greedy_steps) for r in got]
+    assert {r.end for r in got} <= {EpisodeEnd.GOAL, EpisodeEnd.HOLE, EpisodeEnd.TRUNCATED}
+    assert agent_rng(cfg.seed).random() == agent_rng(cfg.seed).random()
+
+
+# --------------------------------------------------------- realtime moves
+
+def _drive(model, tracker, state, action, pose, dt=0.01, limit=2000):
+    """Integrate the tracker's commands on a unicycle / holonomic point until the move is over."""
+    assert tracker.begin(state, action, pose)
+    x, y, yaw = pose
+    for _ in range(limit):
+        s = model.state_at(x, y, yaw)
+        v = tracker.update((x, y, yaw), s)
+        if v is None:
+            return (x, y, yaw), s
+        vx, vy, wz = v
+        x += (vx * math.cos(yaw) - vy * math.sin(yaw)) * dt
+        y += (vx * math.sin(yaw) + vy * math.cos(yaw)) * dt
+        yaw = wrap_angle(yaw + wz * dt)
+    raise AssertionError("the move never finished")
+
+
+def test_move_tracker_reaches_each_target():
+    w = build_world(load_config(None, {"world": "grid4"}), RobotKind.SSMR)
+    m = make_model(w, map_frame(w.grid), 0.5)
+    tracker = MoveTracker(m)
+    s = w.state_of((1, 1), 1)                   # facing north-east
+    for action in SSMRAction:
+        target = m.target(s, int(action))
+        pose, reached = _drive(m, tracker, s, int(action), m.pose(s))
+        assert reached == target
+        assert math.dist(pose[:2], m.pose(target)[:2]) < 0.05 * 0.16
+    hw, hm = _holonomic(period=0.5)
+    ht = MoveTracker(hm)
+    s = hw.state_of((1, 1))
+    for a in range(hw.n_actions):
+        pose, reached = _drive(hm, ht, s, a, (hm.pose(s)[0] + 0.02, hm.pose(s)[1] - 0.01, 0.0))
+        assert reached == hm.target(s, a)
+    assert not ht.begin(hw.state_of((0, 0)), hw.action_names.index("left"), hm.pose(0))
+
+
+# ------------------------------------------------------ domains, launcher
+
+def test_domain_leases_are_exclusive():
+    with lease_domain() as a, lease_domain() as b:
+        assert a.domain_id != b.domain_id
+        env = a.env({"ROS_LOCALHOST_ONLY": "1"})
+        assert env["ROS_DOMAIN_ID"] == str(a.domain_id) and "ROS_LOCALHOST_ONLY" not in env
+        assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+
+@pytest.mark.parametrize("text, argv, message", [
+    ("sim_node: {ros__parameters: {world: grid4}}\n", ["--episodes", "0"], "episodes=0 must be >= 1"),
+    ("agent_node: {ros__parameters: {alhpa: 0.5}}\n", [], "unknown parameter 'alhpa' of agent_node"),
+    ("robot_node: {ros__parameters: {}}\n", [], "unknown node 'robot_node'"),
+    ("sim_node: [1, 2\n", [], "is not valid YAML"),
+    ("/**: {ros__parameters: {world: grid4}}\n", ["--set", "trainer_node.window=-1"], "window=-1"),
+    ("/**: {ros__parameters: {}}\n", ["--world", "nowhere"], "unknown world 'nowhere'")])
+def test_launcher_bad_config_is_one_line_exit_2(tmp_path, capsys, text, argv, message):
+    from gridnav_ros import launcher
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    assert launcher.main(["--config", str(cfg)] + argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("gridnav_launch: error: ") and message in err[0]
+
+
+def test_launcher_overrides_and_shared_parameters(tmp_path):
+    from gridnav_ros import launcher
+
+    params = launcher.read_params_file(launcher.default_config())
+    args = launcher.build_parser().parse_args(["--world", "grid4", "--algo", "sarsa", "--out", "r",
+                                               "--set", "agent_node.alpha=0.5", "--set", "seed=9"])
+    launcher.apply_overrides(params, args)
+    checked = launcher.check_params(params)
+    assert checked["sim_node"]["world"] == checked["trainer_node"]["world"] == "grid4"
+    assert checked["agent_node"]["algorithm"] == "sarsa" and checked["agent_node"]["alpha"] == 0.5
+    assert {checked[n]["seed"] for n in launcher.NODES} == {9}
+    assert checked["trainer_node"]["run_dir"] == "r"
+    assert "alpha" not in launcher.effective(params, "sim_node")
