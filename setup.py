@@ -29,6 +29,7 @@ setup(
     entry_points={
         "console_scripts": [
             "gridnav = gridnav_ros.cli:main",
+            "gridnav_launch = gridnav_ros.launcher:main",
             "sim_node = gridnav_ros.nodes.sim_node:main",
             "agent_node = gridnav_ros.nodes.agent_node:main",
             "trainer_node = gridnav_ros.nodes.trainer_node:main",

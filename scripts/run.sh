@@ -6,5 +6,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 venv="$(bash scripts/setup_env.sh kilted)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-exec "$venv/bin/gridnav" train --world maze25 --algo dyna_q --planning-steps 100 \
-  --episodes 1000 --seed 1 "$@"
+exec "$venv/bin/gridnav_launch" --config config/train.yaml "$@"

@@ -98,8 +98,20 @@ def _coerce(name: str, value: Any) -> Any:
         raise ConfigError(f"{name}={value!r} is not a valid {kind.__name__}") from None
 
 
+def is_ros_params(data: dict[str, Any]) -> bool:
+    """Whether a YAML mapping is a ROS 2 parameters file (``<node>: {ros__parameters: ...}``)."""
+    return any(isinstance(v, dict) and "ros__parameters" in v for v in data.values())
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Flat settings from a YAML file; a ROS params file is flattened (all nodes merged)."""
+    """Flat settings from a YAML file.
+
+    A ROS 2 parameters file (such as ``config/train.yaml``) is flattened, all
+    nodes merged, and keeps only the training settings: the nodes' own keys
+    (frames, timeouts, ...) are dropped, and ROS's "unset" spellings (``""``,
+    and ``0`` for ``max_steps``) become None.  A ``dqn_options`` string is read
+    as the YAML mapping of DQN options.
+    """
     import yaml
 
     p = Path(path)
@@ -111,13 +123,29 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"config file {str(path)!r} must hold a mapping")
-    if any(isinstance(v, dict) and "ros__parameters" in v for v in data.values()):
+    if is_ros_params(data):
         flat: dict[str, Any] = {}
         for v in data.values():
             if isinstance(v, dict):
                 flat.update(v.get("ros__parameters", {}))
-        return flat
+        return _from_ros(flat)
     return data
+
+
+def _from_ros(flat: dict[str, Any]) -> dict[str, Any]:
+    import yaml
+
+    out: dict[str, Any] = {}
+    for key, value in flat.items():
+        if key == "dqn_options":
+            key, value = "dqn", (yaml.safe_load(value) if isinstance(value, str) and value else None)
+        name = _ALIASES.get(key, key)
+        if name not in FIELD_NAMES:
+            continue
+        if value is None or value == "" or (name == "max_steps" and value == 0):
+            continue            # unset: the default applies
+        out[name] = value
+    return out
 
 
 def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None,
