@@ -1,26 +1,28 @@
 """Benchmark of the DQN agent on maze25: episodes and seconds to the BFS-optimal greedy path.
 
-Not a test: it prints a table.  For each preset (``default``, ``thesis``)
-and each variant (the preset as is, then with Double / Dueling / PER /
-n-step switched the other way), it trains with
-:func:`gridnav_ros.core.train.train` and scores the greedy policy after
-every episode with :class:`~gridnav_ros.core.metrics.PolicyScorer`.
+Not a test: it prints tables.  For each preset (``default``, ``thesis``,
+``thesis_literal``) and variant (the preset as is, then with Double /
+Dueling / PER / n-step / soft target updates / optimism switched the other
+way) it plays episodes with :func:`gridnav_ros.core.train.run_episode` (what
+``train`` does) and scores the greedy policy after every episode with
+:class:`~gridnav_ros.core.metrics.PolicyScorer`.  "as is" runs every seed of
+``--seeds``, the variants the first ``--variant-seeds`` of them.
 
-Columns
+Columns (one value per seed where comma-separated; '-' = not reached)
   first     first episode after which the greedy policy follows a BFS-optimal path
   stable    metrics.summarize's convergence_episode: start of the optimal streak the run
             ended in (a run stops once that streak is --patience episodes long)
   t_first   training seconds up to ``first`` (EpisodeRecord.wall_time_s: acting and
-            learning, not the scoring); ``wall`` is the whole run including scoring
-  succ      success rate over the episodes played
+            learning, not the scoring); ``wall`` is the mean whole run, scoring included
+  succ      mean success rate over the episodes played; ``played`` episodes per seed
   steps/s, upd/s   environment steps and gradient updates per training second
 
-Then the K-actors table (:func:`train_parallel`, default preset): env steps/s
-with learning (same replay ratio for every K) and acting alone
-(:func:`collect_throughput`).
+Then gradient updates/s by torch thread count, and the K-actors table
+(:func:`train_parallel`, default preset): env steps/s with learning (same
+replay ratio for every K) and acting alone (:func:`collect_throughput`).
 
-    python bench/bench_dqn.py            # everything (~15-25 min on 2 cores)
-    python bench/bench_dqn.py --quick    # the two presets, one seed, and K scaling
+    python bench/bench_dqn.py            # everything (~25 min on 2 cores)
+    python bench/bench_dqn.py --quick    # presets as they are, one seed; threads; K scaling
 """
 
 from __future__ import annotations
@@ -164,9 +166,9 @@ def main(argv=None) -> None:
     p.add_argument("--world", default="maze25")
     p.add_argument("--seeds", type=lambda s: [int(x) for x in s.split(",")], default=[1, 2, 3])
     p.add_argument("--presets", type=lambda s: s.split(","), default=list(VARIANTS))
-    p.add_argument("--variant-seeds", type=int, default=1,
+    p.add_argument("--variant-seeds", type=int, default=2,
                    help="how many of --seeds the variants (other than 'as is') run")
-    p.add_argument("--max-seconds", type=float, default=150.0, help="wall-time cap of one run")
+    p.add_argument("--max-seconds", type=float, default=120.0, help="wall-time cap of one run")
     p.add_argument("--episodes-default", type=int, default=300)
     p.add_argument("--episodes-thesis", type=int, default=600)
     p.add_argument("--patience", type=int, default=20,

@@ -31,7 +31,7 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   for r in "${reqs[@]}"; do
     "$venv/bin/python" -m pip install -q --disable-pip-version-check -r "$r" >&2
   done
-  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e . >&2
+  "$venv/bin/python" -m pip install -q --disable-pip-version-check --no-deps -e . >&2
   echo "$want" > "$stamp"
 fi
 echo "$venv"

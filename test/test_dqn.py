@@ -378,7 +378,8 @@ def test_resume_from_a_checkpoint_continues_the_same_run(tmp_path):
     fresh_world = make_world("grid4")
     resumed = DQNAgent(fresh_world.n_states, 4, {**FAST, "n_step": 2}, world=fresh_world, seed=3)
     resumed.load(tmp_path / "half.pt")
-    tail = train(fresh_world, resumed, 4, start_episode=4)
+    assert resumed.next_episode == 4
+    tail = train(fresh_world, resumed, 4, start_episode=resumed.next_episode)
     curve = [(r.steps, r.return_) for r in head + tail]
     assert curve == [(r.steps, r.return_) for r in full]
     np.testing.assert_array_equal(resumed.q_values(), straight.q_values())

@@ -115,7 +115,7 @@ class DQNAgent:
                                    rng=np.random.default_rng([self.seed, 2]))
         self.schedule = c.epsilon_schedule_obj()
         self.epsilon = self.schedule(0)
-        self.episode = 0            # index of the episode being played (0-based)
+        self.next_episode = 0       # index the next episode should have (resume: train(start_episode=...))
         self.env_steps = 0          # transitions observed
         self.updates = 0            # gradient updates
         self.replays = 0            # learning phases
@@ -134,11 +134,13 @@ class DQNAgent:
     def begin_episode(self, episode: int, actor: int = 0) -> None:
         """Start episode ``episode`` (0-based) of ``actor``: set ε from the schedule.
 
+        ``next_episode`` (saved in checkpoints) becomes at least ``episode + 1``, so a
+        resumed run continues with ``train(..., start_episode=agent.next_episode)``.
         Steps an unfinished previous episode of that actor left in the n-step
         window are stored as truncated there.
         """
         self.epsilon = self.schedule(episode)
-        self.episode = int(episode)
+        self.next_episode = max(self.next_episode, int(episode) + 1)
         self.buffer.flush(actor)
 
     def greedy(self, s: int) -> int:
@@ -304,7 +306,7 @@ class DQNAgent:
             "table_shape": list(self.table.shape), "table_sum": float(self.table.sum(dtype=np.float64)),
             "online": self.online.state_dict(), "target": self.target.state_dict(),
             "optimizer": self.optimizer.state_dict(),
-            "counters": {"episode": self.episode, "env_steps": self.env_steps, "updates": self.updates,
+            "counters": {"next_episode": self.next_episode, "env_steps": self.env_steps, "updates": self.updates,
                          "replays": self.replays, "epsilon": float(self.epsilon)},
             "rng": {"agent": self.rng.bit_generator.state, "replay": self.buffer.rng.bit_generator.state},
             "counts": torch.from_numpy(self.counts.copy()),
@@ -353,7 +355,7 @@ class DQNAgent:
         self.target.load_state_dict(state["target"])
         self.optimizer.load_state_dict(state["optimizer"])
         counters = state["counters"]
-        self.episode, self.env_steps = int(counters["episode"]), int(counters["env_steps"])
+        self.next_episode, self.env_steps = int(counters["next_episode"]), int(counters["env_steps"])
         self.updates, self.replays = int(counters["updates"]), int(counters["replays"])
         self.epsilon = float(counters["epsilon"])
         self.rng.bit_generator.state = state["rng"]["agent"]
