@@ -84,17 +84,9 @@ def default_config() -> Path:
 
 def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
     """``{node or '/**': {param: value}}`` of a ROS parameters file."""
-    import yaml
+    from .core.config import read_yaml_mapping
 
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"config file {str(path)!r} does not exist")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"config file {str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"config file {str(path)!r} must map node names to ros__parameters")
+    data = read_yaml_mapping(path)
     out: dict[str, dict[str, Any]] = {}
     for name, section in data.items():
         key = str(name).lstrip("/") or SHARED

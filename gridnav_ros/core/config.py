@@ -103,15 +103,8 @@ def is_ros_params(data: dict[str, Any]) -> bool:
     return any(isinstance(v, dict) and "ros__parameters" in v for v in data.values())
 
 
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Flat settings from a YAML file.
-
-    A ROS 2 parameters file (such as ``config/train.yaml``) is flattened, all
-    nodes merged, and keeps only the training settings: the nodes' own keys
-    (frames, timeouts, ...) are dropped, and ROS's "unset" spellings (``""``,
-    and ``0`` for ``max_steps``) become None.  A ``dqn_options`` string is read
-    as the YAML mapping of DQN options.
-    """
+def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
+    """The top-level mapping of a YAML file (safe_load), or a one-line ConfigError."""
     import yaml
 
     p = Path(path)
@@ -123,6 +116,19 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"config file {str(path)!r} must hold a mapping")
+    return data
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Flat settings from a YAML file.
+
+    A ROS 2 parameters file (such as ``config/train.yaml``) is flattened, all
+    nodes merged, and keeps only the training settings: the nodes' own keys
+    (frames, timeouts, ...) are dropped, and ROS's "unset" spellings (``""``,
+    and ``0`` for ``max_steps``) become None.  A ``dqn_options`` string is read
+    as the YAML mapping of DQN options.
+    """
+    data = read_yaml_mapping(path)
     if is_ros_params(data):
         flat: dict[str, Any] = {}
         for v in data.values():
