@@ -21,14 +21,12 @@ table of states to score, so Box runs are not compared with an optimum.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from typing import Any, Callable, Iterator
+from typing import Any
 
 import numpy as np
 import torch
 
 from ..core.dqn import DQNAgent, DQNConfig, make_config
-from ..core.dqn import agent as _dqn_agent_module
 
 
 class BoxObservationRing:
@@ -96,17 +94,13 @@ class BoxDQNAgent(DQNAgent):
         config = options if isinstance(options, DQNConfig) else make_config(dict(options or {}))
         super().__init__(ring.rows, ring.n_actions, config, world=None, seed=seed)
 
-    def _build(self) -> None:
-        """The core's build, with the ring's (shared, mutable) table as the encoding table.
+    def _encoding_table(self) -> np.ndarray:
+        """A zero table of the ring's shape: :meth:`_build` then points both networks at the
+        ring's own (shared, mutable) tensor (the one-hot table of the ring's rows would be rows²)."""
+        return np.zeros((self.ring.rows, self.ring.obs_dim), dtype=np.float32)
 
-        The core builds its encoding table with ``dqn.agent.encoding_table``; while
-        it builds, that name returns a zero table of the ring's shape (the one-hot
-        table of the ring's rows would be rows² floats), then both networks are
-        pointed at the ring's own tensor.
-        """
-        shape = (self.ring.rows, self.ring.obs_dim)
-        with _encoding_source(lambda *args, **kwargs: np.zeros(shape, dtype=np.float32)):
-            super()._build()
+    def _build(self) -> None:
+        super()._build()
         for net in (self.online, self.target):
             net.input.table = self.ring.table            # rows = observations, shared
 
@@ -115,17 +109,6 @@ class BoxDQNAgent(DQNAgent):
         x = torch.as_tensor(np.asarray(observations, dtype=np.float32)).reshape(-1, self.ring.obs_dim)
         with torch.inference_mode():
             return self.online.forward_features(x).double().numpy()
-
-
-@contextmanager
-def _encoding_source(fn: Callable[..., np.ndarray]) -> Iterator[None]:
-    """Let the core's DQN build its encoding table with ``fn`` for the duration of the block."""
-    original = _dqn_agent_module.encoding_table
-    _dqn_agent_module.encoding_table = fn
-    try:
-        yield
-    finally:
-        _dqn_agent_module.encoding_table = original
 
 
 def box_ring_rows(options: dict[str, Any] | DQNConfig) -> int:

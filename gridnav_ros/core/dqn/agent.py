@@ -99,10 +99,14 @@ class DQNAgent:
         self._build()
 
     # ------------------------------------------------------------- building
+    def _encoding_table(self) -> np.ndarray:
+        """The ``(n_states, features)`` input table; a subclass may supply its own rows."""
+        c = self.config
+        return encoding_table(self.world, c.encoding, n_states=self.n_states, patch_radius=c.patch_radius)
+
     def _build(self) -> None:
         c = self.config
-        self.table = encoding_table(self.world, c.encoding, n_states=self.n_states,
-                                    patch_radius=c.patch_radius)
+        self.table = self._encoding_table()
         gen = torch.Generator().manual_seed(self.seed)
         self.online = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
         self.target = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
