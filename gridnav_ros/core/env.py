@@ -224,18 +224,9 @@ class GridWorld:
 
     def mdp(self) -> TabularMDP:
         """The exact tabular model (checked: every T[s, :, a] sums to 1)."""
-        K = max(len(o) for row in self._outcomes for o in row)
-        S, A = self.n_states, self.n_actions
-        prob = np.zeros((S, A, K))
-        nxt = np.zeros((S, A, K), dtype=np.int64)
-        rew = np.zeros((S, A, K))
-        term = np.zeros((S, A, K), dtype=bool)
-        for s in range(S):
-            for a in range(A):
-                for k, o in enumerate(self._outcomes[s][a]):
-                    prob[s, a, k], nxt[s, a, k], rew[s, a, k], term[s, a, k] = (
-                        o.prob, o.state, o.reward, o.terminated)
-        return TabularMDP(prob, nxt, rew, term)
+        return TabularMDP.from_outcomes(
+            [[[(o.prob, o.state, o.reward, o.terminated) for o in outs] for outs in row]
+             for row in self._outcomes])
 
     # ------------------------------------------------------------ gym-ish API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

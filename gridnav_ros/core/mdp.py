@@ -82,6 +82,22 @@ class TabularMDP:
                 nxt[s, a, : len(succ)] = succ
         return cls(prob, nxt, R[nxt] * (prob > 0), terminal[nxt] & (prob > 0))
 
+    @classmethod
+    def from_outcomes(cls, table) -> "TabularMDP":
+        """From ``table[s][a]`` = a list of ``(probability, next state, reward, terminal)``
+        (Gymnasium toy-text's ``P`` has this form)."""
+        S, A = len(table), len(table[0])
+        K = max(len(table[s][a]) for s in range(S) for a in range(A))
+        prob = np.zeros((S, A, K))
+        nxt = np.zeros((S, A, K), dtype=np.int64)
+        rew = np.zeros((S, A, K))
+        term = np.zeros((S, A, K), dtype=bool)
+        for s in range(S):
+            for a in range(A):
+                for k, (p, s2, r, done) in enumerate(table[s][a]):
+                    prob[s, a, k], nxt[s, a, k], rew[s, a, k], term[s, a, k] = p, s2, r, done
+        return cls(prob, nxt, rew, term)
+
     def T(self) -> np.ndarray:
         """Dense ``T[s, s', a]`` (seed 000's convention)."""
         S, A, K = self.prob.shape

@@ -305,16 +305,7 @@ class BoxGymWorld(GymWorld):
 
 def mdp_from_P(P: dict, n_states: int, n_actions: int) -> TabularMDP:
     """A :class:`TabularMDP` from Gymnasium's toy-text model ``P[s][a] = [(p, s2, r, done), ...]``."""
-    K = max(len(P[s][a]) for s in range(n_states) for a in range(n_actions))
-    prob = np.zeros((n_states, n_actions, K))
-    nxt = np.zeros((n_states, n_actions, K), dtype=np.int64)
-    rew = np.zeros((n_states, n_actions, K))
-    term = np.zeros((n_states, n_actions, K), dtype=bool)
-    for s in range(n_states):
-        for a in range(n_actions):
-            for k, (p, s2, r, done) in enumerate(P[s][a]):
-                prob[s, a, k], nxt[s, a, k], rew[s, a, k], term[s, a, k] = p, s2, r, done
-    return TabularMDP(prob, nxt, rew, term)
+    return TabularMDP.from_outcomes([[P[s][a] for a in range(n_actions)] for s in range(n_states)])
 
 
 def _time_limit(env: gymnasium.Env) -> int | None:
