@@ -221,7 +221,7 @@ def _table_agent(q_online: np.ndarray, q_target: np.ndarray, **opts) -> DQNAgent
     """An agent whose networks give exactly these Q tables (hidden layer = one unit per state)."""
     n_states, n_actions = q_online.shape
     options = {"hidden": [n_states], "activation": "relu", "optimism": None, **opts}
-    agent = DQNAgent(n_states, n_actions, options, seed=0)
+    agent = DQNAgent(n_states, n_actions, options, seed=0, count_states=True)
     for net, q in ((agent.online, q_online), (agent.target, q_target)):
         with torch.no_grad():
             net.input.weight.copy_(torch.eye(n_states))
@@ -271,6 +271,8 @@ def test_optimism_replaces_untried_values_and_fades_with_tries():
     np.testing.assert_array_equal(agent.network_q_values(), q)
     np.testing.assert_allclose(agent.q_values(), [[-2.0, 0.0], [0.0, 5.25]])   # what it acts on
     assert agent.greedy(0) == 1 and agent.greedy(1) == 1                      # untried (0, 1) looks best
+    rows = DQNAgent(2, 2, {"optimism": 0.0}, seed=0)        # no world: row numbers, optimism ignored
+    np.testing.assert_array_equal(rows.q_values(), rows.network_q_values())
 
 
 def test_soft_and_hard_target_updates():

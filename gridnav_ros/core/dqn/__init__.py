@@ -7,7 +7,8 @@ Pieces (each usable alone):
 * :mod:`.network` -- :class:`QNetwork` (MLP, optional dueling head);
 * :mod:`.sumtree`, :mod:`.replay` -- :class:`SumTree`, :class:`ReplayBuffer`, :class:`Batch`;
 * :mod:`.agent` -- :class:`DQNAgent` (the algorithm and checkpoints);
-* :mod:`.presets` -- :class:`DQNConfig`, the ``default`` and ``thesis`` presets;
+* :mod:`.presets` -- :class:`DQNConfig` (every option documented there), the presets
+  ``default`` (tuned), ``thesis`` and ``thesis_literal``;
 * :mod:`.parallel` -- :func:`train_parallel` (K actors, one batched forward pass per step).
 
 From a :class:`~gridnav_ros.core.config.TrainConfig` (``algo: dqn``) use

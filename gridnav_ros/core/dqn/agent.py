@@ -88,11 +88,16 @@ class DQNAgent:
     """Deep Q-learning on a world's integer states (see the module docstring)."""
 
     def __init__(self, n_states: int, n_actions: int, config: DQNConfig | dict | None = None, *,
-                 world=None, seed: int = 0) -> None:
+                 world=None, seed: int = 0, count_states: bool | None = None) -> None:
+        """``count_states``: whether state numbers name world states, so that counting tries
+        per (state, action) -- the ``optimism`` option -- makes sense.  Default: only when a
+        ``world`` is given (an agent over other row numbers, e.g. an observation ring, has
+        no world and ignores ``optimism``)."""
         self.config = config if isinstance(config, DQNConfig) else make_config(config)
         self.n_states, self.n_actions = int(n_states), int(n_actions)
         self.world = world
         self.seed = int(seed)
+        self.count_states = (world is not None) if count_states is None else bool(count_states)
         if world is not None and int(world.n_states) != self.n_states:
             raise ConfigError(f"the world has {world.n_states} states, the agent was asked for {n_states}")
         configure_torch(self.config.threads, self.config.deterministic)
@@ -129,6 +134,7 @@ class DQNAgent:
         self.counts = np.zeros((self.n_states, self.n_actions), dtype=np.float32)   # N(s, a)
         self._weights = np.ones_like(self.counts)                                   # κ^N(s, a)
         self._weights_t = torch.from_numpy(self._weights)                           # shares memory
+        self._q_opt = c.optimism if self.count_states else None
 
     @property
     def gamma(self) -> float:
@@ -162,9 +168,9 @@ class DQNAgent:
     def optimistic(self, q: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
         """``Q⁺ = Q + κ^N(s,a) · (q_opt − Q)``: the value ``optimism`` (q_opt) for pairs never
         tried, moving to the network's ``Q`` as they are tried (κ = ``optimism_decay``)."""
-        if self.config.optimism is None:
+        if self._q_opt is None:
             return q
-        return torch.lerp(q, torch.full_like(q, self.config.optimism), self._weights_t[states])
+        return torch.lerp(q, torch.full_like(q, self._q_opt), self._weights_t[states])
 
     def act_batch(self, states, epsilons) -> np.ndarray:
         """ε-greedy actions for several actors with one forward pass for all greedy ones.

@@ -17,8 +17,9 @@ advantage makes ``V`` the mean of Q over actions, so the split is identifiable.
 Speed: when every row of the table has only a few non-zeros (``onehot``: one,
 or two with a heading), the first layer is computed as a sum of the few
 weight rows those entries select, not as a dense product with a mostly-zero
-vector -- the same numbers (up to float rounding), 10-100x less work on the
-625-input thesis network.  :meth:`QNetwork.forward_features` takes feature
+vector -- the same numbers (up to float rounding); forward + backward of the
+625-input thesis network at batch 128 take ~1.5x less time (the weight
+gradient stays dense, so Adam is unchanged).  :meth:`QNetwork.forward_features` takes feature
 vectors directly (dense path).
 
 Weights are initialised like Keras's ``Dense`` layers (Glorot-uniform

@@ -51,11 +51,13 @@ Exploration (ε-greedy on the integer state, ε set per episode)
                                       the pair was tried and ``κ`` = ``optimism_decay``
                                       (0.5), so an untried pair is worth ``q_opt`` and the
                                       network's own estimate takes over as it is tried.
-                                      ``None`` = off (plain ε-greedy).  The learned policy
-                                      (``greedy``, ``q_values``) is the plain network ``Q``.
-                                      Without it ε-greedy DQN practically never finds the
-                                      maze25 goal (a shared network has no untried-action
-                                      optimism; see bench/bench_dqn.py)
+                                      ``None`` = off (plain ε-greedy).  ``greedy`` and
+                                      ``q_values`` use Q⁺ too (as a Q-table keeps q_init in
+                                      untried entries).  Without it ε-greedy DQN often never
+                                      finds the maze25 goal (a shared network has no
+                                      untried-action optimism; see bench/bench_dqn.py).
+                                      Ignored by agents built without a world (their state
+                                      numbers need not name states, e.g. observation rows)
 Episodes and runtime
     ``max_steps`` (None)              episode step limit the preset wants; applied to the
                                       world by ``make_dqn_agent`` unless the run sets its own
