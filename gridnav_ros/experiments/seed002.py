@@ -142,7 +142,7 @@ PER_STEP_DQN = dict(hidden=[64, 64], activation="relu", lr=1e-3, gamma=0.99, los
                     grad_clip=10.0, double=True, n_step=3, buffer_size=50_000, batch_size=64,
                     warmup=500, train_freq=1, gradient_steps=1, target_update=100, epsilon=1.0,
                     epsilon_min=0.01, epsilon_schedule="linear", epsilon_decay_episodes=150)
-"""gridnav's DQN defaults (one update per step, Double DQN, 3-step returns, a target network
+"""A per-step DQN recipe for CartPole (one update per step, Double DQN, 3-step returns, a target network
 copied every 100 updates) on the same network input."""
 
 
@@ -198,7 +198,7 @@ def cartpole(ctx: StudyContext) -> dict[str, Any]:
            "basic_min": float(allb.min()), "basic_max": float(allb.max())}
     curves, rows = {}, []
     for label, options, episodes, seeds in (("seed 002's DQN", SEED_DQN, seed_eps, ctx.seeds),
-                                            ("per-step DQN (gridnav defaults)", PER_STEP_DQN, step_eps,
+                                            ("per-step DQN (Double, 3-step)", PER_STEP_DQN, step_eps,
                                              step_seeds)):
         results = [_dqn_run(options, episodes, s, max_steps) for s in seeds]
         ret = np.vstack([r for r, _ in results])
