@@ -34,7 +34,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .grid import CLIFF, HOLE, WALL, Cell, GridMap, MOVES, bfs_distances
-from .mdp import TabularMDP
+from .mdp import TabularMDP, optimal_steps
 from .rewards import Event, Reward, make_reward
 
 EDGE_MODES = ("bounded", "wrap")
@@ -89,6 +89,7 @@ class GridWorld:
         self._outcomes = [[self._enumerate(s, a) for a in range(self.n_actions)]
                           for s in range(self.n_states)]
         self._fast = [[self._pack(o) for o in row] for row in self._outcomes]
+        self._mdp: TabularMDP | None = None
         self.state = self.start_state
         self.steps = 0
 
@@ -127,10 +128,16 @@ class GridWorld:
         return [self.state_of(c) for c in self.grid.free_cells()]
 
     def optimal_steps(self, start: int | None = None) -> int | None:
-        """BFS-optimal steps from ``start`` (default: the start) to the goal, ignoring noise."""
-        cell = self.cell_of(self.start_state if start is None else start)
-        d = int(bfs_distances(self.grid, self.grid.goal, self.wrap, self.moves)[cell])
-        return d if d >= 0 else None
+        """The fewest steps from ``start`` (default: the start state) to the goal, or None.
+
+        Computed on the exact model (:meth:`mdp`), so noise counts: breadth-first
+        search over every transition of positive probability.  In a
+        deterministic world this is the shortest path on the map; where wind or
+        slip can help (``windy5``) it is the fewest steps any run can take.
+        This is the one definition of ``optimal_steps`` (see
+        :mod:`gridnav_ros.core.metrics`).
+        """
+        return optimal_steps(self, start)
 
     # --------------------------------------------------------------- dynamics
     def _wind_array(self, wind) -> np.ndarray | None:
@@ -223,10 +230,12 @@ class GridWorld:
         return list(self._outcomes[s][a])
 
     def mdp(self) -> TabularMDP:
-        """The exact tabular model (checked: every T[s, :, a] sums to 1)."""
-        return TabularMDP.from_outcomes(
-            [[[(o.prob, o.state, o.reward, o.terminated) for o in outs] for outs in row]
-             for row in self._outcomes])
+        """The exact tabular model (checked: every T[s, :, a] sums to 1; built once)."""
+        if self._mdp is None:
+            self._mdp = TabularMDP.from_outcomes(
+                [[[(o.prob, o.state, o.reward, o.terminated) for o in outs] for outs in row]
+                 for row in self._outcomes])
+        return self._mdp
 
     # ------------------------------------------------------------ gym-ish API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -55,11 +55,6 @@ class KinematicGridWorld(GridWorld):
     def start_states(self) -> list[int]:
         return [self.state_of(c, h) for c in self.grid.free_cells() for h in range(self.heading_bins)]
 
-    def optimal_steps(self, start: int | None = None) -> int | None:
-        from .metrics import mdp_shortest_steps
-
-        return mdp_shortest_steps(self.mdp(), self.start_state if start is None else start, self.is_goal)
-
     def _successors(self, s: int, a: int) -> list[tuple[float, int, bool]]:
         r, c = self.cell_of(s)
         h = self.heading_of(s)

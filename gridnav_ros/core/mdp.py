@@ -176,3 +176,39 @@ def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,
             return None
         visited.add(s)
     return None
+
+
+def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:
+    """Fewest transitions from ``start`` to a terminal success, over outcomes with p > 0."""
+    S, A, K = mdp.prob.shape
+    dist = {int(start): 0}
+    frontier = [int(start)]
+    while frontier:
+        nxt_frontier = []
+        for s in frontier:
+            for a in range(A):
+                for k in range(K):
+                    if mdp.prob[s, a, k] <= 0:
+                        continue
+                    s2 = int(mdp.next_state[s, a, k])
+                    if mdp.terminal[s, a, k]:
+                        if success(s2):
+                            return dist[s] + 1
+                        continue
+                    if s2 not in dist:
+                        dist[s2] = dist[s] + 1
+                        nxt_frontier.append(s2)
+        frontier = nxt_frontier
+    return None
+
+
+def optimal_steps(world, start: int | None = None) -> int | None:
+    """The one definition of a world's ``optimal_steps``: the fewest steps from ``start``
+    (default ``world.start_state``) to the goal over ``world.mdp()``'s transitions of
+    positive probability (:func:`mdp_shortest_steps`), or None if the goal is unreachable.
+
+    ``world`` is anything with ``mdp()``, ``start_state`` and ``is_goal(s)``: a core
+    world, or a Gymnasium world that exposes its model.
+    """
+    return mdp_shortest_steps(world.mdp(), world.start_state if start is None else int(start),
+                              world.is_goal)

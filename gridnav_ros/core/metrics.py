@@ -2,9 +2,13 @@
 
 Definitions (the README repeats them):
 
-* **optimal_steps** -- the fewest steps from the start to the goal (breadth-first
-  search over the world's deterministic transition graph; for grid worlds the
-  same as BFS on the map).
+* **optimal_steps** -- the fewest steps from the start to the goal in the
+  world's exact model (:meth:`GridWorld.optimal_steps
+  <gridnav_ros.core.env.GridWorld.optimal_steps>`: breadth-first search over
+  the transitions of positive probability; in a deterministic world the
+  shortest path on the map, in a windy or slippery one the fewest steps the
+  luckiest run can take).  Every report of the figure -- ``gridnav train``,
+  ``gridnav worlds``, the trainer node, the studies -- comes from that one method.
 * **greedy_steps** -- steps the learned greedy policy (argmax Q, ties to the
   lowest action) takes from the start to the goal in the noise-free model, or
   None if it never gets there.
@@ -24,6 +28,7 @@ Definitions (the README repeats them):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from dataclasses import asdict, dataclass, field
@@ -31,7 +36,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .mdp import TabularMDP, greedy_path_length, policy_evaluation, value_iteration
+from .mdp import greedy_path_length, mdp_shortest_steps, policy_evaluation, value_iteration
 
 
 @dataclass
@@ -63,30 +68,6 @@ class EpisodeRecord:
         return cls(return_=d.pop("return"), extra=d, **known)
 
 
-def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:
-    """Fewest transitions from ``start`` to a terminal success, over outcomes with p > 0."""
-    S, A, K = mdp.prob.shape
-    dist = {int(start): 0}
-    frontier = [int(start)]
-    while frontier:
-        nxt_frontier = []
-        for s in frontier:
-            for a in range(A):
-                for k in range(K):
-                    if mdp.prob[s, a, k] <= 0:
-                        continue
-                    s2 = int(mdp.next_state[s, a, k])
-                    if mdp.terminal[s, a, k]:
-                        if success(s2):
-                            return dist[s] + 1
-                        continue
-                    if s2 not in dist:
-                        dist[s2] = dist[s] + 1
-                        nxt_frontier.append(s2)
-        frontier = nxt_frontier
-    return None
-
-
 class PolicyScorer:
     """Scores a Q-table's greedy policy against the world's exact optimum."""
 
@@ -95,7 +76,7 @@ class PolicyScorer:
         self.start = world.start_state
         self.is_goal = world.is_goal
         self.deterministic = self.mdp.deterministic
-        self.optimal_steps = mdp_shortest_steps(self.mdp, self.start, self.is_goal)
+        self.optimal_steps = world.optimal_steps()
         self.max_steps = max(world.max_steps or 0, 4 * self.mdp.n_states)
         self.gamma = gamma
         self._v_star = None
@@ -115,6 +96,46 @@ class PolicyScorer:
         return steps, bool(v >= self._v_star - 1e-3 * max(1.0, abs(self._v_star)))
 
 
+class Streak:
+    """The start of the current unbroken run of true flags (the "optimal streak").
+
+    :meth:`update` takes one flag and the index it belongs to (an episode
+    number) and returns the index at which the current run of true flags
+    began, or None after a false flag.  A flag of None (not scored) leaves the
+    streak as it is when ``skip_none``, else it breaks it.  This is the one
+    definition behind ``convergence_episode`` and every "from which episode on
+    did it stay good" figure of the studies and benchmarks.
+    """
+
+    def __init__(self, skip_none: bool = False) -> None:
+        self.skip_none = skip_none
+        self.start: int | None = None
+        self.length = 0
+
+    def update(self, flag: bool | None, index: int) -> int | None:
+        if flag is None and self.skip_none:
+            return self.start
+        if flag:
+            if self.start is None:
+                self.start = index
+            self.length += 1
+        else:
+            self.start, self.length = None, 0
+        return self.start
+
+
+def streak_start(flags: Iterable[bool | None], indices: Iterable[int] | None = None,
+                 skip_none: bool = False) -> int | None:
+    """Where the final unbroken run of true ``flags`` began (1-based, or from ``indices``).
+
+    None if the last (scored) flag is false.
+    """
+    streak = Streak(skip_none)
+    for i, flag in zip(indices if indices is not None else itertools.count(1), flags):
+        streak.update(flag, i)
+    return streak.start
+
+
 class ConvergenceTracker:
     """Online convergence episode and moving-window statistics over records."""
 
@@ -122,19 +143,19 @@ class ConvergenceTracker:
         self.window = int(window)
         self._success: deque[bool] = deque(maxlen=self.window)
         self._returns: deque[float] = deque(maxlen=self.window)
-        self.streak_start: int | None = None
+        self._streak = Streak()
+
+    @property
+    def streak_start(self) -> int | None:
+        return self._streak.start
 
     def update(self, rec: EpisodeRecord) -> dict[str, Any]:
         self._success.append(bool(rec.success))
         self._returns.append(float(rec.return_))
-        if rec.greedy_optimal:
-            if self.streak_start is None:
-                self.streak_start = rec.episode
-        else:
-            self.streak_start = None
+        self._streak.update(bool(rec.greedy_optimal), rec.episode)
         return {"success_rate": sum(self._success) / len(self._success),
                 "mean_return": sum(self._returns) / len(self._returns),
-                "convergence_episode": self.streak_start}
+                "convergence_episode": self._streak.start}
 
 
 def summarize(records: Iterable[EpisodeRecord], *, optimal_steps: int | None,

@@ -61,7 +61,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..core.errors import ConfigError
-from ..core.mdp import TabularMDP
+from ..core.mdp import TabularMDP, optimal_steps
 from ..core.rewards import Event
 
 DEFAULT_MAX_STEPS = 1000
@@ -254,9 +254,7 @@ class TabularGymWorld(GymWorld):
         return int(state) in self._goals
 
     def optimal_steps(self, start: int | None = None) -> int | None:
-        from ..core.metrics import mdp_shortest_steps
-
-        return mdp_shortest_steps(self._mdp, self.start_state if start is None else start, self.is_goal)
+        return optimal_steps(self, start)
 
     def _goal_states(self) -> frozenset[int]:
         m, rule = self._mdp, self.success_rule
