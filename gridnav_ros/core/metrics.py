@@ -28,10 +28,11 @@ Definitions (the README repeats them):
 
 from __future__ import annotations
 
+import enum
 import itertools
 import math
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Iterable
 
 import numpy as np
@@ -39,9 +40,24 @@ import numpy as np
 from .mdp import greedy_path_length, mdp_shortest_steps, policy_evaluation, value_iteration
 
 
+class EpisodeEnd(str, enum.Enum):
+    """Why an episode ended."""
+
+    GOAL = "goal"
+    HOLE = "hole"                # a terminal failure (a hole, a terminating non-goal state)
+    TRUNCATED = "truncated"      # the step limit
+    STOPPED = "stopped"          # training was stopped in the middle of it (shutdown, a new goal)
+
+
 @dataclass
 class EpisodeRecord:
-    """What one episode did.  ``return_`` is serialised as ``return``."""
+    """What one episode did: the one record of ``gridnav train``, the agent node and the trainer.
+
+    ``return_`` is serialised as ``return``.  Headless runs leave ``sim_time_s``,
+    ``start`` and ``time`` unset; the agent node fills them (sim time from the
+    odometry stamps, the start cell (and heading), the UNIX time at the end).
+    ``extra`` carries any other keys through :meth:`to_dict` / :meth:`from_dict`.
+    """
 
     episode: int
     steps: int
@@ -52,20 +68,49 @@ class EpisodeRecord:
     wall_time_s: float
     greedy_steps: int | None = None
     greedy_optimal: bool | None = None
+    end: EpisodeEnd | None = None
+    sim_time_s: float | None = None
+    start: dict[str, Any] | None = None
+    time: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
         d["return"] = d.pop("return_")
-        d.update(d.pop("extra"))
-        return d
+        d["end"] = None if self.end is None else EpisodeEnd(self.end).value
+        ordered = {k: d[k] for k in RECORD_FIELDS}
+        ordered.update(self.extra)
+        return ordered
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "EpisodeRecord":
+        """The record of a dict written by :meth:`to_dict` (a ConfigError names a bad field)."""
+        from .errors import ConfigError
+
         d = dict(d)
-        known = {k: d.pop(k) for k in ("episode", "steps", "success", "collisions", "epsilon",
-                                        "wall_time_s", "greedy_steps", "greedy_optimal") if k in d}
-        return cls(return_=d.pop("return"), extra=d, **known)
+        try:
+            rec = cls(int(d.pop("episode")), int(d.pop("steps")), float(d.pop("return")),
+                      bool(d.pop("success")), int(d.pop("collisions")), float(d.pop("epsilon")),
+                      float(d.pop("wall_time_s")))
+            for name in ("greedy_steps", "sim_time_s", "time"):
+                value = d.pop(name, None)
+                if value is not None:
+                    setattr(rec, name, (int if name == "greedy_steps" else float)(value))
+            optimal = d.pop("greedy_optimal", None)
+            rec.greedy_optimal = None if optimal is None else bool(optimal)
+            end = d.pop("end", None)
+            rec.end = None if end is None else EpisodeEnd(end)
+            start = d.pop("start", None)
+            rec.start = dict(start) if start is not None else None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f"not an episode record: {type(exc).__name__}: {exc}") from None
+        rec.extra = d
+        return rec
+
+
+RECORD_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
+                 "greedy_steps", "greedy_optimal", "end", "sim_time_s", "start", "time")
+"""The keys of :meth:`EpisodeRecord.to_dict`, in order (before ``extra``)."""
 
 
 class PolicyScorer:
@@ -158,37 +203,80 @@ class ConvergenceTracker:
                 "convergence_episode": self._streak.start}
 
 
+class RunSummary:
+    """The run summary, accumulated one record at a time (memory does not grow with the run).
+
+    :meth:`add` feeds one record and returns its moving-window figures
+    (``success_rate``, ``mean_return``, ``convergence_episode``: the
+    :class:`ConvergenceTracker` of the run); :meth:`result` gives seed 003's
+    Table 4.3 measures and the gap to the optimum.  ``gridnav train``, the
+    trainer node and :func:`summarize` all compute the summary here, so a
+    headless run and a ROS run of the same seed report the same figures
+    (:data:`RESULT_FIELDS`).
+    """
+
+    def __init__(self, window: int = 100, tail: int = 100) -> None:
+        self.tracker = ConvergenceTracker(window)
+        self._tail: deque[float] = deque(maxlen=tail)
+        self.episodes = self.successes = self.total_steps = self.collisions = 0
+        self.max_return = -math.inf
+        self.wall_time_s = 0.0
+        self._best_steps: int | None = None
+        self.thesis_convergence_episode: int | None = None
+        self._wall_at_streak: float | None = None
+        self.last: EpisodeRecord | None = None
+
+    def add(self, rec: EpisodeRecord) -> dict[str, Any]:
+        stats = self.tracker.update(rec)
+        self.episodes += 1
+        self.successes += bool(rec.success)
+        self.total_steps += int(rec.steps)
+        self.collisions += int(rec.collisions)
+        self.max_return = max(self.max_return, float(rec.return_))
+        self._tail.append(float(rec.return_))
+        self.wall_time_s += float(rec.wall_time_s)
+        if rec.success and (self._best_steps is None or rec.steps < self._best_steps):
+            self._best_steps, self.thesis_convergence_episode = int(rec.steps), rec.episode
+        if stats["convergence_episode"] == rec.episode:      # a streak began with this episode
+            self._wall_at_streak = self.wall_time_s
+        self.last = rec
+        return stats
+
+    def result(self, *, optimal_steps: int | None, final_greedy_steps: int | None,
+               **context: Any) -> dict[str, Any]:
+        conv = self.tracker.streak_start
+        gap = (final_greedy_steps - optimal_steps
+               if final_greedy_steps is not None and optimal_steps is not None else None)
+        out = dict(context)
+        out.update({
+            "episodes": self.episodes,
+            "convergence_episode": conv,
+            "thesis_convergence_episode": self.thesis_convergence_episode,
+            "success_rate": self.successes / self.episodes if self.episodes else 0.0,
+            "max_return": self.max_return,
+            "final_mean_return": float(np.mean(self._tail)) if self._tail else None,
+            "greedy_steps": final_greedy_steps,
+            "optimal_steps": optimal_steps,
+            "greedy_gap": gap,
+            "total_steps": self.total_steps,
+            "collisions": self.collisions,
+            "wall_time_s": self.wall_time_s,
+            "time_to_converge_s": self._wall_at_streak if conv else None,
+        })
+        return out
+
+
+#: The summary figures that depend only on the seed and the settings (not on timing or
+#: transport): a headless run and a lock-step ROS run of one seed agree on all of them.
+RESULT_FIELDS = ("episodes", "convergence_episode", "thesis_convergence_episode", "success_rate",
+                 "max_return", "final_mean_return", "greedy_steps", "optimal_steps", "greedy_gap",
+                 "total_steps", "collisions")
+
+
 def summarize(records: Iterable[EpisodeRecord], *, optimal_steps: int | None,
               final_greedy_steps: int | None, **context: Any) -> dict[str, Any]:
-    """The run summary: seed 003's Table 4.3 measures and the gap to the optimum."""
-    recs = list(records)
-    tracker = ConvergenceTracker()
-    for r in recs:
-        tracker.update(r)
-    conv = tracker.streak_start
-    succ_steps = [r.steps for r in recs if r.success]
-    thesis_conv = None
-    if succ_steps:
-        best = min(succ_steps)
-        thesis_conv = next(r.episode for r in recs if r.success and r.steps == best)
-    wall = sum(r.wall_time_s for r in recs)
-    time_to_conv = (sum(r.wall_time_s for r in recs if r.episode <= conv) if conv else None)
-    gap = (final_greedy_steps - optimal_steps
-           if final_greedy_steps is not None and optimal_steps is not None else None)
-    out = dict(context)
-    out.update({
-        "episodes": len(recs),
-        "convergence_episode": conv,
-        "thesis_convergence_episode": thesis_conv,
-        "success_rate": (sum(r.success for r in recs) / len(recs)) if recs else 0.0,
-        "max_return": max((r.return_ for r in recs), default=-math.inf),
-        "final_mean_return": (float(np.mean([r.return_ for r in recs[-100:]])) if recs else None),
-        "greedy_steps": final_greedy_steps,
-        "optimal_steps": optimal_steps,
-        "greedy_gap": gap,
-        "total_steps": sum(r.steps for r in recs),
-        "collisions": sum(r.collisions for r in recs),
-        "wall_time_s": wall,
-        "time_to_converge_s": time_to_conv,
-    })
-    return out
+    """The run summary of ``records`` (:class:`RunSummary` over them)."""
+    acc = RunSummary()
+    for r in records:
+        acc.add(r)
+    return acc.result(optimal_steps=optimal_steps, final_greedy_steps=final_greedy_steps, **context)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
-from .metrics import EpisodeRecord, PolicyScorer
+from .metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from .rewards import Event
 
 
@@ -36,8 +36,9 @@ def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord
         if terminated or truncated:
             success = event == Event.GOAL
             break
+    end = EpisodeEnd.GOAL if success else EpisodeEnd.HOLE if terminated else EpisodeEnd.TRUNCATED
     return EpisodeRecord(episode + 1, steps, float(ret), bool(success), int(collisions),
-                         float(agent.epsilon), time.perf_counter() - t0)
+                         float(agent.epsilon), time.perf_counter() - t0, end=end)
 
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,

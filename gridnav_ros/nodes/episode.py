@@ -14,48 +14,11 @@ world's rule: not terminated and ``steps >= max_steps``.
 
 from __future__ import annotations
 
-import enum
 import time
-from dataclasses import dataclass, field
-from typing import Any
 
+from ..core.metrics import EpisodeEnd, EpisodeRecord
 from ..core.rewards import Event
 from .worlds import OutcomeTable
-
-
-class EpisodeEnd(str, enum.Enum):
-    """Why an episode ended."""
-
-    GOAL = "goal"
-    HOLE = "hole"
-    TRUNCATED = "truncated"
-    STOPPED = "stopped"      # training was stopped in the middle of it
-
-
-@dataclass
-class EpisodeResult:
-    """The raw per-episode result an agent reports (before any moving-window statistics)."""
-
-    episode: int
-    steps: int
-    return_: float
-    success: bool
-    collisions: int
-    epsilon: float
-    wall_time_s: float
-    sim_time_s: float
-    end: EpisodeEnd
-    start: dict[str, Any] = field(default_factory=dict)
-    greedy_steps: int | None = None
-    greedy_optimal: bool | None = None
-    end_time: float = 0.0        # UNIX time at the end of the episode
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"episode": self.episode, "steps": self.steps, "return": self.return_,
-                "success": self.success, "collisions": self.collisions, "epsilon": self.epsilon,
-                "wall_time_s": self.wall_time_s, "sim_time_s": self.sim_time_s,
-                "greedy_steps": self.greedy_steps, "greedy_optimal": self.greedy_optimal,
-                "end": self.end.value, "start": self.start, "time": self.end_time}
 
 
 class EpisodeRunner:
@@ -117,9 +80,9 @@ class EpisodeRunner:
             self.active = False
             self._end = EpisodeEnd.STOPPED
 
-    def result(self) -> EpisodeResult:
+    def result(self) -> EpisodeRecord:
         """The record of the episode that just ended (``episode`` is 1-based)."""
-        return EpisodeResult(self.episode + 1, self.steps, float(self.ret),
+        return EpisodeRecord(self.episode + 1, self.steps, float(self.ret),
                              self._end == EpisodeEnd.GOAL, self.collisions,
                              float(self.agent.epsilon), time.perf_counter() - self._t0,
-                             self._sim - self._sim0, self._end, end_time=time.time())
+                             end=self._end, sim_time_s=self._sim - self._sim0, time=time.time())
