@@ -40,6 +40,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--random-start", action="store_true", default=None,
                    help="start each episode in a random free cell")
     g.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"))
+    g.add_argument("--robot", help="holonomic (grid moves, default) | ssmr (the skid-steer robot)")
+    g.add_argument("--heading-bins", type=int, help="ssmr: discrete headings (default 8)")
     g.add_argument("--goal", type=int, nargs=2, metavar=("ROW", "COL"))
     g = p.add_argument_group("agent")
     g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn (default dyna_q)")
@@ -81,11 +83,14 @@ def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    keys = ("world", "env", "reward", "max_steps", "random_start", "start", "goal", "algo",
+    keys = ("world", "env", "reward", "max_steps", "random_start", "start", "goal", "robot",
+            "heading_bins", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
             "policy")
     out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    if args.out:
+        out["run_dir"] = args.out
     dqn = _dqn_options(args)
     if dqn:
         out["dqn"] = dqn
@@ -146,13 +151,26 @@ def format_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-def cmd_train(args: argparse.Namespace) -> int:
-    from .core.config import load_config
-    from .core.run import run_training
+def train_world(cfg):
+    """The world ``gridnav train`` trains in: a built-in/map world, or a Gymnasium env (``--env``)."""
+    if cfg.env:
+        from .gym.adapter import make_gym_world
 
-    cfg = load_config(args.config, _overrides(args))
+        return make_gym_world(cfg.env, seed=cfg.seed, max_steps=cfg.max_steps)
+    from .core.factory import build_world
+
+    return build_world(cfg)
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from .core.config import make_config
+    from .core.run import run_training
+    from .nodes.params import load_params_config
+
+    overrides = _overrides(args)
+    cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
-    summary, _, _ = run_training(cfg, out=args.out, on_episode=progress)
+    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress)
     if args.json:
         from .core.runlog import dumps
 

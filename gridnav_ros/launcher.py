@@ -30,10 +30,9 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .core.errors import ConfigError
+from .nodes.params import NODES, SHARED, check_params, read_params_file, train_config
 
 EXIT_USAGE = 2
-NODES = ("sim_node", "agent_node", "trainer_node")
-SHARED = "/**"
 STOP_GRACE_S = 5.0
 
 
@@ -82,40 +81,30 @@ def default_config() -> Path:
     raise ConfigError("no --config given and no config/train.yaml found")
 
 
-def read_params_file(path: str | Path) -> dict[str, dict[str, Any]]:
-    """``{node or '/**': {param: value}}`` of a ROS parameters file."""
-    from .core.config import read_yaml_mapping
+def set_param(params: dict[str, dict[str, Any]], key: str, value: Any, node: str = SHARED) -> None:
+    """Set ``key`` for ``node`` (default: every node, under /**) so that it wins.
 
-    data = read_yaml_mapping(path)
-    out: dict[str, dict[str, Any]] = {}
-    for name, section in data.items():
-        key = str(name).lstrip("/") or SHARED
-        key = SHARED if key in ("**", SHARED) else key
-        if not isinstance(section, dict) or set(section) != {"ros__parameters"} or \
-                not isinstance(section["ros__parameters"], dict):
-            raise ConfigError(f"config file {str(path)!r}: {name!r} must hold only a "
-                              "ros__parameters mapping")
-        if key != SHARED and key not in NODES:
-            raise ConfigError(f"config file {str(path)!r}: unknown node {name!r} "
-                              f"(nodes: {', '.join(NODES)}, or /** for all)")
-        out.setdefault(key, {}).update(section["ros__parameters"])
-    return out
+    A node-specific entry beats a /** one in ROS 2, so setting a shared value
+    also removes the key from every node's own section.  The launcher's flags
+    and the launch files' arguments go through here.
+    """
+    params.setdefault(node, {})[key] = value
+    if node == SHARED:
+        for name in NODES:
+            params.get(name, {}).pop(key, None)
 
 
 def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> None:
     """Put the command-line settings into the parameters (shared ones under /**)."""
     import yaml
 
-    shared = params.setdefault(SHARED, {})
     for flag, key in (("world", "world"), ("episodes", "episodes"), ("algo", "algorithm"),
                       ("seed", "seed"), ("robot", "robot"), ("stepping", "stepping")):
         value = getattr(args, flag)
         if value is not None:
-            shared[key] = value
-            for node in NODES:                  # a node's own value would win over /**
-                params.get(node, {}).pop(key, None)
+            set_param(params, key, value)
     if args.out:
-        params.setdefault("trainer_node", {})["run_dir"] = args.out
+        set_param(params, "run_dir", args.out, "trainer_node")
     for item in args.set:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -127,38 +116,15 @@ def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace)
             value = yaml.safe_load(text) if text else ""
         except yaml.YAMLError:
             value = text
-        params.setdefault(node if dot else SHARED, {})[name] = value
+        set_param(params, name, value, node if dot else SHARED)
 
 
-def effective(params: dict[str, dict[str, Any]], node: str) -> dict[str, Any]:
-    """What ``node`` gets: the /** values it declares, then its own section."""
-    from .nodes.params import NODE_SPECS
+def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Every node's checked parameters, and the world the sim will build; ConfigError on the first problem."""
+    from .core.factory import build_world
 
-    declared = {s.name for s in NODE_SPECS[node]()}
-    out = {k: v for k, v in params.get(SHARED, {}).items() if k in declared}
-    out.update(params.get(node, {}))
-    return out
-
-
-def check_params(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Every node's checked parameters; ConfigError (one line) on the first bad one."""
-    from .nodes.params import NODE_SPECS, train_config, validate
-    from .nodes.worlds import build_world
-
-    known = set().union(*({s.name for s in f()} for f in NODE_SPECS.values()))
-    for key in params.get(SHARED, {}):
-        if key not in known:
-            raise ConfigError(f"unknown parameter {key!r} under /** (no node declares it)")
-    checked = {}
-    for node in NODES:
-        try:
-            values = validate(NODE_SPECS[node](), effective(params, node), node, unknown=True)
-            train_config(values)        # the settings the core checks (epsilon schedule, ...)
-        except ConfigError as exc:
-            raise ConfigError(f"{node}: {exc}") from None
-        checked[node] = values
-    sim = checked["sim_node"]
-    build_world(train_config(sim), sim["robot"], sim["heading_bins"])   # the map, robot and endpoints
+    checked = check_params(params)
+    build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints
     if checked["agent_node"]["mode"] == "eval" and not checked["agent_node"]["policy"]:
         raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
     return checked
@@ -167,10 +133,26 @@ def check_params(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]
 def write_params_file(params: dict[str, dict[str, Any]], folder: Path) -> Path:
     import yaml
 
-    path = folder / "params.yaml"
+    path = Path(folder) / "params.yaml"
     data = {name: {"ros__parameters": values} for name, values in params.items() if values}
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
+
+
+def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dict[str, dict[str, Any]],
+                       folder: str | Path) -> Path:
+    """``config`` with ``shared`` (all nodes) and ``per_node`` settings that win, written to ``folder``.
+
+    What the launch files pass to their nodes, so that every launch argument
+    reaches its node whatever the file says (see :func:`set_param`).
+    """
+    params = read_params_file(config)
+    for key, value in shared.items():
+        set_param(params, key, value)
+    for node, values in per_node.items():
+        for key, value in values.items():
+            set_param(params, key, value, node)
+    return write_params_file(params, Path(folder))
 
 
 # -------------------------------------------------------------- processes
@@ -258,24 +240,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = Path(args.config) if args.config else default_config()
         params = read_params_file(config)
         apply_overrides(params, args)
-        checked = check_params(params)
-        if not params.get("trainer_node", {}).get("run_dir"):
+        checked = check_run(params)
+        t, a = checked["trainer_node"], checked["agent_node"]
+        run_dir = t["run_dir"]
+        if not run_dir:
             from .core.runlog import default_run_dir
 
-            t = checked["trainer_node"]
-            params.setdefault("trainer_node", {})["run_dir"] = str(
-                default_run_dir(t["out"], t["world"] or "map", t["algorithm"], t["seed"]))
-        a = checked["agent_node"]
+            run_dir = str(default_run_dir(t["out"], t["world"] or "map", t["algorithm"], t["seed"]))
+            set_param(params, "run_dir", run_dir, "trainer_node")
         if not a["policy_out"]:     # the agent saves straight into the run folder
             name = "policy.pt" if a["algorithm"] == "dqn" else "q_table.npz"
-            params.setdefault("agent_node", {})["policy_out"] = str(Path(params["trainer_node"]["run_dir"]) / name)
+            set_param(params, "policy_out", str(Path(run_dir) / name), "agent_node")
         from .nodes.domain import lease_domain
 
         lease = lease_domain(args.domain_id)
     except ConfigError as exc:
         print(f"gridnav_launch: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    run_dir = params["trainer_node"]["run_dir"]
     print(f"gridnav_launch: {config} -> run folder {run_dir} (ROS_DOMAIN_ID={lease.domain_id})",
           file=sys.stderr, flush=True)
     env = lease.env()

@@ -55,7 +55,7 @@ def test_config_file_and_flags_override(tmp_path, capsys):
     s = json.loads(capsys.readouterr().out)
     assert (s["world"], s["algo"], s["episodes"]) == ("grid3", "sarsa", 5)
     ros = tmp_path / "ros.yaml"
-    ros.write_text("agent_node:\n  ros__parameters:\n    algo: q_learning\n    episodes: 3\n    world: grid3\n")
+    ros.write_text("agent_node:\n  ros__parameters:\n    algorithm: q_learning\n    episodes: 3\n    world: grid3\n")
     assert main(["train", "--config", str(ros), "--json", "--no-progress", "--out", str(tmp_path / "r2")]) == 0
     assert json.loads(capsys.readouterr().out)["algo"] == "q_learning"
 

@@ -240,12 +240,15 @@ def test_bad_environments_are_config_errors():
 
 
 def test_the_trainer_runs_on_a_gymnasium_id():
+    from gridnav_ros.cli import train_world
     from gridnav_ros.core.config import load_config
     from gridnav_ros.core.run import run_training
 
     cfg = load_config(overrides={"env": "CliffWalking-v1", "algo": "q_learning", "episodes": 200,
                                  "alpha": 0.5, "gamma": 0.99, "epsilon": 1.0, "epsilon_decay": 0.97})
-    summary, agent, records = run_training(cfg, write=False)
+    with pytest.raises(ConfigError, match="pass the Gymnasium world in"):
+        run_training(cfg, write=False)
+    summary, agent, records = run_training(cfg, train_world(cfg), write=False)
     assert summary["optimal_steps"] == 13 and summary["greedy_steps"] == 13
 
 

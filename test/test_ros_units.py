@@ -10,7 +10,8 @@ import pytest
 
 from gridnav_ros.core.config import load_config
 from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.factory import agent_rng, build_agent, build_world as headless_world
+from gridnav_ros.core.factory import agent_rng, build_agent, build_world
+from gridnav_ros.core.factory import build_world as headless_world
 from gridnav_ros.core.grid import WALL, parse_map
 from gridnav_ros.core.metrics import PolicyScorer
 from gridnav_ros.core.rewards import Event
@@ -19,9 +20,10 @@ from gridnav_ros.core.train import train
 from gridnav_ros.nodes.distro import default_stamped_cmd_vel
 from gridnav_ros.nodes.domain import lease_domain
 from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
+from gridnav_ros.nodes import params as params_mod
 from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
 from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, RobotKind, make_model
-from gridnav_ros.nodes.worlds import (OutcomeTable, build_world, cells_from_occupancy, map_frame,
+from gridnav_ros.nodes.worlds import (OutcomeTable, cells_from_occupancy, map_frame,
                                       model_world, occupancy_values)
 
 # ------------------------------------------------------------------ params
@@ -31,7 +33,7 @@ def test_parameters_are_coerced_and_checked():
     p = validate(sim_specs(), {"control_period": 1, "seed": 3.0, "start": [1, 2]})
     assert p["control_period"] == 1.0 and isinstance(p["control_period"], float)
     assert p["seed"] == 3 and p["start"] == [1, 2] and p["goal"] is None
-    for bad, text in [({"seed": 1.5}, "must be an integer"), ({"random_start": "yes"}, "true or false"),
+    for bad, text in [({"seed": 1.5}, "must be an integer"), ({"random_start": "maybe"}, "true or false"), ({"random_start": 5}, "true or false"),
                       ({"control_period": 0.0}, "must be > 0"), ({"stepping": "fast"}, "not one of"),
                       ({"start": [1, -1]}, "two non-negative integers"),
                       ({"max_linear_speed": math.inf}, "must be finite")]:
@@ -93,7 +95,7 @@ def test_holonomic_commands_states_and_targets():
 
 
 def test_skid_steer_twist_mapping_and_states():
-    w = build_world(load_config(None, {"world": "ssmr_maze25"}), RobotKind.SSMR)
+    w = build_world(load_config(None, {"world": "ssmr_maze25", "robot": "ssmr"}))
     m = make_model(w, map_frame(w.grid), 1.0)
     v, om = m.v_nominal, m.w_nominal
     assert v == pytest.approx(0.16) and om == pytest.approx(math.pi / 4)
@@ -140,7 +142,7 @@ def test_message_conversions():
 
 def test_agent_model_uses_the_named_world_only_when_it_matches():
     cfg = load_config(None, {"world": "frozenlake4"})
-    ref = build_world(cfg, RobotKind.HOLONOMIC)
+    ref = build_world(cfg)
     walls = np.where(ref.grid.cells == WALL, WALL, 0).astype(np.uint8)
     frame = map_frame(ref.grid)
     world, source = model_world(cfg, "holonomic", 8, walls, frame, ref.grid.goal, ref.grid.start)
@@ -189,7 +191,7 @@ def test_episode_runner_reproduces_run_episode(settings):
     ref = train(ref_world, ref_agent, cfg.episodes, scorer=PolicyScorer(ref_world, cfg.gamma))
 
     sim = headless_world(cfg)                               # what sim_node steps
-    model = build_world(cfg, RobotKind.HOLONOMIC)           # what agent_node models
+    model = build_world(cfg)           # what agent_node models
     agent = build_agent(cfg, model.n_states, model.n_actions, model)
     runner = EpisodeRunner(agent, OutcomeTable(model), model.max_steps)
     scorer = PolicyScorer(model, cfg.gamma)
@@ -227,7 +229,7 @@ def _drive(model, tracker, state, action, pose, dt=0.01, limit=2000):
 
 
 def test_move_tracker_reaches_each_target():
-    w = build_world(load_config(None, {"world": "grid4"}), RobotKind.SSMR)
+    w = build_world(load_config(None, {"world": "grid4", "robot": "ssmr"}))
     m = make_model(w, map_frame(w.grid), 0.5)
     tracker = MoveTracker(m)
     s = w.state_of((1, 1), 1)                   # facing north-east
@@ -257,7 +259,7 @@ def test_domain_leases_are_exclusive():
 
 @pytest.mark.parametrize("text, argv, message", [
     ("sim_node: {ros__parameters: {world: grid4}}\n", ["--episodes", "0"], "episodes=0 must be >= 1"),
-    ("agent_node: {ros__parameters: {alhpa: 0.5}}\n", [], "unknown parameter 'alhpa' of agent_node"),
+    ("agent_node: {ros__parameters: {alhpa: 0.5}}\n", [], "agent_node: unknown parameter 'alhpa' (did you mean 'alpha'?)"),
     ("robot_node: {ros__parameters: {}}\n", [], "unknown node 'robot_node'"),
     ("sim_node: [1, 2\n", [], "is not valid YAML"),
     ("/**: {ros__parameters: {world: grid4}}\n", ["--set", "trainer_node.window=-1"], "window=-1"),
@@ -284,4 +286,4 @@ def test_launcher_overrides_and_shared_parameters(tmp_path):
     assert checked["agent_node"]["algorithm"] == "sarsa" and checked["agent_node"]["alpha"] == 0.5
     assert {checked[n]["seed"] for n in launcher.NODES} == {9}
     assert checked["trainer_node"]["run_dir"] == "r"
-    assert "alpha" not in launcher.effective(params, "sim_node")
+    assert "alpha" not in params_mod.effective(params, "sim_node")

@@ -1,10 +1,17 @@
 """Training configuration: one validated dataclass shared by the CLI, YAML files and ROS nodes.
 
 Every field has the thesis's default (seed 003, table 3.1).  :func:`load_config`
-merges, in order: the defaults, a YAML file (flat keys, or a ROS
-``<node>: {ros__parameters: {...}}`` file), then explicit overrides such as
-command-line flags.  Unknown keys and out-of-range values raise
+merges, in order: the defaults, settings from a file, then explicit overrides
+such as command-line flags.  Values are converted by the one coercer
+(:mod:`gridnav_ros.core.values`); unknown keys and out-of-range values raise
 :class:`~gridnav_ros.core.errors.ConfigError` naming them.
+
+A settings file is either *flat* (``world: maze25``, ``alpha: 0.5``: the field
+names below, plus the aliases ``algorithm`` and ``n_planning``) or a ROS 2
+parameters file (``<node>: {ros__parameters: {...}}``).  A ROS file is read by
+:func:`gridnav_ros.nodes.params.load_params_config` -- the same table of node
+parameters the nodes declare and the launcher checks -- so that a key a node
+would honour is never silently dropped by ``gridnav train``.
 """
 
 from __future__ import annotations
@@ -14,7 +21,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, check_range
+from .errors import ConfigError, check_range, unknown_key_hint
+from .values import coerce, is_null
+
+ROBOTS = ("holonomic", "ssmr")
 
 
 @dataclass
@@ -25,6 +35,8 @@ class TrainConfig:
     algo: str = "dyna_q"
     episodes: int = 1000
     seed: int = 1
+    robot: str | None = None            # holonomic: grid moves; ssmr: the skid-steer robot; None: the world's own
+    heading_bins: int = 8               # ssmr: discrete headings
     reward: str | None = None           # None: the world's own reward
     max_steps: int | None = None        # None: the world's own limit (maze25: 500)
     random_start: bool = False
@@ -40,7 +52,10 @@ class TrainConfig:
     planning_steps: int = 100
     planning: str = "vectorized"
     q_init: float = 0.0
-    out: str | None = None
+    window: int = 100                   # moving window of success_rate / mean_return
+    out: str | None = None              # base folder of run folders (default runs/)
+    run_dir: str | None = None          # the run folder itself (default: a new one under out)
+    plot: bool = True                   # write curves.png
     policy: str | None = None           # a Q-table / checkpoint to start from
     dqn: dict[str, Any] = field(default_factory=dict)   # DQN options (see core.dqn)
     env: str | None = None              # a Gymnasium environment id instead of a world
@@ -48,17 +63,23 @@ class TrainConfig:
     def validate(self) -> "TrainConfig":
         from .agents import EpsilonSchedule
 
+        if self.robot is not None and self.robot not in ROBOTS:
+            raise ConfigError(f"robot={self.robot!r} is not one of: {', '.join(ROBOTS)}")
+        if int(self.heading_bins) < 2:
+            raise ConfigError(f"heading_bins={self.heading_bins!r} must be at least 2")
         check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
         check_range("gamma", self.gamma, 0.0, 1.0)
         EpsilonSchedule(self.epsilon_schedule, self.epsilon, self.epsilon_min,
                         self.epsilon_decay, self.epsilon_decay_episodes)
-        for name in ("episodes",):
+        for name in ("episodes", "window"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
         if int(self.planning_steps) < 0:
             raise ConfigError(f"planning_steps={self.planning_steps!r} must not be negative")
         if self.max_steps is not None and int(self.max_steps) < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
+        if int(self.seed) < 0:
+            raise ConfigError(f"seed={self.seed!r} must not be negative")
         return self
 
     def epsilon_schedule_obj(self):
@@ -72,30 +93,34 @@ class TrainConfig:
 
 
 FIELD_NAMES = tuple(f.name for f in fields(TrainConfig))
-_ALIASES = {"algorithm": "algo", "n_planning": "planning_steps", "planning_steps": "planning_steps"}
+ALIASES = {"algorithm": "algo", "n_planning": "planning_steps"}
+
+#: The value kind of each field (see :mod:`gridnav_ros.core.values`); "optional" fields
+#: (default None) also take a null.
+FIELD_KINDS: dict[str, str] = {
+    "world": "str", "algo": "str", "episodes": "int", "seed": "int", "robot": "str",
+    "heading_bins": "int", "reward": "str", "max_steps": "int", "random_start": "bool",
+    "start": "cell", "goal": "cell", "alpha": "float", "gamma": "float", "epsilon": "float",
+    "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
+    "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
+    "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",
+    "policy": "str", "dqn": "mapping", "env": "str",
+}
+_OPTIONAL = frozenset(f.name for f in fields(TrainConfig) if f.default is None)
 
 
-def _coerce(name: str, value: Any) -> Any:
-    default = getattr(TrainConfig(), name)
-    if value is None or isinstance(default, (dict, list)) or default is None:
-        return value
-    kind = type(default)
-    try:
-        if kind is bool:
-            if isinstance(value, str):
-                if value.lower() in ("true", "1", "yes"):
-                    return True
-                if value.lower() in ("false", "0", "no"):
-                    return False
-                raise ValueError
-            return bool(value)
-        if kind is int:
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError
-            return int(value)
-        return kind(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}={value!r} is not a valid {kind.__name__}") from None
+def coerce_setting(name: str, value: Any) -> Any:
+    """``value`` converted for field ``name`` (ConfigError naming it)."""
+    kind = FIELD_KINDS[name]
+    if kind == "mapping":
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise ConfigError(f"{name}={value!r} must be a mapping of options")
+        return dict(value)
+    if name in _OPTIONAL and kind != "cell" and is_null(value):
+        return None
+    return coerce(value, kind, name)
 
 
 def is_ros_params(data: dict[str, Any]) -> bool:
@@ -111,7 +136,12 @@ def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
     if not p.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
     try:
-        data = yaml.safe_load(p.read_text()) or {}
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {str(path)!r} cannot be read as text: "
+                          f"{type(exc).__name__}") from None
+    try:
+        data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid YAML: {str(exc).splitlines()[0]}") from None
     if not isinstance(data, dict):
@@ -119,54 +149,34 @@ def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Flat settings from a YAML file.
+def make_config(*layers: dict[str, Any] | None) -> TrainConfig:
+    """Defaults, then each mapping of settings in turn (later ones win), validated.
 
-    A ROS 2 parameters file (such as ``config/train.yaml``) is flattened, all
-    nodes merged, and keeps only the training settings: the nodes' own keys
-    (frames, timeouts, ...) are dropped, and ROS's "unset" spellings (``""``,
-    and ``0`` for ``max_steps``) become None.  A ``dqn_options`` string is read
-    as the YAML mapping of DQN options.
+    Keys are field names or their aliases; a value of None in a layer leaves
+    the field as the earlier layers set it.
     """
-    data = read_yaml_mapping(path)
-    if is_ros_params(data):
-        flat: dict[str, Any] = {}
-        for v in data.values():
-            if isinstance(v, dict):
-                flat.update(v.get("ros__parameters", {}))
-        return _from_ros(flat)
-    return data
-
-
-def _from_ros(flat: dict[str, Any]) -> dict[str, Any]:
-    import yaml
-
-    out: dict[str, Any] = {}
-    for key, value in flat.items():
-        if key == "dqn_options":
-            key, value = "dqn", (yaml.safe_load(value) if isinstance(value, str) and value else None)
-        name = _ALIASES.get(key, key)
-        if name not in FIELD_NAMES:
-            continue
-        if value is None or value == "" or (name == "max_steps" and value == 0):
-            continue            # unset: the default applies
-        out[name] = value
-    return out
-
-
-def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None,
-                ignore_unknown: bool = False) -> TrainConfig:
-    """Defaults ← YAML file ← overrides, validated."""
-    values: dict[str, Any] = {}
-    if path is not None:
-        values.update(read_yaml(path))
-    values.update({k: v for k, v in (overrides or {}).items() if v is not None})
     cfg = TrainConfig()
-    for key, value in values.items():
-        name = _ALIASES.get(key, key)
-        if name not in FIELD_NAMES:
-            if ignore_unknown:
+    for layer in layers:
+        for key, value in (layer or {}).items():
+            name = ALIASES.get(key, key)
+            if name not in FIELD_NAMES:
+                raise ConfigError(f"unknown setting {key!r}{unknown_key_hint(key, FIELD_NAMES + tuple(ALIASES))}")
+            if value is None:
                 continue
-            raise ConfigError(f"unknown setting {key!r}")
-        setattr(cfg, name, _coerce(name, value))
+            setattr(cfg, name, coerce_setting(name, value))
     return cfg.validate()
+
+
+def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> TrainConfig:
+    """Defaults ← the flat settings file ``path`` ← ``overrides``.
+
+    A ROS 2 parameters file is refused here: its keys are node parameters, which
+    :func:`gridnav_ros.nodes.params.load_params_config` maps (``gridnav train
+    --config`` takes either form).
+    """
+    settings: dict[str, Any] = {}
+    if path is not None:
+        settings = read_yaml_mapping(path)
+        if is_ros_params(settings):
+            raise ConfigError(f"config file {str(path)!r} is a ROS parameters file, not flat settings")
+    return make_config(settings, overrides)

@@ -26,3 +26,12 @@ def check_range(name: str, value: float, low: float, high: float,
         bracket = "(" if low_open else "["
         raise ConfigError(f"{name}={value!r} is outside {bracket}{low}, {high}]")
     return v
+
+
+def unknown_key_hint(key: str, known) -> str:
+    """`` (did you mean 'alpha'?)`` for a near miss of ``known``, else the list of them."""
+    import difflib
+
+    known = sorted(str(k) for k in known)
+    close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.75)
+    return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(known)})"

@@ -21,14 +21,44 @@ ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",)
 
 
 def build_world(cfg: TrainConfig, seed: int | None = None):
-    """The world of ``cfg`` (a built-in name or a map file), seeded."""
-    kwargs = {}
-    if cfg.random_start:
-        kwargs["random_start"] = True
-    return make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps,
-                      seed=cfg.seed if seed is None else seed,
-                      start=tuple(cfg.start) if cfg.start else None,
-                      goal=tuple(cfg.goal) if cfg.goal else None, **kwargs)
+    """The world of ``cfg``, seeded: a built-in name or a map file, driven by ``cfg.robot``.
+
+    ``robot: holonomic`` gets the world as defined (the thesis's grid moves);
+    ``robot: ssmr`` gets the skid-steer kinematic world: ``ssmr_maze25`` as
+    is, any other map wrapped in a :class:`KinematicGridWorld` with that map's
+    reward, step limit and cliffs (slip and wind do not apply to it);
+    ``robot: None`` gets the world's own robot (ssmr for ``ssmr_maze25``).
+    ``gridnav train``, ``sim_node``, ``agent_node`` and ``trainer_node`` all
+    build their world here, which is why a lock-step ROS run reproduces a
+    headless one.
+    """
+    from .worlds import BUILTIN_WORLDS
+
+    seed = cfg.seed if seed is None else seed
+    spec = BUILTIN_WORLDS.get(cfg.world)
+    kinematic_spec = bool(spec and spec.kinematic)
+    kwargs = {"random_start": True} if cfg.random_start else {}
+    if kinematic_spec and cfg.heading_bins != 8:
+        kwargs["heading_bins"] = cfg.heading_bins
+    if cfg.robot == "holonomic" and kinematic_spec:
+        raise ConfigError(f"world {cfg.world!r} is a skid-steer world: set robot to ssmr")
+    world = make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps, seed=seed,
+                       start=tuple(cfg.start) if cfg.start else None,
+                       goal=tuple(cfg.goal) if cfg.goal else None, **kwargs)
+    if cfg.robot == "ssmr" and not kinematic_spec:
+        world = kinematic_from(world, cfg.heading_bins, seed=seed)
+    return world
+
+
+def kinematic_from(world, heading_bins: int, seed: int | None = None):
+    """A skid-steer version of a grid world: same map, reward, step limit and cliffs."""
+    from .kinematic_world import KinematicGridWorld
+
+    grid = world.grid
+    return KinematicGridWorld(grid, world.reward_fn, heading_bins=heading_bins,
+                              arena_m=grid.resolution * max(grid.shape),
+                              max_steps=world.max_steps, random_start=world.random_start,
+                              cliff_penalty=world.cliff_penalty, seed=seed, name=world.name)
 
 
 def agent_rng(seed: int) -> np.random.Generator:

@@ -99,6 +99,9 @@ WORLD_NAMES = tuple(BUILTIN_WORLDS)
 
 def world_grid(name: str, start=None, goal=None) -> GridMap:
     """The map of a built-in world or a map file, with optional new endpoints."""
+    if not name:
+        raise ConfigError("no world given (world is ''): name a built-in world "
+                          f"({', '.join(WORLD_NAMES)}) or a map file")
     if name in BUILTIN_WORLDS:
         grid = BUILTIN_WORLDS[name].grid()
     elif Path(name).suffix or Path(name).exists():

@@ -1,30 +1,51 @@
-"""Every parameter of the three nodes: name, default, meaning and validation.
+"""Every parameter of the three nodes, and the one mapping from a parameters file to a run.
 
-The tables here are plain data (no ``rclpy``), so the nodes declare them
-(:func:`gridnav_ros.nodes.common.declare_parameters`), the launcher checks a
-YAML file against them before it starts anything, and ``docs/ros.md`` lists
-them.  A bad value raises :class:`~gridnav_ros.core.errors.ConfigError` with a
+The tables here are plain data (no ``rclpy``): the nodes declare them
+(:func:`gridnav_ros.nodes.common.declare_parameters`, with types, ranges,
+choices and ``read_only`` in each descriptor, so ``ros2 param describe``
+shows them), the launcher and ``gridnav train --config`` check a YAML file
+against them, and ``docs/ros.md`` lists them (:func:`markdown_tables`; a test
+keeps the two equal).
+
+Each :class:`ParamSpec` says where its value goes:
+
+* ``train``: the :class:`~gridnav_ros.core.config.TrainConfig` field it sets.
+  :func:`train_config` (the nodes) and :func:`load_params_config`
+  (``gridnav train --config params.yaml``) both map a node's parameters onto
+  a training config through this one table, so ``robot: ssmr`` in a
+  parameters file trains the skid-steer world headless too.
+* no ``train``: a ROS runtime setting (frames, timeouts, QoS-level choices,
+  stepping) that changes how a node talks to the others, not what is learned.
+
+A key no node declares is an error everywhere (``alphaa: 0.5`` is never
+silently dropped).  Values are converted by the one coercer
+(:mod:`gridnav_ros.core.values`): ``1`` is a valid ``control_period``, and
+``seed: "abc"`` is reported as "parameter seed='abc' must be an integer".
+A bad value raises :class:`~gridnav_ros.core.errors.ConfigError` with a
 one-line message naming the parameter; the nodes print it and exit with
 status 2.
 
-Values are declared with dynamic typing and checked here, so ``1`` is a valid
-``control_period`` (an int where a double is expected) and ``seed: "abc"`` is
-reported as "parameter seed='abc' must be an integer" instead of an rclpy
-traceback.
+``dynamic`` parameters may be changed while the node runs (``ros2 param
+set``); every other one is declared ``read_only``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..core.config import TrainConfig
-from ..core.errors import ConfigError
+from ..core.config import TrainConfig, coerce_setting, read_yaml_mapping
+from ..core.errors import ConfigError, unknown_key_hint
 from ..core.rewards import REWARD_NAMES
+from ..core.values import coerce
 
 #: Marker default of ``enable_stamped_cmd_vel``: resolved from the ROS distribution at start-up.
 DISTRO_DEFAULT = "<by distro>"
+#: The key of the parameters every node reads, in a ROS parameters file.
+SHARED = "/**"
+NODES = ("sim_node", "agent_node", "trainer_node")
 
 KINDS = ("bool", "int", "float", "str", "cell")
 
@@ -41,10 +62,18 @@ class ParamSpec:
     minimum: float | None = None
     exclusive_minimum: bool = False
     maximum: float | None = None
+    train: str | None = None        # the TrainConfig field this sets; None: a ROS runtime setting
+    dynamic: bool = False           # may change at run time (ros2 param set)
 
     def check(self, value: Any) -> Any:
         """``value`` converted to this parameter's type, or ConfigError naming it."""
-        value = _coerce(self, value)
+        if self.default is DISTRO_DEFAULT and value is DISTRO_DEFAULT:
+            from .distro import default_stamped_cmd_vel
+
+            value = default_stamped_cmd_vel()
+        if value is None and self.default is not None:
+            raise ConfigError(f"parameter {self.name} must be set")
+        value = None if value is None else coerce(value, self.kind, f"parameter {self.name}")
         if value is None:
             return None
         if self.choices and value not in self.choices:
@@ -59,47 +88,16 @@ class ParamSpec:
                 raise ConfigError(f"parameter {self.name}={value!r} must be <= {high:g}")
         return value
 
-
-def _coerce(spec: ParamSpec, value: Any) -> Any:
-    name, kind = spec.name, spec.kind
-    if value is None:
-        if spec.default is None:
-            return None
-        raise ConfigError(f"parameter {name} must be set")
-    if kind == "bool":
-        if isinstance(value, bool):
-            return value
-        raise ConfigError(f"parameter {name}={value!r} must be true or false")
-    if kind == "int":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"parameter {name}={value!r} must be an integer")
-        if isinstance(value, float) and not value.is_integer():
-            raise ConfigError(f"parameter {name}={value!r} must be an integer")
-        return int(value)
-    if kind == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"parameter {name}={value!r} must be a number")
-        if not math.isfinite(value):
-            raise ConfigError(f"parameter {name}={value!r} must be finite")
-        return float(value)
-    if kind == "str":
-        if isinstance(value, str):
-            return value
-        raise ConfigError(f"parameter {name}={value!r} must be a string")
-    if kind == "cell":
-        try:
-            cell = [v for v in value]
-        except TypeError:
-            cell = None
-        if not cell:
-            if cell == []:
-                return None
-            raise ConfigError(f"parameter {name}={value!r} must be a cell [row, col]")
-        if len(cell) != 2 or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in cell):
-            raise ConfigError(f"parameter {name}={list(cell)!r} must be a cell [row, col] "
-                              "of two non-negative integers")
-        return [int(cell[0]), int(cell[1])]
-    raise AssertionError(f"unknown parameter kind {kind!r}")
+    def allowed(self) -> str:
+        """The allowed values in words ('' if anything of the type goes)."""
+        if self.choices:
+            return " | ".join(c if c else "''" for c in self.choices)
+        parts = []
+        if self.minimum is not None:
+            parts.append(f"{'>' if self.exclusive_minimum else '>='} {self.minimum:g}")
+        if self.maximum is not None:
+            parts.append(f"<= {self.maximum:g}")
+        return ", ".join(parts)
 
 
 def _spec(name, default, kind, description, **kw) -> ParamSpec:
@@ -111,11 +109,11 @@ def _spec(name, default, kind, description, **kw) -> ParamSpec:
 def _world_specs() -> list[ParamSpec]:
     return [
         _spec("world", "maze25", "str", "built-in world name (`gridnav worlds`) or a map file: "
-              "ASCII map or map_server YAML"),
+              "ASCII map or map_server YAML", train="world"),
         _spec("seed", 1, "int", "seed of the world's noise and random starts (sim) and of the "
-              "agent's generator (agent)", minimum=0),
-        _spec("start", None, "cell", "start cell [row, col]; unset: the world's own"),
-        _spec("goal", None, "cell", "goal cell [row, col]; unset: the world's own"),
+              "agent's generator (agent)", minimum=0, train="seed"),
+        _spec("start", None, "cell", "start cell [row, col]; unset: the world's own", train="start"),
+        _spec("goal", None, "cell", "goal cell [row, col]; unset: the world's own", train="goal"),
     ]
 
 
@@ -123,8 +121,9 @@ def _robot_specs() -> list[ParamSpec]:
     return [
         _spec("robot", "holonomic", "str", "robot model: holonomic (Twist linear.x/linear.y, one "
               "cell per command) or ssmr (skid-steer: linear.x and angular.z)",
-              choices=("holonomic", "ssmr")),
-        _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2),
+              choices=("holonomic", "ssmr"), train="robot"),
+        _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2,
+              train="heading_bins"),
         _spec("control_period", 1.0, "float", "seconds one action takes: one grid move or one "
               "heading bin (sim time in lockstep)", minimum=0.0, exclusive_minimum=True),
         _spec("stepping", "lockstep", "str", "lockstep: each /cmd_vel is one control period "
@@ -138,11 +137,11 @@ def _robot_specs() -> list[ParamSpec]:
 
 def _episode_specs() -> list[ParamSpec]:
     return [
-        _spec("episodes", TrainConfig.episodes, "int", "episodes to run", minimum=1),
+        _spec("episodes", TrainConfig.episodes, "int", "episodes to run", minimum=1, train="episodes"),
         _spec("max_steps", 0, "int", "steps before an episode is truncated; 0: the world's own "
-              "(maze25: 500)", minimum=0),
+              "(maze25: 500)", minimum=0, train="max_steps"),
         _spec("reward", "", "str", "reward function; '': the world's own",
-              choices=("",) + tuple(REWARD_NAMES)),
+              choices=("",) + tuple(REWARD_NAMES), train="reward"),
     ]
 
 
@@ -150,23 +149,26 @@ def _hyper_specs() -> list[ParamSpec]:
     d = TrainConfig()
     return [
         _spec("alpha", d.alpha, "float", "learning rate, (0, 1]", minimum=0.0,
-              exclusive_minimum=True, maximum=1.0),
-        _spec("gamma", d.gamma, "float", "discount factor, [0, 1]", minimum=0.0, maximum=1.0),
-        _spec("epsilon", d.epsilon, "float", "initial exploration rate ε", minimum=0.0, maximum=1.0),
-        _spec("epsilon_min", d.epsilon_min, "float", "floor of ε", minimum=0.0, maximum=1.0),
+              exclusive_minimum=True, maximum=1.0, train="alpha"),
+        _spec("gamma", d.gamma, "float", "discount factor, [0, 1]", minimum=0.0, maximum=1.0,
+              train="gamma"),
+        _spec("epsilon", d.epsilon, "float", "initial exploration rate ε", minimum=0.0, maximum=1.0,
+              train="epsilon"),
+        _spec("epsilon_min", d.epsilon_min, "float", "floor of ε", minimum=0.0, maximum=1.0,
+              train="epsilon_min"),
         _spec("epsilon_decay", d.epsilon_decay, "float", "ε factor per episode (exponential)",
-              minimum=0.0, maximum=1.0),
+              minimum=0.0, maximum=1.0, train="epsilon_decay"),
         _spec("epsilon_schedule", d.epsilon_schedule, "str", "ε schedule",
-              choices=("exponential", "linear", "constant")),
+              choices=("exponential", "linear", "constant"), train="epsilon_schedule"),
         _spec("epsilon_decay_episodes", d.epsilon_decay_episodes, "int",
-              "episodes of the linear schedule", minimum=1),
+              "episodes of the linear schedule", minimum=1, train="epsilon_decay_episodes"),
         _spec("planning_steps", d.planning_steps, "int", "Dyna-Q planning steps per real step",
-              minimum=0),
+              minimum=0, train="planning_steps"),
         _spec("planning", d.planning, "str", "Dyna-Q planning: vectorized or sequential",
-              choices=("vectorized", "sequential")),
-        _spec("q_init", d.q_init, "float", "initial Q value"),
+              choices=("vectorized", "sequential"), train="planning"),
+        _spec("q_init", d.q_init, "float", "initial Q value", train="q_init"),
         _spec("dqn_options", "", "str", "DQN options as a YAML/JSON mapping, e.g. "
-              "'{double: true, lr: 5.0e-4}' (see core.dqn)"),
+              "'{double: true, lr: 5.0e-4}' (see core.dqn)", train="dqn"),
     ]
 
 
@@ -176,18 +178,25 @@ def _algorithms() -> tuple[str, ...]:
     return tuple(ALGORITHMS)
 
 
+def _executor_spec() -> ParamSpec:
+    return _spec("executor", "events", "str", "events: rclpy's EventsExecutor (C++ dispatch, "
+                 "about twice as fast; experimental in rclpy), falls back to single_threaded "
+                 "where missing", choices=("events", "single_threaded"))
+
+
 # ---------------------------------------------------------------- the nodes
 
 def sim_specs() -> list[ParamSpec]:
     """Parameters of ``sim_node``."""
     return _world_specs() + _robot_specs() + [
-        _spec("random_start", False, "bool", "/reset_world puts the robot in a random free cell"),
+        _spec("random_start", False, "bool", "/reset_world puts the robot in a random free cell",
+              train="random_start"),
         _spec("cmd_vel_timeout", 0.5, "float", "realtime: a command older than this (s) stops "
-              "the robot", minimum=0.0, exclusive_minimum=True),
+              "the robot", minimum=0.0, exclusive_minimum=True, dynamic=True),
         _spec("max_linear_speed", 0.0, "float", "speed cap (m/s); 0: twice one cell per "
-              "control period", minimum=0.0),
+              "control period", minimum=0.0, dynamic=True),
         _spec("max_angular_speed", 0.0, "float", "yaw-rate cap (rad/s); 0: twice one heading "
-              "bin per control period", minimum=0.0),
+              "bin per control period", minimum=0.0, dynamic=True),
         _spec("map_frame", "map", "str", "frame of /map, /goal_pose and /initialpose"),
         _spec("odom_frame", "odom", "str", "frame of /odom"),
         _spec("publish_tf", True, "bool", "publish /tf and /tf_static (when tf2_msgs is installed)"),
@@ -199,19 +208,21 @@ def sim_specs() -> list[ParamSpec]:
 def agent_specs() -> list[ParamSpec]:
     """Parameters of ``agent_node``."""
     return _world_specs() + _robot_specs() + _episode_specs() + [
-        _spec("algorithm", TrainConfig.algo, "str", "learning algorithm", choices=_algorithms()),
+        _spec("algorithm", TrainConfig.algo, "str", "learning algorithm", choices=_algorithms(),
+              train="algo"),
         _spec("mode", "train", "str", "train: learn ε-greedily; eval: follow the loaded policy "
               "greedily without learning", choices=("train", "eval")),
         _spec("use_world", True, "bool", "take holes, cliffs, noise, reward and step limit from "
               "parameter world when its walls match /map (an OccupancyGrid cannot carry them)"),
     ] + _hyper_specs() + [
         _spec("policy", "", "str", "policy file to start from (.npz Q-table; .pt DQN); "
-              "required in eval mode"),
+              "required in eval mode", train="policy"),
         _spec("policy_out", "", "str", "where to save the policy; '': the trainer's run folder "
               "(q_table.npz / policy.pt), else runs/policy-<world>-<algorithm>-s<seed>.npz"),
-        _spec("save_every", 0, "int", "also save every N episodes (0: only at the end)", minimum=0),
-        _spec("odom_timeout", 1.0, "float", "odometry older than this (s) stops the robot",
-              minimum=0.0, exclusive_minimum=True),
+        _spec("save_every", 0, "int", "also save every N episodes (0: only at the end)", minimum=0,
+              dynamic=True),
+        _spec("odom_timeout", 1.0, "float", "odometry older than this (s, steady clock) stops "
+              "the robot", minimum=0.0, exclusive_minimum=True, dynamic=True),
         _spec("reset_service", "reset_world", "str", "Trigger service that restarts an episode; "
               "'': none (real robot: one episode per /goal_pose)"),
         _spec("reset_wait", 5.0, "float", "seconds to wait for the reset service before "
@@ -220,8 +231,10 @@ def agent_specs() -> list[ParamSpec]:
               "fraction of a cell of its target", minimum=0.0, exclusive_minimum=True, maximum=0.5),
         _spec("heading_tolerance", 0.05, "float", "realtime: a turn is done within this "
               "fraction of a heading bin", minimum=0.0, exclusive_minimum=True, maximum=0.5),
-        _spec("step_timeout", 0.0, "float", "realtime: seconds before an unfinished move counts "
-              "as blocked; 0: 5 control periods", minimum=0.0),
+        _spec("step_timeout", 0.0, "float", "realtime: seconds (ROS time) before an unfinished "
+              "move counts as blocked; 0: 5 control periods", minimum=0.0, dynamic=True),
+        _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "
+              "while the agent cannot start; 0: never", minimum=0.0, dynamic=True),
         _executor_spec(),
     ]
 
@@ -230,28 +243,28 @@ def trainer_specs() -> list[ParamSpec]:
     """Parameters of ``trainer_node``."""
     return _world_specs() + [
         _spec("robot", "holonomic", "str", "robot model of the sim (for optimal_steps)",
-              choices=("holonomic", "ssmr")),
-        _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2),
-        _spec("episodes", TrainConfig.episodes, "int", "stop after this many episodes", minimum=1),
+              choices=("holonomic", "ssmr"), train="robot"),
+        _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2,
+              train="heading_bins"),
+        _spec("episodes", TrainConfig.episodes, "int", "stop after this many episodes", minimum=1,
+              train="episodes"),
         _spec("algorithm", TrainConfig.algo, "str", "algorithm name for the run folder and "
-              "records (the agent's own report wins)"),
-        _spec("window", 100, "int", "moving window of success_rate and mean_return", minimum=1),
-        _spec("out", "runs", "str", "base folder of run folders"),
-        _spec("run_dir", "", "str", "run folder; '': <out>/<world>-<algorithm>-s<seed>-<UTC time>"),
-        _spec("plot", True, "bool", "write curves.png at the end (needs matplotlib)"),
-        _spec("print_stats", True, "bool", "print each /episode_stats JSON line on stdout"),
+              "records (the agent's own report wins)", train="algo"),
+        _spec("window", 100, "int", "moving window of success_rate and mean_return", minimum=1,
+              train="window"),
+        _spec("out", "runs", "str", "base folder of run folders", train="out"),
+        _spec("run_dir", "", "str", "run folder; '': <out>/<world>-<algorithm>-s<seed>-<UTC time>",
+              train="run_dir"),
+        _spec("plot", True, "bool", "write curves.png at the end (needs matplotlib)", train="plot",
+              dynamic=True),
+        _spec("print_stats", True, "bool", "print each /episode_stats JSON line on stdout",
+              dynamic=True),
         _spec("idle_timeout", 0.0, "float", "give up (exit 1) after this many seconds without "
-              "an episode result; 0: wait forever", minimum=0.0),
+              "an episode result; 0: wait forever", minimum=0.0, dynamic=True),
         _spec("finish_timeout", 10.0, "float", "seconds to wait for the agent to save its policy",
-              minimum=0.0),
+              minimum=0.0, dynamic=True),
         _executor_spec(),
     ]
-
-
-def _executor_spec() -> ParamSpec:
-    return _spec("executor", "events", "str", "events: rclpy's EventsExecutor (C++ dispatch, "
-                 "about twice as fast; experimental in rclpy), falls back to single_threaded "
-                 "where missing", choices=("events", "single_threaded"))
 
 
 NODE_SPECS = {"sim_node": sim_specs, "agent_node": agent_specs, "trainer_node": trainer_specs}
@@ -269,48 +282,194 @@ def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], node: str = 
         for key in values:
             if key not in names:
                 where = f" of {node}" if node else ""
-                raise ConfigError(f"unknown parameter {key!r}{where} (known: {', '.join(sorted(names))})")
-    out = {}
-    for s in specs:
-        value = values.get(s.name, s.default)
-        if value is DISTRO_DEFAULT:
-            from .distro import default_stamped_cmd_vel
+                raise ConfigError(f"unknown parameter {key!r}{where}{unknown_key_hint(key, names)}")
+    return {s.name: s.check(values.get(s.name, s.default)) for s in specs}
 
-            value = default_stamped_cmd_vel()
-        out[s.name] = s.check(value)
+
+def train_config(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> TrainConfig:
+    """The :class:`TrainConfig` a node's checked parameters describe (validated).
+
+    Every spec with a ``train`` field sets it; ROS's "unset" spellings (``''``,
+    and ``0`` for ``max_steps``) leave the config's default.
+    """
+    return _config_from(_train_values(p, specs))
+
+
+def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> dict[str, Any]:
+    by_name = {s.name: s for s in (specs if specs is not None else _all_specs())}
+    out: dict[str, Any] = {}
+    for name, value in p.items():
+        spec = by_name.get(name)
+        if spec is None or spec.train is None:
+            continue
+        if spec.train != "world" and (value is None or value == "" or
+                                      (name == "max_steps" and value == 0)):
+            continue            # unset: the config's default applies
+        out[spec.train] = value
     return out
 
 
-def train_config(p: Mapping[str, Any]) -> TrainConfig:
-    """The :class:`TrainConfig` a node's checked parameters describe (validated)."""
+def _config_from(values: Mapping[str, Any]) -> TrainConfig:
     import yaml
 
-    cfg = TrainConfig()
-    cfg.world = p["world"]
-    cfg.seed = p["seed"]
-    cfg.start = p.get("start")
-    cfg.goal = p.get("goal")
-    cfg.random_start = bool(p.get("random_start", False))
-    if "episodes" in p:
-        cfg.episodes = p["episodes"]
-    if p.get("max_steps"):
-        cfg.max_steps = p["max_steps"]
-    if p.get("reward"):
-        cfg.reward = p["reward"]
-    if "algorithm" in p:
-        cfg.algo = p["algorithm"]
-    for name in ("alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay", "epsilon_schedule",
-                 "epsilon_decay_episodes", "planning_steps", "planning", "q_init"):
-        if name in p:
-            setattr(cfg, name, p[name])
-    if p.get("dqn_options"):
+    values = dict(values)
+    if "dqn" in values and isinstance(values["dqn"], str):
         try:
-            opts = yaml.safe_load(p["dqn_options"])
+            opts = yaml.safe_load(values["dqn"])
         except yaml.YAMLError:
             opts = None
         if not isinstance(opts, dict):
-            raise ConfigError(f"parameter dqn_options={p['dqn_options']!r} must be a YAML mapping")
-        cfg.dqn = opts
-    if p.get("policy"):
-        cfg.policy = p["policy"]
-    return cfg.validate()
+            raise ConfigError(f"parameter dqn_options={values['dqn']!r} must be a YAML mapping")
+        values["dqn"] = opts
+    from ..core.config import make_config
+
+    return make_config(values)
+
+
+def _all_specs() -> list[ParamSpec]:
+    seen: dict[str, ParamSpec] = {}
+    for factory in NODE_SPECS.values():
+        for s in factory():
+            seen.setdefault(s.name, s)
+    return list(seen.values())
+
+
+# ------------------------------------------------------------ parameter files
+
+def read_params_file(path: str | Path, nodes: Iterable[str] | None = NODES) -> dict[str, dict[str, Any]]:
+    """``{node or '/**': {param: value}}`` of a ROS parameters file.
+
+    Every top-level entry must hold exactly one ``ros__parameters`` mapping.
+    With ``nodes`` (default: the three gridnav nodes), a section for any other
+    node is an error; with ``nodes=None`` other sections are kept as they are
+    (a robot's shared file may configure other nodes too).  A node name may be
+    written with or without its leading ``/``.
+    """
+    data = read_yaml_mapping(path)
+    if not data:
+        raise ConfigError(f"config file {str(path)!r} is empty: not a ROS parameters file")
+    known = None if nodes is None else tuple(nodes)
+    out: dict[str, dict[str, Any]] = {}
+    for name, section in data.items():
+        key = str(name).lstrip("/") or SHARED
+        key = SHARED if key in ("**", SHARED) else key
+        if not isinstance(section, dict) or set(section) != {"ros__parameters"} or \
+                not isinstance(section["ros__parameters"], dict):
+            raise ConfigError(f"config file {str(path)!r}: {name!r} must hold only a "
+                              "ros__parameters mapping (is it a ROS parameters file?)")
+        if known is not None and key != SHARED and key not in known:
+            raise ConfigError(f"config file {str(path)!r}: unknown node {name!r} "
+                              f"(nodes: {', '.join(known)}, or /** for all)")
+        out.setdefault(key, {}).update(section["ros__parameters"])
+    return out
+
+
+def effective(params: Mapping[str, Mapping[str, Any]], node: str) -> dict[str, Any]:
+    """What ``node`` gets from a parameters file: the /** values it declares, then its own section."""
+    declared = {s.name for s in NODE_SPECS[node]()}
+    out = {k: v for k, v in params.get(SHARED, {}).items() if k in declared}
+    out.update(params.get(node, {}))
+    return out
+
+
+def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Every node's checked parameters; ConfigError (one line) on the first bad or unknown one."""
+    known = {s.name for s in _all_specs()}
+    for key in params.get(SHARED, {}):
+        if key not in known:
+            raise ConfigError(f"unknown parameter {key!r} under /** (no node declares it"
+                              f"{unknown_key_hint(key, known)[1:]}")
+    checked = {}
+    for node in NODES:
+        try:
+            values = validate(NODE_SPECS[node](), effective(params, node), unknown=True)
+            train_config(values, NODE_SPECS[node]())     # what the core checks (ε schedule, ...)
+        except ConfigError as exc:
+            raise ConfigError(f"{node}: {exc}") from None
+        checked[node] = values
+    return checked
+
+
+#: The training settings ``gridnav train`` takes from the simulator and the trainer; the
+#: rest are the agent's (the learner the headless run stands in for).
+_FROM_NODE = {"random_start": "sim_node", "window": "trainer_node", "out": "trainer_node",
+              "run_dir": "trainer_node", "plot": "trainer_node"}
+#: Settings that every node of a run must agree on, where two nodes are given them.
+_AGREE = ("world", "seed", "robot", "heading_bins", "start", "goal", "episodes")
+
+
+def training_settings(params: Mapping[str, Mapping[str, Any]], where: str = "") -> dict[str, Any]:
+    """The :class:`TrainConfig` settings a ROS parameters file describes, for ``gridnav train``.
+
+    Every node's section is checked (:func:`check_params`: an unknown key is an
+    error), then each training setting is taken from the agent's parameters
+    (the learner), except the simulator's ``random_start`` and the trainer's
+    run-folder settings.  Two nodes given different values of a setting they
+    must share (``seed`` under sim_node and agent_node, say) are an error: a
+    headless run has one world and one agent.  ROS runtime parameters (frames,
+    timeouts, stepping, ...) do not change what is learned and are not mapped.
+    """
+    checked = check_params(params)
+    for name in _AGREE:
+        given = {node: effective(params, node)[name] for node in NODES
+                 if name in effective(params, node)}
+        if len({repr(_agreement_key(name, v)) for v in given.values()}) > 1:
+            shown = ", ".join(f"{node} {v!r}" for node, v in given.items())
+            raise ConfigError(f"config file {where!r}: the nodes disagree on {name} ({shown}); "
+                              "a headless run has one")
+    out = _train_values(checked["agent_node"], NODE_SPECS["agent_node"]())
+    for name, node in _FROM_NODE.items():
+        values = _train_values(checked[node], NODE_SPECS[node]())
+        if name in values:
+            out[name] = values[name]
+    return out
+
+
+def _agreement_key(name: str, value: Any) -> Any:
+    try:
+        return coerce_setting(name, value)
+    except ConfigError:
+        return value
+
+
+def load_params_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> TrainConfig:
+    """``gridnav train --config``: a flat settings file or a ROS parameters file, then ``overrides``."""
+    from ..core.config import is_ros_params, make_config
+
+    data = read_yaml_mapping(path)
+    if is_ros_params(data):
+        settings = training_settings(read_params_file(path), str(path))
+        cfg = _config_from(settings)
+        return make_config(cfg.to_dict(), dict(overrides or {}))
+    return make_config(data, dict(overrides or {}))
+
+
+# ----------------------------------------------------------------- the docs
+
+def markdown_tables() -> str:
+    """The parameter tables of ``docs/ros.md`` (one per node), generated from the specs."""
+    parts = []
+    for node, factory in NODE_SPECS.items():
+        rows = ["| parameter | type | default | allowed | run time | meaning |",
+                "|---|---|---|---|---|---|"]
+        for s in factory():
+            rows.append(f"| `{s.name}` | {s.kind} | `{_shown_default(s)}` | {s.allowed()} | "
+                        f"{'settable' if s.dynamic else 'read-only'} | {s.description} |")
+        parts.append(f"### {node}\n\n" + "\n".join(rows))
+    return "\n\n".join(parts) + "\n"
+
+
+def _shown_default(s: ParamSpec) -> str:
+    if s.default is DISTRO_DEFAULT:
+        return "by distro"
+    if s.default is None:
+        return "unset"
+    if isinstance(s.default, bool):
+        return "true" if s.default else "false"
+    if isinstance(s.default, float) and math.isfinite(s.default):
+        return repr(s.default)
+    return str(s.default) if s.default != "" else "''"
+
+
+if __name__ == "__main__":      # python -m gridnav_ros.nodes.params > tables for docs/ros.md
+    print(markdown_tables(), end="")

@@ -19,7 +19,7 @@ interface              type                                 meaning
                                                              cell); the response says where
 =====================  ===================================  ====================================
 
-The dynamics are the core world's (:func:`gridnav_ros.nodes.worlds.build_world`,
+The dynamics are the core world's (:func:`gridnav_ros.core.factory.build_world`,
 seeded with ``seed``): walls, slip, wind, holes and cliffs behave exactly as in
 ``gridnav train``, and the world's generator is used only by ``/reset_world``
 (``world.reset()``) and by moves (``world.step()``), in that order -- never at
@@ -62,7 +62,8 @@ from .common import GridnavNode, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import sim_specs, train_config
 from .robots import ZERO, CommandKind, RobotKind, Velocity, make_model
-from .worlds import build_world, describe_state, map_frame
+from ..core.factory import build_world
+from .worlds import describe_state, map_frame
 
 NODE_NAME = "sim_node"
 TICKS_PER_PERIOD = 10       # realtime: odometry messages per control period
@@ -76,7 +77,7 @@ class SimNode(GridnavNode):
         p = self.params
         self.cfg = train_config(p)
         self.robot = RobotKind(p["robot"])
-        self.world = build_world(self.cfg, self.robot, p["heading_bins"])
+        self.world = build_world(self.cfg)
         self.frame = map_frame(self.world.grid)
         self.model = make_model(self.world, self.frame, p["control_period"])
         self.lockstep = p["stepping"] == "lockstep"

@@ -44,7 +44,7 @@ from . import qos
 from .common import EXIT_FAILURE, EXIT_OK, GridnavNode, run_node
 from .params import trainer_specs, train_config
 from .robots import RobotKind
-from .worlds import build_world
+from ..core.factory import build_world
 
 NODE_NAME = "trainer_node"
 STATS_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
@@ -80,7 +80,7 @@ class TrainerNode(GridnavNode):
         self.context_info = {"algorithm": p["algorithm"], "world": p["world"], "seed": p["seed"]}
         self.optimal_steps = None
         if p["world"]:
-            world = build_world(train_config(p), RobotKind(p["robot"]), p["heading_bins"])
+            world = build_world(train_config(p))
             self.optimal_steps = world.optimal_steps()
         self.run_dir = Path(p["run_dir"]) if p["run_dir"] else default_run_dir(
             p["out"], p["world"] or "map", p["algorithm"], p["seed"])

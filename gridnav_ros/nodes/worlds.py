@@ -1,8 +1,8 @@
 """The core worlds the nodes run: the simulator's, and the agent's model of what it observes.
 
 No rclpy here.  ``sim_node`` and ``gridnav train`` build the same world from
-the same settings (:func:`build_world`), which is why a lock-step ROS run
-reproduces a headless one.  ``agent_node`` rebuilds a world from what a robot
+the same settings (:func:`gridnav_ros.core.factory.build_world`), which is why
+a lock-step ROS run reproduces a headless one.  ``agent_node`` rebuilds a world from what a robot
 offers -- the /map walls and the /goal_pose cell (:func:`model_world`) -- and
 reads rewards and episode ends off that world's outcome table
 (:class:`OutcomeTable`), so it never needs the simulator's internals.
@@ -10,6 +10,7 @@ reads rewards and episode ends off that world's outcome table
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -17,52 +18,14 @@ import numpy as np
 from ..core.config import TrainConfig
 from ..core.env import GridWorld
 from ..core.errors import ConfigError
-from ..core.factory import build_world as factory_build_world
+from ..core.factory import build_world
 from ..core.grid import CLIFF, FREE, HOLE, WALL, GridMap
 from ..core.kinematic_world import KinematicGridWorld
 from ..core.rewards import Event
-from ..core.worlds import BUILTIN_WORLDS, make_world
 from .robots import MapFrame, RobotKind
 
 #: OccupancyGrid values at or above this (and unknown, -1) are obstacles.
 OCCUPIED_THRESHOLD = 50
-
-
-def build_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int = 8,
-                seed: int | None = None) -> GridWorld:
-    """The world ``cfg`` names, driven by ``robot``.
-
-    A holonomic robot gets exactly the world ``gridnav train`` builds; a
-    skid-steer robot gets the kinematic world (``ssmr_maze25`` as is, any other
-    map wrapped in a :class:`KinematicGridWorld` with that map's reward, step
-    limit and cliffs; slip and wind do not apply to it).
-    """
-    robot = RobotKind(robot)
-    spec = BUILTIN_WORLDS.get(cfg.world)
-    kinematic_spec = bool(spec and spec.kinematic)
-    if robot is RobotKind.HOLONOMIC:
-        if kinematic_spec:
-            raise ConfigError(f"world {cfg.world!r} is a skid-steer world: set robot to ssmr")
-        return factory_build_world(cfg, seed)
-    if kinematic_spec:
-        if heading_bins == 8:
-            return factory_build_world(cfg, seed)
-        return make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps,
-                          seed=cfg.seed if seed is None else seed,
-                          start=tuple(cfg.start) if cfg.start else None,
-                          goal=tuple(cfg.goal) if cfg.goal else None,
-                          heading_bins=heading_bins, random_start=cfg.random_start)
-    flat = factory_build_world(cfg, seed)
-    return kinematic_from(flat, heading_bins, seed=cfg.seed if seed is None else seed)
-
-
-def kinematic_from(world: GridWorld, heading_bins: int, seed: int | None = None) -> KinematicGridWorld:
-    """A skid-steer version of a grid world: same map, reward, step limit and cliffs."""
-    grid = world.grid
-    return KinematicGridWorld(grid, world.reward_fn, heading_bins=heading_bins,
-                              arena_m=grid.resolution * max(grid.shape),
-                              max_steps=world.max_steps, random_start=world.random_start,
-                              cliff_penalty=world.cliff_penalty, seed=seed, name=world.name)
 
 
 def map_frame(grid: GridMap) -> MapFrame:
@@ -103,7 +66,7 @@ def model_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int, wal
     robot = RobotKind(robot)
     if use_world and cfg.world:
         try:
-            ref = build_world(cfg, robot, heading_bins)
+            ref = build_world(dataclasses.replace(cfg, robot=robot.value, heading_bins=heading_bins))
         except ConfigError as exc:
             ref, why = None, str(exc)
         else:
