@@ -25,13 +25,12 @@ as fast (``bench/bench_tabular.py`` measures both side by side);
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_open
 from .errors import ConfigError, check_range
 
 # --------------------------------------------------------------- ε schedules
@@ -250,18 +249,9 @@ class TabularAgent:
 
 
 def save_npz_atomic(path: str | Path, **arrays) -> None:
-    """``np.savez`` to a temporary file in the same folder, then rename over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp.npz", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """``np.savez`` of ``arrays`` to ``path``, atomically (:func:`~gridnav_ros.core.atomic.atomic_open`)."""
+    with atomic_open(path, "wb") as fh:
+        np.savez(fh, **arrays)
 
 
 def load_q_table(path: str | Path, shape: tuple[int, int] | None = None) -> np.ndarray:

@@ -14,11 +14,16 @@ Value iteration (Bellman optimality) gives V*, Q*, π*; policy evaluation
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ConfigError
+
+
+class NotConverged(RuntimeError):
+    """An iterative solver stopped at its iteration limit before reaching its tolerance."""
 
 
 @dataclass(frozen=True)
@@ -124,15 +129,17 @@ def value_iteration(mdp: TabularMDP, gamma: float, tol: float = 1e-10,
     π* breaks ties towards the lowest action index.
     """
     V = np.zeros(mdp.n_states)
+    residual = math.inf
     for _ in range(max_iter):
         Q = mdp.backup(V, gamma)
         V_new = Q.max(axis=1)
-        if np.max(np.abs(V_new - V)) < tol:
-            V = V_new
-            break
+        residual = float(np.max(np.abs(V_new - V))) if V.size else 0.0
         V = V_new
-    Q = mdp.backup(V, gamma)
-    return V, Q, Q.argmax(axis=1)
+        if residual < tol:
+            Q = mdp.backup(V, gamma)
+            return V, Q, Q.argmax(axis=1)
+    raise NotConverged(f"value iteration did not converge in {max_iter} iterations "
+                       f"(largest change {residual:.3g} >= tol {tol:g}, gamma {gamma:g})")
 
 
 def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: float = 1e-10,
@@ -146,12 +153,17 @@ def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: fl
     else:
         pi = policy
     V = np.zeros(mdp.n_states)
-    for _ in range(max_iter):
-        V_new = (pi * mdp.backup(V, gamma)).sum(axis=1)
-        if np.max(np.abs(V_new - V)) < tol:
-            return V_new
-        V = V_new
-    return V
+    residual = math.inf
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(max_iter):
+            V_new = (pi * mdp.backup(V, gamma)).sum(axis=1)
+            residual = float(np.max(np.abs(V_new - V))) if V.size else 0.0
+            if residual < tol:
+                return V_new
+            V = V_new
+    raise NotConverged(f"policy evaluation did not converge in {max_iter} iterations "
+                       f"(largest change {residual:.3g} >= tol {tol:g}, gamma {gamma:g}): "
+                       "with gamma 1 a policy that never ends has no finite value")
 
 
 def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,

@@ -11,10 +11,11 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import time
 from pathlib import Path
 from typing import Any, Iterable
+
+from .atomic import atomic_write_text
 
 CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
               "greedy_steps", "greedy_optimal")
@@ -87,11 +88,8 @@ class RunLogger:
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> None:
-    """Write JSON atomically (temp file + rename)."""
-    path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps({k: _jsonable(v) for k, v in data.items()}, indent=2) + "\n")
-    os.replace(tmp, path)
+    """Write JSON atomically (:func:`~gridnav_ros.core.atomic.atomic_write_text`)."""
+    atomic_write_text(path, json.dumps({k: _jsonable(v) for k, v in data.items()}, indent=2) + "\n")
 
 
 def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = "") -> None:

@@ -38,6 +38,7 @@ from rclpy.clock import Clock, ClockType
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from ..core.atomic import atomic_copy
 from ..core.metrics import ConvergenceTracker, EpisodeRecord, summarize
 from ..core.runlog import CSV_FIELDS, RunLogger, default_run_dir, dumps
 from . import qos
@@ -150,9 +151,7 @@ class TrainerNode(GridnavNode):
         if path.parent.resolve() == self.run_dir.resolve() or not path.is_file():
             return str(path)     # in the run folder already, or on another machine
         target = self.run_dir / ("policy.pt" if path.suffix == ".pt" else "q_table.npz")
-        tmp = target.with_name(target.name + ".tmp")
-        shutil.copyfile(path, tmp)
-        os.replace(tmp, target)
+        atomic_copy(path, target)
         self.get_logger().info(f"copied the agent's policy {path} into the run folder")
         return str(target.resolve())
 

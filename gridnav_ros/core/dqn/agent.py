@@ -57,8 +57,6 @@ it stopped.  :meth:`DQNAgent.load` reads it with ``torch.load(weights_only=True)
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +64,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..atomic import atomic_open
 from ..errors import ConfigError
 from .encodings import encoding_table
 from .network import QNetwork
@@ -326,18 +325,9 @@ class DQNAgent:
         return state
 
     def save(self, path: str | Path, include_replay: bool = True) -> None:
-        """Write a checkpoint to ``path`` atomically (temp file in the same folder + ``os.replace``)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                torch.save(self.checkpoint(include_replay), fh)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        """Write a checkpoint to ``path`` atomically (:func:`~gridnav_ros.core.atomic.atomic_open`)."""
+        with atomic_open(path, "wb") as fh:
+            torch.save(self.checkpoint(include_replay), fh)
 
     def load(self, path: str | Path) -> None:
         """Restore a checkpoint written by :meth:`save` (``torch.load(weights_only=True)``).

@@ -96,6 +96,7 @@ from typing import Any
 
 from ..agents import EpsilonSchedule
 from ..errors import ConfigError, check_range
+from ..values import coerce, is_null, to_bool, to_float, to_int
 from .encodings import ENCODINGS
 from .network import ACTIVATIONS
 
@@ -212,34 +213,27 @@ _FIELD_TYPES = {f.name: f for f in fields(DQNConfig)}
 
 
 def _coerce(name: str, value: Any) -> Any:
-    """Turn strings (command-line ``key=value``, ROS parameters) into the option's type."""
+    """Turn strings (command-line ``key=value``, ROS parameters) into the option's type
+    (the one coercer, :mod:`gridnav_ros.core.values`)."""
     default = getattr(DQNConfig(), name)
-    try:
-        if name == "hidden":
-            if isinstance(value, str):
-                value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
-            return tuple(int(v) for v in value)
-        if name in ("max_steps", "optimism"):
-            if value is None or (isinstance(value, str) and value.lower() in ("", "none", "off")):
-                return None
-            return int(value) if name == "max_steps" else float(value)
-        if isinstance(default, bool):
-            if isinstance(value, str):
-                if value.lower() in ("true", "1", "yes", "on"):
-                    return True
-                if value.lower() in ("false", "0", "no", "off"):
-                    return False
-                raise ValueError
-            return bool(value)
-        if isinstance(default, int):
-            if isinstance(value, float) and not value.is_integer():
-                raise ValueError
-            return int(value)
-        if isinstance(default, float):
-            return float(value)
-        return str(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"DQN option {name}={value!r} is not a valid {type(default).__name__}") from None
+    label = f"DQN option {name}"
+    if name == "hidden":
+        if isinstance(value, str):
+            value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{label}={value!r} must be a list of layer sizes")
+        return tuple(to_int(v, label) for v in value)
+    if name in ("max_steps", "optimism"):
+        if is_null(value) or (isinstance(value, str) and value.strip().lower() == "off"):
+            return None
+        return to_int(value, label) if name == "max_steps" else to_float(value, label)
+    if isinstance(default, bool):
+        return to_bool(value, label)
+    if isinstance(default, int):
+        return to_int(value, label)
+    if isinstance(default, float):
+        return to_float(value, label)
+    return coerce(value, "str", label)
 
 
 def make_config(options: dict[str, Any] | None = None) -> DQNConfig:

@@ -1,0 +1,56 @@
+"""The one way gridnav writes a file that must never be seen half-written.
+
+:func:`atomic_open` writes to a temporary file in the target's folder, flushes
+and fsyncs it, then renames it over the target (``os.replace``, atomic on
+POSIX): a reader, a crash or a SIGKILL sees the old file or the new one,
+never a mix.  The temporary file is created with mode ``0o666`` filtered by
+the process umask, as ``open()`` would, so every run file -- summaries,
+Q-tables, checkpoints -- gets the same permissions (0644 under the usual
+umask 022).  Q-tables, DQN checkpoints, ``summary.json``/``config.json`` and
+copied policies all go through here.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+from pathlib import Path
+from typing import IO, Iterator
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
+    """Open a temporary file for writing; on a clean exit it replaces ``path``.
+
+    ``mode`` is ``"w"`` (text) or ``"wb"`` (binary); ``kwargs`` go to :func:`os.fdopen`.
+    On an exception the temporary file is removed and ``path`` is left as it was.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open mode must be 'w' or 'wb', not {mode!r}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+    try:
+        with os.fdopen(fd, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically."""
+    with atomic_open(path, "w") as fh:
+        fh.write(text)
+
+
+def atomic_copy(src: str | Path, dst: str | Path) -> None:
+    """Copy the contents of ``src`` to ``dst`` atomically."""
+    with open(src, "rb") as fin, atomic_open(dst, "wb") as fout:
+        shutil.copyfileobj(fin, fout)

@@ -1,0 +1,231 @@
+"""One truth per setting and per figure: the value coercer, the params-file mapping, the
+atomic writer, the optimum and the solvers' convergence."""
+
+import json
+import os
+import re
+import stat
+
+import numpy as np
+import pytest
+
+from gridnav_ros.cli import main
+from gridnav_ros.core.atomic import atomic_copy, atomic_open, atomic_write_text
+from gridnav_ros.core.config import load_config, make_config
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.factory import build_world
+from gridnav_ros.core.mdp import NotConverged, TabularMDP, policy_evaluation, value_iteration
+from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord, RunSummary, Streak, streak_start, summarize
+from gridnav_ros.core.values import coerce
+from gridnav_ros.core.worlds import make_world
+from gridnav_ros.nodes.params import (agent_specs, load_params_config, read_params_file, sim_specs,
+                                      training_settings, validate)
+
+
+# ------------------------------------------------------------------ values
+
+@pytest.mark.parametrize("value, kind, expected", [
+    (True, "bool", True), ("yes", "bool", True), ("Off", "bool", False), ("n", "bool", False),
+    (3, "int", 3), (3.0, "int", 3), ("4", "int", 4), ("1e3", "int", 1000), (np.int64(5), "int", 5),
+    (1, "float", 1.0), ("5e-4", "float", 5e-4), ("abc", "str", "abc"),
+    ([1, 2], "cell", [1, 2]), ([], "cell", None), (None, "cell", None), ("null", "cell", None),
+    ("~", "cell", None), ("", "cell", None),
+])
+def test_one_coercer_accepts(value, kind, expected):
+    got = coerce(value, kind, "x")
+    assert got == expected and type(got) is type(expected)
+
+
+@pytest.mark.parametrize("value, kind, message", [
+    (5, "bool", "must be true or false"), (1, "bool", "must be true or false"),
+    ("maybe", "bool", "must be true or false"), (True, "int", "must be an integer"),
+    (1.5, "int", "must be an integer"), ("1.5", "int", "must be an integer"),
+    (float("nan"), "int", "must be an integer"), (float("nan"), "float", "must be finite"),
+    (float("inf"), "float", "must be finite"), ("abc", "float", "must be a number"),
+    (3, "str", "must be a string"), ("abc", "cell", "must be a cell"), ([1, -1], "cell", "non-negative"),
+    ([1, 2, 3], "cell", "non-negative"), (["a", "b"], "cell", "non-negative"),
+])
+def test_one_coercer_refuses_with_the_label(value, kind, message):
+    with pytest.raises(ConfigError, match=message) as exc:
+        coerce(value, kind, "parameter x")
+    assert str(exc.value).startswith("parameter x=")
+
+
+def test_every_reader_spells_booleans_alike():
+    """TrainConfig, node parameters and DQN options agree on what a boolean is."""
+    from gridnav_ros.core.dqn.presets import make_config as dqn_config
+
+    for word, value in (("on", True), ("no", False), ("TRUE", True)):
+        assert make_config({"random_start": word}).random_start is value
+        assert validate(sim_specs(), {"random_start": word})["random_start"] is value
+        assert dqn_config({"double": word}).double is value
+    for bad in (5, "maybe"):
+        with pytest.raises(ConfigError, match="true or false"):
+            make_config({"random_start": bad})
+        with pytest.raises(ConfigError, match="true or false"):
+            validate(sim_specs(), {"random_start": bad})
+        with pytest.raises(ConfigError, match="true or false"):
+            dqn_config({"double": bad})
+
+
+# ------------------------------------------------------------ params files
+
+def _ros(tmp_path, text):
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_ros_params_file_trains_the_robot_it_names(tmp_path):
+    path = _ros(tmp_path, "/**:\n  ros__parameters:\n    world: grid4\n    robot: ssmr\n"
+                          "    heading_bins: 4\n    seed: 3\n"
+                          "agent_node:\n  ros__parameters:\n    algorithm: q_learning\n    alpha: 0.5\n"
+                          "    odom_timeout: 2.0\n"
+                          "sim_node:\n  ros__parameters:\n    random_start: true\n"
+                          "trainer_node:\n  ros__parameters:\n    window: 7\n")
+    cfg = load_params_config(path)
+    assert (cfg.world, cfg.robot, cfg.heading_bins, cfg.seed) == ("grid4", "ssmr", 4, 3)
+    assert (cfg.algo, cfg.alpha, cfg.random_start, cfg.window) == ("q_learning", 0.5, True, 7)
+    world = build_world(cfg)
+    assert world.n_states == 16 * 4 and world.n_actions == 4       # the skid-steer world
+
+
+def test_cli_trains_the_skid_steer_world_from_a_ros_file(tmp_path, capsys):
+    path = _ros(tmp_path, "/**:\n  ros__parameters:\n    world: grid4\n    robot: ssmr\n"
+                          "    episodes: 3\n")
+    assert main(["train", "--config", str(path), "--json", "--no-progress",
+                 "--out", str(tmp_path / "run")]) == 0
+    capsys.readouterr()
+    with np.load(tmp_path / "run" / "q_table.npz") as data:
+        assert data["Q"].shape == (16 * 8, 4)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("agent_node:\n  ros__parameters:\n    alphaa: 0.5\n", "unknown parameter 'alphaa' (did you mean 'alpha'?)"),
+    ("/**:\n  ros__parameters:\n    nosuch: 1\n", "unknown parameter 'nosuch' under /**"),
+    ("sim_node:\n  ros__parameters:\n    random_start: 5\n", "random_start=5 must be true or false"),
+    ("agent_node:\n  ros__parameters:\n    seed: 2\nsim_node:\n  ros__parameters:\n    seed: 3\n",
+     "disagree on seed"),
+    ("agent_node:\n  ros__parameters: 5\n", "must hold only a ros__parameters mapping"),
+    ("other_node:\n  ros__parameters:\n    a: 1\n", "unknown node 'other_node'"),
+])
+def test_ros_params_file_rejects_what_it_would_drop(tmp_path, text, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_params_config(_ros(tmp_path, text))
+
+
+def test_flat_file_rejects_a_ros_file_and_unknown_keys(tmp_path):
+    with pytest.raises(ConfigError, match="is a ROS parameters file"):
+        load_config(_ros(tmp_path, "agent_node:\n  ros__parameters:\n    alpha: 0.5\n"))
+    flat = tmp_path / "flat.yaml"
+    flat.write_text("robot: ssmr\nworld: grid4\n")
+    assert load_config(flat).robot == "ssmr"
+    flat.write_text("wrld: grid4\n")
+    with pytest.raises(ConfigError, match="unknown setting 'wrld' \\(did you mean 'world'\\?\\)"):
+        load_config(flat)
+
+
+def test_the_shipped_configs_map_to_what_the_nodes_run():
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    cfg = load_params_config(repo / "config" / "train.yaml")
+    params = read_params_file(repo / "config" / "train.yaml")
+    settings = training_settings(params)
+    assert cfg.world == settings["world"] == "maze25" and cfg.algo == "dyna_q"
+    agent = validate(agent_specs(), {**params["/**"], **params["agent_node"]})
+    assert (cfg.alpha, cfg.gamma, cfg.planning_steps) == (agent["alpha"], agent["gamma"],
+                                                          agent["planning_steps"])
+
+
+# ------------------------------------------------------------------ figures
+
+def test_one_optimum_for_windy5(capsys):
+    """The model's optimum, everywhere: the world, gridnav worlds and gridnav train agree."""
+    world = make_world("windy5")
+    assert world.optimal_steps() == 5       # four moves right come free with the wind: 4 down + 1
+    assert main(["worlds"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("windy5"))
+    assert line.split()[4] == "5"
+
+
+def test_headless_summary_has_the_model_optimum(tmp_path, capsys):
+    assert main(["train", "--world", "windy5", "--episodes", "3", "--json", "--no-progress",
+                 "--algo", "q_learning", "--out", str(tmp_path / "r")]) == 0
+    assert json.loads(capsys.readouterr().out)["optimal_steps"] == 5
+
+
+def test_value_iteration_and_policy_evaluation_report_non_convergence():
+    # one state, one action that loops with reward 1: V = 1 / (1 - gamma)
+    mdp = TabularMDP(np.ones((1, 1, 1)), np.zeros((1, 1, 1), dtype=np.int64), np.ones((1, 1, 1)),
+                     np.zeros((1, 1, 1), dtype=bool))
+    V, _, _ = value_iteration(mdp, 0.5, tol=1e-12)
+    assert V[0] == pytest.approx(2.0)
+    with pytest.raises(NotConverged, match="value iteration did not converge in 5 iterations"):
+        value_iteration(mdp, 0.99, max_iter=5)
+    with pytest.raises(NotConverged, match="policy evaluation did not converge"):
+        policy_evaluation(mdp, np.array([0]), 1.0, max_iter=50)
+
+
+def test_streak_and_the_run_summary():
+    assert streak_start([False, True, True]) == 2
+    assert streak_start([True, False]) is None
+    assert streak_start([True, None, True], skip_none=True) == 1
+    assert streak_start([True, None, True]) == 3
+    assert streak_start([True, True], indices=[10, 11]) == 10
+    s = Streak()
+    assert [s.update(f, i) for i, f in enumerate([True, True, False, True], 1)] == [1, 1, None, 4]
+    recs = [EpisodeRecord(i, steps, -steps, ok, 0, 0.1, 0.5, greedy_optimal=opt, end=EpisodeEnd.GOAL)
+            for i, (steps, ok, opt) in enumerate([(9, True, False), (5, True, True), (7, False, False),
+                                                  (5, True, True), (5, True, True)], 1)]
+    out = summarize(recs, optimal_steps=5, final_greedy_steps=5, world="w")
+    assert out["convergence_episode"] == 4 and out["thesis_convergence_episode"] == 2
+    assert out["time_to_converge_s"] == pytest.approx(2.0)       # episodes 1..4, 0.5 s each
+    assert out["success_rate"] == 0.8 and out["max_return"] == -5 and out["total_steps"] == 31
+    acc = RunSummary(window=2)
+    stats = [acc.add(r) for r in recs]
+    assert stats[-1]["success_rate"] == 1.0 and stats[2]["success_rate"] == 0.5
+
+
+def test_episode_record_round_trip_and_bad_records():
+    rec = EpisodeRecord(3, 10, -1.5, True, 2, 0.1, 0.01, greedy_steps=8, greedy_optimal=True,
+                        end=EpisodeEnd.GOAL, sim_time_s=10.0, start={"cell": [0, 0]}, time=1.0,
+                        extra={"algorithm": "q"})
+    d = rec.to_dict()
+    assert d["return"] == -1.5 and d["end"] == "goal" and d["algorithm"] == "q"
+    assert EpisodeRecord.from_dict(json.loads(json.dumps(d))) == rec
+    with pytest.raises(ConfigError, match="not an episode record"):
+        EpisodeRecord.from_dict({"episode": 1})
+    with pytest.raises(ConfigError, match="not an episode record"):
+        EpisodeRecord.from_dict({**d, "end": "sideways"})
+
+
+# ------------------------------------------------------------- atomic files
+
+def test_atomic_files_follow_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        atomic_write_text(tmp_path / "a.json", "{}")
+        with atomic_open(tmp_path / "b.bin", "wb") as fh:
+            fh.write(b"x")
+        atomic_copy(tmp_path / "b.bin", tmp_path / "c.bin")
+        from gridnav_ros.core.agents import TabularAgent
+
+        TabularAgent(4, 2).save(tmp_path / "q.npz")
+    finally:
+        os.umask(old)
+    for name in ("a.json", "b.bin", "c.bin", "q.npz"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o640, name
+    assert (tmp_path / "c.bin").read_bytes() == b"x"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.bin", "c.bin", "q.npz"]
+
+
+def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
+    target = tmp_path / "summary.json"
+    target.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_open(target) as fh:
+            fh.write("half")
+            raise RuntimeError("crash while writing")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
