@@ -27,6 +27,7 @@ def node_env(lease) -> dict[str, str]:
     env = lease.env()
     env["PYTHONPATH"] = str(REPO) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
+    env["PYTHONFAULTHANDLER"] = "1"      # a crash in a node prints its Python stack
     return env
 
 

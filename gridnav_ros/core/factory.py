@@ -81,3 +81,16 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
+
+
+def check_policy_file(path: str) -> None:
+    """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN checkpoint, else a ``.npz``
+    Q-table), without a world: a missing, corrupt or foreign file is a ConfigError naming it."""
+    if str(path).endswith(".pt"):
+        from .dqn.agent import read_checkpoint
+
+        read_checkpoint(path)
+    else:
+        from .agents import load_q_table
+
+        load_q_table(path)

@@ -1,4 +1,4 @@
-"""What the three nodes share: parameter declaration and the process entry point.
+"""What the three nodes share: parameter declaration, contained callbacks and the process entry point.
 
 :func:`run_node` is each node's ``main``: it starts ROS on a fresh context,
 builds the node (which declares and validates its parameters), spins until
@@ -6,50 +6,268 @@ the node is finished or SIGINT/SIGTERM arrives, lets the node stop cleanly
 (:meth:`GridnavNode.on_stop`: the agent publishes a zero Twist, the trainer
 writes its summary) and returns the exit status.  A bad parameter prints one
 line ``<node>: error: parameter ...`` on stderr and returns 2.
+
+Parameters (:func:`declare_parameters`)
+---------------------------------------
+* Each is declared with its type, its range (``IntegerRange`` /
+  ``FloatingPointRange``), its choices (``additional_constraints``) and
+  ``read_only`` unless the spec is ``dynamic`` -- what ``ros2 param describe``
+  shows.  ``use_sim_time`` and the ``dynamic`` ones can be set at run time;
+  a dynamic value is checked by its spec before it is accepted.
+* Values are checked by gridnav's one coercer, so ``control_period: 1`` (an
+  int for a double) is fine and ``seed: abc`` is a one-line error.
+* ``-p name:=value`` on the command line beats a parameters file, even a
+  node-specific entry in it (ROS 2 itself lets the file's node entry win over
+  a ``-p``, which would make ``--params-file robot.yaml -p mode:=train``
+  silently keep ``mode: eval``).
+* A ``-p`` or a node-specific file entry that the node does not declare is
+  reported (a warning naming it), as is a ``--params-file`` that is not a ROS
+  parameters file.
+
+Callbacks are wrapped by :meth:`GridnavNode.guard`: an exception inside one
+is logged (one line, throttled) and the message dropped, never fatal -- under
+rclpy's EventsExecutor an escaping exception would kill the process.
 """
 
 from __future__ import annotations
 
+import functools
+import math
 import sys
 from typing import Any, Callable, Sequence
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from ..core.errors import ConfigError
 from . import compat
-from .params import DISTRO_DEFAULT, ParamSpec, validate
+from .params import ParamSpec, read_params_file, validate
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_CONFIG = 2
 
+_ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
+              "float": ParameterType.PARAMETER_DOUBLE, "str": ParameterType.PARAMETER_STRING}
+INT64_MAX = 2 ** 63 - 1
 
-def declare_parameters(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
-    """Declare every parameter of ``specs`` on ``node`` and return the checked values."""
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """The ROS parameter descriptor of ``spec``: type, range, choices, read-only."""
+    d = ParameterDescriptor(description=spec.description, read_only=not spec.dynamic)
+    if spec.kind in _ROS_TYPES:
+        d.type = _ROS_TYPES[spec.kind]
+    else:
+        d.dynamic_typing = True         # a cell: [row, col], or unset
+        d.additional_constraints = "[row, col] of two non-negative integers, or unset ([] / null)"
+    low = spec.minimum
+    high = spec.maximum
+    if spec.kind == "int" and (low is not None or high is not None):
+        d.integer_range = [IntegerRange(from_value=int(low) if low is not None else -INT64_MAX,
+                                        to_value=int(high) if high is not None else INT64_MAX, step=0)]
+    elif spec.kind == "float" and (low is not None or high is not None):
+        d.floating_point_range = [FloatingPointRange(
+            from_value=float(low) if low is not None else -math.inf,
+            to_value=float(high) if high is not None else math.inf, step=0.0)]
+    constraints = []
+    if spec.choices:
+        constraints.append("one of: " + spec.allowed())
+    elif spec.exclusive_minimum:
+        constraints.append(spec.allowed())
+    if constraints:
+        d.additional_constraints = "; ".join(constraints)
+    return d
+
+
+def command_line_params(argv: Sequence[str], node_name: str) -> dict[str, Any]:
+    """The ``-p [node:]name:=value`` rules of ``argv``'s ``--ros-args`` sections that apply to
+    ``node_name``, values read as YAML (as rcl reads them)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    inside = False
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in ("-p", "--param") and i + 1 < len(args):
+            i += 1
+            name, sep, text = args[i].partition(":=")
+            node, colon, pname = name.rpartition(":")
+            if sep and (not colon or node.lstrip("/") in (node_name, "*", "**")):
+                try:
+                    value = yaml.safe_load(text) if text else ""
+                except yaml.YAMLError:
+                    value = text
+                out[pname if colon else name] = value
+        i += 1
+    return out
+
+
+def params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` paths of ``argv``'s ``--ros-args`` sections."""
+    out, inside, args = [], False, list(argv)
+    for i, arg in enumerate(args):
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg == "--params-file" and i + 1 < len(args):
+            out.append(args[i + 1])
+    return out
+
+
+def declare_parameters(node: Node, specs: Sequence[ParamSpec], argv: Sequence[str] = ()) -> dict[str, Any]:
+    """Declare every parameter of ``specs`` on ``node``; the checked values (see the module docstring)."""
+    overrides = {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()}
+    cli = command_line_params(argv, node.get_name())
+    overrides.update(cli)
+    values: dict[str, Any] = {}
     for s in specs:
-        default = compat.default_stamped_cmd_vel() if s.default is DISTRO_DEFAULT else s.default
-        node.declare_parameter(s.name, default,
-                               ParameterDescriptor(description=s.description, dynamic_typing=True))
-    values = {s.name: node.get_parameter(s.name).value for s in specs}
-    return validate(specs, values, node.get_name())
+        value = s.check(overrides.get(s.name, s.default))
+        values[s.name] = value
+        node.declare_parameter(s.name, value, descriptor(s), ignore_override=True)
+    _report_unknown(node, {s.name for s in specs}, cli, argv)
+    return values
+
+
+def _report_unknown(node: Node, declared: set[str], cli: dict[str, Any], argv: Sequence[str]) -> None:
+    name = node.get_name()
+    logger = node.get_logger()
+    given: dict[str, str] = {k: "-p" for k in cli}
+    for path in params_files(argv):
+        try:
+            sections = read_params_file(path, nodes=None)
+        except ConfigError as exc:
+            logger.warning(f"--params-file {path}: {exc}")
+            continue
+        for key, section in sections.items():
+            if key == name:
+                given.update({k: f"--params-file {path} ({name})" for k in section})
+    for key, where in given.items():
+        if key not in declared and not node.has_parameter(key):
+            logger.warning(f"ignoring unknown parameter {key!r} from {where}: {name} does not declare it")
+
+
+def preflight_params(specs: Sequence[ParamSpec], node_name: str, argv: Sequence[str]) -> dict[str, Any]:
+    """The node's parameters as its command line gives them, checked -- before ROS starts.
+
+    Reads the ``--params-file`` files (the /** section, then the node's own)
+    and the ``-p`` rules of ``argv`` the way the node will see them, so that a
+    bad value is reported (one line, exit 2) without ever creating a DDS
+    participant: a participant torn down while discovery is still running can
+    crash Fast DDS (seen as a rare SIGSEGV in ``destroy_node`` under load).
+    """
+    name = _remapped_name(argv) or node_name
+    given: dict[str, Any] = {}
+    for path in params_files(argv):
+        try:
+            sections = read_params_file(path, nodes=None)
+        except ConfigError:
+            continue            # reported by the node (a warning): rcl has its own view of the file
+        given.update(sections.get("/**", {}))
+        given.update(sections.get(name, {}))
+    given.update(command_line_params(argv, name))
+    declared = {s.name for s in specs}
+    return validate(specs, {k: v for k, v in given.items() if k in declared})
+
+
+def _remapped_name(argv: Sequence[str]) -> str | None:
+    args, inside, name = list(argv), False, None
+    for i, arg in enumerate(args):
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in ("-r", "--remap") and i + 1 < len(args):
+            key, sep, value = args[i + 1].partition(":=")
+            if sep and key.split(":")[-1] == "__node":
+                name = value
+    return name
 
 
 class GridnavNode(Node):
-    """A node whose parameters are read once, at start-up."""
+    """A gridnav node: checked parameters, contained callbacks, a clean stop.
 
-    def __init__(self, name: str, specs: Sequence[ParamSpec], context) -> None:
-        super().__init__(name, context=context)
-        self.params = declare_parameters(self, specs)
-        self.add_on_set_parameters_callback(self._refuse_changes)
+    Subclasses set ``NAME`` and ``SPECS`` (a function giving the parameter
+    specs), may override :meth:`configure` -- the pure part of start-up, run
+    on the checked parameters before ROS starts -- and build their interfaces
+    in ``__init__`` after calling this one, using ``self.setup``.  If that
+    raises, :func:`run_node` still destroys the half-built node before ROS
+    shuts down (see :meth:`build`).
+    """
+
+    NAME = "gridnav_node"
+    SPECS: Callable[[], Sequence[ParamSpec]] = staticmethod(lambda: ())
+
+    def __init__(self, context, argv: Sequence[str] = (), preflight: tuple[dict, Any] | None = None) -> None:
+        super().__init__(self.NAME, context=context)
+        specs = list(self.SPECS())
+        self.specs = {s.name: s for s in specs}
         self.finished = False
         self.exit_code = EXIT_OK
+        self._errors: dict[str, int] = {}
+        self.params = declare_parameters(self, specs, argv)
+        if preflight is not None and preflight[0] == self.params:
+            self.setup = preflight[1]
+        else:                   # rcl saw the files differently (namespaces, wildcards): configure again
+            self.setup = self.configure(self.params)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
 
-    @staticmethod
-    def _refuse_changes(_params) -> SetParametersResult:
-        return SetParametersResult(successful=False,
-                                   reason="gridnav parameters are read at start-up: restart the node")
+    @classmethod
+    def configure(cls, params: dict[str, Any]) -> Any:
+        """The pure part of start-up (no rclpy): build what the node needs from its checked
+        parameters; a ConfigError here is reported before ROS starts."""
+        return None
+
+    @classmethod
+    def build(cls, context, argv: Sequence[str], holder: list, preflight=None) -> "GridnavNode":
+        """``cls(context, argv, preflight)``, appended to ``holder`` as soon as the Node exists."""
+        node = cls.__new__(cls)
+        holder.append(node)
+        node.__init__(context, argv, preflight)
+        return node
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        changes = {}
+        for p in params:
+            spec = self.specs.get(p.name)
+            if spec is None:
+                continue            # rclpy's own (use_sim_time): rclpy checks it
+            if not spec.dynamic:
+                return SetParametersResult(successful=False, reason=f"{p.name} is read at start-up: "
+                                           "restart the node to change it")
+            try:
+                changes[p.name] = spec.check(p.value)
+            except ConfigError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        self.params.update(changes)
+        for key, value in changes.items():
+            self.get_logger().info(f"parameter {key} set to {value!r}")
+        return SetParametersResult(successful=True)
+
+    def guard(self, callback: Callable) -> Callable:
+        """``callback``, but an exception in it is logged (throttled) and contained."""
+        where = getattr(callback, "__name__", "callback")
+
+        @functools.wraps(callback)
+        def contained(*args, **kwargs):
+            try:
+                return callback(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001 - a bad message must never kill the node
+                n = self._errors.get(where, 0) + 1
+                self._errors[where] = n
+                self.get_logger().error(f"{where}: dropped after {type(exc).__name__}: "
+                                        f"{_one_line(exc)} (error {n} here)",
+                                        throttle_duration_sec=5.0)
+                return None
+        return contained
 
     def finish(self, code: int = EXIT_OK) -> None:
         """Ask :func:`run_node` to stop spinning and exit with ``code``."""
@@ -65,19 +283,66 @@ class GridnavNode(Node):
         """Called once, before the context shuts down (publishing still works)."""
 
 
-def run_node(factory: Callable[[Any], GridnavNode], name: str,
-             argv: Sequence[str] | None = None) -> int:
-    """Start ROS, build the node with ``factory(context)``, spin, stop; the exit status."""
+class CmdVelTypeWatch:
+    """Notices peers on /cmd_vel that use the other velocity type (Twist vs TwistStamped).
+
+    DDS never connects a Twist publisher to a TwistStamped subscriber: both
+    sides just wait.  :meth:`check` (on a timer) looks at the graph and warns
+    once per peer type, naming the parameter that fixes it.
+    """
+
+    PARAMETER = "enable_stamped_cmd_vel"
+
+    def __init__(self, node: Node, topic: str, our_type, publishers: bool) -> None:
+        self.node, self.topic, self.publishers = node, topic, publishers
+        self.ours = _type_name(our_type)
+        self.warned: set[str] = set()
+
+    def peer_types(self) -> set[str]:
+        infos = (self.node.get_publishers_info_by_topic(self.topic) if self.publishers
+                 else self.node.get_subscriptions_info_by_topic(self.topic))
+        own = (self.node.get_name(), self.node.get_namespace())
+        return {i.topic_type for i in infos if (i.node_name, i.node_namespace) != own}
+
+    def check(self) -> None:
+        for other in self.peer_types() - {self.ours} - self.warned:
+            if other.startswith("geometry_msgs/msg/Twist"):
+                self.warned.add(other)
+                role = "publisher" if self.publishers else "subscriber"
+                value = "true" if other.endswith("TwistStamped") else "false"
+                self.node.get_logger().warning(
+                    f"a {role} of {other} on {self.topic} cannot reach this node, which uses "
+                    f"{self.ours}: set {self.PARAMETER}:={value} (or use {self.ours} there)")
+
+
+def _type_name(msg_type) -> str:
+    module = msg_type.__module__.split(".")[0]
+    return f"{module}/msg/{msg_type.__name__}"
+
+
+def run_node(cls, argv: Sequence[str] | None = None) -> int:
+    """Check the parameters, start ROS, build ``cls``, spin, stop; the exit status.
+
+    Teardown always runs in the same order, whatever happened: executor,
+    node, context (a node left to the garbage collector after its context is
+    gone can crash the process).
+    """
+    name = cls.NAME
     args = list(sys.argv if argv is None else argv)
     stop = compat.StopRequest()
-    ctx = node = None
+    ctx = executor = None
+    holder: list[GridnavNode] = []
     try:
+        values = preflight_params(cls.SPECS(), name, args)
+        setup = cls.configure(values)
         try:
             ctx = compat.init_context(args)
         except Exception as exc:  # noqa: BLE001 - rcl reports bad --ros-args as RCLError
             print(f"{name}: error: cannot start ROS: {_one_line(exc)}", file=sys.stderr)
             return EXIT_CONFIG
-        node = factory(ctx)
+        node = cls.build(ctx, args, holder, (values, setup))
+        if node.finished:
+            return node.exit_code
         executor = compat.make_executor(ctx, node.params.get("executor", "single_threaded"))
         if node.params.get("executor") == "events" and isinstance(executor, SingleThreadedExecutor):
             node.get_logger().info("rclpy has no EventsExecutor here: using SingleThreadedExecutor")
@@ -91,15 +356,21 @@ def run_node(factory: Callable[[Any], GridnavNode], name: str,
     except ConfigError as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return EXIT_CONFIG
-    except KeyboardInterrupt:
-        if node is not None:
+    except KeyboardInterrupt:        # a second Ctrl-C: stop now, saving what can be saved
+        code = EXIT_OK
+        for node in holder:
             try:
                 node.on_stop("SIGINT")
-            except Exception:  # noqa: BLE001 - already stopping
-                pass
-        return 130
+            except BaseException:  # noqa: BLE001 - already stopping
+                code = 130
+        return code
     finally:
-        if node is not None:
+        if executor is not None:
+            try:
+                executor.shutdown(timeout_sec=1.0)
+            except Exception:  # noqa: BLE001
+                pass
+        for node in holder:
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001

@@ -56,13 +56,13 @@ from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
+from ..core.factory import build_world
 from ..core.grid import WALL
 from . import compat, qos
-from .common import GridnavNode, run_node
+from .common import CmdVelTypeWatch, GridnavNode, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import sim_specs, train_config
 from .robots import ZERO, CommandKind, RobotKind, Velocity, make_model
-from ..core.factory import build_world
 from .worlds import describe_state, map_frame
 
 NODE_NAME = "sim_node"
@@ -72,19 +72,24 @@ TICKS_PER_PERIOD = 10       # realtime: odometry messages per control period
 class SimNode(GridnavNode):
     """The simulator (see the module docstring)."""
 
-    def __init__(self, context) -> None:
-        super().__init__(NODE_NAME, sim_specs(), context)
+    NAME = NODE_NAME
+    SPECS = staticmethod(sim_specs)
+
+    @classmethod
+    def configure(cls, params):
+        """The world the sim runs (a bad world, map or endpoint: one line before ROS starts)."""
+        return build_world(train_config(params))
+
+    def __init__(self, context, argv: Sequence[str] = (), preflight=None) -> None:
+        super().__init__(context, argv, preflight)
         p = self.params
-        self.cfg = train_config(p)
         self.robot = RobotKind(p["robot"])
-        self.world = build_world(self.cfg)
+        self.world = self.setup
         self.frame = map_frame(self.world.grid)
         self.model = make_model(self.world, self.frame, p["control_period"])
         self.lockstep = p["stepping"] == "lockstep"
         self.period_ns = int(round(p["control_period"] * NS_PER_S))
         self.time_ns = 0
-        self.v_max = p["max_linear_speed"] or 2.0 * self.model.v_nominal
-        self.w_max = p["max_angular_speed"] or 2.0 * getattr(self.model, "w_nominal", 0.0)
         self.stamped = p["enable_stamped_cmd_vel"]
         self._poses = [self._pose_entry(s) for s in range(self.world.n_states)]
         self._odom = self._odom_template()
@@ -96,6 +101,15 @@ class SimNode(GridnavNode):
         self._make_interfaces()
         self._publish_static()
         self._log_start()
+
+    @property
+    def v_max(self) -> float:
+        """The speed cap (m/s): max_linear_speed, or twice one cell per period (settable at run time)."""
+        return self.params["max_linear_speed"] or 2.0 * self.model.v_nominal
+
+    @property
+    def w_max(self) -> float:
+        return self.params["max_angular_speed"] or 2.0 * getattr(self.model, "w_nominal", 0.0)
 
     # ------------------------------------------------------------- set-up
     def _pose_entry(self, s: int) -> tuple[float, float, float, float]:
@@ -125,13 +139,17 @@ class SimNode(GridnavNode):
             self.get_logger().info("tf2_msgs is not installed: no /tf or /tf_static "
                                    "(/odom carries the odom -> base_link transform)")
         cmd_type = TwistStamped if self.stamped else Twist
-        self.create_subscription(cmd_type, "cmd_vel", self._on_cmd_vel, qos.COMMAND)
-        self.create_subscription(PoseWithCovarianceStamped, "initialpose", self._on_initial_pose,
-                                 qos.POSE_INPUT)
+        self.cmd_sub = self.create_subscription(cmd_type, "cmd_vel", self.guard(self._on_cmd_vel),
+                                                qos.COMMAND)
+        self.create_subscription(PoseWithCovarianceStamped, "initialpose",
+                                 self.guard(self._on_initial_pose), qos.POSE_INPUT)
         self.create_service(Trigger, "reset_world", self._on_reset)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         if not self.lockstep:
-            self.create_timer(self.period_ns / NS_PER_S / TICKS_PER_PERIOD, self._on_tick,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(self.period_ns / NS_PER_S / TICKS_PER_PERIOD, self.guard(self._on_tick),
+                              clock=steady)
+        self.cmd_types = CmdVelTypeWatch(self, self.cmd_sub.topic_name, cmd_type, publishers=True)
+        self.create_timer(1.0, self.guard(self.cmd_types.check), clock=steady)
 
     def _transform(self, parent: str, child: str) -> TransformStamped:
         t = TransformStamped()
@@ -238,6 +256,10 @@ class SimNode(GridnavNode):
                                       f"{self.params['map_frame']!r}: ignored")
             return
         x, y, yaw = pose_of(msg.pose.pose)
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            self.get_logger().warning(f"/initialpose ({x}, {y}, yaw {yaw}) is not finite: ignored",
+                                      throttle_duration_sec=5.0)
+            return
         s = self.model.state_at(x, y, yaw)
         if s is None:
             self.get_logger().warning(f"/initialpose ({x:.3f}, {y:.3f}) is off the map: ignored")
@@ -271,7 +293,7 @@ class SimNode(GridnavNode):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``sim_node``."""
-    return run_node(SimNode, NODE_NAME, argv)
+    return run_node(SimNode, argv)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,495 @@
+"""The agent's episode logic as a pure controller (no rclpy): what ``agent_node`` does, testable without DDS.
+
+:class:`AgentController` holds the learner and the episode state machine;
+``agent_node`` only turns messages into calls of it and carries out what it
+asks through an :class:`AgentPort` (publish a velocity, call the reset
+service, publish a result, log).  Every call that depends on time takes
+``now``, seconds of the steady (monotonic) clock, so the watchdogs, retries
+and timeouts run in tests on a fake clock.
+
+Phases (:class:`Phase`)::
+
+    WAITING      no /map, no /goal_pose, or (without a reset service) no pose yet
+    DISCOVERING  looking for the reset service and the simulator (at most reset_wait s)
+    RESETTING    a reset was requested; the episode starts on the odometry after it
+    RUNNING      an episode is being driven
+    WAIT_GOAL    (no reset service) the episode is over; the next /goal_pose starts one
+    DONE         all episodes done (or finished by the trainer); the policy is saved
+
+Clocks: the watchdogs -- ``odom_timeout``, the reset retry, ``reset_wait``,
+the status messages -- run on the steady clock: they exist to notice that a
+peer has stopped, and a stopped simulator also stops sim time, so a sim-time
+watchdog would never fire.  Everything the robot's motion is measured in --
+odometry stamps, ``sim_time_s``, the realtime ``step_timeout`` -- is ROS time,
+which is sim time under ``use_sim_time``.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..core.config import TrainConfig
+from ..core.errors import ConfigError
+from ..core.factory import build_agent, check_policy_file
+from ..core.metrics import EpisodeRecord, PolicyScorer
+from .episode import EpisodeRunner
+from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
+from .worlds import OutcomeTable, describe_state, model_world
+
+RESET_RETRY_S = 0.2
+RUN_DIR_GRACE_S = 3.0
+ZERO: Velocity = (0.0, 0.0, 0.0)
+
+
+class Phase(enum.Enum):
+    """What the agent is doing."""
+
+    WAITING = "waiting for /map and /goal_pose"
+    DISCOVERING = "looking for the reset service and the simulator"
+    RESETTING = "resetting the world"
+    RUNNING = "running an episode"
+    WAIT_GOAL = "waiting for a new /goal_pose"
+    DONE = "done"
+
+
+class AgentPort(Protocol):
+    """What the controller asks of its node (``agent_node``, or a fake in tests)."""
+
+    def send(self, velocity: Velocity, stamp: Any) -> None:
+        """Publish ``velocity`` on /cmd_vel (``stamp``: the odometry stamp it answers, or None)."""
+
+    def request_reset(self) -> bool:
+        """Call the reset service asynchronously (the answer comes to :meth:`on_reset_answer`);
+        False if no call could be made."""
+
+    def reset_ready(self) -> bool:
+        """Whether the reset service is available."""
+
+    def peers_ready(self) -> bool:
+        """Whether something subscribes to /cmd_vel and something publishes odometry."""
+
+    def publish_result(self, text: str) -> None:
+        """Publish one episode result (a JSON object) on agent/episode_result."""
+
+    def policy_saved(self, path: str, episode: int) -> None:
+        """Announce that the policy after ``episode`` episodes is saved at ``path``."""
+
+    def ros_time(self) -> float:
+        """The node's ROS time in seconds (sim time under use_sim_time)."""
+
+    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
+        """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s."""
+
+
+@dataclass
+class Pose:
+    x: float
+    y: float
+    yaw: float
+    stamp: Any              # the message's header stamp, passed back with the answering command
+    time_s: float           # the stamp in seconds (ROS time)
+
+
+def agent_config(p: dict[str, Any]) -> TrainConfig:
+    """The training config of agent_node's checked parameters (eval mode: greedy, a policy required)."""
+    from .params import train_config
+
+    cfg = train_config(p)
+    if p["mode"] == "eval":
+        if not p["policy"]:
+            raise ConfigError("parameter policy must name a policy file in mode eval")
+        cfg.epsilon, cfg.epsilon_min, cfg.epsilon_schedule = 0.0, 0.0, "constant"
+    if p["policy"]:
+        check_policy_file(p["policy"])
+    return cfg.validate()
+
+
+class AgentController:
+    """The learner and its episode state machine (see the module docstring).
+
+    ``params`` are agent_node's checked parameters (:func:`~gridnav_ros.nodes.params.agent_specs`);
+    ``dynamic`` ones are read from it at each use, so ``ros2 param set`` takes effect.
+    """
+
+    def __init__(self, params: dict[str, Any], cfg: TrainConfig, port: AgentPort, now: float) -> None:
+        self.p = params
+        self.cfg = cfg
+        self.port = port
+        self.robot = RobotKind(params["robot"])
+        self.lockstep = params["stepping"] == "lockstep"
+        self.learn = params["mode"] == "train"
+        self.phase = Phase.WAITING
+        self.episode = 0
+        # observations
+        self.walls: np.ndarray | None = None
+        self.frame: MapFrame | None = None
+        self.goal_xy: tuple[float, float] | None = None
+        self.goal_seq = 0
+        self.goal_used = 0
+        self.pose: Pose | None = None
+        self.odom_count = 0
+        self.odom_at = -math.inf
+        self.run_dir: str | None = None
+        # learner
+        self.world = self.model = self.table = self.scorer = self.agent = self.runner = None
+        self.tracker: MoveTracker | None = None
+        self.model_key = None
+        self.model_source = ""
+        # reset and watchdog bookkeeping
+        self.use_reset: bool | None = None if params["reset_service"] else False
+        self.discover_since: float | None = None
+        self.reset_pending = False
+        self.reset_ok = False
+        self.reset_mark = 0
+        self.retry_at = 0.0
+        self.stale_warned = False
+        self.move_started = 0.0          # ROS time (s) the current realtime move began
+        self.save_due: float | None = None
+        self._saved: tuple[int, Path] | None = None
+        self.status_at = now + params["status_period"] if params["status_period"] else math.inf
+        self.failed: str | None = None   # a fatal configuration problem (the node exits 2)
+
+    # ------------------------------------------------------- observations
+    def on_map(self, walls: np.ndarray, frame: MapFrame, now: float) -> None:
+        self.walls, self.frame = walls, frame
+        self._advance(now)
+
+    def on_goal(self, x: float, y: float, now: float) -> None:
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.port.log("warning", f"ignoring a /goal_pose at ({x}, {y}): not finite", 5.0)
+            return
+        self.goal_xy = (x, y)
+        self.goal_seq += 1
+        if self.phase is Phase.RUNNING and self.use_reset is False:
+            self.port.log("info", "new /goal_pose: ending the current episode")
+            self.runner.stop()
+            self._end_episode(now)
+        self._advance(now)
+
+    def on_run_dir(self, path: str) -> None:
+        if path != self.run_dir:
+            self.port.log("info", f"trainer's run folder: {path}")
+        self.run_dir = path
+
+    def on_pose(self, pose: Pose, now: float) -> None:
+        """A new pose of the robot (odometry): drive the state machine (the lock-step hot path)."""
+        self.odom_at = now
+        self.odom_count += 1
+        self.stale_warned = False
+        self.pose = pose
+        phase = self.phase
+        if phase is Phase.RUNNING:
+            if self.lockstep:
+                self._lockstep_step(now)
+        elif phase is Phase.RESETTING:
+            self._after_reset(now)
+        elif phase is Phase.WAITING:
+            self._advance(now)
+
+    def _state(self, x: float, y: float, yaw: float) -> int | None:
+        return self.model.state_at(x, y, yaw if self.robot is RobotKind.SSMR else 0.0)
+
+    def _pose3(self) -> tuple[float, float, float]:
+        return self.pose.x, self.pose.y, self.pose.yaw
+
+    # ---------------------------------------------------- episode control
+    def waiting_for(self) -> list[str]:
+        """What the agent still needs before it can run an episode (empty when it can)."""
+        if self.phase in (Phase.RUNNING, Phase.DONE):
+            return []
+        missing = []
+        if self.walls is None:
+            missing.append("/map")
+        if self.goal_xy is None:
+            missing.append("/goal_pose")
+        if self.pose is None:
+            missing.append("odometry (/odom)")
+        if self.phase is Phase.DISCOVERING:
+            missing.append(f"the reset service {self.p['reset_service']} and a simulator")
+        elif self.phase is Phase.RESETTING:
+            missing.append("the reset service's answer and the odometry after it")
+        elif self.phase is Phase.WAIT_GOAL:
+            missing.append("a new /goal_pose")
+        return missing
+
+    def _advance(self, now: float) -> None:
+        """Move on from WAITING / DISCOVERING / WAIT_GOAL when what they wait for is there."""
+        if self.phase is Phase.WAITING:
+            if self.walls is None or self.goal_xy is None:
+                return
+            if self.use_reset is False and self.pose is None:
+                return
+            self.phase = Phase.DISCOVERING
+            self.discover_since = now
+        if self.phase is Phase.DISCOVERING:
+            self._discover(now)
+        elif self.phase is Phase.WAIT_GOAL and self.goal_seq > self.goal_used and self.pose is not None:
+            self._start_episode(now)
+
+    def _discover(self, now: float) -> None:
+        if self.use_reset is None:
+            if self.port.reset_ready() and self.port.peers_ready():
+                self.use_reset = True
+                self.port.log("info", f"using {self.p['reset_service']} to start episodes")
+            elif now - self.discover_since > self.p["reset_wait"]:
+                self.use_reset = False
+                self.port.log("info", f"no {self.p['reset_service']} service: one episode per "
+                                      "/goal_pose, from where the robot stands")
+            else:
+                return
+        if self.use_reset:
+            self._request_reset(now)
+        elif self.pose is not None:
+            self._start_episode(now)
+
+    def _request_reset(self, now: float) -> None:
+        self.phase = Phase.RESETTING
+        self.reset_ok = False
+        self.reset_mark = self.odom_count
+        self.reset_pending = self.port.request_reset()
+        if not self.reset_pending:
+            self.retry_at = now + RESET_RETRY_S
+
+    def on_reset_answer(self, success: bool, message: str, now: float) -> None:
+        """The reset service answered (``success`` False: refused or failed; retried)."""
+        self.reset_pending = False
+        if self.phase is not Phase.RESETTING:
+            return
+        if not success:
+            self.port.log("info", f"reset refused: {message}", 5.0)
+            self.retry_at = now + RESET_RETRY_S
+            return
+        self.reset_ok = True
+        if not self.lockstep:
+            self.reset_mark = self.odom_count + 1      # realtime: the 2nd odometry after the answer
+        self._after_reset(now)
+
+    def _after_reset(self, now: float) -> None:
+        if self.reset_ok and self.odom_count > self.reset_mark:
+            self._start_episode(now)
+
+    def _fail(self, message: str) -> None:
+        self.failed = message
+        self.phase = Phase.DONE
+
+    def _ensure_learner(self, start_cell: tuple[int, int]) -> bool:
+        """Build (or rebuild, after a new map or goal) the world model, scorer and agent."""
+        goal = self.frame.cell(*self.goal_xy)
+        if goal is None:
+            self.port.log("error", f"/goal_pose ({self.goal_xy[0]:.3f}, {self.goal_xy[1]:.3f}) "
+                                   "is off the map: waiting for another goal", 5.0)
+            return False
+        key = (goal, self.walls.tobytes(), self.frame)
+        if key == self.model_key:
+            return True
+        p = self.p
+        try:
+            world, source = model_world(self.cfg, self.robot, p["heading_bins"], self.walls,
+                                        self.frame, goal, start_cell, p["use_world"])
+        except ConfigError as exc:
+            self.port.log("error", f"cannot model the world: {exc}", 5.0)
+            return False
+        self.world, self.model_source, self.model_key = world, source, key
+        self.model = make_model(world, self.frame, p["control_period"])
+        self.table = OutcomeTable(world)
+        if self.agent is None or self.agent.n_states != world.n_states or \
+                self.agent.n_actions != world.n_actions:
+            try:
+                self.agent = build_agent(self.cfg, world.n_states, world.n_actions, world)
+            except ConfigError as exc:
+                self._fail(str(exc))
+                return False
+        gamma = getattr(self.agent, "gamma", self.cfg.gamma)
+        self.scorer = PolicyScorer(world, gamma) if hasattr(world, "mdp") else None
+        self.runner = EpisodeRunner(self.agent, self.table, world.max_steps, learn=self.learn)
+        self.tracker = MoveTracker(self.model, p["position_tolerance"], p["heading_tolerance"])
+        self.port.log("info", f"world model from {source}: {world.grid.rows}x{world.grid.cols}, "
+                              f"{world.n_states} states, goal {goal}")
+        return True
+
+    def _start_episode(self, now: float) -> None:
+        cell = self.frame.cell(self.pose.x, self.pose.y)
+        if cell is None:
+            self.port.log("error", "the robot is off the map", 5.0)
+            return
+        if not self._ensure_learner(cell):
+            return
+        s = self._state(*self._pose3())
+        self.goal_used = self.goal_seq
+        a = self.runner.begin(self.episode, s, self.pose.time_s)
+        self.phase = Phase.RUNNING
+        if self.lockstep:
+            self.port.send(self.model.command(a), self.pose.stamp)
+        else:
+            self._begin_move(s, a, now)
+
+    def _lockstep_step(self, now: float) -> None:
+        s2 = self._state(*self._pose3())
+        if s2 is None:
+            self._off_map(now)
+            return
+        a = self.runner.step(s2, self.pose.time_s)
+        if a is None:
+            self._end_episode(now)
+        else:
+            self.port.send(self.model.command(a), self.pose.stamp)
+
+    def _off_map(self, now: float) -> None:
+        self.port.log("error", "the robot left the map: episode stopped")
+        self.runner.stop()
+        self._end_episode(now)
+
+    def _end_episode(self, now: float) -> None:
+        self.port.send(ZERO, self.pose.stamp if self.pose else None)
+        rec = self.runner.result()
+        rec.start = describe_state(self.world, self.runner.start_state)
+        if self.scorer is not None:
+            rec.greedy_steps, rec.greedy_optimal = self.scorer.score(self.agent.q_values())
+        self.port.publish_result(self.result_json(rec))
+        self.episode += 1
+        every = self.p["save_every"]
+        if self.learn and every and self.episode % every == 0:
+            self.save()
+        if self.episode >= self.p["episodes"]:
+            self._done(now)
+        elif self.use_reset:
+            self._request_reset(now)
+        else:
+            self.phase = Phase.WAIT_GOAL
+            self._advance(now)
+
+    def result_json(self, rec: EpisodeRecord) -> str:
+        """The agent/episode_result line of ``rec``: the record plus the run's context."""
+        p = self.p
+        d = rec.to_dict()
+        d.update(algorithm=p["algorithm"], world=p["world"] or "map", seed=p["seed"], mode=p["mode"],
+                 robot=self.robot.value, stepping=p["stepping"], model=self.model_source,
+                 optimal_steps=self.scorer.optimal_steps if self.scorer else None)
+        return json.dumps(d, separators=(",", ":"))
+
+    def _done(self, now: float) -> None:
+        self.phase = Phase.DONE
+        self.port.log("info", f"finished {self.episode} episodes")
+        if not self.learn:
+            return
+        if not self.p["policy_out"] and self.run_dir is None:
+            # a trainer may not have announced its run folder yet: give it a moment
+            self.save_due = now + RUN_DIR_GRACE_S
+            return
+        self.save()
+
+    # -------------------------------------------------------- realtime mode
+    def _begin_move(self, s: int, a: int, now: float) -> None:
+        """Start driving action ``a``; blocked moves complete at once (collisions)."""
+        pose = self._pose3()
+        while not self.tracker.begin(s, a, pose):
+            a = self.runner.step(s, self.pose.time_s)
+            if a is None:
+                self._end_episode(now)
+                return
+        self.move_started = self.port.ros_time()
+        self._control(pose, s, now)
+
+    def on_control(self, now: float) -> None:
+        """The realtime control loop's tick (10 per control period, on the ROS clock)."""
+        if self.phase is not Phase.RUNNING or self.pose is None:
+            return
+        if now - self.odom_at > self.p["odom_timeout"]:
+            return      # the watchdog in on_tick has stopped the robot
+        pose = self._pose3()
+        self._control(pose, self._state(*pose), now)
+
+    def _control(self, pose, state: int | None, now: float) -> None:
+        timeout = self.p["step_timeout"] or 5.0 * self.p["control_period"]
+        elapsed = self.port.ros_time() - self.move_started
+        v = None if elapsed > timeout else self.tracker.update(pose, state)
+        if v is not None:
+            self.port.send(v, None)
+            return
+        if state is None:
+            self._off_map(now)
+            return
+        a = self.runner.step(state, self.pose.time_s)
+        if a is None:
+            self._end_episode(now)
+        else:
+            self._begin_move(state, a, now)
+
+    # ------------------------------------------------------------ the clock
+    def on_tick(self, now: float) -> None:
+        """The steady-clock housekeeping timer (every 0.1 s): watchdog, retries, status, saving."""
+        if self.save_due is not None and (self.run_dir is not None or now >= self.save_due):
+            self.save()
+        if self.phase is Phase.DISCOVERING:
+            self._discover(now)
+        elif self.phase is Phase.RESETTING and not self.reset_pending and not self.reset_ok \
+                and now >= self.retry_at:
+            self._request_reset(now)
+        elif self.phase is Phase.RUNNING and now - self.odom_at > self.p["odom_timeout"] \
+                and not self.stale_warned:
+            self.stale_warned = True
+            self.port.send(ZERO, None)
+            self.port.log("warning", f"no odometry for {self.p['odom_timeout']:g} s: robot stopped, "
+                                     "waiting")
+        if now >= self.status_at:
+            missing = self.waiting_for()
+            if missing:
+                self.port.log("info", f"{self.phase.value}: still waiting for {', '.join(missing)}")
+            period = self.p["status_period"]
+            self.status_at = now + period if period else math.inf
+
+    # ------------------------------------------------------------ finishing
+    def finish(self) -> tuple[bool, str]:
+        """The trainer's agent/finish: stop, zero Twist, save; ``(success, message)``."""
+        if self.phase is Phase.RUNNING:
+            self.runner.stop()
+        self.phase = Phase.DONE
+        self.port.send(ZERO, None)
+        if not self.learn:
+            return True, "eval mode: nothing to save"
+        path = self.save()
+        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
+
+    def stop(self, signal_name: str | None) -> Path | None:
+        """Shutting down: a zero Twist, and (on a signal, in train mode) the policy saved."""
+        self.port.send(ZERO, None)
+        if signal_name and self.learn and self.phase is not Phase.DONE and self.agent is not None:
+            path = self.save()
+            self.port.log("info", f"stopped by {signal_name}; policy saved to {path}")
+            return path
+        return None
+
+    def policy_path(self) -> Path:
+        p = self.p
+        if p["policy_out"]:
+            return Path(p["policy_out"])
+        dqn = p["algorithm"] == "dqn"
+        if self.run_dir:
+            return Path(self.run_dir) / ("policy.pt" if dqn else "q_table.npz")
+        return Path("runs") / (f"policy-{Path(p['world'] or 'map').stem}-{p['algorithm']}-s{p['seed']}"
+                               f"{'.pt' if dqn else '.npz'}")
+
+    def save(self) -> Path | None:
+        """Save the policy atomically; the path, or None if there is nothing to save (or it failed)."""
+        if self.agent is None:
+            return None
+        self.save_due = None
+        path = self.policy_path()
+        if self._saved == (self.episode, path):
+            return path             # nothing learned since the last save
+        try:
+            self.agent.save(path)
+        except OSError as exc:
+            self.port.log("error", f"cannot save the policy to {path}: {exc}")
+            return None
+        self._saved = (self.episode, path)
+        self.port.log("info", f"policy saved to {path}")
+        self.port.policy_saved(str(path.resolve()), self.episode)
+        return path

@@ -1,0 +1,236 @@
+"""The trainer's logic as a pure controller (no rclpy): what ``trainer_node`` does, testable without DDS.
+
+:class:`TrainerController` turns the agent's raw episode results into
+``/episode_stats`` records (moving-window figures, the optimum of its own
+copy of the world, the convergence episode -- all from
+:class:`~gridnav_ros.core.metrics.RunSummary`, the same accumulator
+``gridnav train`` uses), writes the run folder, asks the agent to finish
+after ``episodes`` results and writes ``summary.json``.  Its node only turns
+messages into calls and carries out what it asks through a
+:class:`TrainerPort`.  Every timed call takes ``now`` (steady seconds), so
+the idle and finish timeouts run in tests on a fake clock.
+
+Ending (``exit_code`` once ``done``):
+
+* ``episodes`` results, the agent confirmed saving (or ``finish_timeout``
+  passed, with a warning): summary written, exit 0;
+* a stop request (SIGINT / SIGTERM, e.g. Ctrl-C of ``ros2 launch``): the
+  summary of the episodes so far (``interrupted: true``), with the policy the
+  agent announced on ``agent/policy``; exit 0, since the stop was asked for
+  and nothing was lost;
+* ``idle_timeout`` seconds without a result: summary (``interrupted``), exit 1.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from ..core.atomic import atomic_copy
+from ..core.errors import ConfigError
+from ..core.factory import build_world
+from ..core.metrics import EpisodeRecord, RunSummary
+from ..core.runlog import CSV_FIELDS, RunLogger, default_run_dir, dumps
+
+EXIT_OK, EXIT_FAILURE = 0, 1
+
+STATS_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
+                "sim_time_s", "success_rate", "mean_return", "optimal_steps", "convergence_episode",
+                "greedy_steps", "greedy_optimal", "algorithm", "world", "seed", "time")
+CSV_COLUMNS = tuple(CSV_FIELDS) + tuple(f for f in STATS_FIELDS if f not in CSV_FIELDS)
+
+
+class TrainerPort(Protocol):
+    """What the controller asks of its node (``trainer_node``, or a fake in tests)."""
+
+    def publish_stats(self, line: str) -> None:
+        """Publish one /episode_stats record (a JSON line)."""
+
+    def request_finish(self) -> bool:
+        """Call the agent's agent/finish asynchronously (answer: :meth:`on_finish_answer`);
+        False if the service is not available."""
+
+    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
+        """Log ``text`` at ``level`` (debug | info | warning | error)."""
+
+    def print_line(self, line: str) -> None:
+        """Write one line on stdout (the launcher streams it)."""
+
+
+@dataclass(frozen=True)
+class TrainerSetup:
+    """What the trainer needs before it starts: its run folder (created) and the world's optimum."""
+
+    run_dir: Path
+    optimal_steps: int | None
+
+
+def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
+    """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
+    from .params import train_config
+
+    optimal = build_world(train_config(params)).optimal_steps() if params["world"] else None
+    run_dir = Path(params["run_dir"]) if params["run_dir"] else default_run_dir(
+        params["out"], params["world"] or "map", params["algorithm"], params["seed"])
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create the run folder {str(run_dir)!r}: "
+                          f"{exc.strerror or exc}") from None
+    if not run_dir.is_dir():
+        raise ConfigError(f"the run folder {str(run_dir)!r} is not a folder")
+    return TrainerSetup(run_dir, optimal)
+
+
+class TrainerController:
+    """The referee and logger of a run (see the module docstring)."""
+
+    def __init__(self, params: dict[str, Any], setup: TrainerSetup, port: TrainerPort, now: float) -> None:
+        self.p = params
+        self.port = port
+        self.context = {"algorithm": params["algorithm"], "world": params["world"] or "map",
+                        "seed": params["seed"]}
+        self.optimal_steps = setup.optimal_steps
+        self.run_dir = setup.run_dir
+        try:
+            self.logger = RunLogger(self.run_dir, config=dict(params), csv_fields=CSV_COLUMNS)
+        except OSError as exc:
+            raise ConfigError(f"cannot write the run folder {str(self.run_dir)!r}: "
+                              f"{exc.strerror or exc}") from None
+        self.stats = RunSummary(params["window"])
+        self.last_episode = 0
+        self.sim_time = 0.0
+        self.last_result_at = now
+        self.finishing_since: float | None = None
+        self.policy_path: str | None = None
+        self.announced: tuple[str, int] | None = None    # the agent's last agent/policy: (path, episode)
+        self.done = False
+        self.exit_code = EXIT_OK
+
+    # -------------------------------------------------------------- results
+    def on_result(self, text: str, now: float) -> dict[str, Any] | None:
+        """One raw agent result (JSON): the /episode_stats record it made, or None (dropped)."""
+        if self.finishing_since is not None or self.done:
+            return None
+        try:
+            raw = json.loads(text)
+            rec = EpisodeRecord.from_dict(raw)
+        except (ValueError, TypeError, ConfigError) as exc:
+            self.port.log("warning", f"ignoring a malformed episode result: {exc}", 5.0)
+            return None
+        if rec.episode <= self.last_episode:
+            return None              # a repeat (transient-local history)
+        self.last_episode = rec.episode
+        self.last_result_at = now
+        out = self.stats_record(rec)
+        self.sim_time += float(out["sim_time_s"] or 0.0)
+        line = dumps(out)
+        self.port.publish_stats(line)
+        self.logger.write(out)
+        if self.p["print_stats"]:
+            self.port.print_line(line)
+        if self.stats.episodes >= self.p["episodes"]:
+            self._request_finish(now)
+        return out
+
+    def stats_record(self, rec: EpisodeRecord) -> dict[str, Any]:
+        """The /episode_stats object of one record (schema: docs/ros.md)."""
+        for key in ("algorithm", "world", "seed"):
+            if rec.extra.get(key) is not None:
+                self.context[key] = rec.extra[key]
+        d = rec.to_dict()
+        out = {k: d[k] for k in ("episode", "steps", "return", "success", "collisions", "epsilon",
+                                 "wall_time_s", "sim_time_s")}
+        out.update(self.stats.add(rec))
+        out["optimal_steps"] = self.optimal_steps if self.optimal_steps is not None \
+            else rec.extra.get("optimal_steps")
+        out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
+        out.update(self.context)
+        out["time"] = rec.time
+        return out
+
+    def on_policy(self, text: str) -> None:
+        """The agent's agent/policy announcement ``{"path", "episode"}``."""
+        try:
+            d = json.loads(text)
+            self.announced = (str(d["path"]), int(d["episode"]))
+        except (ValueError, TypeError, KeyError) as exc:
+            self.port.log("warning", f"ignoring a malformed agent/policy message: {exc}", 5.0)
+
+    def policy_current(self) -> bool:
+        """Whether the agent has announced a policy saved after the last result."""
+        return self.announced is not None and self.announced[1] >= self.last_episode
+
+    # ------------------------------------------------------------ finishing
+    def _request_finish(self, now: float) -> None:
+        self.finishing_since = now
+        if not self.port.request_finish():
+            self.port.log("warning", "agent/finish is not available: the policy may not be saved")
+            self.write_summary()
+
+    def on_finish_answer(self, success: bool, message: str) -> None:
+        if self.done:
+            return
+        if success and message and not message.startswith("eval"):
+            self.policy_path = self._collect_policy(Path(message))
+        self.write_summary()
+
+    def _collect_policy(self, path: Path) -> str:
+        """The policy's path in the run folder: copied there if the agent saved it elsewhere."""
+        if path.parent.resolve() == self.run_dir.resolve() or not path.is_file():
+            return str(path)     # in the run folder already, or on another machine
+        target = self.run_dir / ("policy.pt" if path.suffix == ".pt" else "q_table.npz")
+        atomic_copy(path, target)
+        self.port.log("info", f"copied the agent's policy {path} into the run folder")
+        return str(target.resolve())
+
+    def on_tick(self, now: float) -> None:
+        """The steady-clock timer: finish and idle timeouts."""
+        if self.done:
+            return
+        if self.finishing_since is not None:
+            if now - self.finishing_since > self.p["finish_timeout"]:
+                self.port.log("warning", "the agent did not confirm saving its policy")
+                self.write_summary()
+            return
+        timeout = self.p["idle_timeout"]
+        if timeout and now - self.last_result_at > timeout:
+            self.port.log("error", f"no episode result from agent_node for {timeout:g} s: giving up")
+            self.write_summary(EXIT_FAILURE, interrupted=True)
+
+    def stop(self) -> None:
+        """A requested stop (SIGINT / SIGTERM): the summary so far, exit 0."""
+        if self.done:
+            return
+        if self.announced is not None:
+            self.policy_path = self._collect_policy(Path(self.announced[0]))
+        self.write_summary(EXIT_OK, interrupted=True)
+
+    def write_summary(self, code: int = EXIT_OK, interrupted: bool = False) -> dict[str, Any] | None:
+        if self.done:
+            return None
+        self.done = True
+        self.exit_code = code
+        last = self.stats.last
+        summary = self.stats.result(optimal_steps=self.optimal_steps,
+                                    final_greedy_steps=last.greedy_steps if last else None,
+                                    world=self.context["world"], algo=self.context["algorithm"],
+                                    seed=self.context["seed"])
+        if summary["optimal_steps"] is None and last is not None:
+            summary["optimal_steps"] = last.extra.get("optimal_steps")
+        summary.update(transport="ros", sim_time_s=self.sim_time, run_dir=str(self.run_dir),
+                       policy=self.policy_path, interrupted=interrupted)
+        plot = self.p["plot"] and _has_matplotlib()
+        if self.p["plot"] and not plot:
+            self.port.log("info", "matplotlib is not installed: no curves.png")
+        self.logger.finish(summary, plot=plot)
+        self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
+        return summary
+
+
+def _has_matplotlib() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("matplotlib") is not None
