@@ -2,8 +2,8 @@
 
 A study trains one :class:`Run` per (setting, seed) with :func:`train_run`
 and turns the runs into curves (``(seeds, episodes)`` arrays) and table
-cells.  The optimum always comes from the exact model: BFS path lengths
-(:func:`~gridnav_ros.core.metrics.mdp_shortest_steps`), value iteration
+cells.  The optimum always comes from the exact model: the world's
+``optimal_steps()`` (BFS over the model, :func:`~gridnav_ros.core.mdp.optimal_steps`), value iteration
 (:func:`~gridnav_ros.core.mdp.value_iteration`) and the greedy rollout of
 Q* (:func:`rollout`).
 """
@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.agents import EpsilonSchedule, TabularAgent
 from ..core.mdp import TabularMDP, value_iteration
-from ..core.metrics import EpisodeRecord, PolicyScorer, summarize
+from ..core.metrics import EpisodeRecord, PolicyScorer, streak_start, summarize
 from ..core.train import run_episode
 
 
@@ -150,6 +150,13 @@ def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None
     return run
 
 
+def final_greedy_steps(run: Run) -> int | None:
+    """Greedy path length after the last episode, as scored (None: no path, unscored or diverged)."""
+    if run.diverged_at is not None or not run.records:
+        return None
+    return run.records[-1].greedy_steps
+
+
 def stack(runs: Sequence[Run], name: str, episodes: int | None = None) -> np.ndarray:
     """``(seeds, episodes)`` array of one per-episode field."""
     n = episodes or max(len(r.records) for r in runs)
@@ -164,6 +171,16 @@ class Rollout:
     steps: int
     return_: float
     states: tuple[int, ...]
+
+    @property
+    def goal_steps(self) -> int | None:
+        """Steps to the goal, or None if the path never gets there."""
+        return self.steps if self.success else None
+
+    @property
+    def goal_return(self) -> float | None:
+        """Return of the path to the goal, or None if it never gets there."""
+        return self.return_ if self.success else None
 
 
 def rollout(mdp: TabularMDP, Q: np.ndarray, start: int, is_goal, max_steps: int = 10_000) -> Rollout:
@@ -189,24 +206,23 @@ def rollout(mdp: TabularMDP, Q: np.ndarray, start: int, is_goal, max_steps: int 
 class Optimum:
     """The exact optimum of a world from its start state."""
 
-    steps: int | None          # fewest steps to the goal (BFS over the model)
+    steps: int | None          # fewest steps to the goal (the world's optimal_steps: BFS over the model)
     return_: float | None      # undiscounted return of the optimal greedy path (deterministic worlds)
+    success: bool | None       # whether that path reaches the goal within the step limit (deterministic)
     value: float               # V*(start), discounted by gamma
     Q: np.ndarray
 
 
 def optimum(world, gamma: float) -> Optimum:
     """Value iteration on ``world.mdp()``, plus the path that Q* follows from the start."""
-    from ..core.metrics import mdp_shortest_steps
-
     mdp = world.mdp()
     V, Q, _ = value_iteration(mdp, gamma, tol=1e-9)
-    steps = mdp_shortest_steps(mdp, world.start_state, world.is_goal)
-    ret = None
+    ret = success = None
     if mdp.deterministic:
         r = rollout(mdp, Q, world.start_state, world.is_goal)
         ret = r.return_ if r.success else None
-    return Optimum(steps, ret, float(V[world.start_state]), Q)
+        success = r.success and r.steps <= (world.max_steps or r.steps)
+    return Optimum(world.optimal_steps(), ret, success, float(V[world.start_state]), Q)
 
 
 def goal_distances(mdp: TabularMDP, is_goal) -> np.ndarray:
@@ -233,34 +249,66 @@ def goal_distances(mdp: TabularMDP, is_goal) -> np.ndarray:
 def greedy_optimal_fraction(mdp: TabularMDP, Q: np.ndarray, starts: Sequence[int], is_goal,
                             dist: np.ndarray) -> float:
     """Fraction of ``starts`` from which the greedy path of ``Q`` is a shortest path."""
-    ok = 0
+    return float(np.mean(shortest_from(mdp, Q, starts, is_goal, dist))) if len(starts) else 0.0
+
+
+def shortest_from(mdp: TabularMDP, Q: np.ndarray, starts: Sequence[int], is_goal,
+                  dist: np.ndarray) -> list[bool]:
+    """For each of ``starts``: whether the greedy path of ``Q`` from it is a shortest path."""
+    out = []
     for s in starts:
         r = rollout(mdp, Q, s, is_goal, max_steps=int(dist.max()) + 2)
-        ok += r.success and r.steps == dist[s]
-    return ok / max(1, len(starts))
+        out.append(bool(r.success and r.steps == dist[s]))
+    return out
 
 
-def first_sustained(values: Sequence[bool | None]) -> int | None:
-    """1-based index from which every later value is True (None if the last is not)."""
-    idx = None
-    for i, v in enumerate(values, start=1):
-        if v:
-            idx = idx or i
-        else:
-            idx = None
-    return idx
+@dataclass(frozen=True)
+class AllStarts:
+    """Every start cell of a world from which the goal is reachable, and Q*'s score over them."""
+
+    mdp: TabularMDP
+    is_goal: Callable[[int], bool]
+    starts: tuple[int, ...]
+    dist: np.ndarray            # BFS steps to the goal from every state (-1: unreachable)
+    q_star: np.ndarray          # value iteration's Q* at the study's discount
+
+    def fraction(self, Q: np.ndarray) -> float:
+        """Fraction of the start cells from which ``Q``'s greedy path is a shortest path."""
+        return greedy_optimal_fraction(self.mdp, Q, self.starts, self.is_goal, self.dist)
+
+    def reach(self, Q: np.ndarray) -> int:
+        """The largest d such that ``Q``'s greedy path is shortest from every start within d steps."""
+        ok = shortest_from(self.mdp, Q, self.starts, self.is_goal, self.dist)
+        worst = [int(self.dist[s]) for s, good in zip(self.starts, ok) if not good]
+        return min(worst) - 1 if worst else int(max(self.dist[s] for s in self.starts))
+
+    def paths(self, Q: np.ndarray, max_steps: int) -> list[Rollout]:
+        """``Q``'s greedy path from every start cell, cut at ``max_steps``."""
+        return [rollout(self.mdp, Q, s, self.is_goal, max_steps=max_steps) for s in self.starts]
+
+    @property
+    def q_star_fraction(self) -> float:
+        return self.fraction(self.q_star)
+
+
+def all_starts(world, gamma: float) -> AllStarts:
+    """The reachable start cells of ``world``, their BFS distances and Q* at discount ``gamma``."""
+    mdp = world.mdp()
+    dist = goal_distances(mdp, world.is_goal)
+    _, q_star, _ = value_iteration(mdp, gamma, tol=1e-9)
+    starts = tuple(s for s in world.start_states() if dist[s] >= 0)
+    return AllStarts(mdp, world.is_goal, starts, dist, q_star)
 
 
 def convergence_episode(run: Run) -> int | None:
-    """The episode from which the scored greedy policy stayed optimal to the end (None if not)."""
+    """The episode from which the scored greedy policy stayed optimal to the end (None if not).
+
+    Unscored episodes (``greedy_optimal`` None) neither break nor start the streak.
+    """
     if run.diverged_at is not None:
         return None
-    idx = None
-    for rec in run.records:
-        if rec.greedy_optimal is None:
-            continue
-        idx = (idx or rec.episode) if rec.greedy_optimal else None
-    return idx
+    return streak_start((rec.greedy_optimal for rec in run.records), (rec.episode for rec in run.records),
+                        skip_none=True)
 
 
 def convergence_episodes(runs: Sequence[Run]) -> list[int | None]:

@@ -54,6 +54,15 @@ def mean_or_none(values: Iterable[float | None]) -> float | None:
     return float(np.mean(got)) if got else None
 
 
+def cell(value: Any) -> str:
+    """A table cell: text as it is, per-seed values (a list, tuple or array) as ``mean ± std``."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return mean_std(value)
+    return fmt(value)
+
+
 def smooth(y: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average along the last axis (the first points average what exists)."""
     y = np.asarray(y, dtype=np.float64)
@@ -83,12 +92,18 @@ class Report:
         self._parts.append(f"{'#' * level} {text}\n")
 
     def table(self, headers: Sequence[str], rows: Iterable[Sequence[Any]], caption: str | None = None) -> None:
+        """A markdown table; each cell as :func:`cell` writes it."""
         lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
         for row in rows:
-            lines.append("| " + " | ".join(c if isinstance(c, str) else fmt(c) for c in row) + " |")
+            lines.append("| " + " | ".join(cell(c) for c in row) + " |")
         if caption:
             lines.append(f"\n*{caption}*")
         self._parts.append("\n".join(lines) + "\n")
+
+    def claim(self, rows: Iterable[Sequence[Any]]) -> None:
+        """The seed-versus-here table: (measure, seed's figure, here, optimum)."""
+        self.heading("Headline: the seed's figures beside ours")
+        self.table(["measure", "seed", "here (mean ± std over seeds)", "optimum"], rows)
 
     def code(self, text: str) -> None:
         self._parts.append("```\n" + text.rstrip("\n") + "\n```\n")
