@@ -39,7 +39,7 @@ def test_the_registry_covers_every_seed():
                    "s003_table43", "s003_planning", "s003_ssmr", "sb_dyna_maze"):
         assert needed in NAMES
     for s in list_studies():
-        assert s.func.__doc__ and s.seeds and s.smoke_seeds
+        assert s.compute.__doc__ and s.render.__doc__ and s.seeds and s.smoke_seeds
 
 
 def test_unknown_study_and_bad_seeds_are_config_errors(tmp_path):
@@ -84,25 +84,25 @@ def test_run_all_writes_an_index(smoke):
 
 def test_cliff_sarsa_is_safer_than_q_learning(smoke):
     """Seed 000 / S&B 6.6: SARSA earns more online; Q-learning's greedy path hugs the cliff."""
-    h = smoke[1]["s000_cliff"].headline
-    assert h["sarsa_online_return"] > h["q_learning_online_return"] + 5
-    assert h["q_learning_path_steps"] == h["optimal_steps"] == 13
-    assert h["q_learning_cliff_margin"] == 0
-    assert h["sarsa_cliff_margin"] is not None and h["sarsa_cliff_margin"] >= 1
+    h = smoke[1]["s000_cliff"].computed.headline
+    assert h.sarsa.online_return > h.q_learning.online_return + 5
+    assert h.q_learning.path_steps == h.optimal_steps == 13
+    assert h.q_learning.cliff_margin == 0
+    assert h.sarsa.cliff_margin is not None and h.sarsa.cliff_margin >= 1
 
 
 def test_frozenlake_study_checks_the_models_agree(smoke):
-    h = smoke[1]["s002_frozenlake"].headline
+    h = smoke[1]["s002_frozenlake"].computed.headline
     if available("gymnasium"):
-        assert h["model_max_dT"] < 1e-12 and h["model_max_dR"] < 1e-12
-        assert 0 <= h["FrozenLake-v1_p100"] <= h["optimal_p100"] + 1e-9
-    assert h["optimal_p100"] == pytest.approx(0.7442, abs=2e-3)
-    assert h["optimal_p"] == pytest.approx(0.8235, abs=2e-3)
+        assert h.model_max_dT < 1e-12 and h.model_max_dR < 1e-12
+        assert 0 <= h.gym.p100 <= h.optimal_p100 + 1e-9
+    assert h.optimal_p100 == pytest.approx(0.7442, abs=2e-3)
+    assert h.optimal_p == pytest.approx(0.8235, abs=2e-3)
 
 
 def test_table43_reports_the_optimum(smoke):
-    h = smoke[1]["s003_table43"].headline
-    assert h["optimal_steps"] == make_world("maze25").optimal_steps()
+    h = smoke[1]["s003_table43"].computed.headline
+    assert h.optimal_steps == make_world("maze25").optimal_steps()
 
 
 # ------------------------------------------------------------ the CLI glue

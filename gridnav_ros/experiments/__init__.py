@@ -8,6 +8,10 @@ Python API::
     result = run_study("s000_cliff", "runs/experiments", smoke=False, seeds=None)
     result.report          # runs/experiments/s000_cliff/report.md
     result.headline        # the study's headline figures (also in results.json)
+    figures = compute_study("s000_cliff", smoke=True).headline   # a dataclass; nothing written
+
+Each study is ``compute`` (trains, returns a dataclass of its figures) plus
+``render`` (writes the report from that result alone); see :mod:`.study`.
 
 Each study writes ``report.md`` (tables, the seed's figures beside ours and
 the optimum), its PNG plots and ``results.json`` into ``out_dir/NAME/``.
@@ -17,7 +21,8 @@ replaces the study's own seeds.  ``run_all`` also writes ``out_dir/index.md``.
 
 from __future__ import annotations
 
-from .runner import StudyResult, get_study, list_studies, run_all, run_study
+from .runner import StudyResult, compute_study, get_study, list_studies, run_all, run_study
 from .study import Study, StudyContext
 
-__all__ = ["Study", "StudyContext", "StudyResult", "get_study", "list_studies", "run_all", "run_study"]
+__all__ = ["Study", "StudyContext", "StudyResult", "compute_study", "get_study", "list_studies", "run_all",
+           "run_study"]

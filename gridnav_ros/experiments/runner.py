@@ -10,7 +10,7 @@ from typing import Any, Callable, Sequence
 
 from ..core.errors import ConfigError
 from .report import Report, fmt
-from .study import Study, StudyContext
+from .study import Study, StudyContext, headline_of
 
 
 @dataclass
@@ -20,10 +20,11 @@ class StudyResult:
     name: str
     out_dir: Path
     report: Path
-    headline: dict[str, Any]
+    headline: dict[str, Any]            # the computed headline dataclass, as plain data
     elapsed_s: float
     skipped: str | None = None          # why it did not run (a missing optional dependency)
     plots: list[Path] = field(default_factory=list)
+    computed: Any = None                # what the study's compute returned (None if skipped)
 
 
 def available(module: str) -> bool:
@@ -64,11 +65,22 @@ def _check_seeds(seeds: Sequence[int] | None) -> tuple[int, ...] | None:
     return out
 
 
+def compute_study(name: str, smoke: bool = False, seeds: Sequence[int] | None = None) -> Any:
+    """Study ``name``'s computed result (its figures; nothing written): what its ``compute`` returns."""
+    study = get_study(name)
+    return study.compute(_context(study, smoke, seeds))
+
+
+def _context(study: Study, smoke: bool, seeds: Sequence[int] | None) -> StudyContext:
+    seeds = _check_seeds(seeds) or (study.smoke_seeds if smoke else study.seeds)
+    return StudyContext(bool(smoke), seeds)
+
+
 def run_study(name: str, out_dir: str | Path, smoke: bool = False,
               seeds: Sequence[int] | None = None) -> StudyResult:
-    """Run study ``name``; writes ``out_dir/name/{report.md, results.json, *.png}``."""
+    """Run study ``name`` (compute, then render); writes ``out_dir/name/{report.md, results.json, *.png}``."""
     study = get_study(name)
-    seeds = _check_seeds(seeds) or (study.smoke_seeds if smoke else study.seeds)
+    ctx = _context(study, smoke, seeds)
     folder = Path(out_dir) / study.name
     report = Report(folder, f"{study.title} (seed {study.seed_doc})")
     missing = [m for m in study.needs if not available(m)]
@@ -76,17 +88,19 @@ def run_study(name: str, out_dir: str | Path, smoke: bool = False,
         report.text(f"Skipped: this study needs {', '.join(f'`{m}`' for m in missing)}, not installed.")
         return StudyResult(study.name, folder, report.write({"study": study.name, "skipped": missing}), {},
                            0.0, skipped=f"needs {', '.join(missing)}")
-    ctx = StudyContext(study.name, folder, bool(smoke), seeds, report)
-    report.text(f"Study `{study.name}`, size {'smoke' if smoke else 'full'}, seeds {list(seeds)}.  "
+    report.text(f"Study `{study.name}`, size {'smoke' if smoke else 'full'}, seeds {list(ctx.seeds)}.  "
                 f"Regenerate with `gridnav experiment run {study.name}"
                 f"{' --smoke' if smoke else ''}`.")
     t0 = time.perf_counter()
-    headline = study.func(ctx)
+    computed = study.compute(ctx)
+    study.render(computed, report)
     elapsed = time.perf_counter() - t0
     report.text(f"Wall time: {elapsed:.1f} s.")
+    headline = headline_of(computed)
     path = report.write({"study": study.name, "seed": study.seed_doc, "size": "smoke" if smoke else "full",
-                         "seeds": list(seeds), "elapsed_s": elapsed, "headline": headline})
-    return StudyResult(study.name, folder, path, headline, elapsed, plots=list(report.plots))
+                         "seeds": list(ctx.seeds), "elapsed_s": elapsed, "headline": headline})
+    return StudyResult(study.name, folder, path, headline, elapsed, plots=list(report.plots),
+                       computed=computed)
 
 
 def run_all(out_dir: str | Path, smoke: bool = False, seeds: Sequence[int] | None = None,

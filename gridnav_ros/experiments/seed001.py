@@ -9,18 +9,19 @@ most of the 1000 episodes as its figure 6 does.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.agents import EpsilonSchedule
-from ..core.mdp import value_iteration
 from ..core.worlds import make_world
 from .common import optimum, rollout, run_seeds, stack, success_rate, tabular_agent, window_mean
-from .report import fmt, mean_or_none, mean_std
+from .report import Report, fmt, mean_or_none
 from .study import StudyContext
 
 ALPHA, GAMMA = 0.1, 0.9
+SCHEDULE = EpsilonSchedule("exponential", 1.0, 0.01, 0.995)
+SEED_EPISODES = 1000                      # the paper's training length
 ARROWS = {"up": "↑", "down": "↓", "left": "←", "right": "→"}
 
 
@@ -38,58 +39,90 @@ def _optimal_fraction(Q: np.ndarray, q_star: np.ndarray, world) -> float:
     return float(np.mean([int(np.argmax(Q[s])) in _optimal_actions(q_star[s]) for s in states]))
 
 
-def grid4(ctx: StudyContext) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Grid4Headline:
+    final_return: float | None           # mean return of the last episodes
+    success_rate: float | None           # all episodes
+    greedy_steps: float | None           # learned greedy path (runs that reach the goal)
+    greedy_return: float | None
+    greedy_optimal_runs: int             # runs whose greedy path is a shortest one
+    runs: int
+    policy_match: float | None           # non-goal cells whose greedy action is one of Q*'s
+    max_q_start: float | None            # max_a Q(start, a), learned
+    optimal_steps: int | None
+    optimal_return: float | None
+    optimal_success: bool | None         # Q*'s greedy path reaches the goal within the step limit
+    v_star_start: float
+
+
+@dataclass
+class Grid4Result:
+    headline: Grid4Headline
+    ctx: StudyContext
+    episodes: int
+    tail: int
+    max_steps: int
+    goal: tuple[int, int]
+    rows: list[list]                     # learned beside the optimum
+    q_rows: list[list]                   # the first seed's Q-table beside Q*
+    action_names: tuple[str, ...]
+    returns: np.ndarray                  # (seeds, episodes)
+    epsilons: np.ndarray
+
+
+def compute_grid4(ctx: StudyContext) -> Grid4Result:
     """Q-learning on seed 001's 4x4 grid: ε and reward per episode, and the learned Q-table."""
-    episodes = ctx.pick(1000, 60)
-    schedule = EpsilonSchedule("exponential", 1.0, 0.01, 0.995)
-    rep = ctx.report
+    episodes = ctx.pick(SEED_EPISODES, 60)
     world = make_world("grid4", seed=0)
     mdp = world.mdp()
     opt = optimum(world, GAMMA)
-    _, q_star, _ = value_iteration(mdp, GAMMA)
-    rep.text(f"The 4x4 grid: start top-left, goal bottom-right, +1 for a move that ends closer to the "
-             f"goal (Euclidean), −1 for one that ends farther or no closer (a bump), episodes of at "
-             f"most 100 steps.  Q-learning, α={ALPHA}, γ={GAMMA}, Q₀ = 0, ε = max(0.01, 0.995^k) "
-             f"(exponential decay per episode), {episodes} episodes, {len(ctx.seeds)} seeds.")
+    q_star = opt.Q
     runs = run_seeds(ctx.seeds, lambda s: make_world("grid4", seed=s),
                      lambda w, s: tabular_agent(w, "q_learning", seed=s, alpha=ALPHA, gamma=GAMMA,
-                                                epsilon=schedule), episodes, gamma=GAMMA)
+                                                epsilon=SCHEDULE), episodes, gamma=GAMMA)
     ret = stack(runs, "return", episodes)
-    eps = stack(runs, "epsilon", episodes)
     tail = min(100, episodes // 5)
     paths = [rollout(mdp, r.agent.Q, world.start_state, world.is_goal) for r in runs]
-    q = runs[0].agent.Q
+    final, succ = window_mean(ret, -tail), [success_rate(r) for r in runs]
+    steps, returns = [p.goal_steps for p in paths], [p.goal_return for p in paths]
     start_q = [float(r.agent.Q[world.start_state].max()) for r in runs]
-    policy_match = [_optimal_fraction(r.agent.Q, q_star, world) for r in runs]
-    out = {"final_return": mean_or_none(window_mean(ret, -tail)),
-           "success_rate": mean_or_none([success_rate(r) for r in runs]),
-           "greedy_steps": mean_or_none([p.steps if p.success else None for p in paths]),
-           "greedy_return": mean_or_none([p.return_ if p.success else None for p in paths]),
-           "optimal_steps": opt.steps, "optimal_return": opt.return_,
-           "max_q_start": mean_or_none(start_q), "v_star_start": opt.value}
-    rep.table(["measure", "learned (mean ± std)", "optimum"], [
-        ["return per episode, last %d" % tail, mean_std(window_mean(ret, -tail)), fmt(opt.return_)],
-        ["success rate (all episodes)", mean_std([success_rate(r) for r in runs]), "1"],
-        ["greedy path steps", mean_std([p.steps if p.success else None for p in paths]), fmt(opt.steps)],
-        ["greedy path return", mean_std([p.return_ if p.success else None for p in paths]), fmt(opt.return_)],
-        ["max_a Q(start, a)", mean_std(start_q), f"V*(start) = {fmt(opt.value)}"],
-        ["non-goal cells whose greedy action is optimal", mean_std(policy_match), "1"],
-    ])
-    rep.plot_curves("epsilon.png", {"ε": eps}, ylabel="ε", title="ε per episode")
-    rep.plot_curves("reward.png", {"total reward": ret}, ylabel="total reward", window=ctx.pick(10, 1),
-                    title="total reward per episode", hlines={"optimal": opt.return_})
-    rep.heading(f"Learned Q-table (seed {ctx.seeds[0]}) beside Q*", 3)
+    match = [_optimal_fraction(r.agent.Q, q_star, world) for r in runs]
+    headline = Grid4Headline(mean_or_none(final), mean_or_none(succ), mean_or_none(steps), mean_or_none(returns),
+                             sum(s is not None and s == opt.steps for s in steps), len(runs), mean_or_none(match),
+                             mean_or_none(start_q), opt.steps, opt.return_, opt.success, opt.value)
+    rows = [[f"return per episode, last {tail}", final, opt.return_],
+            ["success rate (all episodes; optimum: Q*'s path)", succ, float(opt.success)],
+            ["greedy path steps", steps, opt.steps],
+            ["greedy path return", returns, opt.return_],
+            ["max_a Q(start, a) (optimum: V*(start))", start_q, opt.value],
+            ["non-goal cells whose greedy action is optimal (optimum: Q*'s)", match,
+             _optimal_fraction(q_star, q_star, world)]]
     names = world.action_names
-    rows = []
-    for s in range(world.n_states):
-        r, c = world.cell_of(s)
-        rows.append([f"({r}, {c})"] + [fmt(q[s, a]) for a in range(world.n_actions)]
-                    + [ARROWS[names[int(np.argmax(q[s]))]], _optimal_arrows(q_star[s], names)]
-                    + [fmt(q_star[s].max())])
-    rep.table(["cell"] + [f"Q(·, {n})" for n in names] + ["greedy", "optimal (all)", "V*"], rows,
-              caption="the goal (3, 3) is terminal: its row is never updated")
-    ctx.claim([("the agent learns the 4x4 grid in 1000 episodes", "yes (figures 5, 6)",
-                f"greedy path {fmt(out['greedy_steps'])} steps, return {fmt(out['greedy_return'])}; "
-                f"last-{tail} episode return {fmt(out['final_return'])}",
-                f"{opt.steps} steps, return {fmt(opt.return_)}")])
-    return out
+    q = runs[0].agent.Q
+    q_rows = [[f"{world.cell_of(s)}"] + list(q[s]) + [ARROWS[names[int(np.argmax(q[s]))]],
+                                                      _optimal_arrows(q_star[s], names), q_star[s].max()]
+              for s in range(world.n_states)]
+    return Grid4Result(headline, ctx, episodes, tail, world.max_steps, world.grid.goal, rows, q_rows, names,
+                       ret, stack(runs, "epsilon", episodes))
+
+
+def render_grid4(res: Grid4Result, rep: Report) -> None:
+    """The learned-versus-optimal table, the ε and reward curves, the Q-table and the seed's claim."""
+    h = res.headline
+    rep.text(f"The 4x4 grid: start top-left, goal bottom-right, +1 for a move that ends closer to the "
+             f"goal (Euclidean), −1 for one that ends farther or no closer (a bump), episodes of at "
+             f"most {res.max_steps} steps.  Q-learning, α={ALPHA}, γ={GAMMA}, Q₀ = 0, "
+             f"ε = max({SCHEDULE.end}, {SCHEDULE.decay}^k) (exponential decay per episode), {res.episodes} "
+             f"episodes, {len(res.ctx.seeds)} seeds.")
+    rep.table(["measure", "learned (mean ± std)", "optimum"], res.rows)
+    rep.plot_curves("epsilon.png", {"ε": res.epsilons}, ylabel="ε", title="ε per episode")
+    rep.plot_curves("reward.png", {"total reward": res.returns}, ylabel="total reward",
+                    window=res.ctx.pick(10, 1), title="total reward per episode",
+                    hlines={"optimal": h.optimal_return})
+    rep.heading(f"Learned Q-table (seed {res.ctx.seeds[0]}) beside Q*", 3)
+    rep.table(["cell"] + [f"Q(·, {n})" for n in res.action_names] + ["greedy", "optimal (all)", "V*"],
+              res.q_rows, caption=f"the goal {res.goal} is terminal: its row is never updated")
+    rep.claim([(f"the agent learns the 4x4 grid in {SEED_EPISODES} episodes", "yes (figures 5, 6)",
+                f"greedy path {fmt(h.greedy_steps)} steps, return {fmt(h.greedy_return)}; "
+                f"last-{res.tail} episode return {fmt(h.final_return)}",
+                f"{h.optimal_steps} steps, return {fmt(h.optimal_return)}")])

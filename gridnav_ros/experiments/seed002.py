@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -22,7 +23,7 @@ from ..core.agents import EpsilonSchedule
 from ..core.mdp import TabularMDP
 from ..core.worlds import make_world
 from .common import run_seeds, stack, success_rate, tabular_agent, window_mean
-from .report import fmt, mean_or_none, mean_std
+from .report import Report, fmt, mean_or_none
 from .runner import available
 from .study import StudyContext
 
@@ -72,60 +73,95 @@ def _model_difference(ours: TabularMDP, theirs: TabularMDP) -> tuple[float, floa
     return float(np.abs(T1 - T2).max()), float(np.abs(R1 - R2).max())
 
 
-def frozenlake(ctx: StudyContext) -> dict[str, Any]:
+@dataclass(frozen=True)
+class LakeFigures:
+    world: str
+    p100: float | None                   # exact P(success within HORIZON steps) of the learned greedy policy
+    p: float | None                      # the same with no step limit
+    greedy_episodes: float | None        # fraction of greedy episodes that reached the goal
+    success_while_learning: float | None
+
+
+@dataclass(frozen=True)
+class FrozenLakeHeadline:
+    frozenlake4: LakeFigures
+    gym: LakeFigures | None              # Gymnasium's FrozenLake-v1 (None: gymnasium not installed)
+    model_max_dT: float | None           # max |ΔT|, |ΔR| between the two models (None: no gymnasium)
+    model_max_dR: float | None
+    optimal_p100: float                  # value iteration's
+    optimal_p: float
+
+
+@dataclass
+class FrozenLakeResult:
+    headline: FrozenLakeHeadline
+    ctx: StudyContext
+    episodes: int
+    evals: int
+    rows: list[list]
+    curves: dict[str, np.ndarray]        # world -> (seeds, episodes) success
+
+
+LAKE_ALPHA, LAKE_GAMMA = 0.1, 0.99
+LAKE_SCHEDULE = EpsilonSchedule("exponential", 1.0, 0.01, 0.999)
+
+
+def compute_frozenlake(ctx: StudyContext) -> FrozenLakeResult:
     """Slippery FrozenLake: the learned policy's success rate beside the optimal policy's."""
     episodes = ctx.pick(5000, 300)
     evals = ctx.pick(1000, 100)
-    alpha, gamma = 0.1, 0.99
-    schedule = EpsilonSchedule("exponential", 1.0, 0.01, 0.999)
-    rep = ctx.report
     ours = make_world("frozenlake4", seed=0)
     builders: dict[str, Callable[[int], Any]] = {"frozenlake4": lambda s: make_world("frozenlake4", seed=s)}
-    rep.text(f"Q-learning, α={alpha}, γ={gamma}, Q₀ = 0, ε = max(0.01, 0.999^k), {episodes} "
-             f"episodes of at most {HORIZON} steps, {len(ctx.seeds)} seeds.  *P(success)* is exact: "
-             f"the greedy policy's probability of reaching the goal from the start, within {HORIZON} "
-             f"steps and with no limit; *greedy episodes* is the fraction of {evals} greedy episodes "
-             f"that reached it.  The optimum is value iteration's.")
     dT = dR = None
-    if not available("gymnasium"):
-        rep.text("Gymnasium is not installed: only gridnav's `frozenlake4` runs.")
-    else:
+    if available("gymnasium"):
         from ..gym.adapter import make_gym_world
 
         builders["FrozenLake-v1"] = lambda s: make_gym_world("FrozenLake-v1", seed=s)
         dT, dR = _model_difference(ours.mdp(), make_gym_world("FrozenLake-v1", seed=0).mdp())
-        rep.text(f"Both gridnav's `frozenlake4` and Gymnasium's `FrozenLake-v1` (through "
-                 f"`make_gym_world`) run; their models agree: max |ΔT| = {dT:.3g}, max |ΔR| = "
-                 f"{dR:.3g} (actions mapped).")
     mdp = ours.mdp()
     best_h = float(success_probability(mdp, None, HORIZON)[ours.start_state])
     best = float(success_probability(mdp, None)[ours.start_state])
-    rows, curves, out = [], {}, {"model_max_dT": dT, "model_max_dR": dR,
-                                 "optimal_p100": best_h, "optimal_p": best}
+    rows, curves, lakes = [], {}, {}
     for name, build in builders.items():
         runs = run_seeds(ctx.seeds, build, lambda w, s: tabular_agent(
-            w, "q_learning", seed=s, alpha=alpha, gamma=gamma, epsilon=schedule), episodes)
+            w, "q_learning", seed=s, alpha=LAKE_ALPHA, gamma=LAKE_GAMMA, epsilon=LAKE_SCHEDULE), episodes)
         model = build(0).mdp()
         start = build(0).start_state
         p100 = [float(success_probability(model, np.argmax(r.agent.Q, 1), HORIZON)[start]) for r in runs]
         p = [float(success_probability(model, np.argmax(r.agent.Q, 1))[start]) for r in runs]
         emp = [_greedy_episodes(build(s), r.agent.Q, evals, 10_000 + s) for s, r in zip(ctx.seeds, runs)]
-        succ = stack(runs, "success", episodes)
-        curves[name] = succ
-        rows.append([name, mean_std([success_rate(r) for r in runs]), mean_std(p100), mean_std(emp),
-                     mean_std(p), fmt(best_h), fmt(best)])
-        out[f"{name}_p100"] = mean_or_none(p100)
-        out[f"{name}_greedy_episodes"] = mean_or_none(emp)
-        out[f"{name}_p"] = mean_or_none(p)
+        curves[name] = stack(runs, "success", episodes)
+        learning = [success_rate(r) for r in runs]
+        rows.append([name, learning, p100, emp, p, best_h, best])
+        lakes[name] = LakeFigures(name, mean_or_none(p100), mean_or_none(p), mean_or_none(emp),
+                                  mean_or_none(learning))
+    headline = FrozenLakeHeadline(lakes["frozenlake4"], lakes.get("FrozenLake-v1"), dT, dR, best_h, best)
+    return FrozenLakeResult(headline, ctx, episodes, evals, rows, curves)
+
+
+def render_frozenlake(res: FrozenLakeResult, rep: Report) -> None:
+    """The model check, the success table and curves, and the seed's claim."""
+    h = res.headline
+    rep.text(f"Q-learning, α={LAKE_ALPHA}, γ={LAKE_GAMMA}, Q₀ = 0, ε = max({LAKE_SCHEDULE.end}, "
+             f"{LAKE_SCHEDULE.decay}^k), {res.episodes} episodes of at most {HORIZON} steps, "
+             f"{len(res.ctx.seeds)} seeds.  *P(success)* is exact: the greedy policy's probability of "
+             f"reaching the goal from the start, within {HORIZON} steps and with no limit; *greedy "
+             f"episodes* is the fraction of {res.evals} greedy episodes that reached it.  The optimum is "
+             f"value iteration's.")
+    if h.gym is None:
+        rep.text("Gymnasium is not installed: only gridnav's `frozenlake4` runs.")
+    else:
+        rep.text(f"Both gridnav's `frozenlake4` and Gymnasium's `FrozenLake-v1` (through "
+                 f"`make_gym_world`) run; their models agree: max |ΔT| = {h.model_max_dT:.3g}, max |ΔR| = "
+                 f"{h.model_max_dR:.3g} (actions mapped).")
     rep.table(["world", "success while learning", f"P(success ≤ {HORIZON} steps)", "greedy episodes",
-               "P(success), no limit", f"optimal P(≤ {HORIZON})", "optimal P"], rows)
-    rep.plot_curves("success.png", curves, ylabel="success", window=ctx.pick(100, 10),
+               "P(success), no limit", f"optimal P(≤ {HORIZON})", "optimal P"], res.rows)
+    rep.plot_curves("success.png", res.curves, ylabel="success", window=res.ctx.pick(100, 10),
                     title="slippery FrozenLake: success per episode while learning",
-                    hlines={f"optimal policy (≤ {HORIZON} steps)": best_h})
-    ctx.claim([("the agent learns to cross the slippery lake", "(no figure given)",
-                f"greedy P(success) {fmt(out['frozenlake4_p100'])} (frozenlake4), "
-                f"{fmt(out.get('FrozenLake-v1_p100'))} (FrozenLake-v1)", fmt(best_h))])
-    return out
+                    hlines={f"optimal policy (≤ {HORIZON} steps)": h.optimal_p100})
+    rep.claim([("the agent learns to cross the slippery lake", "(no figure given)",
+                f"greedy P(success) {fmt(h.frozenlake4.p100)} (frozenlake4), "
+                f"{fmt(h.gym.p100 if h.gym else None)} (FrozenLake-v1)", fmt(h.optimal_p100))])
 
 
 # ----------------------------------------------------------------- CartPole
@@ -180,53 +216,93 @@ def _dqn_run(options: dict, episodes: int, seed: int, max_steps: int):
     return np.array(returns), time.perf_counter() - t0
 
 
-def cartpole(ctx: StudyContext) -> dict[str, Any]:
+SEED_BASIC = dict(mean=41.718, std=8.858, min=24, max=68, episodes=500)
+"""Seed 002's figures for its hard-coded policy (the one source of the "seed" column)."""
+
+
+@dataclass(frozen=True)
+class DqnFigures:
+    recipe: str
+    episodes: int
+    seeds: int
+    max_return: float | None             # mean over seeds of the best episode
+    best_window: float | None            # mean over seeds of the best moving mean
+    final: float | None                  # moving mean at the end
+    at_limit: float | None               # fraction of episodes that reached the step limit
+    time_s: float | None
+
+
+@dataclass(frozen=True)
+class CartPoleHeadline:
+    max_steps: int                       # the episode limit: the best return (one point per step)
+    basic_episodes: int                  # episodes of the hard-coded policy, all seeds together
+    basic_mean: float
+    basic_std: float
+    basic_min: float
+    basic_max: float
+    seed_dqn: DqnFigures
+    step_dqn: DqnFigures
+
+
+@dataclass
+class CartPoleResult:
+    headline: CartPoleHeadline
+    ctx: StudyContext
+    basic_per_seed: int
+    rows: list[list]                     # per recipe: per-seed values
+    curves: dict[str, np.ndarray]        # recipe -> (seeds, episodes) returns
+
+
+def compute_cartpole(ctx: StudyContext) -> CartPoleResult:
     """CartPole-v1: the seed's hard-coded policy and its replay-buffer DQN (Box observations)."""
     max_steps = 200
-    basic_eps = ctx.pick(500, 20)
+    basic_eps = ctx.pick(SEED_BASIC["episodes"], 20)
     seed_eps = ctx.pick(600, 15)
     step_eps = ctx.pick(150, 8)
     step_seeds = ctx.seeds[:ctx.pick(2, 1)]
-    rep = ctx.report
-    rep.text(f"CartPole-v1 with episodes cut at {max_steps} steps, as in the seed's loops (so the "
-             f"best return is {max_steps}).  The DQN input is the 4-float observation (cart "
-             f"position and velocity, pole angle and angular velocity), through the core's "
-             f"`DQNAgent` with an observation ring (`gridnav_ros.gym.box_dqn`).")
-    basic = [_basic_policy_returns(basic_eps, s, max_steps) for s in ctx.seeds]
-    allb = np.concatenate(basic)
-    out = {"basic_mean": float(allb.mean()), "basic_std": float(allb.std()),
-           "basic_min": float(allb.min()), "basic_max": float(allb.max())}
-    curves, rows = {}, []
-    for label, options, episodes, seeds in (("seed 002's DQN", SEED_DQN, seed_eps, ctx.seeds),
-                                            ("per-step DQN (Double, 3-step)", PER_STEP_DQN, step_eps,
-                                             step_seeds)):
+    allb = np.concatenate([_basic_policy_returns(basic_eps, s, max_steps) for s in ctx.seeds])
+    rows, curves, recipes = [], {}, {}
+    for key, label, options, episodes, seeds in (
+            ("seed_dqn", "seed 002's DQN", SEED_DQN, seed_eps, ctx.seeds),
+            ("step_dqn", "per-step DQN (Double, 3-step)", PER_STEP_DQN, step_eps, step_seeds)):
         results = [_dqn_run(options, episodes, s, max_steps) for s in seeds]
         ret = np.vstack([r for r, _ in results])
         curves[label] = ret
         tail = max(1, min(100, episodes // 4))
+        best = [float(r.max()) for r in ret]
         best_window = [float(np.max(np.convolve(r, np.ones(tail) / tail, mode="valid"))) for r in ret]
-        rows.append([label, episodes, len(seeds), mean_std([r.max() for r in ret]),
-                     mean_std(best_window), mean_std(window_mean(ret, -tail)),
-                     mean_std([float((r >= max_steps).mean()) for r in ret]),
-                     mean_std([t for _, t in results])])
-        key = "seed_dqn" if options is SEED_DQN else "step_dqn"
-        out[f"{key}_max"] = mean_or_none([r.max() for r in ret])
-        out[f"{key}_best_window"] = mean_or_none(best_window)
-        out[f"{key}_final"] = mean_or_none(window_mean(ret, -tail))
+        final, times = window_mean(ret, -tail), [t for _, t in results]
+        at_limit = [float((r >= max_steps).mean()) for r in ret]
+        rows.append([label, episodes, len(seeds), best, best_window, final, at_limit, times])
+        recipes[key] = DqnFigures(label, episodes, len(seeds), mean_or_none(best), mean_or_none(best_window),
+                                  mean_or_none(final), mean_or_none(at_limit), mean_or_none(times))
+    headline = CartPoleHeadline(max_steps, len(allb), float(allb.mean()), float(allb.std()), float(allb.min()),
+                                float(allb.max()), **recipes)
+    return CartPoleResult(headline, ctx, basic_eps, rows, curves)
+
+
+def render_cartpole(res: CartPoleResult, rep: Report) -> None:
+    """The hard-coded policy's returns, the DQN table and curves, and the seed's claims."""
+    h = res.headline
+    rep.text(f"CartPole-v1 with episodes cut at {h.max_steps} steps, as in the seed's loops (so the "
+             f"best return is {h.max_steps}).  The DQN input is the 4-float observation (cart "
+             f"position and velocity, pole angle and angular velocity), through the core's "
+             f"`DQNAgent` with an observation ring (`gridnav_ros.gym.box_dqn`).")
+    sb = SEED_BASIC
     rep.table(["policy", "return mean", "std", "min", "max"],
-              [[f"hard-coded (pole angle), {basic_eps} episodes × {len(ctx.seeds)} seeds",
-                fmt(out["basic_mean"]), fmt(out["basic_std"]), fmt(out["basic_min"]), fmt(out["basic_max"])]],
-              caption="seed 002: mean 41.718, std 8.858, min 24, max 68 over 500 episodes")
+              [[f"hard-coded (pole angle), {res.basic_per_seed} episodes × {len(res.ctx.seeds)} seeds",
+                h.basic_mean, h.basic_std, h.basic_min, h.basic_max]],
+              caption=f"seed 002: mean {sb['mean']}, std {sb['std']}, min {sb['min']}, max {sb['max']} "
+                      f"over {sb['episodes']} episodes")
     rep.table(["DQN", "episodes", "seeds", "max return", "best moving mean (window = ¼ of the run, ≤ 100)",
-               "final moving mean", "episodes at the 200 limit", "wall time (s)"], rows)
-    rep.plot_curves("cartpole_dqn.png", curves, ylabel="return", window=ctx.pick(10, 1),
+               "final moving mean", f"episodes at the {h.max_steps} limit", "wall time (s)"], res.rows)
+    rep.plot_curves("cartpole_dqn.png", res.curves, ylabel="return", window=res.ctx.pick(10, 1),
                     title="CartPole-v1: DQN return per episode",
-                    hlines={"hard-coded policy": out["basic_mean"], f"limit {max_steps}": max_steps})
-    ctx.claim([("hard-coded policy", "mean 41.7, std 8.9, min 24, max 68",
-                f"mean {fmt(out['basic_mean'])}, std {fmt(out['basic_std'])}, min {fmt(out['basic_min'])}, "
-                f"max {fmt(out['basic_max'])}", f"{max_steps}"),
+                    hlines={"hard-coded policy": h.basic_mean, f"limit {h.max_steps}": h.max_steps})
+    rep.claim([("hard-coded policy", f"mean {sb['mean']:.1f}, std {sb['std']:.1f}, min {sb['min']}, max {sb['max']}",
+                f"mean {fmt(h.basic_mean)}, std {fmt(h.basic_std)}, min {fmt(h.basic_min)}, "
+                f"max {fmt(h.basic_max)}", f"{h.max_steps}"),
                ("replay-buffer DQN learns, then forgets (catastrophic forgetting)", "yes (learning curve)",
-                f"seed recipe: max {fmt(out['seed_dqn_max'])}, best moving mean "
-                f"{fmt(out['seed_dqn_best_window'])}, final {fmt(out['seed_dqn_final'])}; per-step DQN: "
-                f"max {fmt(out['step_dqn_max'])}, final {fmt(out['step_dqn_final'])}", f"{max_steps}")])
-    return out
+                f"seed recipe: max {fmt(h.seed_dqn.max_return)}, best moving mean "
+                f"{fmt(h.seed_dqn.best_window)}, final {fmt(h.seed_dqn.final)}; per-step DQN: "
+                f"max {fmt(h.step_dqn.max_return)}, final {fmt(h.step_dqn.final)}", f"{h.max_steps}")])

@@ -1,49 +1,59 @@
-"""The study protocol: what a study function receives and returns.
+"""The study protocol: a study is *compute* (its figures, as a dataclass) plus *render* (its report).
 
-A study is a function ``study(ctx) -> dict`` that trains what it needs,
-writes its tables and plots through ``ctx.report`` and returns its headline
-figures (they go to ``results.json`` and the index of ``run all``).  It
-reads its sizes through :meth:`StudyContext.pick`, so the same code runs at
-full size and in the tiny ``smoke`` size the tests use.
+``compute(ctx)`` trains what it needs and returns a dataclass whose
+``headline`` field is another dataclass: one typed field per headline
+figure (what ``results.json`` and the index of ``run all`` hold).  Its other
+fields are what the report needs besides (curves, table rows of per-seed
+values, path maps).  ``render(result, report)`` writes tables, plots and
+text from that result alone: it trains nothing and recomputes nothing, so a
+study's figures can be tested without reading a report.
+
+``compute`` reads its sizes through :meth:`StudyContext.pick`, so the same
+code runs at full size and in the tiny ``smoke`` size the tests use.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Callable
+from dataclasses import asdict, dataclass
+from typing import Any, Callable, Iterable
 
 from .report import Report
 
 
-@dataclass
+@dataclass(frozen=True)
 class StudyContext:
-    """Where a study writes, how big it runs and with which seeds."""
+    """How big a study runs and with which seeds (all that ``compute`` is given)."""
 
-    name: str
-    out_dir: Path
     smoke: bool
     seeds: tuple[int, ...]
-    report: Report
 
     def pick(self, full, smoke):
         """``smoke`` in the smoke size, else ``full``."""
         return smoke if self.smoke else full
 
-    def claim(self, rows: list[tuple[str, str, str, str]]) -> None:
-        """The seed-versus-here table: (measure, seed's figure, here, optimum)."""
-        self.report.heading("Headline: the seed's figures beside ours")
-        self.report.table(["measure", "seed", "here (mean ± std over seeds)", "optimum"], rows)
-
 
 @dataclass(frozen=True)
 class Study:
-    """One named, seeded study of a seed document."""
+    """One named, seeded study of a seed document: its compute and its render step."""
 
     name: str
     seed_doc: str                 # "000", "001", ... or "S&B"
     title: str
-    func: Callable[[StudyContext], dict[str, Any]]
+    compute: Callable[[StudyContext], Any]     # -> a dataclass with a ``headline`` dataclass field
+    render: Callable[[Any, Report], None]      # (that result, the report) -> None
     seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
     smoke_seeds: tuple[int, ...] = (1, 2)
     needs: tuple[str, ...] = ()   # optional modules it cannot run without ("torch", "gymnasium")
+
+
+def find(items: Iterable[Any], **fields: Any) -> Any:
+    """The one of ``items`` (figures of one setting each) whose ``fields`` have these values."""
+    for item in items:
+        if all(getattr(item, k) == v for k, v in fields.items()):
+            return item
+    raise KeyError(f"no figures with {fields}")
+
+
+def headline_of(result: Any) -> dict[str, Any]:
+    """The headline figures of a computed study, as plain data (``results.json``)."""
+    return asdict(result.headline)
