@@ -1,22 +1,36 @@
-"""The seeds' studies: every one runs at smoke size and writes its report; known answers of the helpers."""
+"""The seeds' studies: each one's figures against answers known without the code under test.
+
+Every study runs once at smoke size (the ``smoke`` fixture: what ``gridnav
+experiment run all --smoke`` does).  Its test reads the figures from the
+dataclass the study's compute returned -- not from a report -- and checks
+them against what is known independently: optima worked out by hand or by a
+breadth-first search written here (not the core's), facts of the exact model
+(a learned value never beats the optimum, a rate lies in [0, 1]) and, where
+the smoke size is enough to show it, the claim the study exists to make.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+from collections import deque
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
 
 from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.grid import generate_maze
 from gridnav_ros.core.mdp import value_iteration
 from gridnav_ros.core.metrics import EpisodeRecord
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.worlds import MAZE25_DENSITY, make_world
 from gridnav_ros.experiments import get_study, list_studies, run_all, run_study
+from gridnav_ros.experiments import common, dyna_maze, seed000, seed002, seed003
 from gridnav_ros.experiments.cli import add_arguments, run_cli
-from gridnav_ros.experiments.common import (ThesisCap, goal_distances, greedy_optimal_fraction, optimum,
-                                            rollout, tabular_agent, train_run)
-from gridnav_ros.experiments.report import fmt, mean_std, smooth
+from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
+                                            greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
+from gridnav_ros.experiments.report import Report, fmt, mean_std, smooth
 from gridnav_ros.experiments.runner import available
 from gridnav_ros.experiments.seed002 import success_probability
 
@@ -30,10 +44,345 @@ def smoke(tmp_path_factory):
     return out, {r.name: r for r in run_all(out, smoke=True)}
 
 
-# ------------------------------------------------------------ the registry
+def figures(smoke, name):
+    """The headline dataclass study ``name``'s compute returned (skips if it could not run)."""
+    res = smoke[1][name]
+    if res.skipped:
+        pytest.skip(res.skipped)
+    return res.computed.headline
+
+
+# ------------------------------------------------------------ independent answers
+
+def bfs(start, is_goal, neighbours) -> int | None:
+    """Fewest moves from ``start`` to a state where ``is_goal`` holds (a plain BFS, written here)."""
+    dist, frontier = {start: 0}, deque([start])
+    while frontier:
+        s = frontier.popleft()
+        if is_goal(s):
+            return dist[s]
+        for n in neighbours(s):
+            if n not in dist:
+                dist[n] = dist[s] + 1
+                frontier.append(n)
+    return None
+
+
+def _cells(rows: list[str], char: str) -> tuple[int, int]:
+    return next((r, line.index(char)) for r, line in enumerate(rows) if char in line)
+
+
+def grid_steps(rows: list[str], wrap: bool = False) -> int | None:
+    """Shortest S→G path on a text map, 4-neighbour moves, '#' blocked."""
+    h, w = len(rows), len(rows[0])
+
+    def neighbours(cell):
+        r, c = cell
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            r2, c2 = r + dr, c + dc
+            if wrap:
+                r2, c2 = r2 % h, c2 % w
+            if 0 <= r2 < h and 0 <= c2 < w and rows[r2][c2] != "#":
+                yield r2, c2
+
+    goal = _cells(rows, "G")
+    return bfs(_cells(rows, "S"), lambda cell: cell == goal, neighbours)
+
+
+def reachable_cells(rows: list[str]) -> int:
+    """Free cells from which G can be reached (G included)."""
+    h, w = len(rows), len(rows[0])
+    seen, frontier = {_cells(rows, "G")}, deque([_cells(rows, "G")])
+    while frontier:
+        r, c = frontier.popleft()
+        for r2, c2 in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if 0 <= r2 < h and 0 <= c2 < w and rows[r2][c2] != "#" and (r2, c2) not in seen:
+                seen.add((r2, c2))
+                frontier.append((r2, c2))
+    return len(seen)
+
+
+def robot_steps(rows: list[str], bins: int = 8) -> int | None:
+    """Seed 003's robot: forward/backward one cell along the heading (bin k at k·360°/bins,
+    counter-clockwise from east), spin one bin either way; blocked moves stay put.  Heading 0 at the start."""
+    h, w = len(rows), len(rows[0])
+    goal = _cells(rows, "G")
+
+    def neighbours(state):
+        r, c, k = state
+        a = 2 * math.pi * k / bins
+        dr, dc = -round(math.sin(a)), round(math.cos(a))
+        for r2, c2 in ((r + dr, c + dc), (r - dr, c - dc)):
+            if 0 <= r2 < h and 0 <= c2 < w and rows[r2][c2] != "#":
+                yield r2, c2, k
+        yield r, c, (k + 1) % bins
+        yield r, c, (k - 1) % bins
+
+    return bfs((*_cells(rows, "S"), 0), lambda state: state[:2] == goal, neighbours)
+
+
+def open_grid(n: int) -> list[str]:
+    return ["S" + "." * (n - 1)] + ["." * n] * (n - 2) + ["." * (n - 1) + "G"]
+
+
+def maze_rows(seed: int = 7) -> list[str]:
+    return str(generate_maze(25, MAZE25_DENSITY, seed)).splitlines()
+
+
+def test_the_independent_answers_themselves():
+    """The BFS of this file, on maps whose answers are known by hand."""
+    assert grid_steps(open_grid(3)) == 4 and grid_steps(open_grid(20)) == 38
+    assert grid_steps(open_grid(5)) == 8 and grid_steps(open_grid(5), wrap=True) == 2
+    assert grid_steps(make_world("maze25").grid.to_strings()) == 28           # maze25's optimum
+    assert grid_steps(make_world("dyna_maze").grid.to_strings()) == 14        # Sutton & Barto: 14 steps
+    assert grid_steps(["S#G"]) is None
+    assert robot_steps(["S.G"]) == 2 and robot_steps(["G.S"]) == 2            # forward; backward
+    assert robot_steps(["S.", ".G"]) == 2 and robot_steps(["S", ".", "G"]) == 4  # spin + diagonal; 2 spins
+    assert reachable_cells(["S#G"]) == 1
+
+
+def rate(x) -> bool:
+    return x is None or 0.0 <= x <= 1.0
+
+
+def at_least(x, low) -> bool:
+    """``x`` (None: no value) is not below ``low``."""
+    return x is None or x >= low - 1e-9
+
+
+def at_most(x, high) -> bool:
+    return x is None or x <= high + 1e-9
+
+
+# ------------------------------------------------------------ seed 000
+
+def test_random_vs_q(smoke):
+    h = figures(smoke, "s000_random_vs_q")
+    assert (h.grid3.optimal_steps, h.grid3.optimal_return) == (4, 100 - 3)      # −1 per move, +100 entering G
+    assert (h.grid20.optimal_steps, h.grid20.optimal_return) == (38, 100 - 37)
+    for g in (h.grid3, h.grid20):
+        assert all(rate(x) for x in (g.random_success, g.q_success))
+        assert at_most(g.q_final_return, g.optimal_return) and at_most(g.random_final_return, g.optimal_return)
+    assert h.grid3.q_converged_runs == h.grid3.runs and h.grid3.q_greedy_steps == 4   # settles on a shortest path
+    assert h.grid3.q_final_return > h.grid3.random_final_return
+
+
+def test_random_start(smoke):
+    h = figures(smoke, "s000_random_start")
+    assert h.optimal_steps == 8 and h.n_starts == 5 * 5 - 1
+    assert h.q_star_all_starts == 1.0        # −1 per move, +100 at the goal: Q* takes a shortest path from anywhere
+    for f in (h.fixed, h.random):
+        assert rate(f.all_starts_optimal) and at_least(f.excess_first50, 0)      # no episode beats the BFS
+    assert h.fixed.settled is not None                                          # a fixed start settles ...
+    assert h.random.settled is None or h.random.settled > h.fixed.settled      # ... a random one later
+
+
+def test_learning_rate(smoke):
+    h = figures(smoke, "s000_learning_rate")
+    assert (h.optimal_steps, h.optimal_return) == (8, 93)
+    assert tuple(r.alpha for r in h.rates) == seed000.LEARNING_RATES
+    for r in h.rates:
+        assert at_most(r.mean_return, 93) and at_most(r.final_return, 93) and rate(r.success_rate)
+        assert r.converged_runs <= r.runs and at_most(r.convergence, r.episodes)
+    assert h.at(0.01).converged_runs == 0                                 # seed: no improvement for ~100 episodes
+    assert h.at(0.01).mean_return < h.at(0.9).mean_return
+
+
+def test_discount(smoke):
+    h = figures(smoke, "s000_discount")
+    g = 0.95
+    assert h.low.optimal_steps == h.high.optimal_steps == 38 and h.optimal_return == 63
+    assert h.high.q_star_return == 63 and h.high.q_star_reach == 38 and h.high.q_star_all_starts == 1.0
+    # V*(start): 37 moves at −1, then +100, discounted
+    assert h.high.v_star_start == pytest.approx(-(1 - g ** 37) / (1 - g) + 100 * g ** 37, abs=1e-6)
+    assert h.low.v_star_start == pytest.approx(-1 / 0.9, abs=1e-6)           # 100·0.1^37 is nothing
+    # γ = 0.1: one step nearer the goal is worth ~91·0.1^(d−1) at distance d, below float64's
+    # resolution of values near −1.1 (2.2e-16) beyond d = 18: Q* cannot follow a path from farther
+    assert 1 <= h.low.q_star_reach <= 18 and h.low.q_star_return is None
+    for f in (h.low, h.high):
+        assert at_least(f.mean_return, -1000) and at_most(f.mean_return, 63)   # −1000: the 1000-step limit
+    assert h.high.mean_return > h.low.mean_return
+
+
+def test_epsilon(smoke):
+    h = figures(smoke, "s000_epsilon")
+    assert (h.optimal_steps, h.optimal_return) == (8, 93)
+    settings = (h.greedy, h.eps_0_1, h.eps_0_5, h.eps_0_9, h.eps_0_9_decaying)
+    for f in settings:
+        assert at_most(f.first_half, 93) and at_most(f.second_half, 93) and at_least(f.greedy_steps, 8)
+        assert f.greedy_optimal_runs <= f.runs
+    assert h.eps_0_9.second_half < h.greedy.second_half                   # ε = 0.9 is mostly random
+    assert h.eps_0_9_decaying.second_half > h.eps_0_9.second_half          # decayed: much better
+
+
+def test_transfer(smoke):
+    h = figures(smoke, "s000_transfer")
+    assert (h.static_to_wrap.optimal_steps, h.static_to_wrap.optimal_return) == (2, 99)    # two wrapping moves
+    assert (h.wrap_to_static.optimal_steps, h.wrap_to_static.optimal_return) == (8, 93)
+    for f in (h.static_to_wrap, h.wrap_to_static):
+        assert all(at_most(x, f.optimal_return) for x in (f.moved_early, f.fresh_early, f.moved_mean, f.fresh_mean))
+    assert h.static_to_wrap.moved_early > h.static_to_wrap.fresh_early     # static → wrap: fine at once
+    assert h.wrap_to_static.moved_early < h.wrap_to_static.moved_mean      # wrap → static: struggles first
+
+
+def test_cliff_sarsa_is_safer_than_q_learning(smoke):
+    """Seed 000 / S&B 6.6: SARSA earns more online; Q-learning's greedy path hugs the cliff."""
+    h = figures(smoke, "s000_cliff")
+    assert (h.optimal_steps, h.optimal_return) == (13, -12)         # up, 11 right, down; −1 a move, 0 into G
+    assert h.sarsa.online_return > h.q_learning.online_return + 5
+    assert h.q_learning.path_steps == 13 and h.q_learning.cliff_margin == 0
+    assert h.sarsa.cliff_margin is not None and h.sarsa.cliff_margin >= 1
+    for f in (h.sarsa, h.q_learning):
+        assert at_most(f.path_return, -12) and f.paths_reaching_goal <= f.runs
+
+
+def test_goal_centre(smoke):
+    h = figures(smoke, "s000_goal_centre")
+    assert (h.corner.optimal_steps, h.corner.optimal_return) == (2, 99)
+    assert (h.centre.optimal_steps, h.centre.optimal_return) == (4, 97)    # 2 + 2 moves, wrapping no shorter
+    for f in (h.corner, h.centre):
+        assert at_least(f.excess_steps, 0) and at_least(f.excess_first20, 0) and f.converged_runs <= f.runs
+
+
+def test_dqn_encoding(smoke):
+    h = figures(smoke, "s000_dqn_encoding")
+    assert (h.optimal_steps, h.optimal_return) == (8, 93)
+    assert (h.onehot.inputs, h.coords.inputs) == (25, 2)                    # a cell each; (row, col)
+    assert h.q_star_all_starts == 1.0 and h.n_starts == 24
+    for f in (h.onehot, h.coords):
+        assert at_most(f.final_return, 93) and rate(f.success_rate) and rate(f.all_starts_optimal)
+        assert at_least(f.greedy_steps, 8)
+
+
+# ------------------------------------------------------------ seeds 001, 002
+
+def test_grid4(smoke):
+    h = figures(smoke, "s001_grid4")
+    g = 0.9
+    assert (h.optimal_steps, h.optimal_return, h.optimal_success) == (6, 6, True)   # 6 moves closer, +1 each
+    assert h.v_star_start == pytest.approx((1 - g ** 6) / (1 - g), abs=1e-9)
+    assert at_most(h.max_q_start, h.v_star_start)       # Q₀ = 0 ≤ V*: a learned max never exceeds V*
+    assert at_most(h.final_return, 6) and rate(h.success_rate) and rate(h.policy_match)
+    assert h.greedy_optimal_runs == h.runs and h.greedy_steps == 6 and h.greedy_return == 6     # learned
+
+
+def test_frozenlake(smoke):
+    h = figures(smoke, "s002_frozenlake")
+    assert h.optimal_p == pytest.approx(0.8235, abs=2e-3)       # the slippery 4x4 lake's known optimum
+    assert h.optimal_p100 == pytest.approx(0.7442, abs=2e-3)    # ... within 100 steps
+    lakes = [h.frozenlake4] + ([h.gym] if h.gym else [])
+    for f in lakes:
+        assert 0 <= f.p100 <= f.p + 1e-9 and f.p <= h.optimal_p + 1e-9 and f.p100 <= h.optimal_p100 + 1e-9
+        assert rate(f.greedy_episodes) and rate(f.success_while_learning)
+    if available("gymnasium"):
+        assert h.gym is not None and h.model_max_dT < 1e-12 and h.model_max_dR < 1e-12
+
+
+def test_cartpole(smoke):
+    h = figures(smoke, "s002_cartpole")
+    seed = seed002.SEED_BASIC
+    assert h.max_steps == 200
+    assert 1 <= h.basic_min <= h.basic_mean <= h.basic_max <= 200
+    # the seed's hard-coded policy: mean 41.7, std 8.9 over its episodes; ours within 4 standard errors
+    assert abs(h.basic_mean - seed["mean"]) < 4 * seed["std"] / math.sqrt(h.basic_episodes)
+    for d in (h.seed_dqn, h.step_dqn):
+        assert 1 <= d.max_return <= 200 and at_most(d.best_window, d.max_return) and rate(d.at_limit)
+
+
+# ------------------------------------------------------------ seed 003
+
+def test_table43(smoke):
+    h = figures(smoke, "s003_table43")
+    assert h.optimal_steps == 28 and h.optimal_success == 1.0
+    agents = (h.fixed_q_learning, h.fixed_dyna_q, h.thesis_q_learning, h.thesis_dyna_q)
+    for a in agents + ((h.fixed_dqn,) if h.fixed_dqn else ()):
+        assert rate(a.success) and at_least(a.greedy_steps, 28) and a.optimal_runs <= a.runs
+    # Dyna-Q converges much faster than Q-learning: within the smoke size, onto the 28-step path
+    for q, d in ((h.fixed_q_learning, h.fixed_dyna_q), (h.thesis_q_learning, h.thesis_dyna_q)):
+        assert d.conv is not None and (q.conv is None or q.conv > d.conv)
+        assert d.optimal_runs == d.runs and d.greedy_steps == 28
+
+
+def _render(name, computed, tmp_path) -> str:
+    rep = Report(tmp_path, "again")
+    get_study(name).render(computed, rep)
+    return rep.write().read_text()
+
+
+def test_table43_quotes_the_thesis_from_one_place(smoke, tmp_path, monkeypatch):
+    """THESIS_43 is the single source of the seed column: change it and the report follows."""
+    res = smoke[1]["s003_table43"]
+    thesis = dict(seed003.THESIS_43, dyna_q=replace(seed003.THESIS_43["dyna_q"], conv=987, success=0.123))
+    monkeypatch.setattr(seed003, "THESIS_43", thesis)
+    text = _render("s003_table43", res.computed, tmp_path)
+    assert "| 987 vs 170 episodes |" in text and "| 12.3 % vs 65.8 % |" in text
+    assert "| convergence speed | 170 episodes | 987 episodes | 600 episodes |" in text
+
+
+def test_transfer_claims_the_computed_optimum(smoke, tmp_path):
+    """The claim rows' optimum column is the computed optimum, not a number written into render."""
+    res = smoke[1]["s000_transfer"]
+    h = res.computed.headline
+    moved = replace(res.computed, headline=replace(
+        h, static_to_wrap=replace(h.static_to_wrap, optimal_return=1234.0),
+        wrap_to_static=replace(h.wrap_to_static, optimal_return=4321.0)))
+    text = _render("s000_transfer", moved, tmp_path)
+    claims = text[text.index("## Headline"):]
+    assert f"| {fmt(1234.0)} |" in claims and f"| {fmt(4321.0)} |" in claims
+    assert "| 99 |" not in claims and "| 93 |" not in claims
+
+
+def test_planning(smoke):
+    h = figures(smoke, "s003_planning")
+    assert h.optimal_steps == 28 and tuple(p.n for p in h.by_n) == seed003.PLANNING_STEPS
+    for p in h.by_n:
+        assert rate(p.success) and at_least(p.first10_steps, 28) and at_most(p.first10_steps, seed003.MAX_STEPS)
+    assert h.at(100).conv is not None and (h.at(0).conv is None or h.at(0).conv > h.at(100).conv)
+
+
+def test_s003_random_start(smoke):
+    h = figures(smoke, "s003_random_start")
+    assert h.n_starts == reachable_cells(maze_rows()) - 1                  # every cell that can reach G, less G
+    assert h.q_star_success == 1.0           # every step costs, the goal pays: Q* reaches it from every start
+    assert 0.9 < h.q_star_all_starts < 1.0   # the thesis's shaping is not potential-based: not always shortest
+    assert at_least(h.q_star_excess, 0) and at_least(h.excess_after, 0)
+    assert rate(h.success_rate) and rate(h.success_after) and rate(h.all_starts_optimal_end)
+
+
+def test_maps(smoke):
+    h = figures(smoke, "s003_maps")
+    assert {(m.env, m.protocol) for m in h.maps} == {(e, p) for e in seed003.THESIS_MAPS for p in ("fixed", "thesis")}
+    for m in h.maps:
+        assert m.optimal_steps == grid_steps(maze_rows(m.maze_seed))
+        assert rate(m.dyna_q.success) and at_least(m.dyna_q.greedy_steps, m.optimal_steps)
+        assert m.dyna_q.optimal_runs <= m.dyna_q.runs
+
+
+def test_ssmr(smoke):
+    h = figures(smoke, "s003_ssmr")
+    assert h.heading_bins == 8 and h.n_states == 25 * 25 * 8
+    assert h.optimal_steps == robot_steps(make_world("maze25").grid.to_strings())
+    assert h.optimal_steps < 28                         # diagonal moves: shorter than the 4-neighbour path
+    for a in (h.dyna_q_thesis, h.q_learning_thesis, h.dyna_q_fixed):
+        assert rate(a.success) and at_least(a.greedy_steps, h.optimal_steps)
+
+
+def test_dyna_maze(smoke):
+    """Sutton & Barto fig. 8.2: 14-step optimum; more planning, fewer episodes (and a shorter 2nd one)."""
+    h = figures(smoke, "sb_dyna_maze")
+    assert h.optimal_steps == 14
+    for a in h.agents:
+        assert a.episode1 >= 14 and at_least(a.episode2, 14) and a.last10 >= 14
+    n0, n5, n50 = (h.at("vectorized", n) for n in (0, 5, 50))
+    assert n5.near_optimal is not None and n50.near_optimal is not None and n50.near_optimal <= n5.near_optimal
+    assert n0.near_optimal is None or n0.near_optimal > n5.near_optimal
+    assert n0.episode2 > n5.episode2 > n50.episode2
+
+
+# ------------------------------------------------------------ the protocol
 
 def test_the_registry_covers_every_seed():
-    assert len(set(NAMES)) == len(NAMES)
+    assert len(set(NAMES)) == len(NAMES) == 18
     assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "S&B"}
     for needed in ("s000_cliff", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
                    "s003_table43", "s003_planning", "s003_ssmr", "sb_dyna_maze"):
@@ -51,8 +400,6 @@ def test_unknown_study_and_bad_seeds_are_config_errors(tmp_path):
         run_study("s000_cliff", tmp_path, smoke=True, seeds=[-1])
 
 
-# ------------------------------------------------------------ every study, smoke size
-
 @pytest.mark.parametrize("name", NAMES)
 def test_each_study_writes_its_report(smoke, name):
     out, results = smoke
@@ -69,9 +416,39 @@ def test_each_study_writes_its_report(smoke, name):
     for p in pngs:
         assert f"]({p.name})" in report
     data = json.loads((folder / "results.json").read_text())
-    assert data["study"] == name and data["size"] == "smoke" and data["headline"] == json.loads(
-        json.dumps(data["headline"]))
-    assert res.headline and res.elapsed_s > 0
+    assert data["study"] == name and data["size"] == "smoke"
+    assert data["seeds"] == list(get_study(name).smoke_seeds)
+    assert set(data["headline"]) == {f.name for f in fields(res.computed.headline)}
+
+
+_TRAINING = ("train_run", "run_seeds", "run_episode", "_train", "_dqn_run", "_dqn_runs", "_basic_policy_returns",
+             "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
+             "make_gym_world", "maze", "static5", "PolicyScorer")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_render_reads_only_its_result(smoke, name, tmp_path, monkeypatch):
+    """Render again with every training and model function made to fail: the same report comes out."""
+    out, results = smoke
+    res = results[name]
+    if res.skipped:
+        pytest.skip(res.skipped)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("render trained or recomputed")
+
+    import gridnav_ros.core.train as core_train
+    for module in (common, seed000, seed002, seed003, dyna_maze, core_train,
+                   __import__("gridnav_ros.experiments.seed001", fromlist=["x"])):
+        for attr in _TRAINING:
+            if hasattr(module, attr):
+                monkeypatch.setattr(module, attr, refuse)
+    rep = Report(tmp_path, "again")
+    get_study(name).render(res.computed, rep)
+    again = rep.write()
+    body = again.read_text().split("\n", 2)[2]                 # less its own title
+    assert body.strip() and body in (out / name / "report.md").read_text()
+    assert sorted(p.name for p in rep.plots) == sorted(p.name for p in res.plots)
 
 
 def test_run_all_writes_an_index(smoke):
@@ -79,30 +456,9 @@ def test_run_all_writes_an_index(smoke):
     index = (out / "index.md").read_text()
     for name in NAMES:
         assert f"[report]({name}/report.md)" in index
-    assert set(json.loads((out / "index.json").read_text())["studies"]) == set(NAMES)
-
-
-def test_cliff_sarsa_is_safer_than_q_learning(smoke):
-    """Seed 000 / S&B 6.6: SARSA earns more online; Q-learning's greedy path hugs the cliff."""
-    h = smoke[1]["s000_cliff"].computed.headline
-    assert h.sarsa.online_return > h.q_learning.online_return + 5
-    assert h.q_learning.path_steps == h.optimal_steps == 13
-    assert h.q_learning.cliff_margin == 0
-    assert h.sarsa.cliff_margin is not None and h.sarsa.cliff_margin >= 1
-
-
-def test_frozenlake_study_checks_the_models_agree(smoke):
-    h = smoke[1]["s002_frozenlake"].computed.headline
-    if available("gymnasium"):
-        assert h.model_max_dT < 1e-12 and h.model_max_dR < 1e-12
-        assert 0 <= h.gym.p100 <= h.optimal_p100 + 1e-9
-    assert h.optimal_p100 == pytest.approx(0.7442, abs=2e-3)
-    assert h.optimal_p == pytest.approx(0.8235, abs=2e-3)
-
-
-def test_table43_reports_the_optimum(smoke):
-    h = smoke[1]["s003_table43"].computed.headline
-    assert h.optimal_steps == make_world("maze25").optimal_steps()
+    studies = json.loads((out / "index.json").read_text())["studies"]
+    assert set(studies) == set(NAMES)
+    assert studies["s000_cliff"]["optimal_steps"] == 13                       # the headline, by name
 
 
 # ------------------------------------------------------------ the CLI glue
@@ -119,12 +475,39 @@ def test_cli_lists_and_runs(tmp_path, capsys):
     assert all(name in listed for name in NAMES)
     assert run_cli(_parse(["run", "s000_goal_centre", "--smoke", "--seeds", "3", "--out", str(tmp_path)])) == 0
     assert (tmp_path / "s000_goal_centre" / "report.md").exists()
-    assert json.loads((tmp_path / "s000_goal_centre" / "results.json").read_text())["seeds"] == [3]
+    data = json.loads((tmp_path / "s000_goal_centre" / "results.json").read_text())
+    assert data["seeds"] == [3] and data["headline"]["centre"]["runs"] == 1
     with pytest.raises(ConfigError, match="study name"):
         run_cli(_parse(["run"]))
 
 
 # ------------------------------------------------------------ helpers, known answers
+
+def _run(flags, episodes=None) -> Run:
+    recs = [EpisodeRecord(e, 1, 0.0, True, 0, 0.0, 0.0, greedy_optimal=f)
+            for e, f in zip(episodes or range(1, len(flags) + 1), flags)]
+    return Run(recs, None, 0.0)
+
+
+def test_convergence_episode_skips_unscored_episodes():
+    assert convergence_episode(_run([False, True, None, True])) == 2
+    assert convergence_episode(_run([True, True, False])) is None
+    assert convergence_episode(_run([True, False, None, True, True], [11, 12, 13, 14, 15])) == 14
+    diverged = _run([True, True])
+    diverged.diverged_at = 2
+    assert convergence_episode(diverged) is None
+
+
+def test_settled_and_near_optimal_episodes():
+    world = seed000.static5(0)
+    dist = goal_distances(world.mdp(), world.is_goal)
+    run = _run([None] * 4)
+    run.starts = [world.start_state] * 4
+    for rec, steps in zip(run.records, (12, 8, 9, 8)):           # (0, 0) is 8 steps from the goal
+        rec.steps = steps
+    assert seed000._settled_episode(run, dist) == 4
+    assert dyna_maze._near_optimal_episode(np.array([100.0, 20.0, 30.0, 21.0, 14.0]), 14) == 4   # ≤ 1.5 × 14
+
 
 def test_success_probability_known_answers():
     mdp = make_world("frozenlake4").mdp()
@@ -139,25 +522,27 @@ def test_success_probability_known_answers():
 def test_rollout_and_optimum_on_the_cliff():
     world = make_world("cliff")
     opt = optimum(world, 1.0)
-    assert (opt.steps, opt.return_) == (13, -12.0)
+    assert (opt.steps, opt.return_, opt.success) == (13, -12.0, True)
     path = rollout(world.mdp(), opt.Q, world.start_state, world.is_goal)
-    assert path.success and path.steps == 13 and path.states[-1] == world.state_of((3, 11))
+    assert path.success and path.goal_steps == 13 and path.states[-1] == world.state_of((3, 11))
     loop = np.zeros((world.n_states, world.n_actions))
     loop[:, 0] = 1.0                                          # always up: bumps the top edge forever
-    assert not rollout(world.mdp(), loop, world.start_state, world.is_goal).success
+    stuck = rollout(world.mdp(), loop, world.start_state, world.is_goal)
+    assert not stuck.success and stuck.goal_steps is None and stuck.goal_return is None
 
 
 def test_goal_distances_equal_bfs_and_greedy_fraction():
     world = make_world("maze25", reward="step")       # −1 per step: Q* follows shortest paths
     mdp = world.mdp()
     dist = goal_distances(mdp, world.is_goal)
-    assert dist[world.start_state] == world.optimal_steps()
-    bfs = world.optimal_steps(world.state_of((0, 0))) if world.grid.cells[0, 0] == 0 else None
-    assert bfs is None or dist[world.state_of((0, 0))] == bfs
+    assert dist[world.start_state] == 28
     _, q_star, _ = value_iteration(mdp, 0.9)
     starts = [s for s in world.start_states() if dist[s] >= 0]
+    assert len(starts) == reachable_cells(maze_rows()) - 1
     assert greedy_optimal_fraction(mdp, q_star, starts, world.is_goal, dist) == 1.0
     assert greedy_optimal_fraction(mdp, np.zeros_like(q_star), starts, world.is_goal, dist) < 0.5
+    every = common.all_starts(world, 0.9)
+    assert every.q_star_fraction == 1.0 and every.reach(every.q_star) == max(dist[s] for s in starts)
     shaped = make_world("maze25")                      # the thesis's shaping is not potential-based
     _, q_shaped, _ = value_iteration(shaped.mdp(), 0.9)
     assert 0.9 < greedy_optimal_fraction(shaped.mdp(), q_shaped, starts, shaped.is_goal, dist) < 1.0
@@ -176,6 +561,10 @@ def test_thesis_cap_shrinks_the_limit():
     avg.update(world, rec(10, True))
     avg.update(world, rec(15, True))
     assert world.max_steps == 13                               # ceil((10 + 15) / 2)
+
+
+def test_thesis_epsilon_floor_episode():
+    assert seed003.floor_episode(seed003.thesis_epsilon()) == 42     # 0.7·0.9^41 = 0.0093 ≤ 0.01 < 0.7·0.9^40
 
 
 def test_train_run_stops_a_diverging_table():
