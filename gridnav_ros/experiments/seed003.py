@@ -364,7 +364,7 @@ def render_planning_sweep(res: PlanningResult, rep: Report) -> None:
 # ------------------------------------------------------------ random start
 
 @dataclass(frozen=True)
-class RandomStartHeadline:
+class MazeRandomStartHeadline:
     success_rate: float | None           # all episodes
     after: int                           # the episode the next two figures start after
     success_after: float | None
@@ -377,8 +377,8 @@ class RandomStartHeadline:
 
 
 @dataclass
-class RandomStartResult:
-    headline: RandomStartHeadline
+class MazeRandomStartResult:
+    headline: MazeRandomStartHeadline
     ctx: StudyContext
     episodes: int
     every: int                           # episodes between evaluations
@@ -388,7 +388,7 @@ class RandomStartResult:
     rows: list[list]
 
 
-def compute_random_start(ctx: StudyContext) -> RandomStartResult:
+def compute_random_start(ctx: StudyContext) -> MazeRandomStartResult:
     """Dyna-Q(100) starting each episode in a random free cell (thesis 4.2.1)."""
     episodes = ctx.pick(1000, 10)
     every = ctx.pick(50, 5)
@@ -408,17 +408,17 @@ def compute_random_start(ctx: StudyContext) -> RandomStartResult:
     q_success = float(np.mean([p.success for p in paths]))
     q_excess = mean_or_none([p.steps - starts.dist[s] for p, s in zip(paths, starts.starts) if p.success])
     rates, succ_after, excess_after = [success_rate(r) for r in runs], window_mean(succ, after), window_mean(excess, after)
-    headline = RandomStartHeadline(mean_or_none(rates), after, mean_or_none(succ_after), mean_or_none(excess_after),
+    headline = MazeRandomStartHeadline(mean_or_none(rates), after, mean_or_none(succ_after), mean_or_none(excess_after),
                                    float(evals[:, -1].mean()), len(starts.starts), starts.q_star_fraction,
                                    q_success, q_excess)
     rows = [["success rate, all episodes", rates, q_success],
             [f"success rate after episode {after}", succ_after, q_success],
             [f"mean excess steps after episode {after}", excess_after, q_excess],
             ["all-starts optimal at the end", evals[:, -1], starts.q_star_fraction]]
-    return RandomStartResult(headline, ctx, episodes, every, succ, evals, np.array(sorted(runs[0].evals)), rows)
+    return MazeRandomStartResult(headline, ctx, episodes, every, succ, evals, np.array(sorted(runs[0].evals)), rows)
 
 
-def render_random_start(res: RandomStartResult, rep: Report) -> None:
+def render_random_start(res: MazeRandomStartResult, rep: Report) -> None:
     """The random-start table and curves, and the claim."""
     h = res.headline
     rep.text(f"Dyna-Q (n = {N_PLANNING}), thesis parameters, fixed {MAX_STEPS}-step limit, random start cell "
