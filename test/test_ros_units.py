@@ -207,7 +207,8 @@ def test_episode_runner_reproduces_run_episode(settings):
     assert [(r.steps, r.return_, r.success, r.collisions, r.greedy_steps) for r in ref] == \
         [(r.steps, r.return_, r.success, r.collisions, r.greedy_steps) for r in got]
     assert {r.end for r in got} <= {EpisodeEnd.GOAL, EpisodeEnd.HOLE, EpisodeEnd.TRUNCATED}
-    assert agent_rng(cfg.seed).random() == agent_rng(cfg.seed).random()
+    # the agent's generator is not the world's (same seed, independent streams)
+    assert agent_rng(cfg.seed).random(4).tolist() != np.random.default_rng(cfg.seed).random(4).tolist()
 
 
 # --------------------------------------------------------- realtime moves

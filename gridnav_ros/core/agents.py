@@ -261,8 +261,14 @@ def load_q_table(path: str | Path, shape: tuple[int, int] | None = None) -> np.n
             Q = np.array(data["Q"], dtype=np.float64)
     except FileNotFoundError:
         raise ConfigError(f"policy file {str(path)!r} does not exist") from None
-    except (OSError, ValueError, KeyError) as exc:
-        raise ConfigError(f"policy file {str(path)!r} is not a gridnav Q-table: {exc}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"policy file {str(path)!r} is a folder") from None
+    except Exception as exc:  # noqa: BLE001 - zip, pickle-refusal, truncation: all mean "not one"
+        why = " ".join(str(exc).split()) or type(exc).__name__
+        raise ConfigError(f"policy file {str(path)!r} is not a gridnav Q-table ({type(exc).__name__}: "
+                          f"{why[:200]})") from None
+    if Q.ndim != 2:
+        raise ConfigError(f"policy file {str(path)!r} holds an array of shape {Q.shape}, not a Q-table")
     if shape is not None and Q.shape != tuple(shape):
         raise ConfigError(f"policy file {str(path)!r} holds a Q-table of shape {Q.shape}, "
                           f"this world needs {tuple(shape)}")

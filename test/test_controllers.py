@@ -1,0 +1,331 @@
+"""The agent's and the trainer's logic without DDS: AgentController and TrainerController on a fake
+port and a fake clock (watchdog, reset retry, goal change, save_every, status, timeouts)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
+from gridnav_ros.core.worlds import make_world
+from gridnav_ros.nodes.agent_control import RESET_RETRY_S, AgentController, Phase, Pose, agent_config
+from gridnav_ros.nodes.params import agent_specs, trainer_specs, validate
+from gridnav_ros.nodes.trainer_control import TrainerController, trainer_setup
+from gridnav_ros.nodes.worlds import map_frame
+
+ZERO = (0.0, 0.0, 0.0)
+
+
+class FakeAgentPort:
+    """Records what the controller asks; plays a lock-step sim of ``world`` when ``sim`` is set."""
+
+    def __init__(self, reset_ready=True, peers_ready=True):
+        self.sent: list[tuple] = []
+        self.results: list[dict] = []
+        self.logs: list[tuple[str, str]] = []
+        self.resets = 0
+        self.saved: list[tuple[str, int]] = []
+        self._reset_ready, self._peers_ready = reset_ready, peers_ready
+        self.time = 0.0
+
+    def send(self, velocity, stamp):
+        self.sent.append(velocity)
+
+    def request_reset(self):
+        if not self._reset_ready:
+            return False
+        self.resets += 1
+        return True
+
+    def reset_ready(self):
+        return self._reset_ready
+
+    def peers_ready(self):
+        return self._peers_ready
+
+    def publish_result(self, text):
+        self.results.append(json.loads(text))
+
+    def policy_saved(self, path, episode):
+        self.saved.append((path, episode))
+
+    def ros_time(self):
+        return self.time
+
+    def log(self, level, text, throttle=0.0):
+        self.logs.append((level, text))
+
+    def said(self, fragment, level=None):
+        return [t for lv, t in self.logs if fragment in t and (level is None or lv == level)]
+
+
+def _params(tmp_path, **overrides):
+    values = {"world": "grid4", "algorithm": "q_learning", "episodes": 3, "seed": 1,
+              "policy_out": str(tmp_path / "q.npz"), "status_period": 5.0, **overrides}
+    return validate(agent_specs(), values)
+
+
+def _controller(tmp_path, port, now=0.0, **overrides):
+    p = _params(tmp_path, **overrides)
+    return AgentController(p, agent_config(p), port, now)
+
+
+def _observe_world(ctrl, world, now):
+    frame = map_frame(world.grid)
+    walls = np.where(world.grid.cells == 1, 1, 0).astype(np.uint8)
+    ctrl.on_map(walls, frame, now)
+    gx, gy = frame.centre(*world.grid.goal)
+    ctrl.on_goal(gx, gy, now)
+    return frame
+
+
+def _pose(frame, cell, t=0.0):
+    x, y = frame.centre(*cell)
+    return Pose(x, y, 0.0, None, t)
+
+
+def test_reset_refused_is_retried_then_the_episode_starts(tmp_path):
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    assert ctrl.phase is Phase.RESETTING and port.resets == 1
+    ctrl.on_reset_answer(False, "nothing subscribes to /odom yet", 0.1)
+    ctrl.on_tick(0.1 + RESET_RETRY_S / 2)
+    assert port.resets == 1                         # not yet: the retry waits
+    ctrl.on_tick(0.1 + RESET_RETRY_S + 0.01)
+    assert port.resets == 2 and ctrl.phase is Phase.RESETTING
+    ctrl.on_reset_answer(True, "robot at (0, 0)", 0.5)
+    assert ctrl.phase is Phase.RESETTING            # lockstep: the odometry after the answer starts it
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.6)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1 and port.sent[0] != ZERO
+
+
+def test_lockstep_episodes_follow_the_world_and_save_every(tmp_path):
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port, save_every=2, episodes=3)
+    world = make_world("grid4", seed=1)
+    frame = _observe_world(ctrl, world, 0.0)
+    now = 0.0
+    for episode in range(3):
+        ctrl.on_reset_answer(True, "", now)
+        s, _ = world.reset()
+        ctrl.on_pose(_pose(frame, world.cell_of(s)), now)
+        while ctrl.phase is Phase.RUNNING:
+            action = ctrl.model.decode(*port.sent[-1]).action
+            s = world.step(action)[0]
+            now += 0.001
+            ctrl.on_pose(_pose(frame, world.cell_of(s)), now)
+        if episode == 1:
+            assert port.saved and port.saved[-1][1] == 2     # save_every 2: after episode 2
+            assert (tmp_path / "q.npz").is_file()
+    assert [r["episode"] for r in port.results] == [1, 2, 3]
+    assert all(r["end"] in ("goal", "truncated") for r in port.results)
+    assert ctrl.phase is Phase.DONE and port.saved[-1][1] == 3
+    assert port.sent[-1] == ZERO                            # stopped at the end
+
+
+def test_odometry_watchdog_stops_the_robot_once(tmp_path):
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", odom_timeout=0.5)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    assert ctrl.phase is Phase.RUNNING
+    n = len(port.sent)
+    ctrl.on_tick(0.4)
+    assert len(port.sent) == n                      # fresh enough
+    ctrl.on_tick(0.6)
+    ctrl.on_tick(0.7)
+    assert port.sent[n:] == [ZERO]                  # one zero Twist, one warning
+    assert len(port.said("no odometry for 0.5 s", "warning")) == 1
+    ctrl.on_control(0.8)
+    assert port.sent[n:] == [ZERO]                  # the control loop does not drive on stale odometry
+    ctrl.on_pose(_pose(frame, world.grid.start, 0.9), 0.9)
+    ctrl.on_control(0.95)
+    assert len(port.sent) > n + 1 and port.sent[-1] != ZERO    # driving again
+    ctrl.on_tick(1.6)
+    assert len(port.said("no odometry", "warning")) == 2
+
+
+def test_a_new_goal_ends_the_episode_and_starts_the_next(tmp_path):
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", episodes=5)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    assert ctrl.phase is Phase.RUNNING
+    gx, gy = frame.centre(0, 3)
+    ctrl.on_goal(gx, gy, 1.0)
+    assert [r["end"] for r in port.results] == ["stopped"]
+    assert ctrl.phase is Phase.RUNNING and ctrl.world.grid.goal == (0, 3)     # the next goal's episode
+    ctrl.on_goal(float("nan"), 0.0, 2.0)
+    assert len(port.results) == 1 and port.said("not finite", "warning")
+    off = frame.centre(0, 0)
+    ctrl.on_goal(off[0] - 10.0, off[1], 3.0)                 # off the map: refused, waits
+    assert len(port.results) == 2 and port.said("off the map", "error")
+    assert ctrl.phase is Phase.WAIT_GOAL
+
+
+def test_agent_says_what_it_waits_for(tmp_path):
+    port = FakeAgentPort(reset_ready=False, peers_ready=False)
+    ctrl = _controller(tmp_path, port, status_period=2.0, reset_wait=100.0)
+    ctrl.on_tick(1.0)
+    assert not port.said("still waiting")
+    ctrl.on_tick(2.1)
+    assert port.said("still waiting for /map, /goal_pose, odometry (/odom)")
+    world = make_world("grid4")
+    _observe_world(ctrl, world, 3.0)
+    ctrl.on_tick(4.2)
+    assert port.said("still waiting for odometry (/odom), the reset service reset_world and a simulator")
+    assert ctrl.phase is Phase.DISCOVERING
+    ctrl.on_tick(102.9)
+    assert ctrl.use_reset is None               # reset_wait (100 s) runs from when map and goal came
+    ctrl.on_tick(103.1)
+    assert ctrl.use_reset is False and port.said("no reset_world service")
+
+
+def test_finish_and_stop_save_the_policy(tmp_path):
+    assert _controller(tmp_path, FakeAgentPort()).finish() == (False, "nothing learned yet: not saved")
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_reset_answer(True, "", 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    ok, path = ctrl.finish()
+    assert ok and path == str(tmp_path / "q.npz") and (tmp_path / "q.npz").is_file()
+    assert ctrl.phase is Phase.DONE and port.sent[-1] == ZERO
+
+
+def test_eval_mode_needs_a_readable_policy(tmp_path):
+    with pytest.raises(ConfigError, match="policy must name a policy file"):
+        agent_config(_params(tmp_path, mode="eval"))
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(ConfigError, match="bad.npz"):
+        agent_config(_params(tmp_path, mode="eval", policy=str(bad)))
+    cfg = agent_config(_params(tmp_path, mode="eval", policy=str(_saved_q(tmp_path))))
+    assert cfg.epsilon == 0.0 and cfg.epsilon_schedule == "constant"
+
+
+def _saved_q(tmp_path):
+    from gridnav_ros.core.agents import TabularAgent
+
+    path = tmp_path / "good.npz"
+    TabularAgent(16, 4).save(path)
+    return path
+
+
+# ------------------------------------------------------------------ trainer
+
+class FakeTrainerPort:
+    def __init__(self, finish_ready=True):
+        self.stats: list[dict] = []
+        self.printed: list[str] = []
+        self.logs: list[tuple[str, str]] = []
+        self.finish_requests = 0
+        self.finish_ready = finish_ready
+
+    def publish_stats(self, line):
+        self.stats.append(json.loads(line))
+
+    def print_line(self, line):
+        self.printed.append(line)
+
+    def request_finish(self):
+        self.finish_requests += 1
+        return self.finish_ready
+
+    def log(self, level, text, throttle=0.0):
+        self.logs.append((level, text))
+
+
+def _trainer(tmp_path, port, now=0.0, **overrides):
+    p = validate(trainer_specs(), {"world": "grid4", "episodes": 2, "run_dir": str(tmp_path / "run"),
+                                   "plot": False, **overrides})
+    return TrainerController(p, trainer_setup(p), port, now)
+
+
+def _raw(episode, steps=6, success=True):
+    rec = EpisodeRecord(episode, steps, 1.0, success, 0, 0.5, 0.01, greedy_steps=6, greedy_optimal=True,
+                        end=EpisodeEnd.GOAL, sim_time_s=float(steps), start={"cell": [0, 0]}, time=1.0,
+                        extra={"algorithm": "q_learning", "world": "grid4", "seed": 1})
+    return json.dumps(rec.to_dict())
+
+
+def test_trainer_records_finishes_and_summarises(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port)
+    t.on_result(_raw(1), 1.0)
+    t.on_result(_raw(1), 1.1)                  # a repeat (transient-local history): dropped
+    t.on_result("{not json", 1.2)              # malformed: dropped with a warning
+    assert [s["episode"] for s in port.stats] == [1] and port.printed == [json.dumps(port.stats[0],
+                                                                                     separators=(",", ":"))]
+    assert port.stats[0]["optimal_steps"] == 6 and port.stats[0]["convergence_episode"] == 1
+    t.on_result(_raw(2), 2.0)
+    assert port.finish_requests == 1 and not t.done
+    t.on_result(_raw(3), 2.1)                  # after the request: ignored
+    t.on_finish_answer(True, str(tmp_path / "run" / "q_table.npz"))
+    assert t.done and t.exit_code == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["episodes"] == 2 and summary["interrupted"] is False
+    assert [json.loads(x)["episode"] for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()] == [1, 2]
+
+
+def test_trainer_finish_timeout(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=1, finish_timeout=3.0)
+    t.on_result(_raw(1), 10.0)
+    t.on_tick(12.0)
+    assert not t.done
+    t.on_tick(13.5)
+    assert t.done and t.exit_code == 0 and any("did not confirm" in x for _, x in port.logs)
+
+
+def test_trainer_idle_timeout_exits_1_naming_the_agent(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, idle_timeout=30.0)
+    t.on_tick(29.0)
+    assert not t.done
+    t.on_tick(31.0)
+    assert t.done and t.exit_code == 1
+    assert any("no episode result from agent_node for 30 s" in x for lv, x in port.logs if lv == "error")
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["interrupted"] is True
+
+
+def test_trainer_stop_names_the_announced_policy_and_exits_0(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=10)
+    t.on_result(_raw(1), 1.0)
+    policy = tmp_path / "run" / "q_table.npz"
+    policy.write_bytes(b"x")
+    assert not t.policy_current()
+    t.on_policy(json.dumps({"path": str(policy), "episode": 1}))
+    assert t.policy_current()
+    t.stop()
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert t.exit_code == 0 and summary["policy"] == str(policy) and summary["interrupted"] is True
+
+
+def test_trainer_copies_a_policy_saved_elsewhere(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=1)
+    elsewhere = tmp_path / "elsewhere.npz"
+    elsewhere.write_bytes(b"policy")
+    t.on_result(_raw(1), 1.0)
+    t.on_finish_answer(True, str(elsewhere))
+    copied = tmp_path / "run" / "q_table.npz"
+    assert copied.read_bytes() == b"policy"
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["policy"] == str(copied.resolve())
+
+
+def test_trainer_setup_refuses_a_run_folder_that_cannot_be(tmp_path):
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    for bad in (str(afile), str(afile / "sub"), "/proc/gridnav_x"):
+        with pytest.raises(ConfigError, match="run folder"):
+            trainer_setup(validate(trainer_specs(), {"world": "grid4", "run_dir": bad}))
