@@ -14,7 +14,9 @@ In one run, on one leased ROS_DOMAIN_ID (localhost discovery):
    per second *within* episodes (the agent's own per-episode wall times) and
    *end to end* (from the end of episode 1 to the end of episode N: resets,
    scoring and logging included), with the nodes' default
-   EventsExecutor and with ``executor: single_threaded``; and the ratio to raw;
+   EventsExecutor, with ``executor: single_threaded``, and with agent and
+   trainer on sim time (``use_sim_time`` true: each also takes /clock) and on
+   wall time; and the ratio to raw;
 3. Dyna-Q(100) on maze25 over ROS next to headless ``gridnav train``:
    episodes to converge, wall time, and whether the curves are identical.
 """
@@ -92,12 +94,18 @@ def main(argv=None) -> int:
         q_events = ros_run(d, Path(tmp) / "q_events", "maze25", "q_learning", args.episodes)
         q_single = ros_run(d, Path(tmp) / "q_single", "maze25", "q_learning", args.episodes,
                            "executor=single_threaded")
+        q_simtime = ros_run(d, Path(tmp) / "q_simtime", "maze25", "q_learning", args.episodes,
+                            "agent_node.use_sim_time=true", "trainer_node.use_sim_time=true")
+        q_wall = ros_run(d, Path(tmp) / "q_wall", "maze25", "q_learning", args.episodes,
+                         "agent_node.use_sim_time=false", "trainer_node.use_sim_time=false")
         raws.append(raw_rate(args.raw_n, d))
         dyna = ros_run(d, Path(tmp) / "dyna", "maze25", "dyna_q", args.dyna_episodes, "planning_steps=100")
     raw = sum(raws) / len(raws)
     print(f"\nraw rclpy Twist->Odometry round trip : {raw:8.0f} /s   (runs: {', '.join(f'{r:.0f}' for r in raws)})")
     print(f"{'lock-step training, maze25':<38}{'in-episode':>12}{'end-to-end':>12}{'ratio to raw':>15}")
     for label, s in (("  q_learning, EventsExecutor", q_events), ("  q_learning, SingleThreadedExecutor", q_single),
+                     ("  q_learning, use_sim_time true", q_simtime),
+                     ("  q_learning, use_sim_time false", q_wall),
                      ("  dyna_q(100), EventsExecutor", dyna)):
         print(f"{label:<38}{s['in_episode_rate']:>10.0f}/s{s['end_to_end_rate']:>10.0f}/s"
               f"{s['in_episode_rate'] / raw:>10.0%} /{s['end_to_end_rate'] / raw:>4.0%}")

@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="[NODE.]KEY=VALUE",
                    help="one more parameter, YAML-typed; without NODE it goes to every node "
                         "(e.g. --set control_period=0.5 --set agent_node.alpha=0.5)")
+    p.add_argument("--use-sim-time", choices=("true", "false"),
+                   help="agent_node follows sim_node's /clock (default: the file's, else true, "
+                        "as in train.launch.py)")
     p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a free one)")
     p.add_argument("--quiet", action="store_true", help="nodes log warnings and errors only")
     p.add_argument("--timeout", type=float, default=0.0,
@@ -105,6 +108,10 @@ def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace)
             set_param(params, key, value)
     if args.out:
         set_param(params, "run_dir", args.out, "trainer_node")
+    if args.use_sim_time is not None:
+        set_param(params, "use_sim_time", args.use_sim_time == "true", "agent_node")
+    elif "use_sim_time" not in params.get("agent_node", {}) and "use_sim_time" not in params.get(SHARED, {}):
+        set_param(params, "use_sim_time", True, "agent_node")
     for item in args.set:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -146,7 +153,7 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
     What the launch files pass to their nodes, so that every launch argument
     reaches its node whatever the file says (see :func:`set_param`).
     """
-    params = read_params_file(config)
+    params = read_params_file(config, nodes=None)      # a robot's file may configure other nodes too
     for key, value in shared.items():
         set_param(params, key, value)
     for node, values in per_node.items():

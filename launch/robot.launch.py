@@ -5,10 +5,15 @@
 
 The robot (or its drivers) must provide /odom, /map and take /cmd_vel; send goals on
 /goal_pose (e.g. RViz's "2D Goal Pose").  The launch ends when the trainer has logged
-``episodes`` goals.
+``episodes`` goals.  ``policy``, ``episodes``, ``mode`` and ``use_sim_time`` reach the
+nodes whatever the parameters file says (merged by ``gridnav_ros.launcher``, as in
+train.launch.py).
 """
 
+import atexit
 import os
+import shutil
+import tempfile
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
@@ -21,20 +26,33 @@ from launch_ros.actions import Node
 PACKAGE = "gridnav_ros"
 
 
+def _value(context, name):
+    import yaml
+
+    text = LaunchConfiguration(name).perform(context)
+    return None if text == "" else yaml.safe_load(text)
+
+
 def _nodes(context, *args, **kwargs):
-    config = LaunchConfiguration("config").perform(context)
-    agent_overrides = {"policy": LaunchConfiguration("policy").perform(context)}
-    shared = {}
-    episodes = LaunchConfiguration("episodes").perform(context)
-    if episodes:
-        shared["episodes"] = int(episodes)
-    agent = Node(package=PACKAGE, executable="agent_node", name="agent_node", output="screen",
-                 parameters=[config, shared, agent_overrides])
+    from gridnav_ros.launcher import merged_params_file
+
+    shared = {"use_sim_time": _value(context, "use_sim_time")}
+    if _value(context, "episodes") is not None:
+        shared["episodes"] = _value(context, "episodes")
+    agent = {"policy": LaunchConfiguration("policy").perform(context)}
+    if _value(context, "mode") is not None:
+        agent["mode"] = _value(context, "mode")
+    folder = tempfile.mkdtemp(prefix="gridnav_launch_")
+    atexit.register(shutil.rmtree, folder, True)
+    params = str(merged_params_file(LaunchConfiguration("config").perform(context), shared,
+                                    {"agent_node": agent}, folder))
+    agent_node = Node(package=PACKAGE, executable="agent_node", name="agent_node", output="screen",
+                      parameters=[params])
     trainer = Node(package=PACKAGE, executable="trainer_node", name="trainer_node", output="screen",
-                   parameters=[config, shared])
+                   parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
         target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="all goals logged"))]))
-    return [agent, trainer, stop_all]
+    return [agent_node, trainer, stop_all]
 
 
 def generate_launch_description():
@@ -44,5 +62,8 @@ def generate_launch_description():
                               description="ROS parameters file for agent_node and trainer_node"),
         DeclareLaunchArgument("policy", description="the trained policy file (.npz / .pt)"),
         DeclareLaunchArgument("episodes", default_value="", description="goals to log ('': from the file)"),
+        DeclareLaunchArgument("mode", default_value="", description="eval | train ('': from the file)"),
+        DeclareLaunchArgument("use_sim_time", default_value="false", choices=["true", "false"],
+                              description="follow a /clock (a simulated robot)"),
         OpaqueFunction(function=_nodes),
     ])

@@ -3,16 +3,28 @@
     ros2 launch gridnav_ros train.launch.py
     ros2 launch gridnav_ros train.launch.py world:=grid4 episodes:=50 algorithm:=q_learning seed:=3
     ros2 launch gridnav_ros train.launch.py config:=/path/to/my.yaml run_dir:=runs/try1
+    ros2 launch gridnav_ros train.launch.py use_sim_time:=false
 
 Arguments left empty keep the value of the parameters file (default: the
-package's ``config/train.yaml``); the shared ones (world, episodes, algorithm,
-seed, robot, stepping) go to all three nodes.  When the trainer exits (its
-episodes are done and the agent has saved its policy), the whole launch shuts
-down.  ``gridnav_launch`` (``python -m gridnav_ros.launcher``) does the same
-where the ``launch`` package is not installed.
+package's ``config/train.yaml``).  A given argument always reaches its node:
+the file and the arguments are merged by ``gridnav_ros.launcher`` (the same
+code as ``gridnav_launch``) into one parameters file in which the argument
+replaces every entry of that key, the nodes' own sections included (in ROS 2 a
+node's own entry would otherwise beat a ``/**`` one).  The shared arguments
+(world, episodes, algorithm, seed, robot, stepping) go to all three nodes,
+``run_dir`` to the trainer, ``use_sim_time`` (default true: sim_node publishes
+``/clock``) to the agent.  sim_node is the clock, and trainer_node uses no ROS
+time (its timeouts are steady-clock watchdogs, its records carry the agent's
+times), so both stay on their own clocks: a trainer taking every /clock
+message costs about a tenth of lock-step throughput for nothing
+(``bench/bench_ros_loop.py``).  When the trainer exits (its episodes are done
+and the agent has saved its policy, or Ctrl-C) the whole launch shuts down.
 """
 
+import atexit
 import os
+import shutil
+import tempfile
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
@@ -31,44 +43,50 @@ SHARED_ARGS = (
     ("robot", "holonomic | ssmr"),
     ("stepping", "lockstep | realtime"),
 )
-INT_ARGS = ("episodes", "seed")
 
 
-def _overrides(context):
-    """The non-empty launch arguments as a parameter dict (typed)."""
-    out = {}
-    for name, _ in SHARED_ARGS:
-        value = LaunchConfiguration(name).perform(context)
-        if value != "":
-            out[name] = int(value) if name in INT_ARGS else value
-    return out
+def _value(context, name):
+    """A launch argument read as YAML (``episodes:=50`` is an int), or None when empty."""
+    import yaml
+
+    text = LaunchConfiguration(name).perform(context)
+    return None if text == "" else yaml.safe_load(text)
 
 
 def _nodes(context, *args, **kwargs):
-    config = LaunchConfiguration("config").perform(context)
-    shared = _overrides(context)
-    trainer = dict(shared)
-    run_dir = LaunchConfiguration("run_dir").perform(context)
-    if run_dir:
-        trainer["run_dir"] = run_dir
+    from gridnav_ros.launcher import merged_params_file
+
+    shared = {name: _value(context, name) for name, _ in SHARED_ARGS}
+    shared = {k: v for k, v in shared.items() if v is not None}
+    per_node = {"agent_node": {"use_sim_time": _value(context, "use_sim_time")}, "trainer_node": {}}
+    run_dir = _value(context, "run_dir")
+    if run_dir is not None:
+        per_node["trainer_node"]["run_dir"] = str(run_dir)
+    folder = tempfile.mkdtemp(prefix="gridnav_launch_")
+    atexit.register(shutil.rmtree, folder, True)
+    params = str(merged_params_file(LaunchConfiguration("config").perform(context), shared, per_node,
+                                    folder))
     sim = Node(package=PACKAGE, executable="sim_node", name="sim_node", output="screen",
-               parameters=[config, shared])
+               parameters=[params])
     agent = Node(package=PACKAGE, executable="agent_node", name="agent_node", output="screen",
-                 parameters=[config, shared])
-    trainer_node = Node(package=PACKAGE, executable="trainer_node", name="trainer_node",
-                        output="screen", parameters=[config, trainer])
+                 parameters=[params])
+    trainer = Node(package=PACKAGE, executable="trainer_node", name="trainer_node", output="screen",
+                   parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
-        target_action=trainer_node,
-        on_exit=[EmitEvent(event=Shutdown(reason="training finished"))]))
-    return [sim, agent, trainer_node, stop_all]
+        target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="training finished"))]))
+    return [sim, agent, trainer, stop_all]
 
 
 def generate_launch_description():
     default_config = os.path.join(get_package_share_directory(PACKAGE), "config", "train.yaml")
-    arguments = [DeclareLaunchArgument("config", default_value=default_config,
-                                       description="ROS parameters file for the three nodes"),
-                 DeclareLaunchArgument("run_dir", default_value="",
-                                       description="run folder ('' : runs/<world>-<algo>-s<seed>-<time>)")]
+    arguments = [
+        DeclareLaunchArgument("config", default_value=default_config,
+                              description="ROS parameters file for the three nodes"),
+        DeclareLaunchArgument("run_dir", default_value="",
+                              description="run folder ('': runs/<world>-<algo>-s<seed>-<time>)"),
+        DeclareLaunchArgument("use_sim_time", default_value="true", choices=["true", "false"],
+                              description="agent_node follows sim_node's /clock"),
+    ]
     arguments += [DeclareLaunchArgument(name, default_value="", description=f"{text} ('': from the file)")
                   for name, text in SHARED_ARGS]
     return LaunchDescription(arguments + [OpaqueFunction(function=_nodes)])

@@ -441,7 +441,7 @@ class AgentController:
         if now >= self.status_at:
             missing = self.waiting_for()
             if missing:
-                self.port.log("info", f"{self.phase.value}: still waiting for {', '.join(missing)}")
+                self.port.log("info", f"still waiting for {', '.join(missing)}")
             period = self.p["status_period"]
             self.status_at = now + period if period else math.inf
 

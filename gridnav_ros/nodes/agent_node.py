@@ -74,6 +74,7 @@ from .params import agent_specs
 from .robots import Velocity
 
 NODE_NAME = "agent_node"
+CLOCK_WAIT_S = 5.0      # use_sim_time: warn when no /clock came within this
 
 
 class AgentNode(GridnavNode):
@@ -93,6 +94,8 @@ class AgentNode(GridnavNode):
         self.stamped = p["enable_stamped_cmd_vel"]
         self.controller = AgentController(p, self.setup, self, time.monotonic())
         self._messages: dict[Velocity, Any] = {}
+        self._started = time.monotonic()
+        self._clock_warned = False
         self._make_interfaces()
         self.get_logger().info(
             f"{p['algorithm']} ({p['mode']}), robot {p['robot']}, {p['stepping']}, "
@@ -139,8 +142,14 @@ class AgentNode(GridnavNode):
         self._check_failed()
 
     def _on_tick(self) -> None:
-        self.controller.on_tick(time.monotonic())
+        now = time.monotonic()
+        self.controller.on_tick(now)
         self._check_failed()
+        if not self._clock_warned and now - self._started > CLOCK_WAIT_S and self.ros_time() == 0.0:
+            self._clock_warned = True      # use_sim_time is true and no /clock came
+            self.get_logger().warning(f"use_sim_time is true but no /clock arrived in {CLOCK_WAIT_S:g} s: "
+                                      "ROS time stands still (the realtime control loop cannot run); "
+                                      "start the sim's /clock or set use_sim_time:=false")
 
     def _on_control(self) -> None:
         self.controller.on_control(time.monotonic())

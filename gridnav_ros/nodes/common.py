@@ -34,6 +34,7 @@ from __future__ import annotations
 import functools
 import math
 import sys
+import time
 from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType,
@@ -43,7 +44,7 @@ from rclpy.node import Node
 
 from ..core.errors import ConfigError
 from . import compat
-from .params import ParamSpec, read_params_file, validate
+from .params import ROS_BUILTIN, ParamSpec, read_params_file, validate
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -174,7 +175,7 @@ def preflight_params(specs: Sequence[ParamSpec], node_name: str, argv: Sequence[
         given.update(sections.get("/**", {}))
         given.update(sections.get(name, {}))
     given.update(command_line_params(argv, name))
-    declared = {s.name for s in specs}
+    declared = {s.name for s in specs} | set(ROS_BUILTIN)
     return validate(specs, {k: v for k, v in given.items() if k in declared})
 
 
@@ -213,6 +214,8 @@ class GridnavNode(Node):
         self.finished = False
         self.exit_code = EXIT_OK
         self._errors: dict[str, int] = {}
+        self._stopped = False
+        self.spin_executor = None       # set by run_node: the executor spinning this node
         self.params = declare_parameters(self, specs, argv)
         if preflight is not None and preflight[0] == self.params:
             self.setup = preflight[1]
@@ -282,6 +285,21 @@ class GridnavNode(Node):
     def on_stop(self, signal_name: str | None) -> None:
         """Called once, before the context shuts down (publishing still works)."""
 
+    def stop_once(self, signal_name: str | None) -> None:
+        """:meth:`on_stop`, the first time only."""
+        if not self._stopped:
+            self._stopped = True
+            self.on_stop(signal_name)
+
+    def spin_briefly(self, condition: Callable[[], bool], timeout: float) -> bool:
+        """While stopping: handle callbacks until ``condition()`` or ``timeout`` s; whether it held."""
+        end = time.monotonic() + timeout
+        while not condition():
+            if self.spin_executor is None or not self.context.ok() or time.monotonic() > end:
+                return False
+            self.spin_executor.spin_once(timeout_sec=0.05)
+        return True
+
 
 class CmdVelTypeWatch:
     """Notices peers on /cmd_vel that use the other velocity type (Twist vs TwistStamped).
@@ -347,24 +365,27 @@ def run_node(cls, argv: Sequence[str] | None = None) -> int:
         if node.params.get("executor") == "events" and isinstance(executor, SingleThreadedExecutor):
             node.get_logger().info("rclpy has no EventsExecutor here: using SingleThreadedExecutor")
         executor.add_node(node)
+        node.spin_executor = executor
         compat.spin_until(executor, ctx, lambda: node.finished or stop.requested)
         sig = None if stop.signal is None else ("SIGINT" if stop.signal == 2 else "SIGTERM")
-        node.on_stop(sig)
+        node.stop_once(sig)
         if stop.requested and not node.finished:
             return EXIT_OK
         return node.exit_code
     except ConfigError as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return EXIT_CONFIG
-    except KeyboardInterrupt:        # a second Ctrl-C: stop now, saving what can be saved
+    except KeyboardInterrupt:        # a second, later Ctrl-C: stop now, saving what can be saved
+        stop.closing()
         code = EXIT_OK
         for node in holder:
             try:
-                node.on_stop("SIGINT")
+                node.stop_once("SIGINT")
             except BaseException:  # noqa: BLE001 - already stopping
                 code = 130
         return code
     finally:
+        stop.closing()
         if executor is not None:
             try:
                 executor.shutdown(timeout_sec=1.0)
@@ -376,7 +397,7 @@ def run_node(cls, argv: Sequence[str] | None = None) -> int:
             except Exception:  # noqa: BLE001
                 pass
         compat.shutdown(ctx)
-        stop.restore()
+        stop.restore(ignore=True)     # the process exits next: a late forwarded signal is moot
 
 
 def _one_line(exc: BaseException) -> str:

@@ -17,6 +17,7 @@ Signals: the nodes install their own SIGINT/SIGTERM handlers
 from __future__ import annotations
 
 import signal
+import time
 from typing import Callable, Sequence
 
 import rclpy
@@ -69,12 +70,23 @@ def tf_message_type():
 
 
 class StopRequest:
-    """SIGINT/SIGTERM handlers that only record the request (restored by :meth:`restore`)."""
+    """SIGINT/SIGTERM handlers that only record the request (restored by :meth:`restore`).
+
+    A Ctrl-C in a terminal reaches every process of the foreground group, and
+    ``ros2 launch`` then forwards its own SIGINT to each node: a node sees two
+    SIGINTs for one request.  So a further signal within ``REPEAT_S`` of the
+    first is the same request; only a second Ctrl-C later than that (a user
+    who does not want to wait) raises KeyboardInterrupt, and never once
+    :meth:`closing` says the node is already tearing down.
+    """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
+    REPEAT_S = 1.0
 
     def __init__(self) -> None:
         self.signal: int | None = None
+        self._first_at = 0.0
+        self._closing = False
         self._old = {}
         for sig in self.SIGNALS:
             try:
@@ -83,17 +95,27 @@ class StopRequest:
                 break
 
     def _handle(self, signum, _frame) -> None:
-        if self.signal is not None and signum == signal.SIGINT:
-            raise KeyboardInterrupt     # a second Ctrl-C: stop now
-        self.signal = signum
+        now = time.monotonic()
+        if self.signal is None:
+            self.signal, self._first_at = signum, now
+            return
+        if signum == signal.SIGINT and not self._closing and now - self._first_at > self.REPEAT_S:
+            raise KeyboardInterrupt     # a second, later Ctrl-C: stop now
 
     @property
     def requested(self) -> bool:
         return self.signal is not None
 
-    def restore(self) -> None:
+    def closing(self) -> None:
+        """From now on (teardown) every further signal is ignored."""
+        self._closing = True
+
+    def restore(self, ignore: bool = False) -> None:
+        """Put the previous handlers back -- or, with ``ignore``, ignore further SIGINT/SIGTERM:
+        a node process that has stopped is about to exit, and a forwarded signal arriving now
+        must not turn its clean exit into a death by signal."""
         for sig, old in self._old.items():
-            signal.signal(sig, old)
+            signal.signal(sig, signal.SIG_IGN if ignore else old)
         self._old = {}
 
 

@@ -48,6 +48,8 @@ SHARED = "/**"
 NODES = ("sim_node", "agent_node", "trainer_node")
 
 KINDS = ("bool", "int", "float", "str", "cell")
+#: Parameters rclpy declares on every node itself: accepted in any node's section, never mapped.
+ROS_BUILTIN = ("use_sim_time", "start_type_description_service")
 
 
 @dataclass(frozen=True)
@@ -280,9 +282,12 @@ def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], node: str = 
     names = {s.name for s in specs}
     if unknown:
         for key in values:
-            if key not in names:
+            if key not in names and key not in ROS_BUILTIN:
                 where = f" of {node}" if node else ""
                 raise ConfigError(f"unknown parameter {key!r}{where}{unknown_key_hint(key, names)}")
+    for key in ROS_BUILTIN:
+        if key in values:
+            coerce(values[key], "bool", f"parameter {key}")
     return {s.name: s.check(values.get(s.name, s.default)) for s in specs}
 
 
@@ -366,7 +371,7 @@ def read_params_file(path: str | Path, nodes: Iterable[str] | None = NODES) -> d
 
 def effective(params: Mapping[str, Mapping[str, Any]], node: str) -> dict[str, Any]:
     """What ``node`` gets from a parameters file: the /** values it declares, then its own section."""
-    declared = {s.name for s in NODE_SPECS[node]()}
+    declared = {s.name for s in NODE_SPECS[node]()} | set(ROS_BUILTIN)
     out = {k: v for k, v in params.get(SHARED, {}).items() if k in declared}
     out.update(params.get(node, {}))
     return out
@@ -374,7 +379,7 @@ def effective(params: Mapping[str, Mapping[str, Any]], node: str) -> dict[str, A
 
 def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """Every node's checked parameters; ConfigError (one line) on the first bad or unknown one."""
-    known = {s.name for s in _all_specs()}
+    known = {s.name for s in _all_specs()} | set(ROS_BUILTIN)
     for key in params.get(SHARED, {}):
         if key not in known:
             raise ConfigError(f"unknown parameter {key!r} under /** (no node declares it"

@@ -93,7 +93,7 @@ class SimNode(GridnavNode):
         self.stamped = p["enable_stamped_cmd_vel"]
         self._poses = [self._pose_entry(s) for s in range(self.world.n_states)]
         self._odom = self._odom_template()
-        self._clock = ClockMsg()
+        self._clock_msg = ClockMsg()
         self._latest = None
         self._latest_at = -math.inf
         self._tick = 0
@@ -180,9 +180,9 @@ class SimNode(GridnavNode):
     # ---------------------------------------------------------- publishing
     def _publish_clock(self) -> None:
         if self.clock_pub is not None:
-            c = self._clock.clock
+            c = self._clock_msg.clock
             c.sec, c.nanosec = divmod(self.time_ns, NS_PER_S)
-            self.clock_pub.publish(self._clock)
+            self.clock_pub.publish(self._clock_msg)
 
     def _publish_state(self, twist: Velocity) -> None:
         """/clock, then /odom (and /tf) for the world's current state."""

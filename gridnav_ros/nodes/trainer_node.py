@@ -114,12 +114,9 @@ class TrainerNode(GridnavNode):
     def on_stop(self, signal_name: str | None) -> None:
         if not signal_name or self.controller.done:
             return
-        if self.policy_sub.get_publisher_count() > 0 and self.executor is not None:
+        if self.policy_sub.get_publisher_count() > 0:
             # the agent saves on the same Ctrl-C: wait briefly for its announcement
-            end = time.monotonic() + POLICY_WAIT_S
-            while not self.controller.policy_current() and time.monotonic() < end \
-                    and self.context.ok():
-                self.executor.spin_once(timeout_sec=0.05)
+            self.spin_briefly(self.controller.policy_current, POLICY_WAIT_S)
         self.controller.stop()
 
 

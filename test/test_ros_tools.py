@@ -1,0 +1,192 @@
+"""What the ROS 2 command line sees, tested through the same services and signals it uses:
+parameter descriptors (``ros2 param describe``), run-time changes (``ros2 param set``), a dump
+that round-trips (``ros2 param dump`` + ``--params-file``), ``-p`` beating a params file, warnings
+for unknown parameters and for the other /cmd_vel type, the agent's status messages, a stop by
+SIGINT as ``ros2 launch`` sends it (twice), and a ROS run's summary equal to the headless one."""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters  # noqa: E402
+from rclpy.parameter import parameter_value_to_python  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from gridnav_ros.core.config import make_config  # noqa: E402
+from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402
+from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.nodes import qos  # noqa: E402
+from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
+from ros_harness import TIMEOUT, NodeProcess, Probe, node_env, write_params  # noqa: E402
+
+
+def _call(probe, srv_type, name, request):
+    client = probe.node.create_client(srv_type, name)
+    probe.wait_for(client.service_is_ready, f"service {name}")
+    future = client.call_async(request)
+    probe.wait_for(future.done, f"response of {name}")
+    return future.result()
+
+
+def _dump(probe, node):
+    """What ``ros2 param dump /node`` writes: list, get, parameter_value_to_python, yaml.dump."""
+    names = sorted(_call(probe, ListParameters, f"/{node}/list_parameters",
+                         ListParameters.Request()).result.names)
+    values = _call(probe, GetParameters, f"/{node}/get_parameters",
+                   GetParameters.Request(names=names)).values
+    return yaml.dump({f"/{node}": {"ros__parameters": {n: parameter_value_to_python(v)
+                                                       for n, v in zip(names, values)}}},
+                     default_flow_style=False)
+
+
+def _set(probe, node, name, ptype, **value):
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(type=ptype, **value))])
+    return _call(probe, SetParameters, f"/{node}/set_parameters", req).results[0]
+
+
+def _get(probe, node, *names):
+    values = _call(probe, GetParameters, f"/{node}/get_parameters", GetParameters.Request(names=list(names))).values
+    return [parameter_value_to_python(v) for v in values]
+
+
+def test_descriptors_changes_and_a_dump_that_round_trips(tmp_path):
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        sim = NodeProcess.node("sim_node", env, None, ["-p", "world:=grid4"], cwd=tmp_path)
+        probe.watch.append(sim)
+        try:
+            desc = _call(probe, DescribeParameters, "/sim_node/describe_parameters",
+                         DescribeParameters.Request(names=["control_period", "seed", "robot", "max_linear_speed"]))
+            cp, seed, robot, speed = desc.descriptors
+            assert cp.type == ParameterType.PARAMETER_DOUBLE and cp.read_only
+            assert cp.floating_point_range[0].from_value == 0.0 and "> 0" in cp.additional_constraints
+            assert seed.type == ParameterType.PARAMETER_INTEGER and seed.integer_range[0].from_value == 0
+            assert robot.type == ParameterType.PARAMETER_STRING and "holonomic | ssmr" in robot.additional_constraints
+            assert not speed.read_only
+            # ros2 param set
+            assert _set(probe, "sim_node", "use_sim_time", ParameterType.PARAMETER_BOOL, bool_value=True).successful
+            refused = _set(probe, "sim_node", "seed", ParameterType.PARAMETER_INTEGER, integer_value=4)
+            assert not refused.successful and "read-only" in refused.reason
+            refused = _set(probe, "sim_node", "max_linear_speed", ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
+            assert not refused.successful
+            assert _set(probe, "sim_node", "max_linear_speed", ParameterType.PARAMETER_DOUBLE,
+                        double_value=0.5).successful
+            assert _get(probe, "sim_node", "max_linear_speed", "seed") == [0.5, 1]
+            dump = _dump(probe, "sim_node")
+        finally:
+            rc = sim.stop()
+        assert rc == 0, sim.stderr[-2000:]
+        assert "start: null" in dump                 # what made the old round trip fail
+        dump_file = tmp_path / "dump.yaml"
+        dump_file.write_text(dump)
+        again = NodeProcess.node("sim_node", env, dump_file, cwd=tmp_path)
+        probe.watch = [again]
+        try:
+            assert _dump(probe, "sim_node") == dump
+            probe.wait_for(lambda: probe.node.count_publishers("/odom") > 0, "the sim's /odom")
+        finally:
+            rc = again.stop()
+            probe.close()
+        assert rc == 0, again.stderr[-2000:]
+        assert "Traceback" not in again.stderr and "unknown parameter" not in again.stderr
+
+
+def test_command_line_beats_the_file_and_unknown_parameters_are_named(tmp_path):
+    pfile = write_params(tmp_path / "robot.yaml", {"agent_node": {"mode": "eval", "policy": "", "world": "grid4"}})
+    with lease_domain() as lease:
+        probe = Probe(lease.domain_id)
+        agent = NodeProcess.node("agent_node", node_env(lease), pfile,
+                                 ["-p", "mode:=train", "-p", "nosuch_param:=1"], cwd=tmp_path)
+        probe.watch.append(agent)
+        try:
+            assert _get(probe, "agent_node", "mode") == ["train"]   # eval without a policy would exit 2
+        finally:
+            rc = agent.stop()
+            probe.close()
+    assert rc == 0, agent.stderr[-2000:]
+    assert "ignoring unknown parameter 'nosuch_param' from -p" in agent.stderr
+
+
+def test_sim_names_the_parameter_for_the_other_cmd_vel_type_and_agent_says_what_it_waits_for(tmp_path):
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        sim = NodeProcess.node("sim_node", env, None, ["-p", "world:=grid4", "-p", "enable_stamped_cmd_vel:=true"],
+                               cwd=tmp_path)
+        agent = NodeProcess.node("agent_node", env, None, ["-p", "status_period:=0.5", "-p", "world:=grid4",
+                                                           "-r", "map:=no_map_here"], cwd=tmp_path)
+        probe.watch += [sim, agent]
+        try:
+            pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)
+            probe.wait_for(lambda: probe.node.count_subscribers("/odom") > 0, "the agent's /odom reader")
+            end = time.monotonic() + 3.0
+            while time.monotonic() < end:            # the sim checks the graph once a second
+                pub.publish(Twist())
+                probe.executor.spin_once(timeout_sec=0.1)
+        finally:
+            sim_rc, agent_rc = sim.stop(), agent.stop()
+            probe.close()
+    assert (sim_rc, agent_rc) == (0, 0), (sim.stderr[-2000:], agent.stderr[-2000:])
+    assert "a publisher of geometry_msgs/msg/Twist on /cmd_vel cannot reach this node" in sim.stderr
+    assert "set enable_stamped_cmd_vel:=false" in sim.stderr
+    assert sim.stderr.count("cannot reach this node") == 1          # once, not every second
+    assert "still waiting for /map" in agent.stderr
+
+
+def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
+    run = tmp_path / "run"
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": "maze25", "episodes": 100000, "algorithm": "q_learning"},
+        "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        nodes = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
+        probe.watch += nodes
+        try:
+            probe.wait_for(lambda: (run / "episodes.jsonl").is_file()
+                           and len((run / "episodes.jsonl").read_text().splitlines()) >= 3, "three episodes")
+            for p in nodes:                         # the terminal's Ctrl-C ...
+                p.proc.send_signal(signal.SIGINT)
+            time.sleep(0.05)
+            for p in nodes:                         # ... and the one ros2 launch forwards
+                p.proc.send_signal(signal.SIGINT)
+            codes = [p.wait(TIMEOUT) for p in nodes]
+        finally:
+            for p in nodes:
+                p.stop()
+            probe.close()
+    assert codes == [0, 0, 0], [p.stderr[-1500:] for p in nodes]
+    assert not any("Traceback" in p.stderr for p in nodes)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["policy"] == str((run / "q_table.npz").resolve())
+    assert (run / "q_table.npz").is_file()
+    assert nodes[2].stderr.count("stopped by SIGINT") == 1
+
+
+def test_a_ros_run_summary_equals_the_headless_one(tmp_path):
+    """The summaries, not just the curves: one optimum, one convergence definition, one accumulator."""
+    run = tmp_path / "run"
+    settings = {"world": "windy5", "episodes": 15, "seed": 3, "algorithm": "q_learning"}
+    with lease_domain() as lease:
+        proc = NodeProcess([sys.executable, "-m", "gridnav_ros.launcher", "--world", "windy5", "--episodes", "15",
+                            "--seed", "3", "--algo", "q_learning", "--out", str(run), "--quiet",
+                            "--set", "trainer_node.plot=false", "--domain-id", str(lease.domain_id),
+                            "--timeout", "120"], node_env(lease), cwd=tmp_path)
+        assert proc.wait(180) == 0, proc.stderr[-3000:]
+    ros = json.loads((run / "summary.json").read_text())
+    headless, _, _ = run_training(make_config({**settings, "run_dir": str(tmp_path / "h")}))
+    assert {k: ros[k] for k in RESULT_FIELDS} == {k: headless[k] for k in RESULT_FIELDS}
+    assert ros["optimal_steps"] == 5                 # the model's optimum (wind helps), not BFS's 8
+    assert (ros["world"], ros["algo"], ros["seed"]) == (headless["world"], headless["algo"], headless["seed"])
