@@ -1,5 +1,20 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """ament_python packaging: a colcon build installs executables to lib/gridnav_ros and
-package.xml, the ament index marker, config/, launch/ and maps/ to share/gridnav_ros."""
+package.xml, the ament index marker, config/, launch/ and maps/ to share/gridnav_ros.
+"""
 
 from glob import glob
 
@@ -18,14 +33,13 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
         (f"share/{PACKAGE}/maps", glob("maps/*")),
     ],
-    package_data={PACKAGE: ["data/*"]},
     install_requires=["setuptools", "numpy", "pyyaml"],
     zip_safe=True,
     maintainer="gridnav_ros developers",
     maintainer_email="gridnav@example.org",
     description="Reinforcement-learning grid navigation for ROS 2 (sim, agent and trainer nodes).",
     license="Apache-2.0",
-    tests_require=["pytest"],
+    extras_require={"test": ["pytest"]},
     entry_points={
         "console_scripts": [
             "gridnav = gridnav_ros.cli:main",

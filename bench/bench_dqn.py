@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Benchmark of the DQN agent on maze25: episodes and seconds to the BFS-optimal greedy path.
 
 Not a test: it prints tables.  For each preset (``default``, ``thesis``,
@@ -67,7 +81,8 @@ VARIANTS = {
 def run_one(world_name: str, preset: str, overrides: dict, seed: int, episodes: int,
             patience: int, max_seconds: float) -> dict:
     """Train until the greedy policy has been optimal ``patience`` episodes in a row
-    (or ``episodes`` episodes, or ``max_seconds`` of wall time, have gone by)."""
+    (or ``episodes`` episodes, or ``max_seconds`` of wall time, have gone by).
+    """
     cfg = make_config({"preset": preset, **overrides})
     kwargs = {"max_steps": cfg.max_steps} if cfg.max_steps else {}
     world = make_world(world_name, seed=seed, **kwargs)

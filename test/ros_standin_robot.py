@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A stand-in for a real differential-drive robot, for the real-robot swap test.
 
 Deliberately independent of ``sim_node`` and of gridnav's conversions: it
@@ -57,7 +71,10 @@ class StandInRobot(Node):
         self.rows, self.cols = len(rows), len(rows[0])
         self.res, (self.ox, self.oy) = args.resolution, args.origin
         self.occupied = {(r, c) for r, line in enumerate(rows) for c, ch in enumerate(line) if ch == "#"}
-        find = lambda ch: next((r, c) for r, line in enumerate(rows) for c, x in enumerate(line) if x == ch)
+
+        def find(ch):
+            return next((r, c) for r, line in enumerate(rows) for c, x in enumerate(line) if x == ch)
+
         self.x, self.y = self.centre(*find("S"))
         self.yaw = args.heading
         self.v = self.w = 0.0

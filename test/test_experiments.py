@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The seeds' studies: each one's figures against answers known without the code under test.
 
 Every study runs once at smoke size (the ``smoke`` fixture: what ``gridnav
@@ -104,7 +118,8 @@ def reachable_cells(rows: list[str]) -> int:
 
 def robot_steps(rows: list[str], bins: int = 8) -> int | None:
     """Seed 003's robot: forward/backward one cell along the heading (bin k at k·360°/bins,
-    counter-clockwise from east), spin one bin either way; blocked moves stay put.  Heading 0 at the start."""
+    counter-clockwise from east), spin one bin either way; blocked moves stay put.  Heading 0 at the start.
+    """
     h, w = len(rows), len(rows[0])
     goal = _cells(rows, "G")
 
@@ -551,7 +566,10 @@ def test_goal_distances_equal_bfs_and_greedy_fraction():
 def test_thesis_cap_shrinks_the_limit():
     world = make_world("grid3")
     cap = ThesisCap("shortest")
-    rec = lambda steps, ok: EpisodeRecord(1, steps, 0.0, ok, 0, 0.0, 0.0)
+
+    def rec(steps, ok):
+        return EpisodeRecord(1, steps, 0.0, ok, 0, 0.0, 0.0)
+
     cap.update(world, rec(40, False))
     assert world.max_steps == 1000
     cap.update(world, rec(40, True))

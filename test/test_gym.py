@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Gymnasium, both ways: the gridnav/ environments and the adapter for any Gymnasium env."""
 
 from __future__ import annotations
@@ -11,13 +25,13 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import gridnav_ros.gym as gg  # noqa: E402
-from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.rewards import Event
-from gridnav_ros.core.train import train
-from gridnav_ros.core.worlds import WORLD_NAMES
-from gridnav_ros.gym.adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld,
+from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent  # noqa: E402
+from gridnav_ros.core.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.rewards import Event  # noqa: E402
+from gridnav_ros.core.train import train  # noqa: E402
+from gridnav_ros.core.worlds import WORLD_NAMES  # noqa: E402
+from gridnav_ros.gym.adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld,  # noqa: E402
                                      make_gym_world, parse_success)
 
 ISSUE_WORLDS = ("linear4", "grid3", "grid20", "grid4", "wrap5", "windy5", "cliff", "frozenlake4",

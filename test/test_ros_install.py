@@ -1,6 +1,21 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A colcon build installs the ROS layout: lib/gridnav_ros/<node>, the ament index marker,
 share/gridnav_ros/{package.xml, config, launch, maps}.  Skips where colcon is not installed
-(``pip install colcon-core colcon-ros``)."""
+(``pip install colcon-core colcon-ros``).
+"""
 
 from __future__ import annotations
 
@@ -69,4 +84,5 @@ def test_installed_launcher_finds_the_share_config(install, tmp_path):
                          cwd=tmp_path, env=_installed_env(install), capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     module, config = res.stdout.split()
-    assert module.startswith(str(install)) and config == str(install / "share" / "gridnav_ros" / "config" / "train.yaml")
+    assert module.startswith(str(install))
+    assert config == str(install / "share" / "gridnav_ros" / "config" / "train.yaml")

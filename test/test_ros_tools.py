@@ -1,8 +1,23 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the ROS 2 command line sees, tested through the same services and signals it uses:
 parameter descriptors (``ros2 param describe``), run-time changes (``ros2 param set``), a dump
 that round-trips (``ros2 param dump`` + ``--params-file``), ``-p`` beating a params file, warnings
 for unknown parameters and for the other /cmd_vel type, the agent's status messages, a stop by
-SIGINT as ``ros2 launch`` sends it (twice), and a ROS run's summary equal to the headless one."""
+SIGINT as ``ros2 launch`` sends it (twice), and a ROS run's summary equal to the headless one.
+"""
 
 from __future__ import annotations
 
@@ -20,7 +35,6 @@ from geometry_msgs.msg import Twist  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters  # noqa: E402
 from rclpy.parameter import parameter_value_to_python  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
 
 from gridnav_ros.core.config import make_config  # noqa: E402
 from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402

@@ -1,5 +1,20 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The ROS layer's pure parts, without processes: parameters, robot models, worlds, the episode runner,
-domains and the launcher's checks.  Most of this runs without rclpy."""
+domains and the launcher's checks.  Most of this runs without rclpy.
+"""
 
 from __future__ import annotations
 
@@ -22,7 +37,7 @@ from gridnav_ros.nodes.domain import lease_domain
 from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
 from gridnav_ros.nodes import params as params_mod
 from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
-from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, RobotKind, make_model
+from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, make_model
 from gridnav_ros.nodes.worlds import (OutcomeTable, cells_from_occupancy, map_frame,
                                       model_world, occupancy_values)
 
@@ -33,7 +48,8 @@ def test_parameters_are_coerced_and_checked():
     p = validate(sim_specs(), {"control_period": 1, "seed": 3.0, "start": [1, 2]})
     assert p["control_period"] == 1.0 and isinstance(p["control_period"], float)
     assert p["seed"] == 3 and p["start"] == [1, 2] and p["goal"] is None
-    for bad, text in [({"seed": 1.5}, "must be an integer"), ({"random_start": "maybe"}, "true or false"), ({"random_start": 5}, "true or false"),
+    for bad, text in [({"seed": 1.5}, "must be an integer"), ({"random_start": "maybe"}, "true or false"),
+                      ({"random_start": 5}, "true or false"),
                       ({"control_period": 0.0}, "must be > 0"), ({"stepping": "fast"}, "not one of"),
                       ({"start": [1, -1]}, "two non-negative integers"),
                       ({"max_linear_speed": math.inf}, "must be finite")]:
@@ -260,7 +276,8 @@ def test_domain_leases_are_exclusive():
 
 @pytest.mark.parametrize("text, argv, message", [
     ("sim_node: {ros__parameters: {world: grid4}}\n", ["--episodes", "0"], "episodes=0 must be >= 1"),
-    ("agent_node: {ros__parameters: {alhpa: 0.5}}\n", [], "agent_node: unknown parameter 'alhpa' (did you mean 'alpha'?)"),
+    ("agent_node: {ros__parameters: {alhpa: 0.5}}\n", [],
+     "agent_node: unknown parameter 'alhpa' (did you mean 'alpha'?)"),
     ("robot_node: {ros__parameters: {}}\n", [], "unknown node 'robot_node'"),
     ("sim_node: [1, 2\n", [], "is not valid YAML"),
     ("/**: {ros__parameters: {world: grid4}}\n", ["--set", "trainer_node.window=-1"], "window=-1"),

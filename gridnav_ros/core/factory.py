@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Build the world and the agent a :class:`~gridnav_ros.core.config.TrainConfig` describes.
 
 The one place where an algorithm name becomes an agent, shared by
@@ -85,7 +99,8 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 
 def check_policy_file(path: str) -> None:
     """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN checkpoint, else a ``.npz``
-    Q-table), without a world: a missing, corrupt or foreign file is a ConfigError naming it."""
+    Q-table), without a world: a missing, corrupt or foreign file is a ConfigError naming it.
+    """
     if str(path).endswith(".pt"):
         from .dqn.agent import read_checkpoint
 

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The tabular model of a world and exact dynamic programming over it.
 
 A :class:`TabularMDP` stores, for each state ``s`` and action ``a``, up to
@@ -90,7 +104,8 @@ class TabularMDP:
     @classmethod
     def from_outcomes(cls, table) -> "TabularMDP":
         """From ``table[s][a]`` = a list of ``(probability, next state, reward, terminal)``
-        (Gymnasium toy-text's ``P`` has this form)."""
+        (Gymnasium toy-text's ``P`` has this form).
+        """
         S, A = len(table), len(table[0])
         K = max(len(table[s][a]) for s in range(S) for a in range(A))
         prob = np.zeros((S, A, K))
@@ -145,7 +160,8 @@ def value_iteration(mdp: TabularMDP, gamma: float, tol: float = 1e-10,
 def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: float = 1e-10,
                       max_iter: int = 100_000) -> np.ndarray:
     """V^π for a deterministic policy (``policy[s]`` = action) or a stochastic one
-    (``policy[s, a]`` = probability), by iterating the Bellman expectation equation."""
+    (``policy[s, a]`` = probability), by iterating the Bellman expectation equation.
+    """
     policy = np.asarray(policy)
     if policy.ndim == 1:
         pi = np.zeros((mdp.n_states, mdp.n_actions))

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Per-episode records, policy scoring against the exact optimum, and run summaries.
 
 Definitions (the README repeats them):
@@ -37,7 +51,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .mdp import greedy_path_length, mdp_shortest_steps, policy_evaluation, value_iteration
+from .mdp import greedy_path_length, policy_evaluation, value_iteration
 
 
 class EpisodeEnd(str, enum.Enum):

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Seed 002 (RL lecture: FrozenLake and CartPole with OpenAI Gym).
 
 * FrozenLake (slippery 4x4): Q-learning, and the learned greedy policy's
@@ -67,7 +81,7 @@ def _greedy_episodes(world, Q: np.ndarray, episodes: int, seed: int) -> float:
 
 
 def _model_difference(ours: TabularMDP, theirs: TabularMDP) -> tuple[float, float]:
-    """max |ΔT| and max |ΔR| between gridnav's model and FrozenLake-v1's, actions mapped."""
+    """The largest |ΔT| and |ΔR| between gridnav's model and FrozenLake-v1's, actions mapped."""
     T1, T2 = ours.T(), theirs.T()[:, :, list(GYM_ACTION_OF)]
     R1, R2 = ours.R(), theirs.R()[:, list(GYM_ACTION_OF)]
     return float(np.abs(T1 - T2).max()), float(np.abs(R1 - R2).max())

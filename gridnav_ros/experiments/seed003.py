@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Seed 003 (the thesis): Q-learning, Dyna-Q and DQN on the 25x25 maze, and the skid-steer robot.
 
 Parameters are the thesis's table 3.1 (tabular agents): α = 0.8, γ = 0.9,
@@ -407,10 +421,11 @@ def compute_random_start(ctx: StudyContext) -> MazeRandomStartResult:
     paths = starts.paths(starts.q_star, world.max_steps)
     q_success = float(np.mean([p.success for p in paths]))
     q_excess = mean_or_none([p.steps - starts.dist[s] for p, s in zip(paths, starts.starts) if p.success])
-    rates, succ_after, excess_after = [success_rate(r) for r in runs], window_mean(succ, after), window_mean(excess, after)
-    headline = MazeRandomStartHeadline(mean_or_none(rates), after, mean_or_none(succ_after), mean_or_none(excess_after),
-                                   float(evals[:, -1].mean()), len(starts.starts), starts.q_star_fraction,
-                                   q_success, q_excess)
+    rates = [success_rate(r) for r in runs]
+    succ_after, excess_after = window_mean(succ, after), window_mean(excess, after)
+    headline = MazeRandomStartHeadline(mean_or_none(rates), after, mean_or_none(succ_after),
+                                       mean_or_none(excess_after), float(evals[:, -1].mean()),
+                                       len(starts.starts), starts.q_star_fraction, q_success, q_excess)
     rows = [["success rate, all episodes", rates, q_success],
             [f"success rate after episode {after}", succ_after, q_success],
             [f"mean excess steps after episode {after}", excess_after, q_excess],
@@ -573,7 +588,8 @@ def render_ssmr_robot(res: SsmrResult, rep: Report) -> None:
     h, t, s = res.headline, THESIS_48, ROBOT_SCHEDULE
     rep.text(f"`ssmr_maze25`: maze25 driven by the skid-steer kinematics (forward, backward, spin "
              f"left, spin right; {h.heading_bins} heading bins, {h.n_states} states).  Table 3.3's parameters: "
-             f"α = {ALPHA}, γ = {GAMMA}, ε {s.start} ×{s.decay} per episode (floor {100 * s.end:g} %), n = {N_PLANNING}; "
+             f"α = {ALPHA}, γ = {GAMMA}, ε {s.start} ×{s.decay} per episode (floor {100 * s.end:g} %), "
+             f"n = {N_PLANNING}; "
              f"{res.episodes} episodes, {len(res.seeds)} seeds.  Step limits: the thesis's ({res.max_steps}, then "
              f"the mean of the shortest and the latest successful episode) and a fixed {res.max_steps}.  "
              f"Optimum: {h.optimal_steps} actions (BFS over the robot's state graph).")

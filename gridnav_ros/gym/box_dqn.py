@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """DQN on Box observations (CartPole): the core's DQN, fed through an observation ring.
 
 The core's :class:`~gridnav_ros.core.dqn.DQNAgent` learns over *integer*
@@ -96,7 +110,8 @@ class BoxDQNAgent(DQNAgent):
 
     def _encoding_table(self) -> np.ndarray:
         """A zero table of the ring's shape: :meth:`_build` then points both networks at the
-        ring's own (shared, mutable) tensor (the one-hot table of the ring's rows would be rows²)."""
+        ring's own (shared, mutable) tensor (the one-hot table of the ring's rows would be rows²).
+        """
         return np.zeros((self.ring.rows, self.ring.obs_dim), dtype=np.float32)
 
     def _build(self) -> None:

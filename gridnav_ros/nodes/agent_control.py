@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The agent's episode logic as a pure controller (no rclpy): what ``agent_node`` does, testable without DDS.
 
 :class:`AgentController` holds the learner and the episode state machine;
@@ -67,7 +81,8 @@ class AgentPort(Protocol):
 
     def request_reset(self) -> bool:
         """Call the reset service asynchronously (the answer comes to :meth:`on_reset_answer`);
-        False if no call could be made."""
+        False if no call could be made.
+        """
 
     def reset_ready(self) -> bool:
         """Whether the reset service is available."""
@@ -477,7 +492,7 @@ class AgentController:
                                f"{'.pt' if dqn else '.npz'}")
 
     def save(self) -> Path | None:
-        """Save the policy atomically; the path, or None if there is nothing to save (or it failed)."""
+        """Write the policy atomically; its path, or None: nothing to write yet (or it failed)."""
         if self.agent is None:
             return None
         self.save_due = None

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the three nodes share: parameter declaration, contained callbacks and the process entry point.
 
 :func:`run_node` is each node's ``main``: it starts ROS on a fresh context,
@@ -84,7 +98,8 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
 
 def command_line_params(argv: Sequence[str], node_name: str) -> dict[str, Any]:
     """The ``-p [node:]name:=value`` rules of ``argv``'s ``--ros-args`` sections that apply to
-    ``node_name``, values read as YAML (as rcl reads them)."""
+    ``node_name``, values read as YAML (as rcl reads them).
+    """
     import yaml
 
     out: dict[str, Any] = {}
@@ -226,7 +241,8 @@ class GridnavNode(Node):
     @classmethod
     def configure(cls, params: dict[str, Any]) -> Any:
         """The pure part of start-up (no rclpy): build what the node needs from its checked
-        parameters; a ConfigError here is reported before ROS starts."""
+        parameters; a ConfigError here is reported before ROS starts.
+        """
         return None
 
     @classmethod

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What differs between the rclpy releases gridnav runs on (Jazzy's 7.x, Kilted's 9.x, Rolling).
 
 * ``rclpy.init()`` returns a context manager only from Kilted on: :func:`init_context`
@@ -39,6 +53,7 @@ try:
     from rclpy.signals import SignalHandlerOptions
 except ImportError:  # pragma: no cover - rclpy < 3
     SignalHandlerOptions = None  # type: ignore[assignment]
+
 
 def init_context(args: Sequence[str] | None) -> Context:
     """``rclpy.init`` on a new context, without rclpy's signal handlers."""
@@ -113,7 +128,8 @@ class StopRequest:
     def restore(self, ignore: bool = False) -> None:
         """Put the previous handlers back -- or, with ``ignore``, ignore further SIGINT/SIGTERM:
         a node process that has stopped is about to exit, and a forwarded signal arriving now
-        must not turn its clean exit into a death by signal."""
+        must not turn its clean exit into a death by signal.
+        """
         for sig, old in self._old.items():
             signal.signal(sig, signal.SIG_IGN if ignore else old)
         self._old = {}
@@ -122,7 +138,8 @@ class StopRequest:
 def make_executor(ctx: Context, kind: str = "events"):
     """An executor for ``ctx``: ``events`` (rclpy.experimental.EventsExecutor, C++ dispatch,
     about half the CPU per message of the Python one) where rclpy has it, else a
-    ``SingleThreadedExecutor``."""
+    ``SingleThreadedExecutor``.
+    """
     from rclpy.executors import SingleThreadedExecutor
 
     if kind == "events":

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Which ROS 2 distribution is running (no rclpy import: the launcher uses it too).
 
 ``$ROS_DISTRO`` on a sourced install; PyPI wheels do not set it, so
@@ -16,7 +30,7 @@ _RCLPY_MAJOR_DISTRO = {3: "humble", 4: "iron", 5: "iron", 7: "jazzy", 9: "kilted
 
 
 def rclpy_version() -> tuple[int, ...]:
-    """rclpy's version as integers, from its package metadata or its package.xml; () if unknown."""
+    """The version of rclpy as integers, from its package metadata or its package.xml; () if unknown."""
     text = ""
     try:
         from importlib.metadata import PackageNotFoundError, version

@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The trainer's logic as a pure controller (no rclpy): what ``trainer_node`` does, testable without DDS.
 
 :class:`TrainerController` turns the agent's raw episode results into
@@ -50,7 +64,8 @@ class TrainerPort(Protocol):
 
     def request_finish(self) -> bool:
         """Call the agent's agent/finish asynchronously (answer: :meth:`on_finish_answer`);
-        False if the service is not available."""
+        False if the service is not available.
+        """
 
     def log(self, level: str, text: str, throttle: float = 0.0) -> None:
         """Log ``text`` at ``level`` (debug | info | warning | error)."""
@@ -201,7 +216,7 @@ class TrainerController:
             self.write_summary(EXIT_FAILURE, interrupted=True)
 
     def stop(self) -> None:
-        """A requested stop (SIGINT / SIGTERM): the summary so far, exit 0."""
+        """Stop on request (SIGINT / SIGTERM): the summary so far, exit 0."""
         if self.done:
             return
         if self.announced is not None:

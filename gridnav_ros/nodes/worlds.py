@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The core worlds the nodes run: the simulator's, and the agent's model of what it observes.
 
 No rclpy here.  ``sim_node`` and ``gridnav train`` build the same world from
@@ -35,7 +49,7 @@ def map_frame(grid: GridMap) -> MapFrame:
 
 
 def occupancy_values(grid: GridMap) -> np.ndarray:
-    """OccupancyGrid data of ``grid``: 100 for walls, 0 otherwise, BOTTOM row first."""
+    """The OccupancyGrid data of ``grid``: 100 for walls, 0 otherwise, BOTTOM row first."""
     occ = np.where(grid.cells == WALL, 100, 0).astype(np.int8)
     return occ[::-1].reshape(-1)
 

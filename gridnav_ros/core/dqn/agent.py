@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The DQN algorithm: act, store, learn, update the target network; checkpoints.
 
 :class:`DQNAgent` speaks the protocol of :mod:`gridnav_ros.core.agents`, so
@@ -91,7 +105,8 @@ class DQNAgent:
         """``count_states``: whether state numbers name world states, so that counting tries
         per (state, action) -- the ``optimism`` option -- makes sense.  Default: only when a
         ``world`` is given (an agent over other row numbers, e.g. an observation ring, has
-        no world and ignores ``optimism``)."""
+        no world and ignores ``optimism``).
+        """
         self.config = config if isinstance(config, DQNConfig) else make_config(config)
         self.n_states, self.n_actions = int(n_states), int(n_actions)
         self.world = world
@@ -166,7 +181,8 @@ class DQNAgent:
 
     def optimistic(self, q: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
         """``Q⁺ = Q + κ^N(s,a) · (q_opt − Q)``: the value ``optimism`` (q_opt) for pairs never
-        tried, moving to the network's ``Q`` as they are tried (κ = ``optimism_decay``)."""
+        tried, moving to the network's ``Q`` as they are tried (κ = ``optimism_decay``).
+        """
         if self._q_opt is None:
             return q
         return torch.lerp(q, torch.full_like(q, self._q_opt), self._weights_t[states])
@@ -330,7 +346,7 @@ class DQNAgent:
             torch.save(self.checkpoint(include_replay), fh)
 
     def load(self, path: str | Path) -> None:
-        """Restore a checkpoint written by :meth:`save` (``torch.load(weights_only=True)``).
+        """Restore a checkpoint written by :meth:`save`, read with ``weights_only=True``.
 
         The checkpoint's options replace this agent's (the networks are
         rebuilt if its architecture differs); the world must have the same
@@ -368,7 +384,8 @@ class DQNAgent:
 
 def _adam(params, lr: float) -> torch.optim.Adam:
     """Adam with the fused (one kernel per step) implementation where torch has it: ~2x faster
-    on these small CPU networks, same update rule."""
+    on these small CPU networks, same update rule.
+    """
     params = list(params)
     try:
         return torch.optim.Adam(params, lr=lr, fused=True)

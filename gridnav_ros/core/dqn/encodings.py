@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """State encodings: how a world's integer state becomes the Q-network's input vector.
 
 Every encoding is computed once per world as a float32 table of shape
@@ -150,7 +164,8 @@ def _heading(bins_of_states: np.ndarray, bins: int, trig: bool) -> np.ndarray:
 
 def sparse_rows(table: np.ndarray, max_nonzeros: int = 8) -> tuple[np.ndarray, np.ndarray] | None:
     """``(index, value)`` arrays of shape ``(n_states, k)`` listing each row's non-zeros,
-    or None when some row has more than ``max_nonzeros`` (pads with index 0, value 0)."""
+    or None when some row has more than ``max_nonzeros`` (pads with index 0, value 0).
+    """
     nnz = (table != 0).sum(axis=1)
     k = int(nnz.max()) if len(nnz) else 0
     if k == 0 or k > max_nonzeros or k * 4 > table.shape[1]:

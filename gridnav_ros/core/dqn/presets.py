@@ -1,3 +1,17 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """DQN options (:class:`DQNConfig`) and the named presets ``default`` and ``thesis``.
 
 Every option, its meaning and its ``default``-preset value
@@ -214,7 +228,8 @@ _FIELD_TYPES = {f.name: f for f in fields(DQNConfig)}
 
 def _coerce(name: str, value: Any) -> Any:
     """Turn strings (command-line ``key=value``, ROS parameters) into the option's type
-    (the one coercer, :mod:`gridnav_ros.core.values`)."""
+    (the one coercer, :mod:`gridnav_ros.core.values`).
+    """
     default = getattr(DQNConfig(), name)
     label = f"DQN option {name}"
     if name == "hidden":
@@ -238,7 +253,8 @@ def _coerce(name: str, value: Any) -> Any:
 
 def make_config(options: dict[str, Any] | None = None) -> DQNConfig:
     """A :class:`DQNConfig` from a preset (``options["preset"]``, default ``default``)
-    overridden by the other keys of ``options``.  Unknown keys raise ConfigError."""
+    overridden by the other keys of ``options``.  Unknown keys raise ConfigError.
+    """
     options = dict(options or {})
     preset = options.get("preset", "default")
     _choice("preset", preset, tuple(PRESETS))
