@@ -23,6 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def test_parameter_tables_are_generated_from_the_specs():
     text = (REPO / "docs" / "ros.md").read_text()
-    start = text.index("<!-- parameter tables: generated -->\n") + len("<!-- parameter tables: generated -->\n")
+    marker = "<!-- parameter tables: generated -->\n"
+    start = text.index(marker) + len(marker)
     end = text.index("<!-- end of parameter tables -->")
     assert text[start:end] == markdown_tables(),         "docs/ros.md is out of date: paste the output of python -m gridnav_ros.nodes.params"
