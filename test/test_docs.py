@@ -26,4 +26,5 @@ def test_parameter_tables_are_generated_from_the_specs():
     marker = "<!-- parameter tables: generated -->\n"
     start = text.index(marker) + len(marker)
     end = text.index("<!-- end of parameter tables -->")
-    assert text[start:end] == markdown_tables(),         "docs/ros.md is out of date: paste the output of python -m gridnav_ros.nodes.params"
+    assert text[start:end] == markdown_tables(), (
+        "docs/ros.md is out of date: paste the output of python -m gridnav_ros.nodes.params")
