@@ -52,7 +52,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import torch  # noqa: E402
 
 from gridnav_ros.core.dqn import DQNAgent, collect_throughput, make_config, train_parallel  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer, summarize  # noqa: E402
+from gridnav_ros.core.metrics import PolicyScorer, Streak, summarize  # noqa: E402
 from gridnav_ros.core.train import run_episode  # noqa: E402
 from gridnav_ros.core.worlds import make_world  # noqa: E402
 
@@ -88,13 +88,13 @@ def run_one(world_name: str, preset: str, overrides: dict, seed: int, episodes: 
     world = make_world(world_name, seed=seed, **kwargs)
     agent = DQNAgent(world.n_states, world.n_actions, cfg, world=world, seed=seed)
     scorer = PolicyScorer(world, agent.gamma)
-    records, streak, t0 = [], 0, time.perf_counter()
+    records, streak, t0 = [], Streak(), time.perf_counter()
     for ep in range(episodes):
         rec = run_episode(world, agent, ep)
         rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values())
         records.append(rec)
-        streak = streak + 1 if rec.greedy_optimal else 0
-        if (patience and streak >= patience) or time.perf_counter() - t0 > max_seconds:
+        streak.update(rec.greedy_optimal, rec.episode)
+        if (patience and streak.length >= patience) or time.perf_counter() - t0 > max_seconds:
             break
     wall = time.perf_counter() - t0
     summary = summarize(records, optimal_steps=scorer.optimal_steps,

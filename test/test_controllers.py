@@ -143,13 +143,19 @@ def test_lockstep_episodes_follow_the_world_and_save_every(tmp_path):
     assert port.sent[-1] == ZERO                            # stopped at the end
 
 
-def test_odometry_watchdog_stops_the_robot_once(tmp_path):
+def _driving(tmp_path, **overrides):
+    """A realtime agent without a reset service (a robot), in its first episode on grid4."""
     port = FakeAgentPort(reset_ready=False)
-    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", odom_timeout=0.5)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", **overrides)
     world = make_world("grid4")
     frame = _observe_world(ctrl, world, 0.0)
     ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
     assert ctrl.phase is Phase.RUNNING
+    return port, ctrl, world, frame
+
+
+def test_odometry_watchdog_stops_the_robot_once(tmp_path):
+    port, ctrl, world, frame = _driving(tmp_path, odom_timeout=0.5)
     n = len(port.sent)
     ctrl.on_tick(0.4)
     assert len(port.sent) == n                      # fresh enough
@@ -167,12 +173,7 @@ def test_odometry_watchdog_stops_the_robot_once(tmp_path):
 
 
 def test_a_new_goal_ends_the_episode_and_starts_the_next(tmp_path):
-    port = FakeAgentPort(reset_ready=False)
-    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", episodes=5)
-    world = make_world("grid4")
-    frame = _observe_world(ctrl, world, 0.0)
-    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
-    assert ctrl.phase is Phase.RUNNING
+    port, ctrl, world, frame = _driving(tmp_path, episodes=5)
     gx, gy = frame.centre(0, 3)
     ctrl.on_goal(gx, gy, 1.0)
     assert [r["end"] for r in port.results] == ["stopped"]

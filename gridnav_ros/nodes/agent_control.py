@@ -346,15 +346,22 @@ class AgentController:
             self._begin_move(s, a, now)
 
     def _lockstep_step(self, now: float) -> None:
-        s2 = self._state(*self._pose3())
-        if s2 is None:
+        a = self._arrived(self._state(*self._pose3()), now)
+        if a is not None:
+            self.port.send(self.model.command(a), self.pose.stamp)
+
+    def _arrived(self, state: int | None, now: float) -> int | None:
+        """The robot's move ended in ``state`` (None: off the map): learn; the next action.
+
+        None when the episode is over (it has been ended then).
+        """
+        if state is None:
             self._off_map(now)
-            return
-        a = self.runner.step(s2, self.pose.time_s)
+            return None
+        a = self.runner.step(state, self.pose.time_s)
         if a is None:
             self._end_episode(now)
-        else:
-            self.port.send(self.model.command(a), self.pose.stamp)
+        return a
 
     def _off_map(self, now: float) -> None:
         self.port.log("error", "the robot left the map: episode stopped")
@@ -428,13 +435,8 @@ class AgentController:
         if v is not None:
             self.port.send(v, None)
             return
-        if state is None:
-            self._off_map(now)
-            return
-        a = self.runner.step(state, self.pose.time_s)
-        if a is None:
-            self._end_episode(now)
-        else:
+        a = self._arrived(state, now)
+        if a is not None:
             self._begin_move(state, a, now)
 
     # ------------------------------------------------------------ the clock
