@@ -77,6 +77,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("output")
     g.add_argument("--config", help="YAML file of settings (flat keys or a ROS params file)")
     g.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
+    g.add_argument("--overwrite", action="store_true",
+                   help="reuse a run folder that holds an earlier run (its records are replaced)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -183,7 +185,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     overrides = _overrides(args)
     cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
-    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress)
+    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite)
     if args.json:
         from .core.runlog import dumps
 

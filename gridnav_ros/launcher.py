@@ -215,7 +215,7 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
     for node in NODES:
         procs[node] = subprocess.Popen(
             _node_command(node, params_file, quiet), env=env, text=True,
-            stdout=subprocess.PIPE if node == "trainer_node" else None)
+            stdout=subprocess.PIPE if node == "trainer_node" else None, preexec_fn=_die_with_parent)
     reader = threading.Thread(target=_stream, args=(procs["trainer_node"].stdout, out), daemon=True)
     reader.start()
     t_end = time.monotonic() + timeout if timeout > 0 else None
@@ -248,6 +248,19 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
         reader.join(timeout=2.0)
         signal.signal(signal.SIGTERM, old_term)
     return status
+
+
+def _die_with_parent() -> None:
+    """In a child, before exec: SIGTERM it when the launcher dies, even by SIGKILL (Linux).
+
+    SIGTERM is a stop request to the nodes: the agent saves its policy, the
+    trainer writes its summary, and nothing is left running.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
 
 
 def _raise_interrupt(_signum, _frame):

@@ -244,3 +244,25 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
             raise RuntimeError("crash while writing")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def test_an_existing_run_folder_is_refused_unless_overwrite(tmp_path, capsys):
+    args = ["train", "--world", "grid4", "--episodes", "2", "--no-progress", "--json", "--out", str(tmp_path / "r")]
+    assert main(args) == 0
+    first = (tmp_path / "r" / "episodes.jsonl").read_text()
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "already holds a run" in err[0] and "--overwrite" in err[0]
+    assert (tmp_path / "r" / "episodes.jsonl").read_text() == first      # nothing lost
+    assert main(args + ["--overwrite"]) == 0
+
+
+@pytest.mark.parametrize("where, message", [("file", "is a file"), ("file/sub", "below the file"),
+                                            ("/proc/gridnav_x", "cannot write the run folder")])
+def test_a_run_folder_that_cannot_be_is_one_line(tmp_path, capsys, where, message):
+    (tmp_path / "file").write_text("x")
+    out = where if where.startswith("/") else str(tmp_path / where)
+    assert main(["train", "--world", "grid4", "--episodes", "2", "--no-progress", "--out", out]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]

@@ -204,3 +204,41 @@ def test_a_ros_run_summary_equals_the_headless_one(tmp_path):
     assert {k: ros[k] for k in RESULT_FIELDS} == {k: headless[k] for k in RESULT_FIELDS}
     assert ros["optimal_steps"] == 5                 # the model's optimum (wind helps), not BFS's 8
     assert (ros["world"], ros["algo"], ros["seed"]) == (headless["world"], headless["algo"], headless["seed"])
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(") ")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal is Linux's")
+def test_nodes_die_with_a_killed_launcher_and_save(tmp_path):
+    run = tmp_path / "run"
+    with lease_domain() as lease:
+        proc = NodeProcess([sys.executable, "-m", "gridnav_ros.launcher", "--episodes", "100000", "--algo",
+                            "q_learning", "--out", str(run), "--quiet", "--set", "trainer_node.plot=false",
+                            "--domain-id", str(lease.domain_id)], node_env(lease), cwd=tmp_path)
+        end = time.monotonic() + TIMEOUT
+        while not ((run / "episodes.jsonl").is_file() and (run / "episodes.jsonl").read_text().count("\n") >= 3):
+            assert proc.running() and time.monotonic() < end, proc.stderr
+            time.sleep(0.1)
+        nodes = _children(proc.proc.pid)
+        assert len(nodes) == 3
+        proc.proc.kill()                                   # SIGKILL: no chance to stop its children
+        proc.wait(TIMEOUT)
+        end = time.monotonic() + 20.0
+        while any(_alive(p) for p in nodes) and time.monotonic() < end:
+            time.sleep(0.1)
+    assert not any(_alive(p) for p in nodes), "a node outlived its killed launcher"
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["interrupted"] is True and (run / "q_table.npz").is_file()

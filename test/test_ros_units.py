@@ -19,6 +19,7 @@ domains and the launcher's checks.  Most of this runs without rclpy.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -305,3 +306,27 @@ def test_launcher_overrides_and_shared_parameters(tmp_path):
     assert {checked[n]["seed"] for n in launcher.NODES} == {9}
     assert checked["trainer_node"]["run_dir"] == "r"
     assert "alpha" not in params_mod.effective(params, "sim_node")
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("resolution", 0.0, "resolution 0.0"), ("resolution", -0.05, "resolution -0.05"),
+    ("resolution", float("nan"), "resolution nan"), ("origin", float("inf"), "origin"),
+    ("width", 0, "2x0 cells"),
+])
+def test_a_bad_map_message_is_refused_by_name(field, value, message):
+    from nav_msgs.msg import OccupancyGrid
+
+    from gridnav_ros.nodes.convert import map_from_occupancy
+
+    msg = OccupancyGrid()
+    msg.info.resolution, msg.info.width, msg.info.height = 0.1, 2, 2
+    msg.info.origin.orientation.w = 1.0
+    msg.data = [0, 0, 0, 0]
+    if field == "origin":
+        msg.info.origin.position.x = value
+    elif field == "width":
+        msg.info.width, msg.data = 0, []
+    else:
+        setattr(msg.info, field, value)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        map_from_occupancy(msg)

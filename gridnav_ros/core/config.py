@@ -39,6 +39,8 @@ from .errors import ConfigError, check_range, unknown_key_hint
 from .values import coerce, is_null
 
 ROBOTS = ("holonomic", "ssmr")
+#: The most Dyna-Q planning steps per real step (vectorised planning holds arrays of this length).
+MAX_PLANNING_STEPS = 1_000_000
 
 
 @dataclass
@@ -90,6 +92,11 @@ class TrainConfig:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
         if int(self.planning_steps) < 0:
             raise ConfigError(f"planning_steps={self.planning_steps!r} must not be negative")
+        if int(self.planning_steps) > MAX_PLANNING_STEPS:
+            raise ConfigError(f"planning_steps={self.planning_steps!r} is more than {MAX_PLANNING_STEPS:,} "
+                              "(each real step would plan that many updates)")
+        if self.start is not None and self.goal is not None and list(self.start) == list(self.goal):
+            raise ConfigError(f"start={list(self.start)} is the goal: an episode would end before it began")
         if self.max_steps is not None and int(self.max_steps) < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
         if int(self.seed) < 0:

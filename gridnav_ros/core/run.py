@@ -33,7 +33,7 @@ from .train import train
 
 def run_training(cfg: TrainConfig, world=None,
                  on_episode: Callable[[dict[str, Any]], None] | None = None,
-                 write: bool = True) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
+                 write: bool = True, overwrite: bool = False) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
     """Train as ``cfg`` says in ``world`` (default: :func:`build_world(cfg)
     <gridnav_ros.core.factory.build_world>`); returns ``(summary, agent, records)``.
 
@@ -41,7 +41,7 @@ def run_training(cfg: TrainConfig, world=None,
     ``cfg.out`` or ``runs/``) receives episodes.jsonl/.csv, summary.json,
     curves.png and the policy (``q_table.npz``, or the DQN checkpoint
     ``policy.pt``).  ``on_episode`` gets each record as a dict (with the
-    moving-window stats).
+    moving-window stats).  An existing run in the folder is refused unless ``overwrite``.
     """
     if world is None:
         if cfg.env:
@@ -57,7 +57,7 @@ def run_training(cfg: TrainConfig, world=None,
     if write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", name, cfg.algo,
                                                                         cfg.seed)
-        logger = RunLogger(run_dir, config=cfg.to_dict())
+        logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
     stats = RunSummary(cfg.window)
     optimal = scorer.optimal_steps if scorer else None
 

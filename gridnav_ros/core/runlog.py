@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .atomic import atomic_write_text
+from .errors import ConfigError
 
 CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
               "greedy_steps", "greedy_optimal")
@@ -64,29 +65,38 @@ class RunLogger:
     """Writes a run folder; use as a context manager or call :meth:`finish`."""
 
     def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
-                 csv_fields: Iterable[str] = CSV_FIELDS) -> None:
+                 csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False) -> None:
         self.dir = Path(out_dir)
-        self.dir.mkdir(parents=True, exist_ok=True)
-        self.records: list[dict[str, Any]] = []
-        self._jsonl = open(self.dir / "episodes.jsonl", "w")
-        self._csv_file = open(self.dir / "episodes.csv", "w", newline="")
+        check_run_dir(self.dir, overwrite)
+        self.episodes = 0
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            self._jsonl = open(self.dir / "episodes.jsonl", "w")
+            self._csv_file = open(self.dir / "episodes.csv", "w", newline="")
+        except OSError as exc:
+            raise ConfigError(f"cannot write the run folder {str(self.dir)!r}: {exc.strerror or exc}") from None
         self._csv = csv.DictWriter(self._csv_file, fieldnames=list(csv_fields), extrasaction="ignore")
         self._csv.writeheader()
         if config is not None:
             write_json(self.dir / "config.json", config)
 
     def write(self, record: dict[str, Any]) -> None:
-        self.records.append(record)
+        self.episodes += 1
         self._jsonl.write(dumps(record) + "\n")
         self._jsonl.flush()
         self._csv.writerow({k: _jsonable(v) for k, v in record.items()})
         self._csv_file.flush()
 
     def finish(self, summary: dict[str, Any], plot: bool = True) -> None:
+        """Close the episode files, write ``summary.json`` and (``plot``) ``curves.png``.
+
+        The records are not kept in memory (a long run would grow without bound):
+        the plot reads them back from ``episodes.jsonl``.
+        """
         self.close()
         write_json(self.dir / "summary.json", summary)
-        if plot and self.records:
-            plot_curves(self.records, self.dir / "curves.png",
+        if plot and self.episodes:
+            plot_curves(read_records(self.dir / "episodes.jsonl"), self.dir / "curves.png",
                         title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
 
     def close(self) -> None:
@@ -99,6 +109,36 @@ class RunLogger:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
+    """Refuse a run folder that cannot take a new run (ConfigError, one line).
+
+    A file, a folder below a file, or an earlier run's ``episodes.jsonl`` (unless ``overwrite``).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"run folder {str(path)!r} is a file")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"run folder {str(path)!r} lies below the file {str(parent)!r}")
+            break
+    if not overwrite and (path / "episodes.jsonl").exists():
+        raise ConfigError(f"run folder {str(path)!r} already holds a run (episodes.jsonl): "
+                          "choose a new folder, or overwrite it (gridnav train --overwrite)")
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """The records of an ``episodes.jsonl`` (a torn last line, from a crash, is skipped)."""
+    out = []
+    with open(path) as fh:
+        for line in fh:
+            try:
+                out.append(json.loads(line))
+            except ValueError:
+                continue
+    return out
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> None:

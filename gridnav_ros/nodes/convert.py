@@ -81,8 +81,16 @@ def map_from_occupancy(msg: OccupancyGrid):
 
         raise ConfigError("/map has a rotated origin, which gridnav does not support")
     rows, cols = int(info.height), int(info.width)
-    frame = MapFrame(rows, cols, float(info.resolution), float(info.origin.position.x),
-                     float(info.origin.position.y))
+    res, ox, oy = float(info.resolution), float(info.origin.position.x), float(info.origin.position.y)
+    from ..core.errors import ConfigError
+
+    if not (math.isfinite(res) and res > 0.0):
+        raise ConfigError(f"/map has resolution {res!r}: it must be a positive number of metres per cell")
+    if not (math.isfinite(ox) and math.isfinite(oy)):
+        raise ConfigError(f"/map has origin ({ox!r}, {oy!r}): it must be finite")
+    if rows < 1 or cols < 1:
+        raise ConfigError(f"/map is {rows}x{cols} cells: it must have at least one")
+    frame = MapFrame(rows, cols, res, ox, oy)
     return cells_from_occupancy(msg.data, rows, cols), frame
 
 

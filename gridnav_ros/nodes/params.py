@@ -50,7 +50,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..core.config import TrainConfig, coerce_setting, read_yaml_mapping
+from ..core.config import MAX_PLANNING_STEPS, TrainConfig, coerce_setting, read_yaml_mapping
 from ..core.errors import ConfigError, unknown_key_hint
 from ..core.rewards import REWARD_NAMES
 from ..core.values import coerce
@@ -179,7 +179,7 @@ def _hyper_specs() -> list[ParamSpec]:
         _spec("epsilon_decay_episodes", d.epsilon_decay_episodes, "int",
               "episodes of the linear schedule", minimum=1, train="epsilon_decay_episodes"),
         _spec("planning_steps", d.planning_steps, "int", "Dyna-Q planning steps per real step",
-              minimum=0, train="planning_steps"),
+              minimum=0, maximum=MAX_PLANNING_STEPS, train="planning_steps"),
         _spec("planning", d.planning, "str", "Dyna-Q planning: vectorized or sequential",
               choices=("vectorized", "sequential"), train="planning"),
         _spec("q_init", d.q_init, "float", "initial Q value", train="q_init"),

@@ -46,7 +46,7 @@ from ..core.atomic import atomic_copy
 from ..core.errors import ConfigError
 from ..core.factory import build_world
 from ..core.metrics import EpisodeRecord, RunSummary
-from ..core.runlog import CSV_FIELDS, RunLogger, default_run_dir, dumps
+from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 
@@ -89,6 +89,7 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     optimal = build_world(train_config(params)).optimal_steps() if params["world"] else None
     run_dir = Path(params["run_dir"]) if params["run_dir"] else default_run_dir(
         params["out"], params["world"] or "map", params["algorithm"], params["seed"])
+    check_run_dir(run_dir)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
