@@ -118,7 +118,8 @@ def reachable_cells(rows: list[str]) -> int:
 
 def robot_steps(rows: list[str], bins: int = 8) -> int | None:
     """Seed 003's robot: forward/backward one cell along the heading (bin k at k·360°/bins,
-    counter-clockwise from east), spin one bin either way; blocked moves stay put.  Heading 0 at the start.
+    counter-clockwise from east), spin one bin either way; blocked moves stay put, and a diagonal
+    move is blocked when either cell it cuts past is an obstacle.  Heading 0 at the start.
     """
     h, w = len(rows), len(rows[0])
     goal = _cells(rows, "G")
@@ -128,7 +129,8 @@ def robot_steps(rows: list[str], bins: int = 8) -> int | None:
         a = 2 * math.pi * k / bins
         dr, dc = -round(math.sin(a)), round(math.cos(a))
         for r2, c2 in ((r + dr, c + dc), (r - dr, c - dc)):
-            if 0 <= r2 < h and 0 <= c2 < w and rows[r2][c2] != "#":
+            if 0 <= r2 < h and 0 <= c2 < w and rows[r2][c2] != "#" and rows[r][c2] != "#" \
+                    and rows[r2][c] != "#":
                 yield r2, c2, k
         yield r, c, (k + 1) % bins
         yield r, c, (k - 1) % bins
@@ -377,7 +379,6 @@ def test_ssmr(smoke):
     h = figures(smoke, "s003_ssmr")
     assert h.heading_bins == 8 and h.n_states == 25 * 25 * 8
     assert h.optimal_steps == robot_steps(make_world("maze25").grid.to_strings())
-    assert h.optimal_steps < 28                         # diagonal moves: shorter than the 4-neighbour path
     for a in (h.dyna_q_thesis, h.q_learning_thesis, h.dyna_q_fixed):
         assert rate(a.success) and at_least(a.greedy_steps, h.optimal_steps)
 

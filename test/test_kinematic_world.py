@@ -72,5 +72,24 @@ def test_dyna_q_drives_the_robot_to_the_goal():
     scorer = PolicyScorer(w, agent.gamma)
     recs = train(w, agent, 300, scorer=scorer)
     assert sum(r.success for r in recs[-20:]) >= 18
-    assert scorer.optimal_steps == 5
-    assert scorer.score(agent.Q) == (5, True)
+    # 15, not the 5 of a diagonal squeeze between (1, 4) and (2, 3): down the left column, east
+    # along row 2 and row 3 (no grazing (2, 3)), then up into the goal, with the turns between
+    assert scorer.optimal_steps == 15
+    assert scorer.score(agent.Q) == (15, True)
+
+
+def test_a_diagonal_move_past_a_corner_is_blocked():
+    """Seed: a robot cannot pass between two obstacles that touch at a corner, nor graze one."""
+    from gridnav_ros.core.ssmr import SSMRAction
+
+    w = KinematicGridWorld(parse_map(["S...#", ".##.#", "...#G", "#...."]), "thesis")
+    fwd = SSMRAction.FORWARD
+    blocked = {h for h in range(8) if w.target(w.state_of((1, 3), h), fwd) is None}
+    assert blocked == {0, 1, 3, 4, 5, 6, 7}        # only north (to (0, 3)) is open from (1, 3)
+    open_map = KinematicGridWorld(parse_map(["S..", "...", "..G"]), "thesis")
+    assert open_map.target(open_map.state_of((1, 1), 7), fwd) == open_map.state_of((2, 2), 7)
+    grazing = KinematicGridWorld(parse_map(["S#.", "...", "..G"]), "thesis")
+    assert grazing.target(grazing.state_of((1, 1), 1), fwd) is None        # (0, 2) free, (0, 1) a wall
+    w.reset(options={"state": w.state_of((1, 3), 7)})
+    s2, _, _, _, info = w.step(int(fwd))                       # the simulator applies the same rule
+    assert s2 == w.state_of((1, 3), 7) and info["event"].name == "COLLISION"

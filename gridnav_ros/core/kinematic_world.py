@@ -26,7 +26,8 @@ continuous pose, lateral slip included, is what the ROS ``sim_node``
 integrates; see :mod:`gridnav_ros.core.ssmr`).
 
 Moving into an obstacle or off the map is blocked: the robot keeps its cell
-and heading and the step counts as a collision.  Rewards, goal, holes and
+and heading and the step counts as a collision; so is a diagonal move past an
+obstacle's corner (:meth:`KinematicGridWorld.target`).  Rewards, goal, holes and
 cliffs work as in :class:`~gridnav_ros.core.env.GridWorld`, by cell.
 """
 
@@ -69,10 +70,27 @@ class KinematicGridWorld(GridWorld):
     def start_states(self) -> list[int]:
         return [self.state_of(c, h) for c in self.grid.free_cells() for h in range(self.heading_bins)]
 
-    def _successors(self, s: int, a: int) -> list[tuple[float, int, bool]]:
+    def free(self, r: int, c: int) -> bool:
+        """Whether cell ``(r, c)`` is on the map and not an obstacle."""
+        return self.arena.contains(r, c) and self.grid.cells[r, c] != WALL
+
+    def target(self, s: int, a: int) -> int | None:
+        """The state action ``a`` leads to from ``s``, or None if it is blocked.
+
+        A move is blocked when its target cell is off the map or an obstacle,
+        and a diagonal move (heading 45°, 135°, ...) also when either cell it
+        cuts past is: a robot cannot squeeze between two obstacles that touch
+        at a corner, nor graze one.  The simulator (:meth:`step`, via the
+        outcome table) and the agent's model (``nodes.robots``) both ask here.
+        """
         r, c = self.cell_of(s)
-        h = self.heading_of(s)
-        r2, c2, h2 = self.kinematics.step_discrete(r, c, h, SSMRAction(a))
-        if not self.arena.contains(r2, c2) or self.grid.cells[r2, c2] == WALL:
-            return [(1.0, s, True)]
-        return [(1.0, self.state_of((r2, c2), h2), False)]
+        r2, c2, h2 = self.kinematics.step_discrete(r, c, self.heading_of(s), SSMRAction(a))
+        if not self.free(r2, c2):
+            return None
+        if r2 != r and c2 != c and not (self.free(r, c2) and self.free(r2, c)):
+            return None
+        return self.state_of((r2, c2), h2)
+
+    def _successors(self, s: int, a: int) -> list[tuple[float, int, bool]]:
+        s2 = self.target(s, a)
+        return [(1.0, s, True)] if s2 is None else [(1.0, s2, False)]

@@ -287,12 +287,7 @@ class SkidSteerModel(RobotModel):
         return _capped(vx, 0.0, wz, v_max, w_max)
 
     def target(self, state: int, action: int) -> int | None:
-        r, c = self.world.cell_of(state)
-        r2, c2, h2 = self.world.kinematics.step_discrete(r, c, self.world.heading_of(state), action)
-        grid = self.world.grid
-        if not (0 <= r2 < grid.rows and 0 <= c2 < grid.cols) or grid.cells[r2, c2] == WALL:
-            return None
-        return self.world.state_of((r2, c2), h2)
+        return self.world.target(state, action)     # the world's rule (corners included)
 
     def motion(self, state: int, action: int, next_state: int) -> Velocity:
         if next_state == state:
