@@ -100,11 +100,14 @@ def test_descriptors_changes_and_a_dump_that_round_trips(tmp_path):
             dump = _dump(probe, "sim_node")
         finally:
             rc = sim.stop()
-        assert rc == 0, sim.stderr[-2000:]
-        assert "start: null" in dump                 # what made the old round trip fail
-        dump_file = tmp_path / "dump.yaml"
-        dump_file.write_text(dump)
-        again = NodeProcess.node("sim_node", env, dump_file, cwd=tmp_path)
+            probe.close()
+    assert rc == 0, sim.stderr[-2000:]
+    assert "start: null" in dump                 # what made the old round trip fail
+    dump_file = tmp_path / "dump.yaml"
+    dump_file.write_text(dump)
+    with lease_domain() as lease:                # a new probe: its graph has no trace of the first sim
+        probe = Probe(lease.domain_id)
+        again = NodeProcess.node("sim_node", node_env(lease), dump_file, cwd=tmp_path)
         probe.watch = [again]
         try:
             assert _dump(probe, "sim_node") == dump
@@ -112,8 +115,8 @@ def test_descriptors_changes_and_a_dump_that_round_trips(tmp_path):
         finally:
             rc = again.stop()
             probe.close()
-        assert rc == 0, again.stderr[-2000:]
-        assert "Traceback" not in again.stderr and "unknown parameter" not in again.stderr
+    assert rc == 0, again.stderr[-2000:]
+    assert "Traceback" not in again.stderr and "unknown parameter" not in again.stderr
 
 
 def test_command_line_beats_the_file_and_unknown_parameters_are_named(tmp_path):
