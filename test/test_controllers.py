@@ -345,3 +345,28 @@ def test_trainer_setup_refuses_a_run_folder_that_cannot_be(tmp_path):
     for bad in (str(afile), str(afile / "sub"), "/proc/gridnav_x"):
         with pytest.raises(ConfigError, match="run folder"):
             trainer_setup(validate(trainer_specs(), {"world": "grid4", "run_dir": bad}))
+
+
+def test_a_move_without_progress_counts_as_blocked_then_ends_as_stuck(tmp_path):
+    """Eval mode: the greedy move (right, from the start) meets a wall the map does not show."""
+    from gridnav_ros.core.agents import TabularAgent
+
+    policy = TabularAgent(16, 4)
+    policy.Q[0, 3] = 1.0                        # right
+    policy.save(tmp_path / "right.npz")
+    port, ctrl, world, frame = _driving(tmp_path, step_timeout=1.0, stuck_after=3, episodes=2, mode="eval",
+                                        policy=str(tmp_path / "right.npz"))
+    start = _pose(frame, world.grid.start)
+    t = 0.0
+    for attempt in range(1, 10):            # the robot never moves: a wall the map does not show
+        t += 1.1
+        port.time = t
+        ctrl.on_pose(Pose(start.x, start.y, start.yaw, None, t), t)
+        ctrl.on_control(t)
+        if port.results:
+            break
+        assert ctrl.runner.collisions == attempt    # each timeout counted once as blocked
+    result = port.results[-1]
+    assert result["end"] == "stuck" and result["collisions"] == 3 and result["steps"] == 3
+    assert port.sent[-1] == ZERO and port.said("episode ended as stuck", "warning")
+    assert ctrl.phase is Phase.WAIT_GOAL        # a robot: the next goal starts the next episode

@@ -61,6 +61,7 @@ class EpisodeEnd(str, enum.Enum):
     HOLE = "hole"                # a terminal failure (a hole, a terminating non-goal state)
     TRUNCATED = "truncated"      # the step limit
     STOPPED = "stopped"          # training was stopped in the middle of it (shutdown, a new goal)
+    STUCK = "stuck"              # a real robot made no progress on the same move several times
 
 
 @dataclass

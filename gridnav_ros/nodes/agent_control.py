@@ -52,7 +52,7 @@ import numpy as np
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
 from ..core.factory import build_agent, check_policy_file
-from ..core.metrics import EpisodeRecord, PolicyScorer
+from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, describe_state, model_world
@@ -166,6 +166,7 @@ class AgentController:
         self.retry_at = 0.0
         self.stale_warned = False
         self.move_started = 0.0          # ROS time (s) the current realtime move began
+        self._stuck: tuple = (None, 0)   # ((state, action), timeouts in a row without progress)
         self.save_due: float | None = None
         self._saved: tuple[int, Path] | None = None
         self.status_at = now + params["status_period"] if params["status_period"] else math.inf
@@ -340,6 +341,7 @@ class AgentController:
         self.goal_used = self.goal_seq
         a = self.runner.begin(self.episode, s, self.pose.time_s)
         self.phase = Phase.RUNNING
+        self._stuck = (None, 0)
         if self.lockstep:
             self.port.send(self.model.command(a), self.pose.stamp)
         else:
@@ -435,9 +437,34 @@ class AgentController:
         if v is not None:
             self.port.send(v, None)
             return
+        if elapsed > timeout and state == self.tracker.start_state:
+            if self._count_stuck(state, now):
+                return
+        else:
+            self._stuck = (None, 0)         # progress: a later timeout starts a new count
         a = self._arrived(state, now)
         if a is not None:
             self._begin_move(state, a, now)
+
+    def _count_stuck(self, state: int, now: float) -> bool:
+        """Count a move that timed out without progress; whether the episode ended as stuck.
+
+        Each such timeout counts once as blocked (a collision); the same move from the
+        same state ``stuck_after`` times in a row ends the episode as ``stuck`` (instead of
+        pushing into an obstacle until ``max_steps``).
+        """
+        key = (state, self.tracker.action)
+        self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
+        limit = self.p["stuck_after"]
+        if not limit or self._stuck[1] < limit:
+            return False
+        self.port.log("warning", f"the robot made no progress on action {self.tracker.action} from "
+                                 f"{describe_state(self.world, state)} {limit} times in a row: "
+                                 "episode ended as stuck")
+        self.runner.step(state, self.pose.time_s)        # the last try counts as blocked too
+        self.runner.stop(EpisodeEnd.STUCK)
+        self._end_episode(now)
+        return True
 
     # ------------------------------------------------------------ the clock
     def on_tick(self, now: float) -> None:

@@ -88,11 +88,11 @@ class EpisodeRunner:
         self.action = self.agent.act(s2)
         return self.action
 
-    def stop(self) -> None:
-        """End the running episode early (shutdown, a new goal)."""
+    def stop(self, end: EpisodeEnd = EpisodeEnd.STOPPED) -> None:
+        """End the running episode early: ``stopped`` (shutdown, a new goal) or ``stuck``."""
         if self.active:
             self.active = False
-            self._end = EpisodeEnd.STOPPED
+            self._end = end
 
     def result(self) -> EpisodeRecord:
         """The record of the episode that just ended (``episode`` is 1-based)."""

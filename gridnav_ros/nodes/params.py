@@ -249,6 +249,8 @@ def agent_specs() -> list[ParamSpec]:
               "fraction of a heading bin", minimum=0.0, exclusive_minimum=True, maximum=0.5),
         _spec("step_timeout", 0.0, "float", "realtime: seconds (ROS time) before an unfinished "
               "move counts as blocked; 0: 5 control periods", minimum=0.0, dynamic=True),
+        _spec("stuck_after", 3, "int", "realtime: the same move timing out without progress this "
+              "many times in a row ends the episode as stuck (0: never)", minimum=0, dynamic=True),
         _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "
               "while the agent cannot start; 0: never", minimum=0.0, dynamic=True),
         _executor_spec(),
