@@ -45,6 +45,7 @@ class FakeAgentPort:
         self.saved: list[tuple[str, int]] = []
         self._reset_ready, self._peers_ready = reset_ready, peers_ready
         self.time = 0.0
+        self.control_loop = False
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -69,6 +70,9 @@ class FakeAgentPort:
 
     def ros_time(self):
         return self.time
+
+    def start_control_loop(self):
+        self.control_loop = True
 
     def log(self, level, text, throttle=0.0):
         self.logs.append((level, text))
@@ -370,3 +374,23 @@ def test_a_move_without_progress_counts_as_blocked_then_ends_as_stuck(tmp_path):
     assert result["end"] == "stuck" and result["collisions"] == 3 and result["steps"] == 3
     assert port.sent[-1] == ZERO and port.said("episode ended as stuck", "warning")
     assert ctrl.phase is Phase.WAIT_GOAL        # a robot: the next goal starts the next episode
+
+
+def test_lockstep_without_a_lockstep_sim_switches_to_realtime_and_says_so(tmp_path):
+    port = FakeAgentPort(reset_ready=False, peers_ready=False)
+    ctrl = _controller(tmp_path, port, reset_wait=100.0)          # stepping: lockstep (the default)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    for i in range(3):                                            # odometry at its own rate, no command sent
+        ctrl.on_pose(_pose(frame, world.grid.start, 0.1 * i), 0.1 * i)
+    assert not ctrl.lockstep and port.control_loop
+    assert port.said("odometry arrives by itself", "warning") and port.said("stepping:=realtime")
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="")           # a robot: no reset service
+    assert not ctrl.lockstep and port.control_loop and port.said("reset_service is ''")
+    port = FakeAgentPort(reset_ready=False, peers_ready=False)
+    ctrl = _controller(tmp_path, port, reset_wait=1.0)
+    _observe_world(ctrl, world, 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    ctrl.on_tick(1.5)                                             # no reset service within reset_wait
+    assert not ctrl.lockstep and port.said("no reset_world service answered in 1 s")

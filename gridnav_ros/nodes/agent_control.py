@@ -58,6 +58,7 @@ from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, describe_state, model_world
 
 RESET_RETRY_S = 0.2
+STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
 RUN_DIR_GRACE_S = 3.0
 ZERO: Velocity = (0.0, 0.0, 0.0)
 
@@ -98,6 +99,9 @@ class AgentPort(Protocol):
 
     def ros_time(self) -> float:
         """The node's ROS time in seconds (sim time under use_sim_time)."""
+
+    def start_control_loop(self) -> None:
+        """Start the realtime control loop (calls :meth:`AgentController.on_control`), once."""
 
     def log(self, level: str, text: str, throttle: float = 0.0) -> None:
         """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s."""
@@ -171,6 +175,9 @@ class AgentController:
         self._saved: tuple[int, Path] | None = None
         self.status_at = now + params["status_period"] if params["status_period"] else math.inf
         self.failed: str | None = None   # a fatal configuration problem (the node exits 2)
+        if self.lockstep and self.use_reset is False:
+            self._to_realtime("reset_service is '': without a simulator that resets and answers "
+                              "each command, stepping cannot be lockstep")
 
     # ------------------------------------------------------- observations
     def on_map(self, walls: np.ndarray, frame: MapFrame, now: float) -> None:
@@ -201,6 +208,10 @@ class AgentController:
         self.stale_warned = False
         self.pose = pose
         phase = self.phase
+        if self.lockstep and phase in (Phase.WAITING, Phase.DISCOVERING) and \
+                self.odom_count >= STREAMING_ODOM:
+            self._to_realtime(f"odometry arrives by itself ({self.odom_count} messages before any "
+                              "command): a robot or a realtime sim, not a lock-step one")
         if phase is Phase.RUNNING:
             if self.lockstep:
                 self._lockstep_step(now)
@@ -249,6 +260,13 @@ class AgentController:
         elif self.phase is Phase.WAIT_GOAL and self.goal_seq > self.goal_used and self.pose is not None:
             self._start_episode(now)
 
+    def _to_realtime(self, why: str) -> None:
+        """``stepping: lockstep`` cannot work here: drive in realtime instead, and say so."""
+        self.lockstep = False
+        self.port.log("warning", f"stepping is lockstep but {why}: switching to realtime "
+                                 "(set stepping:=realtime to say so)")
+        self.port.start_control_loop()
+
     def _discover(self, now: float) -> None:
         if self.use_reset is None:
             if self.port.reset_ready() and self.port.peers_ready():
@@ -258,6 +276,9 @@ class AgentController:
                 self.use_reset = False
                 self.port.log("info", f"no {self.p['reset_service']} service: one episode per "
                                       "/goal_pose, from where the robot stands")
+                if self.lockstep:
+                    self._to_realtime(f"no {self.p['reset_service']} service answered in "
+                                      f"{self.p['reset_wait']:g} s")
             else:
                 return
         if self.use_reset:

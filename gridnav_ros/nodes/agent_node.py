@@ -106,6 +106,7 @@ class AgentNode(GridnavNode):
         super().__init__(context, argv, preflight)
         p = self.params
         self.stamped = p["enable_stamped_cmd_vel"]
+        self._control_timer = None
         self.controller = AgentController(p, self.setup, self, time.monotonic())
         self._messages: dict[Velocity, Any] = {}
         self._started = time.monotonic()
@@ -129,8 +130,8 @@ class AgentNode(GridnavNode):
         self.reset_client = (self.create_client(Trigger, p["reset_service"])
                              if p["reset_service"] else None)
         self.create_timer(0.1, self.guard(self._on_tick), clock=Clock(clock_type=ClockType.STEADY_TIME))
-        if p["stepping"] == "realtime":
-            self.create_timer(p["control_period"] / 10.0, self.guard(self._on_control))
+        if not self.controller.lockstep:
+            self.start_control_loop()
 
     # ------------------------------------------------------------ callbacks
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -215,6 +216,11 @@ class AgentNode(GridnavNode):
 
     def policy_saved(self, path: str, episode: int) -> None:
         self.policy_pub.publish(String(data=json.dumps({"path": path, "episode": episode})))
+
+    def start_control_loop(self) -> None:
+        if self._control_timer is None:
+            self._control_timer = self.create_timer(self.params["control_period"] / 10.0,
+                                                    self.guard(self._on_control))
 
     def ros_time(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
