@@ -46,6 +46,7 @@ class FakeAgentPort:
         self._reset_ready, self._peers_ready = reset_ready, peers_ready
         self.time = 0.0
         self.control_loop = False
+        self.cmd = True
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -58,6 +59,9 @@ class FakeAgentPort:
 
     def reset_ready(self):
         return self._reset_ready
+
+    def cmd_ready(self):
+        return self.cmd
 
     def peers_ready(self):
         return self._peers_ready
@@ -394,3 +398,26 @@ def test_lockstep_without_a_lockstep_sim_switches_to_realtime_and_says_so(tmp_pa
     ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
     ctrl.on_tick(1.5)                                             # no reset service within reset_wait
     assert not ctrl.lockstep and port.said("no reset_world service answered in 1 s")
+
+
+def test_no_command_is_driven_before_someone_takes_cmd_vel(tmp_path):
+    port = FakeAgentPort(reset_ready=False)
+    port.cmd = False
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", status_period=1.0)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    ctrl.on_tick(1.1)
+    assert ctrl.phase is not Phase.RUNNING and port.said("a /cmd_vel subscriber")
+    port.cmd = True
+    ctrl.on_tick(1.2)
+    assert ctrl.phase is Phase.RUNNING
+
+
+def test_the_cmd_vel_type_is_the_peers():
+    from gridnav_ros.nodes.distro import TWIST, TWIST_STAMPED, choose_stamped
+
+    assert choose_stamped({TWIST}, True) == (False, False)
+    assert choose_stamped({TWIST_STAMPED, "std_msgs/msg/String"}, False) == (True, False)
+    assert choose_stamped({TWIST, TWIST_STAMPED}, False) == (False, True)
+    assert choose_stamped(set(), True) == (None, False)

@@ -135,30 +135,40 @@ def test_command_line_beats_the_file_and_unknown_parameters_are_named(tmp_path):
     assert "ignoring unknown parameter 'nosuch_param' from -p" in agent.stderr
 
 
-def test_sim_names_the_parameter_for_the_other_cmd_vel_type_and_agent_says_what_it_waits_for(tmp_path):
+def test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it_waits_for(tmp_path):
+    from nav_msgs.msg import Odometry
+    from std_srvs.srv import Trigger
+
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
         sim = NodeProcess.node("sim_node", env, None, ["-p", "world:=grid4", "-p", "enable_stamped_cmd_vel:=true"],
                                cwd=tmp_path)
-        agent = NodeProcess.node("agent_node", env, None, ["-p", "status_period:=0.5", "-p", "world:=grid4",
-                                                           "-r", "map:=no_map_here"], cwd=tmp_path)
-        probe.watch += [sim, agent]
+        probe.watch += [sim]
         try:
-            pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)
-            probe.wait_for(lambda: probe.node.count_subscribers("/odom") > 0, "the agent's /odom reader")
-            end = time.monotonic() + 3.0
-            while time.monotonic() < end:            # the sim checks the graph once a second
-                pub.publish(Twist())
+            odom = probe.subscribe(Odometry, "/odom", qos.STATE)
+            pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)   # a Twist-only base driver
+            probe.wait_for(lambda: pub.get_subscription_count() > 0, "the sim taking Twist on /cmd_vel")
+            probe.wait_for(lambda: probe.node.count_publishers("/odom") > 0, "the sim's /odom")
+            while not probe.call(Trigger, "/reset_world").success:
                 probe.executor.spin_once(timeout_sec=0.1)
+            probe.wait_for(lambda: len(odom) >= 1, "odometry after the reset")
+            n = len(odom)
+            twist = Twist()
+            twist.linear.x = 0.16
+            pub.publish(twist)                      # one cell right, in the type the sim now takes
+            probe.wait_for(lambda: len(odom) > n, "odometry after a Twist")
+            assert odom[-1].pose.pose.position.x > odom[n - 1].pose.pose.position.x
         finally:
-            sim_rc, agent_rc = sim.stop(), agent.stop()
+            sim_rc = sim.stop()
             probe.close()
-    assert (sim_rc, agent_rc) == (0, 0), (sim.stderr[-2000:], agent.stderr[-2000:])
-    assert "a publisher of geometry_msgs/msg/Twist on /cmd_vel cannot reach this node" in sim.stderr
-    assert "set enable_stamped_cmd_vel:=false" in sim.stderr
-    assert sim.stderr.count("cannot reach this node") == 1          # once, not every second
-    assert "still waiting for /map" in agent.stderr
+    assert sim_rc == 0, sim.stderr[-2000:]
+    assert "/cmd_vel: Twist, the type its publishers use (not enable_stamped_cmd_vel:=true)" in sim.stderr
+    with lease_domain() as lease:           # an agent alone says what it waits for
+        agent = NodeProcess.node("agent_node", node_env(lease), None, ["-p", "status_period:=0.5"], cwd=tmp_path)
+        time.sleep(4.0)
+        assert agent.stop() == 0, agent.stderr[-2000:]
+    assert "still waiting for /map, /goal_pose, odometry (/odom), a /cmd_vel subscriber" in agent.stderr
 
 
 def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):

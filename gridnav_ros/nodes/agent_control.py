@@ -88,6 +88,9 @@ class AgentPort(Protocol):
     def reset_ready(self) -> bool:
         """Whether the reset service is available."""
 
+    def cmd_ready(self) -> bool:
+        """Whether a /cmd_vel publisher of the subscribers' type exists (commands would arrive)."""
+
     def peers_ready(self) -> bool:
         """Whether something subscribes to /cmd_vel and something publishes odometry."""
 
@@ -217,7 +220,7 @@ class AgentController:
                 self._lockstep_step(now)
         elif phase is Phase.RESETTING:
             self._after_reset(now)
-        elif phase is Phase.WAITING:
+        elif phase in (Phase.WAITING, Phase.WAIT_GOAL):
             self._advance(now)
 
     def _state(self, x: float, y: float, yaw: float) -> int | None:
@@ -238,6 +241,8 @@ class AgentController:
             missing.append("/goal_pose")
         if self.pose is None:
             missing.append("odometry (/odom)")
+        if not self.port.cmd_ready():
+            missing.append("a /cmd_vel subscriber (the robot's base or a sim)")
         if self.phase is Phase.DISCOVERING:
             missing.append(f"the reset service {self.p['reset_service']} and a simulator")
         elif self.phase is Phase.RESETTING:
@@ -352,6 +357,8 @@ class AgentController:
         return True
 
     def _start_episode(self, now: float) -> None:
+        if not self.port.cmd_ready():
+            return                  # waiting_for() says so; the next pose or tick tries again
         cell = self.frame.cell(self.pose.x, self.pose.y)
         if cell is None:
             self.port.log("error", "the robot is off the map", 5.0)

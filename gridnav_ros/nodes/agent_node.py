@@ -82,7 +82,7 @@ from std_srvs.srv import Trigger
 from ..core.errors import ConfigError
 from . import qos
 from .agent_control import AgentController, Phase, Pose, agent_config
-from .common import GridnavNode, run_node
+from .common import CmdVelMatcher, GridnavNode, run_node
 from .convert import map_from_occupancy, quaternion_to_yaw, stamp_seconds, twist_message
 from .params import agent_specs
 from .robots import Velocity
@@ -114,12 +114,13 @@ class AgentNode(GridnavNode):
         self._make_interfaces()
         self.get_logger().info(
             f"{p['algorithm']} ({p['mode']}), robot {p['robot']}, {p['stepping']}, "
-            f"{p['episodes']} episodes, /cmd_vel {'TwistStamped' if self.stamped else 'Twist'}")
+            f"{p['episodes']} episodes; /cmd_vel: the type its subscribers take")
 
     def _make_interfaces(self) -> None:
         p = self.params
-        self.cmd_pub = self.create_publisher(TwistStamped if self.stamped else Twist, "cmd_vel",
-                                             qos.COMMAND)
+        self.cmd_pub = None         # created once the subscribers' type is known (CmdVelMatcher)
+        self.cmd_types = CmdVelMatcher(self, self.resolve_topic_name("cmd_vel"), self.stamped,
+                                       publishers=False, switch=self._publish_cmd_vel_as)
         self.result_pub = self.create_publisher(String, "agent/episode_result", qos.RESULTS)
         self.policy_pub = self.create_publisher(String, "agent/policy", qos.LATCHED)
         self.create_subscription(OccupancyGrid, "map", self.guard(self._on_map), qos.LATCHED)
@@ -130,6 +131,8 @@ class AgentNode(GridnavNode):
         self.reset_client = (self.create_client(Trigger, p["reset_service"])
                              if p["reset_service"] else None)
         self.create_timer(0.1, self.guard(self._on_tick), clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(0.5, self.guard(self.cmd_types.check), clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.cmd_types.check()
         if not self.controller.lockstep:
             self.start_control_loop()
 
@@ -177,8 +180,21 @@ class AgentNode(GridnavNode):
         if self.controller.failed and not self.finished:
             self.fail(self.controller.failed)
 
+    def _publish_cmd_vel_as(self, stamped: bool) -> None:
+        """The /cmd_vel subscribers take ``stamped`` (TwistStamped) or Twist: publish that."""
+        if self.cmd_pub is not None:
+            self.destroy_publisher(self.cmd_pub)
+        self.stamped = stamped
+        self._messages.clear()
+        self.cmd_pub = self.create_publisher(TwistStamped if stamped else Twist, "cmd_vel", qos.COMMAND)
+
     # ------------------------------------------------- AgentPort (for the controller)
+    def cmd_ready(self) -> bool:
+        return self.cmd_pub is not None
+
     def send(self, velocity: Velocity, stamp: Any) -> None:
+        if self.cmd_pub is None:
+            return                  # nobody takes /cmd_vel yet: nothing would arrive
         msg = self._messages.get(velocity)
         if msg is None:
             msg = twist_message(*velocity, self.stamped, self.params["base_frame"])
@@ -209,7 +225,8 @@ class AgentNode(GridnavNode):
         return self.reset_client is not None and self.reset_client.service_is_ready()
 
     def peers_ready(self) -> bool:
-        return self.cmd_pub.get_subscription_count() > 0 and self.odom_sub.get_publisher_count() > 0
+        return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \
+            and self.odom_sub.get_publisher_count() > 0
 
     def publish_result(self, text: str) -> None:
         self.result_pub.publish(String(data=text))
@@ -234,7 +251,8 @@ class AgentNode(GridnavNode):
     def on_stop(self, signal_name: str | None) -> None:
         self.controller.stop(signal_name)
         try:
-            self.cmd_pub.wait_for_all_acked(Duration(seconds=0.5))
+            if self.cmd_pub is not None:
+                self.cmd_pub.wait_for_all_acked(Duration(seconds=0.5))
             self.policy_pub.wait_for_all_acked(Duration(seconds=0.5))
         except Exception:  # noqa: BLE001 - best effort on the way out
             pass

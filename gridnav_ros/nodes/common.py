@@ -58,6 +58,7 @@ from rclpy.node import Node
 
 from ..core.errors import ConfigError
 from . import compat
+from .distro import choose_stamped
 from .params import ROS_BUILTIN, ParamSpec, read_params_file, validate
 
 EXIT_OK = 0
@@ -317,20 +318,23 @@ class GridnavNode(Node):
         return True
 
 
-class CmdVelTypeWatch:
-    """Notices peers on /cmd_vel that use the other velocity type (Twist vs TwistStamped).
+class CmdVelMatcher:
+    """Finds the /cmd_vel type of the peers from the ROS graph, instead of guessing.
 
     DDS never connects a Twist publisher to a TwistStamped subscriber: both
-    sides just wait.  :meth:`check` (on a timer) looks at the graph and warns
-    once per peer type, naming the parameter that fixes it.
+    sides would just wait.  :meth:`check` (on a timer) looks at the peers on
+    the topic -- its publishers for sim_node, its subscribers for agent_node --
+    and calls ``switch(stamped)`` when they take the other kind than ``stamped``
+    (:func:`choose_stamped`; both kinds: the parameter wins, with a warning).
     """
 
     PARAMETER = "enable_stamped_cmd_vel"
 
-    def __init__(self, node: Node, topic: str, our_type, publishers: bool) -> None:
-        self.node, self.topic, self.publishers = node, topic, publishers
-        self.ours = _type_name(our_type)
-        self.warned: set[str] = set()
+    def __init__(self, node: Node, topic: str, preferred: bool, publishers: bool, switch) -> None:
+        self.node, self.topic, self.publishers, self.switch = node, topic, publishers, switch
+        self.preferred = preferred
+        self.stamped: bool | None = None
+        self._warned_both = False
 
     def peer_types(self) -> set[str]:
         infos = (self.node.get_publishers_info_by_topic(self.topic) if self.publishers
@@ -338,15 +342,23 @@ class CmdVelTypeWatch:
         own = (self.node.get_name(), self.node.get_namespace())
         return {i.topic_type for i in infos if (i.node_name, i.node_namespace) != own}
 
-    def check(self) -> None:
-        for other in self.peer_types() - {self.ours} - self.warned:
-            if other.startswith("geometry_msgs/msg/Twist"):
-                self.warned.add(other)
-                role = "publisher" if self.publishers else "subscriber"
-                value = "true" if other.endswith("TwistStamped") else "false"
-                self.node.get_logger().warning(
-                    f"a {role} of {other} on {self.topic} cannot reach this node, which uses "
-                    f"{self.ours}: set {self.PARAMETER}:={value} (or use {self.ours} there)")
+    def check(self) -> bool | None:
+        """Look at the graph; the type in use (None while no peer has shown one)."""
+        choice, ambiguous = choose_stamped(self.peer_types(), self.preferred)
+        if ambiguous and not self._warned_both:
+            self._warned_both = True
+            self.node.get_logger().warning(
+                f"both Twist and TwistStamped peers on {self.topic}: using "
+                f"{'TwistStamped' if choice else 'Twist'} ({self.PARAMETER}:={str(choice).lower()})")
+        if choice is not None and choice != self.stamped:
+            role = "publishers" if self.publishers else "subscribers"
+            self.node.get_logger().info(
+                f"{self.topic}: {'TwistStamped' if choice else 'Twist'}, the type its {role} use"
+                + ("" if choice == self.preferred else
+                   f" (not {self.PARAMETER}:={str(self.preferred).lower()})"))
+            self.stamped = choice
+            self.switch(choice)
+        return self.stamped
 
 
 def _type_name(msg_type) -> str:

@@ -74,3 +74,20 @@ def default_stamped_cmd_vel(distro: str | None = None) -> bool:
         return DISTROS.index(distro) >= DISTROS.index("kilted")
     ver = rclpy_version()
     return bool(ver) and ver[0] >= 8
+
+
+TWIST, TWIST_STAMPED = "geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped"
+
+
+def choose_stamped(peer_types: set[str], preferred: bool) -> tuple[bool | None, bool]:
+    """Which /cmd_vel type to use for peers of ``peer_types``: ``(stamped or None, ambiguous)``.
+
+    One kind among the peers: that kind.  Both: ``preferred`` (the
+    ``enable_stamped_cmd_vel`` parameter), and ``ambiguous`` is true.  None: None.
+    """
+    kinds = {t for t in peer_types if t in (TWIST, TWIST_STAMPED)}
+    if not kinds:
+        return None, False
+    if len(kinds) == 2:
+        return preferred, True
+    return kinds == {TWIST_STAMPED}, False

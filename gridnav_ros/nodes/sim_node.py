@@ -73,7 +73,7 @@ from std_srvs.srv import Trigger
 from ..core.factory import build_world
 from ..core.grid import WALL
 from . import compat, qos
-from .common import CmdVelTypeWatch, GridnavNode, run_node
+from .common import CmdVelMatcher, GridnavNode, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import sim_specs, train_config
 from .robots import ZERO, CommandKind, RobotKind, Velocity, make_model
@@ -152,9 +152,7 @@ class SimNode(GridnavNode):
         elif p["publish_tf"]:
             self.get_logger().info("tf2_msgs is not installed: no /tf or /tf_static "
                                    "(/odom carries the odom -> base_link transform)")
-        cmd_type = TwistStamped if self.stamped else Twist
-        self.cmd_sub = self.create_subscription(cmd_type, "cmd_vel", self.guard(self._on_cmd_vel),
-                                                qos.COMMAND)
+        self.cmd_sub = self._subscribe_cmd_vel(self.stamped)
         self.create_subscription(PoseWithCovarianceStamped, "initialpose",
                                  self.guard(self._on_initial_pose), qos.POSE_INPUT)
         self.create_service(Trigger, "reset_world", self._on_reset)
@@ -162,8 +160,35 @@ class SimNode(GridnavNode):
         if not self.lockstep:
             self.create_timer(self.period_ns / NS_PER_S / TICKS_PER_PERIOD, self.guard(self._on_tick),
                               clock=steady)
-        self.cmd_types = CmdVelTypeWatch(self, self.cmd_sub.topic_name, cmd_type, publishers=True)
-        self.create_timer(1.0, self.guard(self.cmd_types.check), clock=steady)
+        self.cmd_types = CmdVelMatcher(self, self.cmd_sub.topic_name, self.stamped, publishers=True,
+                                       switch=self._switch_cmd_vel)
+        self.cmd_types.stamped = self.stamped
+        self._pending_cmd_type: bool | None = None
+        self.create_timer(1.0, self.guard(self._on_cmd_types), clock=steady)
+
+    def _subscribe_cmd_vel(self, stamped: bool):
+        return self.create_subscription(TwistStamped if stamped else Twist, "cmd_vel",
+                                        self.guard(self._on_cmd_vel), qos.COMMAND)
+
+    def _switch_cmd_vel(self, stamped: bool) -> None:
+        """The publishers on /cmd_vel use the other type: take that one (see CmdVelMatcher).
+
+        The old subscription is destroyed when the executor lets go of it; DDS refuses a
+        second type on the topic until then, so the new one is made on the next tick.
+        """
+        self.destroy_subscription(self.cmd_sub)
+        self.stamped = stamped
+        self._pending_cmd_type = stamped
+
+    def _on_cmd_types(self) -> None:
+        if self._pending_cmd_type is not None:
+            try:
+                self.cmd_sub = self._subscribe_cmd_vel(self._pending_cmd_type)
+            except Exception as exc:  # noqa: BLE001 - the old topic is not gone yet: next tick
+                self.get_logger().debug(f"/cmd_vel not yet re-created: {exc}")
+                return
+            self._pending_cmd_type = None
+        self.cmd_types.check()
 
     def _transform(self, parent: str, child: str) -> TransformStamped:
         t = TransformStamped()
@@ -221,7 +246,7 @@ class SimNode(GridnavNode):
 
     # ------------------------------------------------------------- commands
     def _on_cmd_vel(self, msg) -> None:
-        t = msg.twist if self.stamped else msg
+        t = msg.twist if isinstance(msg, TwistStamped) else msg
         vx, vy, wz = t.linear.x, t.linear.y, t.angular.z
         if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
             self.get_logger().warning("ignoring a /cmd_vel with NaN or infinite values",
