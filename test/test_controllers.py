@@ -421,3 +421,19 @@ def test_the_cmd_vel_type_is_the_peers():
     assert choose_stamped({TWIST_STAMPED, "std_msgs/msg/String"}, False) == (True, False)
     assert choose_stamped({TWIST, TWIST_STAMPED}, False) == (False, True)
     assert choose_stamped(set(), True) == (None, False)
+
+
+def test_a_base_that_does_not_move_sideways_is_reported(tmp_path):
+    """Holonomic execution on a diff-drive base: linear.y is commanded, the pose does not follow."""
+    from gridnav_ros.core.agents import TabularAgent
+
+    policy = TabularAgent(16, 4)
+    policy.Q[0, 1] = 1.0                        # down: linear.y < 0 for a holonomic robot
+    policy.save(tmp_path / "down.npz")
+    port, ctrl, world, frame = _driving(tmp_path, step_timeout=1.0, mode="eval", policy=str(tmp_path / "down.npz"))
+    assert port.sent[-1][1] < 0.0               # the command asks for sideways motion
+    start = _pose(frame, world.grid.start)
+    port.time = 1.5
+    ctrl.on_pose(Pose(start.x, start.y, start.yaw, None, 1.5), 1.5)
+    ctrl.on_control(1.5)
+    assert port.said("did not move sideways", "warning") and port.said("execution:=diff_drive")

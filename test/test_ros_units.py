@@ -330,3 +330,36 @@ def test_a_bad_map_message_is_refused_by_name(field, value, message):
         setattr(msg.info, field, value)
     with pytest.raises(ConfigError, match=re.escape(message)):
         map_from_occupancy(msg)
+
+
+def _unicycle(tracker, model, state, action, pose, dt=0.01, limit=5000):
+    """Integrate the tracker's commands on a unicycle that ignores linear.y."""
+    assert tracker.begin(state, action, pose)
+    x, y, yaw = pose
+    commands = []
+    for _ in range(limit):
+        s = model.state_at(x, y, yaw)
+        v = tracker.update((x, y, yaw), s)
+        if v is None:
+            return (x, y, yaw), s, commands
+        commands.append(v)
+        vx, _, wz = v
+        x += vx * math.cos(yaw) * dt
+        y += vx * math.sin(yaw) * dt
+        yaw = wrap_angle(yaw + wz * dt)
+    raise AssertionError("the move never finished")
+
+
+def test_diff_drive_executes_holonomic_grid_moves_with_linear_x_and_angular_z():
+    w = build_world(load_config(None, {"world": "grid4"}))
+    m = make_model(w, map_frame(w.grid), 1.0)
+    tracker = MoveTracker(m, diff_drive=True, dt=0.01, max_linear=0.1, max_linear_accel=0.5)
+    s = w.state_of((1, 1))
+    for name, cell in (("up", (0, 1)), ("down", (2, 1)), ("left", (1, 0)), ("right", (1, 2))):
+        a = w.action_names.index(name)
+        pose, s2, commands = _unicycle(tracker, m, s, a, (*m.pose(s)[:2], 0.3))
+        assert s2 == w.state_of(cell), name
+        assert math.dist(pose[:2], m.pose(s2)[:2]) < tracker.tol_xy
+        assert all(v[1] == 0.0 for v in commands)                   # never sideways
+        assert max(abs(v[0]) for v in commands) <= 0.1 + 1e-12      # the speed limit
+        assert all(abs(b[0] - a_[0]) <= 0.5 * 0.01 + 1e-12 for a_, b in zip(commands, commands[1:]))

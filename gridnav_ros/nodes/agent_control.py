@@ -174,6 +174,7 @@ class AgentController:
         self.stale_warned = False
         self.move_started = 0.0          # ROS time (s) the current realtime move began
         self._stuck: tuple = (None, 0)   # ((state, action), timeouts in a row without progress)
+        self._sideways_warned = False
         self.save_due: float | None = None
         self._saved: tuple[int, Path] | None = None
         self.status_at = now + params["status_period"] if params["status_period"] else math.inf
@@ -351,7 +352,11 @@ class AgentController:
         gamma = getattr(self.agent, "gamma", self.cfg.gamma)
         self.scorer = PolicyScorer(world, gamma) if hasattr(world, "mdp") else None
         self.runner = EpisodeRunner(self.agent, self.table, world.max_steps, learn=self.learn)
-        self.tracker = MoveTracker(self.model, p["position_tolerance"], p["heading_tolerance"])
+        self.tracker = MoveTracker(self.model, p["position_tolerance"], p["heading_tolerance"],
+                                   diff_drive=p["execution"] == "diff_drive",
+                                   max_linear=p["max_linear_speed"], max_angular=p["max_angular_speed"],
+                                   max_linear_accel=p["max_linear_accel"],
+                                   max_angular_accel=p["max_angular_accel"])
         self.port.log("info", f"world model from {source}: {world.grid.rows}x{world.grid.cols}, "
                               f"{world.n_states} states, goal {goal}")
         return True
@@ -458,8 +463,15 @@ class AgentController:
         pose = self._pose3()
         self._control(pose, self._state(*pose), now)
 
+    def step_timeout(self) -> float:
+        """``step_timeout``, or 5 control periods -- longer where a speed cap makes a move slower."""
+        if self.p["step_timeout"]:
+            return self.p["step_timeout"]
+        slow = self.model.v_nominal / self.tracker.v_cap if self.tracker.v_cap > 0 else 1.0
+        return 5.0 * self.p["control_period"] * max(1.0, slow)
+
     def _control(self, pose, state: int | None, now: float) -> None:
-        timeout = self.p["step_timeout"] or 5.0 * self.p["control_period"]
+        timeout = self.step_timeout()
         elapsed = self.port.ros_time() - self.move_started
         v = None if elapsed > timeout else self.tracker.update(pose, state)
         if v is not None:
@@ -483,6 +495,11 @@ class AgentController:
         """
         key = (state, self.tracker.action)
         self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
+        if not self._sideways_warned and not self.tracker.diff_drive and \
+                self.model.command(self.tracker.action)[1] != 0.0:
+            self._sideways_warned = True     # a holonomic move that needs linear.y made no progress
+            self.port.log("warning", "commanded linear.y and the robot did not move sideways: a base "
+                                     "without lateral motion (diff-drive)? set execution:=diff_drive")
         limit = self.p["stuck_after"]
         if not limit or self._stuck[1] < limit:
             return False

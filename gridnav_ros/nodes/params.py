@@ -248,7 +248,20 @@ def agent_specs() -> list[ParamSpec]:
         _spec("heading_tolerance", 0.05, "float", "realtime: a turn is done within this "
               "fraction of a heading bin", minimum=0.0, exclusive_minimum=True, maximum=0.5),
         _spec("step_timeout", 0.0, "float", "realtime: seconds (ROS time) before an unfinished "
-              "move counts as blocked; 0: 5 control periods", minimum=0.0, dynamic=True),
+              "move counts as blocked; 0: 5 control periods (more under a speed cap)", minimum=0.0,
+              dynamic=True),
+        _spec("execution", "model", "str", "realtime: how a grid action is driven -- model: the "
+              "robot model's commands (holonomic: linear.x/linear.y; ssmr: skid-steer); diff_drive: "
+              "turn to the next cell, then drive to it (linear.x and angular.z only: a TurtleBot-like "
+              "base runs a holonomic-grid policy)", choices=("model", "diff_drive")),
+        _spec("max_linear_speed", 0.0, "float", "realtime: the base's speed limit (m/s); 0: one cell "
+              "per control period", minimum=0.0),
+        _spec("max_angular_speed", 0.0, "float", "realtime: the base's yaw-rate limit (rad/s); 0: one "
+              "heading bin (diff_drive: a quarter turn) per control period", minimum=0.0),
+        _spec("max_linear_accel", 0.0, "float", "realtime: acceleration limit (m/s²); 0: none",
+              minimum=0.0),
+        _spec("max_angular_accel", 0.0, "float", "realtime: angular acceleration limit (rad/s²); "
+              "0: none", minimum=0.0),
         _spec("stuck_after", 3, "int", "realtime: the same move timing out without progress this "
               "many times in a row ends the episode as stuck (0: never)", minimum=0, dynamic=True),
         _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "

@@ -325,12 +325,22 @@ class MoveTracker:
     """
 
     def __init__(self, model: RobotModel, position_tolerance: float = 0.05,
-                 heading_tolerance: float = 0.05, gain: float = 3.0) -> None:
+                 heading_tolerance: float = 0.05, gain: float = 3.0, *, diff_drive: bool = False,
+                 max_linear: float = 0.0, max_angular: float = 0.0, max_linear_accel: float = 0.0,
+                 max_angular_accel: float = 0.0, dt: float | None = None) -> None:
         self.model = model
         self.tol_xy = position_tolerance * model.frame.resolution
         bins = getattr(model, "bins", 1)
         self.tol_yaw = heading_tolerance * 2.0 * math.pi / bins
         self.k = gain / model.period
+        # diff_drive: grid moves of a holonomic world driven with linear.x and angular.z only
+        self.diff_drive = bool(diff_drive) and isinstance(model, HolonomicModel)
+        w_nominal = getattr(model, "w_nominal", (math.pi / 2.0) / model.period)
+        self.v_cap = min(model.v_nominal, max_linear) if max_linear > 0 else model.v_nominal
+        self.w_cap = min(w_nominal, max_angular) if max_angular > 0 else w_nominal
+        self.accel = (max_linear_accel, max_angular_accel)
+        self.dt = dt if dt is not None else model.period / 10.0
+        self._last: Velocity = ZERO
         self.start_state = self.target_state = -1
         self.action = -1
         self._goal_xy = (0.0, 0.0)
@@ -355,13 +365,49 @@ class MoveTracker:
             return None
         tx, ty, tyaw = self.model.pose(self.target_state)
         x, y, yaw = pose
-        yaw_err = wrap_angle(tyaw - yaw)
+        yaw_err = 0.0 if self.diff_drive else wrap_angle(tyaw - yaw)   # a grid move has no heading
         if state == self.target_state and math.hypot(tx - x, ty - y) < self.tol_xy \
                 and abs(yaw_err) < self.tol_yaw:
+            self._last = ZERO
             return None
-        if isinstance(self.model, HolonomicModel):
-            return self._holonomic(x, y)
-        return self._skid_steer(x, y, yaw, tyaw)
+        if self.diff_drive:
+            v = self._unicycle(x, y, yaw)
+        elif isinstance(self.model, HolonomicModel):
+            v = self._holonomic(x, y)
+        else:
+            v = self._skid_steer(x, y, yaw, tyaw)
+        return self._limited(v)
+
+    def _limited(self, v: Velocity) -> Velocity:
+        """``v`` within the speed caps and, from the last command, the acceleration limits."""
+        vx, vy, wz = v
+        speed = math.hypot(vx, vy)
+        if speed > self.v_cap > 0.0:
+            vx, vy = vx * self.v_cap / speed, vy * self.v_cap / speed
+        wz = _clamp(wz, self.w_cap)
+        a_lin, a_ang = self.accel
+        lx, ly, lw = self._last
+        if a_lin > 0.0:
+            step = a_lin * self.dt
+            vx, vy = lx + _clamp(vx - lx, step), ly + _clamp(vy - ly, step)
+        if a_ang > 0.0:
+            wz = lw + _clamp(wz - lw, a_ang * self.dt)
+        self._last = (vx, vy, wz)
+        return self._last
+
+    def _unicycle(self, x: float, y: float, yaw: float) -> Velocity:
+        """Turn to face the target cell, then drive to its centre (linear.x and angular.z only)."""
+        gx, gy = self._goal_xy
+        if self.model.pose(self.target_state)[:2] != self._goal_xy and \
+                self.model.state_at(x, y, 0.0) == self.target_state:
+            gx, gy = self.model.pose(self.target_state)[:2]   # arrived across a wrapping edge
+        ex, ey = gx - x, gy - y
+        dist = math.hypot(ex, ey)
+        err = wrap_angle(math.atan2(ey, ex) - yaw)
+        if abs(err) > TURN_FIRST_RAD and dist > self.tol_xy:
+            return 0.0, 0.0, self.k * err                     # turn on the spot first
+        speed = min(self.v_cap, self.k * dist) * max(0.0, math.cos(err))
+        return speed, 0.0, self.k * err
 
     def _holonomic(self, x: float, y: float) -> Velocity:
         gx, gy = self._goal_xy
@@ -387,6 +433,10 @@ class MoveTracker:
             return (-speed if backward else speed), 0.0, _clamp(self.k * err, w_max)
         along = ex * math.cos(yaw) + ey * math.sin(yaw)   # close: settle on the centre and heading
         return _clamp(self.k * along, m.v_nominal), 0.0, _clamp(self.k * wrap_angle(tyaw - yaw), w_max)
+
+
+#: diff_drive: a heading error above this (rad) turns on the spot before driving
+TURN_FIRST_RAD = math.radians(20.0)
 
 
 def _clamp(v: float, limit: float) -> float:
