@@ -266,3 +266,20 @@ def test_a_run_folder_that_cannot_be_is_one_line(tmp_path, capsys, where, messag
     assert main(["train", "--world", "grid4", "--episodes", "2", "--no-progress", "--out", out]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_per_episode_figures_are_from_the_episode_start(tmp_path, capsys):
+    """Random starts: optimal_steps and greedy_steps of each episode are measured from its own start."""
+    assert main(["train", "--world", "grid4", "--random-start", "--episodes", "30", "--algo", "q_learning",
+                 "--seed", "2", "--no-progress", "--json", "--out", str(tmp_path / "r")]) == 0
+    capsys.readouterr()
+    world = make_world("grid4")
+    records = [json.loads(x) for x in (tmp_path / "r" / "episodes.jsonl").read_text().splitlines()]
+    starts = {tuple(r["start"]["cell"]) for r in records}
+    assert len(starts) > 1                                          # the starts do differ
+    for r in records:
+        r0, c0 = r["start"]["cell"]
+        assert r["optimal_steps"] == (3 - r0) + (3 - c0)              # Manhattan distance to the goal (3, 3)
+        assert r["greedy_steps"] is None or r["greedy_steps"] >= r["optimal_steps"]
+        assert r["greedy_optimal"] == (r["greedy_steps"] == r["optimal_steps"])
+    assert world.grid.goal == (3, 3)

@@ -102,7 +102,7 @@ def test_agent_drives_a_standin_robot_to_the_goal(tmp_path):
     assert result["success"], result
     assert result["steps"] == optimal and result["greedy_steps"] == optimal
     assert (result["mode"], result["robot"], result["model"]) == ("eval", "ssmr", "/map")
-    assert result["start"] == {"cell": [0, 0], "heading": 0}
+    assert result["start"]["cell"] == [0, 0] and result["start"]["heading"] == 0
     final = json.loads(robot.stdout.strip().splitlines()[-1])
     assert final["cell"] == [4, 4]                          # the goal, by the stand-in's own reckoning
     gx, gy = ORIGIN[0] + 4.5 * RES, ORIGIN[1] + 0.5 * RES

@@ -129,31 +129,48 @@ RECORD_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon
 
 
 class PolicyScorer:
-    """Scores a Q-table's greedy policy against the world's exact optimum."""
+    """Scores a Q-table's greedy policy against the world's exact optimum.
+
+    Every figure is from a start state: by default the world's start, or the
+    state an episode really began in (``start``: random starts, a robot that
+    starts wherever it stands), so ``optimal_steps``, ``greedy_steps`` and
+    ``greedy_optimal`` of an episode are all measured from the same place.
+    """
 
     def __init__(self, world, gamma: float) -> None:
+        self.world = world
         self.mdp = world.mdp()
         self.start = world.start_state
         self.is_goal = world.is_goal
         self.deterministic = self.mdp.deterministic
-        self.optimal_steps = world.optimal_steps()
+        self._optimal: dict[int, int | None] = {}
+        self.optimal_steps = self.optimal_from(self.start)
         self.max_steps = max(world.max_steps or 0, 4 * self.mdp.n_states)
         self.gamma = gamma
-        self._v_star = None
+        self._V = None
         if not self.deterministic:
-            V, _, _ = value_iteration(self.mdp, gamma, tol=1e-9)
-            self._v_star = float(V[self.start])
+            self._V, _, _ = value_iteration(self.mdp, gamma, tol=1e-9)
 
-    def greedy_steps(self, Q: np.ndarray) -> int | None:
-        return greedy_path_length(self.mdp, Q, self.start, self.is_goal, self.max_steps)
+    def optimal_from(self, start: int) -> int | None:
+        """The world's ``optimal_steps`` from ``start`` (cached)."""
+        start = int(start)
+        if start not in self._optimal:
+            self._optimal[start] = self.world.optimal_steps(start)
+        return self._optimal[start]
 
-    def score(self, Q: np.ndarray) -> tuple[int | None, bool]:
-        """``(greedy_steps, greedy_optimal)`` of ``Q``'s greedy policy."""
-        steps = self.greedy_steps(Q)
+    def greedy_steps(self, Q: np.ndarray, start: int | None = None) -> int | None:
+        s = self.start if start is None else int(start)
+        return greedy_path_length(self.mdp, Q, s, self.is_goal, self.max_steps)
+
+    def score(self, Q: np.ndarray, start: int | None = None) -> tuple[int | None, bool]:
+        """``(greedy_steps, greedy_optimal)`` of ``Q``'s greedy policy from ``start``."""
+        s = self.start if start is None else int(start)
+        steps = self.greedy_steps(Q, s)
         if self.deterministic:
-            return steps, steps is not None and steps == self.optimal_steps
-        v = float(policy_evaluation(self.mdp, np.argmax(Q, axis=1), self.gamma, tol=1e-9)[self.start])
-        return steps, bool(v >= self._v_star - 1e-3 * max(1.0, abs(self._v_star)))
+            return steps, steps is not None and steps == self.optimal_from(s)
+        v_star = float(self._V[s])
+        v = float(policy_evaluation(self.mdp, np.argmax(Q, axis=1), self.gamma, tol=1e-9)[s])
+        return steps, bool(v >= v_star - 1e-3 * max(1.0, abs(v_star)))
 
 
 class Streak:

@@ -64,7 +64,7 @@ def run_training(cfg: TrainConfig, world=None,
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
         d.update(stats.add(rec))
-        d["optimal_steps"] = optimal
+        d.setdefault("optimal_steps", optimal)     # per episode: from where it began
         if logger:
             logger.write(d)
         if on_episode:

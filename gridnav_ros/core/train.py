@@ -36,6 +36,7 @@ def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord
     t0 = time.perf_counter()
     agent.begin_episode(episode)
     s, _ = world.reset()
+    start = s
     ret, steps, collisions, success = 0.0, 0, 0, False
     while True:
         a = agent.act(s)
@@ -52,7 +53,18 @@ def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord
             break
     end = EpisodeEnd.GOAL if success else EpisodeEnd.HOLE if terminated else EpisodeEnd.TRUNCATED
     return EpisodeRecord(episode + 1, steps, float(ret), bool(success), int(collisions),
-                         float(agent.epsilon), time.perf_counter() - t0, end=end)
+                         float(agent.epsilon), time.perf_counter() - t0, end=end,
+                         start=describe_start(world, start))
+
+
+def describe_start(world, state: int) -> dict:
+    """Where an episode began: ``{"state": s}``, plus ``"cell"`` (and ``"heading"``) in a grid world."""
+    out: dict = {"state": int(state)}
+    if hasattr(world, "cell_of") and hasattr(world, "grid"):
+        out["cell"] = [int(v) for v in world.cell_of(state)]
+        if hasattr(world, "heading_of"):
+            out["heading"] = int(world.heading_of(state))
+    return out
 
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
@@ -62,8 +74,10 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
     records = []
     for ep in range(start_episode, start_episode + episodes):
         rec = run_episode(world, agent, ep)
-        if scorer is not None:
-            rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values())   # not timed: evaluation
+        if scorer is not None:      # from where the episode began; not timed: evaluation
+            start = rec.start["state"]
+            rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values(), start)
+            rec.extra["optimal_steps"] = scorer.optimal_from(start)
         records.append(rec)
         if callback is not None:
             callback(rec)

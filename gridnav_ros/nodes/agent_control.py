@@ -53,9 +53,10 @@ from ..core.config import TrainConfig
 from ..core.errors import ConfigError
 from ..core.factory import build_agent, check_policy_file
 from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
+from ..core.train import describe_start
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
-from .worlds import OutcomeTable, describe_state, model_world
+from .worlds import OutcomeTable, model_world
 
 RESET_RETRY_S = 0.2
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
@@ -406,9 +407,11 @@ class AgentController:
     def _end_episode(self, now: float) -> None:
         self.port.send(ZERO, self.pose.stamp if self.pose else None)
         rec = self.runner.result()
-        rec.start = describe_state(self.world, self.runner.start_state)
-        if self.scorer is not None:
-            rec.greedy_steps, rec.greedy_optimal = self.scorer.score(self.agent.q_values())
+        start = self.runner.start_state
+        rec.start = describe_start(self.world, start)
+        if self.scorer is not None:          # from where this episode began
+            rec.greedy_steps, rec.greedy_optimal = self.scorer.score(self.agent.q_values(), start)
+            rec.extra["optimal_steps"] = self.scorer.optimal_from(start)
         self.port.publish_result(self.result_json(rec))
         self.episode += 1
         every = self.p["save_every"]
@@ -427,8 +430,8 @@ class AgentController:
         p = self.p
         d = rec.to_dict()
         d.update(algorithm=p["algorithm"], world=p["world"] or "map", seed=p["seed"], mode=p["mode"],
-                 robot=self.robot.value, stepping=p["stepping"], model=self.model_source,
-                 optimal_steps=self.scorer.optimal_steps if self.scorer else None)
+                 robot=self.robot.value, stepping=p["stepping"], model=self.model_source)
+        d.setdefault("optimal_steps", None)
         return json.dumps(d, separators=(",", ":"))
 
     def _done(self, now: float) -> None:
@@ -504,7 +507,7 @@ class AgentController:
         if not limit or self._stuck[1] < limit:
             return False
         self.port.log("warning", f"the robot made no progress on action {self.tracker.action} from "
-                                 f"{describe_state(self.world, state)} {limit} times in a row: "
+                                 f"{describe_start(self.world, state)} {limit} times in a row: "
                                  "episode ended as stuck")
         self.runner.step(state, self.pose.time_s)        # the last try counts as blocked too
         self.runner.stop(EpisodeEnd.STUCK)

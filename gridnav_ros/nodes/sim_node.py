@@ -72,12 +72,13 @@ from std_srvs.srv import Trigger
 
 from ..core.factory import build_world
 from ..core.grid import WALL
+from ..core.train import describe_start
 from . import compat, qos
 from .common import CmdVelMatcher, GridnavNode, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import sim_specs, train_config
 from .robots import ZERO, CommandKind, RobotKind, Velocity, make_model
-from .worlds import describe_state, map_frame
+from .worlds import map_frame
 
 NODE_NAME = "sim_node"
 TICKS_PER_PERIOD = 10       # realtime: odometry messages per control period
@@ -323,7 +324,7 @@ class SimNode(GridnavNode):
         return response
 
     def _where(self, s: int) -> str:
-        d = describe_state(self.world, s)
+        d = describe_start(self.world, s)
         x, y, yaw = self.model.pose(s)
         heading = f" heading {d['heading']}" if "heading" in d else ""
         return (f"cell {tuple(d['cell'])}{heading}: x={x:.3f} y={y:.3f} yaw={yaw:.3f} "

@@ -76,17 +76,22 @@ class TrainerPort(Protocol):
 
 @dataclass(frozen=True)
 class TrainerSetup:
-    """What the trainer needs before it starts: its run folder (created) and the world's optimum."""
+    """What the trainer needs before it starts: its run folder (created) and its copy of the world."""
 
     run_dir: Path
-    optimal_steps: int | None
+    world: Any = None
+
+    @property
+    def optimal_steps(self) -> int | None:
+        """The optimum from the world's own start (the summary's figure)."""
+        return self.world.optimal_steps() if self.world is not None else None
 
 
 def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
     from .params import train_config
 
-    optimal = build_world(train_config(params)).optimal_steps() if params["world"] else None
+    world = build_world(train_config(params)) if params["world"] else None
     run_dir = Path(params["run_dir"]) if params["run_dir"] else default_run_dir(
         params["out"], params["world"] or "map", params["algorithm"], params["seed"])
     check_run_dir(run_dir)
@@ -97,7 +102,7 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
                           f"{exc.strerror or exc}") from None
     if not run_dir.is_dir():
         raise ConfigError(f"the run folder {str(run_dir)!r} is not a folder")
-    return TrainerSetup(run_dir, optimal)
+    return TrainerSetup(run_dir, world)
 
 
 class TrainerController:
@@ -108,7 +113,9 @@ class TrainerController:
         self.port = port
         self.context = {"algorithm": params["algorithm"], "world": params["world"] or "map",
                         "seed": params["seed"]}
+        self.world = setup.world
         self.optimal_steps = setup.optimal_steps
+        self._optimal_from: dict[int, int | None] = {}
         self.run_dir = setup.run_dir
         try:
             self.logger = RunLogger(self.run_dir, config=dict(params), csv_fields=CSV_COLUMNS)
@@ -160,12 +167,28 @@ class TrainerController:
         out = {k: d[k] for k in ("episode", "steps", "return", "success", "collisions", "epsilon",
                                  "wall_time_s", "sim_time_s")}
         out.update(self.stats.add(rec))
-        out["optimal_steps"] = self.optimal_steps if self.optimal_steps is not None \
-            else rec.extra.get("optimal_steps")
+        out["optimal_steps"] = self.optimal_from(rec)
         out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
         out.update(self.context)
         out["time"] = rec.time
         return out
+
+    def optimal_from(self, rec: EpisodeRecord) -> int | None:
+        """The optimum from where ``rec``'s episode began, in the trainer's copy of the world.
+
+        The agent's own figure where the trainer has no world, or the start is unknown.
+        """
+        start = rec.start or {}
+        if self.world is None or "cell" not in start:
+            return rec.extra.get("optimal_steps", self.optimal_steps)
+        try:
+            cell = tuple(start["cell"])
+            s = self.world.state_of(cell, start["heading"]) if "heading" in start else self.world.state_of(cell)
+        except (TypeError, ValueError, IndexError, KeyError):
+            return rec.extra.get("optimal_steps", self.optimal_steps)
+        if s not in self._optimal_from:
+            self._optimal_from[s] = self.world.optimal_steps(s)
+        return self._optimal_from[s]
 
     def on_policy(self, text: str) -> None:
         """The agent's agent/policy announcement ``{"path", "episode"}``."""

@@ -25,7 +25,6 @@ reads rewards and episode ends off that world's outcome table
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
 
 import numpy as np
 
@@ -166,11 +165,3 @@ class OutcomeTable:
         else:
             event = Event.MOVE
         return float(w.reward_fn(event, self._dist[c], self._dist[c2])), event in (Event.GOAL, Event.HOLE), event
-
-
-def describe_state(world: GridWorld, state: int) -> dict[str, Any]:
-    """``{"cell": [row, col]}`` (plus ``"heading": bin`` in a kinematic world)."""
-    out: dict[str, Any] = {"cell": list(world.cell_of(state))}
-    if hasattr(world, "heading_of"):
-        out["heading"] = world.heading_of(state)
-    return out
