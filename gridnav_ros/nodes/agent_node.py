@@ -163,8 +163,9 @@ class AgentNode(GridnavNode):
         now = time.monotonic()
         self.controller.on_tick(now)
         self._check_failed()
-        if not self._clock_warned and now - self._started > CLOCK_WAIT_S and self.ros_time() == 0.0:
-            self._clock_warned = True      # use_sim_time is true and no /clock came
+        if not self._clock_warned and not self.controller.lockstep and now - self._started > CLOCK_WAIT_S \
+                and self.ros_time() == 0.0:
+            self._clock_warned = True      # realtime, use_sim_time true, and no /clock came
             self.get_logger().warning(f"use_sim_time is true but no /clock arrived in {CLOCK_WAIT_S:g} s: "
                                       "ROS time stands still (the realtime control loop cannot run); "
                                       "start the sim's /clock or set use_sim_time:=false")
