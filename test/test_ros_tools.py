@@ -255,3 +255,42 @@ def test_nodes_die_with_a_killed_launcher_and_save(tmp_path):
     assert not any(_alive(p) for p in nodes), "a node outlived its killed launcher"
     summary = json.loads((run / "summary.json").read_text())
     assert summary["interrupted"] is True and (run / "q_table.npz").is_file()
+
+
+def test_a_cmd_vel_flood_does_not_change_a_lockstep_run(tmp_path):
+    """Another publisher floods /cmd_vel with moves: the run is still the headless one.
+
+    Stamped lock-step ignores every move that does not answer the latest odometry.
+    """
+    from geometry_msgs.msg import TwistStamped
+
+    run = tmp_path / "run"
+    settings = {"world": "grid4", "seed": 4, "episodes": 8, "algorithm": "q_learning",
+                "enable_stamped_cmd_vel": True}
+    pfile = write_params(tmp_path / "p.yaml", {"/**": settings,
+                                               "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        flood = probe.node.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND)
+        nodes = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
+        trainer, sim, agent = nodes
+        probe.watch += [sim, agent]
+        msg = TwistStamped()
+        msg.header.stamp.nanosec = 1                # a stamp no odometry of this run has
+        msg.twist.linear.x = 0.16                   # move right, as fast as we can send it
+        try:
+            end = time.monotonic() + TIMEOUT
+            while trainer.running() and time.monotonic() < end:       # about 1 kHz of foreign moves
+                flood.publish(msg)
+                probe.executor.spin_once(timeout_sec=0.001)
+            assert trainer.wait() == 0, trainer.stderr[-2000:]
+        finally:
+            codes = [p.stop() for p in (sim, agent)]
+            probe.close()
+    assert codes == [0, 0]
+    records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
+    learner = {k: v for k, v in settings.items() if k != "enable_stamped_cmd_vel"}
+    _, _, recs = run_training(make_config({**learner, "run_dir": str(tmp_path / "h")}))
+    assert [(r["steps"], r["return"]) for r in records] == [(r.steps, r.return_) for r in recs]
+    assert "lockstep: ignored" in sim.stderr

@@ -111,6 +111,8 @@ class SimNode(GridnavNode):
         self._clock_msg = ClockMsg()
         self._latest = None
         self._latest_at = -math.inf
+        self._odom_stamp = (0, 0)
+        self._ignored = 0
         self._tick = 0
         self._velocity = ZERO
         self._make_interfaces()
@@ -232,6 +234,7 @@ class SimNode(GridnavNode):
         sec, nsec = divmod(self.time_ns, NS_PER_S)
         st = msg.header.stamp
         st.sec, st.nanosec = sec, nsec
+        self._odom_stamp = (sec, nsec)
         pose = msg.pose.pose
         pose.position.x, pose.position.y = x, y
         pose.orientation.z, pose.orientation.w = qz, qw
@@ -263,9 +266,30 @@ class SimNode(GridnavNode):
                                       f"this /cmd_vel: ignored", throttle_duration_sec=5.0)
         if self.lockstep:
             if cmd.kind is CommandKind.MOVE:
+                why = self._not_the_answer(msg)
+                if why:
+                    self._ignored += 1
+                    self.get_logger().warning(f"lockstep: ignored {self._ignored} /cmd_vel moves so far "
+                                              f"(this one: {why})", throttle_duration_sec=5.0)
+                    return
                 self._lockstep_move(cmd.action)
             return
         self._latest, self._latest_at = cmd, time.monotonic()
+
+    def _not_the_answer(self, msg) -> str | None:
+        """Why a lock-step move does not answer the latest odometry (None: it does).
+
+        A TwistStamped answers when its stamp is that odometry's (the agent copies
+        it): anything else -- a flood, a stale or foreign command -- would change the
+        run behind the agent's back, so it is dropped and counted.  A plain Twist
+        carries nothing to tell (rclpy's EventsExecutor gives no publisher id): it is
+        taken, which is why lock-step training is flood-proof only with TwistStamped.
+        """
+        if isinstance(msg, TwistStamped):
+            st = msg.header.stamp
+            return None if (st.sec, st.nanosec) == self._odom_stamp else \
+                "its stamp is not the latest odometry's"
+        return None
 
     def _move(self, action: int) -> Velocity:
         """One world step of ``action``; the velocity of the motion."""
