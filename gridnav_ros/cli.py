@@ -155,7 +155,7 @@ def format_summary(s: dict[str, Any]) -> str:
         ("  (thesis's measure)", fmt(s["thesis_convergence_episode"])),
         ("success rate", f"{s['success_rate']:.1%}"),
         ("greedy path length", fmt(s["greedy_steps"])),
-        ("optimal path length (BFS)", fmt(s["optimal_steps"])),
+        ("optimal path length", fmt(s["optimal_steps"])),
         ("gap to optimum", fmt(s["greedy_gap"])),
         ("training time [s]", fmt(s["wall_time_s"])),
         ("time to converge [s]", fmt(s["time_to_converge_s"])),
