@@ -273,20 +273,27 @@ def test_a_cmd_vel_flood_does_not_change_a_lockstep_run(tmp_path):
         env = node_env(lease)
         probe = Probe(lease.domain_id)
         flood = probe.node.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND)
-        nodes = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
-        trainer, sim, agent = nodes
-        probe.watch += [sim, agent]
+        trainer, sim = (NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node"))
+        probe.watch += [sim]
         msg = TwistStamped()
         msg.header.stamp.nanosec = 1                # a stamp no odometry of this run has
         msg.twist.linear.x = 0.16                   # move right, as fast as we can send it
+        agent = None
         try:
+            probe.wait_for(lambda: flood.get_subscription_count() > 0, "the flood reaching the sim")
+            for _ in range(50):                     # the flood is on before the agent starts
+                flood.publish(msg)
+                probe.executor.spin_once(timeout_sec=0.002)
+            agent = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
+            probe.watch.append(agent)
             end = time.monotonic() + TIMEOUT
             while trainer.running() and time.monotonic() < end:       # about 1 kHz of foreign moves
                 flood.publish(msg)
                 probe.executor.spin_once(timeout_sec=0.001)
             assert trainer.wait() == 0, trainer.stderr[-2000:]
         finally:
-            codes = [p.stop() for p in (sim, agent)]
+            codes = [p.stop() for p in (sim, agent) if p is not None]
+            trainer.stop()
             probe.close()
     assert codes == [0, 0]
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
