@@ -28,4 +28,5 @@ agent_node:
 trainer_node:
   ros__parameters:
     out: runs
+    idle_timeout: 0.0        # the robot waits for goals as long as it takes
     plot: true

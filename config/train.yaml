@@ -62,5 +62,5 @@ trainer_node:
     run_dir: ""              # "": runs/<world>-<algorithm>-s<seed>-<UTC time>
     plot: true
     print_stats: true
-    idle_timeout: 0.0
+    idle_timeout: 300.0      # no result for 5 min: a node has stopped; say which, exit 1
     finish_timeout: 10.0

@@ -267,6 +267,9 @@ class FakeTrainerPort:
     def log(self, level, text, throttle=0.0):
         self.logs.append((level, text))
 
+    def quiet_node(self):
+        return "agent_node is gone"
+
 
 def _trainer(tmp_path, port, now=0.0, **overrides):
     p = validate(trainer_specs(), {"world": "grid4", "episodes": 2, "run_dir": str(tmp_path / "run"),
@@ -317,7 +320,8 @@ def test_trainer_idle_timeout_exits_1_naming_the_agent(tmp_path):
     assert not t.done
     t.on_tick(31.0)
     assert t.done and t.exit_code == 1
-    assert any("no episode result from agent_node for 30 s" in x for lv, x in port.logs if lv == "error")
+    assert any("no episode result from agent_node for 30 s (agent_node is gone)" in x
+               for lv, x in port.logs if lv == "error")
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["interrupted"] is True
 
 

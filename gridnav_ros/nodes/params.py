@@ -290,8 +290,9 @@ def trainer_specs() -> list[ParamSpec]:
               dynamic=True),
         _spec("print_stats", True, "bool", "print each /episode_stats JSON line on stdout",
               dynamic=True),
-        _spec("idle_timeout", 0.0, "float", "give up (exit 1) after this many seconds without "
-              "an episode result; 0: wait forever", minimum=0.0, dynamic=True),
+        _spec("idle_timeout", 300.0, "float", "give up (exit 1, naming the node that went quiet) "
+              "after this many seconds without an episode result; 0: wait forever (a robot waiting "
+              "for goals)", minimum=0.0, dynamic=True),
         _spec("finish_timeout", 10.0, "float", "seconds to wait for the agent to save its policy",
               minimum=0.0, dynamic=True),
         _executor_spec(),

@@ -73,6 +73,9 @@ class TrainerPort(Protocol):
     def print_line(self, line: str) -> None:
         """Write one line on stdout (the launcher streams it)."""
 
+    def quiet_node(self) -> str:
+        """Which node went quiet, in words, from the ROS graph (for the idle-timeout message)."""
+
 
 @dataclass(frozen=True)
 class TrainerSetup:
@@ -236,7 +239,8 @@ class TrainerController:
             return
         timeout = self.p["idle_timeout"]
         if timeout and now - self.last_result_at > timeout:
-            self.port.log("error", f"no episode result from agent_node for {timeout:g} s: giving up")
+            self.port.log("error", f"no episode result from agent_node for {timeout:g} s "
+                                   f"({self.port.quiet_node()}): giving up")
             self.write_summary(EXIT_FAILURE, interrupted=True)
 
     def stop(self) -> None:

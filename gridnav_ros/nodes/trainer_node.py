@@ -73,7 +73,8 @@ class TrainerNode(GridnavNode):
         self.stats_pub = self.create_publisher(String, "/episode_stats", qos.STATS)
         run_dir_pub = self.create_publisher(String, "trainer/run_dir", qos.LATCHED)
         run_dir_pub.publish(String(data=str(self.controller.run_dir.resolve())))
-        self.create_subscription(String, "agent/episode_result", self.guard(self._on_result), qos.RESULTS)
+        sub = self.create_subscription(String, "agent/episode_result", self.guard(self._on_result), qos.RESULTS)
+        self.result_topic = sub.topic_name
         self.policy_sub = self.create_subscription(String, "agent/policy", self.guard(self._on_policy),
                                                    qos.LATCHED)
         self.finish_client = self.create_client(Trigger, "agent/finish")
@@ -104,6 +105,13 @@ class TrainerNode(GridnavNode):
             print(line, flush=True)
         except BrokenPipeError:      # nobody reads our stdout any more (the launcher died)
             self.params["print_stats"] = False
+
+    def quiet_node(self) -> str:
+        if self.count_publishers(self.result_topic) == 0:
+            return "agent_node is gone: nothing publishes agent/episode_result"
+        if self.count_publishers("/odom") == 0 and self.count_subscribers("/cmd_vel") == 0:
+            return "agent_node is up, but no simulator or robot is: nothing on /odom or /cmd_vel"
+        return "agent_node and a simulator or robot are up, but no episode ends"
 
     def request_finish(self) -> bool:
         if not self.finish_client.service_is_ready():
