@@ -162,14 +162,14 @@ def test_agent_model_uses_the_named_world_only_when_it_matches():
     ref = build_world(cfg)
     walls = np.where(ref.grid.cells == WALL, WALL, 0).astype(np.uint8)
     frame = map_frame(ref.grid)
-    world, source = model_world(cfg, "holonomic", 8, walls, frame, ref.grid.goal, ref.grid.start)
+    world, source = model_world(cfg, walls, frame, ref.grid.goal, ref.grid.start)
     assert source == "world frozenlake4" and world.slip > 0
-    world, source = model_world(cfg, "holonomic", 8, walls, frame, (0, 3), (0, 0))
+    world, source = model_world(cfg, walls, frame, (0, 3), (0, 0))
     assert source.startswith("/map (not world frozenlake4: its goal") and world.slip == 0
     with pytest.raises(ConfigError, match="obstacle"):
         blocked = walls.copy()
         blocked[0, 0] = WALL
-        model_world(cfg, "holonomic", 8, blocked, frame, (3, 3), (0, 0), use_world=False)
+        model_world(cfg, blocked, frame, (3, 3), (0, 0), use_world=False)
 
 
 def test_outcome_table_matches_the_world():

@@ -335,7 +335,7 @@ class AgentController:
             return True
         p = self.p
         try:
-            world, source = model_world(self.cfg, self.robot, p["heading_bins"], self.walls,
+            world, source = model_world(self.cfg, self.walls,
                                         self.frame, goal, start_cell, p["use_world"])
         except ConfigError as exc:
             self.port.log("error", f"cannot model the world: {exc}", 5.0)

@@ -62,9 +62,8 @@ def cells_from_occupancy(data, rows: int, cols: int) -> np.ndarray:
     return np.where(occupied, WALL, FREE).astype(np.uint8).reshape(rows, cols)[::-1].copy()
 
 
-def model_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int, walls: np.ndarray,
-                frame: MapFrame, goal: tuple[int, int], start: tuple[int, int],
-                use_world: bool = True) -> tuple[GridWorld, str]:
+def model_world(cfg: TrainConfig, walls: np.ndarray, frame: MapFrame, goal: tuple[int, int],
+                start: tuple[int, int], use_world: bool = True) -> tuple[GridWorld, str]:
     """The agent's world model for an observed map and goal, and where it came from.
 
     The second item says ``world <name>`` or ``/map`` (with the reason the
@@ -74,12 +73,14 @@ def model_world(cfg: TrainConfig, robot: RobotKind | str, heading_bins: int, wal
     the observation, that world itself (holes, cliffs, noise, reward and step
     limit included: an OccupancyGrid cannot carry them).  Otherwise a world
     built from the map alone: bounded edges, no noise, ``cfg.reward`` (default
-    thesis) and ``cfg.max_steps`` (default 500).
+    thesis) and ``cfg.max_steps`` (default 500).  The robot model and its heading
+    bins are ``cfg``'s (holonomic where it names none).
     """
-    robot = RobotKind(robot)
+    robot = RobotKind(cfg.robot or RobotKind.HOLONOMIC.value)
+    heading_bins = cfg.heading_bins
     if use_world and cfg.world:
         try:
-            ref = build_world(dataclasses.replace(cfg, robot=robot.value, heading_bins=heading_bins))
+            ref = build_world(dataclasses.replace(cfg, robot=robot.value))
         except ConfigError as exc:
             ref, why = None, str(exc)
         else:
