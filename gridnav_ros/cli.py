@@ -56,6 +56,13 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--robot", help="holonomic (grid moves, default) | ssmr (the skid-steer robot)")
     g.add_argument("--heading-bins", type=int, help="ssmr: discrete headings (default 8)")
     g.add_argument("--goal", type=int, nargs=2, metavar=("ROW", "COL"))
+    g.add_argument("--cell-size", type=float, metavar="M",
+                   help="learn on coarse cells of M metres over the map (a whole multiple of its resolution), "
+                        "as agent_node's cell_size does")
+    g.add_argument("--robot-radius", type=float, metavar="M",
+                   help="with --cell-size: inflate obstacles by the robot's radius (default 0)")
+    g.add_argument("--unknown-free", dest="unknown_blocked", action="store_false", default=None,
+                   help="treat the map's unknown cells as free (default: blocked)")
     g = p.add_argument_group("agent")
     g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn (default dyna_q)")
     g.add_argument("--episodes", type=int)
@@ -99,7 +106,7 @@ def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     keys = ("world", "env", "reward", "max_steps", "random_start", "start", "goal", "robot",
-            "heading_bins", "algo",
+            "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
             "policy")

@@ -23,6 +23,7 @@ import json
 import numpy as np
 import pytest
 
+from gridnav_ros.core.coarse import grid_values
 from gridnav_ros.core.errors import ConfigError
 from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
 from gridnav_ros.core.worlds import make_world
@@ -47,6 +48,7 @@ class FakeAgentPort:
         self.time = 0.0
         self.control_loop = False
         self.cmd = True
+        self.stamped = False
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -62,6 +64,9 @@ class FakeAgentPort:
 
     def cmd_ready(self):
         return self.cmd
+
+    def stamped_commands(self):
+        return self.stamped
 
     def peers_ready(self):
         return self._peers_ready
@@ -98,8 +103,7 @@ def _controller(tmp_path, port, now=0.0, **overrides):
 
 def _observe_world(ctrl, world, now):
     frame = map_frame(world.grid)
-    walls = np.where(world.grid.cells == 1, 1, 0).astype(np.uint8)
-    ctrl.on_map(walls, frame, now)
+    ctrl.on_map(grid_values(world.grid), frame, now)
     gx, gy = frame.centre(*world.grid.goal)
     ctrl.on_goal(gx, gy, now)
     return frame
@@ -200,11 +204,11 @@ def test_agent_says_what_it_waits_for(tmp_path):
     ctrl.on_tick(1.0)
     assert not port.said("still waiting")
     ctrl.on_tick(2.1)
-    assert port.said("still waiting for /map, /goal_pose, odometry (/odom)")
+    assert port.said("still waiting for /map, /goal_pose, a pose on odom")
     world = make_world("grid4")
     _observe_world(ctrl, world, 3.0)
     ctrl.on_tick(4.2)
-    assert port.said("still waiting for odometry (/odom), the reset service reset_world and a simulator")
+    assert port.said("still waiting for a pose on odom, the reset service reset_world and a simulator")
     assert ctrl.phase is Phase.DISCOVERING
     ctrl.on_tick(102.9)
     assert ctrl.use_reset is None               # reset_wait (100 s) runs from when map and goal came
@@ -441,3 +445,123 @@ def test_a_base_that_does_not_move_sideways_is_reported(tmp_path):
     ctrl.on_pose(Pose(start.x, start.y, start.yaw, None, 1.5), 1.5)
     ctrl.on_control(1.5)
     assert port.said("did not move sideways", "warning") and port.said("execution:=diff_drive")
+
+
+def test_lockstep_resends_an_unanswered_stamped_command_once_per_period(tmp_path):
+    """A command lost on the way (a flood overflowing the sim's queue) is sent again, same stamp."""
+    from gridnav_ros.nodes.agent_control import LOCKSTEP_RESEND_S
+
+    for stamped in (True, False):
+        port = FakeAgentPort()
+        port.stamped = stamped
+        ctrl = _controller(tmp_path, port)
+        world = make_world("grid4")
+        frame = _observe_world(ctrl, world, 0.0)
+        ctrl.on_reset_answer(True, "", 0.0)
+        ctrl.on_pose(Pose(*frame.centre(*world.grid.start), 0.0, "stamp-1", 0.0), 0.0)
+        assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1
+        ctrl.on_tick(LOCKSTEP_RESEND_S / 2)
+        assert len(port.sent) == 1
+        ctrl.on_tick(LOCKSTEP_RESEND_S + 0.01)
+        # stamped: the same move with the same stamp (the sim takes it at most once); a plain
+        # Twist copy would be a second step, so it is never re-sent
+        assert len(port.sent) == (2 if stamped else 1)
+        if stamped:
+            assert port.sent[1] == port.sent[0] and port.said("sent again (1 so far)", "warning")
+
+
+class Holonomic:
+    """A robot that integrates the agent's body velocities exactly (yaw stays 0)."""
+
+    def __init__(self, frame, cell):
+        self.x, self.y = frame.centre(*cell)
+
+    def advance(self, v, dt):
+        self.x += v[0] * dt
+        self.y += v[1] * dt
+
+
+def _drive(ctrl, port, robot, until, dt=0.05, limit=200_000):
+    t = port.time
+    for _ in range(limit):
+        if until():
+            return
+        if ctrl.phase is Phase.WAIT_GOAL:
+            raise AssertionError(f"waiting for a goal: {port.logs[-3:]}")
+        t += dt
+        port.time = t
+        robot.advance(port.sent[-1] if port.sent else ZERO, dt)
+        ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, t), t)
+        ctrl.on_control(t)
+    raise AssertionError(f"not done after {limit} steps: {ctrl.phase}")
+
+
+def test_drive_to_start_runs_episodes_unattended(tmp_path):
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", reset_mode="drive_to_start",
+                       episodes=4, algorithm="dyna_q", planning_steps=20)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    robot = Holonomic(frame, world.grid.start)
+    ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+    assert ctrl.phase is Phase.RUNNING                  # at the start already: the first episode begins
+    _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
+    assert [r["episode"] for r in port.results] == [1, 2, 3, 4]
+    assert all(r["start"]["cell"] == [0, 0] for r in port.results)     # driven back to the start each time
+    assert len(port.said("driving to the start cell (0, 0)")) == 3
+    assert all(r["end"] == "goal" for r in port.results)
+
+
+def test_drive_to_start_with_random_start_goes_to_seeded_free_cells(tmp_path):
+    starts = []
+    for _ in range(2):
+        port = FakeAgentPort(reset_ready=False)
+        ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", reset_mode="drive_to_start",
+                           random_start=True, episodes=4, seed=3)
+        world = make_world("grid4")
+        frame = _observe_world(ctrl, world, 0.0)
+        robot = Holonomic(frame, world.grid.start)
+        ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+        _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
+        starts.append([tuple(r["start"]["cell"]) for r in port.results])
+    assert starts[0] == starts[1]                       # seeded
+    assert len(set(starts[0])) > 1 and (3, 3) not in starts[0]
+
+
+def test_each_goal_has_its_own_learner_and_file(tmp_path):
+    port, ctrl, world, frame = _driving(tmp_path)
+    first = ctrl.agent
+    ctrl.agent.Q[:] = 7.0
+    ctrl.on_goal(*frame.centre(0, 3), 1.0)              # a new goal: the episode ends, the next one starts
+    assert ctrl.agent is not first and ctrl.goal_cell == (0, 3) and not (ctrl.agent.Q == 7.0).any()
+    ctrl.on_goal(*frame.centre(*world.grid.goal), 2.0)  # back to the first goal: its learner again
+    assert ctrl.agent is first
+    path = ctrl.save()
+    assert path == tmp_path / "q.npz" and (tmp_path / "q-goal0_3.npz").is_file()
+
+
+def test_coarse_agent_cells_over_a_fine_map(tmp_path):
+    from gridnav_ros.nodes.robots import MapFrame
+
+    values = np.zeros((8, 8), dtype=np.int8)
+    values[0, 7] = 100                                  # one occupied cell, top right
+    fine = MapFrame(8, 8, 0.1, -1.0, 2.0)
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", cell_size=0.2, world="")
+    ctrl.on_map(values, fine, 0.0)
+    assert ctrl.frame == MapFrame(4, 4, pytest.approx(0.2), -1.0, 2.0)
+    assert ctrl.walls.tolist() == [[0, 0, 0, 1]] + [[0, 0, 0, 0]] * 3
+    assert port.said("agent grid 4x4 of 0.2 m cells")
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port, cell_size=0.2, world="")          # lockstep: refused, one line
+    ctrl.on_map(values, fine, 0.0)
+    assert ctrl.failed and "set stepping:=realtime" in ctrl.failed and "\n" not in ctrl.failed
+
+
+def test_a_pose_jump_of_more_than_one_move_is_logged(tmp_path):
+    port, ctrl, world, frame = _driving(tmp_path)
+    x, y = frame.centre(*world.grid.start)
+    ctrl.on_pose(Pose(x + 0.5 * frame.resolution, y, 0.0, None, 0.1), 0.1)
+    assert not port.said("the pose jumped")
+    ctrl.on_pose(Pose(x + 2.5 * frame.resolution, y, 0.0, None, 0.2), 0.2)
+    assert port.said("the pose jumped 0.320 m", "warning")

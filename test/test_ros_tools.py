@@ -168,7 +168,7 @@ def test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it
         agent = NodeProcess.node("agent_node", node_env(lease), None, ["-p", "status_period:=0.5"], cwd=tmp_path)
         time.sleep(4.0)
         assert agent.stop() == 0, agent.stderr[-2000:]
-    assert "still waiting for /map, /goal_pose, odometry (/odom), a /cmd_vel subscriber" in agent.stderr
+    assert "still waiting for /map, /goal_pose, a pose on odom, a /cmd_vel subscriber" in agent.stderr
 
 
 def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
@@ -295,7 +295,7 @@ def test_a_cmd_vel_flood_does_not_change_a_lockstep_run(tmp_path):
             codes = [p.stop() for p in (sim, agent) if p is not None]
             trainer.stop()
             probe.close()
-    assert codes == [0, 0]
+    assert codes == [0, 0], agent.stderr[-3000:]
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     learner = {k: v for k, v in settings.items() if k != "enable_stamped_cmd_vel"}
     _, _, recs = run_training(make_config({**learner, "run_dir": str(tmp_path / "h")}))

@@ -31,6 +31,7 @@ would honour is never silently dropped by ``gridnav train``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -58,6 +59,9 @@ class TrainConfig:
     random_start: bool = False
     start: list[int] | None = None
     goal: list[int] | None = None
+    cell_size: float | None = None      # metres per agent cell over the map (None: the map's resolution)
+    robot_radius: float = 0.0           # metres: obstacles inflated by it (with cell_size)
+    unknown_blocked: bool = True        # map_server maps: unknown cells are obstacles
     alpha: float = 0.8
     gamma: float = 0.9
     epsilon: float = 0.7
@@ -97,6 +101,9 @@ class TrainConfig:
                               "(each real step would plan that many updates)")
         if self.start is not None and self.goal is not None and list(self.start) == list(self.goal):
             raise ConfigError(f"start={list(self.start)} is the goal: an episode would end before it began")
+        if self.cell_size is not None:
+            check_range("cell_size", self.cell_size, 0.0, math.inf, low_open=True)
+        check_range("robot_radius", self.robot_radius, 0.0, math.inf)
         if self.max_steps is not None and int(self.max_steps) < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
         if int(self.seed) < 0:
@@ -121,7 +128,8 @@ ALIASES = {"algorithm": "algo", "n_planning": "planning_steps"}
 FIELD_KINDS: dict[str, str] = {
     "world": "str", "algo": "str", "episodes": "int", "seed": "int", "robot": "str",
     "heading_bins": "int", "reward": "str", "max_steps": "int", "random_start": "bool",
-    "start": "cell", "goal": "cell", "alpha": "float", "gamma": "float", "epsilon": "float",
+    "start": "cell", "goal": "cell", "cell_size": "float", "robot_radius": "float",
+    "unknown_blocked": "bool", "alpha": "float", "gamma": "float", "epsilon": "float",
     "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
     "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
     "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",

@@ -58,7 +58,8 @@ def build_world(cfg: TrainConfig, seed: int | None = None):
         raise ConfigError(f"world {cfg.world!r} is a skid-steer world: set robot to ssmr")
     world = make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps, seed=seed,
                        start=tuple(cfg.start) if cfg.start else None,
-                       goal=tuple(cfg.goal) if cfg.goal else None, **kwargs)
+                       goal=tuple(cfg.goal) if cfg.goal else None, cell_size=cfg.cell_size,
+                       robot_radius=cfg.robot_radius, unknown_blocked=cfg.unknown_blocked, **kwargs)
     if cfg.robot == "ssmr" and not kinematic_spec:
         world = kinematic_from(world, cfg.heading_bins, seed=seed)
     return world

@@ -36,6 +36,7 @@ otherwise start and goal must be given by the caller.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -178,9 +179,12 @@ def load_map(path: str | Path, start: Cell | None = None, goal: Cell | None = No
     return parse_map(text, name=p.stem, **kwargs)
 
 
-def _read_pgm(path: Path) -> np.ndarray:
-    """Read a binary (P5) or ASCII (P2) PGM image as a 2-D uint8/uint16 array."""
-    data = path.read_bytes()
+def _read_pgm(path: Path) -> tuple[np.ndarray, int]:
+    """A binary (P5) or ASCII (P2) PGM image: its pixels (2-D, float) and its maxval."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"cannot read PGM image {str(path)!r}: {exc}") from None
     tokens: list[bytes] = []
     pos = 0
     while len(tokens) < 4:
@@ -196,42 +200,91 @@ def _read_pgm(path: Path) -> np.ndarray:
         if start == pos:
             raise ConfigError(f"PGM image {str(path)!r} is truncated")
         tokens.append(data[start:pos])
-    magic, width, height, maxval = tokens[0], int(tokens[1]), int(tokens[2]), int(tokens[3])
-    if magic == b"P5":
-        dtype = np.uint8 if maxval < 256 else np.dtype(">u2")
-        pixels = np.frombuffer(data, dtype=dtype, count=width * height, offset=pos + 1)
-    elif magic == b"P2":
-        pixels = np.array(data[pos:].split()[: width * height], dtype=np.int64)
-    else:
+    magic = tokens[0]
+    if magic not in (b"P5", b"P2"):
         raise ConfigError(f"image {str(path)!r} is not a PGM (P2/P5) file")
+    try:
+        width, height, maxval = (int(t) for t in tokens[1:])
+    except ValueError:
+        raise ConfigError(f"PGM image {str(path)!r} has a bad header {b' '.join(tokens).decode(errors='replace')!r}") \
+            from None
+    if width < 1 or height < 1 or not 1 <= maxval < 65536:
+        raise ConfigError(f"PGM image {str(path)!r} is {width}x{height} with maxval {maxval}: "
+                          "it needs at least one pixel and 1 <= maxval < 65536")
+    if magic == b"P5":
+        dtype = np.dtype(np.uint8) if maxval < 256 else np.dtype(">u2")
+        if len(data) - (pos + 1) < width * height * dtype.itemsize:
+            raise ConfigError(f"PGM image {str(path)!r} is truncated")
+        pixels = np.frombuffer(data, dtype=dtype, count=width * height, offset=pos + 1)
+    else:
+        try:
+            pixels = np.array(data[pos:].split()[: width * height], dtype=np.int64)
+        except ValueError:
+            raise ConfigError(f"PGM image {str(path)!r} has a pixel that is not a number") from None
     if pixels.size != width * height:
         raise ConfigError(f"PGM image {str(path)!r} is truncated")
-    return pixels.reshape(height, width).astype(np.float64) / maxval
+    return pixels.reshape(height, width).astype(np.float64), maxval
 
 
-def _load_map_server(path: Path, start: Cell | None, goal: Cell | None) -> GridMap:
+def read_map_server(path: str | Path) -> tuple[np.ndarray, dict]:
+    """The occupancy values (top row first, OccupancyGrid's -1/0..100) and YAML of a map_server map.
+
+    As nav2's map_server publishes them: ``occ`` is the pixel's darkness
+    (``1 - v/maxval``, or ``v/maxval`` with ``negate: 1``); ``mode: trinary``
+    (the default) gives 100 above ``occupied_thresh``, 0 below ``free_thresh``,
+    -1 (unknown) between; ``scale`` gives 0..100 between; ``raw`` the pixel values.
+    """
     import yaml
 
+    path = Path(path)
     try:
         meta = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
         raise ConfigError(f"map YAML {str(path)!r} is not valid YAML: {exc}".splitlines()[0]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read map YAML {str(path)!r}: {exc}") from None
+    if not isinstance(meta, dict):
+        raise ConfigError(f"map YAML {str(path)!r} is not a mapping of map_server keys")
     for key in ("image", "resolution", "origin"):
         if key not in meta:
             raise ConfigError(f"map YAML {str(path)!r} lacks the key {key!r}")
-    image = (path.parent / meta["image"]).resolve()
+    res, origin = meta["resolution"], meta["origin"]
+    if isinstance(res, bool) or not isinstance(res, (int, float)) or not (math.isfinite(res) and res > 0):
+        raise ConfigError(f"map YAML {str(path)!r} has resolution {res!r}: it must be a positive number of metres")
+    if not isinstance(origin, (list, tuple)) or len(origin) < 2 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin):
+        raise ConfigError(f"map YAML {str(path)!r} has origin {origin!r}: it must be [x, y, yaw] in metres")
+    image = (path.parent / str(meta["image"])).resolve()
     if not image.is_file():
         raise ConfigError(f"map image {str(image)!r} named in {str(path)!r} does not exist")
-    p = _read_pgm(image)
-    occ = p if meta.get("negate", 0) else 1.0 - p   # map_server: occupancy = (255 - v) / 255
+    pixels, maxval = _read_pgm(image)
+    fraction = pixels / maxval
+    occ = fraction if meta.get("negate", 0) else 1.0 - fraction
     occ_t = float(meta.get("occupied_thresh", 0.65))
-    cells = np.where(occ > occ_t, WALL, FREE).astype(np.uint8)
+    free_t = float(meta.get("free_thresh", 0.196))
+    mode = meta.get("mode", "trinary")
+    if mode == "trinary":
+        values = np.where(occ > occ_t, 100, np.where(occ < free_t, 0, -1))
+    elif mode == "scale":
+        scaled = np.rint(99.0 * (occ - free_t) / max(occ_t - free_t, 1e-9))
+        values = np.where(occ > occ_t, 100, np.where(occ < free_t, 0, scaled))
+    elif mode == "raw":
+        values = np.where(pixels > 100, -1, pixels)
+    else:
+        raise ConfigError(f"map YAML {str(path)!r} has mode {mode!r}: one of trinary, scale, raw")
+    return values.astype(np.int8), meta
+
+
+def _load_map_server(path: Path, start: Cell | None, goal: Cell | None) -> GridMap:
+    from .coarse import cells_from_values
+
+    values, meta = read_map_server(path)
     start = start or meta.get("start")
     goal = goal or meta.get("goal")
     if start is None or goal is None:
         raise ConfigError(f"map {str(path)!r} needs a start and a goal (YAML keys 'start', 'goal' or parameters)")
     origin = meta["origin"]
-    return GridMap(cells, tuple(start), tuple(goal), resolution=float(meta["resolution"]),
+    return GridMap(cells_from_values(values), tuple(start), tuple(goal), resolution=float(meta["resolution"]),
                    origin=(float(origin[0]), float(origin[1])), name=path.stem)
 
 

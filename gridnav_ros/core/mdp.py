@@ -230,6 +230,39 @@ def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:
     return None
 
 
+def shortest_route(start: int, targets, n_actions: int, successor) -> list[int] | None:
+    """The actions of a shortest path from ``start`` to any state in ``targets`` (breadth first).
+
+    ``successor(s, a)`` is where action ``a`` leads from ``s`` without noise, or
+    None where it is not to be taken (a wall, the goal, a hole): a route for
+    driving a robot somewhere, not an episode.  ``[]`` when ``start`` is a
+    target; None when no target is reachable.
+    """
+    targets = {int(t) for t in targets}
+    start = int(start)
+    if start in targets:
+        return []
+    parent: dict[int, tuple[int, int]] = {start: (-1, -1)}
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for s in frontier:
+            for a in range(n_actions):
+                s2 = successor(s, a)
+                if s2 is None or s2 in parent:
+                    continue
+                parent[s2] = (s, a)
+                if s2 in targets:
+                    path = []
+                    while s2 != start:
+                        s2, a2 = parent[s2]
+                        path.append(a2)
+                    return path[::-1]
+                nxt.append(s2)
+        frontier = nxt
+    return None
+
+
 def optimal_steps(world, start: int | None = None) -> int | None:
     """The one definition of a world's ``optimal_steps``: the fewest steps from ``start``
     (default ``world.start_state``) to the goal over ``world.mdp()``'s transitions of

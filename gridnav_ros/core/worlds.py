@@ -27,7 +27,7 @@ from typing import Any, Callable
 
 from .env import GridWorld
 from .errors import ConfigError
-from .grid import GridMap, generate_maze, load_map, parse_map
+from .grid import GridMap, generate_maze, load_map, parse_map, read_map_server
 
 #: Seed and density of the default 25x25 maze (checked into maps/maze25.txt too).
 MAZE25_SEED = 7
@@ -111,17 +111,42 @@ _register(WorldSpec(
 WORLD_NAMES = tuple(BUILTIN_WORLDS)
 
 
-def world_grid(name: str, start=None, goal=None) -> GridMap:
-    """The map of a built-in world or a map file, with optional new endpoints."""
+def world_grid(name: str, start=None, goal=None, cell_size: float | None = None,
+               robot_radius: float = 0.0, unknown_blocked: bool = True) -> GridMap:
+    """The map of a built-in world or a map file, with optional new endpoints.
+
+    With ``cell_size`` (metres, other than the map's resolution) the grid is
+    the map's coarse agent cells (:func:`gridnav_ros.core.coarse.coarse_grid`,
+    inflated by ``robot_radius``); ``start`` and ``goal`` are then cells of
+    that coarse grid, a map YAML's own ``start``/``goal`` cells of its image.
+    """
     if not name:
         raise ConfigError("no world given (world is ''): name a built-in world "
                           f"({', '.join(WORLD_NAMES)}) or a map file")
+    is_yaml = name not in BUILTIN_WORLDS and Path(name).suffix in (".yaml", ".yml")
+    if (cell_size or robot_radius) and is_yaml:
+        from .coarse import coarse_grid
+
+        values, meta = read_map_server(name)
+        resolution = float(meta["resolution"])
+        return coarse_grid(values, resolution, meta["origin"][:2], cell_size or resolution, robot_radius,
+                           unknown_blocked, fine_start=meta.get("start"), fine_goal=meta.get("goal"),
+                           start=start, goal=goal, name=Path(name).stem)
     if name in BUILTIN_WORLDS:
         grid = BUILTIN_WORLDS[name].grid()
     elif Path(name).suffix or Path(name).exists():
         grid = load_map(name, start=start, goal=goal)
     else:
         raise ConfigError(f"unknown world {name!r} (choose from {', '.join(WORLD_NAMES)} or give a map file)")
+    if cell_size or robot_radius:
+        from .coarse import coarse_world_grid
+
+        return coarse_world_grid(grid, cell_size or grid.resolution, robot_radius, unknown_blocked, start, goal)
+    if not unknown_blocked and is_yaml:
+        from .coarse import cells_from_values
+
+        grid = GridMap(cells_from_values(read_map_server(name)[0], False), grid.start, grid.goal,
+                       resolution=grid.resolution, origin=grid.origin, name=grid.name)
     if start is not None or goal is not None:
         grid = grid.with_endpoints(start, goal)
     return grid
@@ -129,6 +154,7 @@ def world_grid(name: str, start=None, goal=None) -> GridMap:
 
 def make_world(name: str, *, reward: str | None = None, reward_params: dict | None = None,
                max_steps: int | None = None, seed: int | None = None, start=None, goal=None,
+               cell_size: float | None = None, robot_radius: float = 0.0, unknown_blocked: bool = True,
                **overrides: Any) -> GridWorld:
     """Build a world by built-in name or map path.
 
@@ -138,7 +164,7 @@ def make_world(name: str, *, reward: str | None = None, reward_params: dict | No
     from .rewards import make_reward
 
     spec = BUILTIN_WORLDS.get(name)
-    grid = world_grid(name, start, goal)
+    grid = world_grid(name, start, goal, cell_size, robot_radius, unknown_blocked)
     options = dict(spec.options) if spec else {}
     params = dict(options.pop("reward_params", {}))
     if reward is not None and reward != options.get("reward"):

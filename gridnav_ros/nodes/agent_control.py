@@ -28,6 +28,7 @@ Phases (:class:`Phase`)::
     RESETTING    a reset was requested; the episode starts on the odometry after it
     RUNNING      an episode is being driven
     WAIT_GOAL    (no reset service) the episode is over; the next /goal_pose starts one
+    RETURNING    (no reset service, reset_mode drive_to_start) driving to the next start cell
     DONE         all episodes done (or finished by the trainer); the policy is saved
 
 Clocks: the watchdogs -- ``odom_timeout``, the reset retry, ``reset_wait``,
@@ -52,16 +53,20 @@ import numpy as np
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
 from ..core.factory import build_agent, check_policy_file
+from ..core.grid import HOLE, WALL
+from ..core.mdp import shortest_route
 from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from ..core.train import describe_start
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
-from .worlds import OutcomeTable, model_world
+from .worlds import OutcomeTable, agent_map, model_world
 
 RESET_RETRY_S = 0.2
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
 RUN_DIR_GRACE_S = 3.0
 ZERO: Velocity = (0.0, 0.0, 0.0)
+LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
+JUMP_CELLS = 1.5        # realtime: a pose change between two messages above this many cells is logged
 
 
 class Phase(enum.Enum):
@@ -72,6 +77,7 @@ class Phase(enum.Enum):
     RESETTING = "resetting the world"
     RUNNING = "running an episode"
     WAIT_GOAL = "waiting for a new /goal_pose"
+    RETURNING = "driving to the start cell"
     DONE = "done"
 
 
@@ -92,6 +98,9 @@ class AgentPort(Protocol):
     def cmd_ready(self) -> bool:
         """Whether a /cmd_vel publisher of the subscribers' type exists (commands would arrive)."""
 
+    def stamped_commands(self) -> bool:
+        """Whether /cmd_vel is TwistStamped (a lock-step command carries the stamp it answers)."""
+
     def peers_ready(self) -> bool:
         """Whether something subscribes to /cmd_vel and something publishes odometry."""
 
@@ -109,6 +118,11 @@ class AgentPort(Protocol):
 
     def log(self, level: str, text: str, throttle: float = 0.0) -> None:
         """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s."""
+
+
+def phase_moves(phase: Phase) -> bool:
+    """Whether the agent drives the robot in ``phase`` (its pose should change continuously)."""
+    return phase in (Phase.RUNNING, Phase.RETURNING)
 
 
 @dataclass
@@ -162,6 +176,14 @@ class AgentController:
         self.run_dir: str | None = None
         # learner
         self.world = self.model = self.table = self.scorer = self.agent = self.runner = None
+        self.agents: dict[tuple[int, int], Any] = {}     # one learner per goal cell
+        self.goal_cell: tuple[int, int] | None = None
+        self.fine_resolution: float | None = None
+        # drive_to_start (no reset service): where episodes begin, and the route there
+        self.drive_to_start = params["reset_mode"] == "drive_to_start"
+        self.home: tuple[int, int] | None = tuple(cfg.start) if cfg.start else None
+        self.return_target: tuple[int, int] | None = None
+        self.start_rng = np.random.default_rng([int(cfg.seed), 2])
         self.tracker: MoveTracker | None = None
         self.model_key = None
         self.model_source = ""
@@ -174,6 +196,8 @@ class AgentController:
         self.retry_at = 0.0
         self.stale_warned = False
         self.move_started = 0.0          # ROS time (s) the current realtime move began
+        self._pending: tuple | None = None   # lock-step: (velocity, stamp, sent at) of the last command
+        self.resends = 0
         self._stuck: tuple = (None, 0)   # ((state, action), timeouts in a row without progress)
         self._sideways_warned = False
         self.save_due: float | None = None
@@ -185,8 +209,26 @@ class AgentController:
                               "each command, stepping cannot be lockstep")
 
     # ------------------------------------------------------- observations
-    def on_map(self, walls: np.ndarray, frame: MapFrame, now: float) -> None:
-        self.walls, self.frame = walls, frame
+    def on_map(self, values: np.ndarray, frame: MapFrame, now: float) -> None:
+        """A /map: occupancy ``values`` (top row first) in ``frame``; the agent's cells are built from it."""
+        p = self.p
+        try:
+            walls, cells = agent_map(values, frame, p["cell_size"], p["robot_radius"], p["unknown_blocked"])
+        except ConfigError as exc:
+            self._fail(f"cannot use /map: {exc}")
+            return
+        if self.lockstep and cells.rows != frame.rows:
+            self._fail(f"cell_size={p['cell_size']:g} makes {cells.resolution:g} m agent cells over a "
+                       f"{frame.resolution:g} m /map, but a lock-step simulator moves one map cell per "
+                       "command: set stepping:=realtime (a robot) or cell_size:=0")
+            return
+        if cells.rows != frame.rows or (self.walls is None and p["robot_radius"]):
+            if self.fine_resolution is None:
+                self.port.log("info", f"/map {frame.rows}x{frame.cols} at {frame.resolution:g} m: agent grid "
+                                      f"{cells.rows}x{cells.cols} of {cells.resolution:g} m cells, obstacles "
+                                      f"inflated by {p['robot_radius']:g} m")
+        self.fine_resolution = frame.resolution
+        self.walls, self.frame = walls, cells
         self._advance(now)
 
     def on_goal(self, x: float, y: float, now: float) -> None:
@@ -209,8 +251,17 @@ class AgentController:
     def on_pose(self, pose: Pose, now: float) -> None:
         """A new pose of the robot (odometry): drive the state machine (the lock-step hot path)."""
         self.odom_at = now
+        self._pending = None
         self.odom_count += 1
         self.stale_warned = False
+        last = self.pose
+        if last is not None and not self.lockstep and phase_moves(self.phase) and \
+                getattr(self.world, "edges", "bounded") != "wrap":
+            jump = math.hypot(pose.x - last.x, pose.y - last.y)
+            if jump > JUMP_CELLS * self.frame.resolution:
+                self.port.log("warning", f"the pose jumped {jump:.3f} m between two messages (more than one "
+                                         f"move, {JUMP_CELLS:g} x {self.frame.resolution:g} m cells): a "
+                                         "localisation correction, or a robot moved by hand?", 5.0)
         self.pose = pose
         phase = self.phase
         if self.lockstep and phase in (Phase.WAITING, Phase.DISCOVERING) and \
@@ -242,7 +293,7 @@ class AgentController:
         if self.goal_xy is None:
             missing.append("/goal_pose")
         if self.pose is None:
-            missing.append("odometry (/odom)")
+            missing.append(f"a pose on {self.p['pose_topic']}")
         if not self.port.cmd_ready():
             missing.append("a /cmd_vel subscriber (the robot's base or a sim)")
         if self.phase is Phase.DISCOVERING:
@@ -251,6 +302,8 @@ class AgentController:
             missing.append("the reset service's answer and the odometry after it")
         elif self.phase is Phase.WAIT_GOAL:
             missing.append("a new /goal_pose")
+        elif self.phase is Phase.RETURNING:
+            missing.append(f"the robot at the start cell {self.return_target}")
         return missing
 
     def _advance(self, now: float) -> None:
@@ -291,6 +344,13 @@ class AgentController:
         if self.use_reset:
             self._request_reset(now)
         elif self.pose is not None:
+            self._next_episode(now)
+
+    def _next_episode(self, now: float) -> None:
+        """No reset service: begin the next episode here, or drive to its start cell first."""
+        if self.drive_to_start:
+            self._begin_return(now)
+        else:
             self._start_episode(now)
 
     def _request_reset(self, now: float) -> None:
@@ -343,13 +403,17 @@ class AgentController:
         self.world, self.model_source, self.model_key = world, source, key
         self.model = make_model(world, self.frame, p["control_period"])
         self.table = OutcomeTable(world)
-        if self.agent is None or self.agent.n_states != world.n_states or \
-                self.agent.n_actions != world.n_actions:
+        agent = self.agents.get(goal)      # one learner per goal: Q-values are the values of one goal
+        if agent is None or agent.n_states != world.n_states or agent.n_actions != world.n_actions:
             try:
-                self.agent = build_agent(self.cfg, world.n_states, world.n_actions, world)
+                agent = build_agent(self.cfg, world.n_states, world.n_actions, world)
             except ConfigError as exc:
                 self._fail(str(exc))
                 return False
+            self.agents[goal] = agent
+            if len(self.agents) > 1:
+                self.port.log("info", f"a new goal {goal}: a learner of its own ({len(self.agents)} goals so far)")
+        self.agent, self.goal_cell = agent, goal
         gamma = getattr(self.agent, "gamma", self.cfg.gamma)
         self.scorer = PolicyScorer(world, gamma) if hasattr(world, "mdp") else None
         self.runner = EpisodeRunner(self.agent, self.table, world.max_steps, learn=self.learn)
@@ -371,20 +435,42 @@ class AgentController:
             return
         if not self._ensure_learner(cell):
             return
+        if self.home is None:
+            self.home = cell            # drive_to_start returns here (the first episode's start)
         s = self._state(*self._pose3())
         self.goal_used = self.goal_seq
         a = self.runner.begin(self.episode, s, self.pose.time_s)
         self.phase = Phase.RUNNING
         self._stuck = (None, 0)
         if self.lockstep:
-            self.port.send(self.model.command(a), self.pose.stamp)
+            self._lockstep_send(self.model.command(a), now)
         else:
             self._begin_move(s, a, now)
 
     def _lockstep_step(self, now: float) -> None:
         a = self._arrived(self._state(*self._pose3()), now)
         if a is not None:
-            self.port.send(self.model.command(a), self.pose.stamp)
+            self._lockstep_send(self.model.command(a), now)
+
+    def _lockstep_send(self, velocity: Velocity, now: float) -> None:
+        self.port.send(velocity, self.pose.stamp)
+        self._pending = (velocity, self.pose.stamp, now)
+
+    def _resend(self, now: float) -> None:
+        """Lock-step: no odometry answered the last command for LOCKSTEP_RESEND_S: send it again.
+
+        Only stamped commands: the simulator takes a move only when its stamp is
+        that of the latest odometry, so a command that did arrive and a copy of
+        it are one step, never two (a flood on /cmd_vel can overflow the
+        simulator's queue and drop the agent's command).
+        """
+        velocity, stamp, _ = self._pending
+        self.port.send(velocity, stamp)
+        self._pending = (velocity, stamp, now)
+        self.resends += 1
+        if self.resends in (1, 10, 100, 1000):
+            self.port.log("warning", f"lockstep: no odometry answered a command in {LOCKSTEP_RESEND_S:g} s: "
+                                     f"sent again ({self.resends} so far)")
 
     def _arrived(self, state: int | None, now: float) -> int | None:
         """The robot's move ended in ``state`` (None: off the map): learn; the next action.
@@ -421,6 +507,8 @@ class AgentController:
             self._done(now)
         elif self.use_reset:
             self._request_reset(now)
+        elif self.drive_to_start:
+            self._begin_return(now)
         else:
             self.phase = Phase.WAIT_GOAL
             self._advance(now)
@@ -459,12 +547,15 @@ class AgentController:
 
     def on_control(self, now: float) -> None:
         """The realtime control loop's tick (10 per control period, on the ROS clock)."""
-        if self.phase is not Phase.RUNNING or self.pose is None:
+        if self.phase not in (Phase.RUNNING, Phase.RETURNING) or self.pose is None:
             return
         if now - self.odom_at > self.p["odom_timeout"]:
             return      # the watchdog in on_tick has stopped the robot
         pose = self._pose3()
-        self._control(pose, self._state(*pose), now)
+        if self.phase is Phase.RETURNING:
+            self._return_control(pose, self._state(*pose), now)
+        else:
+            self._control(pose, self._state(*pose), now)
 
     def step_timeout(self) -> float:
         """``step_timeout``, or 5 control periods -- longer where a speed cap makes a move slower."""
@@ -514,17 +605,121 @@ class AgentController:
         self._end_episode(now)
         return True
 
+    # ------------------------------------------------ drive_to_start (no reset service)
+    def _begin_return(self, now: float) -> None:
+        """Choose the next episode's start cell and drive there along the agent's own grid."""
+        cell = self.frame.cell(self.pose.x, self.pose.y) if self.pose is not None else None
+        if cell is None:
+            self.port.log("error", "the robot is off the map: cannot drive to a start cell", 5.0)
+            self.phase = Phase.WAIT_GOAL
+            return
+        if not self._ensure_learner(cell):
+            self.phase = Phase.WAIT_GOAL
+            return
+        if self.home is None:
+            self.home = cell
+        target = self._pick_start()
+        if target is None:
+            self.port.log("warning", "no free cell to start from: waiting for a new /goal_pose")
+            self.phase = Phase.WAIT_GOAL
+            return
+        if tuple(cell) == target:
+            self._start_episode(now)
+            return
+        self.return_target = target
+        self._stuck = (None, 0)
+        self.phase = Phase.RETURNING
+        self.port.log("info", f"driving to the start cell {target} for episode {self.episode + 1}")
+        self._return_step(self._state(*self._pose3()), now)
+
+    def _pick_start(self) -> tuple[int, int] | None:
+        """The fixed start (the ``start`` parameter, else the first episode's start), or a random free cell."""
+        grid = self.world.grid
+        if not self.cfg.random_start:
+            home = tuple(self.home)
+            if grid.cells[home] == WALL or home == tuple(grid.goal):
+                self.port.log("warning", f"the start cell {home} is blocked or the goal in the agent's grid")
+                return None
+            return home
+        free = [c for c in grid.free_cells() if tuple(c) != tuple(grid.goal)]
+        return tuple(free[int(self.start_rng.integers(len(free)))]) if free else None
+
+    def _target_states(self, cell: tuple[int, int]) -> list[int]:
+        bins = getattr(self.world, "heading_bins", None)
+        if self.robot is RobotKind.SSMR and bins:
+            return [self.world.state_of(cell, h) for h in range(bins)]
+        return [self.world.state_of(cell)]
+
+    def _route_step(self, s: int, a: int) -> int | None:
+        """Where the robot model takes ``a`` from ``s``; None into a wall, the goal or a hole."""
+        s2 = self.model.target(s, a)
+        if s2 is None or s2 == s:
+            return None
+        cell = self.world.cell_of(s2)
+        grid = self.world.grid
+        if tuple(cell) == tuple(grid.goal) or grid.cells[cell] == HOLE:
+            return None
+        return s2
+
+    def _return_step(self, state: int | None, now: float) -> None:
+        """At ``state`` on the way to the start cell: begin the episode there, or the next move."""
+        if state is None:
+            self.port.log("error", "the robot left the map while driving to the start cell")
+            self._give_up_return(now)
+            return
+        if self.world.cell_of(state) == self.return_target:
+            self.port.send(ZERO, None)
+            self._start_episode(now)
+            return
+        route = shortest_route(state, self._target_states(self.return_target), self.world.n_actions,
+                               self._route_step)
+        if not route or not self.tracker.begin(state, route[0], self._pose3()):
+            self.port.log("warning", f"no route from {describe_start(self.world, state)} to the start "
+                                     f"cell {self.return_target} in the agent's grid")
+            self._give_up_return(now)
+            return
+        self.move_started = self.port.ros_time()
+
+    def _return_control(self, pose, state: int | None, now: float) -> None:
+        timeout = self.step_timeout()
+        elapsed = self.port.ros_time() - self.move_started
+        v = None if elapsed > timeout else self.tracker.update(pose, state)
+        if v is not None:
+            self.port.send(v, None)
+            return
+        if elapsed > timeout and state == self.tracker.start_state:
+            key = (state, self.tracker.action)
+            self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
+            if self._stuck[1] >= max(1, self.p["stuck_after"]):
+                self.port.log("warning", f"no progress towards the start cell {self.return_target} "
+                                         f"{self._stuck[1]} times in a row")
+                self._give_up_return(now)
+                return
+        else:
+            self._stuck = (None, 0)
+        self._return_step(state, now)
+
+    def _give_up_return(self, now: float) -> None:
+        self.port.send(ZERO, None)
+        self.port.log("warning", "cannot reach the start cell: the next /goal_pose starts an episode "
+                                 "where the robot stands")
+        self.goal_used = self.goal_seq
+        self.phase = Phase.WAIT_GOAL
+
     # ------------------------------------------------------------ the clock
     def on_tick(self, now: float) -> None:
         """The steady-clock housekeeping timer (every 0.1 s): watchdog, retries, status, saving."""
         if self.save_due is not None and (self.run_dir is not None or now >= self.save_due):
             self.save()
+        if self._pending is not None and self.phase is Phase.RUNNING and self.port.stamped_commands() \
+                and now - self._pending[2] > LOCKSTEP_RESEND_S:
+            self._resend(now)
         if self.phase is Phase.DISCOVERING:
             self._discover(now)
         elif self.phase is Phase.RESETTING and not self.reset_pending and not self.reset_ok \
                 and now >= self.retry_at:
             self._request_reset(now)
-        elif self.phase is Phase.RUNNING and now - self.odom_at > self.p["odom_timeout"] \
+        elif self.phase in (Phase.RUNNING, Phase.RETURNING) and now - self.odom_at > self.p["odom_timeout"] \
                 and not self.stale_warned:
             self.stale_warned = True
             self.port.send(ZERO, None)
@@ -578,6 +773,9 @@ class AgentController:
             return path             # nothing learned since the last save
         try:
             self.agent.save(path)
+            for goal, agent in self.agents.items():     # the other goals' learners, beside it
+                if agent is not self.agent:
+                    agent.save(path.with_name(f"{path.stem}-goal{goal[0]}_{goal[1]}{path.suffix}"))
         except OSError as exc:
             self.port.log("error", f"cannot save the policy to {path}: {exc}")
             return None

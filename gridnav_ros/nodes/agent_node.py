@@ -23,7 +23,8 @@ interface                      type                     meaning
 ``/map`` (in, latched)         OccupancyGrid            walls (>= 50 or unknown: obstacle)
 ``/goal_pose`` (in, latched)   PoseStamped              the goal cell; in goal mode each new
                                                         message starts an episode
-``/odom`` (in)                 Odometry                 the pose (read as a map-frame pose)
+``pose_topic`` (in; ``odom``)  Odometry, PoseStamped    the robot's pose, in ``map_frame`` (TF or
+                               or PoseWith...Stamped    as documented in :mod:`.pose_source`)
 ``/cmd_vel`` (out)             Twist / TwistStamped     one action (``enable_stamped_cmd_vel``)
 ``reset_world`` (client)       std_srvs/Trigger         restarts an episode, when it exists
 ``agent/episode_result`` (out) std_msgs/String          one JSON object per episode
@@ -73,7 +74,7 @@ import time
 from typing import Any, Sequence
 
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
-from nav_msgs.msg import OccupancyGrid, Odometry
+from nav_msgs.msg import OccupancyGrid
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from std_msgs.msg import String
@@ -83,8 +84,9 @@ from ..core.errors import ConfigError
 from . import qos
 from .agent_control import AgentController, Phase, Pose, agent_config
 from .common import CmdVelMatcher, GridnavNode, run_node
-from .convert import map_from_occupancy, quaternion_to_yaw, stamp_seconds, twist_message
+from .convert import occupancy_from_message, stamp_seconds, twist_message
 from .params import agent_specs
+from .pose_source import FrameResolver, PoseSource
 from .robots import Velocity
 
 NODE_NAME = "agent_node"
@@ -125,38 +127,49 @@ class AgentNode(GridnavNode):
         self.policy_pub = self.create_publisher(String, "agent/policy", qos.LATCHED)
         self.create_subscription(OccupancyGrid, "map", self.guard(self._on_map), qos.LATCHED)
         self.create_subscription(PoseStamped, "goal_pose", self.guard(self._on_goal), qos.LATCHED)
-        self.odom_sub = self.create_subscription(Odometry, "odom", self.guard(self._on_odom), qos.STATE)
+        self.frames = FrameResolver(self, p["map_frame"])
+        self.pose_source = PoseSource(self, self.resolve_topic_name(p["pose_topic"]), p["pose_type"],
+                                      self.frames, self._on_pose, self.guard)
         self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir), qos.LATCHED)
         self.create_service(Trigger, "agent/finish", self._on_finish)
         self.reset_client = (self.create_client(Trigger, p["reset_service"])
                              if p["reset_service"] else None)
         self.create_timer(0.1, self.guard(self._on_tick), clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_timer(0.5, self.guard(self.cmd_types.check), clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.cmd_types.check()
+        self.create_timer(0.5, self.guard(self._on_graph_check), clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._on_graph_check()
         if not self.controller.lockstep:
             self.start_control_loop()
 
     # ------------------------------------------------------------ callbacks
+    def _on_graph_check(self) -> None:
+        self.cmd_types.check()
+        self.pose_source.check()
+
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
-            walls, frame = map_from_occupancy(msg)
+            values, frame = occupancy_from_message(msg)
         except ConfigError as exc:
             self.get_logger().error(f"ignoring /map: {exc}", throttle_duration_sec=5.0)
             return
-        self.controller.on_map(walls, frame, time.monotonic())
+        if msg.header.frame_id and msg.header.frame_id != self.params["map_frame"]:
+            self.get_logger().warning(f"/map is in frame '{msg.header.frame_id}', not map_frame "
+                                      f"'{self.params['map_frame']}': poses and goals are taken in /map's "
+                                      "frame", throttle_duration_sec=30.0)
+        self.controller.on_map(values, frame, time.monotonic())
         self._check_failed()
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        self.controller.on_goal(msg.pose.position.x, msg.pose.position.y, time.monotonic())
-        self._check_failed()
+        p = msg.pose.position
+        goal = self.frames.to_map(msg.header.frame_id, (p.x, p.y, 0.0), "a /goal_pose")
+        if goal is not None:
+            self.controller.on_goal(goal[0], goal[1], time.monotonic())
+            self._check_failed()
 
     def _on_run_dir(self, msg: String) -> None:
         self.controller.on_run_dir(msg.data)
 
-    def _on_odom(self, msg: Odometry) -> None:
-        p, q, st = msg.pose.pose.position, msg.pose.pose.orientation, msg.header.stamp
-        self.controller.on_pose(Pose(p.x, p.y, quaternion_to_yaw(q.x, q.y, q.z, q.w), st,
-                                     stamp_seconds(st)), time.monotonic())
+    def _on_pose(self, x: float, y: float, yaw: float, st) -> None:
+        self.controller.on_pose(Pose(x, y, yaw, st, stamp_seconds(st)), time.monotonic())
         self._check_failed()
 
     def _on_tick(self) -> None:
@@ -193,6 +206,9 @@ class AgentNode(GridnavNode):
     def cmd_ready(self) -> bool:
         return self.cmd_pub is not None
 
+    def stamped_commands(self) -> bool:
+        return self.stamped
+
     def send(self, velocity: Velocity, stamp: Any) -> None:
         if self.cmd_pub is None:
             return                  # nobody takes /cmd_vel yet: nothing would arrive
@@ -227,7 +243,7 @@ class AgentNode(GridnavNode):
 
     def peers_ready(self) -> bool:
         return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \
-            and self.odom_sub.get_publisher_count() > 0
+            and self.pose_source.publisher_count() > 0
 
     def publish_result(self, text: str) -> None:
         self.result_pub.publish(String(data=text))
@@ -242,11 +258,6 @@ class AgentNode(GridnavNode):
 
     def ros_time(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
-
-    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
-        logger = self.get_logger()
-        kwargs = {"throttle_duration_sec": throttle} if throttle else {}
-        getattr(logger, "warning" if level == "warning" else level)(text, **kwargs)
 
     # ------------------------------------------------------------ stopping
     def on_stop(self, signal_name: str | None) -> None:

@@ -230,6 +230,7 @@ class GridnavNode(Node):
         self.finished = False
         self.exit_code = EXIT_OK
         self._errors: dict[str, int] = {}
+        self._log_times: dict[tuple[str, int], float] = {}
         self._stopped = False
         self.spin_executor = None       # set by run_node: the executor spinning this node
         self.params = declare_parameters(self, specs, argv)
@@ -238,6 +239,30 @@ class GridnavNode(Node):
         else:                   # rcl saw the files differently (namespaces, wildcards): configure again
             self.setup = self.configure(self.params)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
+        """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s per call site.
+
+        Throttled here, not by rclpy: rclpy refuses a call site whose severity
+        or throttle changes between calls.
+        """
+        if throttle:
+            caller = sys._getframe(1)
+            key = (caller.f_code.co_filename, caller.f_lineno)
+            now = time.monotonic()
+            last = self._log_times.get(key)
+            if last is not None and now - last < throttle:
+                return
+            self._log_times[key] = now
+        logger = self.get_logger()      # one line per severity: rclpy ties a call site to one
+        if level == "debug":
+            logger.debug(text)
+        elif level == "info":
+            logger.info(text)
+        elif level == "warning":
+            logger.warning(text)
+        else:
+            logger.error(text)
 
     @classmethod
     def configure(cls, params: dict[str, Any]) -> Any:

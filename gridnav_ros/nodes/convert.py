@@ -28,7 +28,8 @@ from nav_msgs.msg import OccupancyGrid
 
 from ..core.grid import GridMap
 from .robots import MapFrame, Pose
-from .worlds import cells_from_occupancy, occupancy_values
+from ..core.coarse import cells_from_values
+from .worlds import occupancy_values, values_from_occupancy
 
 NS_PER_S = 1_000_000_000
 
@@ -73,7 +74,13 @@ def occupancy_grid(grid: GridMap, frame_id: str, time_ns: int = 0) -> OccupancyG
 
 
 def map_from_occupancy(msg: OccupancyGrid):
-    """``(walls, MapFrame)`` of an OccupancyGrid: cells top row first (WALL/FREE)."""
+    """``(walls, MapFrame)`` of an OccupancyGrid: cells top row first (WALL/FREE; unknown is WALL)."""
+    values, frame = occupancy_from_message(msg)
+    return cells_from_values(values), frame
+
+
+def occupancy_from_message(msg: OccupancyGrid):
+    """``(values, MapFrame)`` of an OccupancyGrid: its occupancy values top row first (int16)."""
     info = msg.info
     q = info.origin.orientation
     if abs(quaternion_to_yaw(q.x, q.y, q.z, q.w)) > 1e-6:
@@ -91,7 +98,7 @@ def map_from_occupancy(msg: OccupancyGrid):
     if rows < 1 or cols < 1:
         raise ConfigError(f"/map is {rows}x{cols} cells: it must have at least one")
     frame = MapFrame(rows, cols, res, ox, oy)
-    return cells_from_occupancy(msg.data, rows, cols), frame
+    return values_from_occupancy(msg.data, rows, cols), frame
 
 
 def pose_stamped(frame_id: str, pose: Pose, time_ns: int = 0) -> PoseStamped:

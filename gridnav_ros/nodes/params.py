@@ -230,6 +230,27 @@ def agent_specs() -> list[ParamSpec]:
               "greedily without learning", choices=("train", "eval")),
         _spec("use_world", True, "bool", "take holes, cliffs, noise, reward and step limit from "
               "parameter world when its walls match /map (an OccupancyGrid cannot carry them)"),
+        _spec("cell_size", 0.0, "float", "metres per agent cell: /map downsampled to coarse cells "
+              "(a whole multiple of its resolution; realtime only); 0: the map's own cells",
+              minimum=0.0, train="cell_size"),
+        _spec("robot_radius", 0.0, "float", "metres: an agent cell is blocked when an obstacle lies "
+              "within this of its area (costmap-style inflation)", minimum=0.0, train="robot_radius"),
+        _spec("unknown_blocked", True, "bool", "unknown (-1) map cells are obstacles",
+              train="unknown_blocked"),
+        _spec("pose_topic", "odom", "str", "where the robot's pose comes from: nav_msgs/Odometry, "
+              "geometry_msgs/PoseStamped or PoseWithCovarianceStamped (amcl_pose), the type its "
+              "publishers have (pose_type auto)"),
+        _spec("pose_type", "auto", "str", "message type of pose_topic; auto: the publishers' type",
+              choices=("auto", "odometry", "pose_stamped", "pose_with_covariance")),
+        _spec("map_frame", "map", "str", "the frame of /map the agent drives in: poses and goals in "
+              "another frame are transformed by TF where tf2_ros is installed (an odom pose with no "
+              "TF is taken as map pose, with a warning), goals refused otherwise"),
+        _spec("reset_mode", "wait_for_goal", "str", "without a reset service, between episodes: "
+              "wait_for_goal (the next /goal_pose starts one where the robot stands) or "
+              "drive_to_start (drive to the start cell -- a random free one with random_start -- "
+              "along the agent's own grid, then begin)", choices=("wait_for_goal", "drive_to_start")),
+        _spec("random_start", False, "bool", "reset_mode drive_to_start: drive to a random free "
+              "cell (seeded) instead of the start cell", train="random_start"),
     ] + _hyper_specs() + [
         _spec("policy", "", "str", "policy file to start from (.npz Q-table; .pt DQN); "
               "required in eval mode", train="policy"),
@@ -338,7 +359,7 @@ def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None
         if spec is None or spec.train is None:
             continue
         if spec.train != "world" and (value is None or value == "" or
-                                      (name == "max_steps" and value == 0)):
+                                      (name in ("max_steps", "cell_size") and value == 0)):
             continue            # unset: the config's default applies
         out[spec.train] = value
     return out

@@ -19,7 +19,9 @@ profile                reliable   durability       depth  topics
 =====================  =========  ===============  =====  ==========================================
 ``LATCHED``            yes        transient local  1      /map, /goal_pose, /tf_static, trainer/run_dir
 ``COMMAND``            yes        volatile         10     /cmd_vel
-``STATE``              yes        volatile         10     /odom, /tf
+``STATE``              yes        volatile         10     /odom, /tf; agent_node's pose_topic
+``STATE_BEST_EFFORT``  no         volatile         10     agent_node's pose_topic when its publishers
+                                                            are best effort (some robot drivers)
 ``CLOCK``              yes        volatile         1      /clock (best-effort readers match too)
 ``POSE_INPUT``         yes        volatile         10     /initialpose
 ``RESULTS``            yes        transient local  1000   agent/episode_result (a late trainer gets them)
@@ -43,6 +45,8 @@ def _profile(depth: int, durability: DurabilityPolicy = DurabilityPolicy.VOLATIL
 LATCHED = _profile(1, DurabilityPolicy.TRANSIENT_LOCAL)
 COMMAND = _profile(10)
 STATE = _profile(10)
+STATE_BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                               reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 CLOCK = _profile(1)
 POSE_INPUT = _profile(10)
 RESULTS = _profile(1000, DurabilityPolicy.TRANSIENT_LOCAL)

@@ -128,10 +128,6 @@ class TrainerNode(GridnavNode):
         self.controller.on_finish_answer(bool(res and res.success), res.message if res else "")
         self._check_done()
 
-    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
-        kwargs = {"throttle_duration_sec": throttle} if throttle else {}
-        getattr(self.get_logger(), level)(text, **kwargs)
-
     # -------------------------------------------------------------- stopping
     def on_stop(self, signal_name: str | None) -> None:
         if not signal_name or self.controller.done:

@@ -28,17 +28,15 @@ import dataclasses
 
 import numpy as np
 
+from ..core.coarse import cells_from_values, coarse_factor, coarsen, grid_values
 from ..core.config import TrainConfig
 from ..core.env import GridWorld
 from ..core.errors import ConfigError
 from ..core.factory import build_world
-from ..core.grid import CLIFF, FREE, HOLE, WALL, GridMap
+from ..core.grid import CLIFF, HOLE, WALL, GridMap
 from ..core.kinematic_world import KinematicGridWorld
 from ..core.rewards import Event
 from .robots import MapFrame, RobotKind
-
-#: OccupancyGrid values at or above this (and unknown, -1) are obstacles.
-OCCUPIED_THRESHOLD = 50
 
 
 def map_frame(grid: GridMap) -> MapFrame:
@@ -49,17 +47,36 @@ def map_frame(grid: GridMap) -> MapFrame:
 
 def occupancy_values(grid: GridMap) -> np.ndarray:
     """The OccupancyGrid data of ``grid``: 100 for walls, 0 otherwise, BOTTOM row first."""
-    occ = np.where(grid.cells == WALL, 100, 0).astype(np.int8)
-    return occ[::-1].reshape(-1)
+    return grid_values(grid)[::-1].reshape(-1)
 
 
-def cells_from_occupancy(data, rows: int, cols: int) -> np.ndarray:
-    """Grid cells (top row first) from OccupancyGrid data (bottom row first)."""
+def values_from_occupancy(data, rows: int, cols: int) -> np.ndarray:
+    """Occupancy values (top row first, int16) of OccupancyGrid data (bottom row first)."""
     values = np.asarray(data, dtype=np.int16)
     if values.size != rows * cols:
         raise ConfigError(f"/map has {values.size} cells, its info says {rows}x{cols}")
-    occupied = (values >= OCCUPIED_THRESHOLD) | (values < 0)
-    return np.where(occupied, WALL, FREE).astype(np.uint8).reshape(rows, cols)[::-1].copy()
+    return values.reshape(rows, cols)[::-1].copy()
+
+
+def cells_from_occupancy(data, rows: int, cols: int, unknown_blocked: bool = True) -> np.ndarray:
+    """Grid cells (top row first) from OccupancyGrid data (bottom row first)."""
+    return cells_from_values(values_from_occupancy(data, rows, cols), unknown_blocked)
+
+
+def agent_map(values: np.ndarray, frame: MapFrame, cell_size: float = 0.0, robot_radius: float = 0.0,
+              unknown_blocked: bool = True) -> tuple[np.ndarray, MapFrame]:
+    """The agent's cells and their frame over a map's occupancy ``values`` (top row first).
+
+    ``cell_size`` 0 and ``robot_radius`` 0: the map's own cells.  Otherwise the
+    coarse cells of :func:`gridnav_ros.core.coarse.coarsen` -- the same grid
+    ``gridnav train --world MAP.yaml --cell-size ... --robot-radius ...`` learns on.
+    """
+    if not cell_size and not robot_radius:
+        return cells_from_values(values, unknown_blocked), frame
+    size = cell_size or frame.resolution
+    k = coarse_factor(frame.resolution, size)
+    walls = coarsen(values, frame.resolution, size, robot_radius, unknown_blocked)
+    return walls, MapFrame(walls.shape[0], walls.shape[1], frame.resolution * k, frame.origin_x, frame.origin_y)
 
 
 def model_world(cfg: TrainConfig, walls: np.ndarray, frame: MapFrame, goal: tuple[int, int],
