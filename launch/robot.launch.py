@@ -17,10 +17,11 @@
     ros2 launch gridnav_ros robot.launch.py policy:=/path/to/q_table.npz
     ros2 launch gridnav_ros robot.launch.py policy:=q.npz config:=my_robot.yaml episodes:=3
 
-The robot (or its drivers) must provide /odom, /map and take /cmd_vel; send goals on
+The robot (or its drivers) must provide a pose (/odom with TF, or pose_topic:=amcl_pose),
+/map and take /cmd_vel; send goals on
 /goal_pose (e.g. RViz's "2D Goal Pose").  The launch ends when the trainer has logged
-``episodes`` goals.  ``policy``, ``episodes``, ``mode`` and ``use_sim_time`` reach the
-nodes whatever the parameters file says (merged by ``gridnav_ros.launcher``, as in
+``episodes`` goals.  ``policy``, ``episodes``, ``mode``, ``robot``, ``pose_topic``, ``reset_mode`` and
+``use_sim_time`` reach the nodes whatever the parameters file says (merged by ``gridnav_ros.launcher``, as in
 train.launch.py).
 """
 
@@ -54,8 +55,9 @@ def _nodes(context, *args, **kwargs):
     if _value(context, "episodes") is not None:
         shared["episodes"] = _value(context, "episodes")
     agent = {"policy": LaunchConfiguration("policy").perform(context)}
-    if _value(context, "mode") is not None:
-        agent["mode"] = _value(context, "mode")
+    for name in ("mode", "robot", "pose_topic", "reset_mode"):
+        if _value(context, name) is not None:
+            agent[name] = _value(context, name)
     folder = tempfile.mkdtemp(prefix="gridnav_launch_")
     atexit.register(shutil.rmtree, folder, True)
     params = str(merged_params_file(LaunchConfiguration("config").perform(context), shared,
@@ -77,6 +79,12 @@ def generate_launch_description():
         DeclareLaunchArgument("policy", description="the trained policy file (.npz / .pt)"),
         DeclareLaunchArgument("episodes", default_value="", description="goals to log ('': from the file)"),
         DeclareLaunchArgument("mode", default_value="", description="eval | train ('': from the file)"),
+        DeclareLaunchArgument("robot", default_value="", description="holonomic | ssmr: the policy's robot model "
+                              "('': from the file)"),
+        DeclareLaunchArgument("pose_topic", default_value="", description="the robot's pose, e.g. amcl_pose "
+                              "('': from the file)"),
+        DeclareLaunchArgument("reset_mode", default_value="", description="wait_for_goal | drive_to_start "
+                              "('': from the file)"),
         DeclareLaunchArgument("use_sim_time", default_value="false", choices=["true", "false"],
                               description="follow a /clock (a simulated robot)"),
         OpaqueFunction(function=_nodes),

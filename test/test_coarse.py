@@ -166,3 +166,11 @@ def test_a_route_to_a_cell_avoids_walls_and_the_goal():
     assert shortest_route(w.state_of((0, 0)), [w.state_of((0, 0))], 4, successor) == []
     assert shortest_route(w.state_of((0, 0)), [w.state_of((0, 2))], 4, successor) is None   # a wall
     assert FREE == 0
+
+
+def test_the_packages_maps_are_found_from_any_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    grid = world_grid("maps/maze25.yaml")             # config/robot.yaml's world, from elsewhere
+    assert grid.shape == (25, 25) and grid.start == (10, 20) and grid.goal == (1, 5)
+    with pytest.raises(ConfigError, match="does not exist"):
+        world_grid("maps/no_such_map.yaml")

@@ -565,3 +565,26 @@ def test_a_pose_jump_of_more_than_one_move_is_logged(tmp_path):
     assert not port.said("the pose jumped")
     ctrl.on_pose(Pose(x + 2.5 * frame.resolution, y, 0.0, None, 0.2), 0.2)
     assert port.said("the pose jumped 0.320 m", "warning")
+
+
+def test_lockstep_recovers_when_the_simulator_stops_answering(tmp_path):
+    """A simulator killed and restarted: the episode in flight is recorded as stopped, a reset follows."""
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port, odom_timeout=0.5)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_reset_answer(True, "", 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    assert ctrl.phase is Phase.RUNNING and port.resets == 1
+    ctrl.on_tick(0.6)                               # stale: the robot is stopped, nothing else yet
+    assert ctrl.phase is Phase.RUNNING and port.said("no odometry for 0.5 s")
+    port._reset_ready = False
+    ctrl.on_tick(1.5)                               # the simulator is gone: keep waiting
+    assert ctrl.phase is Phase.RUNNING
+    port._reset_ready = True                        # a new simulator offers /reset_world
+    ctrl.on_tick(1.6)
+    assert ctrl.phase is Phase.RESETTING and port.resets == 2
+    assert [r["end"] for r in port.results] == ["stopped"] and port.said("was the simulator restarted?")
+    ctrl.on_reset_answer(True, "", 1.7)
+    ctrl.on_pose(_pose(frame, world.grid.start, 1.7), 1.7)
+    assert ctrl.phase is Phase.RUNNING and ctrl.episode == 1   # the count goes on

@@ -112,3 +112,120 @@ def test_agent_drives_a_standin_robot_to_the_goal(tmp_path):
 
 def _is_zero(t) -> bool:
     return t.linear.x == 0.0 and t.linear.y == 0.0 and t.angular.z == 0.0
+
+
+# ---------------------------------------------------------------- the maze25 swap, as documented
+# (bench/robot_swap.py runs the whole campaign: 20 episodes per policy, noise and rate)
+
+@pytest.mark.parametrize("kind,rate,stamped", [("holonomic", 10.0, False), ("ssmr", 50.0, True)])
+def test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle(tmp_path, kind, rate, stamped):
+    """Odometry from 0, 0 (the map pose on /amcl_pose), noise 0.2, its own rate, the base's /cmd_vel type."""
+    from ros_robot_campaign import run_condition, train_policy
+
+    policy = train_policy(kind, tmp_path)
+    with lease_domain() as lease:
+        out = run_condition(lease, policy, kind, noise=0.2, rate=rate, stamped=stamped, episodes=3, seed=7)
+    assert out.codes == (0, 0), out.agent_log[-3000:]
+    assert [r["success"] for r in out.results] == [True] * 3, [(r["end"], r["steps"]) for r in out.results]
+    assert all(r["start"]["cell"] == [10, 20] for r in out.results)      # driven back to the start
+    assert all(r["greedy_steps"] == r["optimal_steps"] for r in out.results)
+    assert {r["model"] for r in out.results} == {"world maps/maze25.yaml"}
+    assert out.robot["cell"] == [1, 5] and out.robot["last_cmd"] == [0.0, 0.0, 0.0]
+    if kind == "holonomic":
+        assert "Twist, the type its subscribers use" in out.agent_log
+    else:
+        assert "TwistStamped, the type its subscribers use" in out.agent_log
+
+
+def _greedy_cells(q_file, map_file):
+    """The cells of the greedy path of a holonomic Q-table on a map (excluding the start)."""
+    from gridnav_ros.core.env import GridWorld
+
+    world = GridWorld(load_map(map_file), "step")
+    q = np.load(q_file, allow_pickle=False)["Q"]
+    s, cells = world.start_state, []
+    for _ in range(50):
+        mdp = world.mdp()
+        a = int(np.argmax(q[s]))
+        k = int(np.argmax(mdp.prob[s, a]))
+        s = int(mdp.next_state[s, a, k])
+        cells.append(world.cell_of(s))
+        if world.is_goal(s):
+            return cells
+    raise AssertionError("the greedy path does not reach the goal")
+
+
+def _train_holonomic(map_file, out):
+    from gridnav_ros.core.env import GridWorld
+
+    world = GridWorld(load_map(map_file), "step", max_steps=200, seed=0)
+    agent = TabularAgent(world.n_states, world.n_actions, algorithm="dyna_q", n_planning=50, gamma=0.95,
+                         epsilon=EpsilonSchedule("constant", 0.3), rng=np.random.default_rng(0))
+    recs = train(world, agent, 100, scorer=PolicyScorer(world, 0.95))
+    assert recs[-1].greedy_optimal
+    agent.save(out)
+
+
+def _standin(map_file, env, *extra):
+    return NodeProcess([sys.executable, str(REPO / "test" / "ros_standin_robot.py"), "--map", str(map_file),
+                        "--resolution", str(RES), "--origin", *map(str, ORIGIN), "--clock-speed", "5",
+                        "--rate", "20", *extra], env)
+
+
+def test_a_move_into_a_wall_the_map_does_not_show_ends_the_episode_as_stuck(tmp_path):
+    map_file = tmp_path / "m5.txt"
+    map_file.write_text("\n".join(MAP) + "\n")
+    policy = tmp_path / "q.npz"
+    _train_holonomic(map_file, policy)
+    hidden = _greedy_cells(policy, map_file)[1]          # the second cell of the greedy path
+    pfile = write_params(tmp_path / "agent.yaml", {"agent_node": {
+        "world": "", "mode": "eval", "policy": str(policy), "episodes": 1, "control_period": 0.25,
+        "step_timeout": 1.0, "use_sim_time": True}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        robot = _standin(map_file, env, "--hidden", *map(str, hidden))
+        agent = NodeProcess.node("agent_node", env, REPO / "config" / "robot.yaml",
+                                 ["--params-file", str(pfile)], cwd=REPO)
+        probe.watch += [robot, agent]
+        try:
+            probe.wait_for(lambda: results, "the episode result", timeout=90)
+        finally:
+            codes = (agent.stop(), robot.stop())
+            probe.close()
+    assert codes == (0, 0), agent.stderr[-3000:]
+    result = json.loads(results[0].data)
+    assert result["end"] == "stuck" and not result["success"] and result["collisions"] == 3, result
+    assert "episode ended as stuck" in agent.stderr
+    assert json.loads(robot.stdout.strip().splitlines()[-1])["last_cmd"] == [0.0, 0.0, 0.0]
+
+
+def test_drive_to_start_trains_unattended_on_coarse_cells_over_a_fine_map(tmp_path):
+    """10 training episodes, no reset service and no one sending goals; /map at 0.04 m, agent cells 0.2 m."""
+    map_file = tmp_path / "m5.txt"
+    map_file.write_text("\n".join(MAP) + "\n")
+    pfile = write_params(tmp_path / "agent.yaml", {"agent_node": {
+        "world": "", "mode": "train", "algorithm": "dyna_q", "planning_steps": 30, "episodes": 10,
+        "reset_mode": "drive_to_start", "cell_size": RES, "control_period": 0.25, "use_sim_time": True,
+        "policy_out": str(tmp_path / "learned.npz"), "max_steps": 100}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        robot = _standin(map_file, env, "--upsample", "5")
+        agent = NodeProcess.node("agent_node", env, REPO / "config" / "robot.yaml",
+                                 ["--params-file", str(pfile)], cwd=REPO)
+        probe.watch += [robot, agent]
+        try:
+            probe.wait_for(lambda: len(results) >= 10, "10 episode results", timeout=300)
+        finally:
+            codes = (agent.stop(), robot.stop())
+            probe.close()
+    assert codes == (0, 0), agent.stderr[-3000:]
+    recs = [json.loads(m.data) for m in results]
+    assert [r["episode"] for r in recs] == list(range(1, 11))
+    assert all(r["start"]["cell"] == [0, 0] for r in recs)              # back at S each time
+    assert "/map 25x25 at 0.04 m: agent grid 5x5 of 0.2 m cells" in agent.stderr
+    assert recs[-1]["optimal_steps"] == 8 and sum(r["success"] for r in recs) >= 8
+    assert np.load(tmp_path / "learned.npz", allow_pickle=False)["Q"].shape == (25, 4)

@@ -111,6 +111,24 @@ _register(WorldSpec(
 WORLD_NAMES = tuple(BUILTIN_WORLDS)
 
 
+def map_path(name: str) -> str:
+    """A map file's path: as given when it exists, else the package's own copy of a relative
+    ``maps/...`` path (the source tree's, or the installed ``share/gridnav_ros``), so
+    config/robot.yaml's ``world: maps/maze25.yaml`` works from any folder.
+    """
+    p = Path(name)
+    if p.exists() or p.is_absolute() or not p.parts or p.parts[0] != "maps":
+        return name
+    candidates = [Path(__file__).resolve().parent.parent.parent / p]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("gridnav_ros")) / p)
+    except Exception:  # noqa: BLE001 - no ament index, or the package is not installed in it
+        pass
+    return next((str(c) for c in candidates if c.is_file()), name)
+
+
 def world_grid(name: str, start=None, goal=None, cell_size: float | None = None,
                robot_radius: float = 0.0, unknown_blocked: bool = True) -> GridMap:
     """The map of a built-in world or a map file, with optional new endpoints.
@@ -123,6 +141,8 @@ def world_grid(name: str, start=None, goal=None, cell_size: float | None = None,
     if not name:
         raise ConfigError("no world given (world is ''): name a built-in world "
                           f"({', '.join(WORLD_NAMES)}) or a map file")
+    if name not in BUILTIN_WORLDS:
+        name = map_path(name)
     is_yaml = name not in BUILTIN_WORLDS and Path(name).suffix in (".yaml", ".yml")
     if (cell_size or robot_radius) and is_yaml:
         from .coarse import coarse_grid

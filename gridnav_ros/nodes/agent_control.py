@@ -62,9 +62,11 @@ from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, agent_map, model_world
 
 RESET_RETRY_S = 0.2
+RESET_ANSWER_S = 2.0    # a reset call unanswered this long is made again
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
 RUN_DIR_GRACE_S = 3.0
 ZERO: Velocity = (0.0, 0.0, 0.0)
+LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts: stop the episode, reset
 LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
 JUMP_CELLS = 1.5        # realtime: a pose change between two messages above this many cells is logged
 
@@ -191,6 +193,7 @@ class AgentController:
         self.use_reset: bool | None = None if params["reset_service"] else False
         self.discover_since: float | None = None
         self.reset_pending = False
+        self.reset_sent_at = 0.0
         self.reset_ok = False
         self.reset_mark = 0
         self.retry_at = 0.0
@@ -285,7 +288,7 @@ class AgentController:
     # ---------------------------------------------------- episode control
     def waiting_for(self) -> list[str]:
         """What the agent still needs before it can run an episode (empty when it can)."""
-        if self.phase in (Phase.RUNNING, Phase.DONE):
+        if self.phase in (Phase.RUNNING, Phase.RETURNING, Phase.DONE):
             return []
         missing = []
         if self.walls is None:
@@ -302,8 +305,6 @@ class AgentController:
             missing.append("the reset service's answer and the odometry after it")
         elif self.phase is Phase.WAIT_GOAL:
             missing.append("a new /goal_pose")
-        elif self.phase is Phase.RETURNING:
-            missing.append(f"the robot at the start cell {self.return_target}")
         return missing
 
     def _advance(self, now: float) -> None:
@@ -358,6 +359,7 @@ class AgentController:
         self.reset_ok = False
         self.reset_mark = self.odom_count
         self.reset_pending = self.port.request_reset()
+        self.reset_sent_at = now
         if not self.reset_pending:
             self.retry_at = now + RESET_RETRY_S
 
@@ -623,7 +625,7 @@ class AgentController:
             self.port.log("warning", "no free cell to start from: waiting for a new /goal_pose")
             self.phase = Phase.WAIT_GOAL
             return
-        if tuple(cell) == target:
+        if self._state(*self._pose3()) in self._target_states(target):
             self._start_episode(now)
             return
         self.return_target = target
@@ -645,8 +647,11 @@ class AgentController:
         return tuple(free[int(self.start_rng.integers(len(free)))]) if free else None
 
     def _target_states(self, cell: tuple[int, int]) -> list[int]:
+        """The states to drive to: the cell; for ssmr at the fixed start, with the world's start heading."""
         bins = getattr(self.world, "heading_bins", None)
         if self.robot is RobotKind.SSMR and bins:
+            if not self.cfg.random_start:
+                return [self.world.state_of(cell, self.world.start_heading)]
             return [self.world.state_of(cell, h) for h in range(bins)]
         return [self.world.state_of(cell)]
 
@@ -667,7 +672,7 @@ class AgentController:
             self.port.log("error", "the robot left the map while driving to the start cell")
             self._give_up_return(now)
             return
-        if self.world.cell_of(state) == self.return_target:
+        if state in self._target_states(self.return_target):
             self.port.send(ZERO, None)
             self._start_episode(now)
             return
@@ -719,12 +724,25 @@ class AgentController:
         elif self.phase is Phase.RESETTING and not self.reset_pending and not self.reset_ok \
                 and now >= self.retry_at:
             self._request_reset(now)
+        elif self.phase is Phase.RESETTING and self.reset_pending and now - self.reset_sent_at > RESET_ANSWER_S:
+            # a server that died after the call never answers (its graph entry lingers): call again
+            self.port.log("warning", f"no answer from {self.p['reset_service']} in {RESET_ANSWER_S:g} s: "
+                                     "calling again", 10.0)
+            self._request_reset(now)
         elif self.phase in (Phase.RUNNING, Phase.RETURNING) and now - self.odom_at > self.p["odom_timeout"] \
                 and not self.stale_warned:
             self.stale_warned = True
             self.port.send(ZERO, None)
             self.port.log("warning", f"no odometry for {self.p['odom_timeout']:g} s: robot stopped, "
                                      "waiting")
+        if self.phase is Phase.RUNNING and self.lockstep and self.use_reset and \
+                now - self.odom_at > LOCKSTEP_LOST_FACTOR * self.p["odom_timeout"] and self.port.reset_ready():
+            # lock-step and nothing answers: the simulator was restarted (or lost the command);
+            # the episode in flight is recorded as stopped and a reset starts the next one
+            self.port.log("warning", f"lockstep: no odometry for {now - self.odom_at:.1f} s: episode "
+                                     f"{self.episode + 1} stopped, resetting (was the simulator restarted?)")
+            self.runner.stop()
+            self._end_episode(now)
         if now >= self.status_at:
             missing = self.waiting_for()
             if missing:

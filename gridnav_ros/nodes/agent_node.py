@@ -51,8 +51,11 @@ parameter ``world`` when that world's walls match /map) -- via
 * With a ``reset_world`` service (a simulator): every episode starts with a
   reset; ``episodes`` episodes, then the agent saves and idles.
 * Without one (``reset_service: ''``, or none found within ``reset_wait`` s;
-  a real robot): one episode per goal, from wherever the robot stands; the
-  latched goal starts the first, each new /goal_pose message the next.
+  a real robot): ``reset_mode: wait_for_goal`` runs one episode per goal, from
+  wherever the robot stands (the latched goal starts the first, each new
+  /goal_pose message the next); ``drive_to_start`` drives the robot back to the
+  start cell after each episode along the agent's own grid and begins the next
+  one by itself (unattended training).  Each goal cell has its own learner.
 
 ``stepping: lockstep``: one /cmd_vel per action; the next /odom is its result,
 and the next command is published from that odometry callback.

@@ -168,7 +168,7 @@ class TrainerController:
                 self.context[key] = rec.extra[key]
         d = rec.to_dict()
         out = {k: d[k] for k in ("episode", "steps", "return", "success", "collisions", "epsilon",
-                                 "wall_time_s", "sim_time_s")}
+                                 "wall_time_s", "sim_time_s", "end", "start")}
         out.update(self.stats.add(rec))
         out["optimal_steps"] = self.optimal_from(rec)
         out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
