@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
 
@@ -64,3 +65,74 @@ def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))     # the count went on
     assert sum(r["end"] == "stopped" for r in records) <= 1                   # at most the one in flight
     assert json.loads((run / "summary.json").read_text())["episodes"] == episodes
+
+
+def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
+    """NaN, inf, huge and inconsistent messages on /map, /goal_pose and the pose topic: logged, dropped."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import OccupancyGrid, Odometry
+
+    def grid(res=0.2, w=4, h=4, data=None, ox=0.0):
+        m = OccupancyGrid()
+        m.header.frame_id = "map"
+        m.info.resolution, m.info.width, m.info.height = res, w, h
+        m.info.origin.position.x = ox
+        m.info.origin.orientation.w = 1.0
+        m.data = [0] * (w * h) if data is None else data
+        return m
+
+    def goal(x, y, frame="map"):
+        g = PoseStamped()
+        g.header.frame_id = frame
+        g.pose.position.x, g.pose.position.y = x, y
+        g.pose.orientation.w = 1.0
+        return g
+
+    def odom(x, y, qz=0.0, qw=1.0):
+        o = Odometry()
+        o.header.frame_id = "odom"
+        o.pose.pose.position.x, o.pose.pose.position.y = x, y
+        o.pose.pose.orientation.z, o.pose.pose.orientation.w = qz, qw
+        return o
+
+    bad_maps = [grid(res=0.0), grid(res=-0.1), grid(res=float("nan")), grid(data=[0] * 3),
+                grid(ox=float("inf")), grid(w=0, h=0, data=[])]
+    bad_goals = [goal(float("nan"), 0.1), goal(float("-inf"), 0.1), goal(1e300, 1e300), goal(0.1, 0.1, "elsewhere")]
+    bad_poses = [odom(float("nan"), 0.0), odom(0.1, float("inf")), odom(0.1, 0.1, float("nan"), float("nan"))]
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        pubs = {t: probe.node.create_publisher(m, t, q) for t, m, q in (
+            ("/map", OccupancyGrid, qos.LATCHED), ("/goal_pose", PoseStamped, qos.LATCHED),
+            ("/odom", Odometry, qos.STATE))}
+        agent = NodeProcess.node("agent_node", env, None, ["-p", "world:=''", "-p", "reset_service:=''",
+                                                           "-p", "stepping:=realtime", "-p", "status_period:=0.5",
+                                                           "-p", "pose_type:=odometry"], cwd=tmp_path)
+        probe.watch.append(agent)
+        try:
+            probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), "agent_node")
+            for msgs, topic in ((bad_maps, "/map"), (bad_goals, "/goal_pose"), (bad_poses, "/odom")):
+                for m in msgs:
+                    pubs[topic].publish(m)
+                    end = time.monotonic() + 0.3
+                    while time.monotonic() < end:
+                        probe.executor.spin_once(timeout_sec=0.05)
+            pubs["/map"].publish(grid())                 # then good input: the agent uses it
+            pubs["/goal_pose"].publish(goal(0.7, 0.7))
+            end = time.monotonic() + 1.5
+            while time.monotonic() < end:
+                probe.executor.spin_once(timeout_sec=0.05)
+            assert agent.running()
+        finally:
+            rc = agent.stop()
+            probe.close()
+    err = agent.stderr
+    assert rc == 0, err[-3000:]
+    assert "Traceback" not in err and "dropped after" not in err, err[-3000:]
+    for fragment in ("resolution 0.0", "resolution -0.1", "resolution nan", "has 3 cells", "origin (inf",
+                     "at least one", "(nan, 0.1): not finite", "(-inf, 0.1): not finite", "frame 'elsewhere'",
+                     "pose on /odom that is not finite"):
+        assert fragment in err, (fragment, err[-3000:])
+    status = [line for line in err.splitlines() if "still waiting for" in line]
+    # every bad /map was refused: /map was missing until the good one, which was taken
+    assert "/map" in status[0] and not any("/map" in line for line in status[-2:]), status

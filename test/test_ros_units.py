@@ -363,3 +363,17 @@ def test_diff_drive_executes_holonomic_grid_moves_with_linear_x_and_angular_z():
         assert all(v[1] == 0.0 for v in commands)                   # never sideways
         assert max(abs(v[0]) for v in commands) <= 0.1 + 1e-12      # the speed limit
         assert all(abs(b[0] - a_[0]) <= 0.5 * 0.01 + 1e-12 for a_, b in zip(commands, commands[1:]))
+
+
+def test_poses_compose_and_pose_types_are_chosen_from_the_graph():
+    import math
+
+    from gridnav_ros.nodes.pose_source import choose_pose_type, compose
+
+    # the odom frame at (1, 2), turned a quarter left in the map: odom's (1, 0) is the map's (1, 3)
+    x, y, yaw = compose((1.0, 2.0, math.pi / 2), (1.0, 0.0, 0.5))
+    assert (x, y) == pytest.approx((1.0, 3.0)) and yaw == pytest.approx(math.pi / 2 + 0.5)
+    assert compose((0.0, 0.0, 3.0), (0.0, 0.0, 3.0))[2] == pytest.approx(6.0 - 2 * math.pi)
+    assert choose_pose_type({"geometry_msgs/msg/PoseWithCovarianceStamped"}) == ("pose_with_covariance", False)
+    assert choose_pose_type({"nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped"}) == ("odometry", True)
+    assert choose_pose_type({"std_msgs/msg/String"}) == (None, False)

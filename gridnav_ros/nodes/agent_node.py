@@ -152,12 +152,11 @@ class AgentNode(GridnavNode):
         try:
             values, frame = occupancy_from_message(msg)
         except ConfigError as exc:
-            self.get_logger().error(f"ignoring /map: {exc}", throttle_duration_sec=5.0)
+            self.log("error", f"ignoring /map: {exc}", 5.0)
             return
         if msg.header.frame_id and msg.header.frame_id != self.params["map_frame"]:
-            self.get_logger().warning(f"/map is in frame '{msg.header.frame_id}', not map_frame "
-                                      f"'{self.params['map_frame']}': poses and goals are taken in /map's "
-                                      "frame", throttle_duration_sec=30.0)
+            self.log("warning", f"/map is in frame '{msg.header.frame_id}', not map_frame "
+                                f"'{self.params['map_frame']}': poses and goals are taken in /map's frame", 30.0)
         self.controller.on_map(values, frame, time.monotonic())
         self._check_failed()
 

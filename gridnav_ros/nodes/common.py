@@ -241,14 +241,16 @@ class GridnavNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def log(self, level: str, text: str, throttle: float = 0.0) -> None:
-        """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s per call site.
+        """Log ``text`` at ``level`` (debug | info | warning | error); the same text from the same
+        call site at most every ``throttle`` s (a flood of one bad message is one line, two different
+        bad messages are two).
 
         Throttled here, not by rclpy: rclpy refuses a call site whose severity
-        or throttle changes between calls.
+        or throttle changes between calls, and throttles a site whatever it says.
         """
         if throttle:
             caller = sys._getframe(1)
-            key = (caller.f_code.co_filename, caller.f_lineno)
+            key = (caller.f_code.co_filename, caller.f_lineno, text)
             now = time.monotonic()
             last = self._log_times.get(key)
             if last is not None and now - last < throttle:

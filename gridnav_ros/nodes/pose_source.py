@@ -97,8 +97,8 @@ class FrameResolver:
 
                 t = self.buffer.lookup_transform(self.map_frame, frame, Time())
             except Exception as exc:  # noqa: BLE001 - tf2's Lookup/Connectivity/Extrapolation errors
-                logger.warning(f"ignoring {what} in frame '{frame}': no TF {self.map_frame} <- {frame} "
-                               f"({type(exc).__name__})", throttle_duration_sec=5.0)
+                self.node.log("warning", f"ignoring {what} in frame '{frame}': no TF {self.map_frame} <- "
+                                         f"{frame} ({type(exc).__name__})", 5.0)
                 return None
             tr, q = t.transform.translation, t.transform.rotation
             return compose((tr.x, tr.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)), pose)
@@ -110,8 +110,8 @@ class FrameResolver:
                             "here to transform it -- on a robot give pose_topic a map-frame pose, e.g. "
                             "amcl_pose)")
             return pose
-        logger.warning(f"ignoring {what} in frame '{frame}': it is not '{self.map_frame}' and tf2_ros is not "
-                       "installed to transform it", throttle_duration_sec=5.0)
+        self.node.log("warning", f"ignoring {what} in frame '{frame}': it is not '{self.map_frame}' and tf2_ros "
+                                 "is not installed to transform it", 5.0)
         return None
 
 
@@ -144,9 +144,8 @@ class PoseSource:
                                            "(set pose_type to choose)")
         if choice is None:
             if names:
-                self.node.get_logger().warning(
-                    f"{self.topic} carries {', '.join(sorted(names))}: not a pose (Odometry, PoseStamped, "
-                    "PoseWithCovarianceStamped)", throttle_duration_sec=10.0)
+                self.node.log("warning", f"{self.topic} carries {', '.join(sorted(names))}: not a pose "
+                                         "(Odometry, PoseStamped, PoseWithCovarianceStamped)", 10.0)
             return
         best_effort = any(i.topic_type == POSE_TYPES[choice][1] and
                           i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
@@ -171,8 +170,7 @@ class PoseSource:
         p, q = pose.position, pose.orientation
         xyyaw = (p.x, p.y, quaternion_to_yaw(q.x, q.y, q.z, q.w))
         if not all(math.isfinite(v) for v in xyyaw):
-            self.node.get_logger().warning(f"ignoring a pose on {self.topic} that is not finite: {xyyaw}",
-                                           throttle_duration_sec=5.0)
+            self.node.log("warning", f"ignoring a pose on {self.topic} that is not finite: {xyyaw}", 5.0)
             return
         mapped = self.resolver.to_map(header.frame_id, xyyaw, f"the pose on {self.topic}", odometry)
         if mapped is not None:
