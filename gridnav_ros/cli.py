@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any, Sequence
 
 from .core.errors import ConfigError
@@ -86,6 +87,10 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
     g.add_argument("--overwrite", action="store_true",
                    help="reuse a run folder that holds an earlier run (its records are replaced)")
+    g.add_argument("--resume", metavar="RUN_DIR",
+                   help="continue the run in RUN_DIR from its last checkpoint (as configured; --episodes may grow)")
+    g.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
+                   help="write checkpoint.npz every N episodes (tabular agents; 0: never; default 10)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -184,15 +189,45 @@ def train_world(cfg):
     return build_world(cfg)
 
 
+def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):
+    """The config of the run in ``run_dir`` (its config.json); only the episode count may change."""
+    import json
+
+    from .core.config import make_config
+
+    path = Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise ConfigError(f"--resume {run_dir}: no config.json there (not a gridnav run folder)")
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"--resume {run_dir}: config.json cannot be read: {exc}") from None
+    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir"))
+    if changed or args.config:
+        what = ", ".join(changed + (["--config"] if args.config else []))
+        raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
+    if not isinstance(saved, dict):
+        raise ConfigError(f"--resume {run_dir}: config.json is not a mapping")
+    saved.update({k: v for k, v in overrides.items() if k == "episodes"})
+    saved["run_dir"] = str(run_dir)
+    return make_config(saved)
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from .core.config import make_config
     from .core.run import run_training
     from .nodes.params import load_params_config
 
     overrides = _overrides(args)
-    cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
+    if args.checkpoint_every < 0:
+        raise ConfigError(f"--checkpoint-every {args.checkpoint_every} must not be negative")
+    if args.resume:
+        cfg = _resume_config(args.resume, overrides, args)
+    else:
+        cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
-    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite)
+    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
+                                 resume=bool(args.resume), checkpoint_every=args.checkpoint_every)
     if args.json:
         from .core.runlog import dumps
 

@@ -26,14 +26,16 @@ from typing import Any, Callable
 from .config import TrainConfig
 from .errors import ConfigError
 from .factory import build_agent, build_world
-from .metrics import EpisodeRecord, PolicyScorer, RunSummary
+from .agents import TabularAgent
+from .metrics import RECORD_FIELDS, EpisodeRecord, PolicyScorer, RunSummary
 from .runlog import RunLogger, default_run_dir
 from .train import train
 
 
 def run_training(cfg: TrainConfig, world=None,
                  on_episode: Callable[[dict[str, Any]], None] | None = None,
-                 write: bool = True, overwrite: bool = False) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
+                 write: bool = True, overwrite: bool = False, resume: bool = False,
+                 checkpoint_every: int = 10) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
     """Train as ``cfg`` says in ``world`` (default: :func:`build_world(cfg)
     <gridnav_ros.core.factory.build_world>`); returns ``(summary, agent, records)``.
 
@@ -42,6 +44,13 @@ def run_training(cfg: TrainConfig, world=None,
     curves.png and the policy (``q_table.npz``, or the DQN checkpoint
     ``policy.pt``).  ``on_episode`` gets each record as a dict (with the
     moving-window stats).  An existing run in the folder is refused unless ``overwrite``.
+
+    Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
+    never; :mod:`~gridnav_ros.core.checkpoint`).  ``resume`` continues the run in
+    ``cfg.run_dir`` from its checkpoint: the records after it are dropped (at most
+    ``checkpoint_every - 1`` episodes are lost), the rest are read back into the
+    summary, and the run goes on exactly as the uninterrupted one would; the summary
+    says ``resumed_from`` (the episodes done at the checkpoint).
     """
     if world is None:
         if cfg.env:
@@ -54,12 +63,29 @@ def run_training(cfg: TrainConfig, world=None,
     name = cfg.env or cfg.world
     run_dir = None
     logger = None
-    if write:
+    stats = RunSummary(cfg.window)
+    done = 0
+    if resume:
+        if not (write and cfg.run_dir):
+            raise ConfigError("resume needs the run folder to continue (run_dir)")
+        from .checkpoint import CHECKPOINT, load_checkpoint
+        from .runlog import read_records
+
+        run_dir = Path(cfg.run_dir)
+        done = load_checkpoint(run_dir / CHECKPOINT, agent, world)
+        jsonl = run_dir / "episodes.jsonl"
+        kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
+        if [r.get("episode") for r in kept] != list(range(1, done + 1)):
+            raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
+        for r in kept:
+            stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept)
+    elif write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", name, cfg.algo,
                                                                         cfg.seed)
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
-    stats = RunSummary(cfg.window)
     optimal = scorer.optimal_steps if scorer else None
+    checkpoints = bool(logger and checkpoint_every and isinstance(agent, TabularAgent))
 
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
@@ -67,16 +93,25 @@ def run_training(cfg: TrainConfig, world=None,
         d.setdefault("optimal_steps", optimal)     # per episode: from where it began
         if logger:
             logger.write(d)
+            if checkpoints and rec.episode % checkpoint_every == 0:
+                from .checkpoint import CHECKPOINT, save_checkpoint
+
+                save_checkpoint(run_dir / CHECKPOINT, agent, world, rec.episode)
         if on_episode:
             on_episode(d)
 
+    if done >= cfg.episodes:
+        raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
+                          "nothing to resume (give more --episodes)")
     t0 = time.perf_counter()
-    records = train(world, agent, cfg.episodes, scorer=scorer, callback=callback)
+    records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done)
     elapsed = time.perf_counter() - t0
     final_greedy = scorer.greedy_steps(agent.q_values()) if scorer else None
     summary = stats.result(optimal_steps=optimal, final_greedy_steps=final_greedy,
                            world=name, algo=cfg.algo, seed=cfg.seed)
     summary["elapsed_s"] = elapsed
+    if resume:
+        summary["resumed_from"] = done
     if logger:
         policy = run_dir / ("policy.pt" if cfg.algo == "dqn" else "q_table.npz")
         agent.save(policy)

@@ -65,9 +65,12 @@ class RunLogger:
     """Writes a run folder; use as a context manager or call :meth:`finish`."""
 
     def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
-                 csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False) -> None:
+                 csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False,
+                 keep: list[dict[str, Any]] | None = None) -> None:
+        """A new run folder; with ``keep`` (resuming), the folder's files restart from those records."""
         self.dir = Path(out_dir)
-        check_run_dir(self.dir, overwrite)
+        if keep is None:
+            check_run_dir(self.dir, overwrite)
         self.episodes = 0
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
@@ -79,6 +82,8 @@ class RunLogger:
         self._csv.writeheader()
         if config is not None:
             write_json(self.dir / "config.json", config)
+        for record in keep or ():
+            self.write(record)
 
     def write(self, record: dict[str, Any]) -> None:
         self.episodes += 1

@@ -1,0 +1,112 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Resume after a kill: checkpoints, ``gridnav train --resume``, the same curve as an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from gridnav_ros.core.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
+from gridnav_ros.core.config import make_config
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.factory import build_agent, build_world
+from gridnav_ros.core.run import run_training
+from gridnav_ros.core.runlog import read_records
+
+FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "greedy_optimal",
+           "success_rate", "convergence_episode")
+
+
+class Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("settings", [
+    {"world": "maze25", "algo": "dyna_q", "planning_steps": 20},
+    {"world": "windy5", "algo": "sarsa"},                     # a stochastic world: the world's generator too
+    {"world": "frozenlake4", "algo": "dyna_q", "planning_steps": 10, "random_start": True},
+])
+def test_a_resumed_run_is_the_uninterrupted_run(tmp_path, settings):
+    cfg = dict(settings, episodes=30, seed=3, plot=False)
+    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=7)
+
+    def kill_at_17(rec):
+        if rec["episode"] == 17:
+            raise Killed                    # after episode 17 was logged; the checkpoint is at 14
+
+    with pytest.raises(Killed):
+        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_17, checkpoint_every=7)
+    assert len(read_records(tmp_path / "cut" / "episodes.jsonl")) == 17
+    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
+                                 checkpoint_every=7)
+    a = read_records(tmp_path / "straight" / "episodes.jsonl")
+    b = read_records(tmp_path / "cut" / "episodes.jsonl")
+    assert [[r[k] for k in FIGURES] for r in b] == [[r[k] for k in FIGURES] for r in a]
+    assert summary["resumed_from"] == 14 and summary["episodes"] == 30
+    straight = json.loads((tmp_path / "straight" / "summary.json").read_text())
+    for key in ("convergence_episode", "success_rate", "max_return", "greedy_steps", "total_steps"):
+        assert summary[key] == straight[key], key
+    q_a = np.load(tmp_path / "straight" / "q_table.npz", allow_pickle=False)["Q"]
+    q_b = np.load(tmp_path / "cut" / "q_table.npz", allow_pickle=False)["Q"]
+    assert np.array_equal(q_a, q_b)
+
+
+def test_a_checkpoint_of_another_run_or_a_damaged_one_is_refused(tmp_path):
+    cfg = make_config({"world": "grid4", "algo": "q_learning", "seed": 1})
+    world = build_world(cfg)
+    agent = build_agent(cfg, world.n_states, world.n_actions, world)
+    save_checkpoint(tmp_path / CHECKPOINT, agent, world, 5)
+    other = make_config({"world": "maze25", "algo": "q_learning"})
+    w2 = build_world(other)
+    with pytest.raises(ConfigError, match="over 16 x 4, the run q_learning over 625 x 4"):
+        load_checkpoint(tmp_path / CHECKPOINT, build_agent(other, w2.n_states, w2.n_actions, w2), w2)
+    data = (tmp_path / CHECKPOINT).read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(ConfigError, match="cannot be read"):
+        load_checkpoint(tmp_path / "cut.npz", agent, world)
+    assert load_checkpoint(tmp_path / CHECKPOINT, agent, world) == 5
+
+
+def test_gridnav_train_resume_after_sigkill(tmp_path):
+    out = tmp_path / "run"
+    argv = [sys.executable, "-m", "gridnav_ros", "train", "--world", "maze25", "--algo", "q_learning",
+            "--episodes", "20000", "--out", str(out), "--no-progress", "--checkpoint-every", "50"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    end = time.monotonic() + 60
+    while not (out / CHECKPOINT).exists() and time.monotonic() < end and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    assert proc.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    before = len(read_records(out / "episodes.jsonl"))
+    resumed = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--episodes",
+                              str(before + 100), "--no-progress", "--json"], capture_output=True, text=True,
+                             timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    summary = json.loads(resumed.stdout.strip().splitlines()[-1])
+    records = read_records(out / "episodes.jsonl")
+    assert [r["episode"] for r in records] == list(range(1, before + 101))     # contiguous, none lost twice
+    assert summary["resumed_from"] % 50 == 0 and before - 50 < summary["resumed_from"] <= before
+    bad = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--alpha", "0.5"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
