@@ -27,7 +27,7 @@ from gridnav_ros.core.coarse import grid_values
 from gridnav_ros.core.errors import ConfigError
 from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
 from gridnav_ros.core.worlds import make_world
-from gridnav_ros.nodes.agent_control import RESET_RETRY_S, AgentController, Phase, Pose, agent_config
+from gridnav_ros.nodes.agent_control import RESET_RETRY_S, RUN_DIR_GRACE_S, AgentController, Phase, Pose, agent_config
 from gridnav_ros.nodes.params import agent_specs, trainer_specs, validate
 from gridnav_ros.nodes.trainer_control import TrainerController, trainer_setup
 from gridnav_ros.nodes.worlds import map_frame
@@ -270,6 +270,9 @@ class FakeTrainerPort:
 
     def log(self, level, text, throttle=0.0):
         self.logs.append((level, text))
+
+    def said(self, fragment, level=None):
+        return [t for lv, t in self.logs if fragment in t and (level is None or lv == level)]
 
     def quiet_node(self):
         return "agent_node is gone"
@@ -588,3 +591,67 @@ def test_lockstep_recovers_when_the_simulator_stops_answering(tmp_path):
     ctrl.on_reset_answer(True, "", 1.7)
     ctrl.on_pose(_pose(frame, world.grid.start, 1.7), 1.7)
     assert ctrl.phase is Phase.RUNNING and ctrl.episode == 1   # the count goes on
+
+
+def _lockstep_episodes(ctrl, port, world, frame, count, now=0.0):
+    """Run ``count`` lock-step episodes of ``ctrl`` in ``world`` (the test is the simulator)."""
+    for _ in range(count):
+        ctrl.on_reset_answer(True, "", now)
+        s, _ = world.reset()
+        ctrl.on_pose(_pose(frame, world.cell_of(s)), now)
+        while ctrl.phase is Phase.RUNNING:
+            s = world.step(ctrl.model.decode(*port.sent[-1]).action)[0]
+            now += 0.001
+            ctrl.on_pose(_pose(frame, world.cell_of(s)), now)
+    return now
+
+
+def test_a_killed_agent_resumes_from_its_checkpoint_and_removes_it_when_done(tmp_path):
+    settings = dict(episodes=6, checkpoint_every=2, algorithm="dyna_q", planning_steps=5)
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port, **settings)
+    world = make_world("grid4", seed=1)
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_tick(RUN_DIR_GRACE_S)                   # (policy_out is set: no wait for a run folder)
+    _lockstep_episodes(ctrl, port, world, frame, 3)
+    checkpoint = tmp_path / "q.checkpoint.npz"
+    assert checkpoint.is_file() and [r["episode"] for r in port.results] == [1, 2, 3]
+    # killed after episode 3 (the checkpoint holds 2); started again with the same parameters
+    port2 = FakeAgentPort()
+    ctrl2 = _controller(tmp_path, port2, **settings)
+    _observe_world(ctrl2, world, 0.0)
+    _lockstep_episodes(ctrl2, port2, world, frame, 4)
+    assert [r["episode"] for r in port2.results] == [3, 4, 5, 6]
+    assert {r["resumed_from"] for r in port2.results} == {2}
+    assert port2.said("resuming a killed run from") and ctrl2.phase is Phase.DONE
+    assert not checkpoint.exists() and (tmp_path / "q.npz").is_file()     # complete: nothing to resume
+    port3 = FakeAgentPort()                          # a corrupt checkpoint: one line, the node fails
+    checkpoint.write_bytes(b"PK\x03\x04 not really")
+    ctrl3 = _controller(tmp_path, port3, **settings)
+    _observe_world(ctrl3, world, 0.0)
+    ctrl3.on_reset_answer(True, "", 0.0)
+    ctrl3.on_pose(_pose(frame, world.grid.start), 0.0)
+    assert ctrl3.failed and "cannot resume" in ctrl3.failed and "resume:=false" in ctrl3.failed
+
+
+def test_the_trainer_replaces_the_records_a_restarted_agent_runs_again(tmp_path):
+    def raw(episode, session, **extra):
+        d = json.loads(_raw(episode))
+        d.update(session=session, **extra)
+        return json.dumps(d)
+
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=6)
+    for ep in range(1, 6):
+        t.on_result(raw(ep, "a"), float(ep))
+    t.on_result(raw(4, "b", resumed_from=3), 6.0)   # the new agent resumed from a checkpoint at 3
+    t.on_result(raw(4, "b", resumed_from=3), 6.1)   # a repeat of its own: dropped
+    assert port.said("records 4..5 are replaced", "warning")
+    t.on_result(raw(5, "b", resumed_from=3), 7.0)
+    t.on_result(raw(6, "b", resumed_from=3), 8.0)
+    lines = [json.loads(x) for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in lines] == [1, 2, 3, 4, 5, 6]
+    assert [r.get("resumed_from") for r in lines] == [None, None, None, 3, 3, 3]
+    t.write_summary()
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["episodes"] == 6 and summary["agent_restarts"] == [{"at_episode": 4, "records_before": 5}]

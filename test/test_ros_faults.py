@@ -136,3 +136,45 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
     status = [line for line in err.splitlines() if "still waiting for" in line]
     # every bad /map was refused: /map was missing until the good one, which was taken
     assert "/map" in status[0] and not any("/map" in line for line in status[-2:]), status
+
+
+def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_path):
+    run = tmp_path / "run"
+    episodes = 40
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": "grid4", "seed": 5, "episodes": episodes, "algorithm": "dyna_q"},
+        "agent_node": {"checkpoint_every": 5, "planning_steps": 10},
+        "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        trainer, sim = (NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node"))
+        agent = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
+        probe.watch += [trainer, sim, agent]
+        agent2 = failure = None
+        try:
+            probe.wait_for(lambda: (run / "checkpoint.npz").exists() and len(results) >= 7, "a checkpoint")
+            agent.proc.kill()                        # SIGKILL: no save, no goodbye
+            agent.proc.wait(10)
+            killed_after = len(results)
+            agent2 = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
+            probe.watch = [trainer, sim, agent2]
+            probe.wait_for(lambda: not trainer.running(), "the trainer to finish")
+        except AssertionError as exc:
+            failure = exc
+        finally:
+            codes = [p.stop() for p in (agent2, sim) if p is not None]
+            trainer_rc = trainer.stop()
+            probe.close()
+    log = agent2.stderr if agent2 else agent.stderr
+    assert failure is None, f"{failure}\nagent:\n{log[-3000:]}\ntrainer:\n{trainer.stderr[-1500:]}"
+    assert trainer_rc == 0 and codes == [0, 0], log[-3000:]
+    assert "resuming a killed run from" in log
+    records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in records] == list(range(1, episodes + 1))
+    resumed = {r.get("resumed_from") for r in records} - {None}
+    assert len(resumed) == 1 and resumed.pop() % 5 == 0
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["episodes"] == episodes and summary["agent_restarts"][0]["records_before"] >= killed_after - 1
+    assert not (run / "checkpoint.npz").exists()                       # complete: nothing left to resume

@@ -44,6 +44,8 @@ from __future__ import annotations
 import enum
 import json
 import math
+import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -207,6 +209,10 @@ class AgentController:
         self._saved: tuple[int, Path] | None = None
         self.status_at = now + params["status_period"] if params["status_period"] else math.inf
         self.failed: str | None = None   # a fatal configuration problem (the node exits 2)
+        self.resume_decided = False
+        self.resume_path: Path | None = None     # a checkpoint to load when the learner is built
+        self.resumed_from: int | None = None
+        self.session = f"{os.getpid()}-{time.time_ns()}"    # tells the trainer a restarted agent apart
         if self.lockstep and self.use_reset is False:
             self._to_realtime("reset_service is '': without a simulator that resets and answers "
                               "each command, stepping cannot be lockstep")
@@ -328,7 +334,23 @@ class AgentController:
                                  "(set stepping:=realtime to say so)")
         self.port.start_control_loop()
 
+    def _decide_resume(self, now: float) -> bool:
+        """Before the first episode: whether to wait (for a trainer's run folder), and which checkpoint to load."""
+        if self.resume_decided:
+            return True
+        p = self.p
+        wanted = self.learn and p["resume"] and p["checkpoint_every"] > 0
+        if wanted and not p["policy_out"] and self.run_dir is None and now - self.discover_since < RUN_DIR_GRACE_S:
+            return False        # a trainer may announce its run folder (and a checkpoint in it) in a moment
+        self.resume_decided = True
+        path = self.checkpoint_path()
+        if wanted and path.is_file():
+            self.resume_path = path
+        return True
+
     def _discover(self, now: float) -> None:
+        if not self._decide_resume(now):
+            return
         if self.use_reset is None:
             if self.port.reset_ready() and self.port.peers_ready():
                 self.use_reset = True
@@ -413,6 +435,8 @@ class AgentController:
                 self._fail(str(exc))
                 return False
             self.agents[goal] = agent
+            if self.resume_path is not None and not self._resume(agent, world):
+                return False
             if len(self.agents) > 1:
                 self.port.log("info", f"a new goal {goal}: a learner of its own ({len(self.agents)} goals so far)")
         self.agent, self.goal_cell = agent, goal
@@ -427,6 +451,40 @@ class AgentController:
         self.port.log("info", f"world model from {source}: {world.grid.rows}x{world.grid.cols}, "
                               f"{world.n_states} states, goal {goal}")
         return True
+
+    def _resume(self, agent, world) -> bool:
+        """Load the checkpoint a killed run left (once); False (the node fails) if it cannot be."""
+        from ..core.checkpoint import load_checkpoint
+
+        path, self.resume_path = self.resume_path, None
+        try:
+            done = load_checkpoint(path, agent, world)
+        except ConfigError as exc:
+            self._fail(f"cannot resume: {exc} (remove it, or set resume:=false to start over)")
+            return False
+        self.episode = self.resumed_from = done
+        self.port.log("warning", f"resuming a killed run from {path}: {done} episodes done, "
+                                 f"ε {agent.schedule(done):.3g}; episode {done + 1} is next")
+        return True
+
+    def checkpoint_path(self) -> Path:
+        """checkpoint.npz in the trainer's run folder, else ``<policy>.checkpoint.npz`` beside the policy."""
+        policy = self.policy_path()
+        if self.run_dir and not self.p["policy_out"]:
+            return policy.with_name("checkpoint.npz")
+        return policy.with_name(f"{policy.stem}.checkpoint.npz")
+
+    def _checkpoint(self) -> None:
+        """Write the learner's state after ``self.episode`` episodes (tabular agents, train mode)."""
+        from ..core.agents import TabularAgent
+        from ..core.checkpoint import save_checkpoint
+
+        if not (self.learn and self.p["checkpoint_every"] and isinstance(self.agent, TabularAgent)):
+            return
+        try:
+            save_checkpoint(self.checkpoint_path(), self.agent, self.world, self.episode)
+        except OSError as exc:
+            self.port.log("error", f"cannot write the checkpoint {self.checkpoint_path()}: {exc}", 30.0)
 
     def _start_episode(self, now: float) -> None:
         if not self.port.cmd_ready():
@@ -505,6 +563,9 @@ class AgentController:
         every = self.p["save_every"]
         if self.learn and every and self.episode % every == 0:
             self.save()
+        every = self.p["checkpoint_every"]
+        if every and self.episode % every == 0 and self.episode < self.p["episodes"]:
+            self._checkpoint()
         if self.episode >= self.p["episodes"]:
             self._done(now)
         elif self.use_reset:
@@ -520,7 +581,9 @@ class AgentController:
         p = self.p
         d = rec.to_dict()
         d.update(algorithm=p["algorithm"], world=p["world"] or "map", seed=p["seed"], mode=p["mode"],
-                 robot=self.robot.value, stepping=p["stepping"], model=self.model_source)
+                 robot=self.robot.value, stepping=p["stepping"], model=self.model_source, session=self.session)
+        if self.resumed_from is not None:
+            d["resumed_from"] = self.resumed_from
         d.setdefault("optimal_steps", None)
         return json.dumps(d, separators=(",", ":"))
 
@@ -766,6 +829,7 @@ class AgentController:
         """Shutting down: a zero Twist, and (on a signal, in train mode) the policy saved."""
         self.port.send(ZERO, None)
         if signal_name and self.learn and self.phase is not Phase.DONE and self.agent is not None:
+            self._checkpoint()          # the episodes done so far; the one in flight is lost
             path = self.save()
             self.port.log("info", f"stopped by {signal_name}; policy saved to {path}")
             return path
@@ -787,6 +851,11 @@ class AgentController:
             return None
         self.save_due = None
         path = self.policy_path()
+        if self.phase is Phase.DONE:        # the run is complete: nothing to resume
+            try:
+                self.checkpoint_path().unlink(missing_ok=True)
+            except OSError:
+                pass
         if self._saved == (self.episode, path):
             return path             # nothing learned since the last save
         try:

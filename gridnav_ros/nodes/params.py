@@ -258,6 +258,11 @@ def agent_specs() -> list[ParamSpec]:
               "(q_table.npz / policy.pt), else runs/policy-<world>-<algorithm>-s<seed>.npz"),
         _spec("save_every", 0, "int", "also save every N episodes (0: only at the end)", minimum=0,
               dynamic=True),
+        _spec("checkpoint_every", 10, "int", "train, tabular: write checkpoint.npz (Q, Dyna-Q model, "
+              "generators, episode count) every N episodes and on a stop signal; removed when the run "
+              "completes (0: never)", minimum=0, dynamic=True),
+        _spec("resume", True, "bool", "train: a checkpoint left by a killed run (in the trainer's run "
+              "folder, or beside policy_out) is resumed: the episode count, ε and the generators go on"),
         _spec("odom_timeout", 1.0, "float", "odometry older than this (s, steady clock) stops "
               "the robot", minimum=0.0, exclusive_minimum=True, dynamic=True),
         _spec("reset_service", "reset_world", "str", "Trigger service that restarts an episode; "

@@ -45,8 +45,8 @@ from typing import Any, Protocol
 from ..core.atomic import atomic_copy
 from ..core.errors import ConfigError
 from ..core.factory import build_world
-from ..core.metrics import EpisodeRecord, RunSummary
-from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps
+from ..core.metrics import RECORD_FIELDS, EpisodeRecord, RunSummary
+from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 
@@ -134,6 +134,8 @@ class TrainerController:
         self.announced: tuple[str, int] | None = None    # the agent's last agent/policy: (path, episode)
         self.done = False
         self.exit_code = EXIT_OK
+        self.session: str | None = None      # the agent process whose results these are
+        self.restarts: list[dict[str, int]] = []
 
     # -------------------------------------------------------------- results
     def on_result(self, text: str, now: float) -> dict[str, Any] | None:
@@ -146,6 +148,11 @@ class TrainerController:
         except (ValueError, TypeError, ConfigError) as exc:
             self.port.log("warning", f"ignoring a malformed episode result: {exc}", 5.0)
             return None
+        session = raw.get("session")
+        if session is not None and self.session is not None and session != self.session:
+            self._agent_restarted(rec.episode)      # a new agent_node process (killed and started again)
+        if session is not None:
+            self.session = session
         if rec.episode <= self.last_episode:
             return None              # a repeat (transient-local history)
         self.last_episode = rec.episode
@@ -161,6 +168,30 @@ class TrainerController:
             self._request_finish(now)
         return out
 
+    def _agent_restarted(self, episode: int) -> None:
+        """A restarted agent sends ``episode`` next: the records from there on are replaced by its own.
+
+        It resumed from a checkpoint (or started over, episode 1): the episodes
+        it runs again are the ones its policy went through, so those are logged.
+        """
+        last = self.last_episode
+        self.restarts.append({"at_episode": int(episode), "records_before": int(last)})
+        if episode > last:
+            if episode > last + 1:
+                self.port.log("warning", f"agent_node restarted at episode {episode}: episodes {last + 1}.."
+                                         f"{episode - 1} were never reported")
+            return
+        self.port.log("warning", f"agent_node restarted and goes on from episode {episode}: records "
+                                 f"{episode}..{last} are replaced by its own")
+        kept = [r for r in read_records(self.run_dir / "episodes.jsonl") if r.get("episode", 0) < episode]
+        self.logger.close()
+        self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS, keep=kept)
+        self.stats = RunSummary(self.p["window"])
+        for r in kept:
+            self.stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept)
+        self.last_episode = episode - 1
+
     def stats_record(self, rec: EpisodeRecord) -> dict[str, Any]:
         """The /episode_stats object of one record (schema: docs/ros.md)."""
         for key in ("algorithm", "world", "seed"):
@@ -173,6 +204,8 @@ class TrainerController:
         out["optimal_steps"] = self.optimal_from(rec)
         out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
         out.update(self.context)
+        if rec.extra.get("resumed_from") is not None:
+            out["resumed_from"] = rec.extra["resumed_from"]
         out["time"] = rec.time
         return out
 
@@ -265,6 +298,8 @@ class TrainerController:
             summary["optimal_steps"] = last.extra.get("optimal_steps")
         summary.update(transport="ros", sim_time_s=self.sim_time, run_dir=str(self.run_dir),
                        policy=self.policy_path, interrupted=interrupted)
+        if self.restarts:
+            summary["agent_restarts"] = self.restarts
         plot = self.p["plot"] and _has_matplotlib()
         if self.p["plot"] and not plot:
             self.port.log("info", "matplotlib is not installed: no curves.png")
