@@ -64,6 +64,9 @@ def main(argv=None) -> int:
                               episodes=args.episodes, seed=int(noise * 100 + rate), clock_speed=args.clock_speed,
                               timeout=60.0 * args.episodes)
         wall = time.monotonic() - t0
+        (out / f"agent-{kind}-{noise}-{rate:g}.log").write_text(o.agent_log)
+        if o.error:
+            print(f"  ({kind}, noise {noise}, {rate:g} Hz: {o.error})", flush=True)
         steps = [r["steps"] for r in o.results if r["success"]]
         opt = o.results[0].get("optimal_steps") if o.results else None
         stuck = sum(r["end"] == "stuck" for r in o.results)

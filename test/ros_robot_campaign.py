@@ -61,6 +61,7 @@ class Outcome:
     robot: dict = field(default_factory=dict)
     agent_log: str = ""
     codes: tuple = ()
+    error: str = ""
 
     @property
     def successes(self) -> int:
@@ -96,6 +97,8 @@ def run_condition(lease, policy: Path, kind: str, *, noise: float, rate: float, 
     out = Outcome()
     try:
         probe.wait_for(lambda: len(results) >= episodes, f"{episodes} episode results", timeout=timeout)
+    except AssertionError as exc:           # a timeout or a node that died: what came so far, and why
+        out.error = str(exc).splitlines()[0]
     finally:
         out.codes = (agent.stop(), robot.stop())
         probe.close()

@@ -474,14 +474,17 @@ def test_lockstep_resends_an_unanswered_stamped_command_once_per_period(tmp_path
 
 
 class Holonomic:
-    """A robot that integrates the agent's body velocities exactly (yaw stays 0)."""
+    """A robot that integrates the agent's body velocities exactly (yaw stays 0); ``hidden`` cells
+    (obstacles the map does not show) stop it."""
 
-    def __init__(self, frame, cell):
+    def __init__(self, frame, cell, hidden=()):
+        self.frame, self.hidden = frame, set(hidden)
         self.x, self.y = frame.centre(*cell)
 
     def advance(self, v, dt):
-        self.x += v[0] * dt
-        self.y += v[1] * dt
+        x, y = self.x + v[0] * dt, self.y + v[1] * dt
+        if self.frame.cell(x, y) not in self.hidden:
+            self.x, self.y = x, y
 
 
 def _drive(ctrl, port, robot, until, dt=0.05, limit=200_000):
@@ -655,3 +658,25 @@ def test_the_trainer_replaces_the_records_a_restarted_agent_runs_again(tmp_path)
     t.write_summary()
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["episodes"] == 6 and summary["agent_restarts"] == [{"at_episode": 4, "records_before": 5}]
+
+
+def test_drive_to_start_routes_around_an_obstacle_the_map_does_not_show(tmp_path):
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", reset_mode="drive_to_start",
+                       episodes=3, step_timeout=2.0, stuck_after=2)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    robot = Holonomic(frame, world.grid.start)
+    ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+    from gridnav_ros.core.mdp import shortest_route
+
+    goal = world.state_of(world.grid.goal)       # the way back the agent's grid offers first ...
+    route, s, cells = shortest_route(goal, [world.state_of((0, 0))], 4, ctrl._route_step), goal, []
+    for a in route:
+        s = ctrl._route_step(s, a)
+        cells.append(world.cell_of(s))
+    robot.hidden = {cells[-2]}                    # ... is blocked just before the start cell
+    _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
+    assert [r["episode"] for r in port.results] == [1, 2, 3]
+    assert all(r["start"]["cell"] == [0, 0] for r in port.results)
+    assert port.said("taken as blocked, finding another way", "warning")

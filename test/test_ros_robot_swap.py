@@ -125,7 +125,7 @@ def test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle(tmp_p
     policy = train_policy(kind, tmp_path)
     with lease_domain() as lease:
         out = run_condition(lease, policy, kind, noise=0.2, rate=rate, stamped=stamped, episodes=3, seed=7)
-    assert out.codes == (0, 0), out.agent_log[-3000:]
+    assert not out.error and out.codes == (0, 0), (out.error, out.agent_log[-3000:])
     assert [r["success"] for r in out.results] == [True] * 3, [(r["end"], r["steps"]) for r in out.results]
     assert all(r["start"]["cell"] == [10, 20] for r in out.results)      # driven back to the start
     assert all(r["greedy_steps"] == r["optimal_steps"] for r in out.results)

@@ -187,6 +187,7 @@ class AgentController:
         self.drive_to_start = params["reset_mode"] == "drive_to_start"
         self.home: tuple[int, int] | None = tuple(cfg.start) if cfg.start else None
         self.return_target: tuple[int, int] | None = None
+        self.return_blocked: set[tuple[int, int]] = set()     # moves found blocked on the way there
         self.start_rng = np.random.default_rng([int(cfg.seed), 2])
         self.tracker: MoveTracker | None = None
         self.model_key = None
@@ -692,6 +693,7 @@ class AgentController:
             self._start_episode(now)
             return
         self.return_target = target
+        self.return_blocked: set[tuple[int, int]] = set()
         self._stuck = (None, 0)
         self.phase = Phase.RETURNING
         self.port.log("info", f"driving to the start cell {target} for episode {self.episode + 1}")
@@ -721,7 +723,7 @@ class AgentController:
     def _route_step(self, s: int, a: int) -> int | None:
         """Where the robot model takes ``a`` from ``s``; None into a wall, the goal or a hole."""
         s2 = self.model.target(s, a)
-        if s2 is None or s2 == s:
+        if s2 is None or s2 == s or (s, a) in self.return_blocked:
             return None
         cell = self.world.cell_of(s2)
         grid = self.world.grid
@@ -759,20 +761,27 @@ class AgentController:
             key = (state, self.tracker.action)
             self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
             if self._stuck[1] >= max(1, self.p["stuck_after"]):
-                self.port.log("warning", f"no progress towards the start cell {self.return_target} "
-                                         f"{self._stuck[1]} times in a row")
-                self._give_up_return(now)
-                return
+                # something the map does not show: route around it
+                self.port.log("warning", f"no progress on action {self.tracker.action} from "
+                                         f"{describe_start(self.world, state)} towards the start cell "
+                                         f"{self.return_target}: taken as blocked, finding another way")
+                self.return_blocked.add(key)
+                self._stuck = (None, 0)
         else:
             self._stuck = (None, 0)
         self._return_step(state, now)
 
     def _give_up_return(self, now: float) -> None:
+        """The start cell cannot be reached: the next episode begins where the robot stands."""
         self.port.send(ZERO, None)
-        self.port.log("warning", "cannot reach the start cell: the next /goal_pose starts an episode "
-                                 "where the robot stands")
-        self.goal_used = self.goal_seq
-        self.phase = Phase.WAIT_GOAL
+        if self.pose is None or self.frame.cell(self.pose.x, self.pose.y) is None:
+            self.port.log("warning", "cannot reach the start cell: waiting for a new /goal_pose")
+            self.goal_used = self.goal_seq
+            self.phase = Phase.WAIT_GOAL
+            return
+        self.port.log("warning", f"cannot reach the start cell {self.return_target}: episode "
+                                 f"{self.episode + 1} begins where the robot stands")
+        self._start_episode(now)
 
     # ------------------------------------------------------------ the clock
     def on_tick(self, now: float) -> None:
