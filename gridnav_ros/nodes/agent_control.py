@@ -774,7 +774,8 @@ class AgentController:
     def _give_up_return(self, now: float) -> None:
         """The start cell cannot be reached: the next episode begins where the robot stands."""
         self.port.send(ZERO, None)
-        if self.pose is None or self.frame.cell(self.pose.x, self.pose.y) is None:
+        state = self._state(*self._pose3()) if self.pose is not None else None
+        if state is None or self.world.is_goal(state):      # no episode can begin off the map or at the goal
             self.port.log("warning", "cannot reach the start cell: waiting for a new /goal_pose")
             self.goal_used = self.goal_seq
             self.phase = Phase.WAIT_GOAL
