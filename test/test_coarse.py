@@ -174,3 +174,14 @@ def test_the_packages_maps_are_found_from_any_folder(tmp_path, monkeypatch):
     assert grid.shape == (25, 25) and grid.start == (10, 20) and grid.goal == (1, 5)
     with pytest.raises(ConfigError, match="does not exist"):
         world_grid("maps/no_such_map.yaml")
+
+
+def test_a_huge_map_is_refused_with_a_hint_and_coarse_cells_make_it_usable():
+    from gridnav_ros.core.coarse import coarse_grid
+    from gridnav_ros.core.grid import GridMap
+
+    values = np.zeros((2000, 2000), dtype=np.int8)          # a 100 m x 100 m SLAM map at 0.05 m
+    with pytest.raises(ConfigError, match=r"4,000,000 cells, more than 1,000,000 .* cell_size"):
+        GridMap(np.zeros((2000, 2000), dtype=np.uint8), (0, 0), (1, 1))
+    grid = coarse_grid(values, RES, (0.0, 0.0), 0.25, 0.1, fine_start=(1999, 0), fine_goal=(0, 1999))
+    assert grid.shape == (400, 400) and grid.start == (399, 0) and grid.goal == (0, 399)

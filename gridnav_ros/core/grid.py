@@ -51,6 +51,8 @@ CHAR_CODE = {".": FREE, "S": FREE, "G": FREE, "#": WALL, "H": HOLE, "C": CLIFF}
 CODE_CHAR = {FREE: ".", WALL: "#", HOLE: "H", CLIFF: "C"}
 
 Cell = tuple[int, int]
+#: The most cells of a grid a tabular learner is built on (a 1000 x 1000 grid).
+MAX_CELLS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,12 @@ class GridMap:
 
     def __post_init__(self) -> None:
         cells = np.asarray(self.cells, dtype=np.uint8)
+        if cells.ndim != 2 or cells.size == 0:
+            raise ConfigError(f"a map needs rows and columns of cells, not shape {cells.shape}")
+        if cells.size > MAX_CELLS:
+            raise ConfigError(f"the map is {cells.shape[0]}x{cells.shape[1]} = {cells.size:,} cells, more than "
+                              f"{MAX_CELLS:,} for a tabular learner: learn on coarser cells (agent_node's "
+                              "cell_size, gridnav train --cell-size)")
         cells.setflags(write=False)
         object.__setattr__(self, "cells", cells)
         for label, cell in (("start", self.start), ("goal", self.goal)):
