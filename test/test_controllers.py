@@ -680,3 +680,21 @@ def test_drive_to_start_routes_around_an_obstacle_the_map_does_not_show(tmp_path
     assert [r["episode"] for r in port.results] == [1, 2, 3]
     assert all(r["start"]["cell"] == [0, 0] for r in port.results)
     assert port.said("taken as blocked, finding another way", "warning")
+
+
+def test_a_skid_steer_robot_turns_on_the_goal_to_leave_it(tmp_path):
+    """The route back may start with spins on the goal cell (only entering the goal is avoided)."""
+    from gridnav_ros.core.mdp import shortest_route
+
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", reset_mode="drive_to_start",
+                       robot="ssmr", world="ssmr_maze25")
+    world = make_world("ssmr_maze25")
+    frame = _observe_world(ctrl, world, 0.0)
+    x, y = frame.centre(*world.grid.start)
+    ctrl.on_pose(Pose(x, y, 0.0, None, 0.0), 0.0)
+    assert ctrl.phase is Phase.RUNNING
+    for heading in range(world.heading_bins):        # from the goal, whatever the heading
+        route = shortest_route(world.state_of(world.grid.goal, heading), ctrl._target_states(world.grid.start),
+                               world.n_actions, ctrl._route_step)
+        assert route, heading

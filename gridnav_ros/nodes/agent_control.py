@@ -721,14 +721,14 @@ class AgentController:
         return [self.world.state_of(cell)]
 
     def _route_step(self, s: int, a: int) -> int | None:
-        """Where the robot model takes ``a`` from ``s``; None into a wall, the goal or a hole."""
+        """Where the robot model takes ``a`` from ``s``; None into a wall, a hole, or into the goal from elsewhere."""
         s2 = self.model.target(s, a)
         if s2 is None or s2 == s or (s, a) in self.return_blocked:
             return None
-        cell = self.world.cell_of(s2)
+        cell = tuple(self.world.cell_of(s2))
         grid = self.world.grid
-        if tuple(cell) == tuple(grid.goal) or grid.cells[cell] == HOLE:
-            return None
+        if grid.cells[cell] == HOLE or (cell == tuple(grid.goal) and tuple(self.world.cell_of(s)) != cell):
+            return None         # into a hole, or back into the goal (turning on it, to leave, is fine)
         return s2
 
     def _return_step(self, state: int | None, now: float) -> None:
