@@ -693,7 +693,7 @@ class AgentController:
             self._start_episode(now)
             return
         self.return_target = target
-        self.return_blocked: set[tuple[int, int]] = set()
+        self.return_blocked = set()
         self._stuck = (None, 0)
         self.phase = Phase.RETURNING
         self.port.log("info", f"driving to the start cell {target} for episode {self.episode + 1}")
