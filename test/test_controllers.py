@@ -698,3 +698,20 @@ def test_a_skid_steer_robot_turns_on_the_goal_to_leave_it(tmp_path):
         route = shortest_route(world.state_of(world.grid.goal, heading), ctrl._target_states(world.grid.start),
                                world.n_actions, ctrl._route_step)
         assert route, heading
+
+
+def test_a_restarted_trainer_resumes_its_run_folder(tmp_path):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=4)
+    for ep in (1, 2):
+        t.on_result(_raw(ep), float(ep))
+    t.logger.close()                                    # killed: no summary
+    with pytest.raises(ConfigError, match="already holds a run"):
+        _trainer(tmp_path, FakeTrainerPort(), episodes=4)
+    port2 = FakeTrainerPort()
+    t2 = _trainer(tmp_path, port2, episodes=4, resume=True)
+    assert port2.said("2 episodes recorded")
+    for ep in (1, 2, 3, 4):                             # the agent's history again, then new results
+        t2.on_result(_raw(ep), 10.0 + ep)
+    lines = [json.loads(x) for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in lines] == [1, 2, 3, 4] and t2.stats.episodes == 4

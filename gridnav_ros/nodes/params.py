@@ -321,6 +321,8 @@ def trainer_specs() -> list[ParamSpec]:
               "for goals)", minimum=0.0, dynamic=True),
         _spec("finish_timeout", 10.0, "float", "seconds to wait for the agent to save its policy",
               minimum=0.0, dynamic=True),
+        _spec("resume", False, "bool", "continue the records already in run_dir (a trainer killed and "
+              "started again) instead of refusing the folder"),
         _executor_spec(),
     ]
 

@@ -97,7 +97,8 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     world = build_world(train_config(params)) if params["world"] else None
     run_dir = Path(params["run_dir"]) if params["run_dir"] else default_run_dir(
         params["out"], params["world"] or "map", params["algorithm"], params["seed"])
-    check_run_dir(run_dir)
+    if not (params["resume"] and params["run_dir"]):
+        check_run_dir(run_dir)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -120,14 +121,22 @@ class TrainerController:
         self.optimal_steps = setup.optimal_steps
         self._optimal_from: dict[int, int | None] = {}
         self.run_dir = setup.run_dir
+        jsonl = self.run_dir / "episodes.jsonl"
+        kept = read_records(jsonl) if params["resume"] and jsonl.is_file() else None
+        if kept is not None and [r.get("episode") for r in kept] != list(range(1, len(kept) + 1)):
+            raise ConfigError(f"cannot resume {str(jsonl)!r}: its episodes are not 1..{len(kept)}")
         try:
-            self.logger = RunLogger(self.run_dir, config=dict(params), csv_fields=CSV_COLUMNS)
+            self.logger = RunLogger(self.run_dir, config=dict(params), csv_fields=CSV_COLUMNS, keep=kept)
         except OSError as exc:
             raise ConfigError(f"cannot write the run folder {str(self.run_dir)!r}: "
                               f"{exc.strerror or exc}") from None
         self.stats = RunSummary(params["window"])
-        self.last_episode = 0
-        self.sim_time = 0.0
+        for r in kept or ():
+            self.stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        self.last_episode = len(kept or ())
+        self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept or ())
+        if kept:
+            port.log("info", f"resuming the run in {self.run_dir}: {len(kept)} episodes recorded")
         self.last_result_at = now
         self.finishing_since: float | None = None
         self.policy_path: str | None = None
