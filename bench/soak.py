@@ -12,16 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Memory soak: does a long run grow?  Resident memory of the nodes over a long lock-step ROS run.
+"""Memory soak: does a long run grow?  Resident memory over a long lock-step ROS run, or headless.
 
 Starts sim_node, agent_node and trainer_node (lock-step, grid4 by default) for
-``--episodes`` episodes and samples each process's resident set size
-(``/proc/<pid>/status`` VmRSS) every ``--every`` seconds; prints the samples, and
-per node the growth from the first sample after warm-up to the last, in MiB and
-in KiB per 1000 episodes.  A leak shows as growth that keeps rising with the
-episode count; a flat line is the healthy result.
+``--episodes`` episodes -- or, with ``--headless``, one ``gridnav train`` -- and
+samples each process's resident set size (``/proc/<pid>/status`` VmRSS) every
+``--every`` seconds; prints the samples, and per process the growth from the
+first sample after warm-up to the last, in MiB and in KiB per 1000 episodes.  A
+leak shows as growth that keeps rising with the episode count; a flat line is the
+healthy result.
 
     .venv/bin/python bench/soak.py [--episodes 20000] [--world grid4] [--every 10]
+    .venv/bin/python bench/soak.py --headless --episodes 1000000
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ def main(argv=None) -> int:
     p.add_argument("--world", default="grid4")
     p.add_argument("--algo", default="q_learning")
     p.add_argument("--every", type=float, default=10.0, help="seconds between samples")
+    p.add_argument("--headless", action="store_true", help="soak gridnav train instead of the ROS nodes")
     args = p.parse_args(argv)
     sys.path.insert(0, str(REPO))
     from gridnav_ros.nodes.domain import lease_domain
@@ -66,23 +69,31 @@ def main(argv=None) -> int:
                                     "seed": 1}},
         "trainer_node": {"ros__parameters": {"run_dir": str(folder / "run"), "plot": False,
                                              "print_stats": False}}}))
+    names = ("gridnav train",) if args.headless else NODES
     with lease_domain() as lease:
         env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-        procs = {n: subprocess.Popen([sys.executable, "-m", f"gridnav_ros.nodes.{n}", "--ros-args",
-                                      "--params-file", str(params)], env=env, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL) for n in NODES}
+        if args.headless:
+            procs = {names[0]: subprocess.Popen(
+                [sys.executable, "-m", "gridnav_ros", "train", "--world", args.world, "--algo", args.algo,
+                 "--episodes", str(args.episodes), "--out", str(folder / "run"), "--no-progress",
+                 "--checkpoint-every", "0"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)}
+        else:
+            procs = {n: subprocess.Popen([sys.executable, "-m", f"gridnav_ros.nodes.{n}", "--ros-args",
+                                          "--params-file", str(params)], env=env, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.DEVNULL) for n in NODES}
+        first = procs[names[0]]
         samples: list[tuple[float, int, dict[str, int | None]]] = []
         t0 = time.monotonic()
         jsonl = folder / "run" / "episodes.jsonl"
-        print(f"{'t s':>7} {'episodes':>9} " + " ".join(f"{n + ' MiB':>16}" for n in NODES), flush=True)
+        print(f"{'t s':>7} {'episodes':>9} " + " ".join(f"{n + ' MiB':>18}" for n in names), flush=True)
         try:
-            while procs["trainer_node"].poll() is None:
+            while first.poll() is None:
                 time.sleep(args.every)
                 done = sum(1 for _ in open(jsonl)) if jsonl.is_file() else 0
                 rss = {n: rss_kib(pr.pid) for n, pr in procs.items()}
                 samples.append((time.monotonic() - t0, done, rss))
                 print(f"{samples[-1][0]:7.0f} {done:9d} " + " ".join(
-                    f"{(v or 0) / 1024:16.1f}" for v in rss.values()), flush=True)
+                    f"{(v or 0) / 1024:18.1f}" for v in rss.values()), flush=True)
         finally:
             for pr in procs.values():
                 if pr.poll() is None:
@@ -96,10 +107,10 @@ def main(argv=None) -> int:
     if len(warm) >= 2:
         (ta, ea, ra), (tb, eb, rb) = warm[0], warm[-1]
         print(f"growth from episode {ea} to {eb} ({tb - ta:.0f} s):")
-        for n in NODES:
+        for n in names:
             if ra[n] and rb[n]:
                 per_k = (rb[n] - ra[n]) / max(1, (eb - ea) / 1000)
-                print(f"  {n:13} {(rb[n] - ra[n]) / 1024:+7.2f} MiB  ({per_k:+.1f} KiB per 1000 episodes)")
+                print(f"  {n:15} {(rb[n] - ra[n]) / 1024:+7.2f} MiB  ({per_k:+.1f} KiB per 1000 episodes)")
     return 0
 
 

@@ -227,7 +227,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
     summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
-                                 resume=bool(args.resume), checkpoint_every=args.checkpoint_every)
+                                 resume=bool(args.resume), checkpoint_every=args.checkpoint_every,
+                                 keep_records=False)
     if args.json:
         from .core.runlog import dumps
 

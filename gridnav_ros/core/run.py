@@ -35,7 +35,8 @@ from .train import train
 def run_training(cfg: TrainConfig, world=None,
                  on_episode: Callable[[dict[str, Any]], None] | None = None,
                  write: bool = True, overwrite: bool = False, resume: bool = False,
-                 checkpoint_every: int = 10) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
+                 checkpoint_every: int = 10, keep_records: bool = True,
+                 ) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
     """Train as ``cfg`` says in ``world`` (default: :func:`build_world(cfg)
     <gridnav_ros.core.factory.build_world>`); returns ``(summary, agent, records)``.
 
@@ -50,7 +51,8 @@ def run_training(cfg: TrainConfig, world=None,
     ``cfg.run_dir`` from its checkpoint: the records after it are dropped (at most
     ``checkpoint_every - 1`` episodes are lost), the rest are read back into the
     summary, and the run goes on exactly as the uninterrupted one would; the summary
-    says ``resumed_from`` (the episodes done at the checkpoint).
+    says ``resumed_from`` (the episodes done at the checkpoint).  ``keep_records=False``
+    returns no records (memory stays flat over any number of episodes).
     """
     if world is None:
         if cfg.env:
@@ -104,7 +106,8 @@ def run_training(cfg: TrainConfig, world=None,
         raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
                           "nothing to resume (give more --episodes)")
     t0 = time.perf_counter()
-    records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done)
+    records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done,
+                    keep=keep_records)
     elapsed = time.perf_counter() - t0
     final_greedy = scorer.greedy_steps(agent.q_values()) if scorer else None
     summary = stats.result(optimal_steps=optimal, final_greedy_steps=final_greedy,

@@ -69,8 +69,12 @@ def describe_start(world, state: int) -> dict:
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
           callback: Callable[[EpisodeRecord], None] | None = None,
-          start_episode: int = 0) -> list[EpisodeRecord]:
-    """Train ``agent`` for ``episodes`` episodes; returns every record."""
+          start_episode: int = 0, keep: bool = True) -> list[EpisodeRecord]:
+    """Train ``agent`` for ``episodes`` episodes; returns every record (``keep``), else none.
+
+    ``keep=False`` holds no record in memory (a long run would grow without bound;
+    ``callback`` sees each one, and the run folder has them on disk).
+    """
     records = []
     for ep in range(start_episode, start_episode + episodes):
         rec = run_episode(world, agent, ep)
@@ -78,7 +82,8 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
             start = rec.start["state"]
             rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values(), start)
             rec.extra["optimal_steps"] = scorer.optimal_from(start)
-        records.append(rec)
+        if keep:
+            records.append(rec)
         if callback is not None:
             callback(rec)
     return records
