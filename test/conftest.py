@@ -12,11 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared test set-up: DDS traffic stays on loopback, each pytest run gets its own domain."""
+"""Shared test set-up: DDS traffic stays on loopback, each pytest run gets its own domain.
+
+No node process outlives its test: one left running (a test that failed before
+stopping it) would hold a domain the next test leases, and talk to it.
+"""
 
 import os
 import sys
 from pathlib import Path
+
+import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
@@ -25,3 +31,19 @@ if str(REPO) not in sys.path:
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(autouse=True)
+def _no_node_outlives_its_test():
+    """Kill the node processes a test started and left running (module fixtures' own are theirs)."""
+    harness = sys.modules.get("ros_harness")
+    before = set(map(id, harness.NodeProcess.live)) if harness else set()
+    yield
+    harness = sys.modules.get("ros_harness")
+    if harness is None:
+        return
+    for proc in [p for p in harness.NodeProcess.live if id(p) not in before]:
+        if proc.running():
+            proc.proc.kill()
+            proc.proc.wait(10)
+        harness.NodeProcess.live.remove(proc)

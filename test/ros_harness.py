@@ -54,11 +54,14 @@ def write_params(path: Path, params: dict[str, dict[str, Any]]) -> Path:
 class NodeProcess:
     """A gridnav node (``python -m gridnav_ros.nodes.<name>``) or a script, in its own process."""
 
+    live: list["NodeProcess"] = []      # every process started (conftest kills those a test left running)
+
     def __init__(self, argv: list[str], env: dict[str, str], cwd: Path | None = None) -> None:
         self.argv = argv
         self.proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True)
         self.stdout = self.stderr = ""
+        NodeProcess.live.append(self)
 
     @classmethod
     def node(cls, name: str, env, params_file: Path | None = None, extra: list[str] = (), cwd=None):

@@ -474,8 +474,10 @@ def test_lockstep_resends_an_unanswered_stamped_command_once_per_period(tmp_path
 
 
 class Holonomic:
-    """A robot that integrates the agent's body velocities exactly (yaw stays 0); ``hidden`` cells
-    (obstacles the map does not show) stop it."""
+    """A robot that integrates the agent's body velocities exactly (yaw stays 0).
+
+    ``hidden`` cells (obstacles the map does not show) stop it.
+    """
 
     def __init__(self, frame, cell, hidden=()):
         self.frame, self.hidden = frame, set(hidden)

@@ -32,10 +32,9 @@ from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
 
 def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
     run = tmp_path / "run"
-    episodes = 40
+    episodes = 60                # maze25's first Q-learning episodes are long: the kill lands mid-run
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "grid4", "seed": 2, "episodes": episodes,
-                "algorithm": "q_learning"},
+        "/**": {"world": "maze25", "seed": 2, "episodes": episodes, "algorithm": "q_learning"},
         "agent_node": {"odom_timeout": 0.5},
         "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
@@ -43,11 +42,11 @@ def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
         probe = Probe(lease.domain_id)
         results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
         trainer, sim = (NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node"))
-        agent = NodeProcess.node("agent_node", env, pfile, ["-p", "planning_steps:=0"], cwd=tmp_path)
+        agent = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
         probe.watch += [trainer, agent]
         sim2 = failure = None
         try:
-            probe.wait_for(lambda: len(results) >= 3, "three episodes")
+            probe.wait_for(lambda: len(results) >= 2, "two episodes")
             sim.proc.kill()                          # SIGKILL: no goodbye
             sim.proc.wait(10)
             sim2 = NodeProcess.node("sim_node", env, pfile, cwd=tmp_path)
@@ -58,6 +57,7 @@ def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
         finally:
             codes = [p.stop() for p in (agent, sim2) if p is not None]
             trainer_rc = trainer.stop()
+            sim.stop()                  # killed already, unless something failed before
             probe.close()
     assert failure is None, f"{failure}\nagent:\n{agent.stderr[-3000:]}\ntrainer:\n{trainer.stderr[-1500:]}"
     assert trainer_rc == 0 and codes == [0, 0], agent.stderr[-3000:]
@@ -140,10 +140,10 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
 
 def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_path):
     run = tmp_path / "run"
-    episodes = 40
+    episodes = 40                # maze25's first Q-learning episodes are long: the kill lands mid-run
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "grid4", "seed": 5, "episodes": episodes, "algorithm": "dyna_q"},
-        "agent_node": {"checkpoint_every": 5, "planning_steps": 10},
+        "/**": {"world": "maze25", "seed": 5, "episodes": episodes, "algorithm": "q_learning"},
+        "agent_node": {"checkpoint_every": 2},
         "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
         env = node_env(lease)
@@ -154,7 +154,7 @@ def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_pat
         probe.watch += [trainer, sim, agent]
         agent2 = failure = None
         try:
-            probe.wait_for(lambda: (run / "checkpoint.npz").exists() and len(results) >= 7, "a checkpoint")
+            probe.wait_for(lambda: (run / "checkpoint.npz").exists() and len(results) >= 3, "a checkpoint")
             agent.proc.kill()                        # SIGKILL: no save, no goodbye
             agent.proc.wait(10)
             killed_after = len(results)
@@ -166,6 +166,7 @@ def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_pat
         finally:
             codes = [p.stop() for p in (agent2, sim) if p is not None]
             trainer_rc = trainer.stop()
+            agent.stop()                # killed already, unless something failed before
             probe.close()
     log = agent2.stderr if agent2 else agent.stderr
     assert failure is None, f"{failure}\nagent:\n{log[-3000:]}\ntrainer:\n{trainer.stderr[-1500:]}"
@@ -174,7 +175,7 @@ def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_pat
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))
     resumed = {r.get("resumed_from") for r in records} - {None}
-    assert len(resumed) == 1 and resumed.pop() % 5 == 0
+    assert len(resumed) == 1 and resumed.pop() % 2 == 0
     summary = json.loads((run / "summary.json").read_text())
     assert summary["episodes"] == episodes and summary["agent_restarts"][0]["records_before"] >= killed_after - 1
     assert not (run / "checkpoint.npz").exists()                       # complete: nothing left to resume
