@@ -193,9 +193,9 @@ def test_a_new_goal_ends_the_episode_and_starts_the_next(tmp_path):
     ctrl.on_goal(float("nan"), 0.0, 2.0)
     assert len(port.results) == 1 and port.said("not finite", "warning")
     off = frame.centre(0, 0)
-    ctrl.on_goal(off[0] - 10.0, off[1], 3.0)                 # off the map: refused, waits
-    assert len(port.results) == 2 and port.said("off the map", "error")
-    assert ctrl.phase is Phase.WAIT_GOAL
+    ctrl.on_goal(off[0] - 10.0, off[1], 3.0)                 # off the map: refused, the episode goes on
+    assert len(port.results) == 1 and port.said("off the map; the last goal stays", "warning")
+    assert ctrl.phase is Phase.RUNNING and ctrl.world.grid.goal == (0, 3)
 
 
 def test_agent_says_what_it_waits_for(tmp_path):
@@ -717,3 +717,12 @@ def test_a_restarted_trainer_resumes_its_run_folder(tmp_path):
         t2.on_result(_raw(ep), 10.0 + ep)
     lines = [json.loads(x) for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in lines] == [1, 2, 3, 4] and t2.stats.episodes == 4
+
+
+def test_a_goal_off_the_map_is_refused_and_the_last_goal_stays(tmp_path):
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port)
+    _observe_world(ctrl, make_world("grid4"), 0.0)
+    goal = ctrl.goal_xy
+    ctrl.on_goal(100.0, -100.0, 0.1)
+    assert ctrl.goal_xy == goal and port.said("off the map; the last goal stays", "warning")

@@ -71,6 +71,7 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
     """NaN, inf, huge and inconsistent messages on /map, /goal_pose and the pose topic: logged, dropped."""
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import OccupancyGrid, Odometry
+    from rcl_interfaces.srv import ListParameters
 
     def grid(res=0.2, w=4, h=4, data=None, ox=0.0):
         m = OccupancyGrid()
@@ -111,6 +112,7 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
         probe.watch.append(agent)
         try:
             probe.wait_for(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), "agent_node")
+            probe.call(ListParameters, "/agent_node/list_parameters")   # answered: the agent is spinning
             for msgs, topic in ((bad_maps, "/map"), (bad_goals, "/goal_pose"), (bad_poses, "/odom")):
                 for m in msgs:
                     pubs[topic].publish(m)

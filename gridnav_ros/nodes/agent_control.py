@@ -245,6 +245,10 @@ class AgentController:
         if not (math.isfinite(x) and math.isfinite(y)):
             self.port.log("warning", f"ignoring a /goal_pose at ({x}, {y}): not finite", 5.0)
             return
+        if self.frame is not None and self.frame.cell(x, y) is None:
+            kept = "the last goal stays" if self.goal_xy is not None else "waiting for one on the map"
+            self.port.log("warning", f"ignoring a /goal_pose at ({x:.3f}, {y:.3f}): off the map; {kept}", 5.0)
+            return
         self.goal_xy = (x, y)
         self.goal_seq += 1
         if self.phase is Phase.RUNNING and self.use_reset is False:
