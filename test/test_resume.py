@@ -110,3 +110,10 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--alpha", "0.5"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
+
+
+def test_a_dqn_run_cannot_be_resumed_and_says_why(tmp_path):
+    cfg = make_config({"world": "grid4", "algo": "dqn", "episodes": 2, "run_dir": str(tmp_path / "r"),
+                       "plot": False})
+    with pytest.raises(ConfigError, match="dqn runs write no checkpoint"):
+        run_training(cfg, resume=True)

@@ -74,6 +74,9 @@ def run_training(cfg: TrainConfig, world=None,
         from .runlog import read_records
 
         run_dir = Path(cfg.run_dir)
+        if not isinstance(agent, TabularAgent):
+            raise ConfigError(f"--resume needs a tabular run: {cfg.algo} runs write no checkpoint "
+                              "(their replay buffer and optimizer state are not saved)")
         done = load_checkpoint(run_dir / CHECKPOINT, agent, world)
         jsonl = run_dir / "episodes.jsonl"
         kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
