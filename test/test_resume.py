@@ -106,7 +106,8 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     summary = json.loads(resumed.stdout.strip().splitlines()[-1])
     records = read_records(out / "episodes.jsonl")
     assert [r["episode"] for r in records] == list(range(1, before + 101))     # contiguous, none lost twice
-    assert summary["resumed_from"] % 50 == 0 and before - 50 < summary["resumed_from"] <= before
+    # killed between the 50th record and its checkpoint, the last checkpoint is 50 episodes back
+    assert summary["resumed_from"] % 50 == 0 and before - 50 <= summary["resumed_from"] <= before
     bad = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--alpha", "0.5"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
