@@ -12,12 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Faults an unlucky operator meets: a simulator killed and restarted in the middle of training."""
+"""Faults an unlucky operator meets: a node killed and restarted mid-training, malformed messages."""
 
 from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -30,37 +32,70 @@ from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
 
 
-def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
+@dataclass
+class KillRun:
+    """What came of a maze25 training run in which one node was SIGKILLed and started again."""
+
+    run: Path
+    trainer: NodeProcess
+    codes: dict[str, int]           # exit codes: the restarted node, the others, the trainer
+    failure: AssertionError | None
+    results_at_kill: int
+    agent_log: str                  # the stderr of the agent that ran last
+
+    def check_finished(self) -> str:
+        """Assert the run finished cleanly; the agent's log."""
+        log = self.agent_log
+        assert self.failure is None, f"{self.failure}\nagent:\n{log[-3000:]}\ntrainer:\n{self.trainer.stderr[-1500:]}"
+        assert set(self.codes.values()) == {0}, (self.codes, log[-3000:])
+        return log
+
+
+def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_params: dict, ready, what: str) -> KillRun:
+    """Train on maze25 (Q-learning: its first episodes are long, so the kill lands mid-run), SIGKILL
+    ``victim`` once ``ready(run, results)``, start it again, and wait for the trainer to finish.
+    """
     run = tmp_path / "run"
-    episodes = 60                # maze25's first Q-learning episodes are long: the kill lands mid-run
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "seed": 2, "episodes": episodes, "algorithm": "q_learning"},
-        "agent_node": {"odom_timeout": 0.5},
+        "/**": {"world": "maze25", "seed": seed, "episodes": episodes, "algorithm": "q_learning"},
+        "agent_node": agent_params,
         "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
         results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
-        trainer, sim = (NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node"))
-        agent = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
-        probe.watch += [trainer, agent]
-        sim2 = failure = None
+        procs = {n: NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")}
+        probe.watch += list(procs.values())
+        restarted = failure = None
+        at_kill = 0
         try:
-            probe.wait_for(lambda: len(results) >= 2, "two episodes")
-            sim.proc.kill()                          # SIGKILL: no goodbye
-            sim.proc.wait(10)
-            sim2 = NodeProcess.node("sim_node", env, pfile, cwd=tmp_path)
-            probe.watch = [agent, sim2]
-            probe.wait_for(lambda: not trainer.running(), "the trainer to finish")
+            probe.wait_for(lambda: ready(run, results), what)
+            procs[victim].proc.kill()                # SIGKILL: no save, no goodbye
+            procs[victim].proc.wait(10)
+            at_kill = len(results)
+            restarted = NodeProcess.node(victim, env, pfile, cwd=tmp_path)
+            probe.watch = [p for n, p in procs.items() if n != victim] + [restarted]
+            probe.wait_for(lambda: not procs["trainer_node"].running(), "the trainer to finish")
         except AssertionError as exc:
             failure = exc
         finally:
-            codes = [p.stop() for p in (agent, sim2) if p is not None]
-            trainer_rc = trainer.stop()
-            sim.stop()                  # killed already, unless something failed before
+            codes = {n: p.stop() for n, p in procs.items() if n not in (victim, "trainer_node")}
+            if restarted is not None:
+                codes[victim] = restarted.stop()
+            codes["trainer_node"] = procs["trainer_node"].stop()
+            procs[victim].stop()                     # killed already, unless something failed before
             probe.close()
-    assert failure is None, f"{failure}\nagent:\n{agent.stderr[-3000:]}\ntrainer:\n{trainer.stderr[-1500:]}"
-    assert trainer_rc == 0 and codes == [0, 0], agent.stderr[-3000:]
+    agent = restarted if victim == "agent_node" and restarted is not None else procs["agent_node"]
+    return KillRun(run, procs["trainer_node"], codes, failure, at_kill, agent.stderr)
+
+
+def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
+    episodes = 60
+    out = kill_and_restart(tmp_path, "sim_node", 2, episodes, {"odom_timeout": 0.5},
+                           lambda run, results: len(results) >= 2, "two episodes")
+    out.check_finished()
+    assert "sim_node" in out.codes                  # the restarted simulator stopped cleanly too
+    run = out.run
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))     # the count went on
     assert sum(r["end"] == "stopped" for r in records) <= 1                   # at most the one in flight
@@ -141,43 +176,18 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
 
 
 def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_path):
-    run = tmp_path / "run"
-    episodes = 40                # maze25's first Q-learning episodes are long: the kill lands mid-run
-    pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "seed": 5, "episodes": episodes, "algorithm": "q_learning"},
-        "agent_node": {"checkpoint_every": 2},
-        "trainer_node": {"run_dir": str(run), "plot": False}})
-    with lease_domain() as lease:
-        env = node_env(lease)
-        probe = Probe(lease.domain_id)
-        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
-        trainer, sim = (NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node"))
-        agent = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
-        probe.watch += [trainer, sim, agent]
-        agent2 = failure = None
-        try:
-            probe.wait_for(lambda: (run / "checkpoint.npz").exists() and len(results) >= 3, "a checkpoint")
-            agent.proc.kill()                        # SIGKILL: no save, no goodbye
-            agent.proc.wait(10)
-            killed_after = len(results)
-            agent2 = NodeProcess.node("agent_node", env, pfile, cwd=tmp_path)
-            probe.watch = [trainer, sim, agent2]
-            probe.wait_for(lambda: not trainer.running(), "the trainer to finish")
-        except AssertionError as exc:
-            failure = exc
-        finally:
-            codes = [p.stop() for p in (agent2, sim) if p is not None]
-            trainer_rc = trainer.stop()
-            agent.stop()                # killed already, unless something failed before
-            probe.close()
-    log = agent2.stderr if agent2 else agent.stderr
-    assert failure is None, f"{failure}\nagent:\n{log[-3000:]}\ntrainer:\n{trainer.stderr[-1500:]}"
-    assert trainer_rc == 0 and codes == [0, 0], log[-3000:]
+    episodes = 40
+    out = kill_and_restart(tmp_path, "agent_node", 5, episodes, {"checkpoint_every": 2},
+                           lambda run, results: (run / "checkpoint.npz").exists() and len(results) >= 3,
+                           "a checkpoint")
+    log = out.check_finished()
+    assert "agent_node" in out.codes                # the restarted agent stopped cleanly too
+    run = out.run
     assert "resuming a killed run from" in log
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))
     resumed = {r.get("resumed_from") for r in records} - {None}
     assert len(resumed) == 1 and resumed.pop() % 2 == 0
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["episodes"] == episodes and summary["agent_restarts"][0]["records_before"] >= killed_after - 1
+    assert summary["episodes"] == episodes and summary["agent_restarts"][0]["records_before"] >= out.results_at_kill - 1
     assert not (run / "checkpoint.npz").exists()                       # complete: nothing left to resume
