@@ -634,31 +634,38 @@ class AgentController:
         slow = self.model.v_nominal / self.tracker.v_cap if self.tracker.v_cap > 0 else 1.0
         return 5.0 * self.p["control_period"] * max(1.0, slow)
 
-    def _control(self, pose, state: int | None, now: float) -> None:
-        timeout = self.step_timeout()
+    def _track(self, pose, state: int | None) -> str:
+        """One control tick of the current move: ``driving`` (a command was sent), ``stalled``
+        (it timed out without leaving its state: counted in ``_stuck``) or ``over``.
+        """
         elapsed = self.port.ros_time() - self.move_started
-        v = None if elapsed > timeout else self.tracker.update(pose, state)
+        timed_out = elapsed > self.step_timeout()
+        v = None if timed_out else self.tracker.update(pose, state)
         if v is not None:
             self.port.send(v, None)
+            return "driving"
+        if timed_out and state == self.tracker.start_state:
+            key = (state, self.tracker.action)
+            self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
+            return "stalled"
+        self._stuck = (None, 0)             # progress: a later timeout starts a new count
+        return "over"
+
+    def _control(self, pose, state: int | None, now: float) -> None:
+        outcome = self._track(pose, state)
+        if outcome == "driving" or (outcome == "stalled" and self._count_stuck(state, now)):
             return
-        if elapsed > timeout and state == self.tracker.start_state:
-            if self._count_stuck(state, now):
-                return
-        else:
-            self._stuck = (None, 0)         # progress: a later timeout starts a new count
         a = self._arrived(state, now)
         if a is not None:
             self._begin_move(state, a, now)
 
     def _count_stuck(self, state: int, now: float) -> bool:
-        """Count a move that timed out without progress; whether the episode ended as stuck.
+        """A move timed out without progress (counted by :meth:`_track`); whether the episode ended as stuck.
 
         Each such timeout counts once as blocked (a collision); the same move from the
         same state ``stuck_after`` times in a row ends the episode as ``stuck`` (instead of
         pushing into an obstacle until ``max_steps``).
         """
-        key = (state, self.tracker.action)
-        self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
         if not self._sideways_warned and not self.tracker.diff_drive and \
                 self.model.command(self.tracker.action)[1] != 0.0:
             self._sideways_warned = True     # a holonomic move that needs linear.y made no progress
@@ -755,23 +762,15 @@ class AgentController:
         self.move_started = self.port.ros_time()
 
     def _return_control(self, pose, state: int | None, now: float) -> None:
-        timeout = self.step_timeout()
-        elapsed = self.port.ros_time() - self.move_started
-        v = None if elapsed > timeout else self.tracker.update(pose, state)
-        if v is not None:
-            self.port.send(v, None)
+        outcome = self._track(pose, state)
+        if outcome == "driving":
             return
-        if elapsed > timeout and state == self.tracker.start_state:
-            key = (state, self.tracker.action)
-            self._stuck = (key, self._stuck[1] + 1) if self._stuck[0] == key else (key, 1)
-            if self._stuck[1] >= max(1, self.p["stuck_after"]):
-                # something the map does not show: route around it
-                self.port.log("warning", f"no progress on action {self.tracker.action} from "
-                                         f"{describe_start(self.world, state)} towards the start cell "
-                                         f"{self.return_target}: taken as blocked, finding another way")
-                self.return_blocked.add(key)
-                self._stuck = (None, 0)
-        else:
+        if outcome == "stalled" and self._stuck[1] >= max(1, self.p["stuck_after"]):
+            # something the map does not show: route around it
+            self.port.log("warning", f"no progress on action {self.tracker.action} from "
+                                     f"{describe_start(self.world, state)} towards the start cell "
+                                     f"{self.return_target}: taken as blocked, finding another way")
+            self.return_blocked.add(self._stuck[0])
             self._stuck = (None, 0)
         self._return_step(state, now)
 
