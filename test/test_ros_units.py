@@ -39,8 +39,8 @@ from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
 from gridnav_ros.nodes import params as params_mod
 from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
 from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, make_model
-from gridnav_ros.nodes.worlds import (OutcomeTable, cells_from_occupancy, map_frame,
-                                      model_world, occupancy_values)
+from gridnav_ros.nodes.worlds import (OutcomeTable, agent_map, map_frame, model_world, occupancy_values,
+                                      values_from_occupancy)
 
 # ------------------------------------------------------------------ params
 
@@ -137,20 +137,21 @@ def test_occupancy_rows_bottom_first_and_unknown_is_occupied():
     grid = parse_map(["S.#", "...", "#.G"])
     data = occupancy_values(grid)
     assert list(data) == [100, 0, 0, 0, 0, 0, 0, 0, 100]
-    assert np.array_equal(cells_from_occupancy(data, 3, 3) == WALL, grid.cells == WALL)
-    cells = cells_from_occupancy([-1, 0, 0, 0, 0, 0, 0, 0, 49], 3, 3)
+    frame = map_frame(grid)
+    assert np.array_equal(agent_map(values_from_occupancy(data, 3, 3), frame)[0] == WALL, grid.cells == WALL)
+    cells, _ = agent_map(values_from_occupancy([-1, 0, 0, 0, 0, 0, 0, 0, 49], 3, 3), frame)
     assert cells[2, 0] == WALL and cells[0, 2] != WALL
 
 
 def test_message_conversions():
     pytest.importorskip("geometry_msgs")
-    from gridnav_ros.nodes.convert import (map_from_occupancy, occupancy_grid, quaternion_to_yaw,
+    from gridnav_ros.nodes.convert import (occupancy_from_message, occupancy_grid, quaternion_to_yaw,
                                            yaw_to_quaternion)
 
     for yaw in (0.0, 1.0, -2.5, math.pi):
         assert wrap_angle(quaternion_to_yaw(*yaw_to_quaternion(yaw)) - yaw) == pytest.approx(0.0, abs=1e-12)
     grid = parse_map(["S.#.", "...G"])
-    walls, frame = map_from_occupancy(occupancy_grid(grid, "map"))
+    walls, frame = agent_map(*occupancy_from_message(occupancy_grid(grid, "map")))
     assert np.array_equal(walls == WALL, grid.cells == WALL)
     assert (frame.rows, frame.cols) == (2, 4) and frame.resolution == pytest.approx(0.16)
 
@@ -316,7 +317,7 @@ def test_launcher_overrides_and_shared_parameters(tmp_path):
 def test_a_bad_map_message_is_refused_by_name(field, value, message):
     from nav_msgs.msg import OccupancyGrid
 
-    from gridnav_ros.nodes.convert import map_from_occupancy
+    from gridnav_ros.nodes.convert import occupancy_from_message
 
     msg = OccupancyGrid()
     msg.info.resolution, msg.info.width, msg.info.height = 0.1, 2, 2
@@ -329,7 +330,7 @@ def test_a_bad_map_message_is_refused_by_name(field, value, message):
     else:
         setattr(msg.info, field, value)
     with pytest.raises(ConfigError, match=re.escape(message)):
-        map_from_occupancy(msg)
+        occupancy_from_message(msg)
 
 
 def _unicycle(tracker, model, state, action, pose, dt=0.01, limit=5000):

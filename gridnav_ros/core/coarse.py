@@ -49,7 +49,6 @@ from .grid import CLIFF, FREE, HOLE, WALL, GridMap
 
 #: Occupancy values at or above this are obstacles (map_server publishes 100 for occupied).
 OCCUPIED_THRESHOLD = 50
-UNKNOWN = -1
 
 
 def grid_values(grid: GridMap) -> np.ndarray:

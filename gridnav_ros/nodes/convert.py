@@ -28,7 +28,6 @@ from nav_msgs.msg import OccupancyGrid
 
 from ..core.grid import GridMap
 from .robots import MapFrame, Pose
-from ..core.coarse import cells_from_values
 from .worlds import occupancy_values, values_from_occupancy
 
 NS_PER_S = 1_000_000_000
@@ -71,12 +70,6 @@ def occupancy_grid(grid: GridMap, frame_id: str, time_ns: int = 0) -> OccupancyG
     msg.info.origin.orientation.w = 1.0
     msg.data = occupancy_values(grid).tolist()
     return msg
-
-
-def map_from_occupancy(msg: OccupancyGrid):
-    """``(walls, MapFrame)`` of an OccupancyGrid: cells top row first (WALL/FREE; unknown is WALL)."""
-    values, frame = occupancy_from_message(msg)
-    return cells_from_values(values), frame
 
 
 def occupancy_from_message(msg: OccupancyGrid):

@@ -58,11 +58,6 @@ def values_from_occupancy(data, rows: int, cols: int) -> np.ndarray:
     return values.reshape(rows, cols)[::-1].copy()
 
 
-def cells_from_occupancy(data, rows: int, cols: int, unknown_blocked: bool = True) -> np.ndarray:
-    """Grid cells (top row first) from OccupancyGrid data (bottom row first)."""
-    return cells_from_values(values_from_occupancy(data, rows, cols), unknown_blocked)
-
-
 def agent_map(values: np.ndarray, frame: MapFrame, cell_size: float = 0.0, robot_radius: float = 0.0,
               unknown_blocked: bool = True) -> tuple[np.ndarray, MapFrame]:
     """The agent's cells and their frame over a map's occupancy ``values`` (top row first).
