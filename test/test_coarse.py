@@ -185,3 +185,9 @@ def test_a_huge_map_is_refused_with_a_hint_and_coarse_cells_make_it_usable():
         GridMap(np.zeros((2000, 2000), dtype=np.uint8), (0, 0), (1, 1))
     grid = coarse_grid(values, RES, (0.0, 0.0), 0.25, 0.1, fine_start=(1999, 0), fine_goal=(0, 1999))
     assert grid.shape == (400, 400) and grid.start == (399, 0) and grid.goal == (0, 399)
+
+
+def test_unknown_cells_of_a_map_yaml_without_coarse_cells(tmp_path):
+    path = str(slam_map(tmp_path))
+    assert world_grid(path).cells[0, 19] == WALL                       # unknown: an obstacle
+    assert world_grid(path, unknown_blocked=False).cells[0, 19] == FREE

@@ -168,13 +168,16 @@ def parse_map(rows: Sequence[str] | str, name: str = "map", **kwargs) -> GridMap
     return GridMap(cells, tuple(start), tuple(goal), name=name, **kwargs)
 
 
-def load_map(path: str | Path, start: Cell | None = None, goal: Cell | None = None) -> GridMap:
-    """Load an ASCII map (any text file) or a ROS map_server map (``.yaml``)."""
+def load_map(path: str | Path, start: Cell | None = None, goal: Cell | None = None,
+             unknown_blocked: bool = True) -> GridMap:
+    """Load an ASCII map (any text file) or a ROS map_server map (``.yaml``; its unknown cells are
+    obstacles unless ``unknown_blocked`` is false).
+    """
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"map file {str(path)!r} does not exist")
     if p.suffix in (".yaml", ".yml"):
-        return _load_map_server(p, start, goal)
+        return _load_map_server(p, start, goal, unknown_blocked)
     try:
         text = p.read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -283,7 +286,7 @@ def read_map_server(path: str | Path) -> tuple[np.ndarray, dict]:
     return values.astype(np.int8), meta
 
 
-def _load_map_server(path: Path, start: Cell | None, goal: Cell | None) -> GridMap:
+def _load_map_server(path: Path, start: Cell | None, goal: Cell | None, unknown_blocked: bool = True) -> GridMap:
     from .coarse import cells_from_values
 
     values, meta = read_map_server(path)
@@ -292,7 +295,8 @@ def _load_map_server(path: Path, start: Cell | None, goal: Cell | None) -> GridM
     if start is None or goal is None:
         raise ConfigError(f"map {str(path)!r} needs a start and a goal (YAML keys 'start', 'goal' or parameters)")
     origin = meta["origin"]
-    return GridMap(cells_from_values(values), tuple(start), tuple(goal), resolution=float(meta["resolution"]),
+    return GridMap(cells_from_values(values, unknown_blocked), tuple(start), tuple(goal),
+                   resolution=float(meta["resolution"]),
                    origin=(float(origin[0]), float(origin[1])), name=path.stem)
 
 

@@ -155,18 +155,13 @@ def world_grid(name: str, start=None, goal=None, cell_size: float | None = None,
     if name in BUILTIN_WORLDS:
         grid = BUILTIN_WORLDS[name].grid()
     elif Path(name).suffix or Path(name).exists():
-        grid = load_map(name, start=start, goal=goal)
+        grid = load_map(name, start=start, goal=goal, unknown_blocked=unknown_blocked)
     else:
         raise ConfigError(f"unknown world {name!r} (choose from {', '.join(WORLD_NAMES)} or give a map file)")
     if cell_size or robot_radius:
         from .coarse import coarse_world_grid
 
         return coarse_world_grid(grid, cell_size or grid.resolution, robot_radius, unknown_blocked, start, goal)
-    if not unknown_blocked and is_yaml:
-        from .coarse import cells_from_values
-
-        grid = GridMap(cells_from_values(read_map_server(name)[0], False), grid.start, grid.goal,
-                       resolution=grid.resolution, origin=grid.origin, name=grid.name)
     if start is not None or goal is not None:
         grid = grid.with_endpoints(start, goal)
     return grid
