@@ -247,6 +247,14 @@ class RunSummary:
     (:data:`RESULT_FIELDS`).
     """
 
+    @classmethod
+    def of_records(cls, records, window: int = 100) -> "RunSummary":
+        """A summary fed with records as ``episodes.jsonl`` holds them (resuming a run folder)."""
+        summary = cls(window)
+        for r in records:
+            summary.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        return summary
+
     def __init__(self, window: int = 100, tail: int = 100) -> None:
         self.tracker = ConvergenceTracker(window)
         self._tail: deque[float] = deque(maxlen=tail)

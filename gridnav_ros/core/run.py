@@ -27,7 +27,7 @@ from .config import TrainConfig
 from .errors import ConfigError
 from .factory import build_agent, build_world
 from .agents import TabularAgent
-from .metrics import RECORD_FIELDS, EpisodeRecord, PolicyScorer, RunSummary
+from .metrics import EpisodeRecord, PolicyScorer, RunSummary
 from .runlog import RunLogger, default_run_dir
 from .train import train
 
@@ -82,8 +82,7 @@ def run_training(cfg: TrainConfig, world=None,
         kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
         if [r.get("episode") for r in kept] != list(range(1, done + 1)):
             raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
-        for r in kept:
-            stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        stats = RunSummary.of_records(kept, cfg.window)
         logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept)
     elif write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", name, cfg.algo,

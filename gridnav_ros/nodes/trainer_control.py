@@ -45,7 +45,7 @@ from typing import Any, Protocol
 from ..core.atomic import atomic_copy
 from ..core.errors import ConfigError
 from ..core.factory import build_world
-from ..core.metrics import RECORD_FIELDS, EpisodeRecord, RunSummary
+from ..core.metrics import EpisodeRecord, RunSummary
 from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
 
 EXIT_OK, EXIT_FAILURE = 0, 1
@@ -125,16 +125,7 @@ class TrainerController:
         kept = read_records(jsonl) if params["resume"] and jsonl.is_file() else None
         if kept is not None and [r.get("episode") for r in kept] != list(range(1, len(kept) + 1)):
             raise ConfigError(f"cannot resume {str(jsonl)!r}: its episodes are not 1..{len(kept)}")
-        try:
-            self.logger = RunLogger(self.run_dir, config=dict(params), csv_fields=CSV_COLUMNS, keep=kept)
-        except OSError as exc:
-            raise ConfigError(f"cannot write the run folder {str(self.run_dir)!r}: "
-                              f"{exc.strerror or exc}") from None
-        self.stats = RunSummary(params["window"])
-        for r in kept or ():
-            self.stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
-        self.last_episode = len(kept or ())
-        self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept or ())
+        self._open_log(kept)
         if kept:
             port.log("info", f"resuming the run in {self.run_dir}: {len(kept)} episodes recorded")
         self.last_result_at = now
@@ -194,12 +185,19 @@ class TrainerController:
                                  f"{episode}..{last} are replaced by its own")
         kept = [r for r in read_records(self.run_dir / "episodes.jsonl") if r.get("episode", 0) < episode]
         self.logger.close()
-        self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS, keep=kept)
-        self.stats = RunSummary(self.p["window"])
-        for r in kept:
-            self.stats.add(EpisodeRecord.from_dict({k: v for k, v in r.items() if k in RECORD_FIELDS}))
+        self._open_log(kept)
+
+    def _open_log(self, kept: list[dict[str, Any]] | None) -> None:
+        """(Re)start the run folder's files, summary and counters from ``kept`` records (None: a new run)."""
+        try:
+            self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS, keep=kept)
+        except OSError as exc:
+            raise ConfigError(f"cannot write the run folder {str(self.run_dir)!r}: "
+                              f"{exc.strerror or exc}") from None
+        kept = kept or []
+        self.stats = RunSummary.of_records(kept, self.p["window"])
         self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept)
-        self.last_episode = episode - 1
+        self.last_episode = len(kept)
 
     def stats_record(self, rec: EpisodeRecord) -> dict[str, Any]:
         """The /episode_stats object of one record (schema: docs/ros.md)."""
