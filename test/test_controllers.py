@@ -541,7 +541,7 @@ def test_each_goal_has_its_own_learner_and_file(tmp_path):
     first = ctrl.agent
     ctrl.agent.Q[:] = 7.0
     ctrl.on_goal(*frame.centre(0, 3), 1.0)              # a new goal: the episode ends, the next one starts
-    assert ctrl.agent is not first and ctrl.goal_cell == (0, 3) and not (ctrl.agent.Q == 7.0).any()
+    assert ctrl.agent is not first and ctrl.world.grid.goal == (0, 3) and not (ctrl.agent.Q == 7.0).any()
     ctrl.on_goal(*frame.centre(*world.grid.goal), 2.0)  # back to the first goal: its learner again
     assert ctrl.agent is first
     path = ctrl.save()

@@ -181,8 +181,6 @@ class AgentController:
         # learner
         self.world = self.model = self.table = self.scorer = self.agent = self.runner = None
         self.agents: dict[tuple[int, int], Any] = {}     # one learner per goal cell
-        self.goal_cell: tuple[int, int] | None = None
-        self.fine_resolution: float | None = None
         # drive_to_start (no reset service): where episodes begin, and the route there
         self.drive_to_start = params["reset_mode"] == "drive_to_start"
         self.home: tuple[int, int] | None = tuple(cfg.start) if cfg.start else None
@@ -232,12 +230,10 @@ class AgentController:
                        f"{frame.resolution:g} m /map, but a lock-step simulator moves one map cell per "
                        "command: set stepping:=realtime (a robot) or cell_size:=0")
             return
-        if cells.rows != frame.rows or (self.walls is None and p["robot_radius"]):
-            if self.fine_resolution is None:
-                self.port.log("info", f"/map {frame.rows}x{frame.cols} at {frame.resolution:g} m: agent grid "
-                                      f"{cells.rows}x{cells.cols} of {cells.resolution:g} m cells, obstacles "
-                                      f"inflated by {p['robot_radius']:g} m")
-        self.fine_resolution = frame.resolution
+        if self.walls is None and (cells.rows != frame.rows or p["robot_radius"]):    # the first map, once
+            self.port.log("info", f"/map {frame.rows}x{frame.cols} at {frame.resolution:g} m: agent grid "
+                                  f"{cells.rows}x{cells.cols} of {cells.resolution:g} m cells, obstacles "
+                                  f"inflated by {p['robot_radius']:g} m")
         self.walls, self.frame = walls, cells
         self._advance(now)
 
@@ -444,7 +440,7 @@ class AgentController:
                 return False
             if len(self.agents) > 1:
                 self.port.log("info", f"a new goal {goal}: a learner of its own ({len(self.agents)} goals so far)")
-        self.agent, self.goal_cell = agent, goal
+        self.agent = agent
         gamma = getattr(self.agent, "gamma", self.cfg.gamma)
         self.scorer = PolicyScorer(world, gamma) if hasattr(world, "mdp") else None
         self.runner = EpisodeRunner(self.agent, self.table, world.max_steps, learn=self.learn)
