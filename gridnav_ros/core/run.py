@@ -49,7 +49,7 @@ def run_training(cfg: TrainConfig, world=None,
     Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
     never; :mod:`~gridnav_ros.core.checkpoint`).  ``resume`` continues the run in
     ``cfg.run_dir`` from its checkpoint: the records after it are dropped (at most
-    ``checkpoint_every - 1`` episodes are lost), the rest are read back into the
+    ``checkpoint_every`` episodes are run again), the rest are read back into the
     summary, and the run goes on exactly as the uninterrupted one would; the summary
     says ``resumed_from`` (the episodes done at the checkpoint).  ``keep_records=False``
     returns no records (memory stays flat over any number of episodes).
