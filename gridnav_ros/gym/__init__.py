@@ -23,10 +23,12 @@ the core's trainer and scorer accept (:mod:`gridnav_ros.gym.adapter`).
 
 from .adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld, make_gym_world,
                       mdp_from_P)
+from .arena_env import ARENA_IDS, ArenaEnv, ArenaVectorEnv, register_arena_envs
 from .env import GridNavEnv
 from .registration import ENV_IDS, WORLD_IDS, register_envs
 
 register_envs()
+register_arena_envs()
 
-__all__ = ["BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld", "SuccessRule", "TabularGymWorld",
-           "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_envs"]
+__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld", "SuccessRule", "TabularGymWorld",
+           "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_arena_envs", "register_envs"]

@@ -1,0 +1,162 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Seed 004's arena as Gymnasium environments: one (:class:`ArenaEnv`) or K at once (:class:`ArenaVectorEnv`).
+
+=============================  ===========  =======================================
+id                             ``obs``      observation
+=============================  ===========  =======================================
+``gridnav/Arena-v0``           ``pixels``   uint8 ``(3, 160, 160)``: the step's frames
+``gridnav/ArenaScan-v0``       ``scan``     float32: 2 laser scans of 32 beams, position
+``gridnav/ArenaState-v0``      ``state``    float32: position, the 8 nearest obstacles
+=============================  ===========  =======================================
+
+Actions: ``Discrete(9)`` (0 stay, 1 up, 2 up-right, ... 8 up-left).  Rewards,
+episode ends and every keyword (``radius``, ``agent_speed``, ``random_start``,
+``speed_jitter``, ``beams``, ...) are :class:`~gridnav_ros.core.arena.ArenaConfig`'s;
+an episode ends by itself (collision: terminated; 1200 steps: truncated), so
+the ids carry no ``TimeLimit``.  ``render_mode="rgb_array"`` gives the whole
+400 x 400 frame as RGB.  ``info`` holds ``frame`` (frames elapsed) and
+``collided``.
+
+``gymnasium.make_vec("gridnav/ArenaScan-v0", num_envs=16,
+vectorization_mode="vector_entry_point")`` builds an :class:`ArenaVectorEnv`:
+the 16 arenas advance in one numpy call per frame (no Python loop over arenas or
+obstacles), resetting themselves on the step after an episode ends
+(Gymnasium's next-step autoreset).  ``reset(seed=s)`` seeds sub-environment
+``k`` with ``s + k``, so it equals 16 :class:`ArenaEnv` reset with those seeds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from ..core.arena import N_ACTIONS, ArenaConfig, VecArena, make_arena_config
+
+ARENA_IDS: dict[str, str] = {
+    "gridnav/Arena-v0": "pixels",
+    "gridnav/ArenaScan-v0": "scan",
+    "gridnav/ArenaState-v0": "state",
+}
+
+
+def _observation_space(config: ArenaConfig) -> spaces.Box:
+    if config.obs == "pixels":
+        return spaces.Box(0, 255, config.obs_shape, dtype=np.uint8)
+    bound = 1.0 + config.speed_jitter          # state: velocities / 90 px/s reach 1 + jitter
+    low = -bound if config.obs == "state" else 0.0
+    high = bound if config.obs == "state" else 1.0
+    return spaces.Box(low, high, config.obs_shape, dtype=np.float32)
+
+
+def _info(arena: VecArena, k: int) -> dict[str, Any]:
+    return {"frame": int(arena.t[k]), "collided": bool(arena.collided[k])}
+
+
+class ArenaEnv(gymnasium.Env):
+    """One seed-004 arena (see the module docstring); keywords are ArenaConfig's."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(self, render_mode: str | None = None, **options: Any) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise gymnasium.error.Error(f"render_mode {render_mode!r} is not supported (rgb_array)")
+        self.config = make_arena_config(options)
+        self.render_mode = render_mode
+        self.arena = VecArena(self.config, 1)
+        self.observation_space = _observation_space(self.config)
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        self._seeded = False
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.arena.seed([seed])
+        elif not self._seeded:                      # no seed ever: one from Gymnasium's own generator
+            self.arena.seed([int(self.np_random.integers(2 ** 63))])
+        self._seeded = True
+        obs = self.arena.reset()
+        return obs[0], _info(self.arena, 0)
+
+    def step(self, action):
+        obs, r, term, trunc = self.arena.step(np.array([int(action)]))
+        return obs[0], float(r[0]), bool(term[0]), bool(trunc[0]), _info(self.arena, 0)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        frame = self.arena.render(size=int(self.config.size))[0]
+        return np.repeat(frame[:, :, None], 3, axis=2)
+
+
+class ArenaVectorEnv(VectorEnv):
+    """K seed-004 arenas in one :class:`~gridnav_ros.core.arena.VecArena` (next-step autoreset)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **options: Any) -> None:
+        self.config = make_arena_config(options)
+        self.arena = VecArena(self.config, num_envs)
+        self.num_envs = self.arena.num_envs
+        self.render_mode = render_mode
+        self.single_observation_space = _observation_space(self.config)
+        self.single_action_space = spaces.Discrete(N_ACTIONS)
+        self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self._pending = np.zeros(self.num_envs, dtype=bool)
+
+    def _infos(self) -> dict[str, Any]:
+        return {"frame": self.arena.t.copy(), "collided": self.arena.collided.copy()}
+
+    def reset(self, *, seed=None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            seeds = list(seed) if isinstance(seed, (list, tuple)) else [int(seed) + k for k in range(self.num_envs)]
+            self.arena.seed(seeds)
+        self._pending[:] = False
+        return self.arena.reset(), self._infos()
+
+    def step(self, actions):
+        actions = np.asarray(actions, dtype=np.int64)
+        restart = self._pending.copy()
+        running = ~restart
+        step_actions = np.where(running, actions, 0)
+        obs, rewards, term, trunc = self.arena.step(step_actions)     # restarting arenas are frozen
+        if restart.any():
+            self.arena.reset_arenas(restart)
+            obs = self.arena.observe()
+            rewards[restart], term[restart], trunc[restart] = 0.0, False, False
+        self._pending = term | trunc
+        return obs, rewards, term, trunc, self._infos()
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        frames = self.arena.render(size=int(self.config.size))
+        return tuple(np.repeat(f[:, :, None], 3, axis=2) for f in frames)
+
+
+def register_arena_envs() -> tuple[str, ...]:
+    """Register the arena ids (single and vector entry points); again is harmless."""
+    for env_id, obs in ARENA_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(id=env_id, entry_point="gridnav_ros.gym.arena_env:ArenaEnv",
+                           vector_entry_point="gridnav_ros.gym.arena_env:ArenaVectorEnv", kwargs={"obs": obs})
+    return tuple(ARENA_IDS)
