@@ -64,6 +64,13 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                    help="with --cell-size: inflate obstacles by the robot's radius (default 0)")
     g.add_argument("--unknown-free", dest="unknown_blocked", action="store_false", default=None,
                    help="treat the map's unknown cells as free (default: blocked)")
+    g = p.add_argument_group("arena (--world arena | arena_random: seed 004's moving obstacles)")
+    g.add_argument("--obs", help="pixels | scan | state (default scan)")
+    g.add_argument("--arena", action="append", default=[], metavar="KEY=VALUE",
+                   help="an arena parameter, e.g. --arena radius=6 --arena beams=64 (repeatable)")
+    g.add_argument("--envs", dest="num_envs", type=int, metavar="K", help="arenas stepped together (default 16)")
+    g.add_argument("--eval-episodes", type=int, metavar="N",
+                   help="greedy evaluation episodes after training (default 100; 0: none)")
     g = p.add_argument_group("agent")
     g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn (default dyna_q)")
     g.add_argument("--episodes", type=int)
@@ -95,17 +102,26 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
+def _key_values(items: list[str], flag: str) -> dict[str, Any]:
     import yaml
 
     opts: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{flag} {item!r} is not KEY=VALUE")
+        try:
+            opts[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ConfigError(f"{flag} {item!r}: the value is not valid YAML") from None
+    return opts
+
+
+def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
+    opts: dict[str, Any] = {}
     if args.dqn_preset:
         opts["preset"] = args.dqn_preset
-    for item in args.dqn:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--dqn {item!r} is not KEY=VALUE")
-        opts[key.strip()] = yaml.safe_load(value)
+    opts.update(_key_values(args.dqn, "--dqn"))
     return opts or None
 
 
@@ -114,13 +130,16 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
-            "policy")
+            "policy", "obs", "num_envs", "eval_episodes")
     out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     if args.out:
         out["run_dir"] = args.out
     dqn = _dqn_options(args)
     if dqn:
         out["dqn"] = dqn
+    arena = _key_values(args.arena, "--arena")
+    if arena:
+        out["arena"] = arena
     return out
 
 
@@ -226,6 +245,19 @@ def cmd_train(args: argparse.Namespace) -> int:
     else:
         cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
+    from .core.arena_train import format_arena_summary, is_arena, run_arena
+
+    if is_arena(cfg.world):
+        if args.resume:
+            raise ConfigError("--resume is for tabular runs; an arena run cannot be resumed yet")
+        summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite)
+        if args.json:
+            from .core.runlog import dumps
+
+            print(dumps(summary))
+        else:
+            print(format_arena_summary(summary))
+        return 0
     summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
                                  resume=bool(args.resume), checkpoint_every=args.checkpoint_every,
                                  keep_records=False)

@@ -79,6 +79,10 @@ class TrainConfig:
     policy: str | None = None           # a Q-table / checkpoint to start from
     dqn: dict[str, Any] = field(default_factory=dict)   # DQN options (see core.dqn)
     env: str | None = None              # a Gymnasium environment id instead of a world
+    obs: str | None = None              # arena worlds: pixels | scan | state (None: scan)
+    arena: dict[str, Any] = field(default_factory=dict)   # arena parameters (see core.arena)
+    num_envs: int = 16                  # arena worlds: arenas stepped together
+    eval_episodes: int = 100            # arena worlds: greedy evaluation episodes after training
 
     def validate(self) -> "TrainConfig":
         from .agents import EpsilonSchedule
@@ -106,6 +110,13 @@ class TrainConfig:
         check_range("robot_radius", self.robot_radius, 0.0, math.inf)
         if self.max_steps is not None and int(self.max_steps) < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
+        if (self.obs is not None or self.arena) and self.world not in ("arena", "arena_random"):
+            what = "obs" if self.obs is not None else "arena"
+            raise ConfigError(f"{what} is a setting of the arena worlds (arena, arena_random), not of {self.world!r}")
+        if int(self.num_envs) < 1:
+            raise ConfigError(f"num_envs={self.num_envs!r} must be at least 1 (K arenas)")
+        if int(self.eval_episodes) < 0:
+            raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
         if int(self.seed) < 0:
             raise ConfigError(f"seed={self.seed!r} must not be negative")
         return self
@@ -133,7 +144,8 @@ FIELD_KINDS: dict[str, str] = {
     "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
     "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
     "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",
-    "policy": "str", "dqn": "mapping", "env": "str",
+    "policy": "str", "dqn": "mapping", "env": "str", "obs": "str", "arena": "mapping",
+    "num_envs": "int", "eval_episodes": "int",
 }
 _OPTIONAL = frozenset(f.name for f in fields(TrainConfig) if f.default is None)
 

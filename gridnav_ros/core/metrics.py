@@ -62,6 +62,7 @@ class EpisodeEnd(str, enum.Enum):
     TRUNCATED = "truncated"      # the step limit
     STOPPED = "stopped"          # training was stopped in the middle of it (shutdown, a new goal)
     STUCK = "stuck"              # a real robot made no progress on the same move several times
+    COLLISION = "collision"      # the arena: an obstacle hit the agent
 
 
 @dataclass

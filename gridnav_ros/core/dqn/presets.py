@@ -24,6 +24,9 @@ Representation and network
     ``activation`` (``relu``)         ``relu``, ``tanh`` or ``elu``
     ``dueling`` (False)               dueling head ``Q = V + A − mean(A)``
     ``bias`` (True)                   give every layer a bias
+    ``network`` (``mlp``)             ``mlp``, or ``conv``: seed 004's convolutional
+                                      network, for pixel observations only
+                                      (:mod:`.observations`)
 Learning
     ``lr`` (0.003)                    Adam learning rate (TrainConfig.alpha is *not* used)
     ``gamma`` (0.95)                  discount factor
@@ -58,6 +61,9 @@ Exploration (ε-greedy on the integer state, ε set per episode)
     ``epsilon`` (1.0), ``epsilon_min`` (0.02), ``epsilon_decay`` (0.9),
     ``epsilon_schedule`` (``exponential``), ``epsilon_decay_episodes`` (100) --
     as :class:`~gridnav_ros.core.agents.EpsilonSchedule`
+    ``epsilon_decay_steps`` (0)       observation agents (the arena): ε falls linearly
+                                      from ``epsilon`` to ``epsilon_min`` over this many
+                                      transitions (seed 004's schedule); 0 = per episode
     ``optimism`` (0.0)                count-based optimistic values, the network
                                       counterpart of a Q-table's ``q_init``: acting and
                                       the bootstrap use ``Q⁺(s,a) = Q + κ^N (q_opt − Q)``
@@ -99,6 +105,20 @@ start at 0 too).
 fitted one at a time (Keras ``fit`` per sample), no optimism.  (Where that
 code's ``fit`` also pulls the untaken actions' outputs towards the target
 network's values, we fit the taken action only, like every DQN.)
+
+``seed004`` -- seed 004's DQN (Table 4-1 and §3.2) for the arena's pixels: its
+convolutional dueling network (``network: conv``, He-normal), MSE, Adam 1e-4,
+γ 0.99, 4-step returns, prioritized replay α 0.6, Double targets, batch 32, a
+200 000-transition replay, ε linear 1 → 0.1 over 6 000 000 steps.  The seed
+leaves open the target update (it describes soft updates, "usually 0.01 or
+0.001"): τ 0.001 after every update; and when learning starts: after 10 000
+transitions, one update per transition.
+
+``arena`` -- ours, for the arena's ``scan`` and ``state`` vectors on a CPU: a
+256-256 ReLU dueling MLP, Huber loss, Adam 5e-4, γ 0.99, 3-step Double
+targets, uniform replay of 100 000, batch 128, one update per 2 transitions
+after 5000, τ 0.005, ε linear 1 → 0.02 over 100 000 transitions
+(bench/arena_learning.py).
 """
 
 from __future__ import annotations
@@ -115,6 +135,7 @@ from .encodings import ENCODINGS
 from .network import ACTIVATIONS
 
 LOSSES = ("mse", "huber")
+NETWORKS = ("mlp", "conv")
 
 
 @dataclass(frozen=True)
@@ -128,6 +149,7 @@ class DQNConfig:
     activation: str = "relu"
     dueling: bool = False
     bias: bool = True
+    network: str = "mlp"
     lr: float = 3e-3
     gamma: float = 0.95
     loss: str = "huber"
@@ -155,6 +177,7 @@ class DQNConfig:
     epsilon_decay: float = 0.9
     epsilon_schedule: str = "exponential"
     epsilon_decay_episodes: int = 100
+    epsilon_decay_steps: int = 0
     max_steps: int | None = None
     threads: int = 1
     deterministic: bool = True
@@ -165,6 +188,7 @@ class DQNConfig:
         _choice("encoding", self.encoding, ENCODINGS)
         _choice("activation", self.activation, tuple(ACTIVATIONS))
         _choice("loss", self.loss, LOSSES)
+        _choice("network", self.network, NETWORKS)
         if not self.hidden or min(self.hidden) < 1:
             raise ConfigError(f"hidden={list(self.hidden)!r} must list at least one layer size, each at least 1")
         for name in ("lr", "huber_delta", "per_eps"):
@@ -183,7 +207,7 @@ class DQNConfig:
                      "per_beta_updates"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
-        for name in ("warmup", "train_freq", "patch_radius", "threads"):
+        for name in ("warmup", "train_freq", "patch_radius", "threads", "epsilon_decay_steps"):
             if int(getattr(self, name)) < 0:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must not be negative")
         if self.max_steps is not None and int(self.max_steps) < 1:
@@ -221,6 +245,16 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 PRESETS["thesis_literal"] = dict(PRESETS["thesis"], buffer_size=2000, train_freq=0,
                                  sequential_fit=True, optimism=None)
+PRESETS["seed004"] = dict(
+    network="conv", dueling=True, loss="mse", grad_clip=0.0, lr=1e-4, gamma=0.99, n_step=4, double=True,
+    prioritized=True, per_alpha=0.6, batch_size=32, buffer_size=200_000, warmup=10_000, train_freq=1,
+    gradient_steps=1, tau=0.001, epsilon=1.0, epsilon_min=0.1, epsilon_decay_steps=6_000_000,
+    optimism=None)
+PRESETS["arena"] = dict(
+    network="mlp", hidden=[256, 256], activation="relu", dueling=True, loss="huber", grad_clip=10.0,
+    lr=5e-4, gamma=0.99, n_step=3, double=True, prioritized=False, batch_size=128, buffer_size=100_000,
+    warmup=5_000, train_freq=2, gradient_steps=1, tau=0.005, epsilon=1.0, epsilon_min=0.02,
+    epsilon_decay_steps=100_000, optimism=None)
 
 OPTION_NAMES = tuple(f.name for f in fields(DQNConfig))
 _FIELD_TYPES = {f.name: f for f in fields(DQNConfig)}

@@ -1,0 +1,364 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Training and evaluation in seed 004's arena: K arenas, one batched forward pass per step.
+
+:func:`train_arena` is the loop, in named stages::
+
+    ε      = agent.step_epsilon()                  (linear in transitions)
+    a      = agent.act_batch(rows, ε)              (one forward pass for the K arenas)
+    obs'   = arenas.step(a)                        (one numpy call per frame for all K)
+    store  : rows' = agent.store.add(obs')         (a collided arena's s' is not stored)
+    learn  : agent.observe(row, a, r, row', ...)   (per arena: its own n-step window)
+    reset  : ended arenas restart; their new observation is stored
+
+An episode's record is written when it ends (in the order the arenas end, which
+the seed fixes); ``steps`` is the survival time in steps (the headline figure,
+1200 at the frame cap), ``success`` that it reached the cap, ``end``
+``collision`` or ``truncated``.
+
+:func:`evaluate` runs a policy -- the agent's greedy one, ``random`` or the
+hand-written ``heuristic`` -- for a number of episodes and gives their survival
+steps.  Policies see a :class:`~gridnav_ros.core.arena.VecArena` and its
+observations: the learned and random ones use only the observation, the
+heuristic reads the obstacles' true positions and velocities (it is a
+baseline, not a sensor-based policy).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from .arena import ACTION_DIRECTIONS, N_ACTIONS, ArenaConfig, VecArena
+from .errors import ConfigError
+from .metrics import EpisodeEnd, EpisodeRecord
+
+POLICIES = ("greedy", "random", "heuristic")
+
+
+def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16, seed: int = 0,
+                callback: Callable[[EpisodeRecord], None] | None = None,
+                keep: bool = True, start_episode: int = 0) -> list[EpisodeRecord]:
+    """Train ``agent`` (an :class:`~gridnav_ros.core.dqn.observations.ObservationDQNAgent`)
+    until ``episodes`` episodes have ended; returns their records (none unless ``keep``).
+
+    Arena ``k`` is seeded ``[seed, k]``; episodes still running when the count is
+    reached are dropped (their pending n-step steps are stored as truncated).
+    """
+    if int(episodes) < 1:
+        raise ConfigError(f"episodes={episodes!r} must be at least 1")
+    arenas = VecArena(config, num_envs, seed=seed)
+    K = arenas.num_envs
+    rows = agent.store.add(arenas.reset())
+    steps = np.zeros(K, dtype=np.int64)
+    returns = np.zeros(K)
+    began = np.full(K, time.perf_counter())
+    records: list[EpisodeRecord] = []
+    done = 0
+    while done < episodes:
+        eps = agent.step_epsilon()
+        agent.epsilon = eps
+        actions = agent.act_batch(rows, eps)
+        obs, rewards, terminated, truncated = arenas.step(actions)
+        next_rows = rows.copy()
+        live = ~terminated
+        if live.any():
+            next_rows[live] = agent.store.add(obs[live])
+        for k in range(K):
+            agent.observe(int(rows[k]), int(actions[k]), float(rewards[k]), int(next_rows[k]),
+                          bool(terminated[k]), bool(truncated[k]), actor=k)
+        steps += 1
+        returns += rewards
+        ended = terminated | truncated
+        if ended.any():
+            now = time.perf_counter()
+            for k in np.flatnonzero(ended):
+                if done >= episodes:
+                    break
+                done += 1
+                rec = EpisodeRecord(start_episode + done, int(steps[k]), float(returns[k]), bool(truncated[k]),
+                                    int(terminated[k]), float(eps), float(now - began[k]),
+                                    end=EpisodeEnd.TRUNCATED if truncated[k] else EpisodeEnd.COLLISION,
+                                    extra={"arena": int(k), "frames": int(arenas.t[k])})
+                if callback:
+                    callback(rec)
+                if keep:
+                    records.append(rec)
+            arenas.reset_arenas(ended)
+            next_rows[ended] = agent.store.add(arenas.observe()[ended])
+            steps[ended] = 0
+            returns[ended] = 0.0
+            began[ended] = now
+        rows = next_rows
+    for k in range(K):
+        agent.buffer.flush(k)
+    agent.next_episode = max(agent.next_episode, start_episode + done)
+    return records
+
+
+def heuristic_actions(arenas: VecArena, horizon: tuple[int, ...] = (3, 6, 9, 12, 18, 24)) -> np.ndarray:
+    """A hand-written avoider: the action whose straight-line motion keeps the agent farthest
+    from every obstacle (each moving on at its velocity) over the next ``horizon`` frames,
+    a near frame counting more than a far one; ties and near-ties broken towards the
+    arena's corners (where the spray is sparsest).  A move is followed as the arena does:
+    it stops where the next frame's move would leave the area.
+    """
+    c = arenas.config
+    K = arenas.num_envs
+    moves = ACTION_DIRECTIONS * (c.agent_speed * c.dt)           # (9, 2) per frame
+    lo, hi = c.radius, c.size - c.radius
+    p = arenas.agent[:, None, :]                                 # (K, 1, 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(moves > 0, (hi - p) / moves, np.where(moves < 0, (lo - p) / moves, np.inf))
+    frames_left = np.floor(np.nan_to_num(room.min(axis=2), posinf=1e9))        # (K, 9)
+    score = np.full((K, N_ACTIONS), np.inf)
+    for h in horizon:
+        n = np.minimum(h, frames_left)[..., None]
+        a = p + moves[None] * n                                  # (K, 9, 2)
+        ox = arenas.px + arenas.vx * (c.dt * h)                  # (K, S)
+        oy = arenas.py + arenas.vy * (c.dt * h)
+        d2 = (ox[:, None, :] - a[..., 0:1]) ** 2 + (oy[:, None, :] - a[..., 1:2]) ** 2
+        d = np.sqrt(np.where(arenas.alive[:, None, :], d2, np.inf).min(axis=2)) - 2 * c.radius
+        score = np.minimum(score, d * (horizon[0] / h) ** 0.5)
+    cx, cy = c.centre
+    end = p + moves[None] * np.minimum(horizon[-1], frames_left)[..., None]
+    outward = np.hypot(end[..., 0] - cx, end[..., 1] - cy) / c.size
+    safe = np.minimum(score, 2.0 * c.radius)                    # beyond that, clearance is enough
+    return np.argmax(safe + 4.0 * outward, axis=1)
+
+
+def evaluate(config: ArenaConfig, policy: str = "greedy", episodes: int = 100, *, agent=None,
+             seed: int = 10_000, num_envs: int = 16, epsilon: float = 0.0,
+             on_step: Callable[[VecArena], None] | None = None) -> np.ndarray:
+    """Survival steps of ``episodes`` episodes of ``policy`` (see :data:`POLICIES`).
+
+    ``greedy`` needs the ``agent`` (ε-greedy with ``epsilon``, from its own generator
+    seeded by ``seed``); ``random`` draws uniform actions from a generator seeded by
+    ``seed``.  The arenas are seeded ``[seed, k]``; ``on_step`` sees the arenas after
+    every step (trajectory snapshots).
+    """
+    if policy not in POLICIES:
+        raise ConfigError(f"unknown arena policy {policy!r} (choose from {', '.join(POLICIES)})")
+    if policy == "greedy" and agent is None:
+        raise ConfigError("the greedy policy needs a trained agent")
+    K = max(1, min(int(num_envs), int(episodes)))
+    arenas = VecArena(config, K, seed=seed)
+    obs = arenas.reset()
+    rng = np.random.default_rng([int(seed), 99])
+    steps = np.zeros(K, dtype=np.int64)
+    out: list[int] = []
+    started = K                       # episodes begun (one per arena so far)
+    active = np.ones(K, dtype=bool)
+    while len(out) < episodes:
+        if policy == "random":
+            actions = rng.integers(N_ACTIONS, size=K)
+        elif policy == "heuristic":
+            actions = heuristic_actions(arenas)
+        else:
+            actions = agent.greedy_obs(obs)
+            if epsilon > 0:
+                explore = rng.random(K) < epsilon
+                actions = np.where(explore, rng.integers(N_ACTIONS, size=K), actions)
+        obs, _, terminated, truncated = arenas.step(np.where(active, actions, 0).astype(np.int64))
+        steps += active
+        if on_step:
+            on_step(arenas)
+        ended = (terminated | truncated) & active
+        for k in np.flatnonzero(ended):
+            out.append(int(steps[k]))
+        if ended.any():
+            more = ended.copy()
+            for k in np.flatnonzero(ended):           # begin new episodes only while some are owed
+                if started >= episodes:
+                    more[k] = False
+                    active[k] = False
+                else:
+                    started += 1
+            arenas.reset_arenas(more)
+            steps[ended] = 0
+            obs = arenas.observe()
+    return np.asarray(out[:episodes])
+
+
+def survival_table(rows: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    """Seed 004's Table 4-2 columns (max, min, mean steps) for each named result."""
+    return [{"model": name, "max_steps": int(v.max()), "min_steps": int(v.min()), "mean_steps": float(v.mean()),
+             "episodes": int(len(v))} for name, v in rows.items()]
+
+
+# ------------------------------------------------------------------ gridnav train --world arena
+
+#: The arena worlds ``gridnav train --world`` knows: the seed's deterministic arena and our
+#: randomised variant (random start, spawn phase and ±20 % obstacle speeds).
+ARENA_WORLDS: dict[str, dict[str, Any]] = {
+    "arena": {},
+    "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
+}
+ARENA_ALGOS = ("dqn", "random")
+
+
+def is_arena(world: str | None) -> bool:
+    return world in ARENA_WORLDS
+
+
+def arena_config(cfg) -> ArenaConfig:
+    """The :class:`ArenaConfig` of a TrainConfig: the world's variant, then ``cfg.arena``, then ``cfg.obs``."""
+    from .arena import make_arena_config
+
+    options = {**ARENA_WORLDS[cfg.world], **(cfg.arena or {})}
+    if cfg.obs is not None:
+        options["obs"] = cfg.obs
+    if cfg.max_steps is not None:
+        options["max_frames"] = int(cfg.max_steps) * int(options.get("frame_skip", ArenaConfig.frame_skip))
+    return make_arena_config(options)
+
+
+def arena_agent(cfg, config: ArenaConfig):
+    """The DQN of a TrainConfig for this arena: preset ``arena`` (scan, state) or ``seed004``
+    (pixels) unless ``cfg.dqn`` names one; ``cfg.gamma``/ε fields apply as for the grids.
+    """
+    from .dqn import dqn_options, make_config
+    from .dqn.observations import ObservationDQNAgent
+
+    options = dqn_options(cfg)
+    options.setdefault("preset", "seed004" if config.obs == "pixels" else "arena")
+    agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, make_config(options),
+                                seed=cfg.seed, actors=cfg.num_envs, max_steps=config.max_steps)
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent
+
+
+def _random_records(config: ArenaConfig, episodes: int, num_envs: int, seed: int, callback) -> None:
+    arenas = VecArena(config, num_envs, seed=seed)
+    arenas.reset()
+    K = arenas.num_envs
+    rng = np.random.default_rng([int(seed), 1])
+    steps = np.zeros(K, dtype=np.int64)
+    returns = np.zeros(K)
+    began = np.full(K, time.perf_counter())
+    done = 0
+    while done < episodes:
+        _, rewards, terminated, truncated = arenas.step(rng.integers(N_ACTIONS, size=K))
+        steps += 1
+        returns += rewards
+        ended = terminated | truncated
+        now = time.perf_counter()
+        for k in np.flatnonzero(ended):
+            if done < episodes:
+                done += 1
+                callback(EpisodeRecord(done, int(steps[k]), float(returns[k]), bool(truncated[k]),
+                                       int(terminated[k]), 1.0, float(now - began[k]),
+                                       end=EpisodeEnd.TRUNCATED if truncated[k] else EpisodeEnd.COLLISION,
+                                       extra={"arena": int(k), "frames": int(arenas.t[k])}))
+        arenas.reset_arenas(ended)
+        steps[ended], returns[ended], began[ended] = 0, 0.0, now
+
+
+def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False) -> tuple[dict[str, Any], Any]:
+    """``gridnav train`` in an arena world: train (``dqn``) or run (``random``), write the run
+    folder as for the grids, evaluate the result; returns ``(summary, agent)``.
+
+    Summary figures beyond the grids' (:class:`~gridnav_ros.core.metrics.RunSummary`):
+    ``mean_steps`` and ``final_mean_steps`` (survival steps, all episodes and the last
+    ``window``), ``max_steps``, and ``eval`` -- the greedy policy's survival over
+    ``eval_episodes`` episodes on arenas seeded apart from training (ε = 0; on the
+    deterministic ``arena`` every greedy episode is the same).
+    """
+    from collections import deque
+    from pathlib import Path
+
+    from .metrics import RunSummary
+    from .runlog import RunLogger, default_run_dir
+
+    if cfg.algo not in ARENA_ALGOS:
+        raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from {', '.join(ARENA_ALGOS)}; "
+                          "the heuristic baseline is in `gridnav experiment run s004_avoidance`)")
+    config = arena_config(cfg)
+    agent = arena_agent(cfg, config) if cfg.algo == "dqn" else None
+    stats = RunSummary(cfg.window)
+    tail: deque[int] = deque(maxlen=cfg.window)
+    totals = {"steps": 0, "max": 0}
+    logger = run_dir = None
+    if write:
+        run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", cfg.world, cfg.algo,
+                                                                        cfg.seed)
+        logger = RunLogger(run_dir, config={**cfg.to_dict(), "arena_config": config.to_dict()},
+                           overwrite=overwrite)
+
+    def callback(rec: EpisodeRecord) -> None:
+        d = rec.to_dict()
+        d.update(stats.add(rec))
+        tail.append(rec.steps)
+        totals["steps"] += rec.steps
+        totals["max"] = max(totals["max"], rec.steps)
+        d["mean_steps_window"] = float(np.mean(tail))
+        if logger:
+            logger.write(d)
+        if on_episode:
+            on_episode(d)
+
+    t0 = time.perf_counter()
+    if agent is not None:
+        train_arena(config, agent, cfg.episodes, num_envs=cfg.num_envs, seed=cfg.seed, callback=callback,
+                    keep=False)
+    else:
+        _random_records(config, cfg.episodes, cfg.num_envs, cfg.seed, callback)
+    elapsed = time.perf_counter() - t0
+    summary = stats.result(optimal_steps=None, final_greedy_steps=None, world=cfg.world, algo=cfg.algo,
+                           seed=cfg.seed, obs=config.obs)
+    summary.update({"elapsed_s": elapsed, "mean_steps": totals["steps"] / max(1, stats.episodes),
+                    "final_mean_steps": float(np.mean(tail)) if tail else None, "max_steps": totals["max"],
+                    "step_cap": config.max_steps})
+    if agent is not None:
+        summary.update(agent.stats())
+        if cfg.eval_episodes:
+            ev = evaluate(config, "greedy", cfg.eval_episodes, agent=agent, seed=10_000 + cfg.seed,
+                          num_envs=cfg.num_envs)
+            summary["eval"] = survival_table({"greedy": ev})[0]
+    if logger:
+        if agent is not None:
+            policy = run_dir / "policy.pt"
+            agent.save(policy)
+            summary["policy"] = str(policy)
+        summary["run_dir"] = str(run_dir)
+        logger.finish(summary, plot=cfg.plot)
+    return summary, agent
+
+
+def format_arena_summary(s: dict[str, Any]) -> str:
+    """The arena run's table: survival figures first."""
+    ev = s.get("eval") or {}
+    what = f"{s.get('world')} / {s.get('obs')} / {s.get('algo')} / {s.get('seed')}"
+    rows = [("world / obs / algorithm / seed", what),
+            ("episodes", str(s["episodes"])),
+            ("survival steps: mean / last window / max", f"{s['mean_steps']:.1f} / "
+             f"{s['final_mean_steps'] if s['final_mean_steps'] is None else round(s['final_mean_steps'], 1)} / "
+             f"{s['max_steps']} (cap {s['step_cap']})"),
+            ("reached the cap", f"{s['success_rate']:.1%}")]
+    if ev:
+        rows.append((f"greedy evaluation ({ev['episodes']} episodes)",
+                     f"mean {ev['mean_steps']:.1f}, min {ev['min_steps']}, max {ev['max_steps']}"))
+    rows.append(("training time [s]", f"{s['elapsed_s']:.1f}"))
+    if s.get("run_dir"):
+        rows.append(("run folder", s["run_dir"]))
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "arena_agent", "arena_config", "evaluate",
+           "format_arena_summary", "heuristic_actions", "is_arena", "run_arena", "survival_table", "train_arena"]
