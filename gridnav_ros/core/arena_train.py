@@ -50,6 +50,57 @@ from .metrics import EpisodeEnd, EpisodeRecord
 POLICIES = ("greedy", "random", "heuristic")
 
 
+class ArenaLearner:
+    """The agent's side of the training loop, for K arenas: what :func:`train_arena` and the
+    ROS ``agent_node`` (world ``arena``) both call, so a lock-step ROS run repeats a headless one.
+
+    ::
+
+        learner.start(obs)                       # the K first observations
+        a = learner.act()                        # ε from the agent's schedule, one forward pass
+        learner.feedback(obs', r, term, trunc)   # store and learn
+        learner.restart(mask, obs)               # ended arenas' new first observations
+    """
+
+    def __init__(self, agent, num_envs: int) -> None:
+        self.agent = agent
+        self.num_envs = int(num_envs)
+        self.rows = np.zeros(self.num_envs, dtype=np.int64)
+        self.actions = np.zeros(self.num_envs, dtype=np.int64)
+        self.epsilon = float(agent.epsilon)
+
+    def start(self, obs: np.ndarray) -> None:
+        self.rows = self.agent.store.add(obs)
+
+    def act(self) -> np.ndarray:
+        self.epsilon = self.agent.epsilon = self.agent.step_epsilon()
+        self.actions = self.agent.act_batch(self.rows, self.epsilon)
+        return self.actions
+
+    def feedback(self, obs: np.ndarray, rewards, terminated, truncated) -> None:
+        """The step's outcome for every arena; a collided arena's observation is not stored."""
+        terminated, truncated = np.asarray(terminated, dtype=bool), np.asarray(truncated, dtype=bool)
+        next_rows = self.rows.copy()
+        live = ~terminated
+        if live.any():
+            next_rows[live] = self.agent.store.add(np.asarray(obs)[live])
+        for k in range(self.num_envs):
+            self.agent.observe(int(self.rows[k]), int(self.actions[k]), float(rewards[k]), int(next_rows[k]),
+                               bool(terminated[k]), bool(truncated[k]), actor=k)
+        self.rows = next_rows
+
+    def restart(self, mask, obs: np.ndarray) -> None:
+        """New episodes began where ``mask`` is true; ``obs`` holds every arena's observation."""
+        mask = np.asarray(mask, dtype=bool)
+        if mask.any():
+            self.rows[mask] = self.agent.store.add(np.asarray(obs)[mask])
+
+    def finish(self) -> None:
+        """Store the steps still pending in the n-step windows as truncated."""
+        for k in range(self.num_envs):
+            self.agent.buffer.flush(k)
+
+
 def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16, seed: int = 0,
                 callback: Callable[[EpisodeRecord], None] | None = None,
                 keep: bool = True, start_episode: int = 0) -> list[EpisodeRecord]:
@@ -63,51 +114,60 @@ def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16
         raise ConfigError(f"episodes={episodes!r} must be at least 1")
     arenas = VecArena(config, num_envs, seed=seed)
     K = arenas.num_envs
-    rows = agent.store.add(arenas.reset())
-    steps = np.zeros(K, dtype=np.int64)
-    returns = np.zeros(K)
-    began = np.full(K, time.perf_counter())
+    learner = ArenaLearner(agent, K)
+    learner.start(arenas.reset())
+    episode = EpisodeTally(K)
     records: list[EpisodeRecord] = []
     done = 0
     while done < episodes:
-        eps = agent.step_epsilon()
-        agent.epsilon = eps
-        actions = agent.act_batch(rows, eps)
+        actions = learner.act()
         obs, rewards, terminated, truncated = arenas.step(actions)
-        next_rows = rows.copy()
-        live = ~terminated
-        if live.any():
-            next_rows[live] = agent.store.add(obs[live])
-        for k in range(K):
-            agent.observe(int(rows[k]), int(actions[k]), float(rewards[k]), int(next_rows[k]),
-                          bool(terminated[k]), bool(truncated[k]), actor=k)
-        steps += 1
-        returns += rewards
-        ended = terminated | truncated
+        learner.feedback(obs, rewards, terminated, truncated)
+        ended = episode.add(rewards, terminated, truncated)
         if ended.any():
-            now = time.perf_counter()
             for k in np.flatnonzero(ended):
                 if done >= episodes:
                     break
                 done += 1
-                rec = EpisodeRecord(start_episode + done, int(steps[k]), float(returns[k]), bool(truncated[k]),
-                                    int(terminated[k]), float(eps), float(now - began[k]),
-                                    end=EpisodeEnd.TRUNCATED if truncated[k] else EpisodeEnd.COLLISION,
-                                    extra={"arena": int(k), "frames": int(arenas.t[k])})
+                rec = episode.record(k, start_episode + done, learner.epsilon, bool(terminated[k]),
+                                     frames=int(arenas.t[k]))
                 if callback:
                     callback(rec)
                 if keep:
                     records.append(rec)
             arenas.reset_arenas(ended)
-            next_rows[ended] = agent.store.add(arenas.observe()[ended])
-            steps[ended] = 0
-            returns[ended] = 0.0
-            began[ended] = now
-        rows = next_rows
-    for k in range(K):
-        agent.buffer.flush(k)
+            learner.restart(ended, arenas.observe())
+            episode.restart(ended)
+    learner.finish()
     agent.next_episode = max(agent.next_episode, start_episode + done)
     return records
+
+
+class EpisodeTally:
+    """Steps, return and wall time of the K arenas' current episodes, and their records."""
+
+    def __init__(self, num_envs: int) -> None:
+        self.steps = np.zeros(num_envs, dtype=np.int64)
+        self.returns = np.zeros(num_envs)
+        self.began = np.full(num_envs, time.perf_counter())
+
+    def add(self, rewards, terminated, truncated) -> np.ndarray:
+        """Count one step of every arena; returns which ended."""
+        self.steps += 1
+        self.returns += rewards
+        return np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
+
+    def record(self, k: int, episode: int, epsilon: float, collided: bool, **extra: Any) -> EpisodeRecord:
+        """Arena ``k``'s episode that just ended: ``steps`` survived, ``success`` = reached the cap."""
+        return EpisodeRecord(episode, int(self.steps[k]), float(self.returns[k]), not collided, int(collided),
+                             float(epsilon), float(time.perf_counter() - self.began[k]),
+                             end=EpisodeEnd.COLLISION if collided else EpisodeEnd.TRUNCATED,
+                             extra={"arena": int(k), **extra})
+
+    def restart(self, mask) -> None:
+        self.steps[mask] = 0
+        self.returns[mask] = 0.0
+        self.began[mask] = time.perf_counter()
 
 
 def heuristic_actions(arenas: VecArena, horizon: tuple[int, ...] = (3, 6, 9, 12, 18, 24)) -> np.ndarray:
@@ -246,27 +306,18 @@ def arena_agent(cfg, config: ArenaConfig):
 def _random_records(config: ArenaConfig, episodes: int, num_envs: int, seed: int, callback) -> None:
     arenas = VecArena(config, num_envs, seed=seed)
     arenas.reset()
-    K = arenas.num_envs
     rng = np.random.default_rng([int(seed), 1])
-    steps = np.zeros(K, dtype=np.int64)
-    returns = np.zeros(K)
-    began = np.full(K, time.perf_counter())
+    episode = EpisodeTally(arenas.num_envs)
     done = 0
     while done < episodes:
-        _, rewards, terminated, truncated = arenas.step(rng.integers(N_ACTIONS, size=K))
-        steps += 1
-        returns += rewards
-        ended = terminated | truncated
-        now = time.perf_counter()
+        _, rewards, terminated, truncated = arenas.step(rng.integers(N_ACTIONS, size=arenas.num_envs))
+        ended = episode.add(rewards, terminated, truncated)
         for k in np.flatnonzero(ended):
             if done < episodes:
                 done += 1
-                callback(EpisodeRecord(done, int(steps[k]), float(returns[k]), bool(truncated[k]),
-                                       int(terminated[k]), 1.0, float(now - began[k]),
-                                       end=EpisodeEnd.TRUNCATED if truncated[k] else EpisodeEnd.COLLISION,
-                                       extra={"arena": int(k), "frames": int(arenas.t[k])}))
+                callback(episode.record(k, done, 1.0, bool(terminated[k]), frames=int(arenas.t[k])))
         arenas.reset_arenas(ended)
-        steps[ended], returns[ended], began[ended] = 0, 0.0, now
+        episode.restart(ended)
 
 
 def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False) -> tuple[dict[str, Any], Any]:
@@ -360,5 +411,6 @@ def format_arena_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "arena_agent", "arena_config", "evaluate",
+__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "ArenaLearner", "EpisodeTally", "arena_agent", "arena_config",
+           "evaluate",
            "format_arena_summary", "heuristic_actions", "is_arena", "run_arena", "survival_table", "train_arena"]
