@@ -393,6 +393,24 @@ def _type_name(msg_type) -> str:
     return f"{module}/msg/{msg_type.__name__}"
 
 
+def node_class(argv: Sequence[str] | None, specs, grid_cls, arena_module: str, arena_name: str, name: str):
+    """``grid_cls``, or the arena node class when the parameters name an arena world.
+
+    A parameter that does not check leaves ``grid_cls``, whose start-up reports it (one line, exit 2).
+    """
+    import importlib
+
+    from .params import is_arena_world
+
+    try:
+        world = preflight_params(specs(), name, list(sys.argv if argv is None else argv))["world"]
+    except ConfigError:
+        return grid_cls
+    if is_arena_world(world):
+        return getattr(importlib.import_module(arena_module, __package__), arena_name)
+    return grid_cls
+
+
 def run_node(cls, argv: Sequence[str] | None = None) -> int:
     """Check the parameters, start ROS, build ``cls``, spin, stop; the exit status.
 

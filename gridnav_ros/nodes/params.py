@@ -194,6 +194,93 @@ def _algorithms() -> tuple[str, ...]:
     return tuple(ALGORITHMS)
 
 
+#: Metres per arena pixel: the 400 px arena is 4 m, its 200 px laser range 2.0 m (a power of
+#: two, so the scan's ranges go through float32 metres and back bit-exact).
+ARENA_SCALE = 0.01
+ARENA_PREFIX = "arena_"
+
+
+def _arena_specs() -> list[ParamSpec]:
+    """The arena worlds' parameters (``arena``, ``arena_random``; see :mod:`gridnav_ros.core.arena`).
+
+    ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.ArenaConfig`'s ``<option>`` (start:
+    ``arena_start_x``, ``arena_start_y``) where it differs from the arena's default -- the
+    default leaves the world's own value (``arena_random``: random start and phase, ±20 %
+    speeds) -- and is ignored in the grid worlds.
+    """
+    from ..core.arena import ArenaConfig, OBSERVATIONS
+
+    d = ArenaConfig()
+    px = "(px; one px is arena_scale m)"
+    rows = [
+        ("size", "float", "side of the square arena " + px, dict(minimum=0.0, exclusive_minimum=True)),
+        ("dt", "float", "seconds of one frame (sim time; realtime: the timer period)",
+         dict(minimum=0.0, exclusive_minimum=True)),
+        ("max_frames", "int", "frames before an episode is truncated (the seed's 3600 = 60 s)", dict(minimum=1)),
+        ("frame_skip", "int", "frames of one step (one command repeated)", dict(minimum=1)),
+        ("spawn_every", "int", "frames between waves of 16 obstacles", dict(minimum=1)),
+        ("fast_speed", "float", "speed of the fast obstacles (px/s)", dict(minimum=0.0, exclusive_minimum=True)),
+        ("slow_speed", "float", "speed of the slow obstacles (px/s)", dict(minimum=0.0, exclusive_minimum=True)),
+        ("offset_period", "float", "frames of one turn of the spray pattern",
+         dict(minimum=0.0, exclusive_minimum=True)),
+        ("radius", "float", "radius of the robot and of every obstacle " + px,
+         dict(minimum=0.0, exclusive_minimum=True)),
+        ("agent_speed", "float", "the robot's speed (px/s)", dict(minimum=0.0, exclusive_minimum=True)),
+        ("start_x", "float", "start x " + px + ", from the left edge", {}),
+        ("start_y", "float", "start y " + px + ", from the TOP edge (the arena's y points down)", {}),
+        ("survive_reward", "float", "reward per frame survived", {}),
+        ("collision_reward", "float", "reward of a collision before max_frames", {}),
+        ("random_start", "bool", "a seeded uniform start at least start_clearance from the centre", {}),
+        ("start_clearance", "float", "random_start: distance from the centre " + px, dict(minimum=0.0)),
+        ("random_phase", "bool", "the spray pattern starts at a seeded random phase", {}),
+        ("speed_jitter", "float", "each obstacle's speed x U(1 - j, 1 + j), [0, 1)", dict(minimum=0.0, maximum=1.0)),
+        ("image_size", "int", "side of the camera frames (pixels)", dict(minimum=1)),
+        ("beams", "int", "laser beams over 360 degrees", dict(minimum=1)),
+        ("max_range", "float", "laser range " + px, dict(minimum=0.0, exclusive_minimum=True)),
+        ("stack", "int", "obs scan: the last N scans in one observation", dict(minimum=1)),
+        ("nearest", "int", "obs state: obstacles listed", dict(minimum=1)),
+    ]
+    out = [
+        _spec("obs", "scan", "str", "arena worlds: the agent's observation (scan: /scan + /odom; pixels: "
+              "/camera/image_raw; state: the obstacles' true state, headless only)",
+              choices=tuple(OBSERVATIONS), train="obs"),
+        _spec("arena_scale", ARENA_SCALE, "float", "arena worlds: metres per arena pixel (REP-103 metres "
+              "on every topic)", minimum=0.0, exclusive_minimum=True),
+    ]
+    for name, kind, text, kw in rows:
+        default = d.start[0] if name == "start_x" else d.start[1] if name == "start_y" else getattr(d, name)
+        default = float(default) if kind == "float" else default
+        out.append(_spec(ARENA_PREFIX + name, default, kind, "arena worlds: " + text,
+                         train="arena." + name, **kw))
+    return out
+
+
+def is_arena_world(world: Any) -> bool:
+    from ..core.arena_train import ARENA_WORLDS
+
+    return world in ARENA_WORLDS
+
+
+def arena_options(p: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``cfg.arena`` options of checked parameters: the arena_* values that are not the default."""
+    from ..core.arena import ArenaConfig
+
+    d = ArenaConfig()
+    out: dict[str, Any] = {}
+    start = list(d.start)
+    for name, value in p.items():
+        if not name.startswith(ARENA_PREFIX) or name == "arena_scale" or value is None:
+            continue
+        option = name[len(ARENA_PREFIX):]
+        if option in ("start_x", "start_y"):
+            start["xy".index(option[-1])] = float(value)
+        elif value != getattr(d, option):
+            out[option] = value
+    if tuple(start) != tuple(d.start):
+        out["start"] = start
+    return out
+
+
 def _executor_spec() -> ParamSpec:
     return _spec("executor", "events", "str", "events: rclpy's EventsExecutor (C++ dispatch, "
                  "about twice as fast; experimental in rclpy), falls back to single_threaded "
@@ -217,8 +304,10 @@ def sim_specs() -> list[ParamSpec]:
         _spec("odom_frame", "odom", "str", "frame of /odom"),
         _spec("publish_tf", True, "bool", "publish /tf and /tf_static (when tf2_msgs is installed)"),
         _spec("publish_clock", True, "bool", "publish /clock (sim time) so nodes can use_sim_time"),
+        _spec("publish_image", False, "bool", "arena worlds: publish every frame as a mono8 "
+              "sensor_msgs/Image on /camera/image_raw"),
         _executor_spec(),
-    ]
+    ] + _arena_specs()
 
 
 def agent_specs() -> list[ParamSpec]:
@@ -293,7 +382,7 @@ def agent_specs() -> list[ParamSpec]:
         _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "
               "while the agent cannot start; 0: never", minimum=0.0, dynamic=True),
         _executor_spec(),
-    ]
+    ] + _arena_specs()
 
 
 def trainer_specs() -> list[ParamSpec]:
@@ -324,7 +413,7 @@ def trainer_specs() -> list[ParamSpec]:
         _spec("resume", False, "bool", "continue the records already in run_dir (a trainer killed and "
               "started again) instead of refusing the folder"),
         _executor_spec(),
-    ]
+    ] + _arena_specs()[:1]
 
 
 NODE_SPECS = {"sim_node": sim_specs, "agent_node": agent_specs, "trainer_node": trainer_specs}
@@ -361,10 +450,17 @@ def train_config(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None)
 def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> dict[str, Any]:
     by_name = {s.name: s for s in (specs if specs is not None else _all_specs())}
     out: dict[str, Any] = {}
+    arena = is_arena_world(p.get("world"))
+    if arena:
+        options = arena_options({k: v for k, v in p.items() if k in by_name})
+        if options:
+            out["arena"] = options
     for name, value in p.items():
         spec = by_name.get(name)
-        if spec is None or spec.train is None:
+        if spec is None or spec.train is None or spec.train.startswith("arena."):
             continue
+        if spec.train == "obs" and not arena:
+            continue            # a setting of the arena worlds only
         if spec.train != "world" and (value is None or value == "" or
                                       (name in ("max_steps", "cell_size") and value == 0)):
             continue            # unset: the config's default applies
@@ -458,7 +554,7 @@ def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str,
 _FROM_NODE = {"random_start": "sim_node", "window": "trainer_node", "out": "trainer_node",
               "run_dir": "trainer_node", "plot": "trainer_node"}
 #: Settings that every node of a run must agree on, where two nodes are given them.
-_AGREE = ("world", "seed", "robot", "heading_bins", "start", "goal", "episodes")
+_AGREE = ("world", "seed", "robot", "heading_bins", "start", "goal", "episodes", "obs")
 
 
 def training_settings(params: Mapping[str, Mapping[str, Any]], where: str = "") -> dict[str, Any]:

@@ -56,6 +56,9 @@ moving the robot one cell per period; a stale one stops it).
 
 /reset_world answers success=false and changes nothing while nothing
 subscribes to /odom (the new odometry would be lost).
+
+``world: arena`` or ``arena_random`` runs seed 004's moving-obstacle arena instead
+(:mod:`gridnav_ros.nodes.arena_sim`: /scan, /bumper, /obstacles, /camera/image_raw).
 """
 
 from __future__ import annotations
@@ -74,7 +77,7 @@ from ..core.factory import build_world
 from ..core.grid import WALL
 from ..core.train import describe_start
 from . import compat, qos
-from .common import CmdVelMatcher, GridnavNode, run_node
+from .common import CmdVelMatcher, GridnavNode, node_class, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import sim_specs, train_config
 from .robots import ZERO, CommandKind, RobotKind, Velocity, make_model
@@ -356,8 +359,8 @@ class SimNode(GridnavNode):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``sim_node``."""
-    return run_node(SimNode, argv)
+    """Console script ``sim_node`` (world ``arena`` / ``arena_random``: :mod:`.arena_sim_node`)."""
+    return run_node(node_class(argv, sim_specs, SimNode, ".arena_sim_node", "ArenaSimNode", NODE_NAME), argv)
 
 
 if __name__ == "__main__":
