@@ -86,7 +86,7 @@ from std_srvs.srv import Trigger
 from ..core.errors import ConfigError
 from . import qos
 from .agent_control import AgentController, Phase, Pose, agent_config
-from .common import CmdVelMatcher, GridnavNode, run_node
+from .common import CmdVelMatcher, GridnavNode, node_class, run_node
 from .convert import occupancy_from_message, stamp_seconds, twist_message
 from .params import agent_specs
 from .pose_source import FrameResolver, PoseSource
@@ -273,8 +273,9 @@ class AgentNode(GridnavNode):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``agent_node``."""
-    return run_node(AgentNode, argv)
+    """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :mod:`.arena_agent_node`)."""
+    return run_node(node_class(argv, agent_specs, AgentNode, ".arena_agent_node", "ArenaAgentNode", NODE_NAME),
+                    argv)
 
 
 if __name__ == "__main__":

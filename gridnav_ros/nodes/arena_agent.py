@@ -1,0 +1,371 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The arena agent as a pure controller (no rclpy): what ``agent_node`` runs with ``world: arena``.
+
+The learner is the headless one -- :class:`~gridnav_ros.core.arena_train.ArenaLearner` over
+``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are
+:func:`~gridnav_ros.core.arena_train.train_arena`'s, in its order, so a lock-step run
+repeats ``gridnav train --world arena --envs 1`` episode for episode.
+
+What the agent sees (:mod:`gridnav_ros.nodes.arena_sim` has the interfaces): one
+*state* per stamp -- /odom, /bumper (its stamp: the contact frame, else the state's),
+and /scan (obs ``scan``) or ``frame_skip`` images (obs ``pixels``).
+:class:`ArenaObservation` rebuilds the core's observation from them exactly as
+``VecArena.observe`` builds it (the last ``stack`` scans normalised, newest first, then
+the position / size; or the step's frames), and
+:func:`~gridnav_ros.nodes.arena_sim.step_outcome` the reward, termination and truncation
+from the stamps and the agent's own step count.
+
+Lock-step: after ``/reset_world`` the start state (the newest state after the answer)
+begins an episode; each complete state newer than the last answers the command sent
+from the previous one (stamped commands copy the state's stamp, so a command sent again
+after ``LOCKSTEP_RESEND_S`` is never a second step).  An ended episode is published on
+``agent/episode_result`` and the next begins with a reset; after ``episodes`` the n-step
+windows are flushed and the policy saved (``policy.pt``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.arena import ArenaConfig
+from ..core.arena_train import ArenaLearner, EpisodeTally, arena_agent, arena_config
+from ..core.config import TrainConfig
+from ..core.errors import ConfigError
+from .arena_sim import action_velocity, ns_frames, step_outcome, to_pixels
+
+LOCKSTEP_RESEND_S = 0.25
+RESET_RETRY_S = 0.2
+RESET_ANSWER_S = 2.0
+ZERO = (0.0, 0.0, 0.0)
+
+
+class Phase(enum.Enum):
+    WAITING = "waiting"         # for the reset service
+    RESETTING = "resetting"     # a reset was asked for; the start state begins the episode
+    RUNNING = "running"
+    DONE = "done"
+
+
+def arena_agent_config(p: dict[str, Any]) -> TrainConfig:
+    """agent_node's training config in an arena world (one arena; checked before ROS starts)."""
+    from .params import train_config
+
+    cfg = train_config(p)
+    if p["algorithm"] != "dqn":
+        raise ConfigError(f"parameter algorithm={p['algorithm']!r}: the arena agent is a DQN (algorithm: dqn)")
+    if p["mode"] != "train":
+        raise ConfigError("parameter mode=eval is not available in the arena worlds yet (train only)")
+    if p["stepping"] != "lockstep":
+        raise ConfigError("parameter stepping=realtime: the arena agent runs in lockstep only (sim_node "
+                          "itself runs realtime)")
+    config = arena_config(cfg)
+    if config.obs == "state":
+        raise ConfigError("parameter obs=state has no ROS interface (the obstacles' true state): use scan or pixels")
+    return dataclasses.replace(cfg, num_envs=1)
+
+
+class ArenaObservation:
+    """The core's observation of one arena, rebuilt from the messages (see the module docstring)."""
+
+    def __init__(self, config: ArenaConfig, scale: float) -> None:
+        self.config = config
+        self.scale = float(scale)
+        self.range_max = np.float32(config.max_range * scale)
+        self.scans = np.zeros((config.stack, config.beams), dtype=np.float32)
+
+    def normalised(self, ranges_m) -> np.ndarray:
+        r = np.asarray(ranges_m, dtype=np.float32)
+        if r.shape != (self.config.beams,):
+            raise ConfigError(f"/scan has {r.size} ranges, the arena's beams are {self.config.beams}")
+        return r / self.range_max
+
+    def build(self, x_m: float, y_m: float, ranges_m=None, frames=None, reset: bool = False) -> np.ndarray:
+        c = self.config
+        if c.obs == "pixels":
+            return np.stack([np.asarray(f, dtype=np.uint8) for f in frames])
+        scan = self.normalised(ranges_m)
+        if reset:
+            self.scans[:] = scan
+        else:
+            self.scans = np.roll(self.scans, 1, axis=0)
+            self.scans[0] = scan
+        pos = (np.array(to_pixels(x_m, y_m, c, self.scale)) / c.size).astype(np.float32)
+        return np.concatenate([self.scans.reshape(-1), pos])
+
+
+@dataclass
+class StateMsgs:
+    """The messages of one stamp."""
+
+    odom: tuple[float, float] | None = None
+    stamp: Any = None                   # the odometry's header stamp (copied into TwistStamped commands)
+    scan: Any = None
+    frames: list = dataclasses.field(default_factory=list)
+
+
+class ArenaAgentController:
+    """The arena learner and its episode loop (see the module docstring); ``port`` as AgentPort."""
+
+    def __init__(self, params: dict[str, Any], cfg: TrainConfig, port) -> None:
+        self.p = params
+        self.cfg = cfg
+        self.port = port
+        self.config = arena_config(cfg)
+        self.scale = params["arena_scale"]
+        self.agent = arena_agent(cfg, self.config)
+        self.learner = ArenaLearner(self.agent, 1)
+        self.tally = EpisodeTally(1)
+        self.obs = ArenaObservation(self.config, self.scale)
+        self.phase = Phase.WAITING
+        self.episode = 0
+        self.started = False
+        self.states: dict[int, StateMsgs] = {}
+        self.bumpers: list[tuple[int, bool]] = []
+        self.last_ns = -1                    # the stamp of the last state used
+        self.episode_start_ns = 0
+        self.steps = 0
+        self.start_xy: tuple[float, float] | None = None
+        self.reset_answered = False
+        self.reset_pending = False
+        self.reset_at = 0.0
+        self.pending: tuple | None = None    # (velocity, stamp, sent at)
+        self.resends = 0
+        self.run_dir: str | None = None
+        self.session = f"{os.getpid()}-{time.time_ns()}"
+        self._saved: tuple[int, Path] | None = None
+        self.failed: str | None = None
+
+    # ----------------------------------------------------------- messages
+    def _state(self, stamp_ns: int) -> StateMsgs:
+        return self.states.setdefault(stamp_ns, StateMsgs())
+
+    def on_odom(self, stamp_ns: int, x: float, y: float, stamp, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            st = self._state(stamp_ns)
+            st.odom, st.stamp = (x, y), stamp
+            self._check(now)
+
+    def on_scan(self, stamp_ns: int, ranges, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            self._state(stamp_ns).scan = ranges
+            self._check(now)
+
+    def on_image(self, stamp_ns: int, frame: np.ndarray, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            self._state(stamp_ns).frames.append(frame)
+            self._check(now)
+
+    def on_bumper(self, stamp_ns: int, contact: bool, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            self.bumpers.append((stamp_ns, contact))
+            self._check(now)
+
+    def on_run_dir(self, path: str) -> None:
+        self.run_dir = path or None
+
+    def _complete(self, stamp_ns: int, st: StateMsgs):
+        """The bumper reading of the state at ``stamp_ns`` when all its messages are in, else False."""
+        if st.odom is None:
+            return False
+        if self.config.obs == "pixels":
+            if len(st.frames) < self.config.frame_skip:
+                return False
+        elif st.scan is None:
+            return False
+        for ns, contact in self.bumpers:
+            if self.last_ns < ns <= stamp_ns:
+                return (ns, contact)
+        return False
+
+    def _check(self, now: float) -> None:
+        if self.phase is Phase.RESETTING and not self.reset_answered:
+            return
+        if self.phase not in (Phase.RESETTING, Phase.RUNNING):
+            return
+        for stamp_ns in sorted(self.states):
+            bumper = self._complete(stamp_ns, self.states[stamp_ns])
+            if bumper is False:
+                continue
+            st = self.states[stamp_ns]
+            if self.phase is Phase.RESETTING and any(s > stamp_ns and self.states[s].odom is not None
+                                                     for s in self.states):
+                continue            # an older state: the reset's is the newest
+            self._consume(stamp_ns)
+            if self.phase is Phase.RESETTING:
+                self._begin(stamp_ns, st, now)
+            else:
+                self._stepped(stamp_ns, st, bumper, now)
+            return
+
+    def _consume(self, stamp_ns: int) -> None:
+        self.last_ns = stamp_ns
+        self.states = {s: v for s, v in self.states.items() if s > stamp_ns}
+        self.bumpers = [b for b in self.bumpers if b[0] > stamp_ns]
+        self.pending = None
+
+    # ------------------------------------------------------------ episodes
+    def _observation(self, st: StateMsgs, reset: bool) -> np.ndarray:
+        return self.obs.build(st.odom[0], st.odom[1], st.scan, st.frames[:self.config.frame_skip], reset)
+
+    def _begin(self, stamp_ns: int, st: StateMsgs, now: float) -> None:
+        obs = self._observation(st, True)[None]
+        if not self.started:
+            self.learner.start(obs)
+            self.started = True
+        else:
+            self.learner.restart(np.ones(1, dtype=bool), obs)
+        self.tally.restart(np.ones(1, dtype=bool))
+        self.episode_start_ns = stamp_ns
+        self.start_xy = st.odom
+        self.steps = 0
+        self.phase = Phase.RUNNING
+        self._act(st, now)
+
+    def _act(self, st: StateMsgs, now: float) -> None:
+        action = int(self.learner.act()[0])
+        vx, vy = action_velocity(action, self.config, self.scale)
+        velocity = (vx, vy, 0.0)
+        self.port.send(velocity, st.stamp)
+        self.pending = (velocity, st.stamp, now)
+
+    def _stepped(self, stamp_ns: int, st: StateMsgs, bumper, now: float) -> None:
+        c = self.config
+        start = self.steps * c.frame_skip
+        end = start + c.frame_skip
+        contact = ns_frames(bumper[0] - self.episode_start_ns, c.dt) if bumper[1] else None
+        reward, terminated, truncated = step_outcome(c, start, end, contact)
+        obs = self._observation(st, False)[None]
+        r, term, trunc = np.array([reward]), np.array([terminated]), np.array([truncated])
+        self.learner.feedback(obs, r, term, trunc)
+        ended = self.tally.add(r, term, trunc)
+        self.steps += 1
+        if not ended[0]:
+            self._act(st, now)
+            return
+        self.episode += 1
+        rec = self.tally.record(0, self.episode, self.learner.epsilon, terminated,
+                                frames=contact if terminated else end)
+        rec.sim_time_s = (stamp_ns - self.episode_start_ns) / 1e9
+        rec.start = {"x": self.start_xy[0], "y": self.start_xy[1]}
+        rec.time = time.time()
+        self.port.publish_result(self.result_json(rec))
+        if self.episode >= self.p["episodes"]:
+            self.learner.finish()
+            self.agent.next_episode = max(self.agent.next_episode, self.episode)
+            self.phase = Phase.DONE
+            self.port.log("info", f"finished {self.episode} episodes")
+            self.save()
+        else:
+            self._request_reset(now)
+
+    def result_json(self, rec) -> str:
+        p = self.p
+        d = rec.to_dict()
+        d.update(algorithm=p["algorithm"], world=p["world"], seed=p["seed"], mode=p["mode"],
+                 stepping=p["stepping"], obs=self.config.obs, step_cap=self.config.max_steps,
+                 session=self.session)
+        d.setdefault("optimal_steps", None)
+        return json.dumps(d, separators=(",", ":"))
+
+    # --------------------------------------------------------------- resets
+    def _request_reset(self, now: float) -> None:
+        self.phase = Phase.RESETTING
+        self.reset_answered = False
+        self.reset_pending = self.port.request_reset()
+        self.reset_at = now
+
+    def on_reset_answer(self, success: bool, message: str, now: float) -> None:
+        self.reset_pending = False
+        if self.phase is not Phase.RESETTING:
+            return
+        if not success:
+            self.port.log("info", f"reset refused: {message}", 5.0)
+            self.reset_at = now - RESET_ANSWER_S + RESET_RETRY_S
+            return
+        self.reset_answered = True
+        self._check(now)
+
+    def on_tick(self, now: float) -> None:
+        """The steady-clock timer: start, reset retries, resends."""
+        if self.phase is Phase.WAITING and self.port.reset_ready() and self.port.peers_ready():
+            self._request_reset(now)
+        elif self.phase is Phase.RESETTING and not self.reset_answered and \
+                (not self.reset_pending or now - self.reset_at > RESET_ANSWER_S) and \
+                now - self.reset_at > RESET_RETRY_S:
+            self._request_reset(now)
+        elif self.phase is Phase.RUNNING and self.pending is not None and self.port.stamped_commands() \
+                and now - self.pending[2] > LOCKSTEP_RESEND_S:
+            velocity, stamp, _ = self.pending
+            self.port.send(velocity, stamp)
+            self.pending = (velocity, stamp, now)
+            self.resends += 1
+            if self.resends in (1, 10, 100, 1000):
+                self.port.log("warning", f"lockstep: no state answered a command in {LOCKSTEP_RESEND_S:g} s: "
+                                         f"sent again ({self.resends} so far)")
+
+    # ------------------------------------------------------------ finishing
+    def policy_path(self) -> Path:
+        p = self.p
+        if p["policy_out"]:
+            return Path(p["policy_out"])
+        if self.run_dir:
+            return Path(self.run_dir) / "policy.pt"
+        return Path("runs") / f"policy-{p['world']}-{p['algorithm']}-s{p['seed']}.pt"
+
+    def save(self) -> Path | None:
+        if not self.started:
+            return None
+        path = self.policy_path()
+        if self._saved == (self.episode, path):
+            return path
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.agent.save(path)
+        except OSError as exc:
+            self.port.log("error", f"cannot save the policy to {path}: {exc}")
+            return None
+        self._saved = (self.episode, path)
+        self.port.log("info", f"policy saved to {path}")
+        self.port.policy_saved(str(path.resolve()), self.episode)
+        return path
+
+    def finish(self) -> tuple[bool, str]:
+        """The trainer's agent/finish: stop and save; ``(success, message)``."""
+        if self.phase is not Phase.DONE:
+            self.learner.finish()
+        self.phase = Phase.DONE
+        path = self.save()
+        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
+
+    def stop(self, signal_name: str | None) -> Path | None:
+        """Shutting down: on a signal, the policy saved."""
+        if signal_name and self.phase is not Phase.DONE and self.started:
+            self.learner.finish()
+            self.phase = Phase.DONE
+            return self.save()
+        return None
+
+
+__all__ = ["ArenaAgentController", "ArenaObservation", "Phase", "arena_agent_config"]
