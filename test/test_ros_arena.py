@@ -157,8 +157,8 @@ def test_sim_lockstep_against_vecarena(arena_sim):
                    "the start state")
     last = _check_state(topics, ref, before, 3)
     # all 9 actions, then a diff-drive command (linear.x alone: right), a turn in place (stay)
-    for action, (vx, vy, wz) in [(a, (*COMMANDS[a], 0.0)) for a in range(9)] + [(3, (1.0, 0.0, 0.5)),
-                                                                                 (0, (0.0, 0.0, 1.0))]:
+    cases = [(a, (*COMMANDS[a], 0.0)) for a in range(9)] + [(3, (1.0, 0.0, 0.5)), (0, (0.0, 0.0, 1.0))]
+    for action, (vx, vy, wz) in cases:
         before = _send(probe, pub, topics, vx, vy, wz)
         ref.step(np.array([action]))
         stamp = _check_state(topics, ref, before, 3)

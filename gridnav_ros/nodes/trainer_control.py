@@ -328,7 +328,6 @@ class TrainerController:
         self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
         return summary
 
-
     def survival_figures(self) -> dict[str, Any]:
         """The arena run's survival figures, as ``run_arena``'s summary has them (core.arena_train)."""
         steps = np.asarray(self.survival)
