@@ -79,7 +79,18 @@ Observations (``obs``)
 :class:`VecArena` keeps every arena in arrays -- obstacle slots ``(K, S)``, one
 slot ring per arena (a wave overwrites the slots of one that has surely left) --
 so a step of K arenas is a fixed number of numpy calls, with no Python loop over
-arenas or obstacles.
+arenas or obstacles.  A step does the work over all ``K x S`` slots once, not
+once a frame: each frame adds ``v · dt`` to every position (the seed's
+incremental sum, bit for bit), but deletion and collision are checked only on
+the step's candidates, the live obstacles within ``2·radius + frame_skip ·
+(obstacle + agent step)`` of the agent on each axis (nothing else can touch it
+in the step) or within ``frame_skip`` obstacle steps of a wall (nothing else
+can leave), plus the waves spawned within reach during the step.  The agent's
+path through the step is worked out first (it does not depend on the
+obstacles).  The scan tries only the beams within an obstacle's half-angle of
+its bearing, the pixel discs are drawn from a separable row + column test, and
+``state`` picks the nearest by repeated argmin: all give the same numbers as
+trying every beam, pixel and slot.
 """
 
 from __future__ import annotations
@@ -221,6 +232,11 @@ def make_arena_config(options: dict[str, Any] | None = None) -> ArenaConfig:
     return ArenaConfig(**values)
 
 
+_NARROW = 4096         # above this many slots (K x S), a step checks only its candidate obstacles each frame
+_DENSE_SCAN = 2048     # up to this many (obstacle, beam) pairs, a scan tries every beam on every obstacle
+_ANGLE_MARGIN = 1e-6   # [rad] added to an obstacle's half-angle when choosing the beams it may cross
+
+
 class VecArena:
     """``num_envs`` arenas stepped together (the numpy state of all of them).
 
@@ -230,6 +246,12 @@ class VecArena:
     (``frame_skip`` frames) and returns ``(obs, rewards, terminated, truncated)``.
     Arenas already ended stay frozen until reset.  ``observe()`` gives the
     current observations.
+
+    ``px, py, vx, vy`` (views of ``(2, K, S)`` arrays) and ``alive`` are the
+    obstacles; they may be written between steps.  ``speed_bound`` [px/s] is
+    what a step assumes no obstacle exceeds (per axis) when it picks its
+    collision and exit candidates: the spawn's fastest, raise it before writing
+    faster obstacles into ``vx``/``vy``.
     """
 
     def __init__(self, config: ArenaConfig | None = None, num_envs: int = 1, seed: int | None = None) -> None:
@@ -244,10 +266,14 @@ class VecArena:
         self.done = np.ones(K, dtype=bool)
         self.collided = np.zeros(K, dtype=bool)
         self.agent = np.zeros((K, 2))
-        self.px, self.py = np.zeros((K, S)), np.zeros((K, S))        # obstacle centres [px]
-        self.vx, self.vy = np.zeros((K, S)), np.zeros((K, S))        # and velocities [px/s]
+        self._pos, self._vel = np.zeros((2, K, S)), np.zeros((2, K, S))
+        self.px, self.py = self._pos                                # obstacle centres [px]
+        self.vx, self.vy = self._vel                                # and velocities [px/s]
+        self._dpos = np.zeros((2, K, S))                            # a step's move per frame: vel * dt, 0 if ended
+        self._tmp = np.empty((2, K, S))
         self.alive = np.zeros((K, S), dtype=bool)
         self.phase = np.zeros(K)
+        self.speed_bound = max(c.fast_speed, c.slow_speed) * (1.0 + c.speed_jitter)
         self.episode_waves = -(-c.max_frames // c.spawn_every) + 1
         self.jitter = np.ones((K, self.episode_waves, WAVE))
         self._rngs = [np.random.default_rng(None if seed is None else [int(seed), k]) for k in range(K)]
@@ -256,7 +282,17 @@ class VecArena:
         self._scans = np.zeros((K, c.stack, c.beams), dtype=np.float32) if c.obs == "scan" else None
         angles = 2.0 * np.pi * np.arange(c.beams) / c.beams
         self.beam_dirs = np.stack([np.cos(angles), -np.sin(angles)], axis=1)   # pixel frame (y down)
-        self._wave_i = np.arange(8)
+        # the wall a beam meets on each axis, x/y = (wall - p) / dir (inf where dir is 0: the added term)
+        dirs = self.beam_dirs
+        self._wall = np.where(dirs > 0, c.size, 0.0).T.copy()                  # (2, B)
+        self._wall_div = np.where(dirs != 0, dirs, 1.0).T.copy()
+        self._wall_inf = np.where(dirs != 0, 0.0, np.inf).T.copy()
+        base = np.repeat(2.0 * np.pi * np.arange(8) / 8.0, 2)                 # o1, o2 for each i
+        self._wave_base, self._wave_sign = base, np.tile([1.0, -1.0], 8)
+        self._wave_speed = np.tile([c.fast_speed, c.slow_speed], 8)
+        self._survive = np.zeros(c.frame_skip + 1)              # the reward of n frames survived, summed frame by frame
+        for n in range(1, c.frame_skip + 1):
+            self._survive[n] = self._survive[n - 1] + c.survive_reward
         self._all = np.ones(K, dtype=bool)
 
     # ----------------------------------------------------------------- reset
@@ -287,13 +323,18 @@ class VecArena:
         self.done[idx] = False
         self.collided[idx] = False
         self.alive[idx] = False
-        for k in idx:        # per reset, not per frame: each arena's own generator
-            rng = self._rngs[k]
-            self.agent[k] = self._draw_start(rng) if c.random_start else c.start
-            self.phase[k] = rng.uniform(0.0, c.offset_period) if c.random_phase else 0.0
-            if c.speed_jitter > 0:
-                self.jitter[k] = rng.uniform(1.0 - c.speed_jitter, 1.0 + c.speed_jitter,
-                                             size=(self.episode_waves, WAVE))
+        self.agent[idx] = c.start
+        self.phase[idx] = 0.0
+        if c.random_start or c.random_phase or c.speed_jitter > 0:
+            for k in idx:        # per reset, not per frame: each arena's own generator
+                rng = self._rngs[k]
+                if c.random_start:
+                    self.agent[k] = self._draw_start(rng)
+                if c.random_phase:
+                    self.phase[k] = rng.uniform(0.0, c.offset_period)
+                if c.speed_jitter > 0:
+                    self.jitter[k] = rng.uniform(1.0 - c.speed_jitter, 1.0 + c.speed_jitter,
+                                                 size=(self.episode_waves, WAVE))
         if self._frames is not None:
             frame = self.render(idx)
             self._frames[idx] = frame[:, None]
@@ -320,68 +361,162 @@ class VecArena:
             raise ConfigError(f"actions must lie in 0..{N_ACTIONS - 1}, got {actions.tolist()!r}")
         running = ~self.done
         step_end = self.t + c.frame_skip            # the frame the step would end at
-        rewards = np.zeros(self.num_envs)
-        velocity = ACTION_DIRECTIONS[actions] * (c.agent_speed * c.dt)
-        for f in range(c.frame_skip):
-            self._frame(velocity)
-            rewards += np.where(running & ~self.done, c.survive_reward, 0.0)
-            if self._frames is not None:
-                self._frames[running, f] = self.render(np.flatnonzero(running))
+        ran = self._advance(ACTION_DIRECTIONS[actions] * (c.agent_speed * c.dt), c.frame_skip, render=True)
         terminated = running & self.collided
+        rewards = self._survive[ran - terminated]     # the collision frame earns nothing
         truncated = running & ~self.collided & (self.t >= c.max_frames)
         self.done |= truncated
         rewards += np.where(terminated & (step_end < c.max_frames), c.collision_reward, 0.0)
         if self._scans is not None:
-            idx = np.flatnonzero(running)
-            self._scans[idx] = np.roll(self._scans[idx], 1, axis=1)
-            self._scans[idx, 0] = self.scan(idx)
+            if running.all():
+                self._scans[:, 1:] = self._scans[:, :-1].copy()
+                self._scans[:, 0] = self.scan()
+            else:
+                idx = np.flatnonzero(running)
+                self._scans[idx] = np.roll(self._scans[idx], 1, axis=1)
+                self._scans[idx, 0] = self.scan(idx)
         return self.observe(), rewards, terminated, truncated
 
     def _frame(self, velocity: np.ndarray) -> None:
-        """One frame of every running arena, in the seed's order."""
-        c = self.config
-        run = ~self.done
-        spawn = np.flatnonzero(run & (self.t % c.spawn_every == 0))
-        if len(spawn):
-            self._spawn(spawn)
-        if run.all():
-            self.px += self.vx * c.dt
-            self.py += self.vy * c.dt
-        else:                                   # ended arenas stay as they ended
-            step = np.where(run, c.dt, 0.0)[:, None]
-            self.px += self.vx * step
-            self.py += self.vy * step
-        px, py = self.px, self.py
-        self.alive &= (px >= 0.0) & (px <= c.size) & (py >= 0.0) & (py <= c.size)
-        new = self.agent + velocity * run[:, None]
-        lo, hi = c.radius, c.size - c.radius
-        inside = (new[:, 0] >= lo) & (new[:, 0] <= hi) & (new[:, 1] >= lo) & (new[:, 1] <= hi)
-        self.agent[inside] = new[inside]
-        dx = px - self.agent[:, 0:1]
-        dy = py - self.agent[:, 1:2]
-        d2 = dx * dx + dy * dy
-        hit = (self.alive & (d2 <= (2.0 * c.radius) ** 2)).any(axis=1) & run
-        self.collided |= hit
-        self.done |= hit
-        self.t += run
+        """One frame of every running arena, in the seed's order (``velocity``: the agent's move, px per frame)."""
+        self._advance(velocity, 1)
 
-    def _spawn(self, idx: np.ndarray) -> None:
+    def _advance(self, velocity: np.ndarray, frames: int, render: bool = False) -> np.ndarray:
+        """``frames`` frames of every running arena, the agents moving ``velocity`` (px per frame) in each.
+
+        Returns the frames each arena ran (``frames``, the frame of its collision
+        counted, or 0 where it had ended).  See the module docstring for how the
+        obstacles that can collide or leave in these frames are found.
+        """
         c = self.config
-        t = self.t[idx].astype(np.float64)
-        offset = np.sin((t + self.phase[idx]) / c.offset_period * 2.0 * np.pi) * 2.0 * np.pi
-        base = 2.0 * np.pi * self._wave_i / 8.0
-        fast = base[None, :] + offset[:, None]                 # (n, 8)
-        slow = base[None, :] - offset[:, None]
-        angles = np.stack([fast, slow], axis=2).reshape(len(idx), WAVE)    # o1, o2 for each i
-        speeds = np.tile([c.fast_speed, c.slow_speed], 8)[None, :]
-        wave = self.t[idx] // c.spawn_every
-        speeds = speeds * self.jitter[idx, np.minimum(wave, self.episode_waves - 1)]
-        slots = (wave % self.waves)[:, None] * WAVE + np.arange(WAVE)[None, :]
-        rows = idx[:, None]
-        self.px[rows, slots], self.py[rows, slots] = c.centre
-        self.vx[rows, slots] = np.cos(angles) * speeds
-        self.vy[rows, slots] = np.sin(angles) * speeds
-        self.alive[rows, slots] = True
+        S = self.n_slots
+        running = ~self.done
+        ran = np.where(running, frames, 0)
+        if not ran.any():
+            return ran
+        everyone = bool(running.all())
+        path = self._agent_path(velocity * running[:, None], frames)      # (frames + 1, 2, K)
+        dpos = self._dpos
+        np.multiply(self._vel, c.dt, out=dpos)
+        if not everyone:
+            dpos[:, ~running] = 0.0                                     # ended arenas stay as they ended
+        reach, cand = self._candidates(running, everyone, path[0], float(np.abs(velocity).max()), frames)
+        owner = cand // S
+        live = np.ones(len(cand), dtype=bool)
+        pos2, alive = self._pos.reshape(2, -1), self.alive.reshape(-1)
+        hit2 = (2.0 * c.radius) ** 2
+        rem = (-self.t) % c.spawn_every                   # frames until each arena's next wave
+        due = np.bincount(rem[running], minlength=c.spawn_every)
+        for f in range(frames):
+            if due[f % c.spawn_every]:
+                idx = np.flatnonzero((rem == f % c.spawn_every) & ~self.done)
+                if len(idx):
+                    slots = self._spawn(idx, self.t[idx] + f)                   # (n, 16) flat slot indices
+                    near = np.abs(path[0, :, idx] - np.array(c.centre)).max(axis=1) <= reach
+                    if near.any():
+                        new = slots[near].reshape(-1)
+                        cand = np.concatenate([cand, new])
+                        owner = np.concatenate([owner, new // S])
+                        live = np.concatenate([live, np.ones(len(new), dtype=bool)])
+            np.add(self._pos, dpos, out=self._pos)
+            if len(cand):
+                xy = pos2[:, cand]                                              # (2, n)
+                gone = (xy.min(axis=0) < 0.0) | (xy.max(axis=0) > c.size)
+                gone &= live
+                if gone.any():
+                    alive[cand[gone]] = False
+                    live &= ~gone
+                xy -= path[f + 1][:, owner]
+                xy *= xy
+                hit = (xy[0] + xy[1] <= hit2) & live
+                if hit.any():
+                    k = owner[hit]
+                    k = k[~self.done[k]]
+                    if len(k):
+                        self.collided[k] = True
+                        self.done[k] = True
+                        ran[k] = f + 1
+                        dpos[:, k] = 0.0
+                        path[f + 2:, :, k] = path[f + 1][:, k]              # the agent stops too
+            if render and self._frames is not None:
+                self._render_frame(f, running, path[f + 1])
+        self.agent[:] = path[frames].T
+        self.t += ran
+        return ran
+
+    def _agent_path(self, velocity: np.ndarray, frames: int) -> np.ndarray:
+        """The agents' positions before and after each of ``frames`` frames, ``(frames + 1, 2, K)``.
+
+        The agent does not depend on the obstacles: it moves by ``velocity`` every
+        frame unless the move would take it out of the area, and then it stays
+        (the same move from the same place is refused in every later frame).
+        The sums are the frame-by-frame ``x += v`` of the seed.
+        """
+        c = self.config
+        path = np.empty((frames + 1, 2, self.num_envs))
+        path[0] = self.agent.T
+        path[1:] = velocity.T
+        np.add.accumulate(path, axis=0, out=path)
+        ok = (path.min(axis=1) >= c.radius) & (path.max(axis=1) <= c.size - c.radius)    # (frames + 1, K)
+        ok[0] = True
+        moves = np.logical_and.accumulate(ok, axis=0).sum(axis=0) - 1
+        if moves.min() < frames:
+            at = np.minimum(np.arange(frames + 1)[:, None], moves[None, :])
+            path = np.take_along_axis(path, at[:, None, :], axis=0)
+        return path
+
+    def _candidates(self, running: np.ndarray, everyone: bool, agent: np.ndarray, agent_step: float,
+                    frames: int) -> tuple[float, np.ndarray]:
+        """The live obstacles (flat slot indices) that can leave the area or hit the agent in ``frames`` frames.
+
+        Per axis an obstacle moves at most ``speed_bound * dt`` a frame, the agent
+        at most ``agent_step``: only an obstacle within ``reach`` = 2 radius +
+        frames x both (on each axis) of the agent can touch it, only one within
+        frames x the obstacle's of a wall can leave.  With few slots in all, every
+        live obstacle is a candidate.  Returns ``(reach, candidates)``; a wave
+        spawned during the frames is a candidate where its centre is within reach.
+        """
+        c = self.config
+        live = self.alive if everyone else self.alive & running[:, None]
+        step = self.speed_bound * c.dt
+        if self.num_envs * self.n_slots <= _NARROW:
+            return np.inf, np.flatnonzero(live)
+        reach = 2.0 * c.radius + frames * (step + agent_step) + 1e-6
+        edge = frames * step + 1e-6
+        if edge >= c.size / 2.0:                 # even a new wave can leave: every spawned obstacle is one
+            reach = np.inf
+        px, py = self.px, self.py
+        ax, ay = agent[0][:, None], agent[1][:, None]
+        d = np.subtract(px, ax, out=self._tmp[0])
+        np.abs(d, out=d)
+        near = d <= reach
+        d = np.subtract(py, ay, out=self._tmp[1])
+        np.abs(d, out=d)
+        near &= d <= reach
+        near |= px < edge
+        near |= px > c.size - edge
+        near |= py < edge
+        near |= py > c.size - edge
+        near &= live
+        return reach, np.flatnonzero(near)
+
+    def _spawn(self, idx: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """A wave in arenas ``idx`` at frames ``t``; returns its flat slot indices ``(n, 16)``."""
+        c = self.config
+        offset = np.sin((t.astype(np.float64) + self.phase[idx]) / c.offset_period * 2.0 * np.pi) * 2.0 * np.pi
+        angles = self._wave_base + self._wave_sign * offset[:, None]          # (n, 16)
+        wave = t // c.spawn_every
+        speeds = self._wave_speed * self.jitter[idx, np.minimum(wave, self.episode_waves - 1)] \
+            if c.speed_jitter > 0 else self._wave_speed
+        slots = idx[:, None] * self.n_slots + ((wave % self.waves) * WAVE)[:, None] + np.arange(WAVE)
+        pos, vel = self._pos.reshape(2, -1), self._vel.reshape(2, -1)
+        pos[0, slots], pos[1, slots] = c.centre
+        vx, vy = np.cos(angles) * speeds, np.sin(angles) * speeds
+        vel[0, slots], vel[1, slots] = vx, vy
+        dpos = self._dpos.reshape(2, -1)
+        dpos[0, slots], dpos[1, slots] = vx * c.dt, vy * c.dt
+        self.alive.reshape(-1)[slots] = True
+        return slots
 
     # ----------------------------------------------------------- observations
     def observe(self) -> np.ndarray:
@@ -396,31 +531,57 @@ class VecArena:
         return self.state()
 
     def scan(self, idx=None) -> np.ndarray:
-        """Laser ranges ``(n, beams)`` from the agent's centre, clipped at max_range, / max_range."""
+        """Laser ranges ``(n, beams)`` from the agent's centre, clipped at max_range, / max_range.
+
+        A beam's range is the nearest of its walls and of the obstacles it meets
+        (the ray ``b`` along the beam, ``perp`` off it: a hit where ``perp <= r``,
+        at ``b - sqrt(r² - perp²)``).  With many obstacles in range only the beams
+        within an obstacle's half-angle ``asin(r / d)`` (plus a margin) of its
+        bearing are tried; the others cannot meet it.
+        """
         c = self.config
-        idx = np.arange(self.num_envs) if idx is None else np.asarray(idx)
-        p = self.agent[idx]                                   # (n, 2)
-        dirs = self.beam_dirs                                 # (B, 2)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(dirs[None, :, 0] > 0, (c.size - p[:, None, 0]) / dirs[None, :, 0],
-                          np.where(dirs[None, :, 0] < 0, -p[:, None, 0] / dirs[None, :, 0], np.inf))
-            ty = np.where(dirs[None, :, 1] > 0, (c.size - p[:, None, 1]) / dirs[None, :, 1],
-                          np.where(dirs[None, :, 1] < 0, -p[:, None, 1] / dirs[None, :, 1], np.inf))
-        ranges = np.minimum(np.minimum(tx, ty), c.max_range)
-        dx = self.px[idx] - p[:, 0:1]                         # (n, S)
-        dy = self.py[idx] - p[:, 1:2]
-        d2 = dx * dx + dy * dy
-        near = self.alive[idx] & (d2 <= (c.max_range + c.radius) ** 2)
-        if near.any():
-            rows, slots = np.nonzero(near)
-            b = np.outer(dx[rows, slots], dirs[:, 0]) + np.outer(dy[rows, slots], dirs[:, 1])  # (m, B)
-            perp2 = d2[rows, slots][:, None] - b * b
-            half = np.sqrt(np.maximum(c.radius ** 2 - perp2, 0.0))
-            hit = (perp2 <= c.radius ** 2) & (b + half > 0)
-            dist = np.where(hit, np.maximum(b - half, 0.0), np.inf)
-            starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])   # rows come sorted
-            owners = rows[starts]
-            ranges[owners] = np.minimum(ranges[owners], np.minimum.reduceat(dist, starts, axis=0))
+        B, r2 = c.beams, c.radius ** 2
+        if idx is None:
+            p, px, py, alive = self.agent, self.px, self.py, self.alive
+        else:
+            idx = np.asarray(idx)
+            p, px, py, alive = self.agent[idx], self.px[idx], self.py[idx], self.alive[idx]
+        ranges = (self._wall[0] - p[:, 0:1]) / self._wall_div[0] + self._wall_inf[0]      # (n, B)
+        ty = (self._wall[1] - p[:, 1:2]) / self._wall_div[1] + self._wall_inf[1]
+        np.minimum(ranges, ty, out=ranges)
+        np.minimum(ranges, c.max_range, out=ranges)
+        dx = px - p[:, 0:1]                                   # (n, S)
+        dy = py - p[:, 1:2]
+        d2 = dx * dx
+        d2 += dy * dy
+        near = d2 <= (c.max_range + c.radius) ** 2
+        near &= alive
+        flat = np.flatnonzero(near)
+        if len(flat):
+            rows = flat // self.n_slots
+            dx, dy, d2 = dx.reshape(-1)[flat], dy.reshape(-1)[flat], d2.reshape(-1)[flat]
+            dirs = self.beam_dirs
+            if len(flat) * B <= _DENSE_SCAN:                   # every beam on every obstacle
+                which, beam = np.repeat(np.arange(len(flat)), B), np.tile(np.arange(B), len(flat))
+            else:                                             # the beams near each obstacle's bearing
+                with np.errstate(divide="ignore"):
+                    half = np.arcsin(np.minimum(c.radius / np.sqrt(d2), 1.0))
+                half += _ANGLE_MARGIN
+                bearing = np.arctan2(-dy, dx)                 # REP 103: y up
+                width = 2.0 * np.pi / B
+                lo = np.ceil((bearing - half) / width).astype(np.int64)
+                count = np.floor((bearing + half) / width).astype(np.int64) - lo + 1
+                close = d2 <= r2 * (1.0 + 1e-6)               # (nearly) touching: any beam may meet it
+                lo[close], count[close] = 0, B
+                which = np.repeat(np.arange(len(flat)), count)
+                start = np.cumsum(count) - count
+                beam = (np.arange(len(which)) + (lo - start)[which]) % B
+            b = dx[which] * dirs[beam, 0] + dy[which] * dirs[beam, 1]
+            perp2 = d2[which] - b * b
+            half = np.sqrt(np.maximum(r2 - perp2, 0.0))
+            hit = (perp2 <= r2) & (b + half > 0)
+            dist = np.maximum(b[hit] - half[hit], 0.0)
+            np.minimum.at(ranges.reshape(-1), rows[which[hit]] * B + beam[hit], dist)
         return (ranges / c.max_range).astype(np.float32)
 
     def state(self) -> np.ndarray:
@@ -429,17 +590,29 @@ class VecArena:
         K, k = self.num_envs, c.nearest
         dx = self.px - self.agent[:, 0:1]
         dy = self.py - self.agent[:, 1:2]
-        d2 = np.where(self.alive, dx * dx + dy * dy, np.inf)
+        d2 = dx * dx
+        d2 += dy * dy
+        np.copyto(d2, np.inf, where=~self.alive)
         kk = min(k, self.n_slots)
-        order = np.argsort(d2, axis=1, kind="stable")[:, :kk]
         rows = np.arange(K)[:, None]
-        present = np.isfinite(d2[rows, order])
-        feats = np.zeros((K, k, 5), dtype=np.float32)
+        if K <= 4:                            # a sort is one call; the nearest one by one scan every slot kk times
+            order = np.argsort(d2, axis=1, kind="stable")[:, :kk]
+            present = np.isfinite(d2[rows, order])
+        else:                                 # argmin: the first of equals, as the stable sort
+            order, present = np.empty((K, kk), dtype=np.int64), np.empty((K, kk), dtype=bool)
+            for j in range(kk):
+                o = d2.argmin(axis=1)
+                order[:, j] = o
+                present[:, j] = np.isfinite(d2[rows[:, 0], o])
+                d2[rows[:, 0], o] = np.inf
+        out = np.zeros((K, 2 + 5 * k), dtype=np.float32)
+        out[:, :2] = self.agent / c.size
+        feats = out[:, 2:].reshape(K, k, 5)
         for j, (arr, scale) in enumerate(((dx, c.size), (dy, c.size), (self.vx, c.fast_speed),
                                           (self.vy, c.fast_speed))):
             feats[:, :kk, j] = np.where(present, arr[rows, order] / scale, 0.0)
         feats[:, :kk, 4] = present
-        return np.concatenate([(self.agent / c.size).astype(np.float32), feats.reshape(K, -1)], axis=1)
+        return out
 
     def render(self, idx=None, size: int | None = None) -> np.ndarray:
         """Greyscale frames ``(n, size, size)`` uint8 of arenas ``idx`` (default image_size)."""
@@ -448,35 +621,59 @@ class VecArena:
         size = c.image_size if size is None else int(size)
         n = len(idx)
         img = np.full((n, size, size), BACKGROUND, dtype=np.uint8)
-        if n == 0:
-            return img
-        scale = size / c.size
-        rows, slots = np.nonzero(self.alive[idx])
-        centres = np.stack([self.px[idx[rows], slots], self.py[idx[rows], slots]], axis=1)
-        self._draw(img, rows, centres, OBSTACLE, scale)
-        self._draw(img, np.arange(n), self.agent[idx], AGENT, scale)
+        if n:
+            self._paint(img.reshape(-1), np.arange(n) * (size * size), idx, self.agent[idx].T, size)
         return img
 
-    def _draw(self, img: np.ndarray, which: np.ndarray, centres: np.ndarray, value: int, scale: float) -> None:
-        """Fill discs of ``radius`` (scaled) at ``centres`` into ``img[which]``, all at once.
+    def _render_frame(self, f: int, running: np.ndarray, agent: np.ndarray) -> None:
+        """Frame ``f`` of this step into the frame stack of the ``running`` arenas (``agent``: ``(2, K)``)."""
+        c = self.config
+        F, size = c.frame_skip, c.image_size
+        if running.all():
+            self._frames[:, f] = BACKGROUND
+            idx, k = None, np.arange(self.num_envs)
+        else:
+            idx = k = np.flatnonzero(running)
+            self._frames[idx, f] = BACKGROUND
+        self._paint(self._frames.reshape(-1), (k * F + f) * (size * size), idx, agent[:, k], size)
+
+    def _paint(self, buf: np.ndarray, base: np.ndarray, idx: np.ndarray | None, agent: np.ndarray,
+               size: int) -> None:
+        """Draw arenas ``idx``'s obstacles (None: all arenas), then their agents ``(2, n)``, at ``buf[base:]``."""
+        scale = size / self.config.size
+        live = np.flatnonzero(self.alive if idx is None else self.alive[idx])
+        rows = live // self.n_slots
+        cols = live if idx is None else idx[rows] * self.n_slots + live % self.n_slots
+        self._draw(buf, base[rows], self._pos.reshape(2, -1)[:, cols], OBSTACLE, scale, size)
+        self._draw(buf, base, agent, AGENT, scale, size)
+
+    def _draw(self, buf: np.ndarray, base: np.ndarray, centres: np.ndarray, value: int, scale: float,
+              size: int) -> None:
+        """Fill discs of ``radius`` (scaled) at ``centres`` (``(2, m)`` px) into the frames at ``buf[base:]``.
 
         A pixel ``(i, j)`` belongs to a disc when its centre ``((j + .5), (i + .5)) / scale``
-        lies within the radius of the disc's centre.
+        lies within the radius of the disc's centre.  The test is separable:
+        ``(j + .5 - cx)² + (i + .5 - cy)²`` adds a column term to a row term, each
+        computed once per disc for the ``w`` columns and rows that can be inside
+        (``w`` = 7 for the radius 3.2 of the defaults); columns and rows off the
+        frame get an infinite term.
         """
-        if not len(which):
+        if not centres.shape[1]:
             return
-        n, size, _ = img.shape
         r = self.config.radius * scale
-        cx, cy = centres[:, 0] * scale, centres[:, 1] * scale
-        span = int(math.ceil(r)) + 1
-        off = np.arange(-span, span + 1)
-        j = np.floor(cx).astype(np.int64)[:, None, None] + off[None, None, :]      # (m, 1, w)
-        i = np.floor(cy).astype(np.int64)[:, None, None] + off[None, :, None]      # (m, w, 1)
-        inside = ((j + 0.5 - cx[:, None, None]) ** 2 + (i + 0.5 - cy[:, None, None]) ** 2 <= r * r)
-        inside &= (j >= 0) & (j < size) & (i >= 0) & (i < size)
-        m, a, b = np.nonzero(inside)
-        flat = (which[m] * size + i[m, a, 0]) * size + j[m, 0, b]
-        img.reshape(-1)[flat] = value
+        cx, cy = centres[0] * scale, centres[1] * scale
+        off = np.arange(math.ceil(-0.5 - r - 1e-9), math.floor(0.5 + r + 1e-9) + 1)
+        itype = np.int32 if buf.size < 2 ** 31 else np.int64
+        off = off.astype(itype)[:, None]
+        j = np.floor(cx).astype(itype) + off                                        # (w, m): m last, long loops
+        i = np.floor(cy).astype(itype) + off
+        ex = (j + 0.5 - cx) ** 2
+        ex[(j < 0) | (j >= size)] = np.inf
+        ey = (i + 0.5 - cy) ** 2
+        ey[(i < 0) | (i >= size)] = np.inf
+        inside = ex[None, :, :] + ey[:, None, :] <= r * r                            # (w, w, m): row, column
+        flat = (base.astype(itype) + i * size)[:, None, :] + j[None, :, :]
+        buf[flat[inside]] = value
 
     def obstacles(self, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Arena ``k``'s live obstacles: positions ``(m, 2)`` and velocities ``(m, 2)`` in px, px/s."""
