@@ -144,8 +144,15 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Every node's checked parameters, and the world the sim will build; ConfigError on the first problem."""
     from .core.factory import build_world
 
+    from .nodes.params import is_arena_world
+
     checked = check_params(params)
-    build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints
+    if is_arena_world(checked["sim_node"]["world"]):
+        from .nodes.arena_agent import arena_agent_config
+
+        arena_agent_config(checked["agent_node"])       # a DQN in lock-step, an arena that checks
+    else:
+        build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints
     if checked["agent_node"]["mode"] == "eval" and not checked["agent_node"]["policy"]:
         raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
     return checked
