@@ -40,7 +40,7 @@ Where we differ from the seed's text, and why
 * ``step`` does not write every frame with ``cv2.imwrite``.
 * ``reset`` does not run the seed's extra ``step(0)``: it returns the start
   frame three times, as :class:`~gridnav_ros.core.arena.VecArena` does.
-* What the seed leaves open takes ArenaConfig's defaults: radius ``R`` 8 px for
+* What the seed leaves open takes ArenaConfig's defaults: radius ``R`` 5 px for
   every object, agent speed 120 px/s, start (200, 300), a move refused when the
   agent's circle would leave the area, the episode done after 3600 frames.  The
   image is uint8 (the seed's ``np.full((400, 400), 128)`` would be int64, which
@@ -63,7 +63,7 @@ import math
 import numpy as np
 
 # The seed's globals (R and dt) and the values it leaves open (ArenaConfig's defaults).
-R = 8
+R = 5
 dt = 1.0 / 60.0
 SIZE = 400
 IMAGE = 160

@@ -29,7 +29,8 @@ DT = 1.0 / 60.0
 
 
 def empty_arena(**options) -> VecArena:
-    """One running arena with no obstacles, between two spawn frames."""
+    """One running arena with no obstacles, between two spawn frames; radius 8 px unless given."""
+    options.setdefault("radius", 8.0)
     a = VecArena(ArenaConfig(**options), 1, seed=0)
     a.reset()
     a.t[:] = 1
@@ -175,7 +176,7 @@ def test_scan_observation_stacks_the_last_two_scans_and_the_position():
 
 
 def test_pixel_frames_hold_the_three_values_where_the_objects_are():
-    a = VecArena(ArenaConfig(obs="pixels"), 1, seed=0)
+    a = VecArena(ArenaConfig(obs="pixels", radius=8.0), 1, seed=0)
     obs = a.reset()[0]
     assert obs.shape == (3, 160, 160) and obs.dtype == np.uint8
     assert set(np.unique(obs)) <= {0, 128, 255}

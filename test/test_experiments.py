@@ -395,13 +395,31 @@ def test_dyna_maze(smoke):
     assert n0.episode2 > n5.episode2 > n50.episode2
 
 
+def test_avoidance(smoke):
+    out, results = smoke
+    res = results["s004_avoidance"].computed
+    h = res.headline
+    assert {(r.model, r.arena) for r in res.rows} >= {("trained here", "arena"), ("random", "arena"),
+                                                      ("heuristic", "arena"), ("trained here", "arena_random"),
+                                                      ("random", "arena_random")}
+    for r in res.rows:
+        assert 1 <= r.min_steps <= r.mean_steps <= r.max_steps <= 1200
+    assert 5 < h.random_mean < 60                 # the seed's random row: 21.64 on average
+    assert h.ratio_to_random == pytest.approx(h.random_arena_trained_mean / h.random_arena_random_mean)
+    assert res.curves["arena"].shape == (1, h.train_episodes)
+    folder = out / "s004_avoidance"
+    for name in ("figure_4_2.png", "figure_4_3.png", "report.md", "results.json"):
+        assert (folder / name).is_file()
+    assert "82" in (folder / "report.md").read_text()          # the seed's table as printed
+
+
 # ------------------------------------------------------------ the protocol
 
 def test_the_registry_covers_every_seed():
-    assert len(set(NAMES)) == len(NAMES) == 18
-    assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "S&B"}
+    assert len(set(NAMES)) == len(NAMES) == 19
+    assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "004", "S&B"}
     for needed in ("s000_cliff", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
-                   "s003_table43", "s003_planning", "s003_ssmr", "sb_dyna_maze"):
+                   "s003_table43", "s003_planning", "s003_ssmr", "s004_avoidance", "sb_dyna_maze"):
         assert needed in NAMES
     for s in list_studies():
         assert s.compute.__doc__ and s.render.__doc__ and s.seeds and s.smoke_seeds

@@ -121,12 +121,12 @@ def _check_state(topics, ref: VecArena, before, frames: int, contact: bool = Fal
     assert scan.angle_min == 0.0 and scan.angle_increment == pytest.approx(2 * math.pi / 32)
     assert scan.range_max == 2.0
     np.testing.assert_array_equal(np.asarray(scan.ranges, dtype=np.float32), ref.scan([0])[0] * np.float32(2.0))
-    assert bumper.min_range == bumper.max_range == pytest.approx(8 * SCALE)
+    assert bumper.min_range == bumper.max_range == pytest.approx(ArenaConfig().radius * SCALE)
     if HAS_MARKERS:
         markers = topics["obstacles"][-1].markers
         assert markers[0].action == 3 and _stamp(markers[0]) == stamp          # DELETEALL first
         assert len(markers) == 1 + int(ref.alive[0].sum())
-        assert all(m.scale.x == pytest.approx(0.16) for m in markers[1:])
+        assert all(m.scale.x == pytest.approx(2 * ArenaConfig().radius * SCALE) for m in markers[1:])
     img = topics["image"][-1]
     assert (img.encoding, img.height, img.width) == ("mono8", 40, 40)
     pixels = np.frombuffer(bytes(img.data), dtype=np.uint8).reshape(40, 40)

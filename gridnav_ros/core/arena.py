@@ -42,15 +42,17 @@ the start instead, so the agent chooses from frame 0 and all 1200 steps are its.
 
 What the seed leaves open, and our values (all parameters of :class:`ArenaConfig`)
 -------------------------------------------------------------------------------
-``radius`` 8 px (agent and obstacles: the seed's ``EnvObject`` gives every object
-the same radius ``R``).  8 px is 3.2 px in the 160 x 160 frames, so every circle
-covers whole pixels there; with it a uniformly random policy survives about as
-long as the seed's random row (Table 4-2: 7 to 82 recorded steps, 20 more
-counting the 60 frames it does not record).  ``agent_speed`` 120 px/s: faster
-than the fastest obstacle (90 px/s), so dodging is possible, not so fast that
-it is trivial.  ``start`` (200, 300): 100 px below the centre, so the first
-wave arrives after about one second -- the seed's remark that nothing is near
-the agent in the first 60 frames.
+``radius`` 5 px (agent and obstacles: the seed's ``EnvObject`` gives every object
+the same radius ``R``).  With it a uniformly random policy survives 27 steps on
+average (min 11, max 71 over 300 episodes), near the seed's random row (Table
+4-2: mean 21.64, min 7, max 82), and a planner that reads the true simulator
+(30-step rollouts per action) survives all 1200 steps; at 8 px the same planner
+dies after 86 steps (the spray leaves no gap to pass), so the seed's trained
+704 steps would be out of reach.  2 px in the 160 x 160 frames.
+``agent_speed`` 120 px/s: faster than the fastest obstacle (90 px/s), so dodging
+is possible, not so fast that it is trivial.  ``start`` (200, 300): 100 px below
+the centre, so the first wave arrives after about one second -- the seed's
+remark that nothing is near the agent in the first 60 frames.
 
 Seeded variants (so a policy has to generalise): ``random_start`` (a uniform
 start at least ``start_clearance`` px from the centre), ``random_phase`` (the
@@ -128,7 +130,7 @@ class ArenaConfig:
     fast_speed: float = 90.0          # obstacle speeds [px/s]
     slow_speed: float = 60.0
     offset_period: float = 1440.0     # frames of one turn of the spray pattern
-    radius: float = 8.0               # every object's radius [px] (ours)
+    radius: float = 5.0               # every object's radius [px] (ours)
     agent_speed: float = 120.0        # [px/s] (ours)
     start: tuple[float, float] = (200.0, 300.0)   # agent start (x, y) [px] (ours)
     survive_reward: float = 0.1       # per frame survived
@@ -352,7 +354,7 @@ class VecArena:
 
     # ------------------------------------------------------------------ step
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """One step (``frame_skip`` frames, the action repeated) of every running arena."""
+        """Advance every running arena by ``frame_skip`` frames, the action repeated in each."""
         c = self.config
         actions = np.asarray(actions)
         if actions.shape != (self.num_envs,) or not np.issubdtype(actions.dtype, np.integer):
@@ -652,7 +654,8 @@ class VecArena:
         """Fill discs of ``radius`` (scaled) at ``centres`` (``(2, m)`` px) into the frames at ``buf[base:]``.
 
         A pixel ``(i, j)`` belongs to a disc when its centre ``((j + .5), (i + .5)) / scale``
-        lies within the radius of the disc's centre.  The test is separable:
+        lies within the radius of the disc's centre, and so does the pixel holding the
+        disc's centre (a disc smaller than a pixel still shows).  The test is separable:
         ``(j + .5 - cx)² + (i + .5 - cy)²`` adds a column term to a row term, each
         computed once per disc for the ``w`` columns and rows that can be inside
         (``w`` = 7 for the radius 3.2 of the defaults); columns and rows off the
@@ -672,6 +675,8 @@ class VecArena:
         ey = (i + 0.5 - cy) ** 2
         ey[(i < 0) | (i >= size)] = np.inf
         inside = ex[None, :, :] + ey[:, None, :] <= r * r                            # (w, w, m): row, column
+        z = int(-off[0, 0])                        # offset 0: the pixel holding the centre is always the disc's
+        inside[z, z] |= np.isfinite(ex[z]) & np.isfinite(ey[z])
         flat = (base.astype(itype) + i * size)[:, None, :] + j[None, :, :]
         buf[flat[inside]] = value
 

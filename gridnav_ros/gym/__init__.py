@@ -30,5 +30,6 @@ from .registration import ENV_IDS, WORLD_IDS, register_envs
 register_envs()
 register_arena_envs()
 
-__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld", "SuccessRule", "TabularGymWorld",
-           "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_arena_envs", "register_envs"]
+__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld",
+           "SuccessRule", "TabularGymWorld", "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_arena_envs",
+           "register_envs"]
