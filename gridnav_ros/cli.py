@@ -279,6 +279,13 @@ def cmd_worlds(args: argparse.Namespace) -> int:
         size = f"{w.grid.rows}x{w.grid.cols}"
         print(f"{name:<13} {size:>7} {w.n_states:>6} {w.n_actions:>4} {str(w.optimal_steps()):>7}  "
               f"{spec.source.split(' (')[0]:<10} {spec.description}")
+    from .core.arena import ArenaConfig
+    from .core.arena_train import ARENA_WORLDS
+
+    c = ArenaConfig()
+    for name, variant in ARENA_WORLDS.items():
+        what = "seed 004's moving obstacles" + (f", randomised ({', '.join(variant)})" if variant else "")
+        print(f"{name:<13} {f'{c.size:g}px':>7} {'-':>6} {9:>4} {'-':>7}  {'seed 004':<10} {what}")
     return 0
 
 

@@ -130,3 +130,4 @@ def test_worlds_lists_every_builtin(capsys):
     out = capsys.readouterr().out
     for name in WORLD_NAMES:
         assert name in out
+    assert "\narena " in out and "\narena_random " in out        # seed 004's arenas

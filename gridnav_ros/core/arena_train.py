@@ -103,9 +103,11 @@ class ArenaLearner:
 
 def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16, seed: int = 0,
                 callback: Callable[[EpisodeRecord], None] | None = None,
-                keep: bool = True, start_episode: int = 0) -> list[EpisodeRecord]:
+                keep: bool = True, start_episode: int = 0,
+                stop: Callable[[], bool] | None = None) -> list[EpisodeRecord]:
     """Train ``agent`` (an :class:`~gridnav_ros.core.dqn.observations.ObservationDQNAgent`)
-    until ``episodes`` episodes have ended; returns their records (none unless ``keep``).
+    until ``episodes`` episodes have ended, or ``stop()`` says so after an episode;
+    returns their records (none unless ``keep``).
 
     Arena ``k`` is seeded ``[seed, k]``; episodes still running when the count is
     reached are dropped (their pending n-step steps are stored as truncated).
@@ -135,6 +137,8 @@ def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16
                     callback(rec)
                 if keep:
                     records.append(rec)
+                if stop is not None and stop():
+                    episodes = done
             arenas.reset_arenas(ended)
             learner.restart(ended, arenas.observe())
             episode.restart(ended)
@@ -254,6 +258,36 @@ def evaluate(config: ArenaConfig, policy: str = "greedy", episodes: int = 100, *
     return np.asarray(out[:episodes])
 
 
+class SurvivalTally:
+    """The arena's headline figures over a run's episodes (memory flat in the run's length):
+    ``mean_steps`` (all episodes), ``final_mean_steps`` (the last ``window``), ``max_steps``.
+
+    ``gridnav train --world arena`` and the ROS trainer_node both report them from here.
+    """
+
+    def __init__(self, window: int = 100) -> None:
+        from collections import deque
+
+        self.tail: deque[int] = deque(maxlen=int(window))
+        self.episodes = self.total = self.max = 0
+
+    def add(self, steps: int) -> float:
+        """Count one episode's survival steps; returns the moving mean over the window."""
+        self.tail.append(int(steps))
+        self.episodes += 1
+        self.total += int(steps)
+        self.max = max(self.max, int(steps))
+        return self.window_mean()
+
+    def window_mean(self) -> float | None:
+        return float(np.mean(self.tail)) if self.tail else None
+
+    def figures(self, step_cap: int | None) -> dict[str, Any]:
+        return {"mean_steps": self.total / self.episodes if self.episodes else None,
+                "final_mean_steps": self.window_mean(), "max_steps": self.max if self.episodes else None,
+                "step_cap": step_cap}
+
+
 def survival_table(rows: dict[str, np.ndarray]) -> list[dict[str, Any]]:
     """Seed 004's Table 4-2 columns (max, min, mean steps) for each named result."""
     return [{"model": name, "max_steps": int(v.max()), "min_steps": int(v.min()), "mean_steps": float(v.mean()),
@@ -330,7 +364,6 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     ``eval_episodes`` episodes on arenas seeded apart from training (ε = 0; on the
     deterministic ``arena`` every greedy episode is the same).
     """
-    from collections import deque
     from pathlib import Path
 
     from .metrics import RunSummary
@@ -342,8 +375,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     config = arena_config(cfg)
     agent = arena_agent(cfg, config) if cfg.algo == "dqn" else None
     stats = RunSummary(cfg.window)
-    tail: deque[int] = deque(maxlen=cfg.window)
-    totals = {"steps": 0, "max": 0}
+    survival = SurvivalTally(cfg.window)
     logger = run_dir = None
     if write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", cfg.world, cfg.algo,
@@ -354,10 +386,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
         d.update(stats.add(rec))
-        tail.append(rec.steps)
-        totals["steps"] += rec.steps
-        totals["max"] = max(totals["max"], rec.steps)
-        d["mean_steps_window"] = float(np.mean(tail))
+        d["mean_steps_window"] = survival.add(rec.steps)
         if logger:
             logger.write(d)
         if on_episode:
@@ -372,9 +401,8 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     elapsed = time.perf_counter() - t0
     summary = stats.result(optimal_steps=None, final_greedy_steps=None, world=cfg.world, algo=cfg.algo,
                            seed=cfg.seed, obs=config.obs)
-    summary.update({"elapsed_s": elapsed, "mean_steps": totals["steps"] / max(1, stats.episodes),
-                    "final_mean_steps": float(np.mean(tail)) if tail else None, "max_steps": totals["max"],
-                    "step_cap": config.max_steps})
+    summary["elapsed_s"] = elapsed
+    summary.update(survival.figures(config.max_steps))
     if agent is not None:
         summary.update(agent.stats())
         if cfg.eval_episodes:
@@ -411,6 +439,7 @@ def format_arena_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "ArenaLearner", "EpisodeTally", "arena_agent", "arena_config",
+__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "ArenaLearner", "EpisodeTally", "SurvivalTally", "arena_agent",
+           "arena_config",
            "evaluate",
            "format_arena_summary", "heuristic_actions", "is_arena", "run_arena", "survival_table", "train_arena"]

@@ -42,9 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-import numpy as np
 
-from ..core.arena_train import survival_table
+from ..core.arena_train import SurvivalTally
 from ..core.atomic import atomic_copy
 from ..core.errors import ConfigError
 from ..core.factory import build_world
@@ -202,7 +201,10 @@ class TrainerController:
                               f"{exc.strerror or exc}") from None
         kept = kept or []
         self.stats = RunSummary.of_records(kept, self.p["window"])
-        self.survival = [int(r["steps"]) for r in kept]
+        self.survival = SurvivalTally(self.p["window"])
+        for r in kept:
+            if "mean_steps_window" in r:         # an arena episode (stats_record below)
+                self.survival.add(int(r["steps"]))
         self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept)
         self.last_episode = len(kept)
 
@@ -216,9 +218,7 @@ class TrainerController:
                                  "wall_time_s", "sim_time_s", "end", "start")}
         out.update(self.stats.add(rec))
         if "step_cap" in rec.extra:          # the arena: survival in steps is the headline
-            self.survival.append(rec.steps)
-            tail = self.survival[-self.p["window"]:]
-            out["mean_steps_window"] = survival_table({"tail": np.asarray(tail)})[0]["mean_steps"]
+            out["mean_steps_window"] = self.survival.add(rec.steps)
             self.context.update(obs=rec.extra.get("obs"), step_cap=rec.extra["step_cap"])
         out["optimal_steps"] = self.optimal_from(rec)
         out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
@@ -319,22 +319,14 @@ class TrainerController:
                        policy=self.policy_path, interrupted=interrupted)
         if self.restarts:
             summary["agent_restarts"] = self.restarts
-        if self.survival:
-            summary.update(self.survival_figures())
+        if self.survival.episodes:
+            summary.update(obs=self.context.get("obs"), **self.survival.figures(self.context.get("step_cap")))
         plot = self.p["plot"] and _has_matplotlib()
         if self.p["plot"] and not plot:
             self.port.log("info", "matplotlib is not installed: no curves.png")
         self.logger.finish(summary, plot=plot)
         self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
         return summary
-
-    def survival_figures(self) -> dict[str, Any]:
-        """The arena run's survival figures, as ``run_arena``'s summary has them (core.arena_train)."""
-        steps = np.asarray(self.survival)
-        tail = steps[-self.p["window"]:]
-        return {"obs": self.context.get("obs"), "mean_steps": survival_table({"all": steps})[0]["mean_steps"],
-                "final_mean_steps": survival_table({"tail": tail})[0]["mean_steps"],
-                "max_steps": int(steps.max()), "step_cap": self.context.get("step_cap")}
 
 
 def _has_matplotlib() -> bool:
