@@ -69,6 +69,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--arena", action="append", default=[], metavar="KEY=VALUE",
                    help="an arena parameter, e.g. --arena radius=6 --arena beams=64 (repeatable)")
     g.add_argument("--envs", dest="num_envs", type=int, metavar="K", help="arenas stepped together (default 16)")
+    g.add_argument("--workers", type=int, metavar="N",
+                   help="step the arenas in N worker processes (seed 004's parallel actors; default 0: in process)")
     g.add_argument("--eval-episodes", type=int, metavar="N",
                    help="greedy evaluation episodes after training (default 100; 0: none)")
     g = p.add_argument_group("agent")
@@ -130,7 +132,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
-            "policy", "obs", "num_envs", "eval_episodes")
+            "policy", "obs", "num_envs", "workers", "eval_episodes")
     out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     if args.out:
         out["run_dir"] = args.out

@@ -110,6 +110,16 @@ def test_same_seed_same_curve_and_another_seed_differs():
     assert curves[0] != curves[2]
 
 
+def test_worker_processes_give_the_same_curve():
+    config = ArenaConfig(obs="scan", **TINY)
+    curves = []
+    for workers in (0, 2):
+        agent = agent_for(config, seed=3, actors=4, **FAST)
+        records = train_arena(config, agent, 30, num_envs=4, seed=3, workers=workers)
+        curves.append([(r.steps, r.return_, r.extra["arena"]) for r in records])
+    assert curves[0] == curves[1]
+
+
 def test_dqn_learns_the_tiny_arena():
     config = ArenaConfig(obs="state", **TINY)
     random = evaluate(config, "random", 64, seed=50)
@@ -187,6 +197,7 @@ def test_gridnav_train_in_the_arena_writes_a_run_folder(tmp_path, capsys):
     (["--world", "arena", "--arena", "radius=0"], "radius"),
     (["--world", "arena", "--arena", "speed"], "KEY=VALUE"),
     (["--world", "arena", "--envs", "0"], "num_envs"),
+    (["--world", "arena", "--envs", "2", "--workers", "3"], "workers"),
     (["--world", "arena", "--obs", "pixels", "--arena", "image_size=20"], "image size"),
     (["--world", "arena", "--obs", "scan", "--dqn", "network=conv"], "network='conv'"),
 ])

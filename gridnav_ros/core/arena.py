@@ -299,14 +299,18 @@ class VecArena:
 
     # ----------------------------------------------------------------- reset
     def seed(self, seeds) -> None:
-        """Re-seed every arena's generator: an int (arena k gets ``[seed, k]``) or one seed per arena."""
+        """Re-seed every arena's generator: an int (arena k gets ``[seed, k]``) or one seed per arena
+        (an int, a list of ints as numpy's ``SeedSequence`` takes, or None).
+        """
         if isinstance(seeds, (int, np.integer)):
             self._rngs = [np.random.default_rng([int(seeds), k]) for k in range(self.num_envs)]
         else:
             seeds = list(seeds)
             if len(seeds) != self.num_envs:
                 raise ConfigError(f"{len(seeds)} seeds for {self.num_envs} arenas")
-            self._rngs = [np.random.default_rng(None if s is None else int(s)) for s in seeds]
+            self._rngs = [np.random.default_rng(None if s is None else
+                                                [int(v) for v in s] if isinstance(s, (list, tuple)) else int(s))
+                          for s in seeds]
 
     def reset(self, seeds=None) -> np.ndarray:
         """Start a new episode in every arena; returns the observations."""

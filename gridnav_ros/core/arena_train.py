@@ -104,17 +104,28 @@ class ArenaLearner:
 def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16, seed: int = 0,
                 callback: Callable[[EpisodeRecord], None] | None = None,
                 keep: bool = True, start_episode: int = 0,
-                stop: Callable[[], bool] | None = None) -> list[EpisodeRecord]:
+                stop: Callable[[], bool] | None = None, workers: int = 0) -> list[EpisodeRecord]:
     """Train ``agent`` (an :class:`~gridnav_ros.core.dqn.observations.ObservationDQNAgent`)
     until ``episodes`` episodes have ended, or ``stop()`` says so after an episode;
     returns their records (none unless ``keep``).
 
     Arena ``k`` is seeded ``[seed, k]``; episodes still running when the count is
     reached are dropped (their pending n-step steps are stored as truncated).
+    ``workers`` > 0 steps the arenas in that many processes (seed 004's parallel
+    actors, :mod:`~gridnav_ros.core.arena_workers`): the same curve, in other processes.
     """
     if int(episodes) < 1:
         raise ConfigError(f"episodes={episodes!r} must be at least 1")
-    arenas = VecArena(config, num_envs, seed=seed)
+    if workers:
+        from .arena_workers import WorkerArenas
+
+        with WorkerArenas(config, num_envs, int(workers), seed=seed) as arenas:
+            return _train(config, arenas, agent, episodes, callback, keep, start_episode, stop)
+    return _train(config, VecArena(config, num_envs, seed=seed), agent, episodes, callback, keep, start_episode,
+                  stop)
+
+
+def _train(config, arenas, agent, episodes, callback, keep, start_episode, stop) -> list[EpisodeRecord]:
     K = arenas.num_envs
     learner = ArenaLearner(agent, K)
     learner.start(arenas.reset())
@@ -395,7 +406,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     t0 = time.perf_counter()
     if agent is not None:
         train_arena(config, agent, cfg.episodes, num_envs=cfg.num_envs, seed=cfg.seed, callback=callback,
-                    keep=False)
+                    keep=False, workers=cfg.workers)
     else:
         _random_records(config, cfg.episodes, cfg.num_envs, cfg.seed, callback)
     elapsed = time.perf_counter() - t0

@@ -82,6 +82,7 @@ class TrainConfig:
     obs: str | None = None              # arena worlds: pixels | scan | state (None: scan)
     arena: dict[str, Any] = field(default_factory=dict)   # arena parameters (see core.arena)
     num_envs: int = 16                  # arena worlds: arenas stepped together
+    workers: int = 0                    # arena worlds: processes stepping them (0: this process)
     eval_episodes: int = 100            # arena worlds: greedy evaluation episodes after training
 
     def validate(self) -> "TrainConfig":
@@ -115,6 +116,8 @@ class TrainConfig:
             raise ConfigError(f"{what} is a setting of the arena worlds (arena, arena_random), not of {self.world!r}")
         if int(self.num_envs) < 1:
             raise ConfigError(f"num_envs={self.num_envs!r} must be at least 1 (K arenas)")
+        if int(self.workers) < 0 or int(self.workers) > int(self.num_envs):
+            raise ConfigError(f"workers={self.workers!r} must lie in 0..num_envs ({self.num_envs})")
         if int(self.eval_episodes) < 0:
             raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
         if int(self.seed) < 0:
@@ -145,7 +148,7 @@ FIELD_KINDS: dict[str, str] = {
     "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
     "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",
     "policy": "str", "dqn": "mapping", "env": "str", "obs": "str", "arena": "mapping",
-    "num_envs": "int", "eval_episodes": "int",
+    "num_envs": "int", "workers": "int", "eval_episodes": "int",
 }
 _OPTIONAL = frozenset(f.name for f in fields(TrainConfig) if f.default is None)
 
