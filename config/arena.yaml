@@ -19,7 +19,7 @@
     stepping: lockstep       # lockstep (one /cmd_vel = one step) | realtime (sim only: 60 Hz frames)
     obs: scan                # scan (/scan + /odom) | pixels (/camera/image_raw)
     arena_scale: 0.01        # metres per arena pixel: 400 px = 4 m
-    arena_radius: 8.0        # px, robot and obstacles
+    arena_radius: 5.0        # px, robot and obstacles
     arena_agent_speed: 120.0 # px/s
     arena_max_frames: 3600   # 60 s at 60 frames/s
     arena_frame_skip: 3
