@@ -116,9 +116,10 @@ transitions, one update per transition.
 
 ``arena`` -- ours, for the arena's ``scan`` and ``state`` vectors on a CPU: a
 256-256 ReLU dueling MLP, Huber loss, Adam 5e-4, γ 0.99, 3-step Double
-targets, uniform replay of 100 000, batch 128, one update per 2 transitions
-after 5000, τ 0.005, ε linear 1 → 0.02 over 100 000 transitions
-(bench/arena_learning.py).
+targets, uniform replay of 300 000, large batches of 512 and one update per
+16 transitions (one per step of 16 arenas: a CPU update costs about the same
+at batch 128 and 512, so few large ones learn more per second), after 5000,
+τ 0.005, ε linear 1 → 0.02 over 300 000 transitions (bench/arena_learning.py).
 """
 
 from __future__ import annotations
@@ -252,9 +253,9 @@ PRESETS["seed004"] = dict(
     optimism=None)
 PRESETS["arena"] = dict(
     network="mlp", hidden=[256, 256], activation="relu", dueling=True, loss="huber", grad_clip=10.0,
-    lr=5e-4, gamma=0.99, n_step=3, double=True, prioritized=False, batch_size=128, buffer_size=100_000,
-    warmup=5_000, train_freq=2, gradient_steps=1, tau=0.005, epsilon=1.0, epsilon_min=0.02,
-    epsilon_decay_steps=100_000, optimism=None)
+    lr=5e-4, gamma=0.99, n_step=3, double=True, prioritized=False, batch_size=512, buffer_size=300_000,
+    warmup=5_000, train_freq=16, gradient_steps=1, tau=0.005, epsilon=1.0, epsilon_min=0.02,
+    epsilon_decay_steps=300_000, optimism=None)
 
 OPTION_NAMES = tuple(f.name for f in fields(DQNConfig))
 _FIELD_TYPES = {f.name: f for f in fields(DQNConfig)}
