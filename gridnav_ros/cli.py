@@ -98,8 +98,9 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                    help="reuse a run folder that holds an earlier run (its records are replaced)")
     g.add_argument("--resume", metavar="RUN_DIR",
                    help="continue the run in RUN_DIR from its last checkpoint (as configured; --episodes may grow)")
-    g.add_argument("--checkpoint-every", type=int, default=10, metavar="N",
-                   help="write checkpoint.npz every N episodes (tabular agents; 0: never; default 10)")
+    g.add_argument("--checkpoint-every", type=int, metavar="N",
+                   help="write a checkpoint every N episodes (checkpoint.npz of a tabular agent, default 10; "
+                        "checkpoint.pt of an arena DQN, default 100; 0: never)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -240,7 +241,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .nodes.params import load_params_config
 
     overrides = _overrides(args)
-    if args.checkpoint_every < 0:
+    if args.checkpoint_every is not None and args.checkpoint_every < 0:
         raise ConfigError(f"--checkpoint-every {args.checkpoint_every} must not be negative")
     if args.resume:
         cfg = _resume_config(args.resume, overrides, args)
@@ -250,9 +251,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     from .core.arena_train import format_arena_summary, is_arena, run_arena
 
     if is_arena(cfg.world):
-        if args.resume:
-            raise ConfigError("--resume is for tabular runs; an arena run cannot be resumed yet")
-        summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite)
+        every = 100 if args.checkpoint_every is None else args.checkpoint_every
+        summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
+                               checkpoint_every=every)
         if args.json:
             from .core.runlog import dumps
 
@@ -261,7 +262,8 @@ def cmd_train(args: argparse.Namespace) -> int:
             print(format_arena_summary(summary))
         return 0
     summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
-                                 resume=bool(args.resume), checkpoint_every=args.checkpoint_every,
+                                 resume=bool(args.resume),
+                                 checkpoint_every=10 if args.checkpoint_every is None else args.checkpoint_every,
                                  keep_records=False)
     if args.json:
         from .core.runlog import dumps

@@ -186,8 +186,26 @@ def test_gridnav_train_in_the_arena_writes_a_run_folder(tmp_path, capsys):
     assert summary["mean_steps"] == pytest.approx(np.mean([r["steps"] for r in records]))
     for name in ("config.json", "summary.json", "episodes.csv", "curves.png", "policy.pt"):
         assert (out / name).is_file()
-    config = json.loads((out / "config.json").read_text())
-    assert config["arena_config"]["max_frames"] == 300
+    assert summary["arena"]["max_frames"] == 300
+    assert json.loads((out / "config.json").read_text())["arena"] == {"max_frames": 300}
+
+
+def test_an_arena_run_resumes_from_its_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    base = ["train", "--world", "arena", "--obs", "state", "--algo", "dqn", "--envs", "4", "--eval-episodes", "0",
+            "--seed", "2", "--dqn", "warmup=64", "--dqn", "hidden=[32]", "--arena", "max_frames=150",
+            "--no-progress", "--json"]
+    assert main(base + ["--episodes", "10", "--checkpoint-every", "4", "--out", str(out)]) == 0
+    first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (out / "checkpoint.pt").is_file() and first["episodes"] == 10
+    assert main(["train", "--resume", str(out), "--episodes", "14", "--checkpoint-every", "4", "--no-progress",
+                 "--json"]) == 0
+    resumed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert resumed["resumed_from"] == 8 and resumed["episodes"] == 14
+    records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in records] == list(range(1, 15))
+    assert main(["train", "--resume", str(out), "--episodes", "12", "--no-progress"]) == 2   # checkpoint at 12
+    assert "nothing to resume" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv, word", [

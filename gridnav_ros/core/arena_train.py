@@ -109,8 +109,9 @@ def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16
     until ``episodes`` episodes have ended, or ``stop()`` says so after an episode;
     returns their records (none unless ``keep``).
 
-    Arena ``k`` is seeded ``[seed, k]``; episodes still running when the count is
-    reached are dropped (their pending n-step steps are stored as truncated).
+    Arena ``k`` is seeded ``[seed, k]`` (``seed`` may be a tuple: :func:`arena_seeds`);
+    episodes still running when the count is reached are dropped (their pending
+    n-step steps are stored as truncated).
     ``workers`` > 0 steps the arenas in that many processes (seed 004's parallel
     actors, :mod:`~gridnav_ros.core.arena_workers`): the same curve, in other processes.
     """
@@ -121,8 +122,15 @@ def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16
 
         with WorkerArenas(config, num_envs, int(workers), seed=seed) as arenas:
             return _train(config, arenas, agent, episodes, callback, keep, start_episode, stop)
-    return _train(config, VecArena(config, num_envs, seed=seed), agent, episodes, callback, keep, start_episode,
-                  stop)
+    arenas = VecArena(config, num_envs)
+    arenas.seed(arena_seeds(seed, arenas.num_envs))
+    return _train(config, arenas, agent, episodes, callback, keep, start_episode, stop)
+
+
+def arena_seeds(seed, num_envs: int) -> list[list[int]]:
+    """Arena ``k``'s seed: ``[seed, k]`` (an int ``seed``), or ``[*seed, k]`` (a tuple of ints)."""
+    base = [int(v) for v in seed] if isinstance(seed, (tuple, list)) else [int(seed)]
+    return [base + [k] for k in range(int(num_envs))]
 
 
 def _train(config, arenas, agent, episodes, callback, keep, start_episode, stop) -> list[EpisodeRecord]:
@@ -365,9 +373,17 @@ def _random_records(config: ArenaConfig, episodes: int, num_envs: int, seed: int
         episode.restart(ended)
 
 
-def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False) -> tuple[dict[str, Any], Any]:
+def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False, resume: bool = False,
+              checkpoint_every: int = 100) -> tuple[dict[str, Any], Any]:
     """``gridnav train`` in an arena world: train (``dqn``) or run (``random``), write the run
     folder as for the grids, evaluate the result; returns ``(summary, agent)``.
+
+    A DQN run writes ``checkpoint.pt`` (weights, optimizer, counters; atomic) every
+    ``checkpoint_every`` episodes (0: never).  ``resume`` continues the run in
+    ``cfg.run_dir`` from it: the records after it are dropped, the rest read back
+    into the summary, and training goes on with an empty replay buffer (the replay
+    is not saved) on arenas seeded ``[seed, episodes done, k]`` -- so a resumed
+    run is a continuation, not a replay of the uninterrupted one.
 
     Summary figures beyond the grids' (:class:`~gridnav_ros.core.metrics.RunSummary`):
     ``mean_steps`` and ``final_mean_steps`` (survival steps, all episodes and the last
@@ -388,11 +404,23 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
     stats = RunSummary(cfg.window)
     survival = SurvivalTally(cfg.window)
     logger = run_dir = None
-    if write:
+    done = 0
+    if resume:
+        if not (write and cfg.run_dir) or agent is None:
+            raise ConfigError("resume needs a DQN run folder to continue (run_dir)")
+        run_dir = Path(cfg.run_dir)
+        done, kept = _resume_arena(run_dir, agent)
+        stats = RunSummary.of_records(kept, cfg.window)
+        for r in kept:
+            survival.add(int(r["steps"]))
+        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept)
+        if done >= cfg.episodes:
+            raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
+                              "nothing to resume (give more --episodes)")
+    elif write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", cfg.world, cfg.algo,
                                                                         cfg.seed)
-        logger = RunLogger(run_dir, config={**cfg.to_dict(), "arena_config": config.to_dict()},
-                           overwrite=overwrite)
+        logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
 
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
@@ -400,13 +428,17 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
         d["mean_steps_window"] = survival.add(rec.steps)
         if logger:
             logger.write(d)
+            if agent is not None and checkpoint_every and rec.episode % checkpoint_every == 0:
+                agent.next_episode = rec.episode
+                agent.save(run_dir / ARENA_CHECKPOINT)
         if on_episode:
             on_episode(d)
 
     t0 = time.perf_counter()
     if agent is not None:
-        train_arena(config, agent, cfg.episodes, num_envs=cfg.num_envs, seed=cfg.seed, callback=callback,
-                    keep=False, workers=cfg.workers)
+        train_arena(config, agent, cfg.episodes - done, num_envs=cfg.num_envs,
+                    seed=(cfg.seed, done) if done else cfg.seed, callback=callback, keep=False,
+                    workers=cfg.workers, start_episode=done)
     else:
         _random_records(config, cfg.episodes, cfg.num_envs, cfg.seed, callback)
     elapsed = time.perf_counter() - t0
@@ -414,6 +446,9 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
                            seed=cfg.seed, obs=config.obs)
     summary["elapsed_s"] = elapsed
     summary.update(survival.figures(config.max_steps))
+    summary["arena"] = config.to_dict()
+    if resume:
+        summary["resumed_from"] = done
     if agent is not None:
         summary.update(agent.stats())
         if cfg.eval_episodes:
@@ -428,6 +463,26 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False)
         summary["run_dir"] = str(run_dir)
         logger.finish(summary, plot=cfg.plot)
     return summary, agent
+
+
+ARENA_CHECKPOINT = "checkpoint.pt"
+
+
+def _resume_arena(run_dir, agent) -> tuple[int, list[dict[str, Any]]]:
+    """Load ``run_dir``'s checkpoint into ``agent``; returns (episodes done, their records)."""
+    from .runlog import read_records
+
+    path = run_dir / ARENA_CHECKPOINT
+    if not path.is_file():
+        raise ConfigError(f"--resume {str(run_dir)!r}: no {ARENA_CHECKPOINT} there (checkpoints are written every "
+                          "--checkpoint-every episodes)")
+    agent.load(path)
+    done = int(agent.next_episode)
+    jsonl = run_dir / "episodes.jsonl"
+    kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
+    if [r.get("episode") for r in kept] != list(range(1, done + 1)):
+        raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
+    return done, kept
 
 
 def format_arena_summary(s: dict[str, Any]) -> str:

@@ -35,6 +35,7 @@ import multiprocessing as mp
 import numpy as np
 
 from .arena import ArenaConfig, VecArena
+from .arena_train import arena_seeds
 from .errors import ConfigError
 
 
@@ -76,8 +77,8 @@ class WorkerArenas:
         self._conns, self._procs = [], []
         for share in shares:
             parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(child, config, [[int(seed), int(k)] for k in share]),
-                               daemon=True)
+            seeds = arena_seeds(seed, num_envs)
+            proc = ctx.Process(target=_serve, args=(child, config, [seeds[int(k)] for k in share]), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)
