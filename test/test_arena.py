@@ -22,7 +22,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import gridnav_ros.gym  # noqa: F401  (registers the ids)
-from gridnav_ros.core.arena import ArenaConfig, VecArena, make_arena_config
+from gridnav_ros.core.arena import ArenaConfig, VecArena, make_arena_config, step_outcome
 from gridnav_ros.core.errors import ConfigError
 
 DT = 1.0 / 60.0
@@ -145,6 +145,28 @@ def test_rewards_add_up_over_an_episode_that_reaches_the_cap():
             break
     assert trunc[0] and not term[0] and steps == 3
     assert total == pytest.approx(0.1 * 9)
+
+
+def test_step_outcome_is_vecarena_reward():
+    """The reward, terminated, truncated an agent computes from frame counts equal VecArena.step's."""
+    rng = np.random.default_rng(0)
+    ends = set()
+    for i in range(20):
+        config = ArenaConfig(max_frames=40 if i % 2 else 200)    # 40: not a multiple of frame_skip, reached
+        arena = VecArena(config, 1, seed=i)
+        arena.reset()
+        steps = 0
+        while True:
+            start = int(arena.t[0])
+            _, r, term, trunc = arena.step(rng.integers(0, 3, size=1))      # mostly stay: some reach the cap
+            steps += 1
+            contact = int(arena.t[0]) if term[0] else None
+            end = steps * config.frame_skip
+            assert step_outcome(config, start, end, contact) == (r[0], bool(term[0]), bool(trunc[0]))
+            if term[0] or trunc[0]:
+                ends.add("collision" if term[0] else "cap")
+                break
+    assert ends == {"collision", "cap"}
 
 
 def test_scan_ranges_match_geometry():

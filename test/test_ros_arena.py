@@ -33,7 +33,6 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from gridnav_ros.core.arena import ArenaConfig, VecArena  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
-from gridnav_ros.nodes.arena_sim import step_outcome  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
 
@@ -46,28 +45,6 @@ D = math.sqrt(0.5)
 # the test's own stand-in for the command of each action: (linear.x, linear.y) in REP-103 m/s (y up)
 COMMANDS = {0: (0.0, 0.0), 1: (0.0, SPEED), 2: (D * SPEED, D * SPEED), 3: (SPEED, 0.0), 4: (D * SPEED, -D * SPEED),
             5: (0.0, -SPEED), 6: (-D * SPEED, -D * SPEED), 7: (-SPEED, 0.0), 8: (-D * SPEED, D * SPEED)}
-
-
-def test_step_outcome_is_vecarena_reward():
-    """The reward, terminated, truncated an agent computes from frame counts equal VecArena.step's."""
-    rng = np.random.default_rng(0)
-    ends = set()
-    for i in range(20):
-        config = ArenaConfig(max_frames=40 if i % 2 else 200)    # 40: not a multiple of frame_skip, reached
-        arena = VecArena(config, 1, seed=i)
-        arena.reset()
-        steps = 0
-        while True:
-            start = int(arena.t[0])
-            _, r, term, trunc = arena.step(rng.integers(0, 3, size=1))      # mostly stay: some reach the cap
-            steps += 1
-            contact = int(arena.t[0]) if term[0] else None
-            end = steps * config.frame_skip
-            assert step_outcome(config, start, end, contact) == (r[0], bool(term[0]), bool(trunc[0]))
-            if term[0] or trunc[0]:
-                ends.add("collision" if term[0] else "cap")
-                break
-    assert ends == {"collision", "cap"}
 
 
 @pytest.fixture(scope="module")

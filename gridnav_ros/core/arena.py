@@ -239,6 +239,33 @@ _DENSE_SCAN = 2048     # up to this many (obstacle, beam) pairs, a scan tries ev
 _ANGLE_MARGIN = 1e-6   # [rad] added to an obstacle's half-angle when choosing the beams it may cross
 
 
+def survival_reward(config: ArenaConfig, frames: int) -> float:
+    """``survive_reward`` for each of ``frames`` frames survived, summed frame by frame."""
+    reward = 0.0
+    for _ in range(int(frames)):
+        reward += config.survive_reward
+    return reward
+
+
+def step_outcome(config: ArenaConfig, start_frame: int, end_frame: int,
+                 contact_frame: int | None = None) -> tuple[float, bool, bool]:
+    """``(reward, terminated, truncated)`` of one step from its frames (counted from the episode's start):
+    the rule :meth:`VecArena.step` applies to all arenas at once, for one step told by its frames
+    (the ROS agent reads them from the stamps).
+
+    ``survive_reward`` per frame survived (a collision's own frame is not), then
+    ``collision_reward`` on a collision unless the step would have ended at or after
+    ``max_frames``; truncated when the episode reached ``max_frames`` without one.
+    """
+    last = end_frame if contact_frame is None else contact_frame - 1
+    reward = survival_reward(config, max(0, last - start_frame))
+    if contact_frame is not None:
+        if start_frame + config.frame_skip < config.max_frames:
+            reward += config.collision_reward
+        return reward, True, False
+    return reward, False, end_frame >= config.max_frames
+
+
 class VecArena:
     """``num_envs`` arenas stepped together (the numpy state of all of them).
 
@@ -292,9 +319,7 @@ class VecArena:
         base = np.repeat(2.0 * np.pi * np.arange(8) / 8.0, 2)                 # o1, o2 for each i
         self._wave_base, self._wave_sign = base, np.tile([1.0, -1.0], 8)
         self._wave_speed = np.tile([c.fast_speed, c.slow_speed], 8)
-        self._survive = np.zeros(c.frame_skip + 1)              # the reward of n frames survived, summed frame by frame
-        for n in range(1, c.frame_skip + 1):
-            self._survive[n] = self._survive[n - 1] + c.survive_reward
+        self._survive = np.array([survival_reward(c, n) for n in range(c.frame_skip + 1)])
         self._all = np.ones(K, dtype=bool)
 
     # ----------------------------------------------------------------- reset
@@ -372,7 +397,7 @@ class VecArena:
         rewards = self._survive[ran - terminated]     # the collision frame earns nothing
         truncated = running & ~self.collided & (self.t >= c.max_frames)
         self.done |= truncated
-        rewards += np.where(terminated & (step_end < c.max_frames), c.collision_reward, 0.0)
+        rewards += np.where(terminated & (step_end < c.max_frames), c.collision_reward, 0.0)   # step_outcome's rule
         if self._scans is not None:
             if running.all():
                 self._scans[:, 1:] = self._scans[:, :-1].copy()
@@ -692,4 +717,4 @@ class VecArena:
 
 
 __all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ArenaConfig", "N_ACTIONS", "OBSERVATIONS",
-           "VecArena", "make_arena_config"]
+           "VecArena", "make_arena_config", "step_outcome", "survival_reward"]

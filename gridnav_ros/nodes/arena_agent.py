@@ -25,7 +25,7 @@ and /scan (obs ``scan``) or ``frame_skip`` images (obs ``pixels``).
 :class:`ArenaObservation` rebuilds the core's observation from them exactly as
 ``VecArena.observe`` builds it (the last ``stack`` scans normalised, newest first, then
 the position / size; or the step's frames), and
-:func:`~gridnav_ros.nodes.arena_sim.step_outcome` the reward, termination and truncation
+:func:`~gridnav_ros.core.arena.step_outcome` the reward, termination and truncation
 from the stamps and the agent's own step count.
 
 Lock-step: after ``/reset_world`` the start state (the newest state after the answer)
@@ -49,11 +49,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena import ArenaConfig
+from ..core.arena import ArenaConfig, step_outcome
 from ..core.arena_train import ArenaLearner, EpisodeTally, arena_agent, arena_config
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
-from .arena_sim import action_velocity, ns_frames, step_outcome, to_pixels
+from .arena_sim import action_velocity, ns_frames, to_pixels
 
 LOCKSTEP_RESEND_S = 0.25
 RESET_RETRY_S = 0.2

@@ -50,7 +50,7 @@ topic                      type                                 meaning
 
 Time: sim time counts frames (``stamp = round(frames · dt · 1e9)`` ns) from 0; a reset
 takes one frame of sim time, so every published state has a stamp of its own.  An
-agent reads the step's reward from the stamps (:func:`step_outcome`).
+agent reads the step's reward from the stamps (:func:`~gridnav_ros.core.arena.step_outcome`).
 
 Stepping: ``lockstep`` -- one command is one step (``frame_skip`` frames), answered at
 once with /clock, /odom, /scan, /obstacles, /bumper (and the frames), all stamped with
@@ -120,26 +120,6 @@ def to_metres(x_px: float, y_px: float, config: ArenaConfig, scale: float) -> tu
 
 def to_pixels(x_m: float, y_m: float, config: ArenaConfig, scale: float) -> tuple[float, float]:
     return (x_m / scale, config.size - y_m / scale)
-
-
-def step_outcome(config: ArenaConfig, start_frame: int, end_frame: int,
-                 contact_frame: int | None = None) -> tuple[float, bool, bool]:
-    """``(reward, terminated, truncated)`` of one step, from its frames (counted from the episode's start).
-
-    As :meth:`VecArena.step <gridnav_ros.core.arena.VecArena.step>` sums them: ``survive_reward``
-    per frame survived (a collision's own frame is not), then ``collision_reward`` on a
-    collision unless the step would have ended at or after ``max_frames``; truncated when
-    the episode reached ``max_frames`` without a collision.
-    """
-    reward = 0.0
-    last = end_frame if contact_frame is None else contact_frame - 1
-    for _ in range(start_frame, last):
-        reward += config.survive_reward
-    if contact_frame is not None:
-        if start_frame + config.frame_skip < config.max_frames:
-            reward += config.collision_reward
-        return reward, True, False
-    return reward, False, end_frame >= config.max_frames
 
 
 @dataclass
@@ -244,4 +224,4 @@ class ArenaSim:
 
 
 __all__ = ["ArenaSim", "ArenaState", "action_velocity", "command_action", "frames_ns", "ns_frames",
-           "step_outcome", "to_metres", "to_pixels"]
+           "to_metres", "to_pixels"]
