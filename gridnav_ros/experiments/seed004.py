@@ -111,8 +111,8 @@ def _track(config: ArenaConfig, agent, seed: int, max_steps: int) -> dict[str, A
 
 def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
     """Train on both arenas, evaluate trained, random and heuristic policies, record one episode."""
-    obs = "state"
-    episodes = ctx.pick(12_000, 24)
+    obs = "scan"
+    episodes = ctx.pick(6000, 24)
     num_envs = ctx.pick(16, 4)
     evals = ctx.pick(EVAL_EPISODES, 4)
     options = dict(STUDY_DQN) if not ctx.smoke else {**STUDY_DQN, "warmup": 200, "hidden": [32, 32]}
@@ -192,8 +192,9 @@ def _snapshots(path, track: dict[str, Any], panels: int = 6, trail: int = 3) -> 
 def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
     """Figure 4-3, Table 4-2 (with the heuristic row), Figure 4-2-style snapshots, the claims."""
     h, st = res.headline, res.settings
-    rep.text(f"Observation `{h.obs}` (the agent's position and the {st['arena']['nearest']} nearest obstacles' "
-             f"relative positions and velocities), DQN preset `arena` ({st['dqn']}), {st['num_envs']} arenas "
+    rep.text(f"Observation `{h.obs}` (a {st['arena']['beams']}-beam laser scan of {st['arena']['max_range']:g} px "
+             f"range, the last {st['arena']['stack']} scans, and the agent's position), DQN preset `arena` "
+             f"({st['dqn']}), {st['num_envs']} arenas "
              f"stepped together, {st['episodes']} training episodes per arena kind and seed "
              f"({fmt(h.train_time_s)} s in all).  Evaluation: {st['eval_episodes']} episodes, ε = "
              f"{st['eval_epsilon']} (on the deterministic arena a greedy policy plays one episode over and "
