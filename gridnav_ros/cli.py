@@ -254,23 +254,18 @@ def cmd_train(args: argparse.Namespace) -> int:
         every = 100 if args.checkpoint_every is None else args.checkpoint_every
         summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
                                checkpoint_every=every)
-        if args.json:
-            from .core.runlog import dumps
-
-            print(dumps(summary))
-        else:
-            print(format_arena_summary(summary))
-        return 0
-    summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
-                                 resume=bool(args.resume),
-                                 checkpoint_every=10 if args.checkpoint_every is None else args.checkpoint_every,
-                                 keep_records=False)
+        table = format_arena_summary
+    else:
+        every = 10 if args.checkpoint_every is None else args.checkpoint_every
+        summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
+                                     resume=bool(args.resume), checkpoint_every=every, keep_records=False)
+        table = format_summary
     if args.json:
         from .core.runlog import dumps
 
         print(dumps(summary))
     else:
-        print(format_summary(summary))
+        print(table(summary))
     return 0
 
 
