@@ -17,7 +17,8 @@
 Runs :func:`~gridnav_ros.core.arena_train.train_arena` for ``--episodes``
 episodes of ``--envs`` arenas with the arenas in this process (``workers 0``)
 and in 2, 4 ... worker processes, interleaved over ``--repeats`` rounds, and
-prints transitions per second (best round) and the ratio to in-process.  Two
+prints transitions per second (best round; from the first episode's end on, so
+the workers' start-up is left out) and the ratio to in-process.  Two
 settings: collecting only (the replay never reaches its warm-up, so no
 learning) and training (the ``arena`` preset).  The curves are identical in every
 setting (tested), so only the speed differs.
@@ -42,11 +43,18 @@ from gridnav_ros.core.dqn.observations import ObservationDQNAgent  # noqa: E402
 
 
 def rate(config: ArenaConfig, options: dict, envs: int, workers: int, episodes: int) -> float:
+    """Transitions per second from the first episode's end on (the workers' start-up left out)."""
     agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, 9, make_config(options), seed=1,
                                 actors=envs, max_steps=config.max_steps)
-    t0 = time.perf_counter()
-    train_arena(config, agent, episodes, num_envs=envs, seed=1, keep=False, workers=workers)
-    return agent.env_steps / (time.perf_counter() - t0)
+    first: list[tuple[float, int]] = []
+
+    def on_episode(_rec) -> None:
+        if not first:
+            first.append((time.perf_counter(), agent.env_steps))
+
+    train_arena(config, agent, episodes, num_envs=envs, seed=1, keep=False, workers=workers, callback=on_episode)
+    t_end, steps_end = time.perf_counter(), agent.env_steps
+    return (steps_end - first[0][1]) / (t_end - first[0][0])
 
 
 def main(argv=None) -> int:
@@ -60,7 +68,7 @@ def main(argv=None) -> int:
     config = ArenaConfig(obs=args.obs)
     preset = "seed004" if args.obs == "pixels" else "arena"
     settings = {"collecting": {"preset": preset, "warmup": 10 ** 9, "buffer_size": 50_000},
-                "training": {"preset": preset, "batch_size": 512, "train_freq": 16}}
+                "training": {"preset": preset, "warmup": 2000}}
     counts = [0] + list(args.workers)
     print(f"obs {args.obs}, {args.envs} arenas, {args.episodes} episodes a run, best of {args.repeats} rounds "
           f"(interleaved); transitions per second")
