@@ -224,3 +224,15 @@ def test_bad_arena_input_is_one_line_and_exit_2(argv, word, capsys, tmp_path):
     rc = main(["train", *argv, *algo, "--episodes", "1", "--out", str(tmp_path / "r"), "--no-progress"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and word in err, err
+
+
+def test_the_device_is_picked_by_itself():
+    agent = agent_for(ArenaConfig(obs="state", **TINY), actors=1, buffer_size=100)
+    expected = "cuda" if torch.cuda.is_available() else "cpu"
+    assert agent.device.type == expected
+    assert next(agent.online.parameters()).device.type == expected
+    if not torch.cuda.is_available():
+        with pytest.raises(ConfigError, match="device='cuda'"):
+            agent_for(ArenaConfig(obs="state", **TINY), actors=1, buffer_size=100, device="cuda")
+    with pytest.raises(ConfigError, match="device"):
+        agent_for(ArenaConfig(obs="state", **TINY), actors=1, buffer_size=100, device="tpu")

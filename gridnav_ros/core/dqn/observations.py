@@ -39,6 +39,10 @@ Networks (option ``network``)
           ``Q = V + A − mean A``; He-normal weights (Keras ``he_normal``) on the
           convolutions and the 512-unit layers, Glorot-uniform on the outputs.
 
+The networks live on option ``device`` (``auto``: ``cuda`` when torch sees a GPU,
+else ``cpu``); batches go there and Q-values come back, so the store, the replay
+buffer and the rest of the agent stay on the CPU.
+
 Rows the replay buffer still names are never overwritten: the store holds
 ``buffer_size`` rows plus one per truncated episode in that span plus a margin
 for the actors' pending n-step windows (:func:`store_rows`); a terminated
@@ -196,8 +200,24 @@ class StoreNetwork(nn.Module):
         return self.q_of(self.store.fetch(rows))
 
     def q_of(self, x: torch.Tensor) -> torch.Tensor:
-        """Q-values of observations given directly (network input, already scaled)."""
-        return self.core.forward_features(x) if self._features else self.core(x)
+        """Q-values of observations given directly (network input, already scaled), on the CPU.
+
+        The network may live on a GPU: the batch goes there and the ``(B, n_actions)``
+        values come back (autograd follows), so the rest of the agent stays on the CPU.
+        """
+        device = next(self.core.parameters()).device
+        x = x.to(device, non_blocking=True)
+        q = self.core.forward_features(x) if self._features else self.core(x)
+        return q if device.type == "cpu" else q.cpu()
+
+
+def pick_device(name: str) -> torch.device:
+    """The device of option ``device``: ``auto`` is ``cuda`` when torch sees a GPU, else ``cpu``."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("DQN option device='cuda', but torch sees no CUDA device here (use auto or cpu)")
+    return torch.device(name)
 
 
 def store_rows(config: DQNConfig, actors: int, max_steps: int) -> int:
@@ -253,7 +273,8 @@ class ObservationDQNAgent(DQNAgent):
             else:
                 core = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
                 nets.append(StoreNetwork(core, self.store, True))
-        self.online, self.target = nets
+        self.device = pick_device(c.device)
+        self.online, self.target = (net.to(self.device) for net in nets)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.optimizer = _adam(self.online.parameters(), c.lr)
@@ -323,4 +344,4 @@ class ObservationDQNAgent(DQNAgent):
 
 
 __all__ = ["ACTIVATIONS", "ConvQNetwork", "ObservationDQNAgent", "ObservationStore", "StoreNetwork",
-           "pack_frames", "store_rows", "unpack_frames"]
+           "pack_frames", "pick_device", "store_rows", "unpack_frames"]

@@ -83,6 +83,9 @@ Episodes and runtime
                                       world by ``make_dqn_agent`` unless the run sets its own
     ``threads`` (1)                   ``torch.set_num_threads`` (process-wide); 0 = leave as is
     ``deterministic`` (True)          ``torch.use_deterministic_algorithms`` (process-wide)
+    ``device`` (``auto``)             observation agents (the arena): where the networks
+                                      run -- ``auto`` picks ``cuda`` when torch sees a GPU,
+                                      else ``cpu``; ``cuda`` without one is an error
 
 Presets
 =======
@@ -137,6 +140,7 @@ from .network import ACTIVATIONS
 
 LOSSES = ("mse", "huber")
 NETWORKS = ("mlp", "conv")
+DEVICES = ("auto", "cpu", "cuda")
 
 
 @dataclass(frozen=True)
@@ -182,6 +186,7 @@ class DQNConfig:
     max_steps: int | None = None
     threads: int = 1
     deterministic: bool = True
+    device: str = "auto"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -190,6 +195,7 @@ class DQNConfig:
         _choice("activation", self.activation, tuple(ACTIVATIONS))
         _choice("loss", self.loss, LOSSES)
         _choice("network", self.network, NETWORKS)
+        _choice("device", self.device, DEVICES)
         if not self.hidden or min(self.hidden) < 1:
             raise ConfigError(f"hidden={list(self.hidden)!r} must list at least one layer size, each at least 1")
         for name in ("lr", "huber_delta", "per_eps"):
