@@ -317,10 +317,12 @@ def _print_summary(path: Path) -> None:
     import json
 
     from .cli import format_summary
+    from .core.arena_train import format_arena_summary
 
     try:
         summary = json.loads(path.read_text())
-        print(format_summary(summary), file=sys.stderr, flush=True)
+        table = format_arena_summary if "step_cap" in summary else format_summary     # an arena run
+        print(table(summary), file=sys.stderr, flush=True)
     except (OSError, ValueError, KeyError):
         pass        # no summary (the run stopped early): the status line said so
 

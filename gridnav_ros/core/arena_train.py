@@ -498,7 +498,8 @@ def format_arena_summary(s: dict[str, Any]) -> str:
     if ev:
         rows.append((f"greedy evaluation ({ev['episodes']} episodes)",
                      f"mean {ev['mean_steps']:.1f}, min {ev['min_steps']}, max {ev['max_steps']}"))
-    rows.append(("training time [s]", f"{s['elapsed_s']:.1f}"))
+    elapsed = s.get("elapsed_s", s.get("wall_time_s"))      # headless: the run's time; ROS: the episodes'
+    rows.append(("training time [s]", "-" if elapsed is None else f"{elapsed:.1f}"))
     if s.get("run_dir"):
         rows.append(("run folder", s["run_dir"]))
     width = max(len(r[0]) for r in rows)
