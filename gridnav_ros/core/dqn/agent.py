@@ -234,13 +234,17 @@ class DQNAgent:
                 actor: int = 0) -> None:
         """Store one step (of parallel actor ``actor``) and learn when a learning phase is due."""
         self.buffer.add(s, a, r, s2, terminated, truncated, actor)
-        self.counts[s, a] += 1.0
-        self._weights[s, a] *= self.config.optimism_decay
+        self._count(s, a)
         self.env_steps += 1
         freq = self.config.train_freq
         due = (self.env_steps % freq == 0) if freq > 0 else (terminated or truncated)
         if due and len(self.buffer) >= max(self.config.warmup, 1):
             self.learn()
+
+    def _count(self, s: int, a: int) -> None:
+        """One more try of ``(s, a)`` (the ``optimism`` counts; :meth:`add_counts` for many)."""
+        self.counts[s, a] += 1.0
+        self._weights[s, a] *= self.config.optimism_decay
 
     def learn(self) -> None:
         """One learning phase: ``gradient_steps`` updates, then the hard target copy if due."""

@@ -284,14 +284,8 @@ class ObservationDQNAgent(DQNAgent):
         self._weights_t = torch.from_numpy(self._weights)
         self._all_states = torch.zeros(0, dtype=torch.long)
 
-    def observe(self, s: int, a: int, r: float, s2: int, terminated: bool, truncated: bool = False,
-                actor: int = 0) -> None:
-        self.buffer.add(s, a, r, s2, terminated, truncated, actor)
-        self.env_steps += 1
-        freq = self.config.train_freq
-        due = (self.env_steps % freq == 0) if freq > 0 else (terminated or truncated)
-        if due and len(self.buffer) >= max(self.config.warmup, 1):
-            self.learn()
+    def _count(self, s: int, a: int) -> None:
+        """Rows are not states: nothing to count (the ``optimism`` option is off)."""
 
     def step_epsilon(self) -> float:
         """ε after ``env_steps`` transitions: linear from ``epsilon`` to ``epsilon_min`` over
