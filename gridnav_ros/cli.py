@@ -21,6 +21,7 @@ Examples::
     gridnav train --config config/train.yaml --episodes 200
     gridnav worlds
     gridnav experiment list
+    gridnav sweep config/sweeps/learning_rate.yaml --workers 2
 
 Bad input (an unknown world, α outside (0, 1], a ragged map, ...) prints one
 line ``gridnav: error: ...`` naming the bad value and exits with status 2.
@@ -294,6 +295,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return run_cli(args)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .runmany.cli import run_cli
+
+    return run_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gridnav", description=__doc__.split("\n")[0],
                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -311,6 +318,11 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
         add_arguments(p)
         p.set_defaults(func=cmd_experiment)
+    from .runmany.cli import add_arguments as sweep_arguments
+
+    p = sub.add_parser("sweep", help="train over a YAML search space of train options (local pool or Ray Tune)")
+    sweep_arguments(p)
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

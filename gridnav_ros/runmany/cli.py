@@ -1,0 +1,204 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""``gridnav sweep``: train over a YAML search space on a local process pool or Ray Tune.
+
+::
+
+    gridnav sweep config/sweeps/learning_rate.yaml                     # every core of this machine
+    gridnav sweep config/sweeps/planning_steps.yaml --workers 2 --out runs/sweeps/n
+    gridnav sweep space.yaml --engine ray --asha --metric mean_return --mode max
+    gridnav sweep space.yaml --engine ray --address auto               # a running Ray cluster
+
+One line per finished trial and a progress bar go to stderr; the sweep folder
+gets the trials' run folders and results.csv/.md, best.yaml/.json, plot.png.
+Ctrl-C stops the trials that are running and keeps (and reports) the finished ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..core.errors import ConfigError
+from .engine import ENGINES, Interrupted, Outcome, check_engine
+
+DEFAULT_OUT = "runs/sweeps"
+
+
+def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--engine local|ray``, ``--workers N``, ``--address A`` (the sweep's and the studies')."""
+    g = parser.add_argument_group("engine")
+    g.add_argument("--engine", choices=ENGINES, default="local",
+                   help="local: a process pool on this machine (default); ray: Ray Tune (pip install "
+                        "-r requirements-ray.txt)")
+    g.add_argument("--workers", type=int, metavar="N", help="runs at a time (default: the core count)")
+    g.add_argument("--address", metavar="A",
+                   help="with --engine ray: the cluster (auto, or ray://HOST:PORT); default: a local Ray "
+                        "started for the run")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the sweep's arguments to the ``sweep`` parser."""
+    parser.add_argument("space", help="the sweep file (YAML: base, space, samples, metric, mode, seed)")
+    parser.add_argument("--samples", type=int, metavar="N", help="draws of the random kinds per grid point")
+    parser.add_argument("--metric", help="summary figure to rank by: convergence_episode (default), "
+                                         "mean_return, success_rate, greedy_gap, max_return, ...")
+    parser.add_argument("--mode", choices=("min", "max"), help="better is smaller or larger (default: by metric)")
+    parser.add_argument("--seed", type=int, help="seed of the random draws (default: the file's, or 0)")
+    parser.add_argument("--out", help=f"the sweep folder (default {DEFAULT_OUT}/<file>-<time>)")
+    parser.add_argument("--overwrite", action="store_true", help="reuse a sweep folder that holds a sweep")
+    parser.add_argument("--dry-run", action="store_true", help="list the trials and stop")
+    parser.add_argument("--no-progress", action="store_true", help="no per-trial lines, no progress bar")
+    add_engine_arguments(parser)
+    g = parser.add_argument_group("ASHA (with --engine ray)")
+    g.add_argument("--asha", action="store_true", help="stop bad trials early with Tune's ASHA scheduler")
+    g.add_argument("--grace-period", type=int, default=None, metavar="EPISODES",
+                   help="episodes before ASHA may stop a trial (default: a tenth of the episodes)")
+    g.add_argument("--reduction-factor", type=float, default=3.0, help="ASHA's reduction factor (default 3)")
+    g.add_argument("--report-every", type=int, default=1, metavar="EPISODES",
+                   help="report to Tune every this many episodes (default 1)")
+
+
+class SweepProgress:
+    """One line per finished trial and a bar for the whole sweep, on stderr."""
+
+    def __init__(self, sweep, total: int, enabled: bool = True, stream=sys.stderr) -> None:
+        self.sweep, self.total, self.enabled, self.stream = sweep, total, enabled, stream
+        self.tty = stream.isatty()
+        self.every = max(1, total // 10)
+        self.done: list[Outcome] = []
+        self.t0 = time.perf_counter()
+
+    def __call__(self, o: Outcome) -> None:
+        from .sweep import describe, metric_of, ranked
+
+        self.done.append(o)
+        if not self.enabled:
+            return
+        n = len(self.done)
+        value = metric_of(o, self.sweep.metric)
+        what = o.error.splitlines()[0] if o.status == "error" else \
+            f"{self.sweep.metric} {'-' if value is None else f'{value:.4g}'}"
+        line = f"{o.key} {o.status:<7} {describe(self.sweep.trials[o.index])}  {what}  ({o.elapsed_s:.1f} s)"
+        best = ranked(self.done, self.sweep.metric, self.sweep.mode)[0]
+        bv = metric_of(best, self.sweep.metric)
+        frac = n / self.total
+        bar = (f"[{'#' * int(24 * frac)}{'.' * (24 - int(24 * frac))}] {n}/{self.total} trials  "
+               f"{time.perf_counter() - self.t0:.1f} s  best {self.sweep.metric} "
+               f"{'-' if bv is None else f'{bv:.4g}'} ({best.key})")
+        if self.tty:
+            self.stream.write("\r\033[K" + line + "\n" + bar + ("\n" if n == self.total else ""))
+        else:
+            self.stream.write(line + "\n")
+            if n % self.every == 0 or n == self.total:
+                self.stream.write(bar + "\n")
+        self.stream.flush()
+
+
+def _sweep_dir(args: argparse.Namespace) -> Path:
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = Path(DEFAULT_OUT) / f"{Path(args.space).stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if out.exists() and any(out.iterdir()) and not args.overwrite:
+        raise ConfigError(f"sweep folder {str(out)!r} is not empty (give --overwrite or another --out)")
+    if out.exists() and args.overwrite:
+        import shutil
+
+        shutil.rmtree(out / "trials", ignore_errors=True)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def tune_settings(args: argparse.Namespace, sweep, out: Path) -> dict[str, Any] | None:
+    """The Tune settings of a Ray sweep (ASHA's, if asked for); None on the local engine."""
+    from .sweep import EPISODE_METRICS, make_trial_config, trial_overrides
+
+    if args.asha and args.engine != "ray":
+        raise ConfigError("--asha needs --engine ray (Tune's scheduler)")
+    if args.report_every < 1:
+        raise ConfigError(f"--report-every {args.report_every} must be at least 1")
+    if args.engine != "ray":
+        return None
+    tune: dict[str, Any] = {"metric": sweep.metric, "mode": sweep.mode, "storage": str((out / "ray").resolve()),
+                            "name": "tune"}
+    if args.asha:
+        if sweep.metric not in EPISODE_METRICS:
+            raise ConfigError(f"--asha compares trials as they train: metric {sweep.metric!r} has no value before "
+                              f"the end (use one of {', '.join(sorted(EPISODE_METRICS))})")
+        overrides, config_file, _ = trial_overrides(sweep.path, {**sweep.base, **sweep.trials[0]})
+        episodes = make_trial_config(overrides, config_file).episodes
+        grace = args.grace_period if args.grace_period is not None else max(1, episodes // 10)
+        if grace < 1:
+            raise ConfigError(f"--grace-period {grace} must be at least 1")
+        if args.reduction_factor <= 1:
+            raise ConfigError(f"--reduction-factor {args.reduction_factor:g} must be more than 1")
+        tune.update(scheduler="asha", time_attr="episode", max_t=episodes, grace_period=grace,
+                    reduction_factor=args.reduction_factor)
+    return tune
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    """Carry out ``gridnav sweep ...``; returns the exit status (130 after Ctrl-C, finished trials kept)."""
+    from .engine import run_tasks
+    from .sweep import clear_unfinished, describe, load_sweep, tasks_of, write_report
+
+    sweep = load_sweep(args.space, samples=args.samples, metric=args.metric, mode=args.mode, seed=args.seed)
+    workers = check_engine(args.engine, args.workers, args.address)
+    if args.dry_run:
+        for i, values in enumerate(sweep.trials):
+            print(f"trial_{i:03d}  {describe({**sweep.base, **values})}")
+        return 0
+    if args.asha and args.engine != "ray":
+        raise ConfigError("--asha needs --engine ray (Tune's scheduler)")
+    out = _sweep_dir(args)
+    tune = tune_settings(args, sweep, out)
+    import yaml
+
+    (out / "sweep.yaml").write_text(yaml.safe_dump({
+        "base": sweep.base, "space": {p.name: ({p.kind: list(p.values)} if p.values else {p.kind: [p.low, p.high]})
+                                      for p in sweep.params},
+        "samples": sweep.samples, "metric": sweep.metric, "mode": sweep.mode, "seed": sweep.seed}, sort_keys=False))
+    tasks = tasks_of(sweep, out, report_every=args.report_every)
+    progress = SweepProgress(sweep, len(tasks), enabled=not args.no_progress)
+    print(f"gridnav sweep: {len(tasks)} trials on {args.engine} ({workers} at a time) into {out}",
+          file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    try:
+        outcomes = run_tasks(tasks, engine=args.engine, workers=workers, address=args.address,
+                             on_outcome=progress, tune=tune)
+    except Interrupted as stop:
+        kept = sorted(stop.outcomes, key=lambda o: o.index)
+        clear_unfinished(out, kept)
+        write_report(sweep, out, kept, engine=args.engine, wall_s=time.perf_counter() - t0, interrupted=True)
+        print(f"gridnav: interrupted: {len(kept)} of {len(tasks)} trials finished, kept in {out}",
+              file=sys.stderr, flush=True)
+        return 130
+    best = write_report(sweep, out, outcomes, engine=args.engine, wall_s=time.perf_counter() - t0)
+    failed = [o for o in outcomes if o.status == "error"]
+    if best:
+        print(f"best {best['trial']} ({describe(best['params'])}): {sweep.metric} {best['value']:.4g}; "
+              f"results: {out}/results.md")
+    else:
+        print(f"no trial has a value of {sweep.metric}; results: {out}/results.md")
+    if failed:
+        print(f"gridnav sweep: {len(failed)} trial(s) failed: {failed[0].key}: {failed[0].error.splitlines()[0]}",
+              file=sys.stderr)
+        return 1
+    return 0

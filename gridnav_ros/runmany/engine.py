@@ -1,0 +1,199 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The run-many layer: a list of seeded tasks in, their results out, on one of two engines.
+
+A :class:`Task` names a top-level function (``"package.module:function"``) and its
+keyword arguments; every seed a run uses is in those arguments, so a task gives
+the same result wherever it runs.  :func:`run_tasks` runs a list of them:
+
+* ``engine="local"`` (the default): a pool of ``workers`` fresh processes on this
+  machine (``spawn``; default: the core count).  ``workers=1`` runs them one
+  after another in this process, as a plain loop would.
+* ``engine="ray"``: Ray Tune trials (:mod:`.ray_engine`; Ray is imported only then),
+  on the cluster at ``address`` (``auto``, ``ray://host:port``) or on a local Ray
+  started for the run.
+
+The task's function is called as ``fn(**kwargs, report=report)``; ``report``
+is None on the local engine and, on Ray, hands intermediate metrics to Tune (its
+schedulers, ASHA, may stop the trial there).  It returns a JSON-able dict.
+
+Ctrl-C stops the workers and raises :class:`Interrupted`, which carries the
+outcomes of the tasks that had finished.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from ..core.errors import ConfigError
+
+ENGINES = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run: ``fn(**kwargs)`` where ``fn`` is ``"module:function"`` (importable on any worker)."""
+
+    key: str
+    fn: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    """What became of one task: its result, or the error it raised, or where a scheduler stopped it."""
+
+    index: int                  # its place in the list given to run_tasks
+    key: str
+    status: str                 # "done" | "stopped" (a Tune scheduler stopped it early) | "error"
+    result: dict[str, Any] | None = None
+    error: str | None = None
+    elapsed_s: float = 0.0
+    last: dict[str, Any] | None = None     # the last intermediate metrics it reported (Ray)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`run_tasks`: ``outcomes`` holds the tasks that had finished."""
+
+    def __init__(self, outcomes: list[Outcome]) -> None:
+        super().__init__(f"interrupted after {len(outcomes)} finished task(s)")
+        self.outcomes = outcomes
+
+
+def resolve(name: str) -> Callable[..., dict[str, Any]]:
+    """The function ``"module:function"`` names."""
+    module, sep, attr = name.partition(":")
+    if not sep:
+        raise ConfigError(f"task function {name!r} is not 'module:function'")
+    return getattr(importlib.import_module(module), attr)
+
+
+def call(task: Task, report: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Run ``task`` here (what every engine does with it in the end)."""
+    return resolve(task.fn)(**task.kwargs, report=report)
+
+
+def default_workers() -> int:
+    """This machine's core count (the CPUs this process may use)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:          # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def check_engine(engine: str, workers: int | None, address: str | None) -> int:
+    """Validate the engine options (ConfigError naming a bad one); returns the worker count."""
+    if engine not in ENGINES:
+        raise ConfigError(f"--engine {engine!r}: choose local or ray")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers {workers} must be at least 1")
+    if address and engine != "ray":
+        raise ConfigError(f"--address {address!r} needs --engine ray")
+    if address and not (address == "auto" or address.startswith("ray://") or ":" in address):
+        raise ConfigError(f"--address {address!r}: give auto, ray://HOST:PORT or HOST:PORT")
+    return workers or default_workers()
+
+
+def run_tasks(tasks: Sequence[Task], engine: str = "local", workers: int | None = None,
+              address: str | None = None, on_outcome: Callable[[Outcome], None] | None = None,
+              tune: dict[str, Any] | None = None) -> list[Outcome]:
+    """Run every task on ``engine``; returns their outcomes in the order of ``tasks``.
+
+    ``on_outcome`` is called as each task finishes (in the order they finish).
+    ``tune`` (Ray only) holds Tune settings: ``metric``, ``mode``, ``scheduler``
+    (``"asha"``), ``grace_period``, ``reduction_factor``, ``max_t``, ``time_attr``,
+    ``storage`` (a folder for Tune's own files) and ``name``.
+    """
+    workers = check_engine(engine, workers, address)
+    keys = [t.key for t in tasks]
+    if len(set(keys)) != len(keys):
+        raise ConfigError("task keys must be unique")
+    if tune and engine != "ray":
+        raise ConfigError("Tune settings (a scheduler such as ASHA) need --engine ray")
+    if engine == "ray":
+        from .ray_engine import run_ray
+
+        done = run_ray(tasks, workers, address, on_outcome, dict(tune or {}))
+    elif workers == 1 or len(tasks) <= 1:
+        done = _run_here(tasks, on_outcome)
+    else:
+        done = _run_pool(tasks, workers, on_outcome)
+    return sorted(done, key=lambda o: o.index)
+
+
+def run_one(index: int, task: Task) -> Outcome:
+    """Run ``task`` and wrap what it returns or raises (a ConfigError's message, else the traceback)."""
+    t0 = time.perf_counter()
+    try:
+        result = call(task)
+    except ConfigError as exc:
+        return Outcome(index, task.key, "error", error=str(exc), elapsed_s=time.perf_counter() - t0)
+    except Exception as exc:      # noqa: BLE001 - reported as the task's outcome
+        detail = "".join(traceback.format_exception(exc)).strip()
+        return Outcome(index, task.key, "error", error=f"{type(exc).__name__}: {exc}\n{detail}",
+                       elapsed_s=time.perf_counter() - t0)
+    return Outcome(index, task.key, "done", result=result, elapsed_s=time.perf_counter() - t0)
+
+
+def _run_here(tasks: Sequence[Task], on_outcome) -> list[Outcome]:
+    done: list[Outcome] = []
+    try:
+        for i, task in enumerate(tasks):
+            out = run_one(i, task)
+            done.append(out)
+            if on_outcome:
+                on_outcome(out)
+    except KeyboardInterrupt:
+        raise Interrupted(done) from None
+    return done
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)      # the parent stops the pool on Ctrl-C
+
+
+def _run_indexed(item: tuple[int, Task]) -> Outcome:
+    return run_one(*item)
+
+
+def _run_pool(tasks: Sequence[Task], workers: int, on_outcome) -> list[Outcome]:
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    done: list[Outcome] = []
+    pool = ctx.Pool(min(workers, len(tasks)), initializer=_ignore_sigint)
+    try:
+        for out in pool.imap_unordered(_run_indexed, list(enumerate(tasks)), chunksize=1):
+            done.append(out)
+            if on_outcome:
+                on_outcome(out)
+    except KeyboardInterrupt:
+        pool.terminate()
+        pool.join()
+        raise Interrupted(done) from None
+    except BaseException:
+        pool.terminate()
+        pool.join()
+        raise
+    pool.close()
+    pool.join()
+    return done
