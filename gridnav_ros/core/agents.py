@@ -35,6 +35,11 @@ drawn twice the last draw wins).  That is a synchronous variant of Sutton &
 Barto's sequential loop which is several times faster in numpy and learns
 as fast (``bench/bench_tabular.py`` measures both side by side);
 ``planning="sequential"`` gives the textbook loop.
+
+Headless training in a grid world runs these same steps compiled
+(:mod:`~gridnav_ros.core.tabular_kernel`, numba, when it is installed): the
+same Q-tables, records and generator states, bit for bit, many times faster.
+The methods here are the reference, and what the ROS ``agent_node`` drives.
 """
 
 from __future__ import annotations
@@ -199,9 +204,40 @@ class TabularAgent:
         self.planning = planning
         self.rng = rng if rng is not None else np.random.default_rng()
         self.Q = np.full((self.n_states, self.n_actions), float(q_init))
+        self._kmodel = None     # the compiled kernel's copy of the model (tabular_kernel.KernelModel)
+        self._model_stale = False
         self.model = DynaModel(self.n_states, self.n_actions) if self.n_planning else None
         self.epsilon = self.schedule(0)
         self._next_action: tuple[int, int] | None = None
+
+    # -- Dyna-Q's model, shared with the compiled kernel
+    @property
+    def model(self) -> DynaModel | None:
+        """Dyna-Q's model (None for the other algorithms), up to date with the compiled kernel's.
+
+        While :mod:`~gridnav_ros.core.tabular_kernel` trains, the model lives in its arrays; reading
+        ``model`` gives a :class:`DynaModel` of that state (a new object when the kernel has moved on).
+        Change it through the agent (:meth:`observe`) or by assigning a new model.
+        """
+        if self._model_stale:
+            self._model = self._kmodel.to_dyna()
+            self._model_stale = False
+        return self._model
+
+    @model.setter
+    def model(self, model: DynaModel | None) -> None:
+        self._model = model
+        self._kmodel = None
+        self._model_stale = False
+
+    def _kernel_model(self, width: int):
+        """The kernel's arrays of the model (built from :attr:`model` when missing); marks the model stale."""
+        if self._kmodel is None:
+            from .tabular_kernel import KernelModel
+
+            self._kmodel = KernelModel.from_dyna(self._model, width)
+        self._model_stale = True
+        return self._kmodel
 
     # -- policy
     def begin_episode(self, episode: int) -> None:
@@ -238,8 +274,10 @@ class TabularAgent:
             td_update(self.Q, s, a, r, s2, terminated, self.alpha, self.gamma, a2=a2)
             return
         td_update(self.Q, s, a, r, s2, terminated, self.alpha, self.gamma)
-        if self.model is not None:
-            self.model.feed(s, a, r, s2, terminated)
+        model = self.model
+        if model is not None:
+            self._kmodel = None     # the Python model moves on: the kernel rebuilds its copy from it
+            model.feed(s, a, r, s2, terminated)
             self.plan(self.n_planning)
 
     def plan(self, n: int) -> None:

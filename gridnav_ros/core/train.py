@@ -67,23 +67,72 @@ def describe_start(world, state: int) -> dict:
     return out
 
 
+#: Seconds of Python-path training after which ``train(kernel=None)`` moves to the compiled kernel
+#: (numba's start-up, about a second, is only worth paying for a run that is not short).
+KERNEL_AFTER_S = 1.0
+
+
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
           callback: Callable[[EpisodeRecord], None] | None = None,
-          start_episode: int = 0, keep: bool = True) -> list[EpisodeRecord]:
+          start_episode: int = 0, keep: bool = True, kernel: bool | None = None) -> list[EpisodeRecord]:
     """Train ``agent`` for ``episodes`` episodes; returns every record (``keep``), else none.
 
     ``keep=False`` holds no record in memory (a long run would grow without bound;
     ``callback`` sees each one, and the run folder has them on disk).
+
+    ``kernel``: play the episodes (and score deterministic worlds) in the compiled
+    :mod:`~gridnav_ros.core.tabular_kernel` where it supports the world and agent --
+    the same records, Q-table and generator states as the Python loop, so the two
+    may take turns within a run.  True: from the first episode; False: never; None
+    (default): once the Python loop has taken :data:`KERNEL_AFTER_S` seconds, when
+    numba is installed and ``GRIDNAV_KERNEL`` is not ``python``.
     """
+    play, score = run_episode, (scorer.score if scorer is not None else None)
+    auto = kernel is None and _kernel_possible(agent)
+
+    def use_kernel() -> None:
+        nonlocal play, score
+        from . import tabular_kernel as tk
+
+        if tk.supports(world, agent):
+            play = tk.EpisodeRunner(world, agent)
+            if scorer is not None and tk.KernelScorer.usable(scorer):
+                score = tk.KernelScorer(scorer).score
+
+    if kernel and _kernel_possible(agent):
+        use_kernel()
     records = []
+    spent = 0.0
     for ep in range(start_episode, start_episode + episodes):
-        rec = run_episode(world, agent, ep)
+        if auto and spent >= KERNEL_AFTER_S:
+            auto = False
+            use_kernel()
+        t0 = time.perf_counter()
+        rec = play(world, agent, ep)
         if scorer is not None:      # from where the episode began; not timed: evaluation
             start = rec.start["state"]
-            rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values(), start)
+            rec.greedy_steps, rec.greedy_optimal = score(agent.q_values(), start)
             rec.extra["optimal_steps"] = scorer.optimal_from(start)
+        spent += time.perf_counter() - t0
         if keep:
             records.append(rec)
         if callback is not None:
             callback(rec)
     return records
+
+
+def _kernel_possible(agent) -> bool:
+    """Whether the compiled kernel may apply, without importing numba (a tabular agent, numba installed)."""
+    import importlib.util
+    import os
+
+    from .agents import TabularAgent
+
+    if type(agent) is not TabularAgent:
+        return False
+    if os.environ.get("GRIDNAV_KERNEL", "").strip().lower() in ("python", "off", "0", "no", "false"):
+        return False
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):
+        return False
