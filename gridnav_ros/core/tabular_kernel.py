@@ -219,6 +219,7 @@ def _episode(Q, rng, wrng, algo, epsilon, alpha, gamma, n_planning, sequential,
     returns the episode's return.
     """
     n_a = Q.shape[1]
+    random_agent = algo == 0
     if random_start:
         s = starts[wrng.integers(0, starts.shape[0])]
     else:
@@ -240,7 +241,7 @@ def _episode(Q, rng, wrng, algo, epsilon, alpha, gamma, n_planning, sequential,
             a = next_a
             next_a = -1
         else:
-            a = _act(Q, s, rng, epsilon, algo == 0)
+            a = _act(Q, s, rng, epsilon, random_agent)
         n = nout[s, a]
         k = 0
         if n > 1:       # np.searchsorted(cum, u, side="right")
@@ -256,7 +257,7 @@ def _episode(Q, rng, wrng, algo, epsilon, alpha, gamma, n_planning, sequential,
         if algo == 2:
             nxt = 0.0
             if not term:    # on-policy: the next action is chosen before the update
-                a2 = _act(Q, s2, rng, epsilon, False)
+                a2 = _act(Q, s2, rng, epsilon, random_agent)     # False here: one compiled _act
                 next_a = -1 if trunc else a2
                 nxt = Q[s2, a2]
             delta = r + gamma * nxt - Q[s, a]
@@ -325,8 +326,8 @@ class KernelModel:
         self._alloc(max(1, int(capacity)))
 
     def _alloc(self, cap: int) -> None:
-        old = None if not hasattr(self, "sa") else (self.sa, self.s2, self.r, self.done, self.nkeys, self.ks2,
-                                                   self.kr, self.kdone, self.kc)
+        old = None if not hasattr(self, "sa") else (
+            self.sa, self.s2, self.r, self.done, self.nkeys, self.ks2, self.kr, self.kdone, self.kc)
         w = self.width
         self.sa, self.s2 = np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64)
         self.r, self.done = np.zeros(cap), np.zeros(cap, dtype=np.bool_)
