@@ -75,7 +75,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--eval-episodes", type=int, metavar="N",
                    help="greedy evaluation episodes after training (default 100; 0: none)")
     g = p.add_argument_group("agent")
-    g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn (default dyna_q)")
+    g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn | reinforce | actor_critic | a2c | ppo "
+                                  "(default dyna_q)")
     g.add_argument("--episodes", type=int)
     g.add_argument("--seed", type=int)
     g.add_argument("--alpha", type=float, help="learning rate, (0, 1] (default 0.8)")
@@ -92,6 +93,10 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--dqn-preset", help="DQN preset: default | thesis")
     g.add_argument("--dqn", action="append", default=[], metavar="KEY=VALUE",
                    help="a DQN option, e.g. --dqn double=true --dqn lr=5e-4 (repeatable)")
+    g.add_argument("--pg-preset", help="policy-gradient preset: default | grid | cartpole | pendulum (rl-zoo settings)")
+    g.add_argument("--pg", action="append", default=[], metavar="KEY=VALUE",
+                   help="a policy-gradient option, e.g. --pg lr=1e-3 --pg clip_range=0.1 --pg network=tabular "
+                        "(repeatable; see docs/policy_gradient.md)")
     g = p.add_argument_group("output")
     g.add_argument("--config", help="YAML file of settings (flat keys or a ROS params file)")
     g.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
@@ -141,6 +146,11 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     dqn = _dqn_options(args)
     if dqn:
         out["dqn"] = dqn
+    pg = _key_values(args.pg, "--pg")
+    if args.pg_preset:
+        pg["preset"] = args.pg_preset
+    if pg:
+        out["pg"] = pg
     arena = _key_values(args.arena, "--arena")
     if arena:
         out["arena"] = arena
@@ -250,12 +260,20 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
     from .core.arena_train import format_arena_summary, is_arena, run_arena
+    from .core.factory import PG_ALGORITHMS
 
     if is_arena(cfg.world):
         every = 100 if args.checkpoint_every is None else args.checkpoint_every
         summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
                                checkpoint_every=every)
         table = format_arena_summary
+    elif cfg.env and cfg.algo in PG_ALGORITHMS:
+        from .gym.pg_run import run_pg_env
+
+        every = 100 if args.checkpoint_every is None else args.checkpoint_every
+        summary, _ = run_pg_env(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
+                                checkpoint_every=every)
+        table = format_summary
     else:
         every = 10 if args.checkpoint_every is None else args.checkpoint_every
         summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,

@@ -76,7 +76,7 @@ def test_config_file_and_flags_override(tmp_path, capsys):
 
 BAD = [
     (["--world", "nowhere"], "unknown world 'nowhere'"),
-    (["--algo", "ppo"], "unknown algorithm 'ppo'"),
+    (["--algo", "trpo"], "unknown algorithm 'trpo'"),
     (["--reward", "shiny"], "unknown reward 'shiny'"),
     (["--alpha", "0"], "alpha=0.0 is outside (0.0, 1.0]"),
     (["--alpha", "1.5"], "alpha=1.5"),

@@ -78,6 +78,7 @@ class TrainConfig:
     plot: bool = True                   # write curves.png
     policy: str | None = None           # a Q-table / checkpoint to start from
     dqn: dict[str, Any] = field(default_factory=dict)   # DQN options (see core.dqn)
+    pg: dict[str, Any] = field(default_factory=dict)    # policy-gradient options (see core.pg)
     env: str | None = None              # a Gymnasium environment id instead of a world
     obs: str | None = None              # arena worlds: pixels | scan | state (None: scan)
     arena: dict[str, Any] = field(default_factory=dict)   # arena parameters (see core.arena)
@@ -147,7 +148,7 @@ FIELD_KINDS: dict[str, str] = {
     "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
     "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
     "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",
-    "policy": "str", "dqn": "mapping", "env": "str", "obs": "str", "arena": "mapping",
+    "policy": "str", "dqn": "mapping", "pg": "mapping", "env": "str", "obs": "str", "arena": "mapping",
     "num_envs": "int", "workers": "int", "eval_episodes": "int",
 }
 _OPTIONAL = frozenset(f.name for f in fields(TrainConfig) if f.default is None)

@@ -31,7 +31,9 @@ from .config import TrainConfig
 from .errors import ConfigError
 from .worlds import make_world
 
-ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",)
+#: The policy-based algorithms (:mod:`gridnav_ros.core.pg`; torch).
+PG_ALGORITHMS = ("reinforce", "actor_critic", "a2c", "ppo")
+ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",) + PG_ALGORITHMS
 
 
 def build_world(cfg: TrainConfig, seed: int | None = None):
@@ -89,6 +91,10 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
         from .dqn import make_dqn_agent   # imports torch only when asked for
 
         return make_dqn_agent(cfg, n_states, n_actions, world)
+    if cfg.algo in PG_ALGORITHMS:
+        from .pg import make_pg_agent    # imports torch only when asked for
+
+        return make_pg_agent(cfg, n_states, n_actions, world)
     agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
                          gamma=cfg.gamma, n_planning=cfg.planning_steps,
                          epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
@@ -98,15 +104,42 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     return agent
 
 
+def policy_file_name(algo: str, pg: dict | None = None) -> str:
+    """The policy file a run of ``algo`` writes: ``policy.pt`` (torch agents: DQN and the neural
+    policy-gradient ones), ``actor_critic.npz`` (the tabular actor-critic, ``pg: {network: tabular}``),
+    else ``q_table.npz``.
+    """
+    if algo == "dqn" or algo in PG_ALGORITHMS and (pg or {}).get("network", "mlp") != "tabular":
+        return "policy.pt"
+    return "actor_critic.npz" if algo in PG_ALGORITHMS else "q_table.npz"
+
+
 def check_policy_file(path: str) -> None:
-    """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN checkpoint, else a ``.npz``
-    Q-table), without a world: a missing, corrupt or foreign file is a ConfigError naming it.
+    """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN or policy-gradient checkpoint,
+    else a ``.npz`` Q-table or actor-critic table), without a world: a missing, corrupt or foreign
+    file is a ConfigError naming it.
     """
     if str(path).endswith(".pt"):
         from .dqn.agent import read_checkpoint
+        from .pg.agent import read_pg_checkpoint
 
-        read_checkpoint(path)
-    else:
-        from .agents import load_q_table
+        try:
+            read_checkpoint(path)
+        except ConfigError:
+            read_pg_checkpoint(path)
+        return
+    from .agents import load_q_table
 
+    try:
         load_q_table(path)
+    except ConfigError:
+        if not _is_actor_critic_table(path):
+            raise
+
+
+def _is_actor_critic_table(path: str) -> bool:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return "H" in data and "V" in data
+    except Exception:  # noqa: BLE001 - any failure means "not one"
+        return False

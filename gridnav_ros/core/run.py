@@ -25,7 +25,7 @@ from typing import Any, Callable
 
 from .config import TrainConfig
 from .errors import ConfigError
-from .factory import build_agent, build_world
+from .factory import build_agent, build_world, policy_file_name
 from .agents import TabularAgent
 from .metrics import EpisodeRecord, PolicyScorer, RunSummary
 from .runlog import RunLogger, default_run_dir
@@ -60,7 +60,7 @@ def run_training(cfg: TrainConfig, world=None,
                               "(gridnav_ros.cli.train_world builds it)")
         world = build_world(cfg)
     agent = build_agent(cfg, world.n_states, world.n_actions, world)
-    scorer = PolicyScorer(world, cfg.gamma if cfg.algo != "dqn" else agent.gamma) \
+    scorer = PolicyScorer(world, getattr(agent, "gamma", cfg.gamma)) \
         if hasattr(world, "mdp") else None
     name = cfg.env or cfg.world
     run_dir = None
@@ -118,7 +118,7 @@ def run_training(cfg: TrainConfig, world=None,
     if resume:
         summary["resumed_from"] = done
     if logger:
-        policy = run_dir / ("policy.pt" if cfg.algo == "dqn" else "q_table.npz")
+        policy = run_dir / policy_file_name(cfg.algo, cfg.pg)
         agent.save(policy)
         summary["policy"] = str(policy)
         summary["run_dir"] = str(run_dir)

@@ -1,0 +1,315 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Known-answer and behaviour tests of the policy-based agents (torch, CPU, no ROS)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from gridnav_ros.cli import main  # noqa: E402
+from gridnav_ros.core.config import make_config  # noqa: E402
+from gridnav_ros.core.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.factory import build_agent, build_world  # noqa: E402
+from gridnav_ros.core.pg import (ActionSpec, PolicyAgent, TabularActorCritic, gae, make_pg_config,  # noqa: E402
+                                 returns_to_go)
+from gridnav_ros.core.pg.distributions import (categorical_entropy, categorical_log_prob,  # noqa: E402
+                                               gaussian_entropy, gaussian_log_prob, sample_categorical,
+                                               tanh_log_det)
+from gridnav_ros.core.pg.losses import clipped_surrogate, value_loss  # noqa: E402
+from gridnav_ros.core.pg.network import ActorCriticNet  # noqa: E402
+from gridnav_ros.core.pg.optim import FlatOptimizer  # noqa: E402
+from gridnav_ros.core.run import run_training  # noqa: E402
+
+# ------------------------------------------------------------------ returns and advantages
+
+
+def test_returns_to_go_by_hand():
+    # one env, 5 steps: an episode that terminates at t=1, one truncated at t=3, one still running at t=4
+    r = [1.0, 2.0, 3.0, 4.0, 5.0]
+    term = [False, True, False, False, False]
+    trunc = [False, False, False, True, False]
+    nv = [9.0, 9.0, 9.0, 10.0, 20.0]          # V(s') of each step; only truncation / rollout end use it
+    g = 0.5
+    want = [1 + g * 2,            # t0: r0 + γ r1 (t1 terminated)
+            2.0,                  # t1
+            3 + g * (4 + g * 10),  # t2: r2 + γ (r3 + γ V(s'3)) (t3 truncated: bootstrap)
+            4 + g * 10,            # t3
+            5 + g * 20]            # t4: the rollout's end bootstraps
+    np.testing.assert_allclose(returns_to_go(r, term, trunc, nv, g), want)
+
+
+def test_gae_by_hand_and_lambda_one_is_returns_minus_values():
+    r = np.array([1.0, 0.0, 2.0, 1.0])
+    v = np.array([0.5, 1.0, 1.5, 2.0])
+    nv = np.array([1.0, 1.5, 7.0, 3.0])       # t2 ended (terminated): its V(s') must not count
+    term = np.array([False, False, True, False])
+    trunc = np.zeros(4, dtype=bool)
+    g, lam = 0.9, 0.8
+    d = [r[0] + g * nv[0] - v[0], r[1] + g * nv[1] - v[1], r[2] - v[2], r[3] + g * nv[3] - v[3]]
+    a2 = d[2]
+    a1 = d[1] + g * lam * a2
+    a0 = d[0] + g * lam * a1
+    np.testing.assert_allclose(gae(r, v, nv, term, trunc, g, lam), [a0, a1, a2, d[3]])
+    # λ = 1: advantages + V = discounted returns (with the same bootstraps)
+    np.testing.assert_allclose(gae(r, v, nv, term, trunc, g, 1.0) + v, returns_to_go(r, term, trunc, nv, g))
+    # λ = 0: the one-step TD errors
+    np.testing.assert_allclose(gae(r, v, nv, term, trunc, g, 0.0), d)
+
+
+def test_gae_truncation_bootstraps_but_does_not_carry():
+    r, v = np.array([1.0, 1.0]), np.array([0.0, 0.0])
+    nv = np.array([5.0, 0.0])
+    a = gae(r, v, nv, [False, False], [True, False], 0.5, 1.0)
+    assert a[0] == pytest.approx(1 + 0.5 * 5.0)       # bootstraps from V(s'0), not from step 1
+    assert a[1] == pytest.approx(1.0)
+
+
+def test_gae_batched_columns_are_independent():
+    rng = np.random.default_rng(0)
+    T, K = 7, 3
+    r, v, nv = rng.normal(size=(T, K)), rng.normal(size=(T, K)), rng.normal(size=(T, K))
+    term, trunc = rng.random((T, K)) < 0.2, rng.random((T, K)) < 0.2
+    both = gae(r, v, nv, term, trunc, 0.99, 0.95)
+    for k in range(K):
+        np.testing.assert_allclose(both[:, k], gae(r[:, k], v[:, k], nv[:, k], term[:, k], trunc[:, k], 0.99, 0.95))
+
+
+# ------------------------------------------------------------------ distributions and losses
+
+
+def test_softmax_log_prob_and_entropy_closed_form():
+    logits = torch.tensor([[1.0, 2.0, 0.5], [0.0, 0.0, 0.0]], dtype=torch.float64)
+    a = torch.tensor([1, 2])
+    p = np.exp(logits.numpy()) / np.exp(logits.numpy()).sum(1, keepdims=True)
+    np.testing.assert_allclose(categorical_log_prob(logits, a).numpy(), np.log([p[0, 1], p[1, 2]]))
+    np.testing.assert_allclose(categorical_entropy(logits).numpy(), -(p * np.log(p)).sum(1))
+    assert categorical_entropy(logits)[1].item() == pytest.approx(math.log(3))
+
+
+def test_gaussian_log_prob_entropy_and_tanh_correction():
+    mean = torch.tensor([[0.5, -1.0]], dtype=torch.float64)
+    log_std = torch.tensor([0.2, -0.3], dtype=torch.float64)
+    u = torch.tensor([[1.0, 0.0]], dtype=torch.float64)
+    s = np.exp(log_std.numpy())
+    want = sum(-0.5 * ((u[0, i].item() - mean[0, i].item()) / s[i]) ** 2 - math.log(s[i]) - 0.5 * math.log(2 * math.pi)
+               for i in range(2))
+    assert gaussian_log_prob(mean, log_std, u).item() == pytest.approx(want)
+    assert gaussian_entropy(log_std, torch.Size([1])).item() == pytest.approx(
+        sum(0.5 + 0.5 * math.log(2 * math.pi) + math.log(si) for si in s))
+    x = torch.tensor([[0.3, -2.0, 8.0]], dtype=torch.float64)
+    assert tanh_log_det(x).item() == pytest.approx(float(np.log(1 - np.tanh(x.numpy()) ** 2).sum()), rel=1e-6)
+
+
+def test_gumbel_sampling_follows_the_softmax():
+    rng = np.random.default_rng(3)
+    logits = np.log(np.array([[0.2, 0.5, 0.3]])).repeat(20000, axis=0)
+    counts = np.bincount(sample_categorical(logits, rng), minlength=3) / 20000
+    np.testing.assert_allclose(counts, [0.2, 0.5, 0.3], atol=0.015)
+
+
+def test_clipped_surrogate_on_a_hand_built_batch():
+    ratio = torch.tensor([0.5, 1.1, 1.5, 0.7])
+    adv = torch.tensor([1.0, 1.0, 1.0, -2.0])
+    # min(ρA, clip(ρ, 0.8, 1.2)A): 0.5 ; 1.1 ; 1.2 ; min(-1.4, -1.6) = -1.6
+    assert clipped_surrogate(ratio.log(), adv, 0.2).item() == pytest.approx(-(0.5 + 1.1 + 1.2 - 1.6) / 4)
+
+
+def test_value_clipping_is_pessimistic():
+    v, ret, old = torch.tensor([2.0]), torch.tensor([3.0]), torch.tensor([0.0])
+    assert value_loss(v, ret).item() == pytest.approx(1.0)
+    # clipped: 0 + clip(2, -0.5, 0.5) = 0.5 → (3 - 0.5)² = 6.25 > 1
+    assert value_loss(v, ret, old, 0.5).item() == pytest.approx(6.25)
+
+
+def test_flat_optimizer_matches_torch_adam_and_rmsprop():
+    for kind, ref in (("adam", lambda p: torch.optim.Adam(p, lr=1e-2, eps=1e-5)),
+                      ("rmsprop", lambda p: torch.optim.RMSprop(p, lr=1e-2, alpha=0.99, eps=1e-5))):
+        torch.manual_seed(0)
+        a = ActorCriticNet(3, 2, continuous=False, hidden=[8, 8])
+        b = ActorCriticNet(3, 2, continuous=False, hidden=[8, 8])
+        b.load_state_dict(a.state_dict())
+        flat, opt = FlatOptimizer(a, kind, lr=1e-2, eps=1e-5), ref(b.parameters())
+        x = torch.randn(16, 3)
+        for _ in range(5):
+            for net in (a, b):
+                out, v = net(x)
+                (out.pow(2).sum() + v.sum() * 3).backward()
+            flat.clip_grad_norm(0.5)
+            torch.nn.utils.clip_grad_norm_(b.parameters(), 0.5)
+            flat.step()
+            opt.step()
+            flat.zero_grad()
+            opt.zero_grad()
+        for (name, pa), pb in zip(a.named_parameters(), b.parameters()):
+            torch.testing.assert_close(pa, pb, rtol=1e-5, atol=1e-6, msg=f"{kind} {name}")
+
+
+def test_numpy_acting_forward_equals_torch():
+    for shared in (False, True):
+        net = ActorCriticNet(5, 3, continuous=False, hidden=[16, 8], shared=shared)
+        FlatOptimizer(net)
+        x = torch.randn(4, 5)
+        with torch.no_grad():
+            want = net.policy(x).numpy()
+        np.testing.assert_allclose(net.numpy_policy()(x.numpy()), want, rtol=1e-5, atol=1e-6)
+
+
+# ------------------------------------------------------------------ options and bad input
+
+
+@pytest.mark.parametrize("options, fragment", [
+    ({"clip_range": 0}, "clip_range=0"),
+    ({"clip_range": -0.1}, "clip_range=-0.1"),
+    ({"gae_lambda": 1.5}, "gae_lambda"),
+    ({"gae_lambda": -0.1}, "gae_lambda"),
+    ({"bogus": 1}, "unknown pg option 'bogus'"),
+    ({"network": "tabular"}, "network=tabular"),
+    ({"lr_schedule": "linear"}, "needs total_steps"),
+    ({"preset": "atari"}, "unknown pg preset 'atari'"),
+])
+def test_bad_options_name_the_value(options, fragment):
+    with pytest.raises(ConfigError, match=fragment.replace("(", r"\(")):
+        make_pg_config("ppo", options)
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--world", "grid4", "--algo", "ppo", "--pg", "clip_range=0"], "clip_range=0"),
+    (["--world", "grid4", "--algo", "a2c", "--pg", "gae_lambda=2"], "gae_lambda"),
+    (["--world", "grid4", "--algo", "ppo", "--pg", "action=gaussian"], "action=gaussian"),
+    (["--env", "Pendulum-v1", "--algo", "ppo", "--pg", "action=discrete"], "action=discrete"),
+    (["--env", "Pendulum-v1", "--algo", "dqn"], "Discrete actions"),
+    (["--env", "CartPole-v1", "--algo", "actor_critic", "--pg", "network=tabular"], "network=tabular"),
+])
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, fragment):
+    assert main(["train", "--no-progress", "--episodes", "2", "--out", str(tmp_path / "r")] + argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("gridnav: error:") and fragment in err[0], err
+
+
+# ------------------------------------------------------------------ learning
+
+
+def _grid_cfg(algo, tmp_path, **pg):
+    return make_config({"world": "grid4", "algo": algo, "episodes": 60, "seed": 2, "pg": pg,
+                        "run_dir": str(tmp_path / algo), "plot": False})
+
+
+@pytest.mark.parametrize("algo, pg", [
+    ("reinforce", {}),
+    ("actor_critic", {}),
+    ("a2c", {"n_steps": 8}),
+    ("ppo", {"preset": "grid"}),
+    ("actor_critic", {"network": "tabular", "lr": 0.5}),
+])
+def test_seeded_run_solves_grid4(tmp_path, algo, pg):
+    summary, agent, _ = run_training(_grid_cfg(algo, tmp_path, **pg))
+    assert summary["greedy_steps"] == summary["optimal_steps"] == 6, summary
+    assert summary["success_rate"] > 0.5
+
+
+def test_same_seed_same_curve(tmp_path):
+    curves = []
+    for name in ("a", "b"):
+        cfg = make_config({"world": "grid4", "algo": "ppo", "episodes": 15, "seed": 5, "plot": False,
+                           "pg": {"n_steps": 16, "batch_size": 8, "epochs": 2}, "run_dir": str(tmp_path / name)})
+        run_training(cfg)
+        curves.append([(r["steps"], r["return"]) for r in
+                       map(json.loads, (tmp_path / name / "episodes.jsonl").read_text().splitlines())])
+    assert curves[0] == curves[1] and len(curves[0]) == 15
+
+
+def test_tabular_actor_critic_update_by_hand():
+    ac = TabularActorCritic(2, 2, lr=0.5, critic_lr=0.25, gamma=0.9, rng=np.random.default_rng(0))
+    ac.V[1] = 2.0
+    ac.observe(0, 1, 1.0, 1, terminated=False)
+    delta = 1.0 + 0.9 * 2.0 - 0.0
+    assert ac.V[0] == pytest.approx(0.25 * delta)
+    np.testing.assert_allclose(ac.H[0], 0.5 * delta * (np.array([0.0, 1.0]) - 0.5))
+    ac.observe(1, 0, 0.0, 0, terminated=True)          # terminal: no bootstrap
+    assert ac.V[1] == pytest.approx(2.0 + 0.25 * (0.0 - 2.0))
+
+
+def test_checkpoint_round_trip_continues_identically(tmp_path):
+    cfg = make_config({"world": "grid4", "algo": "ppo", "seed": 3, "pg": {"n_steps": 16, "batch_size": 8}})
+    world = build_world(cfg)
+
+    def agent():
+        return build_agent(cfg, world.n_states, world.n_actions, world)
+
+    a = agent()
+    states = np.arange(world.n_states)
+    for t in range(21):                      # an update at 16, a partial rollout of 5 held
+        s = int(states[t % len(states)])
+        act = a.act(s)
+        a.observe(s, act, -1.0, int(states[(t + 1) % len(states)]), False, False)
+    a.save(tmp_path / "p.pt")
+    b = agent()
+    b.load(tmp_path / "p.pt")
+    assert (b.steps, b.updates, len(b._rollout)) == (a.steps, a.updates, len(a._rollout)) == (21, 1, 5)
+    for t in range(21, 40):                  # both go on: the same actions and the same weights
+        s = int(states[t % len(states)])
+        acts = [x.act(s) for x in (a, b)]
+        assert acts[0] == acts[1]
+        for x in (a, b):
+            x.observe(s, acts[0], -1.0, int(states[(t + 1) % len(states)]), False, False)
+    np.testing.assert_array_equal(a.q_values(), b.q_values())
+    with pytest.raises(ConfigError, match="not a gridnav policy checkpoint"):
+        (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+        b.load(tmp_path / "junk.pt")
+
+
+def test_cartpole_ppo_learns_at_smoke_size(tmp_path):
+    pytest.importorskip("gymnasium")
+    from gridnav_ros.gym.pg_run import run_pg_env
+
+    cfg = make_config({"env": "CartPole-v1", "algo": "ppo", "seed": 1, "episodes": 10_000, "eval_episodes": 8,
+                       "pg": {"preset": "cartpole", "total_steps": 40_000}, "run_dir": str(tmp_path / "cp"),
+                       "plot": False})
+    summary, agent = run_pg_env(cfg, checkpoint_every=50)
+    assert agent.steps >= 40_000 and summary["env_steps"] == agent.steps
+    assert summary["eval"]["mean_return"] >= 300, summary["eval"]
+    assert (tmp_path / "cp" / "policy.pt").is_file() and (tmp_path / "cp" / "checkpoint.pt").is_file()
+
+
+def test_pendulum_continuous_actions_stay_in_bounds(tmp_path):
+    pytest.importorskip("gymnasium")
+    from gridnav_ros.gym.pg_run import pool_agent
+    from gridnav_ros.gym.pool import EnvPool
+
+    for squash in (False, True):
+        cfg = make_config({"env": "Pendulum-v1", "algo": "ppo", "seed": 1,
+                           "pg": {"envs": 2, "n_steps": 64, "squash": squash, "log_std_init": 1.0}})
+        pool = EnvPool("Pendulum-v1", 2, seed=1)
+        agent = pool_agent(cfg, pool)
+        assert agent.continuous and agent.actions.low == (-2.0,)
+        obs = pool.reset()
+        for _ in range(70):
+            a = agent.act_batch(obs)
+            assert a.shape == (2, 1) and np.all(np.abs(a) <= 2.0)
+            obs, r, term, trunc, final, _ = pool.step(a)
+            agent.observe_batch(r, final, term, trunc)
+        assert agent.updates == 1
+        pool.close()
+
+
+def test_policy_agent_refuses_wrong_action_kind():
+    with pytest.raises(ConfigError, match="action=gaussian"):
+        PolicyAgent(3, ActionSpec(n=2), make_pg_config("ppo", {"action": "gaussian"}))
