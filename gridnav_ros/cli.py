@@ -109,6 +109,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                         "checkpoint.pt of an arena DQN, default 100; 0: never)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g.add_argument("--no-plot", dest="plot", action="store_false", default=None,
+                   help="write no curves.png (plot: false; skips matplotlib, most of a short run's time)")
 
 
 def _key_values(items: list[str], flag: str) -> dict[str, Any]:
@@ -139,7 +141,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
-            "policy", "obs", "num_envs", "workers", "eval_episodes")
+            "policy", "obs", "num_envs", "workers", "eval_episodes", "plot")
     out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     if args.out:
         out["run_dir"] = args.out

@@ -152,14 +152,20 @@ def write_json(path: str | Path, data: dict[str, Any]) -> None:
 
 
 def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = "") -> None:
-    """Steps, return and ε per episode, stacked, as a PNG."""
-    import matplotlib
+    """Steps, return and ε per episode, stacked, as a PNG.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    matplotlib is imported here, only when a plot is written (its import is most of a short
+    run's time: ``plot: false`` / ``gridnav train --no-plot`` skips it).  The figure is drawn
+    without pyplot (no global figure state), with fixed margins (no layout pass) and a fast
+    PNG compression.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     ep = [r["episode"] for r in records]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig = Figure(figsize=(8, 7))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, 1, sharex=True)
     for ax, key, label in zip(axes, ("steps", "return", "epsilon"),
                               ("steps per episode", "return", "ε")):
         ax.plot(ep, [r[key] for r in records], lw=0.8)
@@ -172,6 +178,5 @@ def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = ""
     axes[-1].set_xlabel("episode")
     if title:
         axes[0].set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95 if title else 0.98, hspace=0.08)
+    fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})

@@ -383,15 +383,12 @@ class KernelModel:
         m._sa[:n], m._s2[:n], m._r[:n], m._done[:n] = self.sa[:n], self.s2[:n], self.r[:n], self.done[:n]
         m.index = self.index.copy()
         m.n = n
-        nkeys = self.nkeys[:n].tolist()
-        ks2, kr, kdone, kc = (x[:n].tolist() for x in (self.ks2, self.kr, self.kdone, self.kc))
-        counts = {}
-        for slot in range(n):
-            nk = nkeys[slot]
-            if nk == 1:
-                counts[slot] = {(ks2[slot][0], kr[slot][0], kdone[slot][0]): kc[slot][0]}
-            else:
-                counts[slot] = {(ks2[slot][k], kr[slot][k], kdone[slot][k]): kc[slot][k] for k in range(nk)}
+        firsts = zip(self.s2[:n].tolist(), self.r[:n].tolist(), self.done[:n].tolist())
+        counts = {slot: {key: c} for slot, key, c in zip(range(n), firsts, self.kc[:n, 0].tolist())}
+        for slot in np.flatnonzero(self.nkeys[:n] > 1).tolist():     # several outcomes seen, in their order
+            nk = int(self.nkeys[slot])
+            counts[slot] = dict(zip(zip(self.ks2[slot, :nk].tolist(), self.kr[slot, :nk].tolist(),
+                                        self.kdone[slot, :nk].tolist()), self.kc[slot, :nk].tolist()))
         m._counts = counts
         m._multi = {slot: c for slot, c in counts.items() if len(c) > 1}
         return m

@@ -67,9 +67,12 @@ def describe_start(world, state: int) -> dict:
     return out
 
 
-#: Seconds of Python-path training after which ``train(kernel=None)`` moves to the compiled kernel
-#: (numba's start-up, about a second, is only worth paying for a run that is not short).
+#: ``train(kernel=None)`` moves to the compiled kernel once the Python loop has taken this many
+#: seconds, or earlier when the episodes so far, at their pace, foretell more than
+#: :data:`KERNEL_FORESEEN_S` for the rest: numba's start-up (about a second) only pays off in a
+#: run that is not short, and a short run (most tests) never imports numba.
 KERNEL_AFTER_S = 1.0
+KERNEL_FORESEEN_S = 3.0
 
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
@@ -84,7 +87,7 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
     :mod:`~gridnav_ros.core.tabular_kernel` where it supports the world and agent --
     the same records, Q-table and generator states as the Python loop, so the two
     may take turns within a run.  True: from the first episode; False: never; None
-    (default): once the Python loop has taken :data:`KERNEL_AFTER_S` seconds, when
+    (default): when the run is foreseen to be long (:data:`KERNEL_AFTER_S`), where
     numba is installed and ``GRIDNAV_KERNEL`` is not ``python``.
     """
     play, score = run_episode, (scorer.score if scorer is not None else None)
@@ -103,8 +106,8 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
         use_kernel()
     records = []
     spent = 0.0
-    for ep in range(start_episode, start_episode + episodes):
-        if auto and spent >= KERNEL_AFTER_S:
+    for i, ep in enumerate(range(start_episode, start_episode + episodes)):
+        if auto and i and (spent >= KERNEL_AFTER_S or spent / i * (episodes - i) > KERNEL_FORESEEN_S):
             auto = False
             use_kernel()
         t0 = time.perf_counter()
