@@ -1,0 +1,235 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The compiled tabular kernel = the Python path, bit for bit: Q-tables, records, models, generators."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gridnav_ros.core import train as train_mod
+from gridnav_ros.core.agents import TabularAgent
+from gridnav_ros.core.checkpoint import load_checkpoint, save_checkpoint
+from gridnav_ros.core.config import TrainConfig
+from gridnav_ros.core.env import GridWorld
+from gridnav_ros.core.factory import build_agent, build_world
+from gridnav_ros.core.grid import parse_map
+from gridnav_ros.core.metrics import PolicyScorer
+from gridnav_ros.core.train import train
+
+tk = pytest.importorskip("gridnav_ros.core.tabular_kernel")
+if not tk.available():
+    pytest.skip("numba is not installed (or GRIDNAV_KERNEL=python): the Python path alone runs",
+                allow_module_level=True)
+
+ROOT = Path(__file__).resolve().parents[1]
+ALGOS = [("q_learning", "vectorized", 0), ("sarsa", "vectorized", 0), ("dyna_q", "vectorized", 15),
+         ("dyna_q", "sequential", 15), ("random", "vectorized", 0)]
+WORLDS = [  # (world, robot, random_start, episodes): deterministic, wind, slip, cliffs, skid-steer
+    ("grid4", None, False, 40), ("windy5", None, True, 40), ("frozenlake4", None, False, 60),
+    ("cliff", None, False, 25), ("grid4", "ssmr", True, 25)]
+
+
+def setup(world="grid4", algo="dyna_q", planning="vectorized", n=15, robot=None, random_start=False, seed=3):
+    cfg = TrainConfig(world=world, algo=algo, seed=seed, planning=planning, planning_steps=n, robot=robot,
+                      random_start=random_start).validate()
+    w = build_world(cfg)
+    return cfg, w, build_agent(cfg, w.n_states, w.n_actions, w)
+
+
+def state(world, agent, records):
+    """Everything a run leaves behind, less the timings."""
+    m = agent.model
+    model = None if m is None else (
+        m.n, m._sa[:m.n].tolist(), m._s2[:m.n].tolist(), m._r[:m.n].tolist(), m._done[:m.n].tolist(),
+        m.index.tolist(), [(slot, list(c.items())) for slot, c in sorted(m._counts.items())], sorted(m._multi))
+    rows = [{k: v for k, v in r.to_dict().items() if k != "wall_time_s"} for r in records]
+    return {"Q": agent.Q.tolist(), "records": rows, "model": model, "agent_rng": agent.rng.bit_generator.state,
+            "world_rng": world.np_random.bit_generator.state, "world": (world.state, world.steps),
+            "epsilon": agent.epsilon}
+
+
+def run(kernel, episodes, score=True, **kw):
+    cfg, w, agent = setup(**kw)
+    scorer = PolicyScorer(w, cfg.gamma) if score else None
+    recs = train(w, agent, episodes, scorer=scorer, kernel=kernel)
+    return state(w, agent, recs)
+
+
+@pytest.mark.parametrize("algo,planning,n", ALGOS, ids=[f"{a}-{p}" for a, p, _ in ALGOS])
+@pytest.mark.parametrize("world,robot,random_start,episodes", WORLDS, ids=[f"{w}-{r or 'grid'}" for w, r, *_ in WORLDS])
+def test_kernel_gives_the_python_paths_results(world, robot, random_start, episodes, algo, planning, n):
+    kw = dict(world=world, robot=robot, random_start=random_start, algo=algo, planning=planning, n=n)
+    python = run(False, episodes, **kw)
+    kernel = run(True, episodes, **kw)
+    assert kernel["records"] == python["records"]
+    assert kernel == python
+    assert any(r["steps"] > 1 for r in kernel["records"])
+
+
+def test_the_kernel_really_runs_and_learns():
+    cfg, w, agent = setup("maze25", "dyna_q", n=20)
+    assert tk.supports(w, agent)
+    runner = tk.EpisodeRunner(w, agent)
+    recs = [runner(w, agent, ep) for ep in range(40)]
+    assert recs[-1].success and recs[-1].steps < recs[0].steps
+    assert agent.model.n > 100 and np.abs(agent.Q).sum() > 0
+
+
+def test_python_and_kernel_may_take_turns_within_a_run():
+    python = run(False, 45, world="windy5", random_start=True)
+    cfg, w, agent = setup("windy5", random_start=True)
+    scorer = PolicyScorer(w, cfg.gamma)
+    recs = []
+    for start, n, kernel in ((0, 10, True), (10, 10, False), (20, 15, True), (35, 10, False)):
+        recs += train(w, agent, n, scorer=scorer, kernel=kernel, start_episode=start)
+        if kernel is False:
+            assert len(agent.model) == agent.model.n      # the Python steps see the kernel's model
+    assert state(w, agent, recs) == python
+
+
+def test_auto_moves_to_the_kernel_once_the_run_proves_long(monkeypatch):
+    python = run(False, 30, world="frozenlake4", algo="sarsa")
+    used = []
+    real = tk.EpisodeRunner
+
+    class Spy(real):
+        def __call__(self, *a, **kw):
+            used.append(a[2])
+            return super().__call__(*a, **kw)
+
+    monkeypatch.setattr(tk, "EpisodeRunner", Spy)
+    monkeypatch.setattr(train_mod, "KERNEL_AFTER_S", 0.0)
+    assert run(None, 30, world="frozenlake4", algo="sarsa") == python
+    assert used == list(range(1, 30))          # the first episode in Python, then the kernel
+    used.clear()
+    monkeypatch.setattr(train_mod, "KERNEL_AFTER_S", 1e9)
+    monkeypatch.setattr(train_mod, "KERNEL_FORESEEN_S", 1e9)
+    assert run(None, 30, world="frozenlake4", algo="sarsa") == python
+    assert used == []                           # a short run stays in Python
+
+
+def test_a_checkpoint_of_a_kernel_run_resumes_exactly(tmp_path):
+    full = run(True, 50, score=False, world="windy5", random_start=True)
+    cfg, w, agent = setup("windy5", random_start=True)
+    first = train(w, agent, 20, kernel=True)
+    save_checkpoint(tmp_path / "checkpoint.npz", agent, w, 20)
+    cfg, w2, agent2 = setup("windy5", random_start=True)
+    assert load_checkpoint(tmp_path / "checkpoint.npz", agent2, w2) == 20
+    rest = train(w2, agent2, 30, kernel=True, start_episode=20)
+    assert state(w2, agent2, first + rest) == full
+
+
+def test_a_world_without_a_step_limit_and_a_start_in_the_corner():
+    grid = parse_map(["S..#", ".#..", "...G"])
+    out = []
+    for kernel in (False, True):
+        w = GridWorld(grid, "thesis", max_steps=None, seed=4)
+        agent = TabularAgent(w.n_states, w.n_actions, algorithm="dyna_q", n_planning=5,
+                             rng=np.random.default_rng(9))
+        recs = train(w, agent, 15, kernel=kernel)
+        out.append(state(w, agent, recs))
+    assert out[0] == out[1]
+
+
+def test_compiled_scorer_equals_the_python_scorer():
+    rng = np.random.default_rng(0)
+    for world, robot in (("maze25", None), ("grid4", "ssmr"), ("cliff", None)):
+        cfg, w, _ = setup(world, robot=robot)
+        scorer = PolicyScorer(w, cfg.gamma)
+        fast = tk.KernelScorer(scorer)
+        starts = w.start_states()
+        for i in range(30):   # random tables, coarse values (ties), and one that solves the world
+            Q = rng.integers(0, 3, size=(w.n_states, w.n_actions)).astype(float) if i % 2 else \
+                rng.normal(size=(w.n_states, w.n_actions))
+            if i == 0:
+                from gridnav_ros.core.mdp import value_iteration
+                Q = value_iteration(w.mdp(), 0.99)[1]
+            for s in (w.start_state, starts[i % len(starts)]):
+                assert fast.score(Q, s) == scorer.score(Q, s)
+
+
+def test_what_the_kernel_does_not_take():
+    from gridnav_ros.core.kinematic_world import KinematicGridWorld
+
+    _, w, agent = setup("grid4")
+    assert tk.supports(w, agent)
+
+    class Stepper(GridWorld):
+        def step(self, action):
+            return super().step(action)
+
+    class Agent(TabularAgent):
+        pass
+
+    own = Stepper(w.grid, "thesis", seed=1)
+    assert not tk.supports(own, agent)                                  # a world with its own step
+    assert not tk.supports(w, Agent(w.n_states, w.n_actions))          # an agent with its own methods
+    assert tk.supports(KinematicGridWorld(w.grid, "thesis", seed=1),
+                       TabularAgent(w.grid.rows * w.grid.cols * 8, 4))
+    with pytest.raises(ValueError):
+        tk.EpisodeRunner(w, agent)(own, agent, 0)
+
+
+def test_switched_off_by_the_environment(monkeypatch):
+    monkeypatch.setenv(tk.ENV_SWITCH, "python")
+    assert not tk.available()
+    _, w, agent = setup("grid4")
+    assert not tk.supports(w, agent) and not train_mod._kernel_possible(agent)
+
+
+DIGEST = """
+import numpy as np
+from gridnav_ros.core import tabular_kernel
+from gridnav_ros.core.config import TrainConfig
+from gridnav_ros.core.factory import build_agent, build_world
+from gridnav_ros.core.metrics import PolicyScorer
+from gridnav_ros.core.train import train
+
+
+def digest():
+    out = {"kernel_available": tabular_kernel.available()}
+    for world, algo, planning in (("windy5", "dyna_q", "sequential"), ("frozenlake4", "sarsa", "vectorized"),
+                                  ("grid4", "dyna_q", "vectorized")):
+        cfg = TrainConfig(world=world, algo=algo, seed=5, planning=planning, planning_steps=10).validate()
+        w = build_world(cfg)
+        agent = build_agent(cfg, w.n_states, w.n_actions, w)
+        recs = train(w, agent, 30, scorer=PolicyScorer(w, cfg.gamma), kernel=True)
+        out[world] = {"Q": agent.Q.tolist(), "rng": agent.rng.bit_generator.state["state"],
+                      "records": [(r.steps, r.return_, r.success, r.collisions, r.epsilon, r.greedy_steps,
+                                   r.greedy_optimal) for r in recs]}
+    return out
+"""
+
+
+def test_without_numba_the_python_path_gives_the_same_results(tmp_path):
+    """A process where numba cannot be imported: the package imports, trains in Python, same results."""
+    script = tmp_path / "run.py"
+    script.write_text('import json, sys\nsys.modules["numba"] = None\n' + DIGEST +
+                      "print(json.dumps(digest()))\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop(tk.ENV_SWITCH, None)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    fallback = json.loads(out.stdout.strip().splitlines()[-1])
+    namespace: dict = {}
+    exec(DIGEST, namespace)
+    here = json.loads(json.dumps(namespace["digest"]()))
+    assert fallback.pop("kernel_available") is False and here.pop("kernel_available") is True
+    assert fallback == here
