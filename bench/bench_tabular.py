@@ -22,7 +22,9 @@ prints the median convergence episode, success rate, greedy path length vs
 the BFS optimum and wall time, beside the thesis's figures (seed 003, tables
 4.1-4.3).  It also times Dyna-Q's sequential (textbook) planning loop
 against the default vectorised one, side by side, on the same seeds.
-Prints figures; asserts nothing.
+Training goes through the compiled kernel where numba is installed (the same
+results; ``GRIDNAV_KERNEL=python`` times the Python path, and
+``bench/bench_kernel.py`` compares the two).  Prints figures; asserts nothing.
 """
 
 from __future__ import annotations
@@ -92,8 +94,11 @@ def main(argv=None) -> int:
               f"{r['not_converged']:>10}{r['success']:>9.1%}{str(r['greedy']) + '/' + str(r['optimal']):>11}"
               f"{r['train_s']:>9.2f}{r['wall_s']:>8.2f}   {t['convergence']} / {t['success']:.1%} / {t['time']}")
     if len(results) == 3:
-        print(f"\nvectorised planning is {results[2]['train_s'] / results[1]['train_s']:.1f}x faster "
-              f"than the sequential loop (median training time)")
+        from gridnav_ros.core import tabular_kernel
+
+        path = "compiled kernel" if tabular_kernel.available() else "Python path"
+        print(f"\nsequential / vectorised planning, median training time: "
+              f"{results[2]['train_s'] / results[1]['train_s']:.2f} ({path})")
     return 0
 
 
