@@ -213,7 +213,7 @@ class TabularAgent:
     # -- Dyna-Q's model, shared with the compiled kernel
     @property
     def model(self) -> DynaModel | None:
-        """Dyna-Q's model (None for the other algorithms), up to date with the compiled kernel's.
+        """Dyna-Q's learned model, up to date with the compiled kernel's; None for the other algorithms.
 
         While :mod:`~gridnav_ros.core.tabular_kernel` trains, the model lives in its arrays; reading
         ``model`` gives a :class:`DynaModel` of that state (a new object when the kernel has moved on).

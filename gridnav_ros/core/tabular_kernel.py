@@ -23,7 +23,7 @@ and the agent's act/observe/plan, Dyna-Q's model (feed and sample) and the
 world's reset run in one compiled loop.
 
 Same results as the Python path, bit for bit, for the same seed: the loop
-draws from the agent's and the world's own ``numpy.random.Generator``\\ s (numba
+draws from the agent's and the world's own generators (``numpy.random.Generator``; numba
 shares their bit generators' state and reproduces ``random()`` and
 ``integers()`` exactly), in the order the Python code draws -- ε test, random
 action, tie break, Dyna-Q's ``integers(n, size=planning_steps)`` and then one
