@@ -15,7 +15,7 @@
     world: maze25            # built-in world (gridnav worlds) or a map file (ASCII / map_server YAML)
     seed: 1
     episodes: 200
-    algorithm: dyna_q        # q_learning | sarsa | dyna_q | dqn | random
+    algorithm: dyna_q        # q_learning | sarsa | dyna_q | dqn | random | reinforce | actor_critic | a2c | ppo
     robot: holonomic         # holonomic | ssmr (skid-steer, heading bins)
     heading_bins: 8
     control_period: 1.0      # seconds per action (sim time in lockstep)
@@ -48,6 +48,7 @@ agent_node:
     planning: vectorized
     q_init: 0.0
     dqn_options: ""          # DQN only, a YAML mapping, e.g. "{double: true}"
+    pg_options: ""           # reinforce | actor_critic | a2c | ppo only, e.g. "{preset: grid}"
     policy: ""               # start from this policy file
     policy_out: ""           # "": the trainer's run folder
     save_every: 0

@@ -290,7 +290,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_dir = str(default_run_dir(t["out"], t["world"] or "map", t["algorithm"], t["seed"]))
             set_param(params, "run_dir", run_dir, "trainer_node")
         if not a["policy_out"]:     # the agent saves straight into the run folder
-            name = "policy.pt" if a["algorithm"] == "dqn" else "q_table.npz"
+            from .core.factory import policy_file_name
+            from .nodes.params import train_config
+
+            name = policy_file_name(a["algorithm"], train_config(a).pg)
             set_param(params, "policy_out", str(Path(run_dir) / name), "agent_node")
         from .nodes.domain import lease_domain
 

@@ -104,6 +104,16 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     return agent
 
 
+def preload(cfg: TrainConfig) -> None:
+    """Import what :func:`build_agent` will need for ``cfg`` (torch for DQN and the neural policy
+    agents) now, so that a node does not stall for seconds when it first builds its agent.
+    """
+    if cfg.algo == "dqn":
+        from . import dqn  # noqa: F401
+    elif cfg.algo in PG_ALGORITHMS and (cfg.pg or {}).get("network", "mlp") != "tabular":
+        from .pg import agent  # noqa: F401
+
+
 def policy_file_name(algo: str, pg: dict | None = None) -> str:
     """The policy file a run of ``algo`` writes: ``policy.pt`` (torch agents: DQN and the neural
     policy-gradient ones), ``actor_critic.npz`` (the tabular actor-critic, ``pg: {network: tabular}``),

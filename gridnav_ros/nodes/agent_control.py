@@ -54,7 +54,7 @@ import numpy as np
 
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
-from ..core.factory import build_agent, check_policy_file
+from ..core.factory import build_agent, check_policy_file, policy_file_name, preload
 from ..core.grid import HOLE, WALL
 from ..core.mdp import shortest_route
 from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
@@ -149,6 +149,7 @@ def agent_config(p: dict[str, Any]) -> TrainConfig:
         cfg.epsilon, cfg.epsilon_min, cfg.epsilon_schedule = 0.0, 0.0, "constant"
     if p["policy"]:
         check_policy_file(p["policy"])
+    preload(cfg)            # torch, if the agent needs it: at start, not in the middle of an episode
     return cfg.validate()
 
 
@@ -435,6 +436,8 @@ class AgentController:
             except ConfigError as exc:
                 self._fail(str(exc))
                 return False
+            if not self.learn and hasattr(agent, "explore"):
+                agent.explore = False       # a policy agent in eval: its greedy action, not a sample
             self.agents[goal] = agent
             if self.resume_path is not None and not self._resume(agent, world):
                 return False
@@ -848,11 +851,11 @@ class AgentController:
         p = self.p
         if p["policy_out"]:
             return Path(p["policy_out"])
-        dqn = p["algorithm"] == "dqn"
+        name = policy_file_name(p["algorithm"], self.cfg.pg)
         if self.run_dir:
-            return Path(self.run_dir) / ("policy.pt" if dqn else "q_table.npz")
+            return Path(self.run_dir) / name
         return Path("runs") / (f"policy-{Path(p['world'] or 'map').stem}-{p['algorithm']}-s{p['seed']}"
-                               f"{'.pt' if dqn else '.npz'}")
+                               f"{Path(name).suffix}")
 
     def save(self) -> Path | None:
         """Write the policy atomically; its path, or None: nothing to write yet (or it failed)."""

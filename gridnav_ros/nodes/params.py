@@ -185,6 +185,8 @@ def _hyper_specs() -> list[ParamSpec]:
         _spec("q_init", d.q_init, "float", "initial Q value", train="q_init"),
         _spec("dqn_options", "", "str", "DQN options as a YAML/JSON mapping, e.g. "
               "'{double: true, lr: 5.0e-4}' (see core.dqn)", train="dqn"),
+        _spec("pg_options", "", "str", "policy-gradient options (reinforce, actor_critic, a2c, ppo) as a "
+              "YAML/JSON mapping, e.g. '{preset: grid, clip_range: 0.1}' (see core.pg)", train="pg"),
     ]
 
 
@@ -472,14 +474,15 @@ def _config_from(values: Mapping[str, Any]) -> TrainConfig:
     import yaml
 
     values = dict(values)
-    if "dqn" in values and isinstance(values["dqn"], str):
-        try:
-            opts = yaml.safe_load(values["dqn"])
-        except yaml.YAMLError:
-            opts = None
-        if not isinstance(opts, dict):
-            raise ConfigError(f"parameter dqn_options={values['dqn']!r} must be a YAML mapping")
-        values["dqn"] = opts
+    for key, param in (("dqn", "dqn_options"), ("pg", "pg_options")):
+        if key in values and isinstance(values[key], str):
+            try:
+                opts = yaml.safe_load(values[key])
+            except yaml.YAMLError:
+                opts = None
+            if not isinstance(opts, dict):
+                raise ConfigError(f"parameter {param}={values[key]!r} must be a YAML mapping")
+            values[key] = opts
     from ..core.config import make_config
 
     return make_config(values)

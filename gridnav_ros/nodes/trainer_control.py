@@ -275,7 +275,9 @@ class TrainerController:
         """The policy's path in the run folder: copied there if the agent saved it elsewhere."""
         if path.parent.resolve() == self.run_dir.resolve() or not path.is_file():
             return str(path)     # in the run folder already, or on another machine
-        target = self.run_dir / ("policy.pt" if path.suffix == ".pt" else "q_table.npz")
+        known = ("policy.pt", "q_table.npz", "actor_critic.npz")
+        target = self.run_dir / (path.name if path.name in known else
+                                 "policy.pt" if path.suffix == ".pt" else "q_table.npz")
         atomic_copy(path, target)
         self.port.log("info", f"copied the agent's policy {path} into the run folder")
         return str(target.resolve())

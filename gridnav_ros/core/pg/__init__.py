@@ -24,6 +24,9 @@ Pieces (each usable alone), laid out as :mod:`gridnav_ros.core.dqn` is:
 * :mod:`.tabular` -- :class:`TabularActorCritic` (Sutton & Barto §13.5);
 * :mod:`.vector` -- :func:`train_vector`: K synchronous Gymnasium environments.
 
+Importing the package imports no torch: :mod:`.agent` (and so torch) loads when a
+neural agent is built or one of its names is first used.
+
 From a :class:`~gridnav_ros.core.config.TrainConfig` use :func:`make_pg_agent`.
 """
 
@@ -34,9 +37,20 @@ from typing import Any
 from ..config import TrainConfig
 from ..errors import ConfigError
 from .advantages import gae, returns_to_go
-from .agent import ActionSpec, PolicyAgent, config_of_checkpoint, read_pg_checkpoint
 from .presets import OPTION_NAMES, PG_ALGORITHMS, PGConfig, PRESETS, make_pg_config
 from .tabular import TabularActorCritic
+
+#: Names served from :mod:`.agent` on first use: importing this package does not import torch
+#: (the tabular actor-critic needs only numpy).
+_TORCH_NAMES = ("ActionSpec", "PolicyAgent", "config_of_checkpoint", "read_pg_checkpoint")
+
+
+def __getattr__(name: str):
+    if name in _TORCH_NAMES:
+        from . import agent
+
+        return getattr(agent, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: TrainConfig fields that also set a pg option when a user set them (differ from TrainConfig's default).
 SHARED_FIELDS = {"gamma": "gamma"}
@@ -82,6 +96,8 @@ def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 
             table = encoding_table(world, c.encoding, n_states=n_states)
             n_in = table.shape[1]
+        from .agent import ActionSpec, PolicyAgent
+
         agent = PolicyAgent(n_in, ActionSpec(n=int(n_actions)), c, table=table, seed=cfg.seed)
     if cfg.policy:
         agent.load(cfg.policy)

@@ -119,6 +119,7 @@ class PolicyAgent:
         self._log_std_np = self.net.numpy_log_std()
         self.rng = np.random.default_rng([int(seed), 2])
         self.epsilon = 0.0
+        self.explore = True             # False: act() takes the greedy action (agent_node's eval mode)
         self.steps = 0                  # environment steps (K per batched step)
         self.updates = 0
         self.next_episode = 0           # episodes done (set by the run for checkpoints)
@@ -199,6 +200,8 @@ class PolicyAgent:
         """Nothing to schedule: the policy explores by sampling (ε stays 0)."""
 
     def act(self, s):
+        if not self.explore:
+            return self.greedy(s)
         a = self.act_batch([s] if self.table is not None else np.asarray(s, dtype=np.float32)[None])[0]
         return a if self.continuous else int(a)
 

@@ -56,6 +56,7 @@ class TabularActorCritic:
         self.H = np.zeros((self.n_states, self.n_actions))
         self.V = np.zeros(self.n_states)
         self.epsilon = 0.0
+        self.explore = True             # False: act() takes the greedy action (agent_node's eval mode)
 
     def policy(self, s: int) -> np.ndarray:
         """π(·|s), the softmax of the preferences."""
@@ -67,6 +68,8 @@ class TabularActorCritic:
         """Nothing to schedule: the softmax explores."""
 
     def act(self, s: int) -> int:
+        if not self.explore:
+            return self.greedy(s)
         p = self.policy(s)
         a = int(np.searchsorted(np.cumsum(p), self.rng.random() * p.sum(), side="right"))
         return min(a, self.n_actions - 1)
