@@ -148,6 +148,26 @@ def test_a_world_without_a_step_limit_and_a_start_in_the_corner():
     assert out[0] == out[1]
 
 
+@pytest.mark.parametrize("algo", ["q_learning", "sarsa", "dyna_q"])
+def test_a_diverging_table_fails_alike(algo):
+    """α > 1 (unchecked): inf, then NaN; both paths stop (or not) at the same step with the same table."""
+    out = []
+    for kernel in (False, True):
+        w = GridWorld(parse_map(["S..", "...", "..G"]), "thesis", seed=0)
+        agent = TabularAgent(w.n_states, w.n_actions, algorithm=algo, alpha=1.9, gamma=0.95, n_planning=3,
+                             check=False, rng=np.random.default_rng(0))
+        agent.Q[:] = 1e308
+        raised = None
+        with np.errstate(over="ignore", invalid="ignore"):
+            try:
+                train(w, agent, 5, kernel=kernel)
+            except ValueError:      # argmax over a NaN row
+                raised = "ValueError"
+        out.append((raised, agent.Q.tolist(), agent.rng.bit_generator.state, w.np_random.bit_generator.state))
+    assert not np.isfinite(out[0][1]).all()
+    assert str(out[0]) == str(out[1])       # NaN != NaN: compare the text
+
+
 def test_compiled_scorer_equals_the_python_scorer():
     rng = np.random.default_rng(0)
     for world, robot in (("maze25", None), ("grid4", "ssmr"), ("cliff", None)):
@@ -161,6 +181,8 @@ def test_compiled_scorer_equals_the_python_scorer():
             if i == 0:
                 from gridnav_ros.core.mdp import value_iteration
                 Q = value_iteration(w.mdp(), 0.99)[1]
+            if i == 3:
+                Q[rng.integers(w.n_states, size=w.n_states // 3), 1] = np.nan     # np.argmax: the first NaN
             for s in (w.start_state, starts[i % len(starts)]):
                 assert fast.score(Q, s) == scorer.score(Q, s)
 

@@ -83,13 +83,28 @@ def available() -> bool:
 
 
 @_jit
-def _argmax_random(Q, s, rng):
-    """:func:`~gridnav_ros.core.agents.argmax_random` of row ``s``: one draw only on a tie."""
-    n_a = Q.shape[1]
+def _row_max(Q, s):
+    """``Q[s].max()``: NaN if the row holds one (as numpy's)."""
     m = Q[s, 0]
-    for a in range(1, n_a):
-        if Q[s, a] > m:
-            m = Q[s, a]
+    for a in range(1, Q.shape[1]):
+        v = Q[s, a]
+        if v > m or v != v:
+            m = v
+        if m != m:
+            break
+    return m
+
+
+@_jit
+def _argmax_random(Q, s, rng):
+    """:func:`~gridnav_ros.core.agents.argmax_random` of row ``s``: one draw only on a tie.
+
+    A row holding NaN has no greedy action: ValueError, as the Python path raises (and before any draw).
+    """
+    n_a = Q.shape[1]
+    m = _row_max(Q, s)
+    if m != m:
+        raise ValueError("high <= 0: a Q-table row holds NaN (the table diverged)")
     count = 0
     first = 0
     for a in range(n_a):
@@ -116,15 +131,6 @@ def _act(Q, s, rng, epsilon, random_agent):
     if rng.random() < epsilon:
         return rng.integers(0, Q.shape[1])
     return _argmax_random(Q, s, rng)
-
-
-@_jit
-def _row_max(Q, s):
-    m = Q[s, 0]
-    for a in range(1, Q.shape[1]):
-        if Q[s, a] > m:
-            m = Q[s, a]
-    return m
 
 
 @_jit
@@ -292,10 +298,14 @@ def _greedy_path(Q, start, prob, next_state, terminal, is_goal, max_steps, visit
     s = start
     visited[s] = True
     for step in range(1, max_steps + 1):
-        a = 0
-        for b in range(1, Q.shape[1]):
-            if Q[s, b] > Q[s, a]:
-                a = b
+        a = 0       # np.argmax: the first largest entry, or the first NaN
+        if Q[s, 0] == Q[s, 0]:
+            for b in range(1, Q.shape[1]):
+                if Q[s, b] != Q[s, b]:
+                    a = b
+                    break
+                if Q[s, b] > Q[s, a]:
+                    a = b
         k = 0
         for j in range(1, prob.shape[2]):
             if prob[s, a, j] > prob[s, a, k]:
