@@ -66,8 +66,11 @@ def state(world, agent, records):
 
 
 def run(kernel, episodes, score=True, **kw):
+    """A run's state; scored after each episode in a deterministic world (a stochastic world's score is
+    Python's policy evaluation on both paths, and slow).
+    """
     cfg, w, agent = setup(**kw)
-    scorer = PolicyScorer(w, cfg.gamma) if score else None
+    scorer = PolicyScorer(w, cfg.gamma) if score and not w.stochastic else None
     recs = train(w, agent, episodes, scorer=scorer, kernel=kernel)
     return state(w, agent, recs)
 
@@ -95,10 +98,9 @@ def test_the_kernel_really_runs_and_learns():
 def test_python_and_kernel_may_take_turns_within_a_run():
     python = run(False, 45, world="windy5", random_start=True)
     cfg, w, agent = setup("windy5", random_start=True)
-    scorer = PolicyScorer(w, cfg.gamma)
     recs = []
     for start, n, kernel in ((0, 10, True), (10, 10, False), (20, 15, True), (35, 10, False)):
-        recs += train(w, agent, n, scorer=scorer, kernel=kernel, start_episode=start)
+        recs += train(w, agent, n, kernel=kernel, start_episode=start)
         if kernel is False:
             assert len(agent.model) == agent.model.n      # the Python steps see the kernel's model
     assert state(w, agent, recs) == python
