@@ -277,7 +277,7 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
         option_name(f"{where}: base", key, options)
     params = []
     for key, spec in space.items():
-        name = option_name(f"{where}: space", key, options)
+        option_name(f"{where}: space", key, options)
         if key in base:
             raise ConfigError(f"{where}: option {key!r} is both in base and in space")
         params.append(_param(f"{where}: space.{key}", str(key), spec))
@@ -388,12 +388,12 @@ def train_trial(overrides: dict[str, Any], config_file: str | None = None, check
     from ..core.run import run_training
 
     cfg = make_trial_config(overrides, config_file)
-    on_episode = None
-    if report is not None:
-        def on_episode(rec: dict[str, Any]) -> None:
-            if rec["episode"] % report_every == 0 or rec["episode"] == cfg.episodes:
-                report(episode_metrics(rec, metric))
 
+    def to_tune(rec: dict[str, Any]) -> None:
+        if rec["episode"] % report_every == 0 or rec["episode"] == cfg.episodes:
+            report(episode_metrics(rec, metric))
+
+    on_episode = to_tune if report is not None else None
     if is_arena(cfg.world):
         every = 100 if checkpoint_every is None else checkpoint_every
         summary, _ = run_arena(cfg, on_episode=on_episode, overwrite=True, checkpoint_every=every)

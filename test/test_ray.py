@@ -1,0 +1,102 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The ``ray`` engine on a two-node Ray cluster on this machine: the same results as the local engine.
+
+Skipped where Ray Tune is not installed (``pip install -r requirements-ray.txt``;
+``scripts/test.sh`` installs it and runs this file).  The cluster is a head and
+one worker node (``ray.cluster_utils.Cluster``) on loopback, one CPU each; a
+watchdog ends the test process if the cluster hangs.
+"""
+
+import faulthandler
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+ray = pytest.importorskip("ray")
+pytest.importorskip("ray.tune")
+
+from gridnav_ros.cli import main  # noqa: E402
+from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402
+
+LIMIT_S = 240
+LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"     # "0": nodes use the loopback address, as on macOS
+
+SWEEP = """\
+base: {world: grid4, algo: q_learning, episodes: 30, epsilon: 0.3, epsilon_schedule: constant}
+space:
+  alpha: {grid: [0.2, 0.9]}
+  seed: {grid: [1, 2]}
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from ray.cluster_utils import Cluster
+
+    faulthandler.dump_traceback_later(LIMIT_S, exit=True)
+    from ray._private import ray_constants
+
+    before = os.environ.get(LOOPBACK)
+    os.environ[LOOPBACK] = "0"          # Ray's own switch: the nodes it starts bind 127.0.0.1 ...
+    ray_constants.ENABLE_RAY_CLUSTER = False      # ... and so does this driver (read when ray was imported)
+    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False,
+                                                      "node_ip_address": "127.0.0.1"})
+    c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
+    c.wait_for_nodes()
+    yield c
+    ray.shutdown()
+    c.shutdown()
+    faulthandler.cancel_dump_traceback_later()
+    ray_constants.ENABLE_RAY_CLUSTER = True
+    if before is None:
+        os.environ.pop(LOOPBACK)
+    else:
+        os.environ[LOOPBACK] = before
+
+
+def _trials(folder: Path) -> dict[str, tuple[dict, list[dict]]]:
+    """Each trial's summary figures and episode records, less the timings."""
+    out = {}
+    for t in sorted((folder / "trials").iterdir()):
+        summary = json.loads((t / "summary.json").read_text())
+        recs = [json.loads(line) for line in (t / "episodes.jsonl").read_text().splitlines()]
+        for r in recs:
+            r.pop("wall_time_s")
+        out[t.name] = ({k: summary[k] for k in RESULT_FIELDS}, recs)
+    return out
+
+
+def test_a_sweep_on_a_two_node_cluster_gives_the_local_results(cluster, tmp_path):
+    space = tmp_path / "space.yaml"
+    space.write_text(SWEEP)
+    ray.init(address=cluster.address)
+    assert [n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"]] == ["127.0.0.1", "127.0.0.1"]
+    ray.shutdown()         # the sweep connects by --address itself
+    assert main(["sweep", str(space), "--engine", "ray", "--address", cluster.address, "--workers", "2",
+                 "--out", str(tmp_path / "ray"), "--no-progress"]) == 0
+    assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "local"), "--no-progress"]) == 0
+    on_ray, local = _trials(tmp_path / "ray"), _trials(tmp_path / "local")
+    assert list(on_ray) == [f"trial_{i:03d}" for i in range(4)]
+    assert on_ray == local
+    ranked = (tmp_path / "ray" / "results.csv").read_text().splitlines()
+    assert ranked[1:] and [r.split(",")[1] for r in ranked[1:]] == \
+        [r.split(",")[1] for r in (tmp_path / "local" / "results.csv").read_text().splitlines()[1:]]
+    best = json.loads((tmp_path / "ray" / "best.json").read_text())
+    assert best == json.loads((tmp_path / "local" / "best.json").read_text()) | {
+        "run_dir": str(tmp_path / "ray" / "trials" / best["trial"]), "summary": best["summary"]}
