@@ -257,3 +257,19 @@ def test_without_numba_the_python_path_gives_the_same_results(tmp_path):
     here = json.loads(json.dumps(namespace["digest"]()))
     assert fallback.pop("kernel_available") is False and here.pop("kernel_available") is True
     assert fallback == here
+
+
+def test_no_plot_skips_curves_and_the_plot_writer_still_draws(tmp_path):
+    """``gridnav train --no-plot`` writes the run folder less curves.png; ``plot_curves`` draws a PNG."""
+    from gridnav_ros.cli import main
+    from gridnav_ros.core.runlog import plot_curves, read_records
+
+    run_dir = tmp_path / "run"
+    assert main(["train", "--world", "grid4", "--algo", "q_learning", "--episodes", "15", "--seed", "2",
+                 "--out", str(run_dir), "--no-progress", "--no-plot"]) == 0
+    assert (run_dir / "summary.json").is_file() and not (run_dir / "curves.png").exists()
+    assert json.loads((run_dir / "config.json").read_text())["plot"] is False
+    records = read_records(run_dir / "episodes.jsonl")
+    assert len(records) == 15
+    plot_curves(records, tmp_path / "curves.png", title="grid4 q_learning")
+    assert (tmp_path / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
