@@ -18,15 +18,20 @@
 
     gridnav experiment list
     gridnav experiment run s003_table43 [--out runs/experiments] [--smoke] [--seeds 1 2 3]
-    gridnav experiment run all
+    gridnav experiment run all [--engine local|ray] [--workers N] [--address A] [--exclude NAME ...]
+    gridnav experiment run s000_cliff s003_maps --workers 2
 
 Each study writes ``report.md``, ``results.json`` and its PNG plots into
-``OUT/NAME/``; ``run all`` adds ``OUT/index.md``.
+``OUT/NAME/``; ``run all`` (or several names) adds ``OUT/index.md``.  ``run all`` runs the
+studies on a process pool of ``--workers`` (default the core count; ``--workers 1``:
+one after another in this process) or, with ``--engine ray``, as Ray Tune trials;
+each study is seeded by its own seeds alone, so the results are the serial run's.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
 DEFAULT_OUT = "runs/experiments"
 
@@ -34,11 +39,15 @@ DEFAULT_OUT = "runs/experiments"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``list`` / ``run NAME|all`` and their options to the ``experiment`` parser."""
     parser.add_argument("action", choices=("list", "run"), help="list the studies, or run one (or all)")
-    parser.add_argument("name", nargs="?", help="the study to run, or 'all'")
+    parser.add_argument("name", nargs="*", help="the study to run (or several), or 'all'")
     parser.add_argument("--out", default=DEFAULT_OUT, help=f"folder for the reports (default {DEFAULT_OUT})")
     parser.add_argument("--smoke", action="store_true", help="a tiny size (seconds), as the tests run")
     parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
                         help="seeds to average over (default: each study's own)")
+    parser.add_argument("--exclude", nargs="+", default=[], metavar="NAME", help="studies run all leaves out")
+    from ..runmany.cli import add_engine_arguments
+
+    add_engine_arguments(parser)
 
 
 def run_cli(args: argparse.Namespace) -> int:
@@ -57,9 +66,26 @@ def run_cli(args: argparse.Namespace) -> int:
         state = res.skipped or f"{res.elapsed_s:6.1f} s"
         print(f"{res.name:<22} {state}  {res.report}", flush=True)
 
-    if args.name == "all":
-        results = run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show)
-        print(f"total {sum(r.elapsed_s for r in results):.1f} s; index: {args.out}/index.md")
+    from ..runmany.engine import check_engine
+
+    names = list(args.name)
+    workers = check_engine(args.engine, args.workers, args.address)
+    if names == ["all"] or len(names) > 1:
+        if "all" in names and len(names) > 1:
+            raise ConfigError("give study names or 'all', not both")
+        engine = "serial" if args.engine == "local" and workers == 1 else args.engine
+        t0 = time.perf_counter()
+        results = run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine=engine,
+                          workers=workers, address=args.address, names=None if names == ["all"] else names,
+                          exclude=args.exclude)
+        print(f"total {time.perf_counter() - t0:.1f} s wall ({sum(r.elapsed_s for r in results):.1f} s of studies, "
+              f"{engine}{'' if engine == 'serial' else f', {workers} workers'}); index: {args.out}/index.md")
         return 0
-    show(run_study(args.name, args.out, smoke=args.smoke, seeds=args.seeds))
+    if args.exclude:
+        raise ConfigError("--exclude goes with run all")
+    if args.engine == "ray":
+        results = run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine="ray",
+                          workers=workers, address=args.address, names=names)
+        return 0
+    show(run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds))
     return 0

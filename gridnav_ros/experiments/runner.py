@@ -117,18 +117,83 @@ def run_study(name: str, out_dir: str | Path, smoke: bool = False,
                        computed=computed)
 
 
+def study_task(name: str, out_dir: str, smoke: bool = False, seeds: list[int] | None = None,
+               report=None) -> dict[str, Any]:
+    """One study as a run-many task (:mod:`gridnav_ros.runmany`): runs it, returns its result as plain data."""
+    res = run_study(name, out_dir, smoke=smoke, seeds=seeds)
+    return {"name": res.name, "out_dir": str(res.out_dir), "report": str(res.report), "headline": res.headline,
+            "elapsed_s": res.elapsed_s, "skipped": res.skipped, "plots": [str(p) for p in res.plots]}
+
+
+def _result_of(data: dict[str, Any]) -> StudyResult:
+    return StudyResult(data["name"], Path(data["out_dir"]), Path(data["report"]), data["headline"],
+                       data["elapsed_s"], skipped=data["skipped"], plots=[Path(p) for p in data["plots"]])
+
+
+def _previous_times(out_dir: Path) -> dict[str, float]:
+    """Each study's wall time in the last ``run all`` into ``out_dir`` (its index.json), if there was one."""
+    import json
+
+    try:
+        data = json.loads((out_dir / "index.json").read_text())
+        return {str(k): float(v) for k, v in data.get("elapsed_s", {}).items()}
+    except (OSError, ValueError, TypeError, AttributeError):
+        return {}
+
+
+def select_studies(names: Sequence[str] | None = None, exclude: Sequence[str] = ()) -> list[Study]:
+    """The studies ``names`` (default: all, in registry order) less ``exclude`` (ConfigError for an unknown one)."""
+    chosen = [get_study(n) for n in names] if names else list(list_studies())
+    for n in exclude:
+        get_study(n)
+    return [s for s in chosen if s.name not in set(exclude)]
+
+
 def run_all(out_dir: str | Path, smoke: bool = False, seeds: Sequence[int] | None = None,
-            on_result: Callable[[StudyResult], None] | None = None) -> list[StudyResult]:
-    """Run every study in turn; writes ``out_dir/index.md`` (and ``index.json``) linking their reports."""
-    results = []
+            on_result: Callable[[StudyResult], None] | None = None, engine: str = "serial",
+            workers: int | None = None, address: str | None = None,
+            names: Sequence[str] | None = None, exclude: Sequence[str] = ()) -> list[StudyResult]:
+    """Run every study (or ``names`` less ``exclude``); writes ``out_dir/index.md`` (and ``index.json``).
+
+    ``engine="serial"`` runs them in turn in this process (each result keeps its
+    ``computed`` figures).  ``"local"`` and ``"ray"`` run each study as one task of
+    :func:`gridnav_ros.runmany.run_tasks` (``workers`` at a time; on Ray at
+    ``address``): every study is seeded by its own seeds alone, so its
+    ``results.json`` is the serial run's.  The longest studies of the previous
+    ``run all`` into ``out_dir`` (its index.json) start first; without one, registry order.
+    """
+    studies = select_studies(names, exclude)
+    _check_seeds(seeds)
+    out = Path(out_dir)
     t0 = time.perf_counter()
-    for study in list_studies():
-        res = run_study(study.name, out_dir, smoke=smoke, seeds=seeds)
-        results.append(res)
-        if on_result:
-            on_result(res)
+    if engine == "serial":
+        results = []
+        for study in studies:
+            res = run_study(study.name, out, smoke=smoke, seeds=seeds)
+            results.append(res)
+            if on_result:
+                on_result(res)
+    else:
+        from ..runmany import Task, run_tasks
+
+        before = _previous_times(out)
+        order = sorted(studies, key=lambda s: -before.get(s.name, 0.0))
+        tasks = [Task(s.name, "gridnav_ros.experiments.runner:study_task",
+                      {"name": s.name, "out_dir": str(out.resolve()), "smoke": bool(smoke),
+                       "seeds": None if seeds is None else [int(x) for x in seeds]}) for s in order]
+
+        def finished(o) -> None:
+            if o.status == "done" and on_result:
+                on_result(_result_of(o.result))
+
+        outcomes = run_tasks(tasks, engine=engine, workers=workers, address=address, on_outcome=finished)
+        failed = [o for o in outcomes if o.status != "done"]
+        if failed:
+            raise RuntimeError(f"study {failed[0].key} failed: {failed[0].error}")
+        by_name = {o.key: _result_of(o.result) for o in outcomes}
+        results = [by_name[s.name] for s in studies]
     total = time.perf_counter() - t0
-    _write_index(Path(out_dir), results, total, smoke)
+    _write_index(out, results, total, smoke)
     return results
 
 
@@ -139,4 +204,5 @@ def _write_index(out_dir: Path, results: list[StudyResult], total: float, smoke:
     report.table(["study", "seed", "title", "time (s)", "report"],
                  [[r.name, studies[r.name].seed_doc, studies[r.name].title,
                    r.skipped or fmt(r.elapsed_s), f"[report]({r.name}/report.md)"] for r in results])
-    return report.write({"total_s": total, "studies": {r.name: r.headline for r in results}}, name="index")
+    return report.write({"total_s": total, "studies": {r.name: r.headline for r in results},
+                         "elapsed_s": {r.name: r.elapsed_s for r in results}}, name="index")

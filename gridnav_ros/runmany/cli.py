@@ -78,7 +78,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 class SweepProgress:
     """One line per finished trial and a bar for the whole sweep, on stderr."""
 
-    def __init__(self, sweep, total: int, enabled: bool = True, stream=sys.stderr) -> None:
+    def __init__(self, sweep, total: int, enabled: bool = True, stream=None) -> None:
+        stream = stream or sys.stderr
         self.sweep, self.total, self.enabled, self.stream = sweep, total, enabled, stream
         self.tty = stream.isatty()
         self.every = max(1, total // 10)

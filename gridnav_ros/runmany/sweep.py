@@ -273,12 +273,10 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
         raise ConfigError(f"{where}: space must be a mapping of at least one option to a kind")
     parser = train_parser()
     options = _options(parser)
-    for key in base:
-        option_name(f"{where}: base", key, options)
+    fixed = {options[option_name(f"{where}: base", key, options)].dest for key in base}
     params = []
     for key, spec in space.items():
-        option_name(f"{where}: space", key, options)
-        if key in base:
+        if options[option_name(f"{where}: space", key, options)].dest in fixed:
             raise ConfigError(f"{where}: option {key!r} is both in base and in space")
         params.append(_param(f"{where}: space.{key}", str(key), spec))
     samples = data.get("samples", 1) if samples is None else samples

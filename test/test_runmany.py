@@ -1,0 +1,115 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The run-many layer: tasks in, outcomes out; the studies on the local engine = the serial run."""
+
+import json
+import sys
+
+import pytest
+
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.experiments import run_all
+from gridnav_ros.runmany import Task, run_tasks
+from gridnav_ros.runmany.engine import check_engine
+
+#: Quick studies at smoke size (a few seconds in all); each one task.
+QUICK = ["s000_goal_centre", "s001_grid4", "s000_cliff", "sb_dyna_maze"]
+
+
+def _results(folder, names):
+    """Each study's results.json, less its wall time."""
+    out = {}
+    for name in names:
+        data = json.loads((folder / name / "results.json").read_text())
+        data.pop("elapsed_s")
+        out[name] = data
+    return out
+
+
+def test_studies_on_two_local_workers_write_the_serial_results(tmp_path):
+    serial = run_all(tmp_path / "serial", smoke=True, names=QUICK)
+    pooled = run_all(tmp_path / "pool", smoke=True, names=QUICK, engine="local", workers=2)
+    assert [r.name for r in pooled] == [r.name for r in serial] == QUICK
+    assert [r.headline for r in pooled] == [r.headline for r in serial]
+    assert _results(tmp_path / "pool", QUICK) == _results(tmp_path / "serial", QUICK)
+    index = json.loads((tmp_path / "pool" / "index.json").read_text())
+    assert index["studies"] == json.loads((tmp_path / "serial" / "index.json").read_text())["studies"]
+    assert set(index["elapsed_s"]) == set(QUICK)
+
+
+def test_run_all_starts_the_longest_studies_of_the_last_run_first(tmp_path, monkeypatch):
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / "index.json").write_text(json.dumps({"elapsed_s": {"s001_grid4": 9.0, "s000_cliff": 20.0}}))
+    seen = []
+    import gridnav_ros.runmany as runmany
+
+    def spy(tasks, **kw):
+        seen.extend(t.key for t in tasks)
+        return run_tasks(tasks, **kw)
+
+    monkeypatch.setattr(runmany, "run_tasks", spy)
+    results = run_all(out, smoke=True, names=["s000_goal_centre", "s001_grid4", "s000_cliff"], engine="local",
+                      workers=1)
+    assert seen == ["s000_cliff", "s001_grid4", "s000_goal_centre"]
+    assert [r.name for r in results] == ["s000_goal_centre", "s001_grid4", "s000_cliff"]
+
+
+def square(x: int, report=None) -> dict:
+    """A task: ``x * x`` (a ConfigError for a negative x)."""
+    if x < 0:
+        raise ConfigError(f"x={x} is negative")
+    return {"x": x, "square": x * x}
+
+
+def test_outcomes_come_back_in_task_order_with_errors_as_outcomes():
+    tasks = [Task(f"t{i}", "test_runmany:square", {"x": x}) for i, x in enumerate([3, -1, 5, 2])]
+    finished = []
+    outs = run_tasks(tasks, workers=2, on_outcome=finished.append)
+    assert [o.key for o in outs] == ["t0", "t1", "t2", "t3"]
+    assert [o.status for o in outs] == ["done", "error", "done", "done"]
+    assert [o.result["square"] for o in outs if o.result] == [9, 25, 4]
+    assert outs[1].error == "x=-1 is negative"
+    assert sorted(o.key for o in finished) == ["t0", "t1", "t2", "t3"]
+    assert [o.result for o in run_tasks(tasks, workers=1)] == [o.result for o in outs]
+
+
+@pytest.mark.parametrize("kwargs,message", [
+    ({"engine": "spark"}, "--engine 'spark'"),
+    ({"workers": 0}, "--workers 0"),
+    ({"address": "auto"}, "needs --engine ray"),
+    ({"engine": "ray", "address": "nowhere"}, "ray://HOST:PORT"),
+])
+def test_bad_engine_options_name_themselves(kwargs, message):
+    kw = {"engine": "local", "workers": None, "address": None, **kwargs}
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        check_engine(kw["engine"], kw["workers"], kw["address"])
+
+
+def test_duplicate_keys_and_tune_settings_off_ray_are_refused():
+    with pytest.raises(ConfigError, match="unique"):
+        run_tasks([Task("a", "test_runmany:square", {"x": 1})] * 2)
+    with pytest.raises(ConfigError, match="need --engine ray"):
+        run_tasks([Task("a", "test_runmany:square", {"x": 1})], tune={"scheduler": "asha"})
+
+
+def test_the_layer_imports_neither_ray_nor_rclpy():
+    import subprocess
+
+    code = ("import sys, gridnav_ros.runmany, gridnav_ros.runmany.sweep, gridnav_ros.runmany.cli; "
+            "print(sorted(m for m in ('ray', 'rclpy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
+    assert out.stdout.strip() == "[]"

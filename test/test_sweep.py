@@ -1,0 +1,209 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""``gridnav sweep``: the trials of a search space, the local engine = one after another, bad input, Ctrl-C."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from gridnav_ros.cli import main
+from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.metrics import RESULT_FIELDS
+from gridnav_ros.runmany.sweep import draw_trials, load_sweep
+
+REPO = Path(__file__).resolve().parents[1]
+
+SMALL = """\
+base: {world: grid4, algo: q_learning, episodes: 30, epsilon: 0.4, epsilon_schedule: constant}
+space:
+  alpha: {grid: [0.2, 0.9]}
+  gamma: {uniform: [0.5, 0.99]}
+samples: 2
+metric: mean_return
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "space.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _trials(folder: Path) -> dict[str, tuple[dict, list[dict]]]:
+    """Each trial's summary figures and episode records, less the timings."""
+    out = {}
+    for t in sorted((folder / "trials").iterdir()):
+        summary = json.loads((t / "summary.json").read_text())
+        recs = [json.loads(line) for line in (t / "episodes.jsonl").read_text().splitlines()]
+        for r in recs:
+            r.pop("wall_time_s")
+        out[t.name] = ({k: summary[k] for k in RESULT_FIELDS}, recs)
+    return out
+
+
+def test_the_trials_are_the_grid_times_the_seeded_draws(tmp_path):
+    text = SMALL.replace("samples: 2", "samples: 3") + "seed: 5\n"
+    sweep = load_sweep(_write(tmp_path, text.replace("uniform: [0.5, 0.99]", "loguniform: [0.01, 0.99]")))
+    assert len(sweep.trials) == 2 * 3
+    assert [t["alpha"] for t in sweep.trials] == [0.2] * 3 + [0.9] * 3
+    gammas = [t["gamma"] for t in sweep.trials]
+    assert all(0.01 <= g <= 0.99 for g in gammas) and len(set(gammas)) == 6
+    assert draw_trials(sweep) == sweep.trials                      # the same seed draws the same values
+    other = load_sweep(_write(tmp_path, text.replace("seed: 5", "seed: 6"), "other.yaml"))
+    assert [t["gamma"] for t in other.trials] != [t["gamma"] for t in sweep.trials]
+    assert sweep.metric == "final_mean_return" and sweep.mode == "max"
+
+
+def test_choice_draws_only_its_values_and_flags_take_dashes(tmp_path):
+    sweep = load_sweep(_write(tmp_path, "base: {world: grid4, algo: dyna_q, episodes: 5}\n"
+                                        "space:\n  planning-steps: {choice: [0, 5, 50]}\n  "
+                                        "random_start: {grid: [true, false]}\nsamples: 4\n"))
+    assert len(sweep.trials) == 8
+    assert {t["planning-steps"] for t in sweep.trials} <= {0, 5, 50}
+    assert len({t["planning-steps"] for t in sweep.trials}) > 1
+
+
+def test_the_local_engine_gives_the_serial_results(tmp_path, capsys):
+    space = _write(tmp_path, SMALL)
+    assert main(["sweep", str(space), "--workers", "2", "--out", str(tmp_path / "pool")]) == 0
+    lines = capsys.readouterr().err.splitlines()
+    assert sum(" done " in line for line in lines) == 4             # one line per finished trial
+    assert any(line.startswith("[") and "4/4 trials" in line for line in lines)     # and the bar
+    assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "serial"), "--no-progress"]) == 0
+    pool, serial = _trials(tmp_path / "pool"), _trials(tmp_path / "serial")
+    assert list(pool) == [f"trial_{i:03d}" for i in range(4)]
+    assert pool == serial
+    ranks = [(tmp_path / d / "results.csv").read_text().splitlines() for d in ("pool", "serial")]
+    assert [r.split(",")[:3] for r in ranks[0]] == [r.split(",")[:3] for r in ranks[1]]
+    for name in ("results.md", "best.yaml", "best.json", "plot.png", "sweep.yaml"):
+        assert (tmp_path / "pool" / name).is_file(), name
+    files = {p.name for p in (tmp_path / "pool" / "trials" / "trial_000").iterdir()}
+    assert {"config.json", "summary.json", "episodes.jsonl", "episodes.csv", "q_table.npz"} <= files
+
+
+def test_best_yaml_trains_the_best_trial_again(tmp_path, capsys):
+    space = _write(tmp_path, SMALL)
+    assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "s"), "--no-progress"]) == 0
+    best = json.loads((tmp_path / "s" / "best.json").read_text())
+    values = [json.loads((t / "summary.json").read_text())["final_mean_return"]
+              for t in sorted((tmp_path / "s" / "trials").iterdir())]
+    assert best["value"] == max(values)
+    capsys.readouterr()
+    assert main(["train", "--config", str(tmp_path / "s" / "best.yaml"), "--out", str(tmp_path / "again"),
+                 "--json", "--no-progress"]) == 0
+    again = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert {k: again[k] for k in RESULT_FIELDS} == {k: best["summary"][k] for k in RESULT_FIELDS}
+
+
+BAD = [
+    ("space:\n  alpah: {grid: [0.1]}\n", "unknown option 'alpah' (did you mean 'alpha'?)"),
+    ("base: {wrld: grid4}\nspace:\n  alpha: {grid: [0.1]}\n", "unknown option 'wrld'"),
+    ("space:\n  alpha: {uniform: [0.9, 0.1]}\n", "space.alpha: uniform needs low < high"),
+    ("space:\n  alpha: {normal: [0.1, 0.2]}\n", "space.alpha: unknown kind 'normal'"),
+    ("space:\n  alpha: {loguniform: [0, 0.5]}\n", "loguniform needs 0 < low"),
+    ("space:\n  alpha: [0.1, 0.2]\n", "space.alpha: give one of grid, choice, uniform, loguniform"),
+    ("space:\n  alpha: {grid: [0.5, 1.5]}\n", "trial 1 (alpha=1.5): alpha=1.5 is outside"),
+    ("space:\n  out: {grid: [a, b]}\n", "option 'out' is set by the sweep itself"),
+    ("space:\n  alpha: {grid: [0.1]}\nmetric: speed\n", "metric 'speed' is not a figure"),
+    ("space:\n  alpha: {grid: [0.1]}\nsamples: 3\n", "samples=3 would repeat identical trials"),
+    ("spaces:\n  alpha: {grid: [0.1]}\n", "unknown key 'spaces'"),
+    ("base: {planning-steps: 5}\nspace:\n  planning_steps: {grid: [1]}\n", "is both in base and in space"),
+    ("space: [\n", "is not valid YAML"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD)
+def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, message):
+    space = _write(tmp_path, text)
+    assert main(["sweep", str(space), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("gridnav: error: "), err
+    assert message in err, err
+    assert not (tmp_path / "out").exists()          # nothing ran
+
+
+def test_a_bad_sweep_file_from_the_command_line(tmp_path):
+    space = _write(tmp_path, "space:\n  planning_stepz: {grid: [1, 2]}\n")
+    p = subprocess.run([sys.executable, "-m", "gridnav_ros", "sweep", str(space)], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=60)
+    assert p.returncode == 2
+    assert p.stderr.splitlines() == [f"gridnav: error: {space}: space: unknown option 'planning_stepz' "
+                                     "(did you mean 'planning_steps'?)"]
+
+
+def test_asha_and_address_need_ray(tmp_path):
+    space = _write(tmp_path, SMALL)
+    with pytest.raises(ConfigError, match="--asha needs --engine ray"):
+        from gridnav_ros.cli import build_parser
+
+        from gridnav_ros.runmany.cli import run_cli
+
+        run_cli(build_parser().parse_args(["sweep", str(space), "--asha", "--out", str(tmp_path / "o")]))
+    assert main(["sweep", str(space), "--address", "auto", "--out", str(tmp_path / "o")]) == 2
+    assert main(["sweep", str(space), "--workers", "0", "--out", str(tmp_path / "o")]) == 2
+
+
+SLOW = """\
+base: {world: maze25, algo: dyna_q, planning_steps: 20, episodes: 120}
+space:
+  seed: {grid: [1, 2, 3, 4, 5, 6, 7, 8]}
+"""
+
+
+def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
+    space = _write(tmp_path, SLOW)
+    out = tmp_path / "sweep"
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO))
+    p = subprocess.Popen([sys.executable, "-m", "gridnav_ros", "sweep", str(space), "--workers", "2",
+                          "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                         cwd=tmp_path, env=env)
+    lines: list[str] = []
+    first = threading.Event()
+
+    def read() -> None:
+        for line in p.stderr:
+            lines.append(line.rstrip("\n"))
+            if " done " in line:
+                first.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        assert first.wait(120), lines
+        p.send_signal(signal.SIGINT)
+        rc = p.wait(60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    reader.join(10)
+    assert rc == 130, lines
+    finished = sorted(t.name for t in (out / "trials").iterdir())
+    assert 1 <= len(finished) < 8, (finished, lines)
+    for name in finished:                                  # every folder kept is a whole run folder
+        assert (out / "trials" / name / "summary.json").is_file()
+    rows = (out / "results.csv").read_text().splitlines()[1:]
+    assert sorted(r.split(",")[1] for r in rows) == finished
+    assert lines[-1] == f"gridnav: interrupted: {len(finished)} of 8 trials finished, kept in {out}"
+    assert "(interrupted)" in (out / "results.md").read_text()
+    time.sleep(0.5)
+    assert not list((out / "trials").glob("*/episodes.jsonl.tmp"))
