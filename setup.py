@@ -39,7 +39,8 @@ setup(
     maintainer_email="gridnav@example.org",
     description="Reinforcement-learning grid navigation for ROS 2 (sim, agent and trainer nodes).",
     license="Apache-2.0",
-    extras_require={"test": ["pytest"]},
+    # ray: gridnav sweep / gridnav experiment --engine ray (the pin of requirements-ray.txt)
+    extras_require={"test": ["pytest"], "ray": ["ray[tune]==2.60.*"]},
     entry_points={
         "console_scripts": [
             "gridnav = gridnav_ros.cli:main",

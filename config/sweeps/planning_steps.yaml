@@ -1,0 +1,12 @@
+# Seed 003's planning-steps study as a sweep: Dyna-Q on maze25 with the thesis's settings (the defaults),
+# n = 0, 5, 50, 100 planning steps, three seeds each.
+#   gridnav sweep config/sweeps/planning_steps.yaml --workers 2
+base:
+  world: maze25
+  algo: dyna_q
+  episodes: 200
+space:
+  planning_steps: {grid: [0, 5, 50, 100]}
+  seed: {grid: [1, 2, 3]}
+metric: convergence_episode
+mode: min
