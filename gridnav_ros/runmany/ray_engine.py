@@ -48,16 +48,19 @@ def _trainable(config: dict[str, Any], tasks: Sequence[Task] = (), cwd: str | No
     if cwd and os.path.isdir(cwd):
         os.chdir(cwd)                  # Tune starts a trial in its own folder; a task's paths are the driver's
     task = tasks[config["index"]]
-    last: dict[str, Any] = {}
+    pending: dict[str, Any] = {}
     t0 = time.perf_counter()
 
     def report(metrics: dict[str, Any]) -> None:
-        last.clear()
-        last.update(metrics)
-        tune.report(dict(metrics))
+        # each report goes to Tune when the next one comes, the last one with the result: a scheduler
+        # that stops the trial at its last episode (ASHA at max_t) still gets the result
+        if pending:
+            tune.report(dict(pending))
+        pending.clear()
+        pending.update(metrics)
 
     result = call(task, report=report)
-    tune.report({**last, "task_elapsed_s": time.perf_counter() - t0, RESULT: json.dumps(result)})
+    tune.report({**pending, "task_elapsed_s": time.perf_counter() - t0, RESULT: json.dumps(result)})
 
 
 def _outcome(index: int, key: str, metrics: dict[str, Any] | None, error: Any) -> Outcome:
