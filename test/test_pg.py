@@ -313,3 +313,32 @@ def test_pendulum_continuous_actions_stay_in_bounds(tmp_path):
 def test_policy_agent_refuses_wrong_action_kind():
     with pytest.raises(ConfigError, match="action=gaussian"):
         PolicyAgent(3, ActionSpec(n=2), make_pg_config("ppo", {"action": "gaussian"}))
+
+
+class _Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("settings", [
+    {"world": "windy5", "algo": "ppo", "pg": {"preset": "grid", "n_steps": 24}},    # a rollout spans the cut
+    {"world": "windy5", "algo": "reinforce", "pg": {"preset": "grid"}},
+    {"world": "windy5", "algo": "actor_critic", "pg": {"network": "tabular", "lr": 0.3}},
+])
+def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
+    from gridnav_ros.core.runlog import read_records
+
+    cfg = dict(settings, episodes=20, seed=4, plot=False)
+    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=6)
+
+    def kill_at_15(rec):
+        if rec["episode"] == 15:
+            raise _Killed                   # the checkpoint is at 12
+
+    with pytest.raises(_Killed):
+        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_15, checkpoint_every=6)
+    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
+                                 checkpoint_every=6)
+    keys = ("episode", "steps", "return", "success", "greedy_steps")
+    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
+    assert [[r[k] for k in keys] for r in b] == [[r[k] for k in keys] for r in a]
+    assert summary["resumed_from"] == 12 and summary["episodes"] == 20

@@ -49,8 +49,20 @@ def _set_generator_state(rng: np.random.Generator, text) -> None:
     rng.bit_generator.state = state
 
 
+def checkpoint_name(agent) -> str:
+    """The run checkpoint's file name for ``agent``: ``checkpoint.npz``, or the agent's own."""
+    return CHECKPOINT if isinstance(agent, TabularAgent) else getattr(agent, "CHECKPOINT", CHECKPOINT)
+
+
 def save_checkpoint(path: str | Path, agent: TabularAgent, world, episodes_done: int) -> None:
-    """Write ``agent``'s and ``world``'s state after ``episodes_done`` episodes to ``path`` (atomic)."""
+    """Write ``agent``'s and ``world``'s state after ``episodes_done`` episodes to ``path`` (atomic).
+
+    Agents other than :class:`TabularAgent` that offer ``save_run_checkpoint`` (the
+    policy-gradient ones) write their own format.
+    """
+    if not isinstance(agent, TabularAgent) and hasattr(agent, "save_run_checkpoint"):
+        agent.save_run_checkpoint(path, world, episodes_done)
+        return
     if not isinstance(agent, TabularAgent):
         raise ConfigError(f"{type(agent).__name__} has no resumable checkpoint (tabular agents only)")
     arrays = {"format": np.array(FORMAT), "episodes_done": np.array(int(episodes_done)), "Q": agent.Q,
@@ -75,6 +87,8 @@ def load_checkpoint(path: str | Path, agent: TabularAgent, world) -> int:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"no checkpoint {str(path)!r} to resume from")
+    if not isinstance(agent, TabularAgent) and hasattr(agent, "load_run_checkpoint"):
+        return agent.load_run_checkpoint(path, world)
     try:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}

@@ -32,6 +32,11 @@ from .runlog import RunLogger, default_run_dir
 from .train import train
 
 
+def resumable(agent) -> bool:
+    """Whether ``agent`` writes a run checkpoint (tabular and policy-gradient agents; not DQN)."""
+    return isinstance(agent, TabularAgent) or hasattr(agent, "save_run_checkpoint")
+
+
 def run_training(cfg: TrainConfig, world=None,
                  on_episode: Callable[[dict[str, Any]], None] | None = None,
                  write: bool = True, overwrite: bool = False, resume: bool = False,
@@ -47,7 +52,8 @@ def run_training(cfg: TrainConfig, world=None,
     moving-window stats).  An existing run in the folder is refused unless ``overwrite``.
 
     Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
-    never; :mod:`~gridnav_ros.core.checkpoint`).  ``resume`` continues the run in
+    never; :mod:`~gridnav_ros.core.checkpoint`), the policy-gradient ones their own
+    (``checkpoint.pt``: weights, optimizer, the rollout in progress, generators).  ``resume`` continues the run in
     ``cfg.run_dir`` from its checkpoint: the records after it are dropped (at most
     ``checkpoint_every`` episodes are run again), the rest are read back into the
     summary, and the run goes on exactly as the uninterrupted one would; the summary
@@ -70,14 +76,14 @@ def run_training(cfg: TrainConfig, world=None,
     if resume:
         if not (write and cfg.run_dir):
             raise ConfigError("resume needs the run folder to continue (run_dir)")
-        from .checkpoint import CHECKPOINT, load_checkpoint
+        from .checkpoint import checkpoint_name, load_checkpoint
         from .runlog import read_records
 
         run_dir = Path(cfg.run_dir)
-        if not isinstance(agent, TabularAgent):
-            raise ConfigError(f"--resume needs a tabular run: {cfg.algo} runs write no checkpoint "
-                              "(their replay buffer and optimizer state are not saved)")
-        done = load_checkpoint(run_dir / CHECKPOINT, agent, world)
+        if not resumable(agent):
+            raise ConfigError(f"--resume needs a tabular or policy-gradient run: {cfg.algo} runs write no "
+                              "checkpoint (their replay buffer is not saved)")
+        done = load_checkpoint(run_dir / checkpoint_name(agent), agent, world)
         jsonl = run_dir / "episodes.jsonl"
         kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
         if [r.get("episode") for r in kept] != list(range(1, done + 1)):
@@ -89,7 +95,7 @@ def run_training(cfg: TrainConfig, world=None,
                                                                         cfg.seed)
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
     optimal = scorer.optimal_steps if scorer else None
-    checkpoints = bool(logger and checkpoint_every and isinstance(agent, TabularAgent))
+    checkpoints = bool(logger and checkpoint_every and resumable(agent))
 
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
@@ -98,9 +104,9 @@ def run_training(cfg: TrainConfig, world=None,
         if logger:
             logger.write(d)
             if checkpoints and rec.episode % checkpoint_every == 0:
-                from .checkpoint import CHECKPOINT, save_checkpoint
+                from .checkpoint import checkpoint_name, save_checkpoint
 
-                save_checkpoint(run_dir / CHECKPOINT, agent, world, rec.episode)
+                save_checkpoint(run_dir / checkpoint_name(agent), agent, world, rec.episode)
         if on_episode:
             on_episode(d)
 

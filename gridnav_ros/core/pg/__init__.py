@@ -52,6 +52,7 @@ def __getattr__(name: str):
         return getattr(agent, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 #: TrainConfig fields that also set a pg option when a user set them (differ from TrainConfig's default).
 SHARED_FIELDS = {"gamma": "gamma"}
 

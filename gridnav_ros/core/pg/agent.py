@@ -351,7 +351,9 @@ class PolicyAgent:
 
     def load(self, path: str | Path) -> None:
         """Restore a checkpoint written by :meth:`save` (``weights_only``: never unpickles objects)."""
-        state = read_pg_checkpoint(path)
+        self._load_state(read_pg_checkpoint(path), path)
+
+    def _load_state(self, state: dict[str, Any], path) -> None:
         if int(state.get("n_in", -1)) != self.n_in or state.get("actions", {}).get("n") != self.actions.n:
             raise ConfigError(f"checkpoint {str(path)!r} is for another world: {state.get('n_in')} inputs, "
                               f"{state.get('actions')}; this one has {self.n_in} inputs, {self.actions}")
@@ -368,6 +370,25 @@ class PolicyAgent:
         self._rollout = [tuple(part.numpy() for part in step) for step in state.get("rollout", [])]
         if "rng" in state:
             self.rng.bit_generator.state = json.loads(state["rng"])
+
+    # -- a run's checkpoint: the agent and the world's generator between two episodes
+    CHECKPOINT = "checkpoint.pt"
+
+    def save_run_checkpoint(self, path: str | Path, world, episodes_done: int) -> None:
+        """Write :meth:`save`'s state plus the episodes done and ``world``'s generator (atomic)."""
+        state = self.state_dict()
+        state.update(episodes_done=int(episodes_done), world_rng=json.dumps(world.np_random.bit_generator.state))
+        with atomic_open(path, "wb") as fh:
+            torch.save(state, fh)
+
+    def load_run_checkpoint(self, path: str | Path, world) -> int:
+        """Restore a :meth:`save_run_checkpoint` file into this agent and ``world``; the episodes done."""
+        state = read_pg_checkpoint(path)
+        if "episodes_done" not in state or "world_rng" not in state:
+            raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
+        self._load_state(state, path)
+        world.np_random.bit_generator.state = json.loads(state["world_rng"])
+        return int(state["episodes_done"])
 
 
 def read_pg_checkpoint(path: str | Path) -> dict[str, Any]:

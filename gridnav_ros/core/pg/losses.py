@@ -26,7 +26,7 @@ import torch
 
 
 def clipped_surrogate(log_ratio: torch.Tensor, adv: torch.Tensor, clip: float) -> torch.Tensor:
-    """PPO's clipped policy loss (a scalar to minimise) from ``log ρ`` and the advantages."""
+    """The clipped policy loss of PPO (a scalar to minimise) from ``log ρ`` and the advantages."""
     ratio = log_ratio.exp()
     return -torch.min(ratio * adv, ratio.clamp(1.0 - clip, 1.0 + clip) * adv).mean()
 

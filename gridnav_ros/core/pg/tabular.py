@@ -119,6 +119,28 @@ class TabularActorCritic:
             self.rng.bit_generator.state = json.loads(rng)
 
 
+    # -- a run's checkpoint: the tables and both generators between two episodes
+    CHECKPOINT = "checkpoint.npz"
+
+    def save_run_checkpoint(self, path: str | Path, world, episodes_done: int) -> None:
+        """Write ``H``, ``V``, the episodes done and the agent's and ``world``'s generators (atomic)."""
+        save_npz_atomic(path, H=self.H, V=self.V, algorithm=np.array("tabular_actor_critic"),
+                        rng=np.array(_rng_text(self.rng)), world_rng=np.array(_rng_text(world.np_random)),
+                        episodes_done=np.array(int(episodes_done)))
+
+    def load_run_checkpoint(self, path: str | Path, world) -> int:
+        """Restore a :meth:`save_run_checkpoint` file into this agent and ``world``; the episodes done."""
+        import json
+
+        self.load(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                world.np_random.bit_generator.state = json.loads(str(data["world_rng"]))
+                return int(data["episodes_done"])
+        except KeyError as exc:
+            raise ConfigError(f"checkpoint {str(path)!r} lacks {exc}: a policy file, not a run checkpoint") from None
+
+
 def _rng_text(rng: np.random.Generator) -> str:
     import json
 
