@@ -40,7 +40,7 @@ from gridnav_ros.core.mdp import value_iteration
 from gridnav_ros.core.metrics import EpisodeRecord
 from gridnav_ros.core.worlds import MAZE25_DENSITY, make_world
 from gridnav_ros.experiments import get_study, list_studies, run_all, run_study
-from gridnav_ros.experiments import common, dyna_maze, seed000, seed002, seed003
+from gridnav_ros.experiments import common, dyna_maze, policy, seed000, seed002, seed003
 from gridnav_ros.experiments.cli import add_arguments, run_cli
 from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
@@ -253,12 +253,49 @@ def test_cliff_sarsa_is_safer_than_q_learning(smoke):
         assert at_most(f.path_return, -12) and f.paths_reaching_goal <= f.runs
 
 
-def test_goal_centre(smoke):
-    h = figures(smoke, "s000_goal_centre")
+def test_goal_centre_q(smoke):
+    h = figures(smoke, "s000_goal_centre_q")
     assert (h.corner.optimal_steps, h.corner.optimal_return) == (2, 99)
     assert (h.centre.optimal_steps, h.centre.optimal_return) == (4, 97)    # 2 + 2 moves, wrapping no shorter
     for f in (h.corner, h.centre):
         assert at_least(f.excess_steps, 0) and at_least(f.excess_first20, 0) and f.converged_runs <= f.runs
+
+
+def test_goal_centre_actor_critic(smoke):
+    h = figures(smoke, "s000_goal_centre")
+    assert (h.corner.goal, h.centre.goal) == ((19, 19), (10, 10))
+    assert (h.corner.optimal_steps, h.corner.optimal_return) == (2, 99)    # two wrapping moves
+    assert (h.centre.optimal_steps, h.centre.optimal_return) == (20, 81)   # 10 + 10: wrapping is no shorter
+    for f in (h.corner, h.centre):
+        assert at_least(f.excess_steps, 0) and at_least(f.final_excess, 0) and f.converged_runs <= f.runs
+
+
+def test_actor_critic_learning_rates(smoke):
+    h = figures(smoke, "s000_actor_critic")
+    assert (h.optimal_steps, h.optimal_return) == (38, 63)                 # 19 + 19 moves on the open 20x20
+    rates = {f.label: (f.lr, f.gamma) for f in (h.low, h.base, h.high, h.very_high, h.gamma_half)}
+    base = h.base.lr
+    assert rates == {"×0.1": (base / 10, 0.95), "base": (base, 0.95), "×10": (base * 10, 0.95),
+                     "×100": (base * 100, 0.95), "base, γ 0.5": (base, 0.5)}
+    for f in (h.low, h.base, h.high, h.very_high, h.gamma_half):
+        assert rate(f.success_rate) and f.converged_runs <= f.runs and at_least(f.final_greedy_steps, 38)
+
+
+def test_compare_every_family(smoke):
+    h = figures(smoke, "s000_compare")
+    assert (h.optimal_steps, h.optimal_return) == (8, 93)
+    names = [f.agent for f in h.agents]
+    for family in ("Q-learning", "DQN", "REINFORCE", "actor-critic (neural", "actor-critic (tabular", "A2C", "PPO"):
+        assert any(n.startswith(family) for n in names), family
+    for f in h.agents:
+        assert rate(f.success_rate) and at_least(f.final_greedy_steps, 8) and at_most(f.final_return, 93)
+
+
+def test_policy_gradient_cartpole(smoke):
+    h = figures(smoke, "s002_policy_gradient")
+    assert h.max_steps == 200
+    for f in (h.reinforce, h.ppo, h.dqn):
+        assert at_most(f.max_return, 200) and at_least(f.final, 8) and rate(f.at_limit) and f.env_steps > 0
 
 
 def test_dqn_encoding(smoke):
@@ -416,7 +453,7 @@ def test_avoidance(smoke):
 # ------------------------------------------------------------ the protocol
 
 def test_the_registry_covers_every_seed():
-    assert len(set(NAMES)) == len(NAMES) == 19
+    assert len(set(NAMES)) == len(NAMES) == 23
     assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "004", "S&B"}
     for needed in ("s000_cliff", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
                    "s003_table43", "s003_planning", "s003_ssmr", "s004_avoidance", "sb_dyna_maze"):
@@ -472,7 +509,7 @@ def test_render_reads_only_its_result(smoke, name, tmp_path, monkeypatch):
         raise AssertionError("render trained or recomputed")
 
     import gridnav_ros.core.train as core_train
-    for module in (common, seed000, seed002, seed003, dyna_maze, core_train,
+    for module in (common, seed000, seed002, seed003, dyna_maze, core_train, policy,
                    __import__("gridnav_ros.experiments.seed001", fromlist=["x"])):
         for attr in _TRAINING:
             if hasattr(module, attr):
@@ -507,9 +544,9 @@ def test_cli_lists_and_runs(tmp_path, capsys):
     assert run_cli(_parse(["list"])) == 0
     listed = capsys.readouterr().out
     assert all(name in listed for name in NAMES)
-    assert run_cli(_parse(["run", "s000_goal_centre", "--smoke", "--seeds", "3", "--out", str(tmp_path)])) == 0
-    assert (tmp_path / "s000_goal_centre" / "report.md").exists()
-    data = json.loads((tmp_path / "s000_goal_centre" / "results.json").read_text())
+    assert run_cli(_parse(["run", "s000_goal_centre_q", "--smoke", "--seeds", "3", "--out", str(tmp_path)])) == 0
+    assert (tmp_path / "s000_goal_centre_q" / "report.md").exists()
+    data = json.loads((tmp_path / "s000_goal_centre_q" / "results.json").read_text())
     assert data["seeds"] == [3] and data["headline"]["centre"]["runs"] == 1
     with pytest.raises(ConfigError, match="study name"):
         run_cli(_parse(["run"]))

@@ -16,7 +16,7 @@
 
 from __future__ import annotations
 
-from . import dyna_maze, seed000, seed001, seed002, seed003, seed004
+from . import dyna_maze, policy, seed000, seed001, seed002, seed003, seed004
 from .study import Study
 
 _TEN = tuple(range(1, 11))
@@ -36,8 +36,14 @@ STUDIES: tuple[Study, ...] = (
           seed000.compute_transfer, seed000.render_transfer),
     Study("s000_cliff", "000", "SARSA vs Q-learning on the cliff",
           seed000.compute_cliff, seed000.render_cliff, seeds=_TEN, smoke_seeds=(1, 2, 3)),
-    Study("s000_goal_centre", "000", "Wrapping grid: goal in the corner vs the centre",
+    Study("s000_goal_centre_q", "000", "Wrapping 5x5 grid, the lecture's Q agent: goal in the corner vs the centre",
           seed000.compute_wrap_goal_centre, seed000.render_wrap_goal_centre, seeds=_TEN),
+    Study("s000_actor_critic", "000", "Actor-critic on the 20x20 grid: learning rate ×0.1 … ×100, γ 0.5",
+          policy.compute_actor_critic, policy.render_actor_critic, seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("s000_goal_centre", "000", "Actor-critic on the wrapping 20x20 grid: goal in the corner vs the centre",
+          policy.compute_goal_centre, policy.render_goal_centre, seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("s000_compare", "000", "Q-learning vs DQN vs REINFORCE vs actor-critic vs A2C vs PPO on one grid",
+          policy.compute_compare, policy.render_compare, seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch",)),
     Study("s000_dqn_encoding", "000", "DQN: one-hot vs coordinate state input",
           seed000.compute_dqn_encoding, seed000.render_dqn_encoding,
           seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch",)),
@@ -47,6 +53,9 @@ STUDIES: tuple[Study, ...] = (
           seed002.compute_frozenlake, seed002.render_frozenlake, seeds=(1, 2, 3)),
     Study("s002_cartpole", "002", "CartPole-v1: hard-coded policy and replay-buffer DQN",
           seed002.compute_cartpole, seed002.render_cartpole,
+          seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch", "gymnasium")),
+    Study("s002_policy_gradient", "002", "CartPole-v1: REINFORCE and PPO vs the hard-coded policy and DQN",
+          policy.compute_policy_gradient, policy.render_policy_gradient,
           seeds=(1, 2, 3), smoke_seeds=(1,), needs=("torch", "gymnasium")),
     Study("s003_table43", "003", "Table 4.3: Q-learning vs Dyna-Q vs DQN on maze25",
           seed003.compute_table43, seed003.render_table43, smoke_seeds=(1,)),

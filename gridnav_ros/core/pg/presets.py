@@ -158,7 +158,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "ppo": {"lr": 3e-3, "n_steps": 64, "batch_size": 64, "epochs": 4, "ent_coef": 0.01},
         "a2c": {"lr": 3e-3, "envs": 1, "n_steps": 8, "ent_coef": 0.01},
         "reinforce": {"lr": 3e-3},
-        "actor_critic": {"lr": 3e-3},
+        "actor_critic": {"lr": 1e-3},     # one update per step: larger steps diverge
     },
     # rl-baselines3-zoo (hyperparams/ppo.yml, a2c.yml) for CartPole-v1
     "cartpole": {

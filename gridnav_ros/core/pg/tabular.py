@@ -30,6 +30,7 @@ policy the scorer checks).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -60,9 +61,15 @@ class TabularActorCritic:
 
     def policy(self, s: int) -> np.ndarray:
         """π(·|s), the softmax of the preferences."""
-        h = self.H[s]
-        e = np.exp(h - h.max())
-        return e / e.sum()
+        return np.array(self._softmax(s))
+
+    def _softmax(self, s: int) -> list[float]:
+        # plain floats: for a handful of actions several times faster than numpy's calls
+        h = self.H[s].tolist()
+        top = max(h)
+        e = [math.exp(x - top) for x in h]
+        z = sum(e)
+        return [x / z for x in e]
 
     def begin_episode(self, episode: int) -> None:
         """Nothing to schedule: the softmax explores."""
@@ -70,9 +77,14 @@ class TabularActorCritic:
     def act(self, s: int) -> int:
         if not self.explore:
             return self.greedy(s)
-        p = self.policy(s)
-        a = int(np.searchsorted(np.cumsum(p), self.rng.random() * p.sum(), side="right"))
-        return min(a, self.n_actions - 1)
+        u = self.rng.random()
+        acc = 0.0
+        p = self._softmax(s)
+        for a, pa in enumerate(p):
+            acc += pa
+            if u < acc:
+                return a
+        return self.n_actions - 1
 
     def greedy(self, s: int) -> int:
         return argmax_random(self.H[s], self.rng)
@@ -85,11 +97,13 @@ class TabularActorCritic:
         return self.V
 
     def observe(self, s: int, a: int, r: float, s2: int, terminated: bool, truncated: bool = False) -> None:
-        delta = r + (0.0 if terminated else self.gamma * self.V[s2]) - self.V[s]
-        self.V[s] += self.beta * delta
-        step = -self.alpha * delta * self.policy(s)
-        step[a] += self.alpha * delta
-        self.H[s] += step
+        V = self.V
+        delta = float(r) + (0.0 if terminated else self.gamma * float(V[s2])) - float(V[s])
+        V[s] += self.beta * delta
+        step = self.alpha * delta
+        p = self._softmax(s)
+        p[a] -= 1.0
+        self.H[s] = [h - step * q for h, q in zip(self.H[s].tolist(), p)]    # H += αδ(1[a] − π)
 
     def save(self, path: str | Path) -> None:
         """Write ``H`` and ``V`` as ``.npz`` (atomic)."""
