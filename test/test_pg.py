@@ -342,3 +342,22 @@ def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
     a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
     assert [[r[k] for k in keys] for r in b] == [[r[k] for k in keys] for r in a]
     assert summary["resumed_from"] == 12 and summary["episodes"] == 20
+
+
+def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
+    from gridnav_ros.core.arena_train import run_arena
+
+    cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "episodes": 12, "num_envs": 4, "seed": 1,
+                       "eval_episodes": 4, "pg": {"n_steps": 16, "batch_size": 32}, "run_dir": str(tmp_path / "a"),
+                       "plot": False})
+    summary, agent = run_arena(cfg, checkpoint_every=5)
+    recs = [json.loads(x) for x in (tmp_path / "a" / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in recs] == list(range(1, 13))
+    assert all(r["end"] in ("collision", "truncated") for r in recs) and agent.updates >= 1
+    assert all(r["collisions"] == (r["end"] == "collision") != r["success"] for r in recs)
+    assert summary["eval"]["episodes"] == 4 and summary["mean_steps"] == np.mean([r["steps"] for r in recs])
+    assert (tmp_path / "a" / "policy.pt").is_file() and (tmp_path / "a" / "checkpoint.pt").is_file()
+    with pytest.raises(ConfigError, match="pixels need"):
+        run_arena(make_config({"world": "arena", "obs": "pixels", "algo": "ppo", "episodes": 1}), write=False)
+    with pytest.raises(ConfigError, match="workers=2"):
+        run_arena(make_config({"world": "arena", "algo": "a2c", "episodes": 1, "workers": 2}), write=False)

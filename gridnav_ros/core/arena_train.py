@@ -321,7 +321,36 @@ ARENA_WORLDS: dict[str, dict[str, Any]] = {
     "arena": {},
     "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
 }
-ARENA_ALGOS = ("dqn", "random")
+ARENA_ALGOS = ("dqn", "random", "reinforce", "actor_critic", "a2c", "ppo")
+PG_ARENA_ALGOS = ARENA_ALGOS[2:]
+
+
+class ArenaPool:
+    """K arenas as the pool :func:`gridnav_ros.core.pg.vector.train_vector` drives (the policy agents).
+
+    Arena ``k`` is seeded ``[seed, k]`` (``seed`` may be a tuple); an ended arena starts its next
+    episode in the same step; a success is surviving to the step limit, a termination a collision.
+    """
+
+    failure_end = EpisodeEnd.COLLISION
+    success_end = EpisodeEnd.TRUNCATED     # surviving to the cap, as the DQN's records say
+
+    def __init__(self, config: ArenaConfig, num_envs: int, seed=0) -> None:
+        self.arenas = VecArena(config, num_envs)
+        self.arenas.seed(arena_seeds(seed, self.arenas.num_envs))
+        self.num_envs = self.arenas.num_envs
+
+    def reset(self) -> np.ndarray:
+        return self.arenas.reset().reshape(self.num_envs, -1)
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated = self.arenas.step(np.asarray(actions, dtype=np.int64))
+        final = obs.reshape(self.num_envs, -1).copy()
+        ended = terminated | truncated
+        if ended.any():
+            self.arenas.reset_arenas(ended)
+            obs = self.arenas.observe()
+        return obs.reshape(self.num_envs, -1), rewards, terminated, truncated, final, truncated & ~terminated
 
 
 def is_arena(world: str | None) -> bool:
@@ -344,6 +373,8 @@ def arena_agent(cfg, config: ArenaConfig):
     """The DQN of a TrainConfig for this arena: preset ``arena`` (scan, state) or ``seed004``
     (pixels) unless ``cfg.dqn`` names one; ``cfg.gamma``/ε fields apply as for the grids.
     """
+    if cfg.algo in PG_ARENA_ALGOS:
+        return _pg_arena_agent(cfg, config)
     from .dqn import dqn_options, make_config
     from .dqn.observations import ObservationDQNAgent
 
@@ -351,6 +382,24 @@ def arena_agent(cfg, config: ArenaConfig):
     options.setdefault("preset", "seed004" if config.obs == "pixels" else "arena")
     agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, make_config(options),
                                 seed=cfg.seed, actors=cfg.num_envs, max_steps=config.max_steps)
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent
+
+
+def _pg_arena_agent(cfg, config: ArenaConfig):
+    """A policy agent over the arena's ``scan`` or ``state`` vector, stepping ``cfg.num_envs`` arenas."""
+    from .pg import make_pg_config, pg_options
+    from .pg.agent import ActionSpec, PolicyAgent
+
+    if config.obs == "pixels":
+        raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels need "
+                          "a convolutional network: use algo dqn")
+    c = make_pg_config(cfg.algo, pg_options(cfg))
+    if c.network == "tabular":
+        raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
+    agent = PolicyAgent(int(np.prod(config.obs_shape)), ActionSpec(n=N_ACTIONS), c, seed=cfg.seed,
+                        num_envs=cfg.num_envs)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
@@ -400,14 +449,17 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
         raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from {', '.join(ARENA_ALGOS)}; "
                           "the heuristic baseline is in `gridnav experiment run s004_avoidance`)")
     config = arena_config(cfg)
-    agent = arena_agent(cfg, config) if cfg.algo == "dqn" else None
+    if cfg.algo in PG_ARENA_ALGOS and cfg.workers:
+        raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
+                          "processes are the DQN's actors)")
+    agent = arena_agent(cfg, config) if cfg.algo != "random" else None
     stats = RunSummary(cfg.window)
     survival = SurvivalTally(cfg.window)
     logger = run_dir = None
     done = 0
     if resume:
         if not (write and cfg.run_dir) or agent is None:
-            raise ConfigError("resume needs a DQN run folder to continue (run_dir)")
+            raise ConfigError("resume needs the run folder of a learning agent to continue (run_dir)")
         run_dir = Path(cfg.run_dir)
         done, kept = _resume_arena(run_dir, agent)
         stats = RunSummary.of_records(kept, cfg.window)
@@ -435,7 +487,12 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
             on_episode(d)
 
     t0 = time.perf_counter()
-    if agent is not None:
+    if cfg.algo in PG_ARENA_ALGOS:
+        from .pg.vector import train_vector
+
+        train_vector(ArenaPool(config, cfg.num_envs, (cfg.seed, done) if done else cfg.seed), agent,
+                     episodes=cfg.episodes - done, callback=callback, start_episode=done)
+    elif agent is not None:
         train_arena(config, agent, cfg.episodes - done, num_envs=cfg.num_envs,
                     seed=(cfg.seed, done) if done else cfg.seed, callback=callback, keep=False,
                     workers=cfg.workers, start_episode=done)

@@ -173,6 +173,10 @@ class PolicyAgent:
         self._pending = (x, u)
         return self._env_actions(u)
 
+    def greedy_obs(self, obs) -> np.ndarray:
+        """The greedy actions of a batch of observations (the arena's evaluation calls this)."""
+        return self.act_batch(obs, greedy=True)
+
     def observe_batch(self, rewards, next_obs, terminated, truncated) -> bool:
         """Store the step that followed :meth:`act_batch`; update when the rollout is due.
 

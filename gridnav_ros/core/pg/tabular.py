@@ -132,7 +132,6 @@ class TabularActorCritic:
 
             self.rng.bit_generator.state = json.loads(rng)
 
-
     # -- a run's checkpoint: the tables and both generators between two episodes
     CHECKPOINT = "checkpoint.npz"
 

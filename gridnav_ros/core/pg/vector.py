@@ -23,7 +23,9 @@
   the step reached (the last observation of an ended episode: truncated episodes bootstrap
   from it), ``successes`` whether each ended episode counts as a success;
 
-(:class:`gridnav_ros.gym.pool.EnvPool` over Gymnasium environments is one) and emits one
+(:class:`gridnav_ros.gym.pool.EnvPool` over Gymnasium environments is one; a pool may name
+``success_end`` and ``failure_end``, the :class:`~gridnav_ros.core.metrics.EpisodeEnd` of its
+successful and terminated episodes, default goal and hole) and emits one
 :class:`~gridnav_ros.core.metrics.EpisodeRecord` per finished episode, in the order they
 finish (by environment index within a step).  An episode's ``wall_time_s`` is the time since
 the previous episode ended (episodes overlap), so the records' times add up to the run's.
@@ -51,6 +53,8 @@ def train_vector(pool, agent, *, episodes: int | None = None, steps: int | None 
     if episodes is None and steps is None and stop is None:
         raise ValueError("train_vector needs episodes, steps or stop")
     K = int(pool.num_envs)
+    failure = getattr(pool, "failure_end", EpisodeEnd.HOLE)     # how a terminated, unsuccessful episode ended
+    success_end = getattr(pool, "success_end", EpisodeEnd.GOAL)  # and a successful one
     obs = pool.reset()
     ret = np.zeros(K)
     length = np.zeros(K, dtype=np.int64)
@@ -70,8 +74,9 @@ def train_vector(pool, agent, *, episodes: int | None = None, steps: int | None 
         for k in ended:
             done_eps += 1
             ok = bool(success[k])
-            end = EpisodeEnd.GOAL if ok else EpisodeEnd.HOLE if term[k] else EpisodeEnd.TRUNCATED
-            rec = EpisodeRecord(start_episode + done_eps, int(length[k]), float(ret[k]), ok, 0,
+            end = success_end if ok else failure if term[k] else EpisodeEnd.TRUNCATED
+            hit = int(failure is EpisodeEnd.COLLISION and bool(term[k]))
+            rec = EpisodeRecord(start_episode + done_eps, int(length[k]), float(ret[k]), ok, hit,
                                 float(agent.epsilon), now - last_end, end=end)
             ret[k], length[k], last_end = 0.0, 0, now
             if callback is not None:
