@@ -267,7 +267,7 @@ def test_goal_centre_actor_critic(smoke):
     assert (h.corner.optimal_steps, h.corner.optimal_return) == (2, 99)    # two wrapping moves
     assert (h.centre.optimal_steps, h.centre.optimal_return) == (20, 81)   # 10 + 10: wrapping is no shorter
     for f in (h.corner, h.centre):
-        assert at_least(f.excess_steps, 0) and at_least(f.final_excess, 0) and f.converged_runs <= f.runs
+        assert at_least(f.excess_steps, 0) and at_least(f.excess_first20, 0) and f.converged_runs <= f.runs
 
 
 def test_actor_critic_learning_rates(smoke):

@@ -512,11 +512,9 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
             ev = evaluate(config, "greedy", cfg.eval_episodes, agent=agent, seed=10_000 + cfg.seed,
                           num_envs=cfg.num_envs)
             summary["eval"] = survival_table({"greedy": ev})[0]
-    if logger:
-        if agent is not None:
-            policy = run_dir / "policy.pt"
-            agent.save(policy)
-            summary["policy"] = str(policy)
+    if logger and agent is not None:
+        logger.finish_with_policy(summary, agent, "policy.pt", plot=cfg.plot)
+    elif logger:
         summary["run_dir"] = str(run_dir)
         logger.finish(summary, plot=cfg.plot)
     return summary, agent

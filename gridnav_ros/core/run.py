@@ -124,9 +124,5 @@ def run_training(cfg: TrainConfig, world=None,
     if resume:
         summary["resumed_from"] = done
     if logger:
-        policy = run_dir / policy_file_name(cfg.algo, cfg.pg)
-        agent.save(policy)
-        summary["policy"] = str(policy)
-        summary["run_dir"] = str(run_dir)
-        logger.finish(summary, plot=cfg.plot)
+        logger.finish_with_policy(summary, agent, policy_file_name(cfg.algo, cfg.pg), plot=cfg.plot)
     return summary, agent, records

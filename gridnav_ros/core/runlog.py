@@ -104,6 +104,16 @@ class RunLogger:
             plot_curves(read_records(self.dir / "episodes.jsonl"), self.dir / "curves.png",
                         title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
 
+    def finish_with_policy(self, summary: dict[str, Any], agent, name: str, plot: bool = True) -> None:
+        """Save ``agent``'s policy as ``name`` in the run folder, name it and the folder in ``summary``,
+        then :meth:`finish`.
+        """
+        policy = self.dir / name
+        agent.save(policy)
+        summary["policy"] = str(policy)
+        summary["run_dir"] = str(self.dir)
+        self.finish(summary, plot=plot)
+
     def close(self) -> None:
         for fh in (self._jsonl, self._csv_file):
             if not fh.closed:

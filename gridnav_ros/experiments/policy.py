@@ -40,6 +40,7 @@ from ..core.worlds import make_world
 from .common import (Run, agent_seed, convergence_episodes, final_greedy_steps, optimum, run_seeds, stack,
                      success_rate, train_run, window_mean)
 from .report import Report, fmt, mean_or_none
+from .seed000 import FIRST_20, GoalCentreHeadline, GoalFigures
 from .study import StudyContext
 
 AC_GAMMA = 0.95
@@ -152,25 +153,6 @@ def render_actor_critic(res: ActorCriticResult, rep: Report) -> None:
 
 # ------------------------------------------------------------ goal in the centre
 
-@dataclass(frozen=True)
-class GoalFigures:
-    goal: tuple[int, int]
-    optimal_steps: int | None
-    optimal_return: float | None
-    converged_runs: int
-    runs: int
-    convergence: float | None
-    excess_steps: float | None           # mean steps − the shortest path, all episodes
-    final_excess: float | None           # the same over the last episodes
-
-
-@dataclass(frozen=True)
-class GoalCentreHeadline:
-    lr: float
-    corner: GoalFigures
-    centre: GoalFigures
-
-
 @dataclass
 class GoalCentreResult:
     headline: GoalCentreHeadline
@@ -199,23 +181,25 @@ def compute_goal_centre(ctx: StudyContext) -> GoalCentreResult:
         label = f"{key} {goal}"
         curves[label] = excess
         conv = convergence_episodes(runs)
-        mean, final = window_mean(excess, 0), window_mean(excess, -tail)
+        mean, first = window_mean(excess, 0), window_mean(excess, 0, FIRST_20)
+        final = window_mean(excess, -tail)
         rows.append([label, opt.steps, opt.return_, f"{sum(c is not None for c in conv)}/{len(runs)}", conv, mean,
-                     final])
+                     first, final])
         figs[key] = GoalFigures(goal, opt.steps, opt.return_, sum(c is not None for c in conv), len(runs),
-                                mean_or_none(conv), mean_or_none(mean), mean_or_none(final))
-    return GoalCentreResult(GoalCentreHeadline(AC_GOAL_LR, **figs), ctx, episodes, tail, rows, curves)
+                                mean_or_none(conv), mean_or_none(mean), mean_or_none(first))
+    return GoalCentreResult(GoalCentreHeadline(**figs), ctx, episodes, tail, rows, curves)
 
 
 def render_goal_centre(res: GoalCentreResult, rep: Report) -> None:
     """The corner-versus-centre table and curves, and the seed's claim."""
     c, m = res.headline.corner, res.headline.centre
-    rep.text(f"The tabular actor-critic (step size {res.headline.lr:g}, γ {AC_GAMMA}) on the wrapping 20x20 "
+    rep.text(f"The tabular actor-critic (step size {AC_GOAL_LR:g}, γ {AC_GAMMA}) on the wrapping 20x20 "
              f"grid (-1 a move, +100 at the goal) from (0, 0): the corner goal {c.goal} is {c.optimal_steps} "
              f"wrapping moves away, the centre {m.goal} {m.optimal_steps}; {res.episodes} episodes, "
              f"{len(res.ctx.seeds)} seeds.  *Excess steps* = steps − the shortest path.")
     rep.table(["goal", "optimal steps", "optimal return", "runs converged", "convergence episode",
-               "mean excess steps", f"mean excess steps, last {res.tail}"], res.rows)
+               "mean excess steps", f"mean excess steps, first {min(FIRST_20, res.episodes)}",
+               f"mean excess steps, last {res.tail}"], res.rows)
     rep.plot_curves("excess_steps_goal.png", res.curves, ylabel="steps − shortest path", logy=True,
                     window=res.ctx.pick(10, 1), title="wrapping 20x20: goal in the corner vs the centre")
     rep.claim([("goal at the centre: the optimal path takes longer to find", "yes",

@@ -146,9 +146,5 @@ def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | 
     if cfg.eval_episodes:
         summary["eval"] = evaluate_greedy(cfg, agent, int(cfg.eval_episodes), seed=10_000 + cfg.seed)
     if logger:
-        policy = run_dir / "policy.pt"
-        agent.save(policy)
-        summary["policy"] = str(policy)
-        summary["run_dir"] = str(run_dir)
-        logger.finish(summary, plot=cfg.plot)
+        logger.finish_with_policy(summary, agent, "policy.pt", plot=cfg.plot)
     return summary, agent

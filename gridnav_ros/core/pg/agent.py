@@ -397,19 +397,9 @@ class PolicyAgent:
 
 def read_pg_checkpoint(path: str | Path) -> dict[str, Any]:
     """Read a policy-gradient checkpoint safely (``weights_only``); ConfigError if it is not one."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise ConfigError(f"checkpoint {str(path)!r} does not exist") from None
-    except Exception as exc:  # noqa: BLE001 - torch raises several types for foreign or corrupt files
-        raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav policy checkpoint: "
-                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav policy checkpoint")
-    if int(state.get("version", 0)) > CHECKPOINT_VERSION:
-        raise ConfigError(f"checkpoint {str(path)!r} has version {state['version']}, "
-                          f"this gridnav reads up to {CHECKPOINT_VERSION}")
-    return state
+    from ..dqn.agent import read_torch_checkpoint
+
+    return read_torch_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, "policy")
 
 
 def config_of_checkpoint(path: str | Path) -> PGConfig:
