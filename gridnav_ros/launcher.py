@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="ROS parameters file (default: the package's config/train.yaml)")
     p.add_argument("--world", help="built-in world or map file (all nodes)")
     p.add_argument("--episodes", type=int, help="episodes to train (agent and trainer)")
-    p.add_argument("--algo", help="q_learning | sarsa | dyna_q | dqn | random")
+    p.add_argument("--algo", help="q_learning | sarsa | dyna_q | dqn | random | reinforce | actor_critic | a2c | ppo")
     p.add_argument("--seed", type=int)
     p.add_argument("--robot", help="holonomic | ssmr")
     p.add_argument("--stepping", help="lockstep | realtime")

@@ -52,7 +52,7 @@ PACKAGE = "gridnav_ros"
 SHARED_ARGS = (
     ("world", "built-in world or map file"),
     ("episodes", "episodes to train"),
-    ("algorithm", "q_learning | sarsa | dyna_q | dqn | random"),
+    ("algorithm", "q_learning | sarsa | dyna_q | dqn | random | reinforce | actor_critic | a2c | ppo"),
     ("seed", "seed of the world and the agent"),
     ("robot", "holonomic | ssmr"),
     ("stepping", "lockstep | realtime"),
