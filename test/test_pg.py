@@ -361,3 +361,27 @@ def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
         run_arena(make_config({"world": "arena", "obs": "pixels", "algo": "ppo", "episodes": 1}), write=False)
     with pytest.raises(ConfigError, match="workers=2"):
         run_arena(make_config({"world": "arena", "algo": "a2c", "episodes": 1, "workers": 2}), write=False)
+
+
+def test_a_continuous_velocity_command_in_the_arena(tmp_path):
+    from gridnav_ros.core.arena import ACTION_DIRECTIONS, ArenaConfig, VecArena
+    from gridnav_ros.core.arena_train import run_arena
+
+    # a unit command along an action's direction moves exactly as that action
+    a, b = VecArena(ArenaConfig(obs="state"), 3, seed=2), VecArena(ArenaConfig(obs="state"), 3, seed=2)
+    a.reset()
+    b.reset()
+    for action in (3, 4, 1):
+        oa = a.step(np.array([action, 0, 7]))
+        ob = b.step_velocity(ACTION_DIRECTIONS[[action, 0, 7]])
+        for x, y in zip(oa, ob):
+            np.testing.assert_array_equal(x, y)
+    b.step_velocity(np.array([[3.0, 4.0], [0.0, 0.0], [0.0, 0.0]]))      # longer than 1: scaled to speed
+    assert np.hypot(*(b.agent[0] - a.agent[0])) == pytest.approx(a.config.agent_speed * a.config.dt * 3)
+    with pytest.raises(ConfigError, match="finite"):
+        b.step_velocity(np.array([[np.nan, 0.0], [0.0, 0.0], [0.0, 0.0]]))
+    cfg = make_config({"world": "arena", "obs": "state", "algo": "ppo", "episodes": 6, "num_envs": 3, "seed": 1,
+                       "eval_episodes": 3, "pg": {"action": "gaussian", "n_steps": 16}, "run_dir": str(tmp_path / "c"),
+                       "plot": False})
+    summary, agent = run_arena(cfg)
+    assert agent.continuous and agent.actions.dim == 2 and summary["eval"]["episodes"] == 3

@@ -384,15 +384,31 @@ class VecArena:
     # ------------------------------------------------------------------ step
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Advance every running arena by ``frame_skip`` frames, the action repeated in each."""
-        c = self.config
         actions = np.asarray(actions)
         if actions.shape != (self.num_envs,) or not np.issubdtype(actions.dtype, np.integer):
             raise ConfigError(f"actions must be {self.num_envs} integers, got {actions!r}")
         if actions.min() < 0 or actions.max() >= N_ACTIONS:
             raise ConfigError(f"actions must lie in 0..{N_ACTIONS - 1}, got {actions.tolist()!r}")
+        return self._step(ACTION_DIRECTIONS[actions])
+
+    def step_velocity(self, commands) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`step` with a continuous command per arena instead of one of the 9 actions.
+
+        ``commands`` ``(K, 2)``: the velocity ``(vx, vy)`` in units of the agent's speed (x right,
+        y down, as the area's pixels); a command longer than 1 is scaled to length 1, so the agent
+        is never faster than with the discrete actions.  A move out of the area is refused as there.
+        """
+        v = np.asarray(commands, dtype=np.float64)
+        if v.shape != (self.num_envs, 2) or not np.all(np.isfinite(v)):
+            raise ConfigError(f"commands must be {self.num_envs} finite (vx, vy) pairs, got {np.asarray(commands)!r}")
+        norm = np.hypot(v[:, 0], v[:, 1])
+        return self._step(v * np.where(norm > 1.0, 1.0 / np.maximum(norm, 1e-12), 1.0)[:, None])
+
+    def _step(self, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        c = self.config
         running = ~self.done
         step_end = self.t + c.frame_skip            # the frame the step would end at
-        ran = self._advance(ACTION_DIRECTIONS[actions] * (c.agent_speed * c.dt), c.frame_skip, render=True)
+        ran = self._advance(directions * (c.agent_speed * c.dt), c.frame_skip, render=True)
         terminated = running & self.collided
         rewards = self._survive[ran - terminated]     # the collision frame earns nothing
         truncated = running & ~self.collided & (self.t >= c.max_frames)

@@ -256,7 +256,10 @@ def evaluate(config: ArenaConfig, policy: str = "greedy", episodes: int = 100, *
             if epsilon > 0:
                 explore = rng.random(K) < epsilon
                 actions = np.where(explore, rng.integers(N_ACTIONS, size=K), actions)
-        obs, _, terminated, truncated = arenas.step(np.where(active, actions, 0).astype(np.int64))
+        if getattr(agent, "continuous", False) and policy == "greedy":
+            obs, _, terminated, truncated = arenas.step_velocity(np.where(active[:, None], actions, 0.0))
+        else:
+            obs, _, terminated, truncated = arenas.step(np.where(active, actions, 0).astype(np.int64))
         steps += active
         if on_step:
             on_step(arenas)
@@ -330,21 +333,24 @@ class ArenaPool:
 
     Arena ``k`` is seeded ``[seed, k]`` (``seed`` may be a tuple); an ended arena starts its next
     episode in the same step; a success is surviving to the step limit, a termination a collision.
+    ``continuous``: the actions are velocity commands (:meth:`VecArena.step_velocity`), else the 9
+    discrete ones.
     """
 
     failure_end = EpisodeEnd.COLLISION
     success_end = EpisodeEnd.TRUNCATED     # surviving to the cap, as the DQN's records say
 
-    def __init__(self, config: ArenaConfig, num_envs: int, seed=0) -> None:
+    def __init__(self, config: ArenaConfig, num_envs: int, seed=0, continuous: bool = False) -> None:
         self.arenas = VecArena(config, num_envs)
         self.arenas.seed(arena_seeds(seed, self.arenas.num_envs))
         self.num_envs = self.arenas.num_envs
+        self._step = self.arenas.step_velocity if continuous else self.arenas.step
 
     def reset(self) -> np.ndarray:
         return self.arenas.reset().reshape(self.num_envs, -1)
 
     def step(self, actions):
-        obs, rewards, terminated, truncated = self.arenas.step(np.asarray(actions, dtype=np.int64))
+        obs, rewards, terminated, truncated = self._step(actions)
         final = obs.reshape(self.num_envs, -1).copy()
         ended = terminated | truncated
         if ended.any():
@@ -388,7 +394,12 @@ def arena_agent(cfg, config: ArenaConfig):
 
 
 def _pg_arena_agent(cfg, config: ArenaConfig):
-    """A policy agent over the arena's ``scan`` or ``state`` vector, stepping ``cfg.num_envs`` arenas."""
+    """A policy agent over the arena's ``scan`` or ``state`` vector, stepping ``cfg.num_envs`` arenas.
+
+    ``pg: {action: gaussian}`` gives it the continuous velocity command ``(vx, vy)`` in units of the
+    agent's speed (a diagonal Gaussian; :meth:`~gridnav_ros.core.arena.VecArena.step_velocity`)
+    instead of the 9 actions.
+    """
     from .pg import make_pg_config, pg_options
     from .pg.agent import ActionSpec, PolicyAgent
 
@@ -398,8 +409,8 @@ def _pg_arena_agent(cfg, config: ArenaConfig):
     c = make_pg_config(cfg.algo, pg_options(cfg))
     if c.network == "tabular":
         raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
-    agent = PolicyAgent(int(np.prod(config.obs_shape)), ActionSpec(n=N_ACTIONS), c, seed=cfg.seed,
-                        num_envs=cfg.num_envs)
+    actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" else ActionSpec(n=N_ACTIONS)
+    agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
@@ -490,7 +501,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
     if cfg.algo in PG_ARENA_ALGOS:
         from .pg.vector import train_vector
 
-        train_vector(ArenaPool(config, cfg.num_envs, (cfg.seed, done) if done else cfg.seed), agent,
+        train_vector(ArenaPool(config, cfg.num_envs, (cfg.seed, done) if done else cfg.seed, agent.continuous), agent,
                      episodes=cfg.episodes - done, callback=callback, start_episode=done)
     elif agent is not None:
         train_arena(config, agent, cfg.episodes - done, num_envs=cfg.num_envs,
