@@ -68,6 +68,12 @@ def test_agent_parameters_make_the_train_config():
     assert cfg.dqn == {"double": True}
     with pytest.raises(ConfigError, match="dqn_options"):
         train_config(validate(agent_specs(), {"dqn_options": "[1, 2]"}))
+    cfg = train_config(validate(agent_specs(), {"algorithm": "ppo", "pg_options": "{preset: grid, clip_range: 0.1}"}))
+    assert (cfg.algo, cfg.pg) == ("ppo", {"preset": "grid", "clip_range": 0.1})
+    with pytest.raises(ConfigError, match="pg_options"):
+        train_config(validate(agent_specs(), {"pg_options": "not: [a mapping"}))
+    with pytest.raises(ConfigError, match="clip_range=0"):        # checked when the node starts, not mid-run
+        train_config(validate(agent_specs(), {"algorithm": "ppo", "pg_options": "{clip_range: 0}"}))
 
 
 @pytest.mark.parametrize("distro, stamped", [("humble", False), ("jazzy", False), ("kilted", True),

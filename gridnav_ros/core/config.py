@@ -123,6 +123,12 @@ class TrainConfig:
             raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
         if int(self.seed) < 0:
             raise ConfigError(f"seed={self.seed!r} must not be negative")
+        from .pg.presets import PG_ALGORITHMS, make_pg_config
+
+        if self.algo in PG_ALGORITHMS:          # the options a node or a run would build its agent from
+            from .pg import pg_options
+
+            make_pg_config(self.algo, pg_options(self))
         return self
 
     def epsilon_schedule_obj(self):
