@@ -113,3 +113,13 @@ def test_the_layer_imports_neither_ray_nor_rclpy():
             "print(sorted(m for m in ('ray', 'rclpy') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
     assert out.stdout.strip() == "[]"
+
+
+def test_the_ray_extra_pins_what_requirements_ray_pins():
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    pins = [line.strip() for line in (repo / "requirements-ray.txt").read_text().splitlines()
+            if line.strip() and not line.startswith("#")]
+    assert pins == ["ray[tune]==2.60.*"]
+    assert f'"ray": ["{pins[0]}"]' in (repo / "setup.py").read_text()

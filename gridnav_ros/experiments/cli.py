@@ -76,7 +76,7 @@ def run_cli(args: argparse.Namespace) -> int:
         engine = "serial" if args.engine == "local" and workers == 1 else args.engine
         t0 = time.perf_counter()
         results = run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine=engine,
-                          workers=workers, address=args.address, names=None if names == ["all"] else names,
+                          workers=args.workers, address=args.address, names=None if names == ["all"] else names,
                           exclude=args.exclude)
         print(f"total {time.perf_counter() - t0:.1f} s wall ({sum(r.elapsed_s for r in results):.1f} s of studies, "
               f"{engine}{'' if engine == 'serial' else f', {workers} workers'}); index: {args.out}/index.md")
@@ -84,8 +84,8 @@ def run_cli(args: argparse.Namespace) -> int:
     if args.exclude:
         raise ConfigError("--exclude goes with run all")
     if args.engine == "ray":
-        results = run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine="ray",
-                          workers=workers, address=args.address, names=names)
+        run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine="ray",
+                workers=args.workers, address=args.address, names=names)
         return 0
     show(run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds))
     return 0

@@ -178,11 +178,12 @@ def run_cli(args: argparse.Namespace) -> int:
         "samples": sweep.samples, "metric": sweep.metric, "mode": sweep.mode, "seed": sweep.seed}, sort_keys=False))
     tasks = tasks_of(sweep, out, report_every=args.report_every)
     progress = SweepProgress(sweep, len(tasks), enabled=not args.no_progress)
-    print(f"gridnav sweep: {len(tasks)} trials on {args.engine} ({workers} at a time) into {out}",
+    at_a_time = "as many as the cluster's CPUs" if args.address and not args.workers else f"{workers}"
+    print(f"gridnav sweep: {len(tasks)} trials on {args.engine} ({at_a_time} at a time) into {out}",
           file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
-        outcomes = run_tasks(tasks, engine=args.engine, workers=workers, address=args.address,
+        outcomes = run_tasks(tasks, engine=args.engine, workers=args.workers, address=args.address,
                              on_outcome=progress, tune=tune)
     except Interrupted as stop:
         kept = sorted(stop.outcomes, key=lambda o: o.index)

@@ -119,10 +119,12 @@ def run_tasks(tasks: Sequence[Task], engine: str = "local", workers: int | None 
     """Run every task on ``engine``; returns their outcomes in the order of ``tasks``.
 
     ``on_outcome`` is called as each task finishes (in the order they finish).
-    ``tune`` (Ray only) holds Tune settings: ``metric``, ``mode``, ``scheduler``
+    ``workers`` defaults to the core count here (on Ray with an ``address``: as many
+    as the cluster's CPUs).  ``tune`` (Ray only) holds Tune settings: ``metric``, ``mode``, ``scheduler``
     (``"asha"``), ``grace_period``, ``reduction_factor``, ``max_t``, ``time_attr``,
     ``storage`` (a folder for Tune's own files) and ``name``.
     """
+    given = workers
     workers = check_engine(engine, workers, address)
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
@@ -132,7 +134,8 @@ def run_tasks(tasks: Sequence[Task], engine: str = "local", workers: int | None 
     if engine == "ray":
         from .ray_engine import run_ray
 
-        done = run_ray(tasks, workers, address, on_outcome, dict(tune or {}))
+        # on a cluster (--address) without --workers, Tune runs as many trials as the cluster has CPUs
+        done = run_ray(tasks, given if address else workers, address, on_outcome, dict(tune or {}))
     elif workers == 1 or len(tasks) <= 1:
         done = _run_here(tasks, on_outcome)
     else:

@@ -75,9 +75,9 @@ def _outcome(index: int, key: str, metrics: dict[str, Any] | None, error: Any) -
     return Outcome(index, key, "stopped", elapsed_s=elapsed, last=metrics)
 
 
-def run_ray(tasks: Sequence[Task], workers: int, address: str | None,
+def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
             on_outcome: Callable[[Outcome], None] | None, settings: dict[str, Any]) -> list[Outcome]:
-    """Run ``tasks`` as Tune trials (at most ``workers`` at a time); their outcomes as they finish."""
+    """Run ``tasks`` as Tune trials (at most ``workers`` at a time, None: no limit); their outcomes as they finish."""
     os.environ.setdefault("RAY_AIR_NEW_OUTPUT", "0")          # no Tune tables on the console
     try:
         import ray
@@ -92,7 +92,9 @@ def run_ray(tasks: Sequence[Task], workers: int, address: str | None,
         if address:
             ray.init(address=address, **kwargs)
         else:
-            ray.init(num_cpus=workers, include_dashboard=False, **kwargs)
+            from .engine import default_workers
+
+            ray.init(num_cpus=workers or default_workers(), include_dashboard=False, **kwargs)
         started = True
     seen: dict[int, Outcome] = {}
 
@@ -133,7 +135,7 @@ def run_ray(tasks: Sequence[Task], workers: int, address: str | None,
         trainable,
         param_space={"index": tune.grid_search(list(range(len(tasks))))},
         tune_config=tune.TuneConfig(metric=metric, mode=mode, scheduler=scheduler,
-                                    max_concurrent_trials=workers, reuse_actors=False),
+                                    max_concurrent_trials=workers or None, reuse_actors=False),
         run_config=tune.RunConfig(name=settings.get("name", "gridnav"), storage_path=os.path.abspath(storage),
                                   verbose=0, callbacks=[Finished()],
                                   failure_config=tune.FailureConfig(max_failures=0)))
