@@ -255,6 +255,7 @@ def test_checkpoint_round_trip_continues_identically(tmp_path):
         return build_agent(cfg, world.n_states, world.n_actions, world)
 
     a = agent()
+    assert (a.n_states, a.n_actions) == (world.n_states, world.n_actions)     # agent_node compares them
     states = np.arange(world.n_states)
     for t in range(21):                      # an update at 16, a partial rollout of 5 held
         s = int(states[t % len(states)])

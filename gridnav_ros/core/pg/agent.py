@@ -115,6 +115,8 @@ class PolicyAgent:
             self._low = np.asarray(actions.low, dtype=np.float64)
             self._high = np.asarray(actions.high, dtype=np.float64)
         self._table_np = None if self.table is None else self.table.numpy()
+        self.n_states = None if self.table is None else int(self.table.shape[0])    # the protocol's sizes
+        self.n_actions = int(actions.n) if not self.continuous else None
         self._policy_np = self.net.numpy_policy()        # after the optimizer moved the weights
         self._log_std_np = self.net.numpy_log_std()
         self.rng = np.random.default_rng([int(seed), 2])
