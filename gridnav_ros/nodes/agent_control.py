@@ -467,8 +467,9 @@ class AgentController:
             self._fail(f"cannot resume: {exc} (remove it, or set resume:=false to start over)")
             return False
         self.episode = self.resumed_from = done
+        eps = f"ε {agent.schedule(done):.3g}; " if hasattr(agent, "schedule") else ""
         self.port.log("warning", f"resuming a killed run from {path}: {done} episodes done, "
-                                 f"ε {agent.schedule(done):.3g}; episode {done + 1} is next")
+                                 f"{eps}episode {done + 1} is next")
         return True
 
     def checkpoint_path(self) -> Path:
