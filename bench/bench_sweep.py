@@ -24,7 +24,7 @@ Runs the same trials (or studies) one after another in this process, then on
 of ``--workers`` CPUs), prints each engine's wall time and the speed-up over
 serial, and checks that every engine wrote the same results (the trials'
 summary figures and episode records, or the studies' results.json, less
-timings).  Prints figures; asserts nothing.
+timings: ``elapsed_s`` and headline figures such as ``time_s``).  Prints figures; asserts nothing.
 """
 
 from __future__ import annotations
@@ -54,14 +54,18 @@ def sweep_results(folder: Path) -> dict:
     return out
 
 
+def untimed(value):
+    """``value`` less every timing (a key ending in ``time_s`` or ``elapsed_s``, such as a headline's time_s)."""
+    if isinstance(value, dict):
+        return {k: untimed(v) for k, v in value.items() if not str(k).endswith(("time_s", "elapsed_s"))}
+    if isinstance(value, list):
+        return [untimed(v) for v in value]
+    return value
+
+
 def study_results(folder: Path, names: list[str]) -> dict:
-    """Each study's results.json, less its wall time."""
-    out = {}
-    for name in names:
-        data = json.loads((folder / name / "results.json").read_text())
-        data.pop("elapsed_s", None)
-        out[name] = data
-    return out
+    """Each study's results.json, less its timings."""
+    return {name: untimed(json.loads((folder / name / "results.json").read_text())) for name in names}
 
 
 def main(argv=None) -> int:

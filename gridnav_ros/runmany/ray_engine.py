@@ -99,15 +99,21 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
     seen: dict[int, Outcome] = {}
 
     class Finished(tune.Callback):
-        """Hands each trial's outcome on as it ends."""
+        """Hands each trial's outcome on as it ends (its state stays here: Tune pickles its callbacks)."""
+
+        def __init__(self, keys, listener, store) -> None:
+            self.keys, self.listener, self.store = keys, listener, store
+
+        def __getstate__(self):
+            return {"keys": self.keys, "listener": None, "store": {}}
 
         def _done(self, trial, error=None) -> None:
             index = trial.config["index"]
-            if index in seen:
+            if index in self.store:
                 return
-            seen[index] = _outcome(index, tasks[index].key, trial.last_result, error)
-            if on_outcome:
-                on_outcome(seen[index])
+            self.store[index] = _outcome(index, self.keys[index], trial.last_result, error)
+            if self.listener:
+                self.listener(self.store[index])
 
         def on_trial_complete(self, iteration, trials, trial, **info):
             self._done(trial)
@@ -137,7 +143,7 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
         tune_config=tune.TuneConfig(metric=metric, mode=mode, scheduler=scheduler,
                                     max_concurrent_trials=workers or None, reuse_actors=False),
         run_config=tune.RunConfig(name=settings.get("name", "gridnav"), storage_path=os.path.abspath(storage),
-                                  verbose=0, callbacks=[Finished()],
+                                  verbose=0, callbacks=[Finished([t.key for t in tasks], on_outcome, seen)],
                                   failure_config=tune.FailureConfig(max_failures=0)))
     try:
         grid = tuner.fit()
