@@ -385,7 +385,7 @@ def compute_policy_gradient(ctx: StudyContext) -> PolicyGradientResult:
     figs["dqn"], row, curves["seed 002's DQN"] = _pg_row("seed 002's DQN (s002_cartpole)", episodes, dqn,
                                                          max_steps, tail)
     rows.append(row)
-    rows.append(["hard-coded policy (pole angle)", len(basic), "—", float(basic.max()), float(basic.mean()),
+    rows.append(["hard-coded policy (pole angle)", len(basic), float(basic.max()), float(basic.mean()),
                  float((basic >= max_steps).mean()), "—", "—"])
     return PolicyGradientResult(PolicyGradientHeadline(max_steps, float(basic.mean()), **figs), ctx, tail, rows,
                                 curves)

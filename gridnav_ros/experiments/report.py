@@ -106,9 +106,11 @@ class Report:
         self._parts.append(f"{'#' * level} {text}\n")
 
     def table(self, headers: Sequence[str], rows: Iterable[Sequence[Any]], caption: str | None = None) -> None:
-        """A markdown table; each cell as :func:`cell` writes it."""
+        """A markdown table; each cell as :func:`cell` writes it (a row of another width is a bug: ValueError)."""
         lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
         for row in rows:
+            if len(row) != len(headers):
+                raise ValueError(f"table row {list(row)[:2]}... has {len(row)} cells for {len(headers)} columns")
             lines.append("| " + " | ".join(cell(c) for c in row) + " |")
         if caption:
             lines.append(f"\n*{caption}*")
