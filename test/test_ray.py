@@ -24,7 +24,6 @@ watchdog ends the test process if the cluster hangs.
 import faulthandler
 import json
 import os
-from pathlib import Path
 
 import pytest
 
@@ -32,7 +31,7 @@ ray = pytest.importorskip("ray")
 pytest.importorskip("ray.tune")
 
 from gridnav_ros.cli import main  # noqa: E402
-from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402
+from sweep_trials import sweep_trials  # noqa: E402
 
 LIMIT_S = 240
 LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"     # "0": nodes use the loopback address, as on macOS
@@ -70,18 +69,6 @@ def cluster():
         os.environ[LOOPBACK] = before
 
 
-def _trials(folder: Path) -> dict[str, tuple[dict, list[dict]]]:
-    """Each trial's summary figures and episode records, less the timings."""
-    out = {}
-    for t in sorted((folder / "trials").iterdir()):
-        summary = json.loads((t / "summary.json").read_text())
-        recs = [json.loads(line) for line in (t / "episodes.jsonl").read_text().splitlines()]
-        for r in recs:
-            r.pop("wall_time_s")
-        out[t.name] = ({k: summary[k] for k in RESULT_FIELDS}, recs)
-    return out
-
-
 def test_a_sweep_on_a_two_node_cluster_gives_the_local_results(cluster, tmp_path):
     space = tmp_path / "space.yaml"
     space.write_text(SWEEP)
@@ -91,7 +78,7 @@ def test_a_sweep_on_a_two_node_cluster_gives_the_local_results(cluster, tmp_path
     assert main(["sweep", str(space), "--engine", "ray", "--address", cluster.address, "--workers", "2",
                  "--out", str(tmp_path / "ray"), "--no-progress"]) == 0
     assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "local"), "--no-progress"]) == 0
-    on_ray, local = _trials(tmp_path / "ray"), _trials(tmp_path / "local")
+    on_ray, local = sweep_trials(tmp_path / "ray"), sweep_trials(tmp_path / "local")
     assert list(on_ray) == [f"trial_{i:03d}" for i in range(4)]
     assert on_ray == local
     ranked = (tmp_path / "ray" / "results.csv").read_text().splitlines()

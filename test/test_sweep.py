@@ -30,6 +30,7 @@ from gridnav_ros.cli import main
 from gridnav_ros.core.errors import ConfigError
 from gridnav_ros.core.metrics import RESULT_FIELDS
 from gridnav_ros.runmany.sweep import draw_trials, load_sweep
+from sweep_trials import sweep_trials
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,18 +48,6 @@ def _write(tmp_path: Path, text: str, name: str = "space.yaml") -> Path:
     path = tmp_path / name
     path.write_text(text)
     return path
-
-
-def _trials(folder: Path) -> dict[str, tuple[dict, list[dict]]]:
-    """Each trial's summary figures and episode records, less the timings."""
-    out = {}
-    for t in sorted((folder / "trials").iterdir()):
-        summary = json.loads((t / "summary.json").read_text())
-        recs = [json.loads(line) for line in (t / "episodes.jsonl").read_text().splitlines()]
-        for r in recs:
-            r.pop("wall_time_s")
-        out[t.name] = ({k: summary[k] for k in RESULT_FIELDS}, recs)
-    return out
 
 
 def test_the_trials_are_the_grid_times_the_seeded_draws(tmp_path):
@@ -90,7 +79,7 @@ def test_the_local_engine_gives_the_serial_results(tmp_path, capsys):
     assert sum(" done " in line for line in lines) == 4             # one line per finished trial
     assert any(line.startswith("[") and "4/4 trials" in line for line in lines)     # and the bar
     assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "serial"), "--no-progress"]) == 0
-    pool, serial = _trials(tmp_path / "pool"), _trials(tmp_path / "serial")
+    pool, serial = sweep_trials(tmp_path / "pool"), sweep_trials(tmp_path / "serial")
     assert list(pool) == [f"trial_{i:03d}" for i in range(4)]
     assert pool == serial
     ranks = [(tmp_path / d / "results.csv").read_text().splitlines() for d in ("pool", "serial")]
