@@ -175,9 +175,11 @@ def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):
     assert "/map" in status[0] and not any("/map" in line for line in status[-2:]), status
 
 
-def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_path):
+@pytest.mark.parametrize("learner", [{}, {"algorithm": "actor_critic", "pg_options": "{network: tabular, lr: 0.1}"}],
+                         ids=["q_learning", "tabular_actor_critic"])
+def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_path, learner):
     episodes = 40
-    out = kill_and_restart(tmp_path, "agent_node", 5, episodes, {"checkpoint_every": 2},
+    out = kill_and_restart(tmp_path, "agent_node", 5, episodes, {"checkpoint_every": 2, **learner},
                            lambda run, results: (run / "checkpoint.npz").exists() and len(results) >= 3,
                            "a checkpoint")
     log = out.check_finished()

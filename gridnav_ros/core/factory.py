@@ -124,6 +124,13 @@ def policy_file_name(algo: str, pg: dict | None = None) -> str:
     return "actor_critic.npz" if algo in PG_ALGORITHMS else "q_table.npz"
 
 
+def checkpoint_file_name(algo: str, pg: dict | None = None) -> str:
+    """The run checkpoint an agent of ``algo`` writes: ``checkpoint.pt`` (the neural policy-gradient
+    agents), else ``checkpoint.npz`` (tabular agents and the tabular actor-critic; DQN writes none).
+    """
+    return "checkpoint.pt" if policy_file_name(algo, pg) == "policy.pt" and algo != "dqn" else "checkpoint.npz"
+
+
 def check_policy_file(path: str) -> None:
     """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN or policy-gradient checkpoint,
     else a ``.npz`` Q-table or actor-critic table), without a world: a missing, corrupt or foreign

@@ -54,7 +54,7 @@ import numpy as np
 
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
-from ..core.factory import build_agent, check_policy_file, policy_file_name, preload
+from ..core.factory import build_agent, check_policy_file, checkpoint_file_name, policy_file_name, preload
 from ..core.grid import HOLE, WALL
 from ..core.mdp import shortest_route
 from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
@@ -473,18 +473,21 @@ class AgentController:
         return True
 
     def checkpoint_path(self) -> Path:
-        """checkpoint.npz in the trainer's run folder, else ``<policy>.checkpoint.npz`` beside the policy."""
+        """checkpoint.npz (checkpoint.pt: a neural policy agent) in the trainer's run folder, else
+        ``<policy>.checkpoint.npz`` (``.pt``) beside the policy.
+        """
         policy = self.policy_path()
+        name = checkpoint_file_name(self.p["algorithm"], self.cfg.pg)
         if self.run_dir and not self.p["policy_out"]:
-            return policy.with_name("checkpoint.npz")
-        return policy.with_name(f"{policy.stem}.checkpoint.npz")
+            return policy.with_name(name)
+        return policy.with_name(f"{policy.stem}.{name}")
 
     def _checkpoint(self) -> None:
-        """Write the learner's state after ``self.episode`` episodes (tabular agents, train mode)."""
-        from ..core.agents import TabularAgent
+        """Write the learner's state after ``self.episode`` episodes (tabular and policy agents, train mode)."""
         from ..core.checkpoint import save_checkpoint
+        from ..core.run import resumable
 
-        if not (self.learn and self.p["checkpoint_every"] and isinstance(self.agent, TabularAgent)):
+        if not (self.learn and self.p["checkpoint_every"] and resumable(self.agent)):
             return
         try:
             save_checkpoint(self.checkpoint_path(), self.agent, self.world, self.episode)
