@@ -20,8 +20,8 @@ and the run folder is the grids' one: ``episodes.jsonl``/``.csv`` (one record pe
 finished episode), ``summary.json``, ``curves.png``, ``policy.pt`` and every
 ``checkpoint_every`` episodes ``checkpoint.pt``.  The run stops after
 ``cfg.episodes`` episodes or ``pg["total_steps"]`` environment steps, whichever comes
-first.  ``eval_episodes`` greedy episodes (the policy's mode) follow on environments
-seeded apart from training; the summary gives their mean return as ``eval_return``.
+first.  ``eval_episodes`` greedy episodes (the policy's mode), one in each of as many
+environments seeded apart from training, follow; the summary's ``eval`` gives their returns.
 """
 
 from __future__ import annotations
@@ -63,15 +63,24 @@ def pool_agent(cfg: TrainConfig, pool: EnvPool) -> PolicyAgent:
 
 
 def evaluate_greedy(cfg: TrainConfig, agent: PolicyAgent, episodes: int, seed: int) -> dict[str, Any]:
-    """The greedy policy's mean / min / max return and mean length over ``episodes`` episodes."""
-    c = agent.config
-    pool = EnvPool(cfg.env, min(int(c.envs), int(episodes)), seed=seed, max_steps=cfg.max_steps)
-    returns, lengths = [], []
-    train_vector(pool, agent, episodes=episodes, learn=False, greedy=True,
-                 callback=lambda r: (returns.append(r.return_), lengths.append(r.steps)))
+    """The greedy policy's mean / min / max return and mean length over ``episodes`` episodes.
+
+    Each of ``episodes`` environments (seeded ``seed + k``) plays exactly its first episode, so
+    short episodes are not over-counted (taking the first N to finish in a few environments would).
+    """
+    pool = EnvPool(cfg.env, int(episodes), seed=seed, max_steps=cfg.max_steps)
+    obs = pool.reset()
+    running = np.ones(pool.num_envs, dtype=bool)
+    returns = np.zeros(pool.num_envs)
+    lengths = np.zeros(pool.num_envs, dtype=np.int64)
+    while running.any():
+        obs, rewards, term, trunc, _, _ = pool.step(agent.act_batch(obs, greedy=True))
+        returns += np.where(running, rewards, 0.0)
+        lengths += running
+        running &= ~(term | trunc)
     pool.close()
-    return {"episodes": len(returns), "mean_return": float(np.mean(returns)), "min_return": float(np.min(returns)),
-            "max_return": float(np.max(returns)), "mean_steps": float(np.mean(lengths))}
+    return {"episodes": int(episodes), "mean_return": float(returns.mean()), "min_return": float(returns.min()),
+            "max_return": float(returns.max()), "mean_steps": float(lengths.mean())}
 
 
 def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | None = None,
