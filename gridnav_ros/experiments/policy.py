@@ -40,7 +40,7 @@ from ..core.worlds import make_world
 from .common import (Run, agent_seed, convergence_episodes, final_greedy_steps, optimum, run_seeds, stack,
                      success_rate, train_run, window_mean)
 from .report import Report, fmt, mean_or_none
-from .seed000 import FIRST_20, GoalCentreHeadline, GoalFigures
+from .seed000 import FIRST_20, GoalCentreHeadline, goal_study
 from .study import StudyContext
 
 AC_GAMMA = 0.95
@@ -170,24 +170,10 @@ def compute_goal_centre(ctx: StudyContext) -> GoalCentreResult:
     """The actor-critic on the wrapping 20x20 grid, goal in the corner versus the centre."""
     episodes = ctx.pick(400, 15)
     tail = _tail(episodes)
-    rows, curves, figs = [], {}, {}
-    for key, goal in (("corner", (19, 19)), ("centre", (10, 10))):
-        def world_of(s, goal=goal):
-            return make_world("grid20", edges="wrap", goal=goal, seed=s)
-
-        opt = optimum(world_of(0), AC_GAMMA)
-        runs = run_seeds(ctx.seeds, world_of, lambda w, s: actor_critic(w, s, AC_GOAL_LR), episodes, gamma=AC_GAMMA)
-        excess = stack(runs, "steps", episodes) - opt.steps
-        label = f"{key} {goal}"
-        curves[label] = excess
-        conv = convergence_episodes(runs)
-        mean, first = window_mean(excess, 0), window_mean(excess, 0, FIRST_20)
-        final = window_mean(excess, -tail)
-        rows.append([label, opt.steps, opt.return_, f"{sum(c is not None for c in conv)}/{len(runs)}", conv, mean,
-                     first, final])
-        figs[key] = GoalFigures(goal, opt.steps, opt.return_, sum(c is not None for c in conv), len(runs),
-                                mean_or_none(conv), mean_or_none(mean), mean_or_none(first))
-    return GoalCentreResult(GoalCentreHeadline(**figs), ctx, episodes, tail, rows, curves)
+    rows, curves, headline = goal_study(ctx.seeds, {"corner": (19, 19), "centre": (10, 10)},
+                                        lambda goal, s: make_world("grid20", edges="wrap", goal=goal, seed=s),
+                                        lambda w, s: actor_critic(w, s, AC_GOAL_LR), episodes, AC_GAMMA, tail=tail)
+    return GoalCentreResult(headline, ctx, episodes, tail, rows, curves)
 
 
 def render_goal_centre(res: GoalCentreResult, rep: Report) -> None:

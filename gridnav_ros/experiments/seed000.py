@@ -704,24 +704,35 @@ class GoalCentreResult:
 FIRST_20 = 20
 
 
-def compute_wrap_goal_centre(ctx: StudyContext) -> GoalCentreResult:
-    """The wrapping 5x5 grid with the goal in the corner versus the centre."""
-    episodes = ctx.pick(200, 15)
+def goal_study(seeds, goals: dict[str, tuple[int, int]], world_of, agent_of, episodes: int, gamma: float,
+               tail: int | None = None) -> tuple[list[list], dict[str, np.ndarray], GoalCentreHeadline]:
+    """Runs of ``agent_of(world, seed)`` in ``world_of(goal, seed)`` for each named goal: the table rows
+    (and, with ``tail``, the mean excess steps of the last ``tail`` episodes as a last column), the
+    excess-steps curves and the headline figures.
+    """
     rows, curves, figures = [], {}, {}
-    for key, goal in (("corner", (4, 4)), ("centre", (2, 2))):
-        world = make_world("wrap5", goal=goal, seed=0)
-        opt = optimum(world, GAMMA)
-        runs = run_seeds(ctx.seeds, lambda s: make_world("wrap5", goal=goal, seed=s),
-                         lambda w, s: lecture_agent(w, s), episodes, gamma=GAMMA)
+    for key, goal in goals.items():
+        opt = optimum(world_of(goal, 0), gamma)
+        runs = run_seeds(seeds, lambda s, goal=goal: world_of(goal, s), agent_of, episodes, gamma=gamma)
         excess = stack(runs, "steps", episodes) - opt.steps
         label = f"{key} {goal}"
         curves[label] = excess
         conv = convergence_episodes(runs)
         mean, first20 = window_mean(excess, 0), window_mean(excess, 0, FIRST_20)
-        rows.append([label, opt.steps, opt.return_, _count(c is not None for c in conv), conv, mean, first20])
+        rows.append([label, opt.steps, opt.return_, _count(c is not None for c in conv), conv, mean, first20]
+                    + ([window_mean(excess, -tail)] if tail else []))
         figures[key] = GoalFigures(goal, opt.steps, opt.return_, sum(c is not None for c in conv), len(runs),
                                    mean_or_none(conv), mean_or_none(mean), mean_or_none(first20))
-    return GoalCentreResult(GoalCentreHeadline(**figures), ctx, episodes, rows, curves)
+    return rows, curves, GoalCentreHeadline(**figures)
+
+
+def compute_wrap_goal_centre(ctx: StudyContext) -> GoalCentreResult:
+    """The wrapping 5x5 grid with the goal in the corner versus the centre."""
+    episodes = ctx.pick(200, 15)
+    rows, curves, headline = goal_study(ctx.seeds, {"corner": (4, 4), "centre": (2, 2)},
+                                        lambda goal, s: make_world("wrap5", goal=goal, seed=s),
+                                        lambda w, s: lecture_agent(w, s), episodes, GAMMA)
+    return GoalCentreResult(headline, ctx, episodes, rows, curves)
 
 
 def render_wrap_goal_centre(res: GoalCentreResult, rep: Report) -> None:
