@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..agents import argmax_random, save_npz_atomic
+from ..checkpoint import _generator_state, _set_generator_state
 from ..errors import ConfigError, check_range
 
 
@@ -105,17 +106,24 @@ class TabularActorCritic:
         p[a] -= 1.0
         self.H[s] = [h - step * q for h, q in zip(self.H[s].tolist(), p)]    # H += αδ(1[a] − π)
 
+    def _arrays(self) -> dict[str, np.ndarray]:
+        return {"H": self.H, "V": self.V, "algorithm": np.array("tabular_actor_critic"), "lr": np.array(self.alpha),
+                "critic_lr": np.array(self.beta), "gamma": np.array(self.gamma), "rng": _generator_state(self.rng)}
+
     def save(self, path: str | Path) -> None:
         """Write ``H`` and ``V`` as ``.npz`` (atomic)."""
-        save_npz_atomic(path, H=self.H, V=self.V, algorithm=np.array("tabular_actor_critic"), lr=self.alpha,
-                        critic_lr=self.beta, gamma=self.gamma, rng=np.array(_rng_text(self.rng)))
+        save_npz_atomic(path, **self._arrays())
 
     def load(self, path: str | Path) -> None:
         """Read a file written by :meth:`save` (never unpickles); the generator state too."""
+        self._read(path)
+
+    def _read(self, path: str | Path) -> dict[str, np.ndarray]:
+        """Load ``H``, ``V`` and the generator from ``path``; every array of the file."""
         try:
             with np.load(path, allow_pickle=False) as data:
-                H, V = np.array(data["H"], dtype=np.float64), np.array(data["V"], dtype=np.float64)
-                rng = str(data["rng"]) if "rng" in data else None
+                d = {k: data[k] for k in data.files}
+            H, V = np.array(d["H"], dtype=np.float64), np.array(d["V"], dtype=np.float64)
         except FileNotFoundError:
             raise ConfigError(f"policy file {str(path)!r} does not exist") from None
         except Exception as exc:  # noqa: BLE001 - zip, pickle refusal, missing keys: all mean "not one"
@@ -127,34 +135,22 @@ class TabularActorCritic:
         if not (np.all(np.isfinite(H)) and np.all(np.isfinite(V))):
             raise ConfigError(f"policy file {str(path)!r} contains NaN or infinite values")
         self.H, self.V = H, V
-        if rng:
-            import json
-
-            self.rng.bit_generator.state = json.loads(rng)
+        if "rng" in d:
+            _set_generator_state(self.rng, d["rng"])
+        return d
 
     # -- a run's checkpoint: the tables and both generators between two episodes
     CHECKPOINT = "checkpoint.npz"
 
     def save_run_checkpoint(self, path: str | Path, world, episodes_done: int) -> None:
-        """Write ``H``, ``V``, the episodes done and the agent's and ``world``'s generators (atomic)."""
-        save_npz_atomic(path, H=self.H, V=self.V, algorithm=np.array("tabular_actor_critic"),
-                        rng=np.array(_rng_text(self.rng)), world_rng=np.array(_rng_text(world.np_random)),
+        """Write :meth:`save`'s arrays, the episodes done and ``world``'s generator (atomic)."""
+        save_npz_atomic(path, **self._arrays(), world_rng=_generator_state(world.np_random),
                         episodes_done=np.array(int(episodes_done)))
 
     def load_run_checkpoint(self, path: str | Path, world) -> int:
         """Restore a :meth:`save_run_checkpoint` file into this agent and ``world``; the episodes done."""
-        import json
-
-        self.load(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                world.np_random.bit_generator.state = json.loads(str(data["world_rng"]))
-                return int(data["episodes_done"])
-        except KeyError as exc:
-            raise ConfigError(f"checkpoint {str(path)!r} lacks {exc}: a policy file, not a run checkpoint") from None
-
-
-def _rng_text(rng: np.random.Generator) -> str:
-    import json
-
-    return json.dumps(rng.bit_generator.state)
+        d = self._read(path)
+        if "world_rng" not in d or "episodes_done" not in d:
+            raise ConfigError(f"checkpoint {str(path)!r} is a policy file, not a run checkpoint")
+        _set_generator_state(world.np_random, d["world_rng"])
+        return int(d["episodes_done"])
