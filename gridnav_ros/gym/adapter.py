@@ -353,6 +353,30 @@ def _import_prefix(env_id: str) -> str:
     return bare
 
 
+def gym_spec(env_id: str, max_steps: int | None = None):
+    """``(id, spec)`` of a Gymnasium id (gridnav's own registered, a ``module:`` prefix imported);
+    ConfigError for an unknown id or a ``max_steps`` below 1.
+    """
+    from . import register_envs
+
+    register_envs()
+    env_id = _import_prefix(env_id)
+    if max_steps is not None and int(max_steps) < 1:
+        raise ConfigError(f"max_steps={max_steps!r} must be at least 1")
+    try:
+        return env_id, gymnasium.spec(env_id)
+    except gymnasium.error.Error as exc:
+        raise ConfigError(f"unknown Gymnasium environment {env_id!r} ({str(exc).splitlines()[0]})") from None
+
+
+def make_env(env_id: str, kwargs: dict[str, Any]) -> gymnasium.Env:
+    """``gymnasium.make(env_id, **kwargs)``; a bad option is a ConfigError naming it."""
+    try:
+        return gymnasium.make(env_id, **kwargs)
+    except TypeError as exc:
+        raise ConfigError(f"bad option for {env_id!r}: {exc}") from None
+
+
 def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None = None,
                    success: str | SuccessRule | None = None, **env_kwargs: Any) -> GymWorld:
     """Build a world from a Gymnasium id (``FrozenLake-v1``, ``gridnav/Maze25-v0``, ...).
@@ -363,17 +387,8 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
     :class:`~gridnav_ros.core.errors.ConfigError` for an unknown id or
     unsupported spaces.
     """
-    from . import register_envs
-
-    register_envs()
-    env_id = _import_prefix(env_id)
-    if max_steps is not None and int(max_steps) < 1:
-        raise ConfigError(f"max_steps={max_steps!r} must be at least 1")
+    env_id, spec = gym_spec(env_id, max_steps)
     rule = parse_success(success, env_id)
-    try:
-        spec = gymnasium.spec(env_id)
-    except gymnasium.error.Error as exc:
-        raise ConfigError(f"unknown Gymnasium environment {env_id!r} ({str(exc).splitlines()[0]})") from None
     limit = max_steps or spec.max_episode_steps or (None if rule.kind == "events" else DEFAULT_MAX_STEPS)
     kwargs = dict(env_kwargs)
     if rule.kind == "events":
@@ -381,10 +396,7 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
             kwargs["max_steps"] = int(max_steps)       # gridnav envs truncate themselves
     elif limit is not None:
         kwargs["max_episode_steps"] = int(limit)
-    try:
-        env = gymnasium.make(env_id, **kwargs)
-    except TypeError as exc:
-        raise ConfigError(f"bad option for {env_id!r}: {exc}") from None
+    env = make_env(env_id, kwargs)
     if rule.kind == "events":
         world = TabularGymWorld(env, name=env_id, seed=seed, success=rule)
         world.max_steps = env.unwrapped.world.max_steps

@@ -27,12 +27,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
 
 from ..core.errors import ConfigError
-from .adapter import _import_prefix, parse_success
+from .adapter import gym_spec, make_env, parse_success
 
 
 class EnvPool:
@@ -40,25 +39,13 @@ class EnvPool:
 
     def __init__(self, env_id: str, num_envs: int, seed: int = 0, max_steps: int | None = None,
                  success: str | None = None, **env_kwargs: Any) -> None:
-        from . import register_envs
-
-        register_envs()
-        bare = _import_prefix(env_id)
-        try:
-            spec = gymnasium.spec(bare)
-        except gymnasium.error.Error as exc:
-            raise ConfigError(f"unknown Gymnasium environment {env_id!r} ({str(exc).splitlines()[0]})") from None
-        if max_steps is not None and int(max_steps) < 1:
-            raise ConfigError(f"max_steps={max_steps!r} must be at least 1")
+        bare, spec = gym_spec(env_id, max_steps)
         kwargs = dict(env_kwargs)
         if max_steps is not None:
             kwargs["max_episode_steps"] = int(max_steps)
         self.name = env_id
         self.num_envs = int(num_envs)
-        try:
-            self.envs = [gymnasium.make(bare, **kwargs) for _ in range(self.num_envs)]
-        except TypeError as exc:
-            raise ConfigError(f"bad option for {env_id!r}: {exc}") from None
+        self.envs = [make_env(bare, kwargs) for _ in range(self.num_envs)]
         self.max_steps = spec.max_episode_steps if max_steps is None else int(max_steps)
         self.rule = parse_success(success, bare)
         env = self.envs[0]
