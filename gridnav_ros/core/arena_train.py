@@ -46,6 +46,7 @@ import numpy as np
 from .arena import ACTION_DIRECTIONS, N_ACTIONS, ArenaConfig, VecArena
 from .errors import ConfigError
 from .metrics import EpisodeEnd, EpisodeRecord
+from .pg.presets import PG_ALGORITHMS
 
 POLICIES = ("greedy", "random", "heuristic")
 
@@ -324,8 +325,7 @@ ARENA_WORLDS: dict[str, dict[str, Any]] = {
     "arena": {},
     "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
 }
-ARENA_ALGOS = ("dqn", "random", "reinforce", "actor_critic", "a2c", "ppo")
-PG_ARENA_ALGOS = ARENA_ALGOS[2:]
+ARENA_ALGOS = ("dqn", "random") + PG_ALGORITHMS
 
 
 class ArenaPool:
@@ -379,7 +379,7 @@ def arena_agent(cfg, config: ArenaConfig):
     """The DQN of a TrainConfig for this arena: preset ``arena`` (scan, state) or ``seed004``
     (pixels) unless ``cfg.dqn`` names one; ``cfg.gamma``/ε fields apply as for the grids.
     """
-    if cfg.algo in PG_ARENA_ALGOS:
+    if cfg.algo in PG_ALGORITHMS:
         return _pg_arena_agent(cfg, config)
     from .dqn import dqn_options, make_config
     from .dqn.observations import ObservationDQNAgent
@@ -460,7 +460,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
         raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from {', '.join(ARENA_ALGOS)}; "
                           "the heuristic baseline is in `gridnav experiment run s004_avoidance`)")
     config = arena_config(cfg)
-    if cfg.algo in PG_ARENA_ALGOS and cfg.workers:
+    if cfg.algo in PG_ALGORITHMS and cfg.workers:
         raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
                           "processes are the DQN's actors)")
     agent = arena_agent(cfg, config) if cfg.algo != "random" else None
@@ -498,7 +498,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
             on_episode(d)
 
     t0 = time.perf_counter()
-    if cfg.algo in PG_ARENA_ALGOS:
+    if cfg.algo in PG_ALGORITHMS:
         from .pg.vector import train_vector
 
         train_vector(ArenaPool(config, cfg.num_envs, (cfg.seed, done) if done else cfg.seed, agent.continuous), agent,

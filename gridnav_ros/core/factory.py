@@ -29,10 +29,9 @@ from .agents import ALGORITHMS as TABULAR_ALGORITHMS
 from .agents import TabularAgent
 from .config import TrainConfig
 from .errors import ConfigError
+from .pg.presets import PG_ALGORITHMS
 from .worlds import make_world
 
-#: The policy-based algorithms (:mod:`gridnav_ros.core.pg`; torch).
-PG_ALGORITHMS = ("reinforce", "actor_critic", "a2c", "ppo")
 ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",) + PG_ALGORITHMS
 
 
@@ -110,8 +109,15 @@ def preload(cfg: TrainConfig) -> None:
     """
     if cfg.algo == "dqn":
         from . import dqn  # noqa: F401
-    elif cfg.algo in PG_ALGORITHMS and (cfg.pg or {}).get("network", "mlp") != "tabular":
+    elif uses_torch(cfg.algo, cfg.pg):
         from .pg import agent  # noqa: F401
+
+
+def uses_torch(algo: str, pg: dict | None = None) -> bool:
+    """Whether an agent of ``algo`` (with policy-gradient options ``pg``) is a torch network: DQN and
+    the neural policy-gradient agents, not the tabular ones (``pg: {network: tabular}`` included).
+    """
+    return algo == "dqn" or algo in PG_ALGORITHMS and (pg or {}).get("network", "mlp") != "tabular"
 
 
 def policy_file_name(algo: str, pg: dict | None = None) -> str:
@@ -119,7 +125,7 @@ def policy_file_name(algo: str, pg: dict | None = None) -> str:
     policy-gradient ones), ``actor_critic.npz`` (the tabular actor-critic, ``pg: {network: tabular}``),
     else ``q_table.npz``.
     """
-    if algo == "dqn" or algo in PG_ALGORITHMS and (pg or {}).get("network", "mlp") != "tabular":
+    if uses_torch(algo, pg):
         return "policy.pt"
     return "actor_critic.npz" if algo in PG_ALGORITHMS else "q_table.npz"
 
@@ -128,7 +134,7 @@ def checkpoint_file_name(algo: str, pg: dict | None = None) -> str:
     """The run checkpoint an agent of ``algo`` writes: ``checkpoint.pt`` (the neural policy-gradient
     agents), else ``checkpoint.npz`` (tabular agents and the tabular actor-critic; DQN writes none).
     """
-    return "checkpoint.pt" if policy_file_name(algo, pg) == "policy.pt" and algo != "dqn" else "checkpoint.npz"
+    return "checkpoint.pt" if uses_torch(algo, pg) and algo != "dqn" else "checkpoint.npz"
 
 
 def check_policy_file(path: str) -> None:
@@ -137,13 +143,11 @@ def check_policy_file(path: str) -> None:
     file is a ConfigError naming it.
     """
     if str(path).endswith(".pt"):
-        from .dqn.agent import read_checkpoint
-        from .pg.agent import read_pg_checkpoint
+        from .dqn import agent as dqn
+        from .pg import agent as pg
 
-        try:
-            read_checkpoint(path)
-        except ConfigError:
-            read_pg_checkpoint(path)
+        dqn.read_torch_checkpoint(path, {dqn.CHECKPOINT_FORMAT: dqn.CHECKPOINT_VERSION,
+                                         pg.CHECKPOINT_FORMAT: pg.CHECKPOINT_VERSION}, "DQN or policy")
         return
     from .agents import load_q_table
 

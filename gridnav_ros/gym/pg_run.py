@@ -39,7 +39,7 @@ from ..core.pg import ActionSpec, PolicyAgent, make_pg_config, pg_options
 from ..core.pg.vector import train_vector
 from .pool import EnvPool
 
-CHECKPOINT = "checkpoint.pt"
+CHECKPOINT = PolicyAgent.CHECKPOINT
 
 
 def pool_agent(cfg: TrainConfig, pool: EnvPool) -> PolicyAgent:

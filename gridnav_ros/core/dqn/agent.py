@@ -399,13 +399,13 @@ def _adam(params, lr: float) -> torch.optim.Adam:
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
     """Read a DQN checkpoint safely (no arbitrary unpickling); ConfigError if it is not one."""
-    return read_torch_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, "DQN")
+    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: CHECKPOINT_VERSION}, "DQN")
 
 
-def read_torch_checkpoint(path: str | Path, fmt: str, version: int, what: str) -> dict[str, Any]:
-    """A gridnav torch checkpoint of format ``fmt`` (up to ``version``), read with ``weights_only``
-    (tensors and plain containers, never arbitrary objects); ConfigError naming the file if it is
-    missing, foreign, corrupt or too new.  ``what`` names the kind in the message ("DQN", "policy").
+def read_torch_checkpoint(path: str | Path, formats: dict[str, int], what: str) -> dict[str, Any]:
+    """A gridnav torch checkpoint of one of ``formats`` (format → the newest version read), read with
+    ``weights_only`` (tensors and plain containers, never arbitrary objects); ConfigError naming the
+    file if it is missing, foreign, corrupt or too new.  ``what`` names the kind in the message.
     """
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
@@ -414,8 +414,9 @@ def read_torch_checkpoint(path: str | Path, fmt: str, version: int, what: str) -
     except Exception as exc:  # noqa: BLE001 - torch raises several types for foreign or corrupt files
         raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav {what} checkpoint: "
                           f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
-    if not isinstance(state, dict) or state.get("format") != fmt:
+    if not isinstance(state, dict) or state.get("format") not in formats:
         raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav {what} checkpoint")
+    version = formats[state["format"]]
     if int(state.get("version", 0)) > version:
         raise ConfigError(f"checkpoint {str(path)!r} has version {state['version']}, "
                           f"this gridnav reads up to {version}")

@@ -42,7 +42,7 @@ from .tabular import TabularActorCritic
 
 #: Names served from :mod:`.agent` on first use: importing this package does not import torch
 #: (the tabular actor-critic needs only numpy).
-_TORCH_NAMES = ("ActionSpec", "PolicyAgent", "config_of_checkpoint", "read_pg_checkpoint")
+_TORCH_NAMES = ("ActionSpec", "PolicyAgent", "read_pg_checkpoint")
 
 
 def __getattr__(name: str):
@@ -106,5 +106,5 @@ def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 
 
 __all__ = ["ActionSpec", "OPTION_NAMES", "PG_ALGORITHMS", "PGConfig", "PRESETS", "PolicyAgent",
-           "TabularActorCritic", "config_of_checkpoint", "gae", "make_pg_agent", "make_pg_config", "pg_options",
+           "TabularActorCritic", "gae", "make_pg_agent", "make_pg_config", "pg_options",
            "read_pg_checkpoint", "returns_to_go"]

@@ -60,7 +60,7 @@ from .distributions import (LOG_STD_MAX, LOG_STD_MIN, categorical_entropy, categ
 from .losses import clipped_surrogate, value_loss, vanilla_policy_loss
 from .network import ActorCriticNet
 from .optim import FlatOptimizer
-from .presets import OPTION_NAMES, PGConfig, make_pg_config
+from .presets import PGConfig
 
 CHECKPOINT_FORMAT = "gridnav_ros.pg"
 CHECKPOINT_VERSION = 1
@@ -136,12 +136,6 @@ class PolicyAgent:
         if self._table_np is not None:
             return self._table_np[np.asarray(obs, dtype=np.int64).reshape(-1)]
         return np.asarray(obs, dtype=np.float32).reshape(-1, self.n_in)
-
-    def features(self, obs) -> torch.Tensor:
-        """``(B, n_in)`` float32 network inputs of observations (vectors, or integer states)."""
-        if self.table is not None:
-            return self.table[torch.as_tensor(np.asarray(obs, dtype=np.int64).reshape(-1))]
-        return torch.as_tensor(np.asarray(obs, dtype=np.float32)).reshape(-1, self.n_in)
 
     def _env_actions(self, u: np.ndarray) -> np.ndarray:
         if not self.continuous:
@@ -401,11 +395,4 @@ def read_pg_checkpoint(path: str | Path) -> dict[str, Any]:
     """Read a policy-gradient checkpoint safely (``weights_only``); ConfigError if it is not one."""
     from ..dqn.agent import read_torch_checkpoint
 
-    return read_torch_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, "policy")
-
-
-def config_of_checkpoint(path: str | Path) -> PGConfig:
-    """The options a checkpoint was trained with."""
-    state = read_pg_checkpoint(path)
-    options = {k: v for k, v in dict(state.get("config", {})).items() if k in OPTION_NAMES and k != "algo"}
-    return make_pg_config(str(state.get("config", {}).get("algo", "ppo")), options)
+    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: CHECKPOINT_VERSION}, "policy")
