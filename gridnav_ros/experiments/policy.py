@@ -40,7 +40,7 @@ from ..core.worlds import make_world
 from .common import (Run, agent_seed, convergence_episodes, final_greedy_steps, optimum, run_seeds, stack,
                      success_rate, train_run, window_mean)
 from .report import Report, fmt, mean_or_none
-from .seed000 import FIRST_20, GoalCentreHeadline, goal_study
+from .seed000 import FIRST_20, GoalCentreResult, goal_study
 from .study import StudyContext
 
 AC_GAMMA = 0.95
@@ -153,16 +153,6 @@ def render_actor_critic(res: ActorCriticResult, rep: Report) -> None:
 
 # ------------------------------------------------------------ goal in the centre
 
-@dataclass
-class GoalCentreResult:
-    headline: GoalCentreHeadline
-    ctx: StudyContext
-    episodes: int
-    tail: int
-    rows: list[list]
-    curves: dict[str, np.ndarray]
-
-
 AC_GOAL_LR = 0.1
 
 
@@ -173,7 +163,7 @@ def compute_goal_centre(ctx: StudyContext) -> GoalCentreResult:
     rows, curves, headline = goal_study(ctx.seeds, {"corner": (19, 19), "centre": (10, 10)},
                                         lambda goal, s: make_world("grid20", edges="wrap", goal=goal, seed=s),
                                         lambda w, s: actor_critic(w, s, AC_GOAL_LR), episodes, AC_GAMMA, tail=tail)
-    return GoalCentreResult(headline, ctx, episodes, tail, rows, curves)
+    return GoalCentreResult(headline, ctx, episodes, rows, curves, tail=tail)
 
 
 def render_goal_centre(res: GoalCentreResult, rep: Report) -> None:

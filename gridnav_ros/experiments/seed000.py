@@ -699,6 +699,7 @@ class GoalCentreResult:
     episodes: int
     rows: list[list]
     curves: dict[str, np.ndarray]
+    tail: int | None = None              # the rows' last column: mean excess steps of the last ``tail`` episodes
 
 
 FIRST_20 = 20
