@@ -27,7 +27,8 @@ from gridnav_ros.core.coarse import grid_values
 from gridnav_ros.core.errors import ConfigError
 from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
 from gridnav_ros.core.worlds import make_world
-from gridnav_ros.nodes.agent_control import RESET_RETRY_S, RUN_DIR_GRACE_S, AgentController, Phase, Pose, agent_config
+from gridnav_ros.nodes.agent_control import (RESET_RETRY_S, RUN_DIR_GRACE_S, RUN_DIR_WAIT_S, AgentController, Phase,
+                                             Pose, agent_config)
 from gridnav_ros.nodes.params import agent_specs, trainer_specs, validate
 from gridnav_ros.nodes.trainer_control import TrainerController, trainer_setup
 from gridnav_ros.nodes.worlds import map_frame
@@ -49,6 +50,7 @@ class FakeAgentPort:
         self.control_loop = False
         self.cmd = True
         self.stamped = False
+        self.trainer = False
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -70,6 +72,9 @@ class FakeAgentPort:
 
     def peers_ready(self):
         return self._peers_ready
+
+    def trainer_seen(self):
+        return self.trainer
 
     def publish_result(self, text):
         self.results.append(json.loads(text))
@@ -637,6 +642,46 @@ def test_a_killed_agent_resumes_from_its_checkpoint_and_removes_it_when_done(tmp
     ctrl3.on_reset_answer(True, "", 0.0)
     ctrl3.on_pose(_pose(frame, world.grid.start), 0.0)
     assert ctrl3.failed and "cannot resume" in ctrl3.failed and "resume:=false" in ctrl3.failed
+
+
+def test_a_restarted_agent_waits_for_a_trainer_it_sees_before_it_decides_not_to_resume(tmp_path):
+    """A busy machine can deliver the trainer's latched run folder after the grace period: a trainer that
+    is seen on trainer/run_dir is waited for (up to RUN_DIR_WAIT_S), and its checkpoint is found.
+    """
+    settings = dict(episodes=6, checkpoint_every=2, policy_out="")
+    run = tmp_path / "run"
+    run.mkdir()
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port, **settings)
+    ctrl.on_run_dir(str(run))
+    world = make_world("grid4", seed=1)
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_tick(0.1)
+    _lockstep_episodes(ctrl, port, world, frame, 3, now=0.1)
+    assert (run / "checkpoint.npz").is_file()
+    port2 = FakeAgentPort()                          # killed; started again: the trainer is seen, its message late
+    port2.trainer = True
+    ctrl2 = _controller(tmp_path, port2, **settings)
+    _observe_world(ctrl2, world, 0.0)
+    ctrl2.on_tick(RUN_DIR_GRACE_S + 2.0)
+    assert ctrl2.phase is Phase.DISCOVERING and port2.resets == 0       # still waiting for the run folder
+    ctrl2.on_run_dir(str(run))
+    ctrl2.on_tick(RUN_DIR_GRACE_S + 2.1)
+    _lockstep_episodes(ctrl2, port2, world, frame, 4, now=RUN_DIR_GRACE_S + 2.1)
+    assert port2.said("resuming a killed run from") and [r["episode"] for r in port2.results] == [3, 4, 5, 6]
+    port3 = FakeAgentPort()                          # a trainer seen whose message never comes: go on, say so
+    port3.trainer = True
+    ctrl3 = _controller(tmp_path, port3, **settings)
+    _observe_world(ctrl3, world, 0.0)
+    ctrl3.on_tick(RUN_DIR_WAIT_S - 0.1)
+    assert port3.resets == 0
+    ctrl3.on_tick(RUN_DIR_WAIT_S)
+    assert port3.resets == 1 and port3.said("no run folder came in 30 s", "warning")
+    port4 = FakeAgentPort()                          # no trainer at all: the short grace only
+    ctrl4 = _controller(tmp_path, port4, **settings)
+    _observe_world(ctrl4, world, 0.0)
+    ctrl4.on_tick(RUN_DIR_GRACE_S)
+    assert port4.resets == 1 and not port4.said("resuming")
 
 
 def test_the_trainer_replaces_the_records_a_restarted_agent_runs_again(tmp_path):

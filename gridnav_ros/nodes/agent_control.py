@@ -66,7 +66,8 @@ from .worlds import OutcomeTable, agent_map, model_world
 RESET_RETRY_S = 0.2
 RESET_ANSWER_S = 2.0    # a reset call unanswered this long is made again
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
-RUN_DIR_GRACE_S = 3.0
+RUN_DIR_GRACE_S = 3.0   # no trainer seen this long after the map and goal: none will announce a run folder
+RUN_DIR_WAIT_S = 30.0   # a trainer is seen on trainer/run_dir: wait this long for its (latched) message
 ZERO: Velocity = (0.0, 0.0, 0.0)
 LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts: stop the episode, reset
 LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
@@ -107,6 +108,9 @@ class AgentPort(Protocol):
 
     def peers_ready(self) -> bool:
         """Whether something subscribes to /cmd_vel and something publishes odometry."""
+
+    def trainer_seen(self) -> bool:
+        """Whether something publishes on trainer/run_dir (its latched message may not have arrived yet)."""
 
     def publish_result(self, text: str) -> None:
         """Publish one episode result (a JSON object) on agent/episode_result."""
@@ -342,8 +346,15 @@ class AgentController:
             return True
         p = self.p
         wanted = self.learn and p["resume"] and p["checkpoint_every"] > 0
-        if wanted and not p["policy_out"] and self.run_dir is None and now - self.discover_since < RUN_DIR_GRACE_S:
-            return False        # a trainer may announce its run folder (and a checkpoint in it) in a moment
+        if wanted and not p["policy_out"] and self.run_dir is None:
+            # a trainer may announce its run folder (and a checkpoint in it) in a moment; one that is
+            # seen already is waited for longer (a busy machine can deliver its message late)
+            waited = now - self.discover_since
+            if waited < RUN_DIR_GRACE_S or (waited < RUN_DIR_WAIT_S and self.port.trainer_seen()):
+                return False
+            if waited >= RUN_DIR_WAIT_S:
+                self.port.log("warning", f"a trainer publishes trainer/run_dir but no run folder came in "
+                                         f"{RUN_DIR_WAIT_S:.0f} s: starting without looking for a checkpoint")
         self.resume_decided = True
         path = self.checkpoint_path()
         if wanted and path.is_file():

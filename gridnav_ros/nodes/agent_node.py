@@ -133,7 +133,8 @@ class AgentNode(GridnavNode):
         self.frames = FrameResolver(self, p["map_frame"])
         self.pose_source = PoseSource(self, self.resolve_topic_name(p["pose_topic"]), p["pose_type"],
                                       self.frames, self._on_pose, self.guard)
-        self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir), qos.LATCHED)
+        self.run_dir_sub = self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir),
+                                                    qos.LATCHED)
         self.create_service(Trigger, "agent/finish", self._on_finish)
         self.reset_client = (self.create_client(Trigger, p["reset_service"])
                              if p["reset_service"] else None)
@@ -246,6 +247,9 @@ class AgentNode(GridnavNode):
     def peers_ready(self) -> bool:
         return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \
             and self.pose_source.publisher_count() > 0
+
+    def trainer_seen(self) -> bool:
+        return self.count_publishers(self.run_dir_sub.topic_name) > 0
 
     def publish_result(self, text: str) -> None:
         self.result_pub.publish(String(data=text))
