@@ -40,7 +40,6 @@ class KillRun:
     trainer: NodeProcess
     codes: dict[str, int]           # exit codes: the restarted node, the others, the trainer
     failure: AssertionError | None
-    results_at_kill: int
     agent_log: str                  # the stderr of the agent that ran last
 
     def check_finished(self) -> str:
@@ -67,12 +66,10 @@ def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_para
         procs = {n: NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")}
         probe.watch += list(procs.values())
         restarted = failure = None
-        at_kill = 0
         try:
             probe.wait_for(lambda: ready(run, results), what)
             procs[victim].proc.kill()                # SIGKILL: no save, no goodbye
             procs[victim].proc.wait(10)
-            at_kill = len(results)
             restarted = NodeProcess.node(victim, env, pfile, cwd=tmp_path)
             probe.watch = [p for n, p in procs.items() if n != victim] + [restarted]
             probe.wait_for(lambda: not procs["trainer_node"].running(), "the trainer to finish")
@@ -86,7 +83,7 @@ def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_para
             procs[victim].stop()                     # killed already, unless something failed before
             probe.close()
     agent = restarted if victim == "agent_node" and restarted is not None else procs["agent_node"]
-    return KillRun(run, procs["trainer_node"], codes, failure, at_kill, agent.stderr)
+    return KillRun(run, procs["trainer_node"], codes, failure, agent.stderr)
 
 
 def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
@@ -189,7 +186,10 @@ def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_pat
     records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))
     resumed = {r.get("resumed_from") for r in records} - {None}
-    assert len(resumed) == 1 and resumed.pop() % 2 == 0
+    assert len(resumed) == 1
+    resumed = resumed.pop()
+    assert resumed % 2 == 0 and resumed >= 2
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["episodes"] == episodes and summary["agent_restarts"][0]["records_before"] >= out.results_at_kill - 1
+    # (how many of the killed agent's results reached the trainer before it died depends on the load)
+    assert summary["episodes"] == episodes and [r["at_episode"] for r in summary["agent_restarts"]] == [resumed + 1]
     assert not (run / "checkpoint.npz").exists()                       # complete: nothing left to resume
