@@ -111,6 +111,9 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.add_argument("--no-plot", dest="plot", action="store_false", default=None,
                    help="write no curves.png (plot: false; skips matplotlib, most of a short run's time)")
+    g.add_argument("--tensorboard", metavar="DIR",
+                   help="also write TensorBoard scalars (rollout/ep_rew_mean, train/loss, ...) to DIR/<run folder "
+                        "name>, for tensorboard --logdir DIR (docs/tensorboard.md)")
 
 
 def _key_values(items: list[str], flag: str) -> dict[str, Any]:
@@ -141,7 +144,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
             "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
             "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
-            "policy", "obs", "num_envs", "workers", "eval_episodes", "plot")
+            "policy", "obs", "num_envs", "workers", "eval_episodes", "plot", "tensorboard")
     out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     if args.out:
         out["run_dir"] = args.out
@@ -225,7 +228,9 @@ def train_world(cfg):
 
 
 def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):
-    """The config of the run in ``run_dir`` (its config.json); only the episode count may change."""
+    """The config of the run in ``run_dir`` (its config.json); only the episode count (and the TensorBoard
+    folder, which does not change what is learned) may change.
+    """
     import json
 
     from .core.config import make_config
@@ -237,13 +242,13 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
         saved = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--resume {run_dir}: config.json cannot be read: {exc}") from None
-    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir"))
+    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir", "tensorboard"))
     if changed or args.config:
         what = ", ".join(changed + (["--config"] if args.config else []))
         raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
     if not isinstance(saved, dict):
         raise ConfigError(f"--resume {run_dir}: config.json is not a mapping")
-    saved.update({k: v for k, v in overrides.items() if k == "episodes"})
+    saved.update({k: v for k, v in overrides.items() if k in ("episodes", "tensorboard")})
     saved["run_dir"] = str(run_dir)
     return make_config(saved)
 
@@ -260,6 +265,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = _resume_config(args.resume, overrides, args)
     else:
         cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
+    if cfg.tensorboard:
+        from .core.tensorboard import check_tensorboard_dir
+
+        check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
     from .core.arena_train import format_arena_summary, is_arena, run_arena
     from .core.factory import PG_ALGORITHMS

@@ -83,7 +83,7 @@ def test_stats_topic_and_trainer_files(tmp_path):
     settings = {"world": "grid4", "seed": 4, "episodes": 6, "algorithm": "q_learning"}
     pfile = write_params(tmp_path / "p.yaml", {
         "/**": settings, "sim_node": {"random_start": True},
-        "trainer_node": {"run_dir": str(run), "plot": False}})
+        "trainer_node": {"run_dir": str(run), "plot": False, "tensorboard": str(tmp_path / "tb")}})
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
@@ -111,6 +111,16 @@ def test_stats_topic_and_trainer_files(tmp_path):
     summary = json.loads((run / "summary.json").read_text())
     assert summary["policy"] == str((run / "q_table.npz").resolve()) and (run / "q_table.npz").is_file()
     assert not (run / "curves.png").exists()
+    # the trainer's tensorboard parameter: the records as TensorBoard scalars (test_tensorboard.py has the rest)
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(tmp_path / "tb" / "run"))
+    acc.Reload()
+    assert {"rollout/ep_rew_mean", "train/epsilon", "time/fps", "eval/greedy_steps"} <= set(acc.Tags()["scalars"])
+    steps = [sum(r["steps"] for r in records[:i + 1]) for i in range(6)]
+    means = [sum(r["return"] for r in records[:i + 1]) / (i + 1) for i in range(6)]
+    assert [e.step for e in acc.Scalars("rollout/ep_rew_mean")] == steps
+    assert [e.value for e in acc.Scalars("rollout/ep_rew_mean")] == pytest.approx(means, rel=1e-6)
 
 
 def _has_dqn() -> bool:

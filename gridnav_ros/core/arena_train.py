@@ -455,6 +455,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
 
     from .metrics import RunSummary
     from .runlog import RunLogger, default_run_dir
+    from .tensorboard import has_loss, training_loss
 
     if cfg.algo not in ARENA_ALGOS:
         raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from {', '.join(ARENA_ALGOS)}; "
@@ -464,6 +465,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
         raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
                           "processes are the DQN's actors)")
     agent = arena_agent(cfg, config) if cfg.algo != "random" else None
+    losses = agent is not None and has_loss(agent)
     stats = RunSummary(cfg.window)
     survival = SurvivalTally(cfg.window)
     logger = run_dir = None
@@ -489,6 +491,8 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
         d = rec.to_dict()
         d.update(stats.add(rec))
         d["mean_steps_window"] = survival.add(rec.steps)
+        if losses:
+            d["loss"] = training_loss(agent)        # the last update's (None before the first)
         if logger:
             logger.write(d)
             if agent is not None and checkpoint_every and rec.episode % checkpoint_every == 0:

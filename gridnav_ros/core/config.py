@@ -76,6 +76,7 @@ class TrainConfig:
     out: str | None = None              # base folder of run folders (default runs/)
     run_dir: str | None = None          # the run folder itself (default: a new one under out)
     plot: bool = True                   # write curves.png
+    tensorboard: str | None = None      # a folder of TensorBoard runs: this run's scalars (core.tensorboard)
     policy: str | None = None           # a Q-table / checkpoint to start from
     dqn: dict[str, Any] = field(default_factory=dict)   # DQN options (see core.dqn)
     pg: dict[str, Any] = field(default_factory=dict)    # policy-gradient options (see core.pg)
@@ -153,7 +154,7 @@ FIELD_KINDS: dict[str, str] = {
     "unknown_blocked": "bool", "alpha": "float", "gamma": "float", "epsilon": "float",
     "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
     "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
-    "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool",
+    "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool", "tensorboard": "str",
     "policy": "str", "dqn": "mapping", "pg": "mapping", "env": "str", "obs": "str", "arena": "mapping",
     "num_envs": "int", "workers": "int", "eval_episodes": "int",
 }

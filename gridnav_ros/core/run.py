@@ -29,6 +29,7 @@ from .factory import build_agent, build_world, policy_file_name
 from .agents import TabularAgent
 from .metrics import EpisodeRecord, PolicyScorer, RunSummary
 from .runlog import RunLogger, default_run_dir
+from .tensorboard import has_loss, training_loss
 from .train import train
 
 
@@ -48,8 +49,10 @@ def run_training(cfg: TrainConfig, world=None,
     With ``write`` the run folder (``cfg.run_dir``, or a new folder under
     ``cfg.out`` or ``runs/``) receives episodes.jsonl/.csv, summary.json,
     curves.png and the policy (``q_table.npz``, or the DQN checkpoint
-    ``policy.pt``).  ``on_episode`` gets each record as a dict (with the
-    moving-window stats).  An existing run in the folder is refused unless ``overwrite``.
+    ``policy.pt``), and with ``cfg.tensorboard`` the TensorBoard scalars
+    (:mod:`~gridnav_ros.core.tensorboard`).  ``on_episode`` gets each record as a dict (with the
+    moving-window stats, and a DQN's or policy agent's ``loss``).  An existing run in the folder
+    is refused unless ``overwrite``.
 
     Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
     never; :mod:`~gridnav_ros.core.checkpoint`), the policy-gradient ones their own
@@ -96,11 +99,14 @@ def run_training(cfg: TrainConfig, world=None,
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
     optimal = scorer.optimal_steps if scorer else None
     checkpoints = bool(logger and checkpoint_every and resumable(agent))
+    losses = has_loss(agent)
 
     def callback(rec: EpisodeRecord) -> None:
         d = rec.to_dict()
         d.update(stats.add(rec))
         d.setdefault("optimal_steps", optimal)     # per episode: from where it began
+        if losses:
+            d["loss"] = training_loss(agent)        # the last update's (None before the first)
         if logger:
             logger.write(d)
             if checkpoints and rec.episode % checkpoint_every == 0:
@@ -114,8 +120,13 @@ def run_training(cfg: TrainConfig, world=None,
         raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
                           "nothing to resume (give more --episodes)")
     t0 = time.perf_counter()
-    records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done,
-                    keep=keep_records)
+    try:
+        records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done,
+                        keep=keep_records)
+    except BaseException:
+        if logger:
+            logger.close()          # an error or Ctrl-C: what was logged reaches the disk (TensorBoard's queue)
+        raise
     elapsed = time.perf_counter() - t0
     final_greedy = scorer.greedy_steps(agent.q_values()) if scorer else None
     summary = stats.result(optimal_steps=optimal, final_greedy_steps=final_greedy,

@@ -17,7 +17,9 @@
 :class:`RunLogger` appends one record per episode to both episode files and
 flushes them at once, so a crash loses nothing already reported; ``finish``
 writes the summary and the learning-curve plot.  ``gridnav train`` and the
-ROS ``trainer_node`` write the same files through it.
+ROS ``trainer_node`` write the same files through it, and with a TensorBoard
+folder (``tensorboard``) the same records as TensorBoard scalars
+(:class:`~gridnav_ros.core.tensorboard.TensorBoardLog`, imported only then).
 """
 
 from __future__ import annotations
@@ -66,11 +68,22 @@ class RunLogger:
 
     def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
                  csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False,
-                 keep: list[dict[str, Any]] | None = None) -> None:
-        """A new run folder; with ``keep`` (resuming), the folder's files restart from those records."""
+                 keep: list[dict[str, Any]] | None = None, tensorboard: str | Path | None = None) -> None:
+        """A new run folder; with ``keep`` (resuming), the folder's files restart from those records.
+
+        ``tensorboard`` (default: ``config["tensorboard"]``; None or '': none) is a folder of
+        TensorBoard runs: the records also go, as scalars, to its subfolder named like the run folder.
+        """
         self.dir = Path(out_dir)
         if keep is None:
             check_run_dir(self.dir, overwrite)
+        if tensorboard is None:
+            tensorboard = (config or {}).get("tensorboard")
+        self.tensorboard = None
+        if tensorboard:
+            from .tensorboard import check_tensorboard_dir
+
+            check_tensorboard_dir(tensorboard)      # before the run folder is made
         self.episodes = 0
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
@@ -82,10 +95,24 @@ class RunLogger:
         self._csv.writeheader()
         if config is not None:
             write_json(self.dir / "config.json", config)
+        if tensorboard:
+            from .tensorboard import TensorBoardLog
+
+            algo = (config or {}).get("algo") or (config or {}).get("algorithm")
+            self.tensorboard = TensorBoardLog(tensorboard, self.dir.name, algo=algo, resume=keep is not None,
+                                              overwrite=overwrite)
         for record in keep or ():
-            self.write(record)
+            self._write(record)
+            if self.tensorboard is not None:
+                self.tensorboard.replay(record)
 
     def write(self, record: dict[str, Any]) -> None:
+        """Append one episode record (and log its TensorBoard scalars)."""
+        self._write(record)
+        if self.tensorboard is not None:
+            self.tensorboard.write(record)
+
+    def _write(self, record: dict[str, Any]) -> None:
         self.episodes += 1
         self._jsonl.write(dumps(record) + "\n")
         self._jsonl.flush()
@@ -118,6 +145,8 @@ class RunLogger:
         for fh in (self._jsonl, self._csv_file):
             if not fh.closed:
                 fh.close()
+        if self.tensorboard is not None:
+            self.tensorboard.close()
 
     def __enter__(self) -> "RunLogger":
         return self
@@ -132,14 +161,18 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
     A file, a folder below a file, or an earlier run's ``episodes.jsonl`` (unless ``overwrite``).
     """
     path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"run folder {str(path)!r} is a file")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ConfigError(f"run folder {str(path)!r} lies below the file {str(parent)!r}")
-            break
-    if not overwrite and (path / "episodes.jsonl").exists():
+    try:
+        if path.exists() and not path.is_dir():
+            raise ConfigError(f"run folder {str(path)!r} is a file")
+        for parent in path.parents:
+            if parent.exists():
+                if not parent.is_dir():
+                    raise ConfigError(f"run folder {str(path)!r} lies below the file {str(parent)!r}")
+                break
+        held = (path / "episodes.jsonl").exists()
+    except OSError as exc:          # e.g. a name too long
+        raise ConfigError(f"run folder {str(path)!r} cannot be used: {exc.strerror or exc}") from None
+    if not overwrite and held:
         raise ConfigError(f"run folder {str(path)!r} already holds a run (episodes.jsonl): "
                           "choose a new folder, or overwrite it (gridnav train --overwrite)")
 

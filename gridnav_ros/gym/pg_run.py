@@ -94,6 +94,7 @@ def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | 
     continuation, since a Gymnasium environment's inner state is not saved.
     """
     from ..core.runlog import RunLogger, default_run_dir, read_records
+    from ..core.tensorboard import has_loss, training_loss
 
     c = make_pg_config(cfg.algo, pg_options(cfg))
     done = 0
@@ -129,9 +130,13 @@ def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | 
                                                                         cfg.seed)
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
 
+    losses = has_loss(agent)
+
     def callback(rec) -> None:
         d = rec.to_dict()
         d.update(stats.add(rec))
+        if losses:
+            d["loss"] = training_loss(agent)        # the last update's (None before the first)
         if logger:
             logger.write(d)
             if checkpoint_every and rec.episode % checkpoint_every == 0:

@@ -405,6 +405,8 @@ def trainer_specs() -> list[ParamSpec]:
               train="run_dir"),
         _spec("plot", True, "bool", "write curves.png at the end (needs matplotlib)", train="plot",
               dynamic=True),
+        _spec("tensorboard", "", "str", "folder of TensorBoard runs: the records also go, as scalars "
+              "(docs/tensorboard.md), to <tensorboard>/<run folder name>; '': none", train="tensorboard"),
         _spec("print_stats", True, "bool", "print each /episode_stats JSON line on stdout",
               dynamic=True),
         _spec("idle_timeout", 300.0, "float", "give up (exit 1, naming the node that went quiet) "
@@ -555,7 +557,7 @@ def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str,
 #: The training settings ``gridnav train`` takes from the simulator and the trainer; the
 #: rest are the agent's (the learner the headless run stands in for).
 _FROM_NODE = {"random_start": "sim_node", "window": "trainer_node", "out": "trainer_node",
-              "run_dir": "trainer_node", "plot": "trainer_node"}
+              "run_dir": "trainer_node", "plot": "trainer_node", "tensorboard": "trainer_node"}
 #: Settings that every node of a run must agree on, where two nodes are given them.
 _AGREE = ("world", "seed", "robot", "heading_bins", "start", "goal", "episodes", "obs")
 

@@ -49,6 +49,7 @@ from ..core.errors import ConfigError
 from ..core.factory import build_world
 from ..core.metrics import EpisodeRecord, RunSummary
 from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
+from ..core.tensorboard import check_tensorboard_dir
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 
@@ -104,6 +105,8 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
         params["out"], params["world"] or "map", params["algorithm"], params["seed"])
     if not (params["resume"] and params["run_dir"]):
         check_run_dir(run_dir)
+    if params.get("tensorboard"):
+        check_tensorboard_dir(params["tensorboard"])     # before the run folder is made
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -225,6 +228,8 @@ class TrainerController:
         out.update({k: v for k, v in self.context.items() if k not in ("obs", "step_cap")})
         if rec.extra.get("resumed_from") is not None:
             out["resumed_from"] = rec.extra["resumed_from"]
+        if "loss" in rec.extra:              # a DQN's or policy agent's last update (TensorBoard's train/loss)
+            out["loss"] = rec.extra["loss"]
         out["time"] = rec.time
         return out
 

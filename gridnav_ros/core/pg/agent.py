@@ -317,7 +317,7 @@ class PolicyAgent:
         with torch.no_grad():           # diagnostics of the last minibatch (before its step)
             if ent is None:
                 _, ent = self._log_prob_entropy(out_b.detach(), ub, entropy=True)
-            self.last_stats = {"policy_loss": pg_loss.item(), "value_loss": v_loss.item(),
+            self.last_stats = {"loss": loss.item(), "policy_loss": pg_loss.item(), "value_loss": v_loss.item(),
                                "entropy": ent.mean().item(), "lr": lr}
             if ppo:
                 ratio = log_ratio.exp()
