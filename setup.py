@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """ament_python packaging: a colcon build installs executables to lib/gridnav_ros and
-package.xml, the ament index marker, config/, launch/ and maps/ to share/gridnav_ros.
+package.xml, the ament index marker, config/, launch/, maps/ and rviz/ to share/gridnav_ros.
 """
 
 from glob import glob
@@ -32,6 +32,7 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
         (f"share/{PACKAGE}/maps", glob("maps/*")),
+        (f"share/{PACKAGE}/rviz", glob("rviz/*.rviz")),
     ],
     install_requires=["setuptools", "numpy", "pyyaml"],
     zip_safe=True,

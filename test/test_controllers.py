@@ -51,6 +51,9 @@ class FakeAgentPort:
         self.cmd = True
         self.stamped = False
         self.trainer = False
+        self.views: list = []
+        self.trajectories: list[list[tuple]] = []
+        self.watched = (True, True)
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -78,6 +81,15 @@ class FakeAgentPort:
 
     def publish_result(self, text):
         self.results.append(json.loads(text))
+
+    def publish_view(self, view, frame):
+        self.views.append(view)
+
+    def publish_trajectory(self, poses):
+        self.trajectories.append(list(poses))
+
+    def viz_watched(self):
+        return self.watched
 
     def policy_saved(self, path, episode):
         self.saved.append((path, episode))
@@ -134,6 +146,28 @@ def test_reset_refused_is_retried_then_the_episode_starts(tmp_path):
     assert ctrl.phase is Phase.RESETTING            # lockstep: the odometry after the answer starts it
     ctrl.on_pose(_pose(frame, world.grid.start), 0.6)
     assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1 and port.sent[0] != ZERO
+
+
+def test_a_reset_whose_odometry_never_comes_is_made_again(tmp_path):
+    """The simulator answered the reset but its odometry went out before it had matched this agent's
+    subscription (another /odom reader, a recorder, let the reset go ahead): reset again.
+    """
+    from gridnav_ros.nodes.agent_control import RESET_ANSWER_S
+
+    port = FakeAgentPort()
+    ctrl = _controller(tmp_path, port)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_reset_answer(True, "robot at (0, 0)", 0.1)
+    ctrl.on_tick(0.1 + RESET_ANSWER_S - 0.05)
+    assert port.resets == 1 and ctrl.phase is Phase.RESETTING       # not yet
+    ctrl.on_tick(0.1 + RESET_ANSWER_S + 0.05)
+    assert port.resets == 2 and port.said("no odometry followed", "warning")
+    ctrl.on_reset_answer(True, "robot at (0, 0)", 2.2)
+    ctrl.on_pose(_pose(frame, world.grid.start), 2.3)
+    assert ctrl.phase is Phase.RUNNING
+    ctrl.on_tick(2.3 + 0.5)                                          # running: no more resets
+    assert port.resets == 2
 
 
 def test_lockstep_episodes_follow_the_world_and_save_every(tmp_path):

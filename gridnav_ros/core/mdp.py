@@ -182,28 +182,41 @@ def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: fl
                        "with gamma 1 a policy that never ends has no finite value")
 
 
-def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,
-                       max_steps: int = 10_000) -> int | None:
-    """Steps the greedy policy of ``Q`` takes from ``start`` to a successful end.
+def greedy_path(mdp: TabularMDP, Q: np.ndarray, start: int, success,
+                max_steps: int = 10_000) -> tuple[list[int], bool]:
+    """The states the greedy policy of ``Q`` visits from ``start``, and whether it ends in a success.
 
     Only meaningful in a deterministic world: follows the most likely outcome.
-    ``success(s)`` says whether ending in ``s`` is a success (the goal).  Returns
-    None if the policy loops, ends in a failure, or exceeds ``max_steps``.  Ties
-    go to the lowest action index.
+    ``success(s)`` says whether ending in ``s`` is a success (the goal).  The
+    path stops at the end of an episode, at the first revisited state (a
+    deterministic policy that revisits a state loops forever) or after
+    ``max_steps``; the flag is True only for an end in a success.  Ties go to
+    the lowest action index.
     """
     s = int(start)
+    path = [s]
     visited = {s}
     greedy = np.argmax(Q, axis=1)
-    for step in range(1, max_steps + 1):
+    for _ in range(max_steps):
         a = int(greedy[s])
         k = int(np.argmax(mdp.prob[s, a]))
         s, done = int(mdp.next_state[s, a, k]), bool(mdp.terminal[s, a, k])
+        path.append(s)
         if done:
-            return step if success(s) else None
-        if s in visited:        # a deterministic policy that revisits a state loops forever
-            return None
+            return path, bool(success(s))
+        if s in visited:
+            return path, False
         visited.add(s)
-    return None
+    return path, False
+
+
+def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,
+                       max_steps: int = 10_000) -> int | None:
+    """Steps the greedy policy of ``Q`` takes from ``start`` to a successful end
+    (:func:`greedy_path`), or None if it loops, ends in a failure, or exceeds ``max_steps``.
+    """
+    path, reached = greedy_path(mdp, Q, start, success, max_steps)
+    return len(path) - 1 if reached else None
 
 
 def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:

@@ -51,7 +51,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .mdp import greedy_path_length, policy_evaluation, value_iteration
+from .mdp import greedy_path, greedy_path_length, policy_evaluation, value_iteration
 
 
 class EpisodeEnd(str, enum.Enum):
@@ -162,6 +162,13 @@ class PolicyScorer:
     def greedy_steps(self, Q: np.ndarray, start: int | None = None) -> int | None:
         s = self.start if start is None else int(start)
         return greedy_path_length(self.mdp, Q, s, self.is_goal, self.max_steps)
+
+    def greedy_path(self, Q: np.ndarray, start: int | None = None) -> tuple[list[int], bool]:
+        """The states of ``Q``'s greedy path from ``start`` (the one :meth:`greedy_steps` counts)
+        and whether it reaches the goal.
+        """
+        s = self.start if start is None else int(start)
+        return greedy_path(self.mdp, Q, s, self.is_goal, self.max_steps)
 
     def score(self, Q: np.ndarray, start: int | None = None) -> tuple[int | None, bool]:
         """``(greedy_steps, greedy_optimal)`` of ``Q``'s greedy policy from ``start``."""

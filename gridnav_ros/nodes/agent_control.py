@@ -58,6 +58,7 @@ from ..core.factory import build_agent, check_policy_file, checkpoint_file_name,
 from ..core.grid import HOLE, WALL
 from ..core.mdp import shortest_route
 from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
+from ..core.tensorboard import has_loss, training_loss
 from ..core.train import describe_start
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
@@ -68,6 +69,7 @@ RESET_ANSWER_S = 2.0    # a reset call unanswered this long is made again
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
 RUN_DIR_GRACE_S = 3.0   # no trainer seen this long after the map and goal: none will announce a run folder
 RUN_DIR_WAIT_S = 30.0   # a trainer is seen on trainer/run_dir: wait this long for its (latched) message
+UNWATCHED_VIEW_FACTOR = 10  # nothing subscribes to the RViz topics: a view every this many viz_periods
 ZERO: Velocity = (0.0, 0.0, 0.0)
 LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts: stop the episode, reset
 LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
@@ -114,6 +116,15 @@ class AgentPort(Protocol):
 
     def publish_result(self, text: str) -> None:
         """Publish one episode result (a JSON object) on agent/episode_result."""
+
+    def publish_view(self, view, frame: MapFrame) -> None:
+        """Publish a :class:`~gridnav_ros.nodes.policy_view.PolicyView` (markers, value map, greedy path)."""
+
+    def publish_trajectory(self, poses: list[tuple[float, float, float]]) -> None:
+        """Publish the current episode's poses (map frame) on /trajectory (the last TRAJECTORY_POSES)."""
+
+    def viz_watched(self) -> tuple[bool, bool]:
+        """Whether anything subscribes to (the policy view topics, /trajectory)."""
 
     def policy_saved(self, path: str, episode: int) -> None:
         """Announce that the policy after ``episode`` episodes is saved at ``path``."""
@@ -201,6 +212,7 @@ class AgentController:
         self.reset_pending = False
         self.reset_sent_at = 0.0
         self.reset_ok = False
+        self.reset_ok_at = 0.0
         self.reset_mark = 0
         self.retry_at = 0.0
         self.stale_warned = False
@@ -217,6 +229,10 @@ class AgentController:
         self.resume_path: Path | None = None     # a checkpoint to load when the learner is built
         self.resumed_from: int | None = None
         self.session = f"{os.getpid()}-{time.time_ns()}"    # tells the trainer a restarted agent apart
+        # RViz: what the agent learned, throttled to one view (and one trajectory) per viz_period
+        self.viewer = None
+        self.trajectory: list[tuple[float, float, float]] = []
+        self.view_due = self.trajectory_due = -math.inf
         if self.lockstep and self.use_reset is False:
             self._to_realtime("reset_service is '': without a simulator that resets and answers "
                               "each command, stepping cannot be lockstep")
@@ -284,12 +300,21 @@ class AgentController:
             self._to_realtime(f"odometry arrives by itself ({self.odom_count} messages before any "
                               "command): a robot or a realtime sim, not a lock-step one")
         if phase is Phase.RUNNING:
+            if self.p["visualize"] and self._moved_since(self.trajectory[-1] if self.trajectory else None, pose):
+                self.trajectory.append((pose.x, pose.y, pose.yaw))
             if self.lockstep:
                 self._lockstep_step(now)
         elif phase is Phase.RESETTING:
             self._after_reset(now)
         elif phase in (Phase.WAITING, Phase.WAIT_GOAL):
             self._advance(now)
+
+    def _moved_since(self, last, pose: Pose) -> bool:
+        """Whether ``pose`` is worth a /trajectory point after ``last``: a twentieth of a cell or 0.1 rad
+        (a robot's 50 Hz odometry of a standing robot adds nothing).
+        """
+        return last is None or math.hypot(pose.x - last[0], pose.y - last[1]) > 0.05 * self.frame.resolution \
+            or abs(math.remainder(pose.yaw - last[2], math.tau)) > 0.1
 
     def _state(self, x: float, y: float, yaw: float) -> int | None:
         return self.model.state_at(x, y, yaw if self.robot is RobotKind.SSMR else 0.0)
@@ -408,6 +433,7 @@ class AgentController:
             self.retry_at = now + RESET_RETRY_S
             return
         self.reset_ok = True
+        self.reset_ok_at = now
         if not self.lockstep:
             self.reset_mark = self.odom_count + 1      # realtime: the 2nd odometry after the answer
         self._after_reset(now)
@@ -520,6 +546,7 @@ class AgentController:
         self.goal_used = self.goal_seq
         a = self.runner.begin(self.episode, s, self.pose.time_s)
         self.phase = Phase.RUNNING
+        self.trajectory = [self._pose3()]
         self._stuck = (None, 0)
         if self.lockstep:
             self._lockstep_send(self.model.command(a), now)
@@ -574,10 +601,15 @@ class AgentController:
         rec = self.runner.result()
         start = self.runner.start_state
         rec.start = describe_start(self.world, start)
+        last = self.episode + 1 >= self.p["episodes"]
+        view_due = self.p["visualize"] and (now >= self.view_due or last)
+        Q = self.agent.q_values() if self.scorer is not None or view_due else None
         if self.scorer is not None:          # from where this episode began
-            rec.greedy_steps, rec.greedy_optimal = self.scorer.score(self.agent.q_values(), start)
+            rec.greedy_steps, rec.greedy_optimal = self.scorer.score(Q, start)
             rec.extra["optimal_steps"] = self.scorer.optimal_from(start)
         self.port.publish_result(self.result_json(rec))
+        if view_due:
+            self._publish_view(Q, start, now, last)
         self.episode += 1
         every = self.p["save_every"]
         if self.learn and every and self.episode % every == 0:
@@ -595,6 +627,24 @@ class AgentController:
             self.phase = Phase.WAIT_GOAL
             self._advance(now)
 
+    def _publish_view(self, Q, start: int, now: float, last: bool) -> None:
+        """The policy view of ``Q`` (greedy path from ``start``) and the episode's trajectory, for RViz."""
+        watched, _ = self.port.viz_watched()
+        self.view_due = now + self.p["viz_period"] * (1 if watched else UNWATCHED_VIEW_FACTOR)
+        self.port.publish_trajectory(self.trajectory)
+        if Q is None:
+            return              # a continuous policy: no table of actions to draw
+        from .policy_view import PolicyViewer
+
+        if self.viewer is None or self.viewer.model is not self.model:
+            self.viewer = PolicyViewer(self.world, self.model, self.frame)
+        values = getattr(self.agent, "values", None)
+        V = values() if values is not None else None
+        path, reached = self.scorer.greedy_path(Q, start) if self.scorer is not None else ([], False)
+        view = self.viewer.view(Q, V, path, reached)
+        self.port.publish_view(view, self.frame)
+        self.port.log("info", view.scale_line(), 0.0 if last else 60.0)
+
     def result_json(self, rec: EpisodeRecord) -> str:
         """The agent/episode_result line of ``rec``: the record plus the run's context."""
         p = self.p
@@ -603,6 +653,8 @@ class AgentController:
                  robot=self.robot.value, stepping=p["stepping"], model=self.model_source, session=self.session)
         if self.resumed_from is not None:
             d["resumed_from"] = self.resumed_from
+        if has_loss(self.agent):
+            d["loss"] = training_loss(self.agent)      # the last update's (None before the first)
         d.setdefault("optimal_steps", None)
         return json.dumps(d, separators=(",", ":"))
 
@@ -819,6 +871,13 @@ class AgentController:
             self.port.log("warning", f"no answer from {self.p['reset_service']} in {RESET_ANSWER_S:g} s: "
                                      "calling again", 10.0)
             self._request_reset(now)
+        elif self.phase is Phase.RESETTING and self.reset_ok and self.odom_count <= self.reset_mark \
+                and now - self.reset_ok_at > RESET_ANSWER_S:
+            # the reset's odometry went out before the simulator had matched this node's subscription
+            # (another /odom reader -- a recorder, RViz -- let it go ahead): it never comes, reset again
+            self.port.log("warning", f"{self.p['reset_service']} succeeded but no odometry followed in "
+                                     f"{RESET_ANSWER_S:g} s: resetting again", 10.0)
+            self._request_reset(now)
         elif self.phase in (Phase.RUNNING, Phase.RETURNING) and now - self.odom_at > self.p["odom_timeout"] \
                 and not self.stale_warned:
             self.stale_warned = True
@@ -833,6 +892,10 @@ class AgentController:
                                      f"{self.episode + 1} stopped, resetting (was the simulator restarted?)")
             self.runner.stop()
             self._end_episode(now)
+        if self.phase is Phase.RUNNING and self.p["visualize"] and now >= self.trajectory_due:
+            self.trajectory_due = now + self.p["viz_period"]
+            if self.port.viz_watched()[1]:          # live, for a viewer; the episode's end publishes it anyway
+                self.port.publish_trajectory(self.trajectory)
         if now >= self.status_at:
             missing = self.waiting_for()
             if missing:

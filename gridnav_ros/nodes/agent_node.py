@@ -31,6 +31,11 @@ interface                      type                     meaning
 ``agent/policy`` (out, latched) std_msgs/String         ``{"path", "episode"}`` after every save
 ``agent/finish`` (service)     std_srvs/Trigger         stop, zero Twist, save; answers the path
 ``trainer/run_dir`` (in)       std_msgs/String          where to save when ``policy_out`` is ''
+``/policy_markers`` (latched)  visualization_msgs/      the greedy action of every cell
+                               MarkerArray              (:mod:`.viz`; ``visualize``, ``viz_period``)
+``/value_map`` (latched)       OccupancyGrid            cell values as costs: 0 best .. 100 worst
+``/greedy_path`` (latched)     nav_msgs/Path            the greedy path from the episode's start
+``/trajectory`` (latched)      nav_msgs/Path            the current episode's poses
 =============================  =======================  =======================================
 
 The episode logic lives in :class:`~gridnav_ros.nodes.agent_control.AgentController`
@@ -128,6 +133,7 @@ class AgentNode(GridnavNode):
                                        publishers=False, switch=self._publish_cmd_vel_as)
         self.result_pub = self.create_publisher(String, "agent/episode_result", qos.RESULTS)
         self.policy_pub = self.create_publisher(String, "agent/policy", qos.LATCHED)
+        self.viz_pubs = None        # /policy_markers, /value_map, /greedy_path, /trajectory: at first use
         self.create_subscription(OccupancyGrid, "map", self.guard(self._on_map), qos.LATCHED)
         self.create_subscription(PoseStamped, "goal_pose", self.guard(self._on_goal), qos.LATCHED)
         self.frames = FrameResolver(self, p["map_frame"])
@@ -253,6 +259,39 @@ class AgentNode(GridnavNode):
 
     def publish_result(self, text: str) -> None:
         self.result_pub.publish(String(data=text))
+
+    def _viz(self):
+        if self.viz_pubs is None:
+            from nav_msgs.msg import Path as PathMsg
+            from visualization_msgs.msg import MarkerArray
+
+            self.viz_pubs = {name: self.create_publisher(kind, name, qos.LATCHED) for name, kind in (
+                ("policy_markers", MarkerArray), ("value_map", OccupancyGrid), ("greedy_path", PathMsg),
+                ("trajectory", PathMsg))}
+        return self.viz_pubs
+
+    def publish_view(self, view, frame) -> None:
+        from . import viz
+
+        pubs, now, fid = self._viz(), self.get_clock().now().to_msg(), self.params["map_frame"]
+        if getattr(self, "_marker_frame", None) != frame:
+            self._marker_frame, self._markers = frame, {}        # a new map: new cells
+        pubs["policy_markers"].publish(viz.policy_markers(view, frame, fid, now, self._markers))
+        pubs["value_map"].publish(viz.value_map(view, frame, fid, now))
+        pubs["greedy_path"].publish(viz.path_message(view.path, fid, now))
+
+    def publish_trajectory(self, poses) -> None:
+        from . import viz
+
+        if getattr(self, "_trajectory", None) is None:
+            self._trajectory = viz.TrajectoryPath()
+        msg = self._trajectory.update(poses, self.params["map_frame"], self.get_clock().now().to_msg())
+        self._viz()["trajectory"].publish(msg)
+
+    def viz_watched(self) -> tuple[bool, bool]:
+        pubs = self._viz()
+        return (any(pubs[t].get_subscription_count() > 0 for t in ("policy_markers", "value_map", "greedy_path")),
+                pubs["trajectory"].get_subscription_count() > 0)
 
     def policy_saved(self, path: str, episode: int) -> None:
         self.policy_pub.publish(String(data=json.dumps({"path": path, "episode": episode})))

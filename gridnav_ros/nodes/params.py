@@ -383,6 +383,10 @@ def agent_specs() -> list[ParamSpec]:
               "many times in a row ends the episode as stuck (0: never)", minimum=0, dynamic=True),
         _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "
               "while the agent cannot start; 0: never", minimum=0.0, dynamic=True),
+        _spec("visualize", True, "bool", "publish /policy_markers, /value_map, /greedy_path (at an "
+              "episode's end) and /trajectory (while it runs) for RViz", dynamic=True),
+        _spec("viz_period", 1.0, "float", "at most one policy view and one /trajectory per this many "
+              "seconds (steady clock); the last episode's is always published", minimum=0.0, dynamic=True),
         _executor_spec(),
     ] + _arena_specs()
 

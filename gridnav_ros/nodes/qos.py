@@ -18,6 +18,8 @@
 profile                reliable   durability       depth  topics
 =====================  =========  ===============  =====  ==========================================
 ``LATCHED``            yes        transient local  1      /map, /goal_pose, /tf_static, trainer/run_dir
+                                                            /policy_markers, /value_map, /greedy_path,
+                                                            /trajectory
 ``COMMAND``            yes        volatile         10     /cmd_vel
 ``STATE``              yes        volatile         10     /odom, /tf; agent_node's pose_topic
 ``STATE_BEST_EFFORT``  no         volatile         10     agent_node's pose_topic when its publishers
