@@ -49,6 +49,7 @@ setup(
             "sim_node = gridnav_ros.nodes.sim_node:main",
             "agent_node = gridnav_ros.nodes.agent_node:main",
             "trainer_node = gridnav_ros.nodes.trainer_node:main",
+            "recorder_node = gridnav_ros.nodes.recorder_node:main",
         ],
     },
 )

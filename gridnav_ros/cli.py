@@ -22,6 +22,8 @@ Examples::
     gridnav worlds
     gridnav experiment list
     gridnav sweep config/sweeps/learning_rate.yaml --workers 2
+    gridnav compare runs/sweeps/alpha --by alpha --metric steps
+    gridnav bag summary runs/g4-bag
 
 Bad input (an unknown world, α outside (0, 1], a ragged map, ...) prints one
 line ``gridnav: error: ...`` naming the bad value and exits with status 2.
@@ -330,6 +332,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return run_cli(args)
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import run_cli
+
+    return run_cli(args)
+
+
+def cmd_bag(args: argparse.Namespace) -> int:
+    from .bag import run_cli
+
+    return run_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gridnav", description=__doc__.split("\n")[0],
                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -352,6 +366,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="train over a YAML search space of train options (local pool or Ray Tune)")
     sweep_arguments(p)
     p.set_defaults(func=cmd_sweep)
+    from .compare import add_arguments as compare_arguments
+
+    p = sub.add_parser("compare", help="compare run folders: learning curves with bootstrap bands and a table")
+    compare_arguments(p)
+    p.set_defaults(func=cmd_compare)
+    from .bag import add_arguments as bag_arguments
+
+    p = sub.add_parser("bag", help="rosbag2 bags of runs (gridnav_launch --record): summary")
+    bag_arguments(p)
+    p.set_defaults(func=cmd_bag)
     return parser
 
 

@@ -28,12 +28,21 @@ with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, starts the three nodes
 JSON line as the trainer reports it, and when the trainer exits stops the
 other two with SIGINT and exits with the trainer's status.  A node that dies
 first stops the run with that node's status.
+
+``--record DIR`` also records a rosbag2 bag (MCAP) of the run into the new
+folder DIR with ``recorder_node`` (:mod:`gridnav_ros.nodes.recorder_node`):
+the recorder starts first, with sim and trainer, and the agent only once the
+recorder records their topics, so a lock-step run is in the bag from its first
+command; the recorder is stopped last, after the trainer, agent and sim.
+``--rviz [FILE]`` starts ``rviz2 -d FILE`` (default: the package's
+``rviz/gridnav.rviz``) beside the nodes and stops it at the end.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -48,6 +57,11 @@ from .nodes.params import NODES, SHARED, check_params, read_params_file, train_c
 
 EXIT_USAGE = 2
 STOP_GRACE_S = 5.0
+RECORDER_GRACE_S = 15.0     # the recorder writes what still arrives (drain_timeout), then closes the bag
+READY_TIMEOUT_S = 60.0      # --record: start the agent anyway if the recorder is not ready by then
+#: --record: the topics the recorder must record before the agent starts (what sim and trainer offer)
+READY_TOPICS = ("/odom", "/cmd_vel", "/map", "/goal_pose", "/episode_stats")
+ARENA_READY_TOPICS = ("/odom", "/cmd_vel", "/episode_stats")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -77,6 +91,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="nodes log warnings and errors only")
     p.add_argument("--timeout", type=float, default=0.0,
                    help="stop everything and exit 1 after this many seconds (default: no limit)")
+    p.add_argument("--record", metavar="DIR",
+                   help="record a rosbag2 bag (MCAP) of /episode_stats, /odom, /cmd_vel, /map, /goal_pose and "
+                        "the visualisation topics into the new folder DIR (gridnav bag summary DIR)")
+    p.add_argument("--rviz", nargs="?", const="", metavar="FILE",
+                   help="start rviz2 -d FILE beside the nodes (default FILE: the package's rviz/gridnav.rviz); "
+                        "needs rviz2 on PATH (a sourced ROS 2 install)")
     return p
 
 
@@ -96,6 +116,49 @@ def default_config() -> Path:
     if src.is_file():
         return src
     raise ConfigError("no --config given and no config/train.yaml found")
+
+
+def rviz_config() -> Path:
+    """The package's rviz/gridnav.rviz: the installed share folder, else the source tree."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        share = Path(get_package_share_directory("gridnav_ros")) / "rviz" / "gridnav.rviz"
+        if share.is_file():
+            return share
+    except Exception:  # noqa: BLE001 - not installed, no AMENT_PREFIX_PATH: use the source tree
+        pass
+    src = Path(__file__).resolve().parent.parent / "rviz" / "gridnav.rviz"
+    if src.is_file():
+        return src
+    raise ConfigError("--rviz: no rviz/gridnav.rviz found (installed share folder or source tree); "
+                      "name a file: --rviz FILE")
+
+
+def rviz_command(config: str, use_sim_time: bool) -> list[str]:
+    """``rviz2 -d FILE`` (on the agent's clock); ConfigError if rviz2 is not on PATH or FILE is missing."""
+    exe = shutil.which("rviz2")
+    if exe is None:
+        raise ConfigError("--rviz: rviz2 is not on PATH (source a ROS 2 install that has RViz, or run "
+                          "ros2 launch gridnav_ros train.launch.py use_rviz:=true)")
+    path = Path(config) if config else rviz_config()
+    if not path.is_file():
+        raise ConfigError(f"--rviz: {str(path)!r} is not a file")
+    return [exe, "-d", str(path.absolute()), "--ros-args", "-p", f"use_sim_time:={str(use_sim_time).lower()}"]
+
+
+def recorder_command(bag: Path, folder: Path, ready_topics: Sequence[str], quiet: bool) -> tuple[list[str], Path]:
+    """The recorder_node command line for ``bag`` (its parameters written to ``folder``) and its ready file."""
+    import yaml
+
+    from .bag import DEFAULT_TOPICS
+
+    ready = Path(folder) / "recorder.ready"
+    values = {"bag": str(bag), "topics": ",".join(DEFAULT_TOPICS), "ready_topics": ",".join(ready_topics),
+              "ready_file": str(ready)}
+    path = Path(folder) / "recorder.yaml"
+    path.write_text(yaml.safe_dump({"recorder_node": {"ros__parameters": values}}, sort_keys=False))
+    return _node_command("recorder_node", path, quiet), ready
 
 
 def set_param(params: dict[str, dict[str, Any]], key: str, value: Any, node: str = SHARED) -> None:
@@ -215,31 +278,56 @@ def stop_process(proc: subprocess.Popen, grace: float = STOP_GRACE_S) -> int:
 
 
 def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeout: float = 0.0,
-              out=None) -> int:
-    """Start the three nodes, stream the trainer's stdout to ``out``; the trainer's status."""
+              out=None, recorder: tuple[list[str], Path] | None = None, rviz: list[str] | None = None) -> int:
+    """Start the three nodes, stream the trainer's stdout to ``out``; the trainer's status.
+
+    ``recorder`` (a command and its ready file, :func:`recorder_command`) starts
+    first; the agent then waits for the ready file.  ``rviz`` (a command) runs
+    beside the nodes, its output on stderr; closing its window stops nothing.
+    """
     out = out or sys.stdout
-    procs = {}
+    procs: dict[str, subprocess.Popen] = {}
+
+    def start(name: str, cmd: list[str], stdout=None) -> None:
+        procs[name] = subprocess.Popen(cmd, env=env, text=True, stdout=stdout, preexec_fn=_die_with_parent)
+
+    if recorder is not None:
+        start("recorder_node", recorder[0])
+    if rviz is not None:
+        start("rviz2", rviz, stdout=_stderr_fd())
     for node in NODES:
-        procs[node] = subprocess.Popen(
-            _node_command(node, params_file, quiet), env=env, text=True,
-            stdout=subprocess.PIPE if node == "trainer_node" else None, preexec_fn=_die_with_parent)
+        if node != "agent_node" or recorder is None:
+            start(node, _node_command(node, params_file, quiet),
+                  stdout=subprocess.PIPE if node == "trainer_node" else None)
+    agent_due = time.monotonic() + READY_TIMEOUT_S
     reader = threading.Thread(target=_stream, args=(procs["trainer_node"].stdout, out), daemon=True)
     reader.start()
     t_end = time.monotonic() + timeout if timeout > 0 else None
     status = None
+    rviz_done = False
     old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         while status is None:
+            if "agent_node" not in procs:
+                if recorder[1].is_file() or time.monotonic() > agent_due:
+                    if not recorder[1].is_file():
+                        print(f"gridnav_launch: recorder_node is not ready after {READY_TIMEOUT_S:g} s; "
+                              "starting agent_node anyway", file=sys.stderr)
+                    start("agent_node", _node_command("agent_node", params_file, quiet))
             code = procs["trainer_node"].poll()
             if code is not None:
                 status = code
                 break
-            for node in ("sim_node", "agent_node"):
-                code = procs[node].poll()
+            for node in ("sim_node", "agent_node", "recorder_node"):
+                code = procs[node].poll() if node in procs else None
                 if code is not None:
                     if code != EXIT_USAGE:      # a bad parameter: the node said so in one line
                         print(f"gridnav_launch: {node} exited with status {code}; stopping", file=sys.stderr)
                     status = code or 1
+            if "rviz2" in procs and not rviz_done and procs["rviz2"].poll() is not None:
+                rviz_done = True
+                print(f"gridnav_launch: rviz2 exited with status {procs['rviz2'].returncode}; training goes on",
+                      file=sys.stderr)
             if t_end is not None and time.monotonic() > t_end and status is None:
                 print(f"gridnav_launch: error: no result after {timeout:g} s; stopping", file=sys.stderr)
                 status = 1
@@ -248,13 +336,27 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
     except KeyboardInterrupt:
         status = 130
     finally:
-        for node in ("trainer_node", "agent_node", "sim_node"):
-            code = stop_process(procs[node])
+        for node in ("trainer_node", "agent_node", "sim_node", "recorder_node", "rviz2"):
+            if node not in procs:
+                continue
+            code = stop_process(procs[node], RECORDER_GRACE_S if node == "recorder_node" else STOP_GRACE_S)
             if node == "trainer_node" and status == 130:
                 status = code if code else 130
+            if node == "recorder_node" and code and not status:
+                print(f"gridnav_launch: recorder_node exited with status {code}: the bag may be incomplete",
+                      file=sys.stderr)
+                status = code
         reader.join(timeout=2.0)
         signal.signal(signal.SIGTERM, old_term)
     return status
+
+
+def _stderr_fd():
+    """Our stderr as a child's stdout (stdout carries only the /episode_stats lines)."""
+    try:
+        return sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        return subprocess.DEVNULL
 
 
 def _die_with_parent() -> None:
@@ -295,6 +397,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             name = policy_file_name(a["algorithm"], train_config(a).pg)
             set_param(params, "policy_out", str(Path(run_dir) / name), "agent_node")
+        bag = rviz = None
+        if args.record is not None:
+            from .bag import check_record_dir
+
+            bag = check_record_dir(args.record)
+        if args.rviz is not None:
+            sim_time = params.get("agent_node", {}).get("use_sim_time", params.get(SHARED, {}).get("use_sim_time"))
+            rviz = rviz_command(args.rviz, bool(sim_time))
         from .nodes.domain import lease_domain
 
         lease = lease_domain(args.domain_id)
@@ -309,8 +419,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     env.setdefault("PYTHONUNBUFFERED", "1")
     with lease, tempfile.TemporaryDirectory(prefix="gridnav_launch_") as tmp:
         params_file = write_params_file(params, Path(tmp))
-        status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout)
+        recorder = None
+        if bag is not None:
+            from .nodes.params import is_arena_world
+
+            ready = ARENA_READY_TOPICS if is_arena_world(checked["sim_node"]["world"]) else READY_TOPICS
+            recorder = recorder_command(bag, Path(tmp), ready, args.quiet)
+            print(f"gridnav_launch: recording a bag into {bag}", file=sys.stderr, flush=True)
+        status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout, recorder=recorder, rviz=rviz)
     print(f"gridnav_launch: finished with status {status}; run folder {run_dir}", file=sys.stderr, flush=True)
+    if bag is not None:
+        from .bag import is_bag
+
+        print(f"gridnav_launch: bag {bag}" + ("" if is_bag(bag) else " was not written (see the recorder's log)"),
+              file=sys.stderr, flush=True)
     _print_summary(Path(run_dir) / "summary.json")
     return status
 

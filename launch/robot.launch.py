@@ -16,13 +16,15 @@
 
     ros2 launch gridnav_ros robot.launch.py policy:=/path/to/q_table.npz
     ros2 launch gridnav_ros robot.launch.py policy:=q.npz config:=my_robot.yaml episodes:=3
+    ros2 launch gridnav_ros robot.launch.py policy:=q.npz record:=runs/robot-bag use_rviz:=true
 
 The robot (or its drivers) must provide a pose (/odom with TF, or pose_topic:=amcl_pose),
 /map and take /cmd_vel; send goals on
 /goal_pose (e.g. RViz's "2D Goal Pose").  The launch ends when the trainer has logged
 ``episodes`` goals.  ``policy``, ``episodes``, ``mode``, ``robot``, ``pose_topic``, ``reset_mode`` and
 ``use_sim_time`` reach the nodes whatever the parameters file says (merged by ``gridnav_ros.launcher``, as in
-train.launch.py).
+train.launch.py).  ``record:=DIR`` records a rosbag2 bag (MCAP) of the robot's run into the new folder
+DIR (``recorder_node``); ``use_rviz:=true`` starts RViz with the package's ``rviz/gridnav.rviz``.
 """
 
 import atexit
@@ -68,7 +70,23 @@ def _nodes(context, *args, **kwargs):
                    parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
         target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="all goals logged"))]))
-    return [agent_node, trainer, stop_all]
+    return [agent_node, trainer, stop_all] + _extras(context)
+
+
+def _extras(context):
+    """recorder_node for ``record:=DIR``, rviz2 for ``use_rviz:=true``."""
+    actions = []
+    record = LaunchConfiguration("record").perform(context)
+    if record:
+        from gridnav_ros.bag import check_record_dir
+
+        actions.append(Node(package=PACKAGE, executable="recorder_node", name="recorder_node", output="screen",
+                            parameters=[{"bag": str(check_record_dir(record))}]))
+    if _value(context, "use_rviz"):
+        rviz = os.path.join(get_package_share_directory(PACKAGE), "rviz", "gridnav.rviz")
+        actions.append(Node(package="rviz2", executable="rviz2", name="rviz2", arguments=["-d", rviz],
+                            parameters=[{"use_sim_time": bool(_value(context, "use_sim_time"))}]))
+    return actions
 
 
 def generate_launch_description():
@@ -87,5 +105,9 @@ def generate_launch_description():
                               "('': from the file)"),
         DeclareLaunchArgument("use_sim_time", default_value="false", choices=["true", "false"],
                               description="follow a /clock (a simulated robot)"),
+        DeclareLaunchArgument("record", default_value="",
+                              description="record a rosbag2 bag (MCAP) of the run into this new folder ('': none)"),
+        DeclareLaunchArgument("use_rviz", default_value="false", choices=["true", "false"],
+                              description="start RViz with the package's rviz/gridnav.rviz"),
         OpaqueFunction(function=_nodes),
     ])

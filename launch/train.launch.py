@@ -18,6 +18,7 @@
     ros2 launch gridnav_ros train.launch.py world:=grid4 episodes:=50 algorithm:=q_learning seed:=3
     ros2 launch gridnav_ros train.launch.py config:=/path/to/my.yaml run_dir:=runs/try1
     ros2 launch gridnav_ros train.launch.py use_sim_time:=false
+    ros2 launch gridnav_ros train.launch.py world:=grid4 episodes:=20 record:=runs/g4-bag use_rviz:=true
 
 Arguments left empty keep the value of the parameters file (default: the
 package's ``config/train.yaml``).  A given argument always reaches its node:
@@ -33,6 +34,11 @@ times), so both stay on their own clocks: a trainer taking every /clock
 message costs about a tenth of lock-step throughput for nothing
 (``bench/bench_ros_loop.py``).  When the trainer exits (its episodes are done
 and the agent has saved its policy, or Ctrl-C) the whole launch shuts down.
+
+``record:=DIR`` also starts ``recorder_node``, which records a rosbag2 bag
+(MCAP) of /episode_stats, /odom, /cmd_vel, /map, /goal_pose and the
+visualisation topics into the new folder DIR (``gridnav bag summary DIR``);
+``use_rviz:=true`` starts RViz with the package's ``rviz/gridnav.rviz``.
 """
 
 import atexit
@@ -88,7 +94,23 @@ def _nodes(context, *args, **kwargs):
                    parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
         target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="training finished"))]))
-    return [sim, agent, trainer, stop_all]
+    return [sim, agent, trainer, stop_all] + _extras(context)
+
+
+def _extras(context):
+    """recorder_node for ``record:=DIR``, rviz2 for ``use_rviz:=true``."""
+    actions = []
+    record = LaunchConfiguration("record").perform(context)
+    if record:
+        from gridnav_ros.bag import check_record_dir
+
+        actions.append(Node(package=PACKAGE, executable="recorder_node", name="recorder_node", output="screen",
+                            parameters=[{"bag": str(check_record_dir(record))}]))
+    if _value(context, "use_rviz"):
+        rviz = os.path.join(get_package_share_directory(PACKAGE), "rviz", "gridnav.rviz")
+        actions.append(Node(package="rviz2", executable="rviz2", name="rviz2", arguments=["-d", rviz],
+                            parameters=[{"use_sim_time": bool(_value(context, "use_sim_time"))}]))
+    return actions
 
 
 def generate_launch_description():
@@ -100,6 +122,10 @@ def generate_launch_description():
                               description="run folder ('': runs/<world>-<algo>-s<seed>-<time>)"),
         DeclareLaunchArgument("use_sim_time", default_value="true", choices=["true", "false"],
                               description="agent_node follows sim_node's /clock"),
+        DeclareLaunchArgument("record", default_value="",
+                              description="record a rosbag2 bag (MCAP) of the run into this new folder ('': none)"),
+        DeclareLaunchArgument("use_rviz", default_value="false", choices=["true", "false"],
+                              description="start RViz with the package's rviz/gridnav.rviz"),
     ]
     arguments += [DeclareLaunchArgument(name, default_value="", description=f"{text} ('': from the file)")
                   for name, text in SHARED_ARGS]

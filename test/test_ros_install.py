@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """A colcon build installs the ROS layout: lib/gridnav_ros/<node>, the ament index marker,
-share/gridnav_ros/{package.xml, config, launch, maps}.  Skips where colcon is not installed
+share/gridnav_ros/{package.xml, config, launch, maps, rviz}.  Skips where colcon is not installed
 (``pip install colcon-core colcon-ros``).
 """
 
@@ -56,6 +56,9 @@ def test_colcon_layout(install):
     assert (share / "config" / "train.yaml").is_file()
     assert (share / "launch" / "train.launch.py").is_file()
     assert (share / "maps" / "maze25.yaml").is_file() and (share / "maps" / "maze25.pgm").is_file()
+    assert (share / "rviz" / "gridnav.rviz").is_file()
+    exe = install / "lib" / "gridnav_ros" / "recorder_node"
+    assert exe.is_file() and os.access(exe, os.X_OK), exe
 
 
 def _installed_env(install):

@@ -16,7 +16,9 @@
 
 :class:`Report` collects sections while a study runs and writes
 ``report.md`` at the end; every plot is a PNG next to it, drawn with
-matplotlib's Agg backend (no display needed).
+matplotlib's Agg backend (no display needed).  Learning curves are
+:func:`plot_curves`: the mean over seeds and its 95 % bootstrap band, the
+figure ``gridnav compare`` draws too.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
+
+from ..core.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, bootstrap_band
 
 
 def fmt(value: Any, digits: int = 3) -> str:
@@ -89,6 +93,73 @@ def smooth(y: np.ndarray, window: int) -> np.ndarray:
     return (c[..., idx] - c[..., lo]) / (idx - lo)
 
 
+def curve_bands(curves: Mapping[str, np.ndarray], window: int = 1, confidence: float = DEFAULT_CONFIDENCE,
+                resamples: int = DEFAULT_RESAMPLES, seed: int = DEFAULT_SEED,
+                ) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """What :func:`plot_curves` draws: per label, ``(mean, low, high)`` over runs of the smoothed rows.
+
+    Each value of ``curves`` is a ``(runs, points)`` array (one row per seed); each
+    row is smoothed first (:func:`smooth`, a trailing moving average over
+    ``window``), then :func:`~gridnav_ros.core.stats.bootstrap_band` gives the mean
+    across runs and its pointwise ``confidence`` percentile-bootstrap interval
+    (seeded: the same curves give the same band; one run: ``low == high == mean``).
+    """
+    out = {}
+    for label, arr in curves.items():
+        ys = smooth(np.atleast_2d(np.asarray(arr, dtype=np.float64)), window)
+        out[label] = bootstrap_band(ys, confidence=confidence, resamples=resamples, seed=seed)
+    return out
+
+
+def plot_curves(path: str | Path, curves: Mapping[str, np.ndarray], *, ylabel: str, title: str,
+                xlabel: str = "episode", window: int = 1, x: np.ndarray | None = None,
+                hlines: Mapping[str, float] | None = None, logy: bool = False,
+                ylim: tuple[float, float] | None = None, confidence: float = DEFAULT_CONFIDENCE,
+                resamples: int = DEFAULT_RESAMPLES, seed: int = DEFAULT_SEED,
+                figsize: tuple[float, float] = (7, 4), dpi: int = 90,
+                bands: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None) -> Path:
+    """Learning curves as a PNG: per label, the mean over runs (line) and its 95 % bootstrap band.
+
+    The line and band are :func:`curve_bands` of ``curves`` (``bands``: that result,
+    computed already); a label with one run has no band.  ``hlines`` are dashed
+    reference lines (e.g. the optimum).  ``gridnav compare`` and the studies'
+    reports draw their curves here.  matplotlib is imported here only, and drawn
+    without pyplot (an Agg canvas: no display, no global figure state).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if bands is None:
+        bands = curve_bands(curves, window, confidence, resamples, seed)
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    for label, arr in curves.items():
+        mean, lo, hi = bands[label]
+        xs = np.arange(1, mean.shape[0] + 1) if x is None else x
+        line, = ax.plot(xs, mean, label=label, lw=1.4)
+        if np.atleast_2d(arr).shape[0] > 1:
+            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
+    for label, y in (hlines or {}).items():
+        ax.axhline(y, ls="--", color="k", lw=0.9, alpha=0.7)
+        ax.annotate(label, (0.99, y), xycoords=("axes fraction", "data"), ha="right",
+                    va="bottom", fontsize=8)
+    if logy:
+        ax.set_yscale("log")
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel + (f" (moving average over {window})" if window > 1 else ""))
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    if len(curves) > 1:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
 class Report:
     """Markdown sections plus PNG plots, written to ``out_dir/report.md``."""
 
@@ -129,40 +200,9 @@ class Report:
                     x: np.ndarray | None = None, hlines: Mapping[str, float] | None = None,
                     logy: bool = False, ylim: tuple[float, float] | None = None,
                     caption: str | None = None) -> Path:
-        """Mean (line) and ±1 std over seeds (band) of each ``(seeds, episodes)`` array."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for label, arr in curves.items():
-            arr = np.atleast_2d(np.asarray(arr, dtype=np.float64))
-            ys = smooth(arr, window)
-            xs = np.arange(1, ys.shape[1] + 1) if x is None else x
-            m = ys.mean(axis=0)
-            line, = ax.plot(xs, m, label=label, lw=1.4)
-            if ys.shape[0] > 1:
-                sd = ys.std(axis=0)
-                ax.fill_between(xs, m - sd, m + sd, color=line.get_color(), alpha=0.15, lw=0)
-        for label, y in (hlines or {}).items():
-            ax.axhline(y, ls="--", color="k", lw=0.9, alpha=0.7)
-            ax.annotate(label, (0.99, y), xycoords=("axes fraction", "data"), ha="right",
-                        va="bottom", fontsize=8)
-        if logy:
-            ax.set_yscale("log")
-        if ylim is not None:
-            ax.set_ylim(*ylim)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel + (f" (moving average over {window})" if window > 1 else ""))
-        ax.set_title(title)
-        ax.grid(alpha=0.3)
-        if len(curves) > 1:
-            ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = self.out_dir / filename
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
+        """:func:`plot_curves` into ``out_dir/filename``, shown in the report (with ``caption``)."""
+        path = plot_curves(self.out_dir / filename, curves, ylabel=ylabel, title=title, xlabel=xlabel,
+                           window=window, x=x, hlines=hlines, logy=logy, ylim=ylim)
         self.plots.append(path)
         self._parts.append(f"![{title}]({filename})\n" + (f"\n*{caption}*\n" if caption else ""))
         return path
