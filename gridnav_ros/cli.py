@@ -326,22 +326,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return run_cli(args)
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    from .runmany.cli import run_cli
-
-    return run_cli(args)
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import run_cli
-
-    return run_cli(args)
-
-
-def cmd_bag(args: argparse.Namespace) -> int:
-    from .bag import run_cli
-
-    return run_cli(args)
+#: Subcommands whose module gives ``add_arguments(parser)`` and ``run_cli(args)``: (name, module, help).
+_DELEGATED = (
+    ("sweep", ".runmany.cli", "train over a YAML search space of train options (local pool or Ray Tune)"),
+    ("compare", ".compare", "compare run folders: learning curves with bootstrap bands and a table"),
+    ("bag", ".bag", "rosbag2 bags of runs (gridnav_launch --record): summary"),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -361,21 +351,13 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
         add_arguments(p)
         p.set_defaults(func=cmd_experiment)
-    from .runmany.cli import add_arguments as sweep_arguments
+    import importlib
 
-    p = sub.add_parser("sweep", help="train over a YAML search space of train options (local pool or Ray Tune)")
-    sweep_arguments(p)
-    p.set_defaults(func=cmd_sweep)
-    from .compare import add_arguments as compare_arguments
-
-    p = sub.add_parser("compare", help="compare run folders: learning curves with bootstrap bands and a table")
-    compare_arguments(p)
-    p.set_defaults(func=cmd_compare)
-    from .bag import add_arguments as bag_arguments
-
-    p = sub.add_parser("bag", help="rosbag2 bags of runs (gridnav_launch --record): summary")
-    bag_arguments(p)
-    p.set_defaults(func=cmd_bag)
+    for name, module, text in _DELEGATED:
+        mod = importlib.import_module(module, __package__)
+        p = sub.add_parser(name, help=text)
+        mod.add_arguments(p)
+        p.set_defaults(func=mod.run_cli)
     return parser
 
 

@@ -155,6 +155,20 @@ class RunLogger:
         self.close()
 
 
+def check_folder_path(path: Path, what: str) -> None:
+    """Refuse a folder ``path`` that is a file or lies below one (ConfigError, one line, naming ``what``).
+
+    A path that cannot be looked at (a name too long) raises OSError, which the caller words.
+    """
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{what} {str(path)!r} is a file")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"{what} {str(path)!r} lies below the file {str(parent)!r}")
+            break
+
+
 def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
     """Refuse a run folder that cannot take a new run (ConfigError, one line).
 
@@ -162,13 +176,7 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
     """
     path = Path(path)
     try:
-        if path.exists() and not path.is_dir():
-            raise ConfigError(f"run folder {str(path)!r} is a file")
-        for parent in path.parents:
-            if parent.exists():
-                if not parent.is_dir():
-                    raise ConfigError(f"run folder {str(path)!r} lies below the file {str(parent)!r}")
-                break
+        check_folder_path(path, "run folder")
         held = (path / "episodes.jsonl").exists()
     except OSError as exc:          # e.g. a name too long
         raise ConfigError(f"run folder {str(path)!r} cannot be used: {exc.strerror or exc}") from None

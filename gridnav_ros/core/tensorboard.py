@@ -54,6 +54,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from .errors import ConfigError
+from .runlog import check_folder_path
 
 #: The writer's package, as requirements.txt pins it (named in the message when it is missing).
 PACKAGE = "tensorboard==2.21.0"
@@ -97,13 +98,7 @@ def check_tensorboard_dir(path: str | Path) -> Path:
 
     path = Path(path)
     try:
-        if path.exists() and not path.is_dir():
-            raise ConfigError(f"tensorboard folder {str(path)!r} is a file")
-        for parent in path.parents:
-            if parent.exists():
-                if not parent.is_dir():
-                    raise ConfigError(f"tensorboard folder {str(path)!r} lies below the file {str(parent)!r}")
-                break
+        check_folder_path(path, "tensorboard folder")
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:          # e.g. a name too long, no permission, a read-only file system
         raise ConfigError(f"cannot create the tensorboard folder {str(path)!r}: {exc.strerror or exc}") from None
