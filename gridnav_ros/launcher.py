@@ -102,37 +102,53 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ------------------------------------------------------------- parameters
 
-def default_config() -> Path:
-    """The package's config/train.yaml: the installed share folder, else the source tree."""
+def _package_file(*parts: str) -> Path | None:
+    """``share/gridnav_ros/<parts>`` of the installed package, else the source tree's; None if neither."""
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        share = Path(get_package_share_directory("gridnav_ros")) / "config" / "train.yaml"
+        share = Path(get_package_share_directory("gridnav_ros")).joinpath(*parts)
         if share.is_file():
             return share
     except Exception:  # noqa: BLE001 - not installed, no AMENT_PREFIX_PATH: use the source tree
         pass
-    src = Path(__file__).resolve().parent.parent / "config" / "train.yaml"
-    if src.is_file():
-        return src
-    raise ConfigError("no --config given and no config/train.yaml found")
+    src = Path(__file__).resolve().parent.parent.joinpath(*parts)
+    return src if src.is_file() else None
+
+
+def default_config() -> Path:
+    """The package's config/train.yaml: the installed share folder, else the source tree."""
+    path = _package_file("config", "train.yaml")
+    if path is None:
+        raise ConfigError("no --config given and no config/train.yaml found")
+    return path
 
 
 def rviz_config() -> Path:
     """The package's rviz/gridnav.rviz: the installed share folder, else the source tree."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        share = Path(get_package_share_directory("gridnav_ros")) / "rviz" / "gridnav.rviz"
-        if share.is_file():
-            return share
-    except Exception:  # noqa: BLE001 - not installed, no AMENT_PREFIX_PATH: use the source tree
-        pass
-    src = Path(__file__).resolve().parent.parent / "rviz" / "gridnav.rviz"
-    if src.is_file():
-        return src
+    path = _package_file("rviz", "gridnav.rviz")
+    if path is not None:
+        return path
     raise ConfigError("--rviz: no rviz/gridnav.rviz found (installed share folder or source tree); "
                       "name a file: --rviz FILE")
+
+
+def launch_extras(record: str, use_rviz, use_sim_time) -> list:
+    """The launch files' optional actions: recorder_node for ``record:=DIR`` (the folder checked
+    first: one line if it cannot hold a new bag), rviz2 with the package's layout for ``use_rviz:=true``.
+    """
+    from launch_ros.actions import Node
+
+    actions = []
+    if record:
+        from .bag import check_record_dir
+
+        actions.append(Node(package="gridnav_ros", executable="recorder_node", name="recorder_node",
+                            output="screen", parameters=[{"bag": str(check_record_dir(record))}]))
+    if use_rviz:
+        actions.append(Node(package="rviz2", executable="rviz2", name="rviz2", arguments=["-d", str(rviz_config())],
+                            parameters=[{"use_sim_time": bool(use_sim_time)}]))
+    return actions
 
 
 def rviz_command(config: str, use_sim_time: bool) -> list[str]:

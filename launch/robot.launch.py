@@ -51,7 +51,7 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import merged_params_file
+    from gridnav_ros.launcher import launch_extras, merged_params_file
 
     shared = {"use_sim_time": _value(context, "use_sim_time")}
     if _value(context, "episodes") is not None:
@@ -70,23 +70,8 @@ def _nodes(context, *args, **kwargs):
                    parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
         target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="all goals logged"))]))
-    return [agent_node, trainer, stop_all] + _extras(context)
-
-
-def _extras(context):
-    """recorder_node for ``record:=DIR``, rviz2 for ``use_rviz:=true``."""
-    actions = []
-    record = LaunchConfiguration("record").perform(context)
-    if record:
-        from gridnav_ros.bag import check_record_dir
-
-        actions.append(Node(package=PACKAGE, executable="recorder_node", name="recorder_node", output="screen",
-                            parameters=[{"bag": str(check_record_dir(record))}]))
-    if _value(context, "use_rviz"):
-        rviz = os.path.join(get_package_share_directory(PACKAGE), "rviz", "gridnav.rviz")
-        actions.append(Node(package="rviz2", executable="rviz2", name="rviz2", arguments=["-d", rviz],
-                            parameters=[{"use_sim_time": bool(_value(context, "use_sim_time"))}]))
-    return actions
+    return [agent_node, trainer, stop_all] + launch_extras(
+        LaunchConfiguration("record").perform(context), _value(context, "use_rviz"), _value(context, "use_sim_time"))
 
 
 def generate_launch_description():
