@@ -35,8 +35,17 @@ replaces the study's own seeds.  ``run_all`` also writes ``out_dir/index.md``.
 
 from __future__ import annotations
 
-from .runner import StudyResult, compute_study, get_study, list_studies, run_all, run_study
-from .study import Study, StudyContext
+import importlib
 
-__all__ = ["Study", "StudyContext", "StudyResult", "compute_study", "get_study", "list_studies", "run_all",
-           "run_study"]
+#: The API and the module each name comes from: imported at first use, so that ``gridnav``'s
+#: parser (``experiments.cli``) does not load every study for a ``gridnav train``.
+_API = {"Study": ".study", "StudyContext": ".study", "StudyResult": ".runner", "compute_study": ".runner",
+        "get_study": ".runner", "list_studies": ".runner", "run_all": ".runner", "run_study": ".runner"}
+
+__all__ = sorted(_API)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        return getattr(importlib.import_module(_API[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
