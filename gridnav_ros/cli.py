@@ -39,6 +39,9 @@ from typing import Any, Sequence
 from .core.errors import ConfigError
 
 EXIT_USAGE = 2
+#: gridnav train, tabular, without --checkpoint-every: a checkpoint every 10 episodes, but at most once per
+#: this many seconds (at 100 writes/s of a fast Dyna-Q run, checkpoints cost more than learning)
+CHECKPOINT_MIN_S = 5.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -107,8 +110,9 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--resume", metavar="RUN_DIR",
                    help="continue the run in RUN_DIR from its last checkpoint (as configured; --episodes may grow)")
     g.add_argument("--checkpoint-every", type=int, metavar="N",
-                   help="write a checkpoint every N episodes (checkpoint.npz of a tabular agent, default 10; "
-                        "checkpoint.pt of an arena DQN, default 100; 0: never)")
+                   help="write a checkpoint every N episodes (checkpoint.npz of a tabular agent, default: every "
+                        f"10, at most once per {CHECKPOINT_MIN_S:g} s; checkpoint.pt of an arena DQN, default 100; "
+                        "0: never)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.add_argument("--no-plot", dest="plot", action="store_false", default=None,
@@ -289,8 +293,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         table = format_summary
     else:
         every = 10 if args.checkpoint_every is None else args.checkpoint_every
+        min_s = CHECKPOINT_MIN_S if args.checkpoint_every is None else 0.0     # a given N: exactly every N
         summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
-                                     resume=bool(args.resume), checkpoint_every=every, keep_records=False)
+                                     resume=bool(args.resume), checkpoint_every=every, keep_records=False,
+                                     checkpoint_min_s=min_s)
         table = format_summary
     if args.json:
         from .core.runlog import dumps

@@ -118,3 +118,30 @@ def test_a_dqn_run_cannot_be_resumed_and_says_why(tmp_path):
                        "plot": False})
     with pytest.raises(ConfigError, match="dqn runs write no checkpoint"):
         run_training(cfg, resume=True)
+
+
+def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path, monkeypatch):
+    import gridnav_ros.core.checkpoint as checkpoint
+
+    written = []
+    real = checkpoint.save_checkpoint
+
+    def counted(path, agent, world, episode):
+        written.append(episode)
+        return real(path, agent, world, episode)
+
+    monkeypatch.setattr(checkpoint, "save_checkpoint", counted)
+    cfg = make_config({"world": "grid4", "algo": "q_learning", "episodes": 12, "seed": 1,
+                       "run_dir": str(tmp_path / "a"), "plot": False})
+    run_training(cfg, checkpoint_every=5, checkpoint_min_s=3600.0)
+    assert written == []                        # 5 and 10 within the hour; 12 is not a multiple of 5
+    cfg = make_config({**cfg.to_dict(), "run_dir": str(tmp_path / "b")})
+    run_training(cfg, checkpoint_every=4, checkpoint_min_s=3600.0)
+    assert written == [12]                      # the hour never passes: only the run's last episode
+    written.clear()
+    cfg = make_config({**cfg.to_dict(), "run_dir": str(tmp_path / "c")})
+    run_training(cfg, checkpoint_every=4)       # no minimum: every 4 episodes
+    assert written == [4, 8, 12]
+    world = build_world(cfg)
+    assert load_checkpoint(tmp_path / "c" / CHECKPOINT, build_agent(cfg, world.n_states, world.n_actions, world),
+                           world) == 12

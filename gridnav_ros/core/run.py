@@ -41,7 +41,7 @@ def resumable(agent) -> bool:
 def run_training(cfg: TrainConfig, world=None,
                  on_episode: Callable[[dict[str, Any]], None] | None = None,
                  write: bool = True, overwrite: bool = False, resume: bool = False,
-                 checkpoint_every: int = 10, keep_records: bool = True,
+                 checkpoint_every: int = 10, keep_records: bool = True, checkpoint_min_s: float = 0.0,
                  ) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
     """Train as ``cfg`` says in ``world`` (default: :func:`build_world(cfg)
     <gridnav_ros.core.factory.build_world>`); returns ``(summary, agent, records)``.
@@ -55,10 +55,11 @@ def run_training(cfg: TrainConfig, world=None,
     is refused unless ``overwrite``.
 
     Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
-    never; :mod:`~gridnav_ros.core.checkpoint`), the policy-gradient ones their own
+    never; with ``checkpoint_min_s``, only when that many seconds have also passed since the
+    last one, and at the run's last episode; :mod:`~gridnav_ros.core.checkpoint`), the policy-gradient ones their own
     (``checkpoint.pt``: weights, optimizer, the rollout in progress, generators).  ``resume`` continues the run in
-    ``cfg.run_dir`` from its checkpoint: the records after it are dropped (at most
-    ``checkpoint_every`` episodes are run again), the rest are read back into the
+    ``cfg.run_dir`` from its checkpoint: the records after it are dropped (and run again),
+    the rest are read back into the
     summary, and the run goes on exactly as the uninterrupted one would; the summary
     says ``resumed_from`` (the episodes done at the checkpoint).  ``keep_records=False``
     returns no records (memory stays flat over any number of episodes).
@@ -99,6 +100,7 @@ def run_training(cfg: TrainConfig, world=None,
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
     optimal = scorer.optimal_steps if scorer else None
     checkpoints = bool(logger and checkpoint_every and resumable(agent))
+    last_checkpoint = [time.perf_counter()]
     losses = has_loss(agent)
 
     def callback(rec: EpisodeRecord) -> None:
@@ -109,10 +111,12 @@ def run_training(cfg: TrainConfig, world=None,
             d["loss"] = training_loss(agent)        # the last update's (None before the first)
         if logger:
             logger.write(d)
-            if checkpoints and rec.episode % checkpoint_every == 0:
+            if checkpoints and rec.episode % checkpoint_every == 0 and (
+                    rec.episode == cfg.episodes or time.perf_counter() - last_checkpoint[0] >= checkpoint_min_s):
                 from .checkpoint import checkpoint_name, save_checkpoint
 
                 save_checkpoint(run_dir / checkpoint_name(agent), agent, world, rec.episode)
+                last_checkpoint[0] = time.perf_counter()
         if on_episode:
             on_episode(d)
 
