@@ -20,6 +20,7 @@ import importlib.util
 import json
 import math
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -66,11 +67,26 @@ def arena_sim(tmp_path_factory):
             topics["obstacles"] = probe.subscribe(MarkerArray, "/obstacles", qos.STATE)
         pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)
         probe.wait_for(lambda: pub.get_subscription_count() > 0, "sim_node's /cmd_vel")
+        names = {"odom": "/odom", "scan": "/scan", "bumper": "/bumper", "image": "/camera/image_raw",
+                 "obstacles": "/obstacles"}
+        probe.wait_for(lambda: all(probe.node.count_publishers(names[k]) > 0 for k in topics), "sim_node's topics")
         try:
             yield probe, pub, topics
         finally:
             probe.close()
             assert sim.stop() == 0, sim.stderr[-3000:]
+
+
+def _reset(probe, timeout: float = 30.0):
+    """Call /reset_world until it resets: it refuses ("call again") while the simulator has not yet
+    matched a reader of /odom (discovery on a busy machine lags the probe's own view of the graph).
+    """
+    end = time.monotonic() + timeout
+    while True:
+        res = probe.call(Trigger, "/reset_world")
+        if res.success or "call again" not in res.message or time.monotonic() > end:
+            return res
+        probe.executor.spin_once(timeout_sec=0.1)
 
 
 def _stamp(msg) -> int:
@@ -127,7 +143,7 @@ def test_sim_lockstep_against_vecarena(arena_sim):
     ref = VecArena(ArenaConfig(image_size=40), 1, seed=SEED)
     # the reset: the start state, the start frame three times
     before = _counts(topics)
-    res = probe.call(Trigger, "/reset_world")
+    res = _reset(probe)
     assert res.success and "x=2.000 y=1.000" in res.message
     ref.reset()
     probe.wait_for(lambda: len(topics["image"]) >= before["image"] + 3 and len(topics["bumper"]) > before["bumper"],
@@ -167,7 +183,7 @@ def test_sim_lockstep_against_vecarena(arena_sim):
     end = probe.node.get_clock().now().nanoseconds + 300_000_000
     probe.wait_for(lambda: probe.node.get_clock().now().nanoseconds > end, "a pause")
     assert _counts(topics) == before
-    res = probe.call(Trigger, "/reset_world")
+    res = _reset(probe)
     assert res.success
     ref.reset_arenas(np.ones(1, dtype=bool))
     probe.wait_for(lambda: len(topics["image"]) >= before["image"] + 3 and len(topics["bumper"]) > before["bumper"],
