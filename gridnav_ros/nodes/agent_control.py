@@ -300,7 +300,7 @@ class AgentController:
             self._to_realtime(f"odometry arrives by itself ({self.odom_count} messages before any "
                               "command): a robot or a realtime sim, not a lock-step one")
         if phase is Phase.RUNNING:
-            if self.p["visualize"] and self._moved_since(self.trajectory[-1] if self.trajectory else None, pose):
+            if self.p["visualize"] and self._moved_since(self.trajectory[-1], pose):    # (begun with the start pose)
                 self.trajectory.append((pose.x, pose.y, pose.yaw))
             if self.lockstep:
                 self._lockstep_step(now)
@@ -309,11 +309,11 @@ class AgentController:
         elif phase in (Phase.WAITING, Phase.WAIT_GOAL):
             self._advance(now)
 
-    def _moved_since(self, last, pose: Pose) -> bool:
+    def _moved_since(self, last: tuple[float, float, float], pose: Pose) -> bool:
         """Whether ``pose`` is worth a /trajectory point after ``last``: a twentieth of a cell or 0.1 rad
         (a robot's 50 Hz odometry of a standing robot adds nothing).
         """
-        return last is None or math.hypot(pose.x - last[0], pose.y - last[1]) > 0.05 * self.frame.resolution \
+        return math.hypot(pose.x - last[0], pose.y - last[1]) > 0.05 * self.frame.resolution \
             or abs(math.remainder(pose.yaw - last[2], math.tau)) > 0.1
 
     def _state(self, x: float, y: float, yaw: float) -> int | None:

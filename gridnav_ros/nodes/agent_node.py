@@ -134,6 +134,9 @@ class AgentNode(GridnavNode):
         self.result_pub = self.create_publisher(String, "agent/episode_result", qos.RESULTS)
         self.policy_pub = self.create_publisher(String, "agent/policy", qos.LATCHED)
         self.viz_pubs = None        # /policy_markers, /value_map, /greedy_path, /trajectory: at first use
+        self._markers: dict = {}    # viz.policy_markers' kept markers, for the cells of _marker_frame
+        self._marker_frame = None
+        self._trajectory = None     # viz.TrajectoryPath, at first use
         self.create_subscription(OccupancyGrid, "map", self.guard(self._on_map), qos.LATCHED)
         self.create_subscription(PoseStamped, "goal_pose", self.guard(self._on_goal), qos.LATCHED)
         self.frames = FrameResolver(self, p["map_frame"])
@@ -274,7 +277,7 @@ class AgentNode(GridnavNode):
         from . import viz
 
         pubs, now, fid = self._viz(), self.get_clock().now().to_msg(), self.params["map_frame"]
-        if getattr(self, "_marker_frame", None) != frame:
+        if self._marker_frame != frame:
             self._marker_frame, self._markers = frame, {}        # a new map: new cells
         pubs["policy_markers"].publish(viz.policy_markers(view, frame, fid, now, self._markers))
         pubs["value_map"].publish(viz.value_map(view, frame, fid, now))
@@ -283,7 +286,7 @@ class AgentNode(GridnavNode):
     def publish_trajectory(self, poses) -> None:
         from . import viz
 
-        if getattr(self, "_trajectory", None) is None:
+        if self._trajectory is None:
             self._trajectory = viz.TrajectoryPath()
         msg = self._trajectory.update(poses, self.params["map_frame"], self.get_clock().now().to_msg())
         self._viz()["trajectory"].publish(msg)
