@@ -26,6 +26,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    # the tabular kernel's C source, compiled at first use (gridnav_ros/core/tabular_kernel.py)
+    package_data={f"{PACKAGE}.core": ["tabular_kernel.c"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -35,7 +37,7 @@ setup(
         (f"share/{PACKAGE}/rviz", glob("rviz/*.rviz")),
     ],
     install_requires=["setuptools", "numpy", "pyyaml"],
-    zip_safe=True,
+    zip_safe=False,     # tabular_kernel.c is read from the installed package
     maintainer="gridnav_ros developers",
     maintainer_email="gridnav@example.org",
     description="Reinforcement-learning grid navigation for ROS 2 (sim, agent and trainer nodes).",

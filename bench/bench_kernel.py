@@ -15,15 +15,15 @@
 """Benchmark: the compiled tabular kernel against the Python path and a textbook numba Dyna-Q loop.
 
     python bench/bench_kernel.py [--episodes 1000] [--planning-steps 100] [--seed 1] [--python-episodes N]
-                                 [--repeat 3] [--rounds 2]
+                                 [--repeat 3] [--rounds 2] [--processes 5]
 
 On maze25 with the thesis's settings (α 0.8, γ 0.9, ε 0.7 → 0.01 ×0.9 per
 episode, 500 steps per episode), side by side in one process:
 
 - ``python``: today's Python path (``train(kernel=False)``), both planning orders;
-- ``kernel``: the compiled path (``train(kernel=True)``, :mod:`gridnav_ros.core.tabular_kernel`),
-  both planning orders, after a warm-up run that pays numba's start-up (import, cache load or
-  compilation; printed apart);
+- ``kernel``: the compiled path (``train(kernel=True)``, :mod:`gridnav_ros.core.tabular_kernel`:
+  C through ctypes), both planning orders, after a warm-up run that pays its start-up (the
+  library's load, or its build on a first run; printed apart);
 - ``textbook``: a plain Dyna-Q loop written here in numba (Sutton & Barto's tabular Dyna-Q:
   ε-greedy with random ties, one update per real step, then n updates from pairs drawn
   uniformly among those seen; numba's own generator), on the same world table.
@@ -34,13 +34,23 @@ real steps × (1 + planning steps).  The kernel's and the Python path's records 
 compared (they must be identical).  ``--python-episodes`` runs the slow Python rows on fewer
 episodes (their rate is then over those).  Each compiled row counts its fastest of ``--repeat``
 runs over ``--rounds`` interleaved rounds (a shared machine's load spreads over all rows).
-Prints figures; asserts nothing.
+
+Last, whole processes: ``gridnav train --world maze25 --algo dyna_q --planning-steps N
+--episodes E --no-plot`` and the same for 1 episode, ``--processes`` times each (the fastest
+counts): the process's wall time, the training time it prints, and the difference (the
+overhead: interpreter, imports, world, run folder, per-episode records), beside a bare
+``python -c pass`` and ``python -c "import numpy"``.  The textbook row needs numba
+(``bench/requirements-bench.txt``).  Prints figures; asserts nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -171,20 +181,28 @@ def main(argv=None) -> int:
                    help="episodes of the (slow) Python rows (default: --episodes)")
     p.add_argument("--repeat", type=int, default=3, help="runs of each compiled row; the fastest counts (default 3)")
     p.add_argument("--rounds", type=int, default=2, help="rounds of the compiled rows, interleaved (default 2)")
+    p.add_argument("--processes", type=int, default=5, help="runs of each whole process; the fastest counts")
     args = p.parse_args(argv)
     E, n, seed = args.episodes, args.planning_steps, args.seed
     pe = args.python_episodes or E
     from gridnav_ros.core import tabular_kernel as tk
 
-    if not tk.available():
-        print("numba is not installed (or GRIDNAV_KERNEL=python): nothing to compare", file=sys.stderr)
-        return 1
     t0 = time.perf_counter()
+    if not tk.available():
+        print("the compiled kernel is not available (no C compiler, or GRIDNAV_KERNEL=python): nothing to compare",
+              file=sys.stderr)
+        return 1
     for planning in ("vectorized", "sequential"):
         run_ours(2, planning, n, seed, kernel=True, score=True)
+    startup = time.perf_counter() - t0
+    if numba is None:
+        print("numba is not installed (pip install -r bench/requirements-bench.txt): no textbook row",
+              file=sys.stderr)
+        return 1
+    t0 = time.perf_counter()
     textbook = textbook_dyna_q
     run_textbook(textbook, 2, n, seed)
-    startup = time.perf_counter() - t0
+    numba_startup = time.perf_counter() - t0
 
     def best(fn, *a, **kw):     # the fastest of --repeat runs (the same work each time)
         return min((fn(*a, **kw) for _ in range(args.repeat)), key=lambda r: r["wall"])
@@ -203,8 +221,9 @@ def main(argv=None) -> int:
             rows[2:] = [old if old[1]["wall"] <= new[1]["wall"] else new for old, new in zip(rows[2:], fast)]
     rate = {name: r["updates"] / r["wall"] for name, r in rows}
 
-    print(f"maze25, Dyna-Q({n}), seed {seed}, {E} episodes ({pe} for the Python rows); "
-          f"numba {numba.__version__}; start-up (numba import + load/compile, once per process) {startup:.2f} s\n")
+    print(f"maze25, Dyna-Q({n}), seed {seed}, {E} episodes ({pe} for the Python rows); start-up once per process: "
+          f"kernel (load, or build) {startup:.3f} s; numba {numba.__version__} (load or compile) "
+          f"{numba_startup:.2f} s\n")
     head = f"{'path':<30}{'episodes':>9}{'steps':>9}{'updates':>12}{'time s':>9}{'M updates/s':>13}"
     print(head)
     print("-" * len(head))
@@ -229,7 +248,39 @@ def main(argv=None) -> int:
           f"sequential {tb / rate['kernel   sequential']:.2f}x")
     print(f"kernel sequential vs vectorized: {rate['kernel   sequential'] / rate['kernel   vectorized']:.2f}x "
           f"(Python: {rate['python   sequential'] / rate['python   vectorized']:.2f}x)")
+    processes(E, n, seed, args.processes)
     return 0
+
+
+def _wall(cmd: list[str], env: dict) -> tuple[float, str]:
+    t0 = time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+    return time.perf_counter() - t0, out.stdout
+
+
+def processes(episodes: int, n: int, seed: int, repeat: int) -> None:
+    """Whole ``gridnav train`` processes: wall time, printed training time, and the overhead between."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}     # as users run it
+    env.setdefault("MPLBACKEND", "Agg")
+    py = sys.executable
+    print(f"\nwhole processes (the fastest of {repeat}):")
+    print(f"{'command':<46}{'wall s':>9}{'training s':>12}{'overhead s':>12}")
+    for label, code in (("python -c pass", "pass"), ("python -c 'import numpy'", "import numpy")):
+        wall = min(_wall([py, "-c", code], env)[0] for _ in range(repeat))
+        print(f"{label:<46}{wall:>9.3f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for eps in (episodes, 1):
+            runs = []
+            for i in range(repeat):
+                cmd = [py, "-m", "gridnav_ros", "train", "--world", "maze25", "--algo", "dyna_q", "--planning-steps",
+                       str(n), "--episodes", str(eps), "--seed", str(seed), "--no-plot", "--no-progress",
+                       "--out", os.path.join(tmp, f"run-{eps}-{i}")]
+                wall, out = _wall(cmd, env)
+                train_s = float(re.search(r"training time \[s\]\s+([0-9.]+)", out).group(1))
+                runs.append((wall, train_s))
+            wall, train_s = min(runs)
+            print(f"{'gridnav train maze25 dyna_q(' + str(n) + ') ' + str(eps) + ' ep.':<46}{wall:>9.3f}"
+                  f"{train_s:>12.3f}{wall - train_s:>12.3f}")
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ prints the median convergence episode, success rate, greedy path length vs
 the BFS optimum and wall time, beside the thesis's figures (seed 003, tables
 4.1-4.3).  It also times Dyna-Q's sequential (textbook) planning loop
 against the default vectorised one, side by side, on the same seeds.
-Training goes through the compiled kernel where numba is installed (the same
+Training goes through the compiled kernel where a C compiler built it (the same
 results; ``GRIDNAV_KERNEL=python`` times the Python path, and
 ``bench/bench_kernel.py`` compares the two).  Prints figures; asserts nothing.
 """

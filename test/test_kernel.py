@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core import train as train_mod
 from gridnav_ros.core.agents import TabularAgent
 from gridnav_ros.core.checkpoint import load_checkpoint, save_checkpoint
 from gridnav_ros.core.config import TrainConfig
@@ -35,7 +34,7 @@ from gridnav_ros.core.train import train
 
 tk = pytest.importorskip("gridnav_ros.core.tabular_kernel")
 if not tk.available():
-    pytest.skip("numba is not installed (or GRIDNAV_KERNEL=python): the Python path alone runs",
+    pytest.skip("no C compiler (or GRIDNAV_KERNEL=python): the Python path alone runs",
                 allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,7 +105,7 @@ def test_python_and_kernel_may_take_turns_within_a_run():
     assert state(w, agent, recs) == python
 
 
-def test_auto_moves_to_the_kernel_once_the_run_proves_long(monkeypatch):
+def test_by_default_every_episode_runs_in_the_kernel(monkeypatch):
     python = run(False, 30, world="frozenlake4", algo="sarsa")
     used = []
     real = tk.EpisodeRunner
@@ -117,14 +116,12 @@ def test_auto_moves_to_the_kernel_once_the_run_proves_long(monkeypatch):
             return super().__call__(*a, **kw)
 
     monkeypatch.setattr(tk, "EpisodeRunner", Spy)
-    monkeypatch.setattr(train_mod, "KERNEL_AFTER_S", 0.0)
     assert run(None, 30, world="frozenlake4", algo="sarsa") == python
-    assert used == list(range(1, 30))          # the first episode in Python, then the kernel
+    assert used == list(range(30))
     used.clear()
-    monkeypatch.setattr(train_mod, "KERNEL_AFTER_S", 1e9)
-    monkeypatch.setattr(train_mod, "KERNEL_FORESEEN_S", 1e9)
+    monkeypatch.setenv(tk.ENV_SWITCH, "python")
     assert run(None, 30, world="frozenlake4", algo="sarsa") == python
-    assert used == []                           # a short run stays in Python
+    assert used == []                           # switched off: the Python path
 
 
 def test_a_checkpoint_of_a_kernel_run_resumes_exactly(tmp_path):
@@ -215,7 +212,7 @@ def test_switched_off_by_the_environment(monkeypatch):
     monkeypatch.setenv(tk.ENV_SWITCH, "python")
     assert not tk.available()
     _, w, agent = setup("grid4")
-    assert not tk.supports(w, agent) and not train_mod._kernel_possible(agent)
+    assert not tk.supports(w, agent)
 
 
 DIGEST = """
@@ -242,21 +239,40 @@ def digest():
 """
 
 
-def test_without_numba_the_python_path_gives_the_same_results(tmp_path):
-    """A process where numba cannot be imported: the package imports, trains in Python, same results."""
+@pytest.mark.parametrize("cc", ["/nonexistent/cc", "false"], ids=["no-compiler", "compiler-fails"])
+def test_without_a_compiler_the_python_path_gives_the_same_results(tmp_path, cc):
+    """A process with no working C compiler and an empty cache: it says so once, trains in Python, same results."""
     script = tmp_path / "run.py"
-    script.write_text('import json, sys\nsys.modules["numba"] = None\n' + DIGEST +
-                      "print(json.dumps(digest()))\n")
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    script.write_text("import json\n" + DIGEST + "print(json.dumps(digest()))\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT), CC=cc, **{tk.CACHE_ENV: str(tmp_path / "cache")})
     env.pop(tk.ENV_SWITCH, None)
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
+    notes = [line for line in out.stderr.splitlines() if "compiled tabular kernel is not available" in line]
+    assert len(notes) == 1 and ("not found" if cc.startswith("/") else "exited with 1") in notes[0], out.stderr
+    assert not list((tmp_path / "cache").glob("*"))     # no half-written library left behind
     fallback = json.loads(out.stdout.strip().splitlines()[-1])
     namespace: dict = {}
     exec(DIGEST, namespace)
     here = json.loads(json.dumps(namespace["digest"]()))
     assert fallback.pop("kernel_available") is False and here.pop("kernel_available") is True
     assert fallback == here
+
+
+def test_the_library_is_built_once_into_the_cache_and_loaded_from_it(tmp_path):
+    """A fresh cache: the first process compiles; the next one loads the library, with no compiler on its PATH."""
+    code = "from gridnav_ros.core import tabular_kernel as tk; print(tk.available())"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), **{tk.CACHE_ENV: str(tmp_path)})
+    env.pop(tk.ENV_SWITCH, None)
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert first.stdout.strip() == "True", first.stderr
+    built = sorted(tmp_path.iterdir())
+    assert len(built) == 1 and built[0].name.startswith("tabular_kernel-") and built[0].suffix == ".so"
+    stamp = built[0].stat().st_mtime_ns
+    env["PATH"] = str(tmp_path / "no-compiler-here")        # `cc` cannot be found now: only the cache can serve
+    second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert second.stdout.strip() == "True" and not second.stderr.strip(), second.stderr
+    assert sorted(tmp_path.iterdir()) == built and built[0].stat().st_mtime_ns == stamp
 
 
 def test_no_plot_skips_curves_and_the_plot_writer_still_draws(tmp_path):

@@ -89,3 +89,18 @@ def test_installed_launcher_finds_the_share_config(install, tmp_path):
     module, config = res.stdout.split()
     assert module.startswith(str(install))
     assert config == str(install / "share" / "gridnav_ros" / "config" / "train.yaml")
+
+
+def test_the_installed_package_builds_its_tabular_kernel(install, tmp_path):
+    """The kernel's C source is installed with the package, and compiles and loads from there."""
+    env = _installed_env(install)
+    env["GRIDNAV_KERNEL_CACHE"] = str(tmp_path / "cache")
+    env.pop("GRIDNAV_KERNEL", None)
+    code = ("from gridnav_ros.core import tabular_kernel as tk; "
+            "print(tk.SOURCE); print(tk.available())")
+    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, env=env,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    source, ok = res.stdout.split()
+    assert source.startswith(str(install)) and ok == "True", res.stdout + res.stderr
+    assert len(list((tmp_path / "cache").glob("tabular_kernel-*.so"))) == 1

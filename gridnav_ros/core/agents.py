@@ -37,7 +37,7 @@ as fast (``bench/bench_tabular.py`` measures both side by side);
 ``planning="sequential"`` gives the textbook loop.
 
 Headless training in a grid world runs these same steps compiled
-(:mod:`~gridnav_ros.core.tabular_kernel`, numba, when it is installed): the
+(:mod:`~gridnav_ros.core.tabular_kernel`, C, where a compiler built it): the
 same Q-tables, records and generator states, bit for bit, many times faster.
 The methods here are the reference, and what the ROS ``agent_node`` drives.
 """

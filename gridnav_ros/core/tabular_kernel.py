@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The compiled tabular kernel: whole episodes of a tabular agent in a grid world, in numba.
+"""The compiled tabular kernel: whole episodes of a tabular agent in a grid world, in C.
 
 :func:`~gridnav_ros.core.train.train` plays an episode here when the agent is
 a :class:`~gridnav_ros.core.agents.TabularAgent` (random, Q-learning, SARSA,
@@ -20,304 +20,172 @@ Dyna-Q with either planning order) and the world a
 :class:`~gridnav_ros.core.env.GridWorld` (or the kinematic world, which steps
 through the same outcome table): the world's step is read from that table,
 and the agent's act/observe/plan, Dyna-Q's model (feed and sample) and the
-world's reset run in one compiled loop.
+world's reset run in one compiled loop (``tabular_kernel.c``, beside this file).
 
 Same results as the Python path, bit for bit, for the same seed: the loop
-draws from the agent's and the world's own generators (``numpy.random.Generator``; numba
-shares their bit generators' state and reproduces ``random()`` and
-``integers()`` exactly), in the order the Python code draws -- ε test, random
-action, tie break, Dyna-Q's ``integers(n, size=planning_steps)`` and then one
-``random()`` per sampled pair with several observed outcomes (``choice(p=...)``'s
-inverse-CDF draw, same arithmetic), SARSA's next action before its update, the
-world's ``random()`` for a stochastic outcome and ``integers`` for a random
-start -- and applies the same floating-point operations in the same order
-(the vectorised planning batch: every target from the table as it stood before
-the batch, the last draw of a pair wins).  ``test/test_kernel.py`` checks
-Q-tables, records, models and generator states against the Python path.
+draws from the agent's and the world's own generators (``numpy.random.Generator``)
+through their bit generators (numpy's ``bitgen_t``, so the state is shared) and
+reproduces ``random()`` and ``integers()`` exactly, in the order the Python code
+draws -- ε test, random action, tie break, Dyna-Q's ``integers(n, size=planning_steps)``
+and then one ``random()`` per sampled pair with several observed outcomes
+(``choice(p=...)``'s inverse-CDF draw, same arithmetic), SARSA's next action before its
+update, the world's ``random()`` for a stochastic outcome and ``integers`` for a random
+start -- and applies the same floating-point operations in the same order (the
+vectorised planning batch: every target from the table as it stood before the batch,
+the last draw of a pair wins).  ``test/test_kernel.py`` checks Q-tables, records,
+models and generator states against the Python path.
 
 Dyna-Q's model lives in a :class:`KernelModel` (arrays) while the kernel runs;
 the agent turns it back into its :class:`~gridnav_ros.core.agents.DynaModel`
 when ``agent.model`` is read (checkpoints).  The greedy-path score after each
 episode (:class:`KernelScorer`) is compiled too, for deterministic worlds.
 
-numba is optional: without it (or with ``GRIDNAV_KERNEL=python`` in the
-environment) :func:`available` is false and training takes the Python path,
-with the same results.  Compiled code is cached on disk (``cache=True``) where
-numba finds a writable cache folder, and compiled afresh otherwise.
+The C file is plain C99 (no Python headers): it is compiled at first use with the
+system's C compiler (``$CC``, else ``cc``) into a cache folder (``$GRIDNAV_KERNEL_CACHE``,
+else ``$XDG_CACHE_HOME/gridnav_ros``, else ``~/.cache/gridnav_ros``), named by a hash of
+the source and the command, and loaded with ctypes: about 0.3 s once per machine, then
+about a millisecond per process.  Without a compiler (or with ``GRIDNAV_KERNEL=python``
+in the environment) :func:`available` is false and training takes the Python path, with
+the same results; a failed build says so once on stderr.
 """
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
 import os
+import platform
+import shlex
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-try:    # optional: the Python path gives the same results without it
-    import numba
-except ImportError:     # pragma: no cover - exercised by test_kernel in a subprocess
-    numba = None
-
 #: Environment variable that turns the kernel off (``python``, ``off``, ``0``, ``no``).
 ENV_SWITCH = "GRIDNAV_KERNEL"
+#: Environment variable naming the folder of the compiled library.
+CACHE_ENV = "GRIDNAV_KERNEL_CACHE"
+SOURCE = Path(__file__).with_name("tabular_kernel.c")
+#: The compiler's flags: no fused multiply-add (it would round differently from numpy).
+CFLAGS = ("-O2", "-std=gnu99", "-ffp-contract=off", "-fno-fast-math", "-shared", "-fPIC")
+NAN_ROW = 1     # gridnav_episode's status: a Q-table row holds NaN
+
+_LIB: ctypes.CDLL | None = None
+_TRIED = False
 
 
-def _jit(fn):
-    """Compile ``fn`` with numba (disk-cached where a cache folder is writable); ``fn`` itself without numba."""
-    if numba is None:
-        return fn
+def _switched_off() -> bool:
+    return os.environ.get(ENV_SWITCH, "").strip().lower() in ("python", "off", "0", "no", "false")
+
+
+def _cache_dirs() -> list[Path]:
+    """Where the compiled library may live, first choice first."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return [Path(env)]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return [Path(base) / "gridnav_ros", Path(tempfile.gettempdir()) / f"gridnav_ros-{os.getuid()}"]
+
+
+def _build(cache: Path, name: str, command: list[str]) -> Path:
+    """Compile the kernel into ``cache/name`` (atomically: parallel processes may build at once).
+
+    The folder must be this user's and writable by no one else: a library found there is loaded.
+    """
+    cache.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = cache.stat()
+    if st.st_uid != os.getuid() or st.st_mode & 0o022:
+        raise OSError(f"{cache} is not this user's private folder")
+    target = cache / name
+    if target.is_file():
+        return target
+    fd, tmp = tempfile.mkstemp(prefix=name + ".", suffix=".tmp", dir=cache)
+    os.close(fd)
     try:
-        return numba.njit(cache=True)(fn)
-    except RuntimeError:    # no writable cache location: compile in memory
-        return numba.njit(fn)
+        out = subprocess.run(command + ["-o", tmp, str(SOURCE)], capture_output=True, text=True, timeout=120)
+        if out.returncode != 0:
+            lines = (out.stderr or out.stdout).strip().splitlines()
+            raise OSError(f"{command[0]} exited with {out.returncode}" + (f": {lines[0]}" if lines else ""))
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
+    p, i64, f64 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+    lib.gridnav_episode.restype = ctypes.c_int
+    lib.gridnav_episode.argtypes = (
+        [p, i64, p, p, i64, f64, f64, f64, i64, i64]      # Q, n_a, rngs, algo, ε, α, γ, planning
+        + [p] * 6 + [i64]                                 # the outcome table and its width
+        + [i64, p, i64, i64, i64]                         # starts, max_steps
+        + [p] * 11 + [i64]                                # the model and its width
+        + [p] * 5 + [p, p])                               # scratch, result, return
+    lib.gridnav_greedy_path.restype = i64
+    lib.gridnav_greedy_path.argtypes = [p, i64, i64, p, p, p, i64, p, i64, p, i64]
+    return lib
+
+
+def _load() -> ctypes.CDLL | None:
+    """The compiled library: built on first use, then loaded from the cache; None where it cannot be."""
+    global _LIB, _TRIED
+    if _TRIED:
+        return _LIB
+    _TRIED = True
+    command = shlex.split(os.environ.get("CC") or "cc") + list(CFLAGS)
+    try:
+        source = SOURCE.read_bytes()
+    except OSError as exc:
+        _note(f"cannot read {SOURCE} ({exc.strerror})")
+        return None
+    key = hashlib.sha256(source + " ".join(command).encode() + platform.machine().encode()).hexdigest()[:16]
+    name = f"tabular_kernel-{key}.so"
+    reason = "no cache folder"
+    for cache in _cache_dirs():
+        try:
+            _LIB = _declare(ctypes.CDLL(str(_build(cache, name, command))))
+            return _LIB
+        except FileNotFoundError as exc:
+            reason = f"{exc.filename or command[0]}: not found"
+            if exc.filename == command[0]:
+                break
+        except (OSError, subprocess.SubprocessError) as exc:
+            reason = str(exc)
+    _note(reason)
+    return None
+
+
+def _note(reason: str) -> None:
+    print(f"gridnav: note: the compiled tabular kernel is not available ({reason}); "
+          "tabular training takes the Python path (the same results, slower)", file=sys.stderr)
 
 
 def available() -> bool:
-    """Whether the compiled kernel can run here (numba importable, not switched off)."""
-    if os.environ.get(ENV_SWITCH, "").strip().lower() in ("python", "off", "0", "no", "false"):
-        return False
-    return numba is not None
+    """Whether the compiled kernel can run here (built or loaded; not switched off)."""
+    return not _switched_off() and _load() is not None
 
 
-# ------------------------------------------------------------------ compiled parts
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
 
 
-@_jit
-def _row_max(Q, s):
-    """``Q[s].max()``: NaN if the row holds one (as numpy's)."""
-    m = Q[s, 0]
-    for a in range(1, Q.shape[1]):
-        v = Q[s, a]
-        if v > m or v != v:
-            m = v
-        if m != m:
-            break
-    return m
+class _Generators:
+    """The ``bitgen_t`` addresses of numpy generators (kept alive with them)."""
 
+    def __init__(self) -> None:
+        self._seen: dict[int, tuple[object, int]] = {}
 
-@_jit
-def _argmax_random(Q, s, rng):
-    """:func:`~gridnav_ros.core.agents.argmax_random` of row ``s``: one draw only on a tie.
-
-    A row holding NaN has no greedy action: ValueError, as the Python path raises (and before any draw).
-    """
-    n_a = Q.shape[1]
-    m = _row_max(Q, s)
-    if m != m:
-        raise ValueError("high <= 0: a Q-table row holds NaN (the table diverged)")
-    count = 0
-    first = 0
-    for a in range(n_a):
-        if Q[s, a] == m:
-            if count == 0:
-                first = a
-            count += 1
-    if count == 1:
-        return first
-    k = rng.integers(0, count)
-    for a in range(n_a):
-        if Q[s, a] == m:
-            if k == 0:
-                return a
-            k -= 1
-    return first
-
-
-@_jit
-def _act(Q, s, rng, epsilon, random_agent):
-    """The ε-greedy action of :meth:`TabularAgent.act` (``rng.random()`` first, then a move or a tie break)."""
-    if random_agent:
-        return rng.integers(0, Q.shape[1])
-    if rng.random() < epsilon:
-        return rng.integers(0, Q.shape[1])
-    return _argmax_random(Q, s, rng)
-
-
-@_jit
-def _feed(n_a, s, a, r, s2, done, index, msa, ms2, mr, mdone, nkeys, ks2, kr, kdone, kc, count):
-    """:meth:`DynaModel.feed`: a new pair gets the next slot; a seen outcome's count grows, a new one is appended."""
-    sa = s * n_a + a
-    slot = index[sa]
-    if slot < 0:
-        slot = count[0]
-        count[0] += 1
-        index[sa] = slot
-        msa[slot] = sa
-        ms2[slot] = s2
-        mr[slot] = r
-        mdone[slot] = done
-        nkeys[slot] = 1
-        ks2[slot, 0] = s2
-        kr[slot, 0] = r
-        kdone[slot, 0] = done
-        kc[slot, 0] = 1
-        return
-    nk = nkeys[slot]
-    for k in range(nk):
-        if ks2[slot, k] == s2 and kr[slot, k] == r and kdone[slot, k] == done:
-            kc[slot, k] += 1
-            return
-    ks2[slot, nk] = s2
-    kr[slot, nk] = r
-    kdone[slot, nk] = done
-    kc[slot, nk] = 1
-    nkeys[slot] = nk + 1
-
-
-@_jit
-def _choose_outcome(slot, nkeys, kc, cdf, rng):
-    """``rng.choice(len(keys), p=w / w.sum())`` over a pair's outcome counts, numpy's arithmetic and one draw."""
-    nk = nkeys[slot]
-    total = 0.0
-    for k in range(nk):
-        total += float(kc[slot, k])
-    c = 0.0
-    for k in range(nk):
-        p = float(kc[slot, k]) / total
-        c = p if k == 0 else c + p
-        cdf[k] = c
-    last = cdf[nk - 1]
-    u = rng.random()
-    idx = 0
-    for k in range(nk):
-        if cdf[k] / last <= u:
-            idx += 1
-    return idx
-
-
-@_jit
-def _plan(Q, rng, alpha, gamma, n_planning, sequential, msa, ms2, mr, mdone, nkeys, ks2, kr, kdone, kc, count,
-          cdf, b_s, b_a, b_new):
-    """:meth:`TabularAgent.plan`: sample ``n_planning`` pairs (all slots first), then the updates in either order."""
-    n_a = Q.shape[1]
-    slots = rng.integers(0, count[0], size=n_planning)
-    for i in range(n_planning):
-        slot = slots[i]
-        sa = msa[slot]
-        ps = sa // n_a
-        pa = sa % n_a
-        if nkeys[slot] > 1:
-            k = _choose_outcome(slot, nkeys, kc, cdf, rng)
-            ps2, pr, pd = ks2[slot, k], kr[slot, k], kdone[slot, k]
-        else:
-            ps2, pr, pd = ms2[slot], mr[slot], mdone[slot]
-        nxt = 0.0 if pd else _row_max(Q, ps2)
-        if sequential:
-            delta = pr + gamma * nxt - Q[ps, pa]
-            Q[ps, pa] += alpha * delta
-        else:       # every target from the table before the batch; written in draw order (the last draw wins)
-            old = Q[ps, pa]
-            b_s[i] = ps
-            b_a[i] = pa
-            b_new[i] = old + alpha * (pr + gamma * nxt - old)
-    if not sequential:
-        for i in range(n_planning):
-            Q[b_s[i], b_a[i]] = b_new[i]
-
-
-@_jit
-def _episode(Q, rng, wrng, algo, epsilon, alpha, gamma, n_planning, sequential,
-             nout, out_s2, out_r, out_term, out_event, cum, random_start, starts, start_state, max_steps,
-             index, msa, ms2, mr, mdone, nkeys, ks2, kr, kdone, kc, count, result):
-    """One episode of :func:`~gridnav_ros.core.train.run_episode`; ``algo``: 0 random, 1 Q/Dyna-Q, 2 SARSA.
-
-    ``result`` receives steps, collisions, the last event, terminated, the start and the last state;
-    returns the episode's return.
-    """
-    n_a = Q.shape[1]
-    random_agent = algo == 0
-    if random_start:
-        s = starts[wrng.integers(0, starts.shape[0])]
-    else:
-        s = start_state
-    start = s
-    cdf = np.empty(max(1, ks2.shape[1]))
-    nb = max(1, n_planning)
-    b_s = np.empty(nb, dtype=np.int64)
-    b_a = np.empty(nb, dtype=np.int64)
-    b_new = np.empty(nb)
-    ret = 0.0
-    steps = 0
-    collisions = 0
-    next_a = -1
-    event = 0
-    term = False
-    while True:
-        if next_a >= 0:
-            a = next_a
-            next_a = -1
-        else:
-            a = _act(Q, s, rng, epsilon, random_agent)
-        n = nout[s, a]
-        k = 0
-        if n > 1:       # np.searchsorted(cum, u, side="right")
-            u = wrng.random()
-            while k < n and cum[s, a, k] <= u:
-                k += 1
-        s2 = out_s2[s, a, k]
-        r = out_r[s, a, k]
-        term = out_term[s, a, k]
-        event = out_event[s, a, k]
-        steps += 1
-        trunc = (not term) and max_steps >= 0 and steps >= max_steps
-        if algo == 2:
-            nxt = 0.0
-            if not term:    # on-policy: the next action is chosen before the update
-                a2 = _act(Q, s2, rng, epsilon, random_agent)     # False here: one compiled _act
-                next_a = -1 if trunc else a2
-                nxt = Q[s2, a2]
-            delta = r + gamma * nxt - Q[s, a]
-            Q[s, a] += alpha * delta
-        elif algo == 1:
-            nxt = 0.0 if term else _row_max(Q, s2)
-            delta = r + gamma * nxt - Q[s, a]
-            Q[s, a] += alpha * delta
-            if n_planning > 0:
-                _feed(n_a, s, a, r, s2, term, index, msa, ms2, mr, mdone, nkeys, ks2, kr, kdone, kc, count)
-                _plan(Q, rng, alpha, gamma, n_planning, sequential, msa, ms2, mr, mdone, nkeys, ks2, kr, kdone,
-                      kc, count, cdf, b_s, b_a, b_new)
-        ret += r
-        if event == 1:      # Event.COLLISION
-            collisions += 1
-        s = s2
-        if term or trunc:
-            break
-    result[0] = steps
-    result[1] = collisions
-    result[2] = event
-    result[3] = 1 if term else 0
-    result[4] = start
-    result[5] = s
-    return ret
-
-
-@_jit
-def _greedy_path(Q, start, prob, next_state, terminal, is_goal, max_steps, visited):
-    """:func:`~gridnav_ros.core.mdp.greedy_path_length` (first-max ties, most likely outcome); -1 for None."""
-    visited[:] = False
-    s = start
-    visited[s] = True
-    for step in range(1, max_steps + 1):
-        a = 0       # np.argmax: the first largest entry, or the first NaN
-        if Q[s, 0] == Q[s, 0]:
-            for b in range(1, Q.shape[1]):
-                if Q[s, b] != Q[s, b]:
-                    a = b
-                    break
-                if Q[s, b] > Q[s, a]:
-                    a = b
-        k = 0
-        for j in range(1, prob.shape[2]):
-            if prob[s, a, j] > prob[s, a, k]:
-                k = j
-        done = terminal[s, a, k]
-        s = next_state[s, a, k]
-        if done:
-            return step if is_goal[s] else -1
-        if visited[s]:
-            return -1
-        visited[s] = True
-    return -1
+    def __call__(self, gen: np.random.Generator) -> int:
+        bg = gen.bit_generator
+        hit = self._seen.get(id(bg))
+        if hit is None or hit[0] is not bg:
+            hit = (bg, bg.ctypes.bit_generator.value)
+            self._seen[id(bg)] = hit
+        return hit[1]
 
 
 # ------------------------------------------------------------------- Python side
@@ -349,6 +217,7 @@ class KernelModel:
             for new, prev in zip((self.sa, self.s2, self.r, self.done, self.nkeys, self.ks2, self.kr, self.kdone,
                                   self.kc), old):
                 new[:n] = prev[:n]
+        self.pointers = [_ptr(a) for a in self.arrays()]     # what the kernel is given, until the next _alloc
 
     @property
     def n(self) -> int:
@@ -457,9 +326,29 @@ class EpisodeRunner:
 
     def __init__(self, world, agent) -> None:
         self.world, self.agent = world, agent
-        self.tables = WorldTables(world)
+        self.lib = _load()
+        if self.lib is None:
+            raise RuntimeError("the compiled tabular kernel is not available")
+        t = self.tables = WorldTables(world)
+        self._table = [_ptr(a) for a in (t.nout, t.s2, t.r, t.term, t.event, t.cum)]
         self.result = np.zeros(6, dtype=np.int64)
+        self.ret = np.zeros(1)
+        self._out = (_ptr(self.result), _ptr(self.ret))
+        self._starts = (_ptr(t.starts), len(t.starts))
         self._dummy = KernelModel(1, 1, 1, capacity=1)
+        self._generators = _Generators()
+        self._scratch_size = (0, 0)
+        self._q: tuple = (None, 0)      # the Q-table and its address
+
+    def _scratch_for(self, width: int, n_planning: int) -> list[int]:
+        """The addresses of the planning batch's scratch arrays, grown to ``width`` outcomes and ``n_planning``."""
+        width, n = max(1, width, self._scratch_size[0]), max(1, n_planning, self._scratch_size[1])
+        if (width, n) != self._scratch_size:
+            self._scratch = (np.empty(width), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64),
+                             np.empty(n, dtype=np.int64), np.empty(n))
+            self._scratch_size = (width, n)
+            self._scratch_ptrs = [_ptr(a) for a in self._scratch]
+        return self._scratch_ptrs
 
     def __call__(self, world, agent, episode: int, learn: bool = True):
         """The :class:`~gridnav_ros.core.metrics.EpisodeRecord` of episode ``episode`` (0-based)."""
@@ -471,19 +360,25 @@ class EpisodeRunner:
         t0 = time.perf_counter()
         agent.begin_episode(episode)
         t = self.tables
+        km = agent._kernel_model(t.width) if agent.n_planning else self._dummy
         if agent.n_planning:
-            km = agent._kernel_model(t.width)
             km.reserve(world.max_steps)
-            marrays = km.arrays()
-        else:
-            marrays = self._dummy.arrays()
         if not (agent.Q.flags.c_contiguous and agent.Q.dtype == np.float64):
             agent.Q = np.ascontiguousarray(agent.Q, dtype=np.float64)
+        Q = agent.Q
+        if Q is not self._q[0]:
+            self._q = (Q, _ptr(Q))
         max_steps = -1 if world.max_steps is None else int(world.max_steps)
-        ret = _episode(agent.Q, agent.rng, world.np_random, _ALGO[agent.algorithm], float(agent.epsilon),
-                       float(agent.alpha), float(agent.gamma), int(agent.n_planning), agent.planning == "sequential",
-                       t.nout, t.s2, t.r, t.term, t.event, t.cum, bool(world.random_start), t.starts,
-                       int(world.start_state), max_steps, *marrays, self.result)
+        status = self.lib.gridnav_episode(
+            self._q[1], Q.shape[1], self._generators(agent.rng), self._generators(world.np_random),
+            _ALGO[agent.algorithm], float(agent.epsilon), float(agent.alpha), float(agent.gamma),
+            int(agent.n_planning), agent.planning == "sequential", *self._table, t.width,
+            bool(world.random_start), *self._starts, int(world.start_state), max_steps,
+            *km.pointers, km.width, *self._scratch_for(km.width, int(agent.n_planning)),
+            *self._out)
+        if status == NAN_ROW:
+            raise ValueError("high <= 0: a Q-table row holds NaN (the table diverged)")
+        ret = self.ret[0]
         steps, collisions, event, term, start, last = (int(v) for v in self.result)
         world.state, world.steps = last, steps
         success = term and event == 2       # Event.GOAL
@@ -505,6 +400,8 @@ class KernelScorer:
         self.terminal = np.ascontiguousarray(mdp.terminal, dtype=np.bool_)
         self.is_goal = np.array([bool(scorer.is_goal(s)) for s in range(mdp.n_states)], dtype=np.bool_)
         self.visited = np.zeros(mdp.n_states, dtype=np.bool_)
+        self.lib = _load()
+        self._ptrs = [_ptr(a) for a in (self.prob, self.next_state, self.terminal)]
 
     @staticmethod
     def usable(scorer) -> bool:
@@ -513,8 +410,9 @@ class KernelScorer:
     def score(self, Q: np.ndarray, start: int) -> tuple[int | None, bool]:
         """``(greedy_steps, greedy_optimal)`` from ``start``."""
         Q = np.ascontiguousarray(Q, dtype=np.float64)
-        steps = int(_greedy_path(Q, int(start), self.prob, self.next_state, self.terminal, self.is_goal,
-                                 int(self.scorer.max_steps), self.visited))
+        steps = int(self.lib.gridnav_greedy_path(_ptr(Q), Q.shape[1], int(start), *self._ptrs, self.prob.shape[2],
+                                                 _ptr(self.is_goal), int(self.scorer.max_steps),
+                                                 _ptr(self.visited), len(self.visited)))
         steps = None if steps < 0 else steps
         return steps, steps is not None and steps == self.scorer.optimal_from(start)
 

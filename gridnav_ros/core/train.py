@@ -27,6 +27,7 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+from .agents import TabularAgent
 from .metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from .rewards import Event
 
@@ -67,14 +68,6 @@ def describe_start(world, state: int) -> dict:
     return out
 
 
-#: ``train(kernel=None)`` moves to the compiled kernel once the Python loop has taken this many
-#: seconds, or earlier when the episodes so far, at their pace, foretell more than
-#: :data:`KERNEL_FORESEEN_S` for the rest: numba's start-up (about a second) only pays off in a
-#: run that is not short, and a short run (most tests) never imports numba.
-KERNEL_AFTER_S = 1.0
-KERNEL_FORESEEN_S = 3.0
-
-
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
           callback: Callable[[EpisodeRecord], None] | None = None,
           start_episode: int = 0, keep: bool = True, kernel: bool | None = None) -> list[EpisodeRecord]:
@@ -86,56 +79,27 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
     ``kernel``: play the episodes (and score deterministic worlds) in the compiled
     :mod:`~gridnav_ros.core.tabular_kernel` where it supports the world and agent --
     the same records, Q-table and generator states as the Python loop, so the two
-    may take turns within a run.  True: from the first episode; False: never; None
-    (default): when the run is foreseen to be long (:data:`KERNEL_AFTER_S`), where
-    numba is installed and ``GRIDNAV_KERNEL`` is not ``python``.
+    may take turns within a run.  True or None (default): where it can run (a C
+    compiler, or the library already built; ``GRIDNAV_KERNEL`` not ``python``);
+    False: never.
     """
     play, score = run_episode, (scorer.score if scorer is not None else None)
-    auto = kernel is None and _kernel_possible(agent)
-
-    def use_kernel() -> None:
-        nonlocal play, score
+    if kernel is not False and type(agent) is TabularAgent:
         from . import tabular_kernel as tk
 
         if tk.supports(world, agent):
             play = tk.EpisodeRunner(world, agent)
             if scorer is not None and tk.KernelScorer.usable(scorer):
                 score = tk.KernelScorer(scorer).score
-
-    if kernel and _kernel_possible(agent):
-        use_kernel()
     records = []
-    spent = 0.0
-    for i, ep in enumerate(range(start_episode, start_episode + episodes)):
-        if auto and i and (spent >= KERNEL_AFTER_S or spent / i * (episodes - i) > KERNEL_FORESEEN_S):
-            auto = False
-            use_kernel()
-        t0 = time.perf_counter()
+    for ep in range(start_episode, start_episode + episodes):
         rec = play(world, agent, ep)
         if scorer is not None:      # from where the episode began; not timed: evaluation
             start = rec.start["state"]
             rec.greedy_steps, rec.greedy_optimal = score(agent.q_values(), start)
             rec.extra["optimal_steps"] = scorer.optimal_from(start)
-        spent += time.perf_counter() - t0
         if keep:
             records.append(rec)
         if callback is not None:
             callback(rec)
     return records
-
-
-def _kernel_possible(agent) -> bool:
-    """Whether the compiled kernel may apply, without importing numba (a tabular agent, numba installed)."""
-    import importlib.util
-    import os
-
-    from .agents import TabularAgent
-
-    if type(agent) is not TabularAgent:
-        return False
-    if os.environ.get("GRIDNAV_KERNEL", "").strip().lower() in ("python", "off", "0", "no", "false"):
-        return False
-    try:
-        return importlib.util.find_spec("numba") is not None
-    except (ImportError, ValueError):
-        return False
