@@ -123,6 +123,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
 
 
 def _key_values(items: list[str], flag: str) -> dict[str, Any]:
+    if not items:
+        return {}
     import yaml
 
     opts: dict[str, Any] = {}
@@ -262,7 +264,6 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
 def cmd_train(args: argparse.Namespace) -> int:
     from .core.config import make_config
     from .core.run import run_training
-    from .nodes.params import load_params_config
 
     overrides = _overrides(args)
     if args.checkpoint_every is not None and args.checkpoint_every < 0:
@@ -270,7 +271,12 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.resume:
         cfg = _resume_config(args.resume, overrides, args)
     else:
-        cfg = load_params_config(args.config, overrides) if args.config else make_config(overrides)
+        if args.config:
+            from .nodes.params import load_params_config
+
+            cfg = load_params_config(args.config, overrides)
+        else:
+            cfg = make_config(overrides)
     if cfg.tensorboard:
         from .core.tensorboard import check_tensorboard_dir
 
@@ -340,7 +346,10 @@ _DELEGATED = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``gridnav`` parser; given the command line, a delegated subcommand's module is imported only
+    when that subcommand is asked for (or no known command is: help and errors list them all).
+    """
     parser = _Parser(prog="gridnav", description=__doc__.split("\n")[0],
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -359,16 +368,21 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=cmd_experiment)
     import importlib
 
+    words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
+    command = words[0] if words else None
+    known = {"train", "worlds", "experiment"} | {name for name, _, _ in _DELEGATED}
     for name, module, text in _DELEGATED:
-        mod = importlib.import_module(module, __package__)
         p = sub.add_parser(name, help=text)
+        if command in known and command != name:
+            continue        # not this run's subcommand: listed, not imported
+        mod = importlib.import_module(module, __package__)
         mod.add_arguments(p)
         p.set_defaults(func=mod.run_cli)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
