@@ -40,83 +40,28 @@ the agent turns it back into its :class:`~gridnav_ros.core.agents.DynaModel`
 when ``agent.model`` is read (checkpoints).  The greedy-path score after each
 episode (:class:`KernelScorer`) is compiled too, for deterministic worlds.
 
-The C file is plain C99 (no Python headers): it is compiled at first use with the
-system's C compiler (``$CC``, else ``cc``) into a cache folder (``$GRIDNAV_KERNEL_CACHE``,
-else ``$XDG_CACHE_HOME/gridnav_ros``, else ``~/.cache/gridnav_ros``), named by a hash of
-the source and the command, and loaded with ctypes: about 0.3 s once per machine, then
-about a millisecond per process.  Without a compiler (or with ``GRIDNAV_KERNEL=python``
-in the environment) :func:`available` is false and training takes the Python path, with
-the same results; a failed build says so once on stderr.
+The C file is built and loaded by :mod:`~gridnav_ros.core.cbuild` (the system's C
+compiler at first use, a cache folder, ctypes).  Without a compiler (or with
+``GRIDNAV_KERNEL=python`` in the environment) :func:`available` is false and training
+takes the Python path, with the same results.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import platform
-import shlex
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-#: Environment variable that turns the kernel off (``python``, ``off``, ``0``, ``no``).
-ENV_SWITCH = "GRIDNAV_KERNEL"
-#: Environment variable naming the folder of the compiled library.
-CACHE_ENV = "GRIDNAV_KERNEL_CACHE"
+from .cbuild import CACHE_ENV, ENV_SWITCH, Kernel
+from .cbuild import address as _ptr
+
 SOURCE = Path(__file__).with_name("tabular_kernel.c")
-#: The compiler's flags: no fused multiply-add (it would round differently from numpy).
-CFLAGS = ("-O2", "-std=gnu99", "-ffp-contract=off", "-fno-fast-math", "-shared", "-fPIC")
 NAN_ROW = 1     # gridnav_episode's status: a Q-table row holds NaN
 
-_LIB: ctypes.CDLL | None = None
-_TRIED = False
 
-
-def _switched_off() -> bool:
-    return os.environ.get(ENV_SWITCH, "").strip().lower() in ("python", "off", "0", "no", "false")
-
-
-def _cache_dirs() -> list[Path]:
-    """Where the compiled library may live, first choice first."""
-    env = os.environ.get(CACHE_ENV)
-    if env:
-        return [Path(env)]
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return [Path(base) / "gridnav_ros", Path(tempfile.gettempdir()) / f"gridnav_ros-{os.getuid()}"]
-
-
-def _build(cache: Path, name: str, command: list[str]) -> Path:
-    """Compile the kernel into ``cache/name`` (atomically: parallel processes may build at once).
-
-    The folder must be this user's and writable by no one else: a library found there is loaded.
-    """
-    cache.mkdir(mode=0o700, parents=True, exist_ok=True)
-    st = cache.stat()
-    if st.st_uid != os.getuid() or st.st_mode & 0o022:
-        raise OSError(f"{cache} is not this user's private folder")
-    target = cache / name
-    if target.is_file():
-        return target
-    fd, tmp = tempfile.mkstemp(prefix=name + ".", suffix=".tmp", dir=cache)
-    os.close(fd)
-    try:
-        out = subprocess.run(command + ["-o", tmp, str(SOURCE)], capture_output=True, text=True, timeout=120)
-        if out.returncode != 0:
-            lines = (out.stderr or out.stdout).strip().splitlines()
-            raise OSError(f"{command[0]} exited with {out.returncode}" + (f": {lines[0]}" if lines else ""))
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return target
-
-
-def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
+def _declare(lib: ctypes.CDLL) -> None:
     p, i64, f64 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
     lib.gridnav_episode.restype = ctypes.c_int
     lib.gridnav_episode.argtypes = (
@@ -127,50 +72,16 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
         + [p] * 5 + [p, p])                               # scratch, result, return
     lib.gridnav_greedy_path.restype = i64
     lib.gridnav_greedy_path.argtypes = [p, i64, i64, p, p, p, i64, p, i64, p, i64]
-    return lib
 
 
-def _load() -> ctypes.CDLL | None:
-    """The compiled library: built on first use, then loaded from the cache; None where it cannot be."""
-    global _LIB, _TRIED
-    if _TRIED:
-        return _LIB
-    _TRIED = True
-    command = shlex.split(os.environ.get("CC") or "cc") + list(CFLAGS)
-    try:
-        source = SOURCE.read_bytes()
-    except OSError as exc:
-        _note(f"cannot read {SOURCE} ({exc.strerror})")
-        return None
-    key = hashlib.sha256(source + " ".join(command).encode() + platform.machine().encode()).hexdigest()[:16]
-    name = f"tabular_kernel-{key}.so"
-    reason = "no cache folder"
-    for cache in _cache_dirs():
-        try:
-            _LIB = _declare(ctypes.CDLL(str(_build(cache, name, command))))
-            return _LIB
-        except FileNotFoundError as exc:
-            reason = f"{exc.filename or command[0]}: not found"
-            if exc.filename == command[0]:
-                break
-        except (OSError, subprocess.SubprocessError) as exc:
-            reason = str(exc)
-    _note(reason)
-    return None
-
-
-def _note(reason: str) -> None:
-    print(f"gridnav: note: the compiled tabular kernel is not available ({reason}); "
-          "tabular training takes the Python path (the same results, slower)", file=sys.stderr)
+_KERNEL = Kernel(SOURCE, "the compiled tabular kernel",
+                 "tabular training takes the Python path (the same results, slower)", _declare)
+_load = _KERNEL.load
 
 
 def available() -> bool:
     """Whether the compiled kernel can run here (built or loaded; not switched off)."""
-    return not _switched_off() and _load() is not None
-
-
-def _ptr(a: np.ndarray) -> int:
-    return a.ctypes.data
+    return _KERNEL.available()
 
 
 class _Generators:
@@ -417,4 +328,5 @@ class KernelScorer:
         return steps, steps is not None and steps == self.scorer.optimal_from(start)
 
 
-__all__ = ["ENV_SWITCH", "EpisodeRunner", "KernelModel", "KernelScorer", "WorldTables", "available", "supports"]
+__all__ = ["CACHE_ENV", "ENV_SWITCH", "EpisodeRunner", "KernelModel", "KernelScorer", "WorldTables", "available",
+           "supports"]
