@@ -82,6 +82,7 @@ class GridMap:
                               "cell_size, gridnav train --cell-size)")
         cells.setflags(write=False)
         object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "_shape", (int(cells.shape[0]), int(cells.shape[1])))     # read per step
         for label, cell in (("start", self.start), ("goal", self.goal)):
             r, c = cell
             if not (0 <= r < self.rows and 0 <= c < self.cols):
@@ -93,15 +94,15 @@ class GridMap:
 
     @property
     def rows(self) -> int:
-        return int(self.cells.shape[0])
+        return self._shape[0]
 
     @property
     def cols(self) -> int:
-        return int(self.cells.shape[1])
+        return self._shape[1]
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.rows, self.cols
+        return self._shape
 
     def index(self, cell: Cell) -> int:
         return cell[0] * self.cols + cell[1]
