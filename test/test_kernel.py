@@ -116,11 +116,11 @@ def test_by_default_every_episode_runs_in_the_kernel(monkeypatch):
             return super().__call__(*a, **kw)
 
     monkeypatch.setattr(tk, "EpisodeRunner", Spy)
-    assert run(None, 30, world="frozenlake4", algo="sarsa") == python
+    assert run(True, 30, world="frozenlake4", algo="sarsa") == python
     assert used == list(range(30))
     used.clear()
     monkeypatch.setenv(tk.ENV_SWITCH, "python")
-    assert run(None, 30, world="frozenlake4", algo="sarsa") == python
+    assert run(True, 30, world="frozenlake4", algo="sarsa") == python
     assert used == []                           # switched off: the Python path
 
 

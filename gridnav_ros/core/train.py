@@ -70,7 +70,7 @@ def describe_start(world, state: int) -> dict:
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
           callback: Callable[[EpisodeRecord], None] | None = None,
-          start_episode: int = 0, keep: bool = True, kernel: bool | None = None) -> list[EpisodeRecord]:
+          start_episode: int = 0, keep: bool = True, kernel: bool = True) -> list[EpisodeRecord]:
     """Train ``agent`` for ``episodes`` episodes; returns every record (``keep``), else none.
 
     ``keep=False`` holds no record in memory (a long run would grow without bound;
@@ -79,12 +79,11 @@ def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
     ``kernel``: play the episodes (and score deterministic worlds) in the compiled
     :mod:`~gridnav_ros.core.tabular_kernel` where it supports the world and agent --
     the same records, Q-table and generator states as the Python loop, so the two
-    may take turns within a run.  True or None (default): where it can run (a C
-    compiler, or the library already built; ``GRIDNAV_KERNEL`` not ``python``);
-    False: never.
+    may take turns within a run.  True (default): where it can run (a C compiler,
+    or the library already built; ``GRIDNAV_KERNEL`` not ``python``); False: never.
     """
     play, score = run_episode, (scorer.score if scorer is not None else None)
-    if kernel is not False and type(agent) is TabularAgent:
+    if kernel and type(agent) is TabularAgent:
         from . import tabular_kernel as tk
 
         if tk.supports(world, agent):
