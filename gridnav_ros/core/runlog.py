@@ -58,9 +58,17 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def _clean(record: dict[str, Any]) -> dict[str, Any]:
+    return {k: _jsonable(v) for k, v in record.items()}
+
+
+def _compact(clean: dict[str, Any]) -> str:
+    return json.dumps(clean, separators=(",", ":"))
+
+
 def dumps(record: dict[str, Any]) -> str:
     """One compact JSON line (NaN/inf as null, numpy scalars as numbers)."""
-    return json.dumps({k: _jsonable(v) for k, v in record.items()}, separators=(",", ":"))
+    return _compact(_clean(record))
 
 
 class RunLogger:
@@ -114,9 +122,10 @@ class RunLogger:
 
     def _write(self, record: dict[str, Any]) -> None:
         self.episodes += 1
-        self._jsonl.write(dumps(record) + "\n")
+        clean = _clean(record)        # once, for both files
+        self._jsonl.write(_compact(clean) + "\n")
         self._jsonl.flush()
-        self._csv.writerow({k: _jsonable(v) for k, v in record.items()})
+        self._csv.writerow(clean)
         self._csv_file.flush()
 
     def finish(self, summary: dict[str, Any], plot: bool = True) -> None:
