@@ -18,6 +18,7 @@
     python bench/bench_sweep.py [--sweep config/sweeps/planning_steps.yaml] [--workers 2] [--ray]
     python bench/bench_sweep.py --studies s000_cliff s003_maps [--smoke] [--workers 2] [--ray]
     python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2
+    python bench/bench_sweep.py --studies all --exclude s004_avoidance --serial-from DIR --longest-first
 
 Runs the same trials (or studies) one after another in this process, then on
 ``--workers`` pool processes (and with ``--ray`` as Ray Tune trials on a local Ray
@@ -55,9 +56,9 @@ def sweep_results(folder: Path) -> dict:
 
 
 def untimed(value):
-    """``value`` less every timing (a key ending in ``time_s`` or ``elapsed_s``, such as a headline's time_s)."""
+    """``value`` less every timing (a key ending in ``time_s``, ``elapsed_s`` or ``wall_s``, as a headline's time_s)."""
     if isinstance(value, dict):
-        return {k: untimed(v) for k, v in value.items() if not str(k).endswith(("time_s", "elapsed_s"))}
+        return {k: untimed(v) for k, v in value.items() if not str(k).endswith(("time_s", "elapsed_s", "wall_s"))}
     if isinstance(value, list):
         return [untimed(v) for v in value]
     return value
@@ -77,6 +78,11 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=default_workers())
     ap.add_argument("--ray", action="store_true", help="also time --engine ray (a local Ray)")
     ap.add_argument("--out", help="keep the runs here (default: a temporary folder)")
+    ap.add_argument("--serial-from", metavar="DIR", help="studies: take the serial phase from an earlier run of this "
+                    "benchmark (DIR/serial: its results.json files and index.json's total) instead of running it")
+    ap.add_argument("--longest-first", action="store_true",
+                    help="studies: give the pooled runs the serial run's index.json, so that they start the "
+                         "longest studies first (as a repeated `run all` into the same folder does)")
     args = ap.parse_args(argv)
     root = Path(args.out or tempfile.mkdtemp(prefix="bench-sweep-"))
     engines = [("serial", 1), ("local", args.workers)] + ([("ray", args.workers)] if args.ray else [])
@@ -87,8 +93,17 @@ def main(argv=None) -> int:
         names = None if args.studies == ["all"] else args.studies
         chosen = [s.name for s in select_studies(names, args.exclude)]
         print(f"studies ({'smoke' if args.smoke else 'full'} size): {' '.join(chosen)}")
+        serial = Path(args.serial_from) / "serial" if args.serial_from else root / "serial"
         for engine, workers in engines:
             folder = root / engine
+            if engine == "serial" and args.serial_from:
+                times[engine] = json.loads((serial / "index.json").read_text())["total_s"]
+                results[engine] = study_results(serial, chosen)
+                print(f"{engine:<7} {workers} worker(s)  {times[engine]:7.1f} s  (from {serial})", flush=True)
+                continue
+            if engine != "serial" and args.longest_first:
+                folder.mkdir(parents=True, exist_ok=True)
+                (folder / "index.json").write_text((serial / "index.json").read_text())
             t0 = time.perf_counter()
             run_all(folder, smoke=args.smoke, names=chosen, engine=engine, workers=workers)
             times[engine] = time.perf_counter() - t0
