@@ -18,7 +18,9 @@ Not a test: it prints a table.  Frames are environment frames (a step is
 ``frame_skip`` = 3 of them, in each of K arenas).  Cases:
 
 * ``VecArena`` (:mod:`gridnav_ros.core.arena`) for every K of ``--ks`` (1, 16,
-  256) and observation of ``--obs`` (scan, state, pixels);
+  256) and observation of ``--obs`` (scan, state, pixels), in the compiled kernel
+  (``VecArena C``, ``arena_kernel.c``) and in numpy (``VecArena numpy``), side by
+  side (``--kernel``: both, c or numpy; without a C compiler only numpy);
 * the seed's per-object loop (``bench/seed004_loop.py``: a Python list of
   obstacle objects, a loop over them per frame), one arena, with its frames
   drawn at 400 x 400 and resized to 160 x 160 as the seed does (``seed render``),
@@ -38,8 +40,8 @@ imported), so one process is one core and frames/s is frames/s per core.
 ``x seed render`` / ``x seed no-render``: the case's frames/s over the seed
 loop's (like for like: pixels against render, scan and state against no-render).
 
-    .venv/bin/python bench/arena_fps.py                    # 1 s per case, 3 rounds (~35 s)
-    .venv/bin/python bench/arena_fps.py --seconds 0.3 --repeats 2 --ks 1,16
+    .venv/bin/python bench/arena_fps.py                    # 1 s per case, 3 rounds (~60 s)
+    .venv/bin/python bench/arena_fps.py --seconds 0.3 --repeats 2 --ks 1,16 --kernel c
 """
 
 from __future__ import annotations
@@ -61,18 +63,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
-from gridnav_ros.core.arena import ArenaConfig, N_ACTIONS, VecArena  # noqa: E402
+from gridnav_ros.core.arena import ArenaConfig, N_ACTIONS, VecArena, kernel_available  # noqa: E402
 import seed004_loop  # noqa: E402
 
 ACTION_ROWS = 4096          # pre-drawn random actions per case, cycled
 
 
 class VecCase:
-    """VecArena with ``obs`` and K arenas, random actions, ended arenas restarted after each step."""
+    """VecArena with ``obs`` and K arenas (in the kernel or numpy), random actions, ended arenas restarted."""
 
-    def __init__(self, obs: str, k: int, seed: int) -> None:
-        self.name, self.obs, self.k = "VecArena", obs, k
-        self.arena = VecArena(ArenaConfig(obs=obs), k, seed=seed)
+    def __init__(self, obs: str, k: int, seed: int, kernel: bool) -> None:
+        self.name, self.obs, self.k = "VecArena C" if kernel else "VecArena numpy", obs, k
+        self.arena = VecArena(ArenaConfig(obs=obs), k, seed=seed, kernel=kernel)
         self.arena.reset()
         self.actions = np.random.default_rng(seed).integers(0, N_ACTIONS, size=(ACTION_ROWS, k))
         self.frames_per_step = self.arena.config.frame_skip * k
@@ -131,7 +133,13 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--cv2", choices=("auto", "yes", "no"), default="auto",
                    help="also time the seed loop rendering with cv2 itself (auto: when importable)")
+    p.add_argument("--kernel", choices=("both", "c", "numpy"), default="both",
+                   help="VecArena in the compiled kernel, in numpy, or both side by side")
     args = p.parse_args(argv)
+    kernels = {"both": [True, False], "c": [True], "numpy": [False]}[args.kernel]
+    if True in kernels and not kernel_available():
+        print("(the compiled arena kernel is not available: no 'VecArena C' rows)")
+        kernels = [False]
 
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} CPUs, "
           f"OMP/OPENBLAS/MKL threads 1; {args.repeats} rounds x {args.seconds:g} s per case, interleaved")
@@ -143,7 +151,7 @@ def main(argv=None) -> None:
             if args.cv2 == "yes":
                 raise
             print("(cv2 is not importable: no 'render cv2' case)")
-    cases = seeds + [VecCase(obs, k, args.seed) for obs in args.obs for k in args.ks]
+    cases = seeds + [VecCase(obs, k, args.seed, kernel) for obs in args.obs for k in args.ks for kernel in kernels]
     fps: dict[int, list[float]] = {id(c): [] for c in cases}
     for r in range(args.repeats):
         for case in (cases if r % 2 == 0 else cases[::-1]):
@@ -153,11 +161,11 @@ def main(argv=None) -> None:
     render, plain = best[id(seeds[-1] if len(seeds) == 3 else seeds[0])], best[id(seeds[1])]
     print(f"\n## arena frames per second (one core); best and median of {args.repeats} rounds; ratios use the best, "
           f"'x seed render' over the seed loop's '{(seeds[-1] if len(seeds) == 3 else seeds[0]).obs}' row")
-    print(f"{'loop':10} {'obs':10} {'K':>4} {'best fr/s':>11} {'median fr/s':>12} {'x seed render':>14} "
+    print(f"{'loop':14} {'obs':10} {'K':>4} {'best fr/s':>11} {'median fr/s':>12} {'x seed render':>14} "
           f"{'x seed no-render':>17}")
     for c in cases:
         b, m = best[id(c)], statistics.median(fps[id(c)])
-        print(f"{c.name:10} {c.obs:10} {c.k:4d} {b:11.0f} {m:12.0f} {b / render:14.1f} {b / plain:17.1f}")
+        print(f"{c.name:14} {c.obs:10} {c.k:4d} {b:11.0f} {m:12.0f} {b / render:14.1f} {b / plain:17.1f}")
 
 
 if __name__ == "__main__":

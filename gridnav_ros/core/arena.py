@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Seed 004's arena: dodge circles sprayed from the centre, K arenas at once in numpy.
+"""Seed 004's arena: dodge circles sprayed from the centre, K arenas at once (numpy, or a compiled kernel).
 
 The world (seed 004, §3.1), in pixels and frames
 ================================================
@@ -93,17 +93,39 @@ obstacles).  The scan tries only the beams within an obstacle's half-angle of
 its bearing, the pixel discs are drawn from a separable row + column test, and
 ``state`` picks the nearest by repeated argmin: all give the same numbers as
 trying every beam, pixel and slot.
+
+The compiled kernel
+-------------------
+Where a C compiler is found, :class:`VecArena` steps, scans, lists and draws its
+arenas in ``arena_kernel.c`` (beside this file; built and loaded at first use by
+:mod:`~gridnav_ros.core.cbuild`, as the tabular kernel is): one call advances every
+running arena the step's frames (spawns, moves, deletions, the agent, collisions,
+and the pixel frames with the copy the step returns), one scans, one lists the
+nearest obstacles, one draws.  It loops over the arenas and their slots: every
+live slot is tested each frame (no candidates, so no ``speed_bound``), and the
+scan tries on each obstacle the beams near its bearing (a rough arctangent with a
+wide margin picks them; the per-pair test decides, so the ranges are those of
+every beam).  Its results equal the numpy path's, bit for bit for the same seed
+(the same floating-point operations in the same order; the waves' velocities,
+which need ``sin``/``cos``, are computed by numpy and passed in): rewards, ends,
+the agents, every slot's position and velocity, and the observations.
+``GRIDNAV_KERNEL=python`` in the environment, ``VecArena(..., kernel=False)`` or no
+compiler gives the numpy path; ``test/test_arena_kernel.py`` runs both side by side.
 """
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .cbuild import Kernel
+from .cbuild import address as _ptr
 from .errors import ConfigError, unknown_key_hint
 from .values import to_bool, to_float, to_int
 
@@ -239,6 +261,32 @@ _DENSE_SCAN = 2048     # up to this many (obstacle, beam) pairs, a scan tries ev
 _ANGLE_MARGIN = 1e-6   # [rad] added to an obstacle's half-angle when choosing the beams it may cross
 
 
+def _declare(lib: ctypes.CDLL) -> None:
+    p, i64, f64 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+    lib.gridnav_arena_render.restype = None
+    lib.gridnav_arena_render.argtypes = [i64, p, i64, p, p, p, p, p, i64, i64, f64, f64, i64, i64, p, i64, i64]
+    lib.gridnav_arena_advance.restype = None
+    lib.gridnav_arena_advance.argtypes = (
+        [i64, i64, i64, p, p, p, p]                       # K, S, frames, done, collided, agent, velocity
+        + [p] * 6                                         # px, py, vx, vy, alive, ran
+        + [i64] + [p] * 5                                 # the waves
+        + [f64] * 7                                       # dt, size, agent bounds, hit2, centre
+        + [p, p, i64, f64, f64, i64, i64])                # the frames, their copy and their drawing
+    lib.gridnav_arena_scan.restype = None
+    lib.gridnav_arena_scan.argtypes = ([i64, p, i64, i64] + [p] * 8 + [f64] * 3 + [p, i64, i64, i64])
+    lib.gridnav_arena_state.restype = None
+    lib.gridnav_arena_state.argtypes = [i64, i64, i64, i64] + [p] * 6 + [f64, f64, p]
+
+
+_KERNEL = Kernel(Path(__file__).with_name("arena_kernel.c"), "the compiled arena kernel",
+                 "VecArena takes its numpy path (the same results, slower)", _declare)
+
+
+def kernel_available() -> bool:
+    """Whether the compiled arena kernel can run here (built or loaded; not switched off)."""
+    return _KERNEL.available()
+
+
 def survival_reward(config: ArenaConfig, frames: int) -> float:
     """``survive_reward`` for each of ``frames`` frames survived, summed frame by frame."""
     reward = 0.0
@@ -280,13 +328,25 @@ class VecArena:
     obstacles; they may be written between steps.  ``speed_bound`` [px/s] is
     what a step assumes no obstacle exceeds (per axis) when it picks its
     collision and exit candidates: the spawn's fastest, raise it before writing
-    faster obstacles into ``vx``/``vy``.
+    faster obstacles into ``vx``/``vy`` (the compiled kernel tries every live slot
+    and needs no bound).
+
+    ``kernel``: None (the default) steps, scans, lists and draws in the compiled
+    kernel (``arena_kernel.c``, see the module docstring) where it is available
+    (a C compiler, ``GRIDNAV_KERNEL`` not ``python``), else in numpy; False always
+    in numpy; True requires the kernel (RuntimeError where it is not available).
+    Both give the same results; ``uses_kernel`` says which one runs.
     """
 
-    def __init__(self, config: ArenaConfig | None = None, num_envs: int = 1, seed: int | None = None) -> None:
+    def __init__(self, config: ArenaConfig | None = None, num_envs: int = 1, seed: int | None = None,
+                 kernel: bool | None = None) -> None:
         self.config = config if config is not None else ArenaConfig()
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ConfigError(f"num_envs={num_envs!r} must be a whole number of at least 1 (K arenas)")
+        self._lib = None if kernel is False else _KERNEL.load()
+        if kernel is True and self._lib is None:
+            raise RuntimeError("the compiled arena kernel is not available (no C compiler, or GRIDNAV_KERNEL=python)")
+        self._want_kernel = kernel
         c = self.config
         self.num_envs = K = int(num_envs)
         self.n_slots = S = c.slots()
@@ -311,6 +371,7 @@ class VecArena:
         self._scans = np.zeros((K, c.stack, c.beams), dtype=np.float32) if c.obs == "scan" else None
         angles = 2.0 * np.pi * np.arange(c.beams) / c.beams
         self.beam_dirs = np.stack([np.cos(angles), -np.sin(angles)], axis=1)   # pixel frame (y down)
+        self._beam_dirs_c = np.ascontiguousarray(self.beam_dirs, dtype=np.float64)
         # the wall a beam meets on each axis, x/y = (wall - p) / dir (inf where dir is 0: the added term)
         dirs = self.beam_dirs
         self._wall = np.where(dirs > 0, c.size, 0.0).T.copy()                  # (2, B)
@@ -321,6 +382,36 @@ class VecArena:
         self._wave_speed = np.tile([c.fast_speed, c.slow_speed], 8)
         self._survive = np.array([survival_reward(c, n) for n in range(c.frame_skip + 1)])
         self._all = np.ones(K, dtype=bool)
+        self._arange = np.arange(K, dtype=np.int64)
+        self._fresh: np.ndarray | None = None       # the kernel's copy of the step's frames, for its observation
+        self._c_cache: tuple | None = None           # see _c_state
+        self._scan_c_args = self._scan_args()
+        self._draw_params: dict[int, tuple[float, float, int, int]] = {}
+        self._no_waves = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64),
+                          np.zeros((0, WAVE)), np.zeros((0, WAVE)))
+
+    def _scan_args(self) -> tuple:
+        """The kernel scan's constant arguments: beam directions, wall terms, max_range, (max_range + r)², r²."""
+        c = self.config
+        return (_ptr(self._beam_dirs_c), _ptr(self._wall), _ptr(self._wall_div), _ptr(self._wall_inf),
+                c.max_range, (c.max_range + c.radius) ** 2, c.radius ** 2)
+
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether these arenas run in the compiled kernel (else in numpy)."""
+        return self._lib is not None
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_lib"] = None                       # a loaded library does not pickle: loaded again
+        state["_c_cache"] = state["_scan_c_args"] = state["_fresh"] = None     # nor do addresses
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._scan_c_args = self._scan_args()
+        if self._want_kernel is not False:
+            self._lib = _KERNEL.load()
 
     # ----------------------------------------------------------------- reset
     def seed(self, seeds) -> None:
@@ -408,6 +499,7 @@ class VecArena:
         c = self.config
         running = ~self.done
         step_end = self.t + c.frame_skip            # the frame the step would end at
+        self._fresh = None
         ran = self._advance(directions * (c.agent_speed * c.dt), c.frame_skip, render=True)
         terminated = running & self.collided
         rewards = self._survive[ran - terminated]     # the collision frame earns nothing
@@ -415,14 +507,18 @@ class VecArena:
         self.done |= truncated
         rewards += np.where(terminated & (step_end < c.max_frames), c.collision_reward, 0.0)   # step_outcome's rule
         if self._scans is not None:
-            if running.all():
+            if self._lib is not None:
+                idx = None if running.all() else np.flatnonzero(running)
+                self._scan_c(idx, self._scans, c.stack * c.beams, c.stack - 1, True)
+            elif running.all():
                 self._scans[:, 1:] = self._scans[:, :-1].copy()
                 self._scans[:, 0] = self.scan()
             else:
                 idx = np.flatnonzero(running)
                 self._scans[idx] = np.roll(self._scans[idx], 1, axis=1)
                 self._scans[idx, 0] = self.scan(idx)
-        return self.observe(), rewards, terminated, truncated
+        obs, self._fresh = (self.observe() if self._fresh is None else self._fresh), None
+        return obs, rewards, terminated, truncated
 
     def _frame(self, velocity: np.ndarray) -> None:
         """One frame of every running arena, in the seed's order (``velocity``: the agent's move, px per frame)."""
@@ -435,6 +531,8 @@ class VecArena:
         counted, or 0 where it had ended).  See the module docstring for how the
         obstacles that can collide or leave in these frames are found.
         """
+        if self._lib is not None:
+            return self._advance_c(velocity, frames, render)
         c = self.config
         S = self.n_slots
         running = ~self.done
@@ -490,6 +588,102 @@ class VecArena:
         self.agent[:] = path[frames].T
         self.t += ran
         return ran
+
+    def _advance_c(self, velocity: np.ndarray, frames: int, render: bool) -> np.ndarray:
+        """The compiled kernel's :meth:`_advance` (the same results).
+
+        The waves due in these frames are worked out here (their velocities by
+        :meth:`_wave_velocity`, numpy's ``sin``/``cos``) for every running arena; the
+        kernel skips those of an arena that collides before their frame.
+        """
+        c = self.config
+        K, S, se = self.num_envs, self.n_slots, c.spawn_every
+        running = ~self.done
+        if not running.any():
+            return np.zeros(K, dtype=np.int64)
+        rem = (-self.t) % se                              # frames until each arena's next wave
+        if frames <= se:
+            idx = np.flatnonzero(running & (rem < frames))
+            at = rem[idx]
+        else:
+            fs = rem[:, None] + se * np.arange(-(-frames // se))
+            idx, j = np.nonzero((fs < frames) & running[:, None])
+            at = fs[idx, j]
+        if len(idx):
+            t = self.t[idx] + at
+            wvx, wvy = self._wave_velocity(idx, t)
+            waves = (idx.astype(np.int64), at.astype(np.int64), (t // se % self.waves) * WAVE,
+                     np.ascontiguousarray(wvx, dtype=np.float64), np.ascontiguousarray(wvy, dtype=np.float64))
+        else:
+            waves = self._no_waves
+        velocity = np.ascontiguousarray(velocity, dtype=np.float64)
+        done, collided, agent, alive, px, py, vx, vy = self._c_state()
+        ran = np.empty(K, dtype=np.int64)
+        frames_out = self._frames if render and self._frames is not None and frames == c.frame_skip else None
+        if frames_out is not None:           # and a copy for the step's observation (written as they are drawn)
+            self._fresh = np.empty_like(frames_out)
+            draw = (_ptr(frames_out), _ptr(self._fresh), c.image_size, *self._draw_for(c.image_size))
+        else:
+            draw = (None, None, 0, 1.0, 0.0, 0, 0)
+        cx, cy = c.centre
+        self._lib.gridnav_arena_advance(
+            K, S, frames, done, collided, agent, _ptr(velocity), px, py, vx, vy, alive, _ptr(ran),
+            len(waves[0]), *(_ptr(a) for a in waves),
+            c.dt, c.size, c.radius, c.size - c.radius, (2.0 * c.radius) ** 2, cx, cy, *draw)
+        self.t += ran
+        return ran
+
+    _C_ARRAYS = (("t", np.int64), ("done", np.bool_), ("collided", np.bool_), ("agent", np.float64),
+                 ("alive", np.bool_), ("_pos", np.float64), ("_vel", np.float64))
+
+    def _c_state(self) -> tuple[int, ...]:
+        """The addresses of the arrays the kernel reads and writes: done, collided, agent, alive, px, py, vx, vy.
+
+        Each is made C-contiguous of its type first where a caller replaced it; the
+        addresses are kept while the arrays stay the same objects.
+        """
+        arrays = (self.t, self.done, self.collided, self.agent, self.alive, self._pos, self._vel)
+        hit = self._c_cache
+        if hit is not None and all(a is b for a, b in zip(hit[0], arrays)):
+            return hit[1]
+        for name, dtype in self._C_ARRAYS:
+            a = getattr(self, name)
+            if not (a.flags.c_contiguous and a.dtype == dtype):
+                setattr(self, name, np.ascontiguousarray(a, dtype=dtype))
+                if name in ("_pos", "_vel"):
+                    self.px, self.py = self._pos
+                    self.vx, self.vy = self._vel
+        arrays = (self.t, self.done, self.collided, self.agent, self.alive, self._pos, self._vel)
+        pos, vel = self._pos, self._vel
+        addresses = (_ptr(self.done), _ptr(self.collided), _ptr(self.agent), _ptr(self.alive),
+                     _ptr(pos), _ptr(pos[1]), _ptr(vel), _ptr(vel[1]))
+        self._c_cache = (arrays, addresses)
+        return addresses
+
+    def _draw_for(self, size: int) -> tuple[float, float, int, int]:
+        """The kernel's drawing parameters for frames of ``size``: scale, (radius · scale)², the pixel offsets."""
+        hit = self._draw_params.get(size)
+        if hit is None:
+            scale = size / self.config.size
+            r = self.config.radius * scale
+            hit = (scale, r * r, math.ceil(-0.5 - r - 1e-9), math.floor(0.5 + r + 1e-9))
+            self._draw_params[size] = hit
+        return hit
+
+    def _scan_c(self, idx: np.ndarray | None, out: np.ndarray, stride: int, shift: int, by_arena: bool) -> None:
+        """The kernel's scan of arenas ``idx`` (None: all) into ``out``, float32 rows of ``stride``.
+
+        Arena ``idx[i]``'s row is ``out``'s row ``idx[i]`` (``by_arena``) or ``i``; the
+        ``shift`` older scans at its start move down one scan first.
+        """
+        c = self.config
+        _, _, agent, alive, px, py, _, _ = self._c_state()
+        n = self.num_envs if idx is None else len(idx)
+        if idx is not None:
+            idx = np.ascontiguousarray(idx, dtype=np.int64)
+        self._lib.gridnav_arena_scan(
+            n, None if idx is None else _ptr(idx), self.n_slots, c.beams, px, py, alive, agent,
+            *self._scan_c_args, _ptr(out), stride, shift, int(by_arena))
 
     def _agent_path(self, velocity: np.ndarray, frames: int) -> np.ndarray:
         """The agents' positions before and after each of ``frames`` frames, ``(frames + 1, 2, K)``.
@@ -547,18 +741,24 @@ class VecArena:
         near &= live
         return reach, np.flatnonzero(near)
 
-    def _spawn(self, idx: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """A wave in arenas ``idx`` at frames ``t``; returns its flat slot indices ``(n, 16)``."""
+    def _wave_velocity(self, idx: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The velocities ``(vx, vy)`` [px/s], ``(n, 16)`` each, of waves spawned in arenas ``idx`` at frames ``t``."""
         c = self.config
         offset = np.sin((t.astype(np.float64) + self.phase[idx]) / c.offset_period * 2.0 * np.pi) * 2.0 * np.pi
         angles = self._wave_base + self._wave_sign * offset[:, None]          # (n, 16)
         wave = t // c.spawn_every
         speeds = self._wave_speed * self.jitter[idx, np.minimum(wave, self.episode_waves - 1)] \
             if c.speed_jitter > 0 else self._wave_speed
+        return np.cos(angles) * speeds, np.sin(angles) * speeds
+
+    def _spawn(self, idx: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """A wave in arenas ``idx`` at frames ``t``; returns its flat slot indices ``(n, 16)``."""
+        c = self.config
+        wave = t // c.spawn_every
         slots = idx[:, None] * self.n_slots + ((wave % self.waves) * WAVE)[:, None] + np.arange(WAVE)
         pos, vel = self._pos.reshape(2, -1), self._vel.reshape(2, -1)
         pos[0, slots], pos[1, slots] = c.centre
-        vx, vy = np.cos(angles) * speeds, np.sin(angles) * speeds
+        vx, vy = self._wave_velocity(idx, t)
         vel[0, slots], vel[1, slots] = vx, vy
         dpos = self._dpos.reshape(2, -1)
         dpos[0, slots], dpos[1, slots] = vx * c.dt, vy * c.dt
@@ -587,6 +787,11 @@ class VecArena:
         bearing are tried; the others cannot meet it.
         """
         c = self.config
+        if self._lib is not None:
+            idx = None if idx is None else self._arange[np.asarray(idx)]      # checked, as numpy indexing checks
+            out = np.empty((self.num_envs if idx is None else len(idx), c.beams), dtype=np.float32)
+            self._scan_c(idx, out, c.beams, 0, False)
+            return out
         B, r2 = c.beams, c.radius ** 2
         if idx is None:
             p, px, py, alive = self.agent, self.px, self.py, self.alive
@@ -635,6 +840,12 @@ class VecArena:
         """The ``state`` observation ``(K, 2 + 5·nearest)`` (see the module docstring)."""
         c = self.config
         K, k = self.num_envs, c.nearest
+        if self._lib is not None:
+            _, _, agent, alive, px, py, vx, vy = self._c_state()
+            out = np.empty((K, 2 + 5 * k), dtype=np.float32)
+            self._lib.gridnav_arena_state(K, self.n_slots, k, min(k, self.n_slots), px, py, vx, vy, alive, agent,
+                                          c.size, c.fast_speed, _ptr(out))
+            return out
         dx = self.px - self.agent[:, 0:1]
         dy = self.py - self.agent[:, 1:2]
         d2 = dx * dx
@@ -667,6 +878,14 @@ class VecArena:
         idx = np.arange(self.num_envs) if idx is None else np.asarray(idx)
         size = c.image_size if size is None else int(size)
         n = len(idx)
+        if self._lib is not None:
+            img = np.empty((n, size, size), dtype=np.uint8)
+            if n:
+                _, _, agent, alive, px, py, _, _ = self._c_state()
+                idx = self._arange[idx]
+                self._lib.gridnav_arena_render(n, _ptr(idx), self.n_slots, px, py, alive, agent, agent + 8, 2, size,
+                                               *self._draw_for(size), _ptr(img), size * size, 0)
+            return img
         img = np.full((n, size, size), BACKGROUND, dtype=np.uint8)
         if n:
             self._paint(img.reshape(-1), np.arange(n) * (size * size), idx, self.agent[idx].T, size)
@@ -676,6 +895,14 @@ class VecArena:
         """Frame ``f`` of this step into the frame stack of the ``running`` arenas (``agent``: ``(2, K)``)."""
         c = self.config
         F, size = c.frame_skip, c.image_size
+        if self._lib is not None:
+            _, _, _, alive, px, py, _, _ = self._c_state()
+            k = np.ascontiguousarray(np.flatnonzero(running), dtype=np.int64)
+            agent = np.ascontiguousarray(agent, dtype=np.float64)
+            self._lib.gridnav_arena_render(len(k), _ptr(k), self.n_slots, px, py, alive,
+                                           _ptr(agent), _ptr(agent[1]), 1, size, *self._draw_for(size),
+                                           _ptr(self._frames[0, f]), F * size * size, 1)
+            return
         if running.all():
             self._frames[:, f] = BACKGROUND
             idx, k = None, np.arange(self.num_envs)
@@ -733,4 +960,4 @@ class VecArena:
 
 
 __all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ArenaConfig", "N_ACTIONS", "OBSERVATIONS",
-           "VecArena", "make_arena_config", "step_outcome", "survival_reward"]
+           "VecArena", "kernel_available", "make_arena_config", "step_outcome", "survival_reward"]
