@@ -71,6 +71,7 @@ it stopped.  :meth:`DQNAgent.load` reads it with ``torch.load(weights_only=True)
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -93,8 +94,15 @@ def configure_torch(threads: int, deterministic: bool) -> None:
     """Apply the process-wide torch settings (``threads`` 0 and ``deterministic`` False leave them)."""
     if threads > 0 and torch.get_num_threads() != threads:
         torch.set_num_threads(threads)
-    if deterministic:
-        torch.use_deterministic_algorithms(True, warn_only=True)
+    if deterministic and not (torch.are_deterministic_algorithms_enabled()
+                              and torch.is_deterministic_algorithms_warn_only_enabled()):
+        # torch.use_deterministic_algorithms also sets torch._inductor's flag, and importing torch._inductor
+        # takes 2-3 s of every DQN process; nothing here compiles, so the switch alone is set where torch has it
+        setter = getattr(torch._C, "_set_deterministic_algorithms", None)
+        if setter is not None and "torch._inductor.config" not in sys.modules:
+            setter(True, warn_only=True)
+        else:
+            torch.use_deterministic_algorithms(True, warn_only=True)
 
 
 class DQNAgent:
