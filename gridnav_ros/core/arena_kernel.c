@@ -34,12 +34,24 @@
 
 enum { WAVE = 16, BACKGROUND = 128, OBSTACLE = 0, AGENT = 255 };
 
-/* Whether any of the 8 bool bytes at a is set (a slot row is skipped 8 dead slots at a time). */
-static inline int any8(const uint8_t *a)
+/* The first live slot s >= from of a row of S (S if none): dead slots are skipped 8 at a time. */
+static inline int64_t next_live(const uint8_t *alive, int64_t from, int64_t S)
 {
-    uint64_t v;
-    memcpy(&v, a, sizeof v);
-    return v != 0;
+    int64_t s = from;
+    while (s < S) {
+        if ((s & 7) == 0 && s + 8 <= S) {
+            uint64_t v;
+            memcpy(&v, alive + s, sizeof v);
+            if (v == 0) {
+                s += 8;
+                continue;
+            }
+        }
+        if (alive[s])
+            return s;
+        s++;
+    }
+    return S;
 }
 
 /* floor(x) for |x| < 2^62, as an integer (exact: the same value as libm's floor). */
@@ -112,13 +124,8 @@ static void draw_frame(uint8_t *img, const draw_t *d, int64_t S, const double *p
                        const uint8_t *alive, double ax, double ay)
 {
     memset(img, BACKGROUND, (size_t)(d->size * d->size));
-    for (int64_t s0 = 0; s0 < S; s0 += 8) {
-        if (s0 + 8 <= S && !any8(alive + s0))
-            continue;
-        for (int64_t s = s0; s < S && s < s0 + 8; s++)
-            if (alive[s])
-                draw_disc(img, d, px[s], py[s], OBSTACLE);
-    }
+    for (int64_t s = next_live(alive, 0, S); s < S; s = next_live(alive, s + 1, S))
+        draw_disc(img, d, px[s], py[s], OBSTACLE);
     draw_disc(img, d, ax, ay, AGENT);
 }
 
@@ -213,21 +220,15 @@ void gridnav_arena_advance(int64_t K, int64_t S, int64_t frames, uint8_t *done, 
                 }
             }
             int hit = 0;
-            for (int64_t s0 = 0; s0 < S; s0 += 8) {
-                if (s0 + 8 <= S && !any8(A + s0))
+            for (int64_t s = next_live(A, 0, S); s < S; s = next_live(A, s + 1, S)) {
+                const double ox = X[s], oy = Y[s];
+                if (ox < 0.0 || oy < 0.0 || ox > size || oy > size) {
+                    A[s] = 0;
                     continue;
-                for (int64_t s = s0; s < S && s < s0 + 8; s++) {
-                    if (!A[s])
-                        continue;
-                    const double ox = X[s], oy = Y[s];
-                    if (ox < 0.0 || oy < 0.0 || ox > size || oy > size) {
-                        A[s] = 0;
-                        continue;
-                    }
-                    const double dx = ox - x, dy = oy - y;
-                    if (dx * dx + dy * dy <= hit2)
-                        hit = 1;
                 }
+                const double dx = ox - x, dy = oy - y;
+                if (dx * dx + dy * dy <= hit2)
+                    hit = 1;
             }
             if (hit) {
                 hit_frame = f;
@@ -317,31 +318,25 @@ void gridnav_arena_scan(int64_t n, const int64_t *idx, int64_t S, int64_t B,
         }
         const double *X = px + k * S, *Y = py + k * S;
         const uint8_t *A = alive + k * S;
-        for (int64_t s0 = 0; s0 < S; s0 += 8) {
-            if (s0 + 8 <= S && !any8(A + s0))
+        for (int64_t s = next_live(A, 0, S); s < S; s = next_live(A, s + 1, S)) {
+            const double dx = X[s] - ax, dy = Y[s] - ay;
+            const double d2 = dx * dx + dy * dy;
+            if (!(d2 <= near2))
                 continue;
-            for (int64_t s = s0; s < S && s < s0 + 8; s++) {
-                if (!A[s])
-                    continue;
-                const double dx = X[s] - ax, dy = Y[s] - ay;
-                const double d2 = dx * dx + dy * dy;
-                if (!(d2 <= near2))
-                    continue;
-                int64_t lo = 0, hi = B - 1;
-                if (d2 >= close2) {            /* the beams within asin(r / d) <= pi/2 r / d of the bearing */
-                    const double half = (PI / 2.0) * radius / sqrt(d2) + CULL_MARGIN;
-                    const double bearing = rough_atan2(-dy, dx);       /* REP 103: y up */
-                    const int64_t l = -floor_int(-(bearing - half) * per_rad);   /* ceil */
-                    const int64_t h = floor_int((bearing + half) * per_rad);
-                    if (h - l + 1 < B) {
-                        lo = l;
-                        hi = h;
-                    }
+            int64_t lo = 0, hi = B - 1;
+            if (d2 >= close2) {            /* the beams within asin(r / d) <= pi/2 r / d of the bearing */
+                const double half = (PI / 2.0) * radius / sqrt(d2) + CULL_MARGIN;
+                const double bearing = rough_atan2(-dy, dx);       /* REP 103: y up */
+                const int64_t l = -floor_int(-(bearing - half) * per_rad);   /* ceil */
+                const int64_t h = floor_int((bearing + half) * per_rad);
+                if (h - l + 1 < B) {
+                    lo = l;
+                    hi = h;
                 }
-                for (int64_t j = lo; j <= hi; j++) {
-                    const int64_t jj = j < 0 ? j + B : j >= B ? j - B : j;
-                    try_beam(ranges, jj, bx[jj], by[jj], dx, dy, d2, r2);
-                }
+            }
+            for (int64_t j = lo; j <= hi; j++) {
+                const int64_t jj = j < 0 ? j + B : j >= B ? j - B : j;
+                try_beam(ranges, jj, bx[jj], by[jj], dx, dy, d2, r2);
             }
         }
         float *o = out + (by_arena ? k : i) * stride;
@@ -368,9 +363,7 @@ void gridnav_arena_state(int64_t K, int64_t S, int64_t nearest, int64_t kk,
         const double *X = px + k * S, *Y = py + k * S;
         const uint8_t *A = alive + k * S;
         int64_t m = 0;
-        for (int64_t s = 0; s < S; s++) {
-            if (!A[s])
-                continue;
+        for (int64_t s = next_live(A, 0, S); s < S; s = next_live(A, s + 1, S)) {
             const double dx = X[s] - ax, dy = Y[s] - ay;
             const double d2 = dx * dx + dy * dy;
             if (!(d2 < INFINITY))       /* not finite: not present, as numpy's isfinite */
