@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import shutil
 import subprocess
 import sys
 
@@ -91,6 +92,7 @@ def test_installed_launcher_finds_the_share_config(install, tmp_path):
     assert config == str(install / "share" / "gridnav_ros" / "config" / "train.yaml")
 
 
+@pytest.mark.skipif(shutil.which((os.environ.get("CC") or "cc").split()[0]) is None, reason="no C compiler")
 def test_the_installed_package_builds_its_tabular_kernel(install, tmp_path):
     """The kernel's C source is installed with the package, and compiles and loads from there."""
     env = _installed_env(install)
