@@ -20,7 +20,7 @@ it through ctypes.  At first use it is compiled (``$CC``, else ``cc``, with
 :data:`CFLAGS`) into a cache folder (``$GRIDNAV_KERNEL_CACHE``, else
 ``$XDG_CACHE_HOME/gridnav_ros``, else ``~/.cache/gridnav_ros``, else a private folder
 under the temporary directory), named by a hash of the source, the command and the
-machine, and loaded: about 0.3 s once per machine, then about a millisecond per
+machine, and loaded: under a second once per machine, then about a millisecond per
 process.  Parallel processes may build at once (the library is renamed into place).
 Without a compiler (or with ``GRIDNAV_KERNEL=python`` in the environment) the kernel
 is not available and its caller takes its numpy/Python path, which gives the same
