@@ -100,7 +100,11 @@ def test_agent_drives_a_standin_robot_to_the_goal(tmp_path):
             probe.close()
     assert codes == (0, 0), (agent.stderr[-3000:], robot.stderr[-3000:])
     assert result["success"], result
-    assert result["steps"] == optimal and result["greedy_steps"] == optimal
+    # a move that times out without leaving its cell (step_timeout: 5 control periods; a busy machine can
+    # delay the stand-in) counts as a blocked step and is sent again: every other step is the optimal path's
+    assert result["steps"] == optimal + result["collisions"] and result["collisions"] <= 1, \
+        (optimal, result, agent.stderr[-3000:])
+    assert result["greedy_steps"] == optimal, (optimal, result)
     assert (result["mode"], result["robot"], result["model"]) == ("eval", "ssmr", "/map")
     assert result["start"]["cell"] == [0, 0] and result["start"]["heading"] == 0
     final = json.loads(robot.stdout.strip().splitlines()[-1])

@@ -162,7 +162,9 @@ space:
 def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
     space = _write(tmp_path, SLOW)
     out = tmp_path / "sweep"
-    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO))
+    # the Python path: a trial takes seconds, so the signal comes while trials run (the compiled
+    # kernel finishes all 8 in about the time the first 'done' line takes to reach us)
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO), GRIDNAV_KERNEL="python")
     p = subprocess.Popen([sys.executable, "-m", "gridnav_ros", "sweep", str(space), "--workers", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                          cwd=tmp_path, env=env)
