@@ -153,17 +153,17 @@ def test_asha_and_address_need_ray(tmp_path):
 
 
 SLOW = """\
-base: {world: maze25, algo: dyna_q, planning_steps: 20, episodes: 120}
+base: {world: maze25, algo: sarsa, epsilon: 1.0, epsilon_min: 1.0, episodes: 400}
 space:
   seed: {grid: [1, 2, 3, 4, 5, 6, 7, 8]}
-"""
+"""     # a random walk: every episode runs to its 500-step limit, about 5 s a trial on the Python path
 
 
 def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
     space = _write(tmp_path, SLOW)
     out = tmp_path / "sweep"
-    # the Python path: a trial takes seconds, so the signal comes while trials run (the compiled
-    # kernel finishes all 8 in about the time the first 'done' line takes to reach us)
+    # the Python path and trials of fixed length: the signal comes while trials run (the compiled
+    # kernel, or learning trials, can finish all 8 before the first 'done' line reaches us)
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO), GRIDNAV_KERNEL="python")
     p = subprocess.Popen([sys.executable, "-m", "gridnav_ros", "sweep", str(space), "--workers", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
