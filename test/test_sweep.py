@@ -165,9 +165,11 @@ def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
     # the Python path and trials of fixed length: the signal comes while trials run (the compiled
     # kernel, or learning trials, can finish all 8 before the first 'done' line reaches us)
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO), GRIDNAV_KERNEL="python")
+    # SIGINT as a terminal's Ctrl-C finds it: a test run started in the background by a shell without job
+    # control inherits SIGINT ignored, and Python then never raises KeyboardInterrupt
     p = subprocess.Popen([sys.executable, "-m", "gridnav_ros", "sweep", str(space), "--workers", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                         cwd=tmp_path, env=env)
+                         cwd=tmp_path, env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines: list[str] = []
     first = threading.Event()
 
