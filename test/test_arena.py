@@ -197,6 +197,48 @@ def test_scan_observation_stacks_the_last_two_scans_and_the_position():
     np.testing.assert_allclose(obs1[64:], [(200 + 6) / 400, 300 / 400])
 
 
+@pytest.mark.parametrize("obs", ["scan", "state"])
+def test_time_feature_ends_the_observation_with_the_remaining_time(obs):
+    plain = VecArena(ArenaConfig(obs=obs, max_frames=30), 2, seed=0)
+    timed = VecArena(ArenaConfig(obs=obs, max_frames=30, time_feature=True), 2, seed=0)
+    assert timed.config.obs_shape == (plain.config.obs_shape[0] + 1,)
+    a, b = plain.reset(), timed.reset()
+    np.testing.assert_array_equal(b[:, :-1], a)
+    np.testing.assert_array_equal(b[:, -1], [1.0, 1.0])
+    for step in range(1, 11):
+        a, _, _, trunc_a = plain.step(np.array([0, 3]))
+        b, _, _, trunc_b = timed.step(np.array([0, 3]))
+        np.testing.assert_array_equal(b[:, :-1], a)
+        np.testing.assert_array_equal(b[:, -1], np.float32(1.0 - 3 * step / 30))
+    assert trunc_b.all() and b[:, -1].tolist() == [0.0, 0.0]
+
+
+def test_action_noise_replaces_the_actions_by_the_arenas_own_seeded_draws():
+    def run(noise, actions, K=3, seed=4):
+        a = VecArena(ArenaConfig(obs="state", action_noise=noise, max_frames=60), K, seed=seed)
+        a.reset()
+        path = [a.agent.copy()]
+        for _ in range(20):
+            a.step(np.full(K, actions, dtype=np.int64))
+            path.append(a.agent.copy())
+        return np.array(path)
+
+    # all replaced: what the agent asked for no longer matters; the draws repeat for a seed
+    np.testing.assert_array_equal(run(1.0, 3), run(1.0, 7))
+    assert not np.array_equal(run(1.0, 3, seed=5), run(1.0, 3))
+    # none replaced: the plain arena; some: a few steps differ from the asked-for action
+    np.testing.assert_array_equal(run(0.0, 3), run(0.0, 3))
+    noisy, plain = run(0.3, 3), run(0.0, 3)
+    moved = np.diff(noisy, axis=0)[:, :, 0]
+    assert 0 < (moved != np.diff(plain, axis=0)[:, :, 0]).sum() < moved.size
+    # arena k of K draws as a single arena seeded [seed, k] (the vector env = K single envs)
+    single = VecArena(ArenaConfig(obs="state", action_noise=0.3, max_frames=60), 1)
+    single.reset(seeds=[[4, 2]])
+    for step in range(20):
+        single.step(np.array([3]))
+        np.testing.assert_array_equal(single.agent[0], noisy[step + 1, 2])
+
+
 def test_pixel_frames_hold_the_three_values_where_the_objects_are():
     a = VecArena(ArenaConfig(obs="pixels", radius=8.0), 1, seed=0)
     obs = a.reset()[0]
@@ -255,6 +297,7 @@ def test_the_slot_ring_never_overwrites_a_live_obstacle():
 @pytest.mark.parametrize("options, word", [
     ({"obs": "lidar"}, "lidar"), ({"radius": 0}, "radius"), ({"agent_speed": -1}, "agent_speed"),
     ({"beams": 0}, "beams"), ({"start": [500, 10]}, "start"), ({"speed_jitter": 1.5}, "speed_jitter"),
+    ({"action_noise": -0.1}, "action_noise"),
     ({"colour": 3}, "colour"), ({"radius": "big"}, "radius"),
 ])
 def test_bad_arena_parameters_name_the_value(options, word):

@@ -201,8 +201,11 @@ def test_bad_arena_parameter(tmp_path, bad, text):
 
 
 @pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
-def test_lockstep_arena_run_is_the_headless_run(tmp_path):
-    """sim_node + agent_node + trainer_node in lock-step = run_arena with one arena, episode for episode."""
+@pytest.mark.parametrize("time_feature", [False, True])
+def test_lockstep_arena_run_is_the_headless_run(tmp_path, time_feature):
+    """sim_node + agent_node + trainer_node in lock-step = run_arena with one arena, episode for episode
+    (with the time feature, the agent counts the frames from the stamps as VecArena does).
+    """
     from gridnav_ros.core.arena_train import run_arena
     from gridnav_ros.core.config import make_config
 
@@ -210,8 +213,8 @@ def test_lockstep_arena_run_is_the_headless_run(tmp_path):
     run = tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
         "/**": {"world": "arena", "seed": seed, "episodes": episodes, "algorithm": "dqn", "obs": "scan",
-                "arena_max_frames": 300},
-        "agent_node": {"dqn_options": "{hidden: [32], warmup: 64}"},
+                "arena_max_frames": 300, "arena_time_feature": time_feature},
+        "agent_node": {"dqn_options": "{hidden: [32], warmup: 64, epsilon: 0.0, epsilon_min: 0.0}"},
         "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
     with lease_domain() as lease:
         env = node_env(lease)
@@ -223,8 +226,8 @@ def test_lockstep_arena_run_is_the_headless_run(tmp_path):
         assert codes == [0, 0], procs[2].stderr[-3000:]
     records = [json.loads(line) for line in (run / "episodes.jsonl").read_text().splitlines()]
     cfg = make_config({"world": "arena", "seed": seed, "episodes": episodes, "algo": "dqn", "obs": "scan",
-                       "num_envs": 1, "eval_episodes": 0, "arena": {"max_frames": 300},
-                       "dqn": {"hidden": [32], "warmup": 64}})
+                       "num_envs": 1, "eval_episodes": 0, "arena": {"max_frames": 300, "time_feature": time_feature},
+                       "dqn": {"hidden": [32], "warmup": 64, "epsilon": 0.0, "epsilon_min": 0.0}})
     headless: list[dict] = []
     summary, _ = run_arena(cfg, on_episode=headless.append, write=False)
     assert [(r["steps"], r["return"], r["end"]) for r in records] == \

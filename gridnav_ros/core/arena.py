@@ -78,6 +78,12 @@ Observations (``obs``)
             obstacles' relative position / size and velocity / 90 px/s, nearest
             first, each with a presence flag (0 rows when fewer exist).  float32.
 
+With ``time_feature`` (off by default) the ``scan`` and ``state`` vectors end with
+the part of the episode still to run, ``1 - t / max_frames``: the episodes are
+truncated at ``max_frames``, so without it the frame cap is a state the agent cannot
+see (Pardo et al., "Time Limits in Reinforcement Learning", 2018; SB3-contrib's
+``TimeFeatureWrapper``).
+
 :class:`VecArena` keeps every arena in arrays -- obstacle slots ``(K, S)``, one
 slot ring per arena (a wave overwrites the slots of one that has surely left) --
 so a step of K arenas is a fixed number of numpy calls, with no Python loop over
@@ -161,12 +167,14 @@ class ArenaConfig:
     start_clearance: float = 100.0    # random_start: at least this far from the centre [px]
     random_phase: bool = False
     speed_jitter: float = 0.0         # obstacle speed x U(1 - j, 1 + j)
+    action_noise: float = 0.0         # a step's action replaced by a uniformly random one with this probability
     obs: str = "scan"
     image_size: int = 160             # pixels: side of the frames
     beams: int = 32                   # scan: rays over 360 degrees
     max_range: float = 200.0          # scan: clip [px]
     stack: int = 2                    # scan: steps of scans in one observation
     nearest: int = 8                  # state: obstacles listed
+    time_feature: bool = False        # scan, state: end with the remaining time 1 - t / max_frames
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", tuple(float(v) for v in self.start))
@@ -183,6 +191,8 @@ class ArenaConfig:
                 raise ConfigError(f"arena {name}={v!r} must be a whole number of at least 1")
         if not 0.0 <= float(self.speed_jitter) < 1.0:
             raise ConfigError(f"arena speed_jitter={self.speed_jitter!r} must lie in [0, 1)")
+        if not 0.0 <= float(self.action_noise) <= 1.0:
+            raise ConfigError(f"arena action_noise={self.action_noise!r} must lie in [0, 1]")
         if 2 * self.radius >= self.size:
             raise ConfigError(f"arena radius={self.radius!r} leaves no room in a {self.size:g} px area")
         x, y = self.start
@@ -206,9 +216,10 @@ class ArenaConfig:
     def obs_shape(self) -> tuple[int, ...]:
         if self.obs == "pixels":
             return (self.frame_skip, self.image_size, self.image_size)
+        extra = 1 if self.time_feature else 0
         if self.obs == "scan":
-            return (self.stack * self.beams + 2,)
-        return (2 + 5 * self.nearest,)
+            return (self.stack * self.beams + 2 + extra,)
+        return (2 + 5 * self.nearest + extra,)
 
     @property
     def obs_dtype(self):
@@ -227,6 +238,11 @@ class ArenaConfig:
         d = dataclasses.asdict(self)
         d["start"] = list(self.start)
         return d
+
+
+def remaining_time(frames, max_frames: int) -> np.ndarray:
+    """The ``time_feature``: the part of the episode still to run, ``1 - frames / max_frames``, float32."""
+    return (1.0 - np.asarray(frames, dtype=np.float64) / max_frames).astype(np.float32)
 
 
 ARENA_OPTIONS = tuple(f.name for f in dataclasses.fields(ArenaConfig))
@@ -365,6 +381,9 @@ class VecArena:
         self.speed_bound = max(c.fast_speed, c.slow_speed) * (1.0 + c.speed_jitter)
         self.episode_waves = -(-c.max_frames // c.spawn_every) + 1
         self.jitter = np.ones((K, self.episode_waves, WAVE))
+        if c.action_noise > 0:                      # action_noise: each episode's draws, one per step
+            self._noise_u = np.ones((K, c.max_steps))
+            self._noise_a = np.zeros((K, c.max_steps), dtype=np.int64)
         self._rngs = [np.random.default_rng(None if seed is None else [int(seed), k]) for k in range(K)]
         self._frames = np.zeros((K, c.frame_skip, c.image_size, c.image_size), dtype=np.uint8) \
             if c.obs == "pixels" else None
@@ -447,7 +466,7 @@ class VecArena:
         self.alive[idx] = False
         self.agent[idx] = c.start
         self.phase[idx] = 0.0
-        if c.random_start or c.random_phase or c.speed_jitter > 0:
+        if c.random_start or c.random_phase or c.speed_jitter > 0 or c.action_noise > 0:
             for k in idx:        # per reset, not per frame: each arena's own generator
                 rng = self._rngs[k]
                 if c.random_start:
@@ -457,6 +476,9 @@ class VecArena:
                 if c.speed_jitter > 0:
                     self.jitter[k] = rng.uniform(1.0 - c.speed_jitter, 1.0 + c.speed_jitter,
                                                  size=(self.episode_waves, WAVE))
+                if c.action_noise > 0:          # the episode's draws, one per step
+                    self._noise_u[k] = rng.random(c.max_steps)
+                    self._noise_a[k] = rng.integers(N_ACTIONS, size=c.max_steps)
         if self._frames is not None:
             frame = self.render(idx)
             self._frames[idx] = frame[:, None]
@@ -497,6 +519,11 @@ class VecArena:
 
     def _step(self, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         c = self.config
+        if c.action_noise > 0:
+            s = np.minimum(self.t // c.frame_skip, c.max_steps - 1)[:, None]
+            noisy = np.take_along_axis(self._noise_u, s, axis=1)[:, 0] < c.action_noise
+            random_dir = ACTION_DIRECTIONS[np.take_along_axis(self._noise_a, s, axis=1)[:, 0]]
+            directions = np.where(noisy[:, None], random_dir, directions)
         running = ~self.done
         step_end = self.t + c.frame_skip            # the frame the step would end at
         self._fresh = None
@@ -773,9 +800,12 @@ class VecArena:
             return self._frames.copy()
         if c.obs == "scan":
             K = self.num_envs
-            pos = (self.agent / c.size).astype(np.float32)
-            return np.concatenate([self._scans.reshape(K, -1), pos], axis=1)
-        return self.state()
+            parts = [self._scans.reshape(K, -1), (self.agent / c.size).astype(np.float32)]
+        else:
+            parts = [self.state()]
+        if c.time_feature:
+            parts.append(remaining_time(self.t, c.max_frames)[:, None])
+        return np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]
 
     def scan(self, idx=None) -> np.ndarray:
         """Laser ranges ``(n, beams)`` from the agent's centre, clipped at max_range, / max_range.

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena import ArenaConfig, step_outcome
+from ..core.arena import ArenaConfig, remaining_time, step_outcome
 from ..core.arena_train import ArenaLearner, EpisodeTally, arena_agent, arena_config
 from ..core.config import TrainConfig
 from ..core.errors import ConfigError
@@ -101,7 +101,9 @@ class ArenaObservation:
             raise ConfigError(f"/scan has {r.size} ranges, the arena's beams are {self.config.beams}")
         return r / self.range_max
 
-    def build(self, x_m: float, y_m: float, ranges_m=None, frames=None, reset: bool = False) -> np.ndarray:
+    def build(self, x_m: float, y_m: float, ranges_m=None, frames=None, reset: bool = False,
+              t: int = 0) -> np.ndarray:
+        """The observation of a state; ``t``: its frame, counted from the episode's start."""
         c = self.config
         if c.obs == "pixels":
             return np.stack([np.asarray(f, dtype=np.uint8) for f in frames])
@@ -112,7 +114,10 @@ class ArenaObservation:
             self.scans = np.roll(self.scans, 1, axis=0)
             self.scans[0] = scan
         pos = (np.array(to_pixels(x_m, y_m, c, self.scale)) / c.size).astype(np.float32)
-        return np.concatenate([self.scans.reshape(-1), pos])
+        parts = [self.scans.reshape(-1), pos]
+        if c.time_feature:
+            parts.append(remaining_time([t], c.max_frames))
+        return np.concatenate(parts)
 
 
 @dataclass
@@ -226,11 +231,11 @@ class ArenaAgentController:
         self.pending = None
 
     # ------------------------------------------------------------ episodes
-    def _observation(self, st: StateMsgs, reset: bool) -> np.ndarray:
-        return self.obs.build(st.odom[0], st.odom[1], st.scan, st.frames[:self.config.frame_skip], reset)
+    def _observation(self, st: StateMsgs, reset: bool, t: int) -> np.ndarray:
+        return self.obs.build(st.odom[0], st.odom[1], st.scan, st.frames[:self.config.frame_skip], reset, t)
 
     def _begin(self, stamp_ns: int, st: StateMsgs, now: float) -> None:
-        obs = self._observation(st, True)[None]
+        obs = self._observation(st, True, 0)[None]
         if not self.started:
             self.learner.start(obs)
             self.started = True
@@ -256,7 +261,7 @@ class ArenaAgentController:
         end = start + c.frame_skip
         contact = ns_frames(bumper[0] - self.episode_start_ns, c.dt) if bumper[1] else None
         reward, terminated, truncated = step_outcome(c, start, end, contact)
-        obs = self._observation(st, False)[None]
+        obs = self._observation(st, False, contact if terminated else end)[None]
         r, term, trunc = np.array([reward]), np.array([terminated]), np.array([truncated])
         self.learner.feedback(obs, r, term, trunc)
         ended = self.tally.add(r, term, trunc)

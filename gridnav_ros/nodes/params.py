@@ -236,11 +236,14 @@ def _arena_specs() -> list[ParamSpec]:
         ("start_clearance", "float", "random_start: distance from the centre " + px, dict(minimum=0.0)),
         ("random_phase", "bool", "the spray pattern starts at a seeded random phase", {}),
         ("speed_jitter", "float", "each obstacle's speed x U(1 - j, 1 + j), [0, 1)", dict(minimum=0.0, maximum=1.0)),
+        ("action_noise", "float", "probability that a step's command is replaced by a random one of the 9 "
+         "(the arena's seeded draw)", dict(minimum=0.0, maximum=1.0)),
         ("image_size", "int", "side of the camera frames (pixels)", dict(minimum=1)),
         ("beams", "int", "laser beams over 360 degrees", dict(minimum=1)),
         ("max_range", "float", "laser range " + px, dict(minimum=0.0, exclusive_minimum=True)),
         ("stack", "int", "obs scan: the last N scans in one observation", dict(minimum=1)),
         ("nearest", "int", "obs state: obstacles listed", dict(minimum=1)),
+        ("time_feature", "bool", "obs scan/state: end the observation with the remaining time 1 - t/max_frames", {}),
     ]
     out = [
         _spec("obs", "scan", "str", "arena worlds: the agent's observation (scan: /scan + /odom; pixels: "
