@@ -396,9 +396,9 @@ def arena_agent(cfg, config: ArenaConfig):
 def _pg_arena_agent(cfg, config: ArenaConfig):
     """A policy agent over the arena's ``scan`` or ``state`` vector, stepping ``cfg.num_envs`` arenas.
 
-    ``pg: {action: gaussian}`` gives it the continuous velocity command ``(vx, vy)`` in units of the
-    agent's speed (a diagonal Gaussian; :meth:`~gridnav_ros.core.arena.VecArena.step_velocity`)
-    instead of the 9 actions.
+    Preset ``arena`` unless ``cfg.pg`` names one.  ``pg: {action: gaussian}`` gives it the
+    continuous velocity command ``(vx, vy)`` in units of the agent's speed (a diagonal Gaussian;
+    :meth:`~gridnav_ros.core.arena.VecArena.step_velocity`) instead of the 9 actions.
     """
     from .pg import make_pg_config, pg_options
     from .pg.agent import ActionSpec, PolicyAgent
@@ -406,7 +406,9 @@ def _pg_arena_agent(cfg, config: ArenaConfig):
     if config.obs == "pixels":
         raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels need "
                           "a convolutional network: use algo dqn")
-    c = make_pg_config(cfg.algo, pg_options(cfg))
+    options = pg_options(cfg)
+    options.setdefault("preset", "arena")
+    c = make_pg_config(cfg.algo, options)
     if c.network == "tabular":
         raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
     actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" else ActionSpec(n=N_ACTIONS)

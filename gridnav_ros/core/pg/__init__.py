@@ -19,7 +19,8 @@ Pieces (each usable alone), laid out as :mod:`gridnav_ros.core.dqn` is:
 * :mod:`.advantages` -- :func:`gae` and :func:`returns_to_go` (numpy; truncation bootstraps);
 * :mod:`.distributions` -- softmax and Gaussian log-probabilities and entropies in closed form;
 * :mod:`.network` -- :class:`ActorCriticNet` (MLP body shared or separate, policy and value heads);
-* :mod:`.presets` -- :class:`PGConfig` (every option), the presets ``default``, ``cartpole``, ``pendulum``;
+* :mod:`.presets` -- :class:`PGConfig` (every option), the presets ``default``, ``grid``, ``arena``,
+  ``cartpole``, ``pendulum``;
 * :mod:`.agent` -- :class:`PolicyAgent` (the four algorithms, batched and one-environment faces, checkpoints);
 * :mod:`.tabular` -- :class:`TabularActorCritic` (Sutton & Barto §13.5);
 * :mod:`.vector` -- :func:`train_vector`: K synchronous Gymnasium environments.

@@ -31,8 +31,8 @@ update and in the policy loss:
   clipping (``clip_range_vf``), the recipe of SB3 and CleanRL.
 
 Each algorithm's defaults are its preset ``default``; ``grid`` is tuned for the grid
-worlds; ``cartpole`` and ``pendulum`` hold the rl-baselines3-zoo settings for those
-Gymnasium tasks.  Options
+worlds, ``arena`` for seed 004's arena (the arena's default); ``cartpole`` and
+``pendulum`` hold the rl-baselines3-zoo settings for those Gymnasium tasks.  Options
 are set with ``gridnav train --pg KEY=VALUE`` (and ``--pg-preset NAME``) or the
 ``pg`` mapping of a config file; :func:`make_pg_config` validates them, naming any
 bad value.
@@ -178,6 +178,15 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
                 "ortho_init": False, "total_steps": 1_000_000},
         "reinforce": {"gamma": 0.9},
         "actor_critic": {"gamma": 0.9},
+    },
+    # seed 004's arena (scan or state vectors, 9 actions; bench/arena_learning.py): a wider body, long
+    # rollouts of many arenas, few large minibatches (a CPU update costs about the same at 64 and 1024)
+    "arena": {
+        "ppo": {"hidden": [256, 256], "n_steps": 128, "batch_size": 1024, "epochs": 4, "lr": 3e-4,
+                "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.01},
+        "a2c": {"hidden": [256, 256], "ent_coef": 0.01},
+        "reinforce": {"hidden": [256, 256]},
+        "actor_critic": {"hidden": [256, 256]},
     },
 }
 
