@@ -15,17 +15,21 @@
 """Learning in seed 004's arena within a wall-clock budget: survival over evaluation episodes.
 
 Trains the DQN (preset ``arena`` on ``--obs state`` or ``scan``; ``seed004`` on
-``pixels``) on one arena (``arena``: the seed's deterministic one, or
+``pixels``), or with ``--algo ppo`` (``a2c``, ...) the policy agent (pg preset ``arena``),
+on one arena (``arena``: the seed's deterministic one, or
 ``arena_random``) for ``--minutes``, evaluating every ``--eval-every`` minutes:
 mean / min / max survival steps of ``--eval-episodes`` episodes of the greedy
 policy (ε = 0.05, arenas seeded apart from training), beside a uniformly random
-policy's on the same arenas.  Prints one line per evaluation, then the figures
+policy's on the same arenas, and the mean of the greedy policy at ε = 0 (``greedy_mean``:
+on the deterministic arena all its episodes are the same).  Prints one line per evaluation, then the figures
 as JSON.  With ``pixels`` it also prints updates per second and the replay's
 memory.  One torch thread.
 
     .venv/bin/python bench/arena_learning.py --world arena --obs state --minutes 30
     .venv/bin/python bench/arena_learning.py --world arena_random --obs scan --minutes 30
     .venv/bin/python bench/arena_learning.py --world arena --obs pixels --minutes 30 --dqn buffer_size=200000
+    .venv/bin/python bench/arena_learning.py --world arena_random --obs scan --algo ppo --envs 32 \
+        --arena time_feature=true --arena beams=64 --arena stack=3 --arena max_range=100
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+from gridnav_ros.core.arena import make_arena_config  # noqa: E402
 from gridnav_ros.core.arena_train import arena_agent, arena_config, evaluate, train_arena  # noqa: E402
 from gridnav_ros.core.config import make_config  # noqa: E402
 
@@ -63,18 +68,32 @@ def main(argv=None) -> int:
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--envs", type=int, default=16)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--algo", default="dqn", help="dqn, or a policy-based algorithm (ppo, a2c, ...)")
+    p.add_argument("--pg", action="append", default=[], metavar="KEY=VALUE",
+                   help="a policy-based agent's option (repeatable), as gridnav train --pg")
     p.add_argument("--dqn", action="append", default=[], metavar="KEY=VALUE", help="a DQN option (repeatable)")
+    p.add_argument("--arena", action="append", default=[], metavar="KEY=VALUE",
+                   help="an arena parameter (repeatable), as gridnav train --arena")
+    p.add_argument("--train-arena", action="append", default=[], metavar="KEY=VALUE",
+                   help="an arena parameter of the training arenas only (e.g. action_noise=0.05); "
+                        "the evaluations run on the arena without it")
     args = p.parse_args(argv)
     dqn = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.dqn)}
-    cfg = make_config({"world": args.world, "obs": args.obs, "algo": "dqn", "seed": args.seed,
-                       "num_envs": args.envs, "dqn": dqn})
-    config = arena_config(cfg)
+    arena = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.arena)}
+    pg = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.pg)}
+    cfg = make_config({"world": args.world, "obs": args.obs, "algo": args.algo, "seed": args.seed,
+                       "num_envs": args.envs, "dqn": dqn, "pg": pg, "arena": arena})
+    config = arena_config(cfg)                  # the evaluations' arena
     agent = arena_agent(cfg, config)
+    train_options = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.train_arena)}
+    train_config = make_arena_config({**config.to_dict(), **train_options}) if train_options else config
     eval_seed = 10_000 + args.seed
     random = evaluate(config, "random", args.eval_episodes, seed=eval_seed)
-    print(f"{args.world} / {args.obs} / preset {agent.config.preset}: random policy mean {random.mean():.1f} "
-          f"(min {random.min()}, max {random.max()}) over {len(random)} episodes; replay store "
-          f"{agent.store.nbytes / 2 ** 30:.2f} GiB for {agent.store.rows} rows", flush=True)
+    preset = getattr(agent.config, "preset", pg.get("preset", "arena"))
+    store = (f"; replay store {agent.store.nbytes / 2 ** 30:.2f} GiB for {agent.store.rows} rows"
+             if hasattr(agent, "store") else "")
+    print(f"{args.world} / {args.obs} / {args.algo} preset {preset}: random policy mean {random.mean():.1f} "
+          f"(min {random.min()}, max {random.max()}) over {len(random)} episodes{store}", flush=True)
     budget = args.minutes * 60.0
     clock = {"start": time.perf_counter(), "paused": 0.0, "next": args.eval_every * 60.0}
     results, recent = [], []
@@ -84,25 +103,43 @@ def main(argv=None) -> int:
 
     def on_episode(rec) -> None:
         recent.append(rec.steps)
+        clock["episode"] = rec.episode
         elapsed = training_time()
         if elapsed < clock["next"] and elapsed < budget:
             return
+        evaluation(rec.episode, elapsed)
+
+    def evaluation(episode: int, elapsed: float) -> None:
         e0 = time.perf_counter()
         learned = evaluate(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed, epsilon=0.05)
-        row = {"minutes": round(elapsed / 60, 2), "episodes": rec.episode, "transitions": agent.env_steps,
+        greedy = evaluate(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed)
+        row = {"minutes": round(elapsed / 60, 2), "episodes": episode,
+               "transitions": getattr(agent, "env_steps", getattr(agent, "steps", 0)),
                "updates": agent.updates, "updates_per_s": round(agent.updates / elapsed, 1),
                "epsilon": round(agent.epsilon, 3), "train_mean_last_200": float(np.mean(recent[-200:])),
                "eval_mean": float(learned.mean()), "eval_min": int(learned.min()),
                "eval_max": int(learned.max()), "x_random": float(learned.mean() / random.mean()),
+               "greedy_mean": float(greedy.mean()), "greedy_x_random": float(greedy.mean() / random.mean()),
                "rss_mib": round(rss_mib(), 1)}
         results.append(row)
         print(json.dumps(row), flush=True)
         clock["paused"] += time.perf_counter() - e0          # evaluation time is not training time
         clock["next"] += args.eval_every * 60.0
 
-    train_arena(config, agent, 10 ** 9, num_envs=args.envs, seed=args.seed, callback=on_episode, keep=False,
-                stop=lambda: training_time() >= budget)
-    print(json.dumps({"world": args.world, "obs": args.obs, "preset": agent.config.preset,
+    if args.algo == "dqn":
+        train_arena(train_config, agent, 10 ** 9, num_envs=args.envs, seed=args.seed, callback=on_episode, keep=False,
+                    stop=lambda: training_time() >= budget)
+    else:
+        from gridnav_ros.core.arena_train import ArenaPool
+        from gridnav_ros.core.pg.vector import train_vector
+
+        train_vector(ArenaPool(train_config, args.envs, args.seed, agent.continuous), agent, callback=on_episode,
+                     stop=lambda: training_time() >= budget)
+    end = training_time()
+    if not results or results[-1]["minutes"] < round(end / 60, 2) - 0.01:     # the budget's own evaluation
+        evaluation(clock.get("episode", 0), end)
+    print(json.dumps({"world": args.world, "obs": args.obs, "algo": args.algo, "preset": preset,
+                      "arena": arena, "train_arena": train_options, "dqn": dqn, "pg": pg,
                       "random_mean": float(random.mean()), "evaluations": results}))
     return 0
 
