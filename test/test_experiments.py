@@ -438,14 +438,18 @@ def test_avoidance(smoke):
     h = res.headline
     assert {(r.model, r.arena) for r in res.rows} >= {("trained here", "arena"), ("random", "arena"),
                                                       ("heuristic", "arena"), ("trained here", "arena_random"),
-                                                      ("random", "arena_random")}
+                                                      ("random", "arena_random"), ("PPO trained here", "arena"),
+                                                      ("PPO trained here", "arena_random")}
     for r in res.rows:
         assert 1 <= r.min_steps <= r.mean_steps <= r.max_steps <= 1200
     assert 5 < h.random_mean < 60                 # the seed's random row: 21.64 on average
     assert h.ratio_to_random == pytest.approx(h.random_arena_trained_mean / h.random_arena_random_mean)
     assert res.curves["arena"].shape == (1, h.train_episodes)
+    assert h.ppo_ratio_to_random == pytest.approx(h.ppo_random_arena_mean / h.random_arena_random_mean)
+    ppo_curve = res.curves["ppo arena"]
+    assert ppo_curve.shape[0] == 1 and ppo_curve.size and 1 <= ppo_curve.min() <= ppo_curve.max() <= 1200
     folder = out / "s004_avoidance"
-    for name in ("figure_4_2.png", "figure_4_3.png", "report.md", "results.json"):
+    for name in ("figure_4_2.png", "figure_4_3.png", "figure_4_3_ppo.png", "report.md", "results.json"):
         assert (folder / name).is_file()
     assert "82" in (folder / "report.md").read_text()          # the seed's table as printed
 

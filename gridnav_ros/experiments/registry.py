@@ -67,7 +67,7 @@ STUDIES: tuple[Study, ...] = (
           seed003.compute_map_invariance, seed003.render_map_invariance, seeds=(1, 2, 3), smoke_seeds=(1,)),
     Study("s003_ssmr", "003", "Table 4.8: the skid-steer robot with Dyna-Q",
           seed003.compute_ssmr_robot, seed003.render_ssmr_robot, seeds=(1, 2, 3), smoke_seeds=(1,)),
-    Study("s004_avoidance", "004", "Dodging sprayed obstacles: DQN vs random vs a heuristic (Table 4-2)",
+    Study("s004_avoidance", "004", "Dodging sprayed obstacles: DQN and PPO vs random vs a heuristic (Table 4-2)",
           seed004.compute_avoidance, seed004.render_avoidance, seeds=(1,), smoke_seeds=(1,), needs=("torch",)),
     Study("sb_dyna_maze", "S&B", "Dyna maze, Sutton & Barto fig. 8.2 (reference check)",
           dyna_maze.compute_dyna_maze, dyna_maze.render_dyna_maze, seeds=tuple(range(1, 31)), smoke_seeds=(1, 2)),

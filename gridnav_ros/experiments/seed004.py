@@ -16,7 +16,8 @@
 
 ``s004_avoidance``: the DQN of :mod:`gridnav_ros.core.arena_train` learns to
 survive, on the seed's deterministic arena and on our randomised variant
-(random start, spawn phase and obstacle speeds).  The report has the seed's
+(random start, spawn phase and obstacle speeds); so does PPO (pg preset ``arena``,
+a finer scan with the time feature, noisy training arenas), as a second arm.  The report has the seed's
 Figure 4-3 (survival steps per episode, raw and smoothed), Table 4-2 (trained
 against random over 100 evaluation episodes: max, min and mean steps), a
 hand-written heuristic as a third row, and trajectory snapshots like Figure 4-2.
@@ -46,6 +47,10 @@ SEED_TABLE = {"trained (as printed)": (82, 7, 21.64), "untrained (as printed)": 
 EVAL_EPISODES = 100
 EVAL_EPSILON = 0.05
 STUDY_DQN = {"preset": "arena"}
+#: the policy agent's arm (bench/arena_learning.py's setting): PPO, pg preset ``arena``, on a finer, timed scan,
+#: trained with ``action_noise`` (the ε = 0.05 evaluation's perturbation, in the training arenas only)
+STUDY_PPO_ARENA = {"time_feature": True, "beams": 64, "stack": 3, "max_range": 100.0}
+STUDY_PPO_NOISE = 0.05
 
 
 @dataclass(frozen=True)
@@ -69,6 +74,12 @@ class AvoidanceHeadline:
     random_arena_trained_mean: float     # the agent trained on the randomised arena, there
     random_arena_random_mean: float
     ratio_to_random: float               # randomised arena: trained / random
+    ppo_transitions: int                 # per arena kind
+    ppo_train_time_s: float              # both trainings
+    ppo_mean: float                      # deterministic arena, ε = 0.05
+    ppo_greedy: float                    # deterministic arena, ε = 0
+    ppo_random_arena_mean: float
+    ppo_ratio_to_random: float           # randomised arena: PPO / random
 
 
 @dataclass
@@ -92,6 +103,27 @@ def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, option
     t0 = time.perf_counter()
     records = train_arena(config, agent, episodes, num_envs=num_envs, seed=seed)
     return config, agent, np.array([r.steps for r in records]), time.perf_counter() - t0
+
+
+def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[str, Any]):
+    """PPO on ``world`` for ``transitions`` steps in the noisy training arenas; returns the evaluation
+    arena's config (no noise), the agent, the survival steps of its training episodes and the time.
+    """
+    from ..core.arena import make_arena_config
+    from ..core.arena_train import ArenaPool, arena_agent, arena_config
+    from ..core.config import make_config
+    from ..core.pg.vector import train_vector
+
+    cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
+                       "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
+    config = arena_config(cfg)
+    agent = arena_agent(cfg, config)
+    noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
+    steps: list[int] = []
+    t0 = time.perf_counter()
+    train_vector(ArenaPool(noisy, num_envs, seed), agent, steps=transitions,
+                 callback=lambda rec: steps.append(rec.steps))
+    return config, agent, np.array(steps), time.perf_counter() - t0
 
 
 def _track(config: ArenaConfig, agent, seed: int, max_steps: int) -> dict[str, Any]:
@@ -125,6 +157,16 @@ def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
         curves[world] = np.vstack([r[2] for r in runs])
         elapsed += sum(r[3] for r in runs)
         trained[world] = runs[0][:2]
+    ppo_transitions = ctx.pick(3_000_000, 2_048)
+    ppo_envs = ctx.pick(32, 4)
+    pg = {} if not ctx.smoke else {"n_steps": 64, "batch_size": 128, "hidden": [32, 32]}
+    ppo: dict[str, Any] = {}
+    ppo_elapsed = 0.0
+    for world in ("arena", "arena_random"):
+        run = _train_ppo(world, ppo_transitions, ctx.seeds[0], ppo_envs, pg)
+        curves[f"ppo {world}"] = run[2][None]
+        ppo_elapsed += run[3]
+        ppo[world] = run[:2]
     figures: dict[tuple[str, str], np.ndarray] = {}
     for arena in ("arena", "arena_random"):
         config = trained[arena][0]
@@ -134,9 +176,12 @@ def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
         other = "arena_random" if arena == "arena" else "arena"
         figures[(f"trained on {other}", arena)] = evaluate(config, "greedy", evals, agent=trained[other][1],
                                                            seed=seed, epsilon=EVAL_EPSILON)
+        figures[("PPO trained here", arena)] = evaluate(ppo[arena][0], "greedy", evals, agent=ppo[arena][1],
+                                                        seed=seed, epsilon=EVAL_EPSILON)
         figures[("random", arena)] = evaluate(config, "random", evals, seed=seed)
         figures[("heuristic", arena)] = evaluate(config, "heuristic", evals, seed=seed)
     greedy = evaluate(trained["arena"][0], "greedy", 1, agent=trained["arena"][1], seed=10_000 + ctx.seeds[0])
+    ppo_greedy = evaluate(ppo["arena"][0], "greedy", 1, agent=ppo["arena"][1], seed=10_000 + ctx.seeds[0])
     for (model, arena), v in figures.items():
         rows.append(SurvivalRow(model, arena, int(v.max()), int(v.min()), float(v.mean())))
     det_config, det_agent = trained["arena"]
@@ -148,9 +193,14 @@ def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
     headline = AvoidanceHeadline(obs, episodes, elapsed, mean("trained here", "arena"), float(greedy[0]),
                                  mean("random", "arena"), mean("heuristic", "arena"),
                                  mean("trained here", "arena_random"), mean("random", "arena_random"),
-                                 mean("trained here", "arena_random") / max(1e-9, mean("random", "arena_random")))
+                                 mean("trained here", "arena_random") / max(1e-9, mean("random", "arena_random")),
+                                 ppo_transitions, ppo_elapsed, mean("PPO trained here", "arena"), float(ppo_greedy[0]),
+                                 mean("PPO trained here", "arena_random"),
+                                 mean("PPO trained here", "arena_random") / max(1e-9, mean("random", "arena_random")))
     settings = {"episodes": episodes, "num_envs": num_envs, "eval_episodes": evals, "eval_epsilon": EVAL_EPSILON,
-                "dqn": options, "arena": det_config.to_dict(), "variant": ARENA_WORLDS["arena_random"]}
+                "dqn": options, "arena": det_config.to_dict(), "variant": ARENA_WORLDS["arena_random"],
+                "ppo": {"transitions": ppo_transitions, "num_envs": ppo_envs, "pg": {"preset": "arena", **pg},
+                        "arena": STUDY_PPO_ARENA, "train_action_noise": STUDY_PPO_NOISE}}
     return AvoidanceResult(headline, ctx, rows, curves, track, settings)
 
 
@@ -206,6 +256,17 @@ def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
                     title="Survival steps per episode (cf. seed 004, Figure 4-3)")
     rep.plot_curves("figure_4_3_raw.png", {"deterministic arena": res.curves["arena"][:1]},
                     ylabel="survival steps", title="Raw survival steps per episode, first seed")
+    pp = st["ppo"]
+    rep.text(f"PPO arm: pg preset `arena` ({pp['pg']}), {pp['num_envs']} arenas, {pp['transitions']} transitions "
+             f"per arena kind ({fmt(h.ppo_train_time_s)} s in all), on a {pp['arena']['beams']}-beam scan of "
+             f"{pp['arena']['max_range']:g} px, the last {pp['arena']['stack']} scans, the position and the "
+             f"remaining time; its training arenas replace a step's action by a random one with probability "
+             f"{pp['train_action_noise']} (the evaluation's ε), its evaluation arenas do not.  Greedy (ε = 0) on "
+             f"the deterministic arena: {h.ppo_greedy:.0f} steps.")
+    rep.plot_curves("figure_4_3_ppo.png", {"deterministic arena": res.curves["ppo arena"],
+                                           "randomised arena": res.curves["ppo arena_random"]},
+                    ylabel="survival steps", window=res.ctx.pick(100, 5),
+                    title="PPO: survival steps per training episode (noisy training arenas)")
     rep.table(["model", "arena", "max steps", "min steps", "mean steps"],
               [[r.model, r.arena, r.max_steps, r.min_steps, r.mean_steps] for r in res.rows],
               caption="cf. seed 004, Table 4-2 (trained vs random), plus the hand-written heuristic "
@@ -222,6 +283,9 @@ def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
         ("random policy's mean survival", "21.64 (the row printed as trained)", fmt(h.random_mean), "-"),
         ("trained beats random", "yes", f"{h.trained_mean / max(h.random_mean, 1e-9):.1f}x; randomised arena "
                                         f"{h.ratio_to_random:.1f}x", "-"),
+        ("PPO's mean survival (deterministic arena)", "704.51 (the DQN's, printed as untrained)",
+         fmt(h.ppo_mean), "1200"),
+        ("PPO beats random on the randomised arena", "-", f"{h.ppo_ratio_to_random:.1f}x", "-"),
     ])
 
 
