@@ -239,6 +239,13 @@ def _snapshots(path, track: dict[str, Any], panels: int = 6, trail: int = 3) -> 
     plt.close(fig)
 
 
+def _survival_figure(rep: Report, res: AvoidanceResult, name: str, prefix: str, title: str) -> None:
+    """Figure 4-3's kind for the curves ``prefix + arena`` of both arena kinds, smoothed."""
+    rep.plot_curves(name, {"deterministic arena": res.curves[prefix + "arena"],
+                           "randomised arena": res.curves[prefix + "arena_random"]},
+                    ylabel="survival steps", window=res.ctx.pick(100, 5), title=title)
+
+
 def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
     """Figure 4-3, Table 4-2 (with the heuristic row), Figure 4-2-style snapshots, the claims."""
     h, st = res.headline, res.settings
@@ -250,10 +257,7 @@ def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
              f"{st['eval_epsilon']} (on the deterministic arena a greedy policy plays one episode over and "
              f"over: {h.trained_greedy:.0f} steps), arenas seeded apart from training.  The randomised arena: "
              f"{st['variant']}.  Survival is in steps (3 frames each); the cap is {3600 // 3}.")
-    rep.plot_curves("figure_4_3.png", {"deterministic arena": res.curves["arena"],
-                                       "randomised arena": res.curves["arena_random"]},
-                    ylabel="survival steps", window=res.ctx.pick(100, 5),
-                    title="Survival steps per episode (cf. seed 004, Figure 4-3)")
+    _survival_figure(rep, res, "figure_4_3.png", "", "Survival steps per episode (cf. seed 004, Figure 4-3)")
     rep.plot_curves("figure_4_3_raw.png", {"deterministic arena": res.curves["arena"][:1]},
                     ylabel="survival steps", title="Raw survival steps per episode, first seed")
     pp = st["ppo"]
@@ -263,10 +267,8 @@ def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
              f"remaining time; its training arenas replace a step's action by a random one with probability "
              f"{pp['train_action_noise']} (the evaluation's ε), its evaluation arenas do not.  Greedy (ε = 0) on "
              f"the deterministic arena: {h.ppo_greedy:.0f} steps.")
-    rep.plot_curves("figure_4_3_ppo.png", {"deterministic arena": res.curves["ppo arena"],
-                                           "randomised arena": res.curves["ppo arena_random"]},
-                    ylabel="survival steps", window=res.ctx.pick(100, 5),
-                    title="PPO: survival steps per training episode (noisy training arenas)")
+    _survival_figure(rep, res, "figure_4_3_ppo.png", "ppo ",
+                     "PPO: survival steps per training episode (noisy training arenas)")
     rep.table(["model", "arena", "max steps", "min steps", "mean steps"],
               [[r.model, r.arena, r.max_steps, r.min_steps, r.mean_steps] for r in res.rows],
               caption="cf. seed 004, Table 4-2 (trained vs random), plus the hand-written heuristic "
