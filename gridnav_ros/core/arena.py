@@ -57,8 +57,12 @@ remark that nothing is near the agent in the first 60 frames.
 Seeded variants (so a policy has to generalise): ``random_start`` (a uniform
 start at least ``start_clearance`` px from the centre), ``random_phase`` (the
 spawn pattern starts at a random ``t`` offset in [0, 1440)), ``speed_jitter``
-``j`` (each obstacle's speed × U(1 − j, 1 + j)).  Each arena draws them from its
-own generator at reset, so K arenas equal K single ones with the same seeds.
+``j`` (each obstacle's speed × U(1 − j, 1 + j)), and ``action_noise`` ``p`` (a
+step's action replaced by a uniformly random one with probability ``p``; in
+training arenas it keeps a policy from learning one fixed path through the
+deterministic spray, as sticky actions do for the ALE).  Each arena draws them
+from its own generator at reset (``action_noise``: the episode's draws, one per
+step), so K arenas equal K single ones with the same seeds.
 
 Observations (``obs``)
 ----------------------
