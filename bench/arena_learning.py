@@ -44,10 +44,10 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
+from gridnav_ros.cli import _key_values as key_values  # noqa: E402
 from gridnav_ros.core.arena import make_arena_config  # noqa: E402
-from gridnav_ros.core.arena_train import arena_agent, arena_config, evaluate, train_arena  # noqa: E402
+from gridnav_ros.core.arena_train import arena_agent, arena_config, evaluate, train_arena, train_pg_arena  # noqa: E402
 from gridnav_ros.core.config import make_config  # noqa: E402
 
 
@@ -78,14 +78,14 @@ def main(argv=None) -> int:
                    help="an arena parameter of the training arenas only (e.g. action_noise=0.05); "
                         "the evaluations run on the arena without it")
     args = p.parse_args(argv)
-    dqn = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.dqn)}
-    arena = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.arena)}
-    pg = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.pg)}
+    dqn = key_values(args.dqn, "--dqn")
+    arena = key_values(args.arena, "--arena")
+    pg = key_values(args.pg, "--pg")
     cfg = make_config({"world": args.world, "obs": args.obs, "algo": args.algo, "seed": args.seed,
                        "num_envs": args.envs, "dqn": dqn, "pg": pg, "arena": arena})
     config = arena_config(cfg)                  # the evaluations' arena
     agent = arena_agent(cfg, config)
-    train_options = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.train_arena)}
+    train_options = key_values(args.train_arena, "--train-arena")
     train_config = make_arena_config({**config.to_dict(), **train_options}) if train_options else config
     eval_seed = 10_000 + args.seed
     random = evaluate(config, "random", args.eval_episodes, seed=eval_seed)
@@ -130,11 +130,8 @@ def main(argv=None) -> int:
         train_arena(train_config, agent, 10 ** 9, num_envs=args.envs, seed=args.seed, callback=on_episode, keep=False,
                     stop=lambda: training_time() >= budget)
     else:
-        from gridnav_ros.core.arena_train import ArenaPool
-        from gridnav_ros.core.pg.vector import train_vector
-
-        train_vector(ArenaPool(train_config, args.envs, args.seed, agent.continuous), agent, callback=on_episode,
-                     stop=lambda: training_time() >= budget)
+        train_pg_arena(train_config, agent, args.envs, args.seed, callback=on_episode,
+                       stop=lambda: training_time() >= budget)
     end = training_time()
     if not results or results[-1]["minutes"] < round(end / 60, 2) - 0.01:     # the budget's own evaluation
         evaluation(clock.get("episode", 0), end)

@@ -418,6 +418,16 @@ def _pg_arena_agent(cfg, config: ArenaConfig):
     return agent
 
 
+def train_pg_arena(config: ArenaConfig, agent, num_envs: int, seed, **kwargs) -> int:
+    """A policy agent's training in ``num_envs`` arenas seeded ``seed``:
+    :func:`~gridnav_ros.core.pg.vector.train_vector` over an :class:`ArenaPool` (``kwargs``: its
+    episodes, steps, stop, callback, ...); returns the episodes finished.
+    """
+    from .pg.vector import train_vector
+
+    return train_vector(ArenaPool(config, num_envs, seed, agent.continuous), agent, **kwargs)
+
+
 def _random_records(config: ArenaConfig, episodes: int, num_envs: int, seed: int, callback) -> None:
     arenas = VecArena(config, num_envs, seed=seed)
     arenas.reset()
@@ -505,10 +515,8 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
 
     t0 = time.perf_counter()
     if cfg.algo in PG_ALGORITHMS:
-        from .pg.vector import train_vector
-
-        train_vector(ArenaPool(config, cfg.num_envs, (cfg.seed, done) if done else cfg.seed, agent.continuous), agent,
-                     episodes=cfg.episodes - done, callback=callback, start_episode=done)
+        train_pg_arena(config, agent, cfg.num_envs, (cfg.seed, done) if done else cfg.seed,
+                       episodes=cfg.episodes - done, callback=callback, start_episode=done)
     elif agent is not None:
         train_arena(config, agent, cfg.episodes - done, num_envs=cfg.num_envs,
                     seed=(cfg.seed, done) if done else cfg.seed, callback=callback, keep=False,

@@ -110,9 +110,8 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
     from ..core.arena import make_arena_config
-    from ..core.arena_train import ArenaPool, arena_agent, arena_config
+    from ..core.arena_train import arena_agent, arena_config, train_pg_arena
     from ..core.config import make_config
-    from ..core.pg.vector import train_vector
 
     cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
@@ -121,8 +120,7 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
     steps: list[int] = []
     t0 = time.perf_counter()
-    train_vector(ArenaPool(noisy, num_envs, seed), agent, steps=transitions,
-                 callback=lambda rec: steps.append(rec.steps))
+    train_pg_arena(noisy, agent, num_envs, seed, steps=transitions, callback=lambda rec: steps.append(rec.steps))
     return config, agent, np.array(steps), time.perf_counter() - t0
 
 
@@ -190,13 +188,15 @@ def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
     def mean(model, arena):
         return float(figures[(model, arena)].mean())
 
+    def ratio_to_random(model):           # on the randomised arena
+        return mean(model, "arena_random") / max(1e-9, mean("random", "arena_random"))
+
     headline = AvoidanceHeadline(obs, episodes, elapsed, mean("trained here", "arena"), float(greedy[0]),
                                  mean("random", "arena"), mean("heuristic", "arena"),
                                  mean("trained here", "arena_random"), mean("random", "arena_random"),
-                                 mean("trained here", "arena_random") / max(1e-9, mean("random", "arena_random")),
+                                 ratio_to_random("trained here"),
                                  ppo_transitions, ppo_elapsed, mean("PPO trained here", "arena"), float(ppo_greedy[0]),
-                                 mean("PPO trained here", "arena_random"),
-                                 mean("PPO trained here", "arena_random") / max(1e-9, mean("random", "arena_random")))
+                                 mean("PPO trained here", "arena_random"), ratio_to_random("PPO trained here"))
     settings = {"episodes": episodes, "num_envs": num_envs, "eval_episodes": evals, "eval_epsilon": EVAL_EPSILON,
                 "dqn": options, "arena": det_config.to_dict(), "variant": ARENA_WORLDS["arena_random"],
                 "ppo": {"transitions": ppo_transitions, "num_envs": ppo_envs, "pg": {"preset": "arena", **pg},
