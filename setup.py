@@ -26,8 +26,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
-    # the C kernels of the core, compiled at first use (gridnav_ros/core/cbuild.py)
-    package_data={f"{PACKAGE}.core": ["*.c"]},
+    # the C kernels of the core, compiled at first use (gridnav_ros/core/base/cbuild.py)
+    package_data={f"{PACKAGE}.core.agents": ["*.c"], f"{PACKAGE}.core.arena": ["*.c"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

@@ -14,7 +14,7 @@
 
 """Actors in seed 004's arena: K arenas in one process vs the seed's worker processes.
 
-Runs :func:`~gridnav_ros.core.arena_train.train_arena` for ``--episodes``
+Runs :func:`~gridnav_ros.core.training.arena.train_arena` for ``--episodes``
 episodes of ``--envs`` arenas with the arenas in this process (``workers 0``)
 and in 2, 4 ... worker processes, interleaved over ``--repeats`` rounds, and
 prints transitions per second (best round; from the first episode's end on, so
@@ -36,10 +36,10 @@ import time
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from gridnav_ros.core.arena import ArenaConfig  # noqa: E402
-from gridnav_ros.core.arena_train import train_arena  # noqa: E402
-from gridnav_ros.core.dqn import make_config  # noqa: E402
-from gridnav_ros.core.dqn.observations import ObservationDQNAgent  # noqa: E402
+from gridnav_ros.core.arena.vec import ArenaConfig  # noqa: E402
+from gridnav_ros.core.training.arena import train_arena  # noqa: E402
+from gridnav_ros.core.agents.dqn import make_config  # noqa: E402
+from gridnav_ros.core.agents.dqn.observations import ObservationDQNAgent  # noqa: E402
 
 
 def rate(config: ArenaConfig, options: dict, envs: int, workers: int, episodes: int) -> float:

@@ -17,7 +17,7 @@
 Not a test: it prints a table.  Frames are environment frames (a step is
 ``frame_skip`` = 3 of them, in each of K arenas).  Cases:
 
-* ``VecArena`` (:mod:`gridnav_ros.core.arena`) for every K of ``--ks`` (1, 16,
+* ``VecArena`` (:mod:`gridnav_ros.core.arena.vec`) for every K of ``--ks`` (1, 16,
   256) and observation of ``--obs`` (scan, state, pixels), in the compiled kernel
   (``VecArena C``, ``arena_kernel.c``) and in numpy (``VecArena numpy``), side by
   side (``--kernel``: both, c or numpy; without a C compiler only numpy);
@@ -63,7 +63,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
-from gridnav_ros.core.arena import ArenaConfig, N_ACTIONS, VecArena, kernel_available  # noqa: E402
+from gridnav_ros.core.arena.vec import ArenaConfig, N_ACTIONS, VecArena, kernel_available  # noqa: E402
 import seed004_loop  # noqa: E402
 
 ACTION_ROWS = 4096          # pre-drawn random actions per case, cycled

@@ -46,9 +46,10 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from gridnav_ros.cli import _key_values as key_values  # noqa: E402
-from gridnav_ros.core.arena import make_arena_config  # noqa: E402
-from gridnav_ros.core.arena_train import arena_agent, arena_config, evaluate, train_arena, train_pg_arena  # noqa: E402
-from gridnav_ros.core.config import make_config  # noqa: E402
+from gridnav_ros.core.arena.vec import make_arena_config  # noqa: E402
+from gridnav_ros.core.training.arena import (arena_agent, arena_config, evaluate, train_arena,  # noqa: E402
+                                             train_pg_arena)
+from gridnav_ros.core.training.config import make_config  # noqa: E402
 
 
 def rss_mib() -> float:

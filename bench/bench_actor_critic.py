@@ -16,7 +16,7 @@
 
 Not a test: it prints a table.  Every agent runs the same seeds on seed 000's open 20x20
 grid (-1 a move, +100 at the goal, shortest path 38 moves) and is scored after every
-episode (:class:`~gridnav_ros.core.metrics.PolicyScorer`).  Columns: ``first`` the first
+episode (:class:`~gridnav_ros.core.records.metrics.PolicyScorer`).  Columns: ``first`` the first
 episode after which the greedy path is a shortest one, ``stable`` the episode from which
 it stays one to the end, ``wall`` seconds per run.
 
@@ -31,10 +31,10 @@ import statistics
 import sys
 import time
 
-from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.pg import TabularActorCritic
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.agents.tabular import EpsilonSchedule, TabularAgent
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.agents.pg import TabularActorCritic
+from gridnav_ros.core.worlds.registry import make_world
 from gridnav_ros.experiments.common import agent_seed, convergence_episodes, train_run
 
 GAMMA = 0.95

@@ -17,9 +17,9 @@
 Not a test: it prints tables.  For each preset (``default``, ``thesis``,
 ``thesis_literal``) and variant (the preset as is, then with Double /
 Dueling / PER / n-step / soft target updates / optimism switched the other
-way) it plays episodes with :func:`gridnav_ros.core.train.run_episode` (what
+way) it plays episodes with :func:`gridnav_ros.core.training.loop.run_episode` (what
 ``train`` does) and scores the greedy policy after every episode with
-:class:`~gridnav_ros.core.metrics.PolicyScorer`.  "as is" runs every seed of
+:class:`~gridnav_ros.core.records.metrics.PolicyScorer`.  "as is" runs every seed of
 ``--seeds``, the variants the first ``--variant-seeds`` of them.
 
 Columns (one value per seed where comma-separated; '-' = not reached)
@@ -51,10 +51,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import torch  # noqa: E402
 
-from gridnav_ros.core.dqn import DQNAgent, collect_throughput, make_config, train_parallel  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer, Streak, summarize  # noqa: E402
-from gridnav_ros.core.train import run_episode  # noqa: E402
-from gridnav_ros.core.worlds import make_world  # noqa: E402
+from gridnav_ros.core.agents.dqn import DQNAgent, collect_throughput, make_config, train_parallel  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer, Streak, summarize  # noqa: E402
+from gridnav_ros.core.training.loop import run_episode  # noqa: E402
+from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 #: variants: name -> option overrides, relative to each preset ("as is" first)
 VARIANTS = {

@@ -21,7 +21,7 @@ On maze25 with the thesis's settings (α 0.8, γ 0.9, ε 0.7 → 0.01 ×0.9 per
 episode, 500 steps per episode), side by side in one process:
 
 - ``python``: today's Python path (``train(kernel=False)``), both planning orders;
-- ``kernel``: the compiled path (``train(kernel=True)``, :mod:`gridnav_ros.core.tabular_kernel`:
+- ``kernel``: the compiled path (``train(kernel=True)``, :mod:`gridnav_ros.core.agents.tabular_kernel`:
   C through ctypes), both planning orders, after a warm-up run that pays its start-up (the
   library's load, or its build on a first run; printed apart);
 - ``textbook``: a plain Dyna-Q loop written here in numba (Sutton & Barto's tabular Dyna-Q:
@@ -58,10 +58,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gridnav_ros.core.config import TrainConfig  # noqa: E402
-from gridnav_ros.core.factory import build_agent, build_world  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer  # noqa: E402
-from gridnav_ros.core.train import train  # noqa: E402
+from gridnav_ros.core.training.config import TrainConfig  # noqa: E402
+from gridnav_ros.core.training.factory import build_agent, build_world  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.training.loop import train  # noqa: E402
 
 try:
     import numba
@@ -185,7 +185,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     E, n, seed = args.episodes, args.planning_steps, args.seed
     pe = args.python_episodes or E
-    from gridnav_ros.core import tabular_kernel as tk
+    from gridnav_ros.core.agents import tabular_kernel as tk
 
     t0 = time.perf_counter()
     if not tk.available():

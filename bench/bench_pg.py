@@ -75,12 +75,12 @@ class Window:
 
 
 def run_ours(task: str, seed: int, steps: int, target: float | None) -> tuple[int | None, float, float]:
-    from gridnav_ros.core.config import make_config
-    from gridnav_ros.core.pg.vector import train_vector
+    from gridnav_ros.core.training.config import make_config
+    from gridnav_ros.core.agents.pg.vector import train_vector
     from gridnav_ros.gym.pg_run import pool_agent
     from gridnav_ros.gym.pool import EnvPool
 
-    from gridnav_ros.core.pg import make_pg_config
+    from gridnav_ros.core.agents.pg import make_pg_config
 
     algo, preset = OURS[task]
     pg = {"preset": preset, "total_steps": steps}     # the schedules run over the same budget as SB3's

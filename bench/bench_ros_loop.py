@@ -49,8 +49,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "bench")]
 
-from gridnav_ros.core.config import load_config  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import load_config  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 
 

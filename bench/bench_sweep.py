@@ -39,7 +39,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402
+from gridnav_ros.core.records.metrics import RESULT_FIELDS  # noqa: E402
 from gridnav_ros.runmany import default_workers  # noqa: E402
 
 

@@ -37,8 +37,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gridnav_ros.core.config import TrainConfig  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import TrainConfig  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 
 THESIS = {  # seed 003, tables 4.1-4.3 (their maze; optimal path 21 steps there)
     "q_learning": {"convergence": 170, "success": 0.658, "time": "20 min"},
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
               f"{r['not_converged']:>10}{r['success']:>9.1%}{str(r['greedy']) + '/' + str(r['optimal']):>11}"
               f"{r['train_s']:>9.2f}{r['wall_s']:>8.2f}   {t['convergence']} / {t['success']:.1%} / {t['time']}")
     if len(results) == 3:
-        from gridnav_ros.core import tabular_kernel
+        from gridnav_ros.core.agents import tabular_kernel
 
         path = "compiled kernel" if tabular_kernel.available() else "Python path"
         print(f"\nsequential / vectorised planning, median training time: "

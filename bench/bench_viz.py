@@ -55,8 +55,8 @@ def view_cost(world_name: str, repeat: int = 20) -> float:
     import numpy as np
     from builtin_interfaces.msg import Time
 
-    from gridnav_ros.core.metrics import PolicyScorer
-    from gridnav_ros.core.worlds import make_world
+    from gridnav_ros.core.records.metrics import PolicyScorer
+    from gridnav_ros.core.worlds.registry import make_world
     from gridnav_ros.nodes import viz
     from gridnav_ros.nodes.policy_view import PolicyViewer
     from gridnav_ros.nodes.robots import make_model

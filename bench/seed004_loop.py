@@ -14,7 +14,7 @@
 
 """Seed 004's own environment loop, object by object, as the seed designs it (§3.1.1-3.1.2).
 
-A reference for :mod:`gridnav_ros.core.arena` (``test/test_arena_seedloop.py``
+A reference for :mod:`gridnav_ros.core.arena.vec` (``test/test_arena_seedloop.py``
 checks that the two agree) and the baseline of ``bench/arena_fps.py``: the
 seed's classes ``EnvObject`` / ``Agent`` / ``Obstacle`` and an ``Environment``
 keeping a Python list of obstacles, with its ``_generate_obstacles`` (Figure
@@ -39,7 +39,7 @@ Where we differ from the seed's text, and why
   4x slower than cv2's, so numpy rendering understates the seed's speed.
 * ``step`` does not write every frame with ``cv2.imwrite``.
 * ``reset`` does not run the seed's extra ``step(0)``: it returns the start
-  frame three times, as :class:`~gridnav_ros.core.arena.VecArena` does.
+  frame three times, as :class:`~gridnav_ros.core.arena.vec.VecArena` does.
 * What the seed leaves open takes ArenaConfig's defaults: radius ``R`` 5 px for
   every object, agent speed 120 px/s, start (200, 300), a move refused when the
   agent's circle would leave the area, the episode done after 3600 frames.  The

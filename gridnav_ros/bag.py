@@ -24,7 +24,7 @@ rosbag2 format version 9, MCAP storage, one file per bag, so ``ros2 bag info``,
 
 The learning curve is drawn from the bag's ``/episode_stats`` messages alone
 (the JSON objects the trainer publishes) with the run folder's own plot
-(:func:`gridnav_ros.core.runlog.plot_curves`).
+(:func:`gridnav_ros.core.records.runlog.plot_curves`).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .core.errors import ConfigError
+from .core.base.errors import ConfigError
 
 #: What ``--record`` records: the training loop, the map and goal, the stats, and
 #: agent_node's visualisation topics (each one only if something publishes it).
@@ -236,7 +236,7 @@ def format_summary(s: BagSummary) -> str:
 
 def plot_bag_curves(s: BagSummary, out: Path) -> Path:
     """The learning curve of the bag's ``/episode_stats`` into ``out``; ConfigError if there is none."""
-    from .core.runlog import plot_curves
+    from .core.records.runlog import plot_curves
 
     records = learning_records(s.stats)
     if not records:

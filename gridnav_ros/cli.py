@@ -36,7 +36,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from .core.errors import ConfigError
+from .core.base.errors import ConfigError
 
 EXIT_USAGE = 2
 #: gridnav train, tabular, without --checkpoint-every: a checkpoint every 10 episodes, but at most once per
@@ -230,7 +230,7 @@ def train_world(cfg):
         from .gym.adapter import make_gym_world
 
         return make_gym_world(cfg.env, seed=cfg.seed, max_steps=cfg.max_steps)
-    from .core.factory import build_world
+    from .core.training.factory import build_world
 
     return build_world(cfg)
 
@@ -241,7 +241,7 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
     """
     import json
 
-    from .core.config import make_config
+    from .core.training.config import make_config
 
     path = Path(run_dir) / "config.json"
     if not path.is_file():
@@ -262,8 +262,8 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from .core.config import make_config
-    from .core.run import run_training
+    from .core.training.config import make_config
+    from .core.training.session import run_training
 
     overrides = _overrides(args)
     if args.checkpoint_every is not None and args.checkpoint_every < 0:
@@ -278,12 +278,12 @@ def cmd_train(args: argparse.Namespace) -> int:
         else:
             cfg = make_config(overrides)
     if cfg.tensorboard:
-        from .core.tensorboard import check_tensorboard_dir
+        from .core.records.tensorboard import check_tensorboard_dir
 
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
-    from .core.arena_train import format_arena_summary, is_arena, run_arena
-    from .core.factory import PG_ALGORITHMS
+    from .core.training.arena import format_arena_summary, is_arena, run_arena
+    from .core.training.factory import PG_ALGORITHMS
 
     if is_arena(cfg.world):
         every = 100 if args.checkpoint_every is None else args.checkpoint_every
@@ -305,7 +305,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                                      checkpoint_min_s=min_s)
         table = format_summary
     if args.json:
-        from .core.runlog import dumps
+        from .core.records.runlog import dumps
 
         print(dumps(summary))
     else:
@@ -314,7 +314,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_worlds(args: argparse.Namespace) -> int:
-    from .core.worlds import BUILTIN_WORLDS, make_world
+    from .core.worlds.registry import BUILTIN_WORLDS, make_world
 
     print(f"{'name':<13} {'size':>7} {'states':>6} {'acts':>4} {'optimal':>7}  {'source':<10} description")
     for name, spec in BUILTIN_WORLDS.items():
@@ -322,8 +322,8 @@ def cmd_worlds(args: argparse.Namespace) -> int:
         size = f"{w.grid.rows}x{w.grid.cols}"
         print(f"{name:<13} {size:>7} {w.n_states:>6} {w.n_actions:>4} {str(w.optimal_steps()):>7}  "
               f"{spec.source.split(' (')[0]:<10} {spec.description}")
-    from .core.arena import ArenaConfig
-    from .core.arena_train import ARENA_WORLDS
+    from .core.arena.vec import ArenaConfig
+    from .core.training.arena import ARENA_WORLDS
 
     c = ArenaConfig()
     for name, variant in ARENA_WORLDS.items():

@@ -45,8 +45,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .core.errors import ConfigError
-from .core.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, Estimate, estimate, is_exact
+from .core.base.errors import ConfigError
+from .core.records.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, Estimate, estimate, is_exact
 
 DEFAULT_BY = "algo"
 DEFAULT_METRIC = "return"
@@ -246,7 +246,7 @@ def numeric_fields(record: dict[str, Any]) -> list[str]:
 
 def load_curve(run: Run, metric: str) -> np.ndarray:
     """``metric`` per episode of ``run`` (episodes.jsonl; a bool as 0/1, null as NaN)."""
-    from .core.runlog import read_records
+    from .core.records.runlog import read_records
 
     records = read_records(run.path / "episodes.jsonl")
     if not records:

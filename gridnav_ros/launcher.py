@@ -52,7 +52,7 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from .core.errors import ConfigError
+from .core.base.errors import ConfigError
 from .nodes.params import NODES, SHARED, check_params, read_params_file, train_config
 
 EXIT_USAGE = 2
@@ -221,7 +221,7 @@ def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace)
 
 def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Every node's checked parameters, and the world the sim will build; ConfigError on the first problem."""
-    from .core.factory import build_world
+    from .core.training.factory import build_world
 
     from .nodes.params import is_arena_world
 
@@ -403,12 +403,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         t, a = checked["trainer_node"], checked["agent_node"]
         run_dir = t["run_dir"]
         if not run_dir:
-            from .core.runlog import default_run_dir
+            from .core.records.runlog import default_run_dir
 
             run_dir = str(default_run_dir(t["out"], t["world"] or "map", t["algorithm"], t["seed"]))
             set_param(params, "run_dir", run_dir, "trainer_node")
         if not a["policy_out"]:     # the agent saves straight into the run folder
-            from .core.factory import policy_file_name
+            from .core.training.factory import policy_file_name
             from .nodes.params import train_config
 
             name = policy_file_name(a["algorithm"], train_config(a).pg)
@@ -458,7 +458,7 @@ def _print_summary(path: Path) -> None:
     import json
 
     from .cli import format_summary
-    from .core.arena_train import format_arena_summary
+    from .core.training.arena import format_arena_summary
 
     try:
         summary = json.loads(path.read_text())

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gridnav_ros.core.metrics import RESULT_FIELDS
+from gridnav_ros.core.records.metrics import RESULT_FIELDS
 
 
 def sweep_trials(folder: Path) -> dict[str, tuple[dict, list[dict]]]:

@@ -17,14 +17,14 @@
 import numpy as np
 import pytest
 
-from gridnav_ros.core.agents import (DynaModel, EpsilonSchedule, TabularAgent, argmax_random,
-                                     load_q_table, td_update)
-from gridnav_ros.core.config import TrainConfig
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.factory import build_agent, build_world
-from gridnav_ros.core.metrics import PolicyScorer, summarize
-from gridnav_ros.core.train import train
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.agents.tabular import (DynaModel, EpsilonSchedule, TabularAgent, argmax_random, load_q_table,
+                                             td_update)
+from gridnav_ros.core.training.config import TrainConfig
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.training.factory import build_agent, build_world
+from gridnav_ros.core.records.metrics import PolicyScorer, summarize
+from gridnav_ros.core.training.loop import train
+from gridnav_ros.core.worlds.registry import make_world
 
 
 def test_td_update_known_answer_scalar_and_batch():

@@ -21,12 +21,12 @@ import pytest
 import torch
 
 from gridnav_ros.cli import main
-from gridnav_ros.core.arena import ArenaConfig, VecArena
-from gridnav_ros.core.arena_train import evaluate, heuristic_actions, train_arena
-from gridnav_ros.core.dqn import make_config
-from gridnav_ros.core.dqn.observations import (ObservationDQNAgent, ObservationStore, pack_frames, store_rows,
-                                               unpack_frames)
-from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.arena.vec import ArenaConfig, VecArena
+from gridnav_ros.core.training.arena import evaluate, heuristic_actions, train_arena
+from gridnav_ros.core.agents.dqn import make_config
+from gridnav_ros.core.agents.dqn.observations import (ObservationDQNAgent, ObservationStore, pack_frames, store_rows,
+                                                      unpack_frames)
+from gridnav_ros.core.base.errors import ConfigError
 
 #: a reduced arena that a smoke-size run can learn: obstacles reach the start within a second
 TINY = dict(size=120.0, start=(60.0, 95.0), max_frames=450, radius=6.0)

@@ -19,9 +19,9 @@ import pickle
 import numpy as np
 import pytest
 
-from gridnav_ros.core import arena as arena_mod
-from gridnav_ros.core.arena import ArenaConfig, N_ACTIONS, VecArena, kernel_available
-from gridnav_ros.core.arena_train import ARENA_WORLDS
+from gridnav_ros.core.arena import vec as arena_mod
+from gridnav_ros.core.arena.vec import ArenaConfig, N_ACTIONS, VecArena, kernel_available
+from gridnav_ros.core.training.arena import ARENA_WORLDS
 
 if not kernel_available():
     pytest.skip("no C compiler (or GRIDNAV_KERNEL=python): the numpy path alone runs", allow_module_level=True)

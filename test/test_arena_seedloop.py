@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core.arena import ACTION_DIRECTIONS, ArenaConfig, VecArena
+from gridnav_ros.core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 

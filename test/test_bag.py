@@ -32,9 +32,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
 
 from gridnav_ros import cli, launcher  # noqa: E402
 from gridnav_ros.bag import check_record_dir, parse_topics, read_bag, typestore_for  # noqa: E402
-from gridnav_ros.core.config import load_config  # noqa: E402
-from gridnav_ros.core.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import load_config  # noqa: E402
+from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 NEVER = QosTime(9223372036, 854775807)

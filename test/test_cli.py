@@ -124,7 +124,7 @@ def test_bad_config_file(tmp_path, capsys):
 
 
 def test_worlds_lists_every_builtin(capsys):
-    from gridnav_ros.core.worlds import WORLD_NAMES
+    from gridnav_ros.core.worlds.registry import WORLD_NAMES
 
     assert main(["worlds"]) == 0
     out = capsys.readouterr().out

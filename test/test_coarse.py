@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core.coarse import coarse_factor, coarsen
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.grid import FREE, WALL, read_map_server
-from gridnav_ros.core.worlds import world_grid
+from gridnav_ros.core.worlds.coarse import coarse_factor, coarsen
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.worlds.grid import FREE, WALL, read_map_server
+from gridnav_ros.core.worlds.registry import world_grid
 
 RES = 0.05
 
@@ -143,9 +143,9 @@ def test_gridnav_train_learns_on_the_coarse_grid(tmp_path):
 
 
 def test_a_route_to_a_cell_avoids_walls_and_the_goal():
-    from gridnav_ros.core.env import GridWorld
-    from gridnav_ros.core.grid import parse_map
-    from gridnav_ros.core.mdp import shortest_route
+    from gridnav_ros.core.worlds.gridworld import GridWorld
+    from gridnav_ros.core.worlds.grid import parse_map
+    from gridnav_ros.core.worlds.mdp import shortest_route
 
     w = GridWorld(parse_map(["S.#", ".G.", "..."]), "thesis")
     moves = [(-1, 0), (1, 0), (0, -1), (0, 1)]
@@ -177,8 +177,8 @@ def test_the_packages_maps_are_found_from_any_folder(tmp_path, monkeypatch):
 
 
 def test_a_huge_map_is_refused_with_a_hint_and_coarse_cells_make_it_usable():
-    from gridnav_ros.core.coarse import coarse_grid
-    from gridnav_ros.core.grid import GridMap
+    from gridnav_ros.core.worlds.coarse import coarse_grid
+    from gridnav_ros.core.worlds.grid import GridMap
 
     values = np.zeros((2000, 2000), dtype=np.int8)          # a 100 m x 100 m SLAM map at 0.05 m
     with pytest.raises(ConfigError, match=r"4,000,000 cells, more than 1,000,000 .* cell_size"):

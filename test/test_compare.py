@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``gridnav compare`` and its statistics (gridnav_ros.core.stats): the table docs/compare.md defines.
+"""``gridnav compare`` and its statistics (gridnav_ros.core.records.stats): the table docs/compare.md defines.
 
 The statistics are checked against values worked out by hand and against a
 brute-force enumeration of the bootstrap written here; the comparison of three
@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from gridnav_ros.cli import main
-from gridnav_ros.core import stats
+from gridnav_ros.core.records import stats
 from gridnav_ros.experiments.report import fmt
 
 REPO = Path(__file__).resolve().parents[1]

@@ -25,14 +25,14 @@ import numpy as np
 import pytest
 
 from gridnav_ros.cli import main
-from gridnav_ros.core.atomic import atomic_copy, atomic_open, atomic_write_text
-from gridnav_ros.core.config import load_config, make_config
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.factory import build_world
-from gridnav_ros.core.mdp import NotConverged, TabularMDP, policy_evaluation, value_iteration
-from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord, RunSummary, Streak, streak_start, summarize
-from gridnav_ros.core.values import coerce
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.base.files import atomic_copy, atomic_open, atomic_write_text
+from gridnav_ros.core.training.config import load_config, make_config
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.training.factory import build_world
+from gridnav_ros.core.worlds.mdp import NotConverged, TabularMDP, policy_evaluation, value_iteration
+from gridnav_ros.core.records.metrics import EpisodeEnd, EpisodeRecord, RunSummary, Streak, streak_start, summarize
+from gridnav_ros.core.base.values import coerce
+from gridnav_ros.core.worlds.registry import make_world
 from gridnav_ros.nodes.params import (agent_specs, load_params_config, read_params_file, sim_specs,
                                       training_settings, validate)
 
@@ -68,7 +68,7 @@ def test_one_coercer_refuses_with_the_label(value, kind, message):
 
 def test_every_reader_spells_booleans_alike():
     """TrainConfig, node parameters and DQN options agree on what a boolean is."""
-    from gridnav_ros.core.dqn.presets import make_config as dqn_config
+    from gridnav_ros.core.agents.dqn.presets import make_config as dqn_config
 
     for word, value in (("on", True), ("no", False), ("TRUE", True)):
         assert make_config({"random_start": word}).random_start is value
@@ -224,7 +224,7 @@ def test_atomic_files_follow_the_umask(tmp_path):
         with atomic_open(tmp_path / "b.bin", "wb") as fh:
             fh.write(b"x")
         atomic_copy(tmp_path / "b.bin", tmp_path / "c.bin")
-        from gridnav_ros.core.agents import TabularAgent
+        from gridnav_ros.core.agents.tabular import TabularAgent
 
         TabularAgent(4, 2).save(tmp_path / "q.npz")
     finally:

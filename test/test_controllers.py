@@ -23,10 +23,10 @@ import json
 import numpy as np
 import pytest
 
-from gridnav_ros.core.coarse import grid_values
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.worlds.coarse import grid_values
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.records.metrics import EpisodeEnd, EpisodeRecord
+from gridnav_ros.core.worlds.registry import make_world
 from gridnav_ros.nodes.agent_control import (RESET_RETRY_S, RUN_DIR_GRACE_S, RUN_DIR_WAIT_S, AgentController, Phase,
                                              Pose, agent_config)
 from gridnav_ros.nodes.params import agent_specs, trainer_specs, validate
@@ -280,7 +280,7 @@ def test_eval_mode_needs_a_readable_policy(tmp_path):
 
 
 def _saved_q(tmp_path):
-    from gridnav_ros.core.agents import TabularAgent
+    from gridnav_ros.core.agents.tabular import TabularAgent
 
     path = tmp_path / "good.npz"
     TabularAgent(16, 4).save(path)
@@ -407,7 +407,7 @@ def test_trainer_setup_refuses_a_run_folder_that_cannot_be(tmp_path):
 
 def test_a_move_without_progress_counts_as_blocked_then_ends_as_stuck(tmp_path):
     """Eval mode: the greedy move (right, from the start) meets a wall the map does not show."""
-    from gridnav_ros.core.agents import TabularAgent
+    from gridnav_ros.core.agents.tabular import TabularAgent
 
     policy = TabularAgent(16, 4)
     policy.Q[0, 3] = 1.0                        # right
@@ -475,7 +475,7 @@ def test_the_cmd_vel_type_is_the_peers():
 
 def test_a_base_that_does_not_move_sideways_is_reported(tmp_path):
     """Holonomic execution on a diff-drive base: linear.y is commanded, the pose does not follow."""
-    from gridnav_ros.core.agents import TabularAgent
+    from gridnav_ros.core.agents.tabular import TabularAgent
 
     policy = TabularAgent(16, 4)
     policy.Q[0, 1] = 1.0                        # down: linear.y < 0 for a holonomic robot
@@ -749,7 +749,7 @@ def test_drive_to_start_routes_around_an_obstacle_the_map_does_not_show(tmp_path
     frame = _observe_world(ctrl, world, 0.0)
     robot = Holonomic(frame, world.grid.start)
     ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
-    from gridnav_ros.core.mdp import shortest_route
+    from gridnav_ros.core.worlds.mdp import shortest_route
 
     goal = world.state_of(world.grid.goal)       # the way back the agent's grid offers first ...
     route, s, cells = shortest_route(goal, [world.state_of((0, 0))], 4, ctrl._route_step), goal, []
@@ -765,7 +765,7 @@ def test_drive_to_start_routes_around_an_obstacle_the_map_does_not_show(tmp_path
 
 def test_a_skid_steer_robot_turns_on_the_goal_to_leave_it(tmp_path):
     """The route back may start with spins on the goal cell (only entering the goal is avoided)."""
-    from gridnav_ros.core.mdp import shortest_route
+    from gridnav_ros.core.worlds.mdp import shortest_route
 
     port = FakeAgentPort(reset_ready=False)
     ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", reset_mode="drive_to_start",

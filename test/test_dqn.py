@@ -24,26 +24,18 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from gridnav_ros.core.config import TrainConfig  # noqa: E402
-from gridnav_ros.core.dqn import (  # noqa: E402
-    Batch,
-    DQNAgent,
-    ReplayBuffer,
-    SumTree,
-    dqn_options,
-    encoding_table,
-    make_config,
-    make_dqn_agent,
-    train_parallel,
-)
-from gridnav_ros.core.dqn.network import QNetwork  # noqa: E402
-from gridnav_ros.core.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.factory import build_agent  # noqa: E402
-from gridnav_ros.core.grid import parse_map  # noqa: E402
-from gridnav_ros.core.env import GridWorld  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer  # noqa: E402
-from gridnav_ros.core.train import train  # noqa: E402
-from gridnav_ros.core.worlds import make_world  # noqa: E402
+from gridnav_ros.core.training.config import TrainConfig  # noqa: E402
+from gridnav_ros.core.agents.dqn import (Batch, DQNAgent, ReplayBuffer, SumTree,  # noqa: E402
+                                         dqn_options, encoding_table,
+                                         make_config, make_dqn_agent, train_parallel)
+from gridnav_ros.core.agents.dqn.network import QNetwork  # noqa: E402
+from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.training.factory import build_agent  # noqa: E402
+from gridnav_ros.core.worlds.grid import parse_map  # noqa: E402
+from gridnav_ros.core.worlds.gridworld import GridWorld  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.training.loop import train  # noqa: E402
+from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 #: small, fast settings for the learning tests
 FAST = dict(hidden=[32], warmup=32, batch_size=32, buffer_size=5000, target_update=25,

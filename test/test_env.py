@@ -17,12 +17,12 @@
 import numpy as np
 import pytest
 
-from gridnav_ros.core.env import GridWorld
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.grid import parse_map
-from gridnav_ros.core.mdp import TabularMDP, policy_evaluation, value_iteration
-from gridnav_ros.core.rewards import Event, make_reward
-from gridnav_ros.core.worlds import WORLD_NAMES, make_world
+from gridnav_ros.core.worlds.gridworld import GridWorld
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.worlds.grid import parse_map
+from gridnav_ros.core.worlds.mdp import TabularMDP, policy_evaluation, value_iteration
+from gridnav_ros.core.worlds.rewards import Event, make_reward
+from gridnav_ros.core.worlds.registry import WORLD_NAMES, make_world
 
 UP, DOWN, LEFT, RIGHT = range(4)
 

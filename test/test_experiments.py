@@ -34,11 +34,11 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.grid import generate_maze
-from gridnav_ros.core.mdp import value_iteration
-from gridnav_ros.core.metrics import EpisodeRecord
-from gridnav_ros.core.worlds import MAZE25_DENSITY, make_world
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.worlds.grid import generate_maze
+from gridnav_ros.core.worlds.mdp import value_iteration
+from gridnav_ros.core.records.metrics import EpisodeRecord
+from gridnav_ros.core.worlds.registry import MAZE25_DENSITY, make_world
 from gridnav_ros.experiments import get_study, list_studies, run_all, run_study
 from gridnav_ros.experiments import common, dyna_maze, policy, seed000, seed002, seed003
 from gridnav_ros.experiments.cli import add_arguments, run_cli
@@ -512,7 +512,7 @@ def test_render_reads_only_its_result(smoke, name, tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("render trained or recomputed")
 
-    import gridnav_ros.core.train as core_train
+    import gridnav_ros.core.training.loop as core_train
     for module in (common, seed000, seed002, seed003, dyna_maze, core_train, policy,
                    __import__("gridnav_ros.experiments.seed001", fromlist=["x"])):
         for attr in _TRAINING:

@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.grid import (WALL, bfs_distances, generate_maze, load_map, parse_map,
-                                   save_map_server, shortest_path_length)
-from gridnav_ros.core.worlds import MAZE25_DENSITY, MAZE25_SEED, world_grid
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.worlds.grid import (WALL, bfs_distances, generate_maze, load_map, parse_map, save_map_server,
+                                          shortest_path_length)
+from gridnav_ros.core.worlds.registry import MAZE25_DENSITY, MAZE25_SEED, world_grid
 
 MAPS = Path(__file__).resolve().parents[1] / "maps"
 

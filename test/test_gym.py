@@ -25,12 +25,12 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import gridnav_ros.gym as gg  # noqa: E402
-from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent  # noqa: E402
-from gridnav_ros.core.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer  # noqa: E402
-from gridnav_ros.core.rewards import Event  # noqa: E402
-from gridnav_ros.core.train import train  # noqa: E402
-from gridnav_ros.core.worlds import WORLD_NAMES  # noqa: E402
+from gridnav_ros.core.agents.tabular import EpsilonSchedule, TabularAgent  # noqa: E402
+from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.worlds.rewards import Event  # noqa: E402
+from gridnav_ros.core.training.loop import train  # noqa: E402
+from gridnav_ros.core.worlds.registry import WORLD_NAMES  # noqa: E402
 from gridnav_ros.gym.adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld,  # noqa: E402
                                      make_gym_world, parse_success)
 
@@ -255,8 +255,8 @@ def test_bad_environments_are_config_errors():
 
 def test_the_trainer_runs_on_a_gymnasium_id():
     from gridnav_ros.cli import train_world
-    from gridnav_ros.core.config import load_config
-    from gridnav_ros.core.run import run_training
+    from gridnav_ros.core.training.config import load_config
+    from gridnav_ros.core.training.session import run_training
 
     cfg = load_config(overrides={"env": "CliffWalking-v1", "algo": "q_learning", "episodes": 200,
                                  "alpha": 0.5, "gamma": 0.99, "epsilon": 1.0, "epsilon_decay": 0.97})
@@ -270,7 +270,7 @@ def test_the_trainer_runs_on_a_gymnasium_id():
 
 def test_box_dqn_ring_feeds_the_core_dqn():
     torch = pytest.importorskip("torch")
-    from gridnav_ros.core.train import run_episode
+    from gridnav_ros.core.training.loop import run_episode
     from gridnav_ros.gym.box_dqn import box_ring_rows, make_box_dqn
 
     options = {"hidden": [16], "buffer_size": 64, "batch_size": 8, "warmup": 8, "n_step": 1}

@@ -23,16 +23,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core.agents import TabularAgent
-from gridnav_ros.core.checkpoint import load_checkpoint, save_checkpoint
-from gridnav_ros.core.config import TrainConfig
-from gridnav_ros.core.env import GridWorld
-from gridnav_ros.core.factory import build_agent, build_world
-from gridnav_ros.core.grid import parse_map
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.train import train
+from gridnav_ros.core.agents.tabular import TabularAgent
+from gridnav_ros.core.agents.checkpoint import load_checkpoint, save_checkpoint
+from gridnav_ros.core.training.config import TrainConfig
+from gridnav_ros.core.worlds.gridworld import GridWorld
+from gridnav_ros.core.training.factory import build_agent, build_world
+from gridnav_ros.core.worlds.grid import parse_map
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.training.loop import train
 
-tk = pytest.importorskip("gridnav_ros.core.tabular_kernel")
+tk = pytest.importorskip("gridnav_ros.core.agents.tabular_kernel")
 if not tk.available():
     pytest.skip("no C compiler (or GRIDNAV_KERNEL=python): the Python path alone runs",
                 allow_module_level=True)
@@ -178,7 +178,7 @@ def test_compiled_scorer_equals_the_python_scorer():
             Q = rng.integers(0, 3, size=(w.n_states, w.n_actions)).astype(float) if i % 2 else \
                 rng.normal(size=(w.n_states, w.n_actions))
             if i == 0:
-                from gridnav_ros.core.mdp import value_iteration
+                from gridnav_ros.core.worlds.mdp import value_iteration
                 Q = value_iteration(w.mdp(), 0.99)[1]
             if i == 3:
                 Q[rng.integers(w.n_states, size=w.n_states // 3), 1] = np.nan     # np.argmax: the first NaN
@@ -187,7 +187,7 @@ def test_compiled_scorer_equals_the_python_scorer():
 
 
 def test_what_the_kernel_does_not_take():
-    from gridnav_ros.core.kinematic_world import KinematicGridWorld
+    from gridnav_ros.core.worlds.kinematic import KinematicGridWorld
 
     _, w, agent = setup("grid4")
     assert tk.supports(w, agent)
@@ -217,11 +217,11 @@ def test_switched_off_by_the_environment(monkeypatch):
 
 DIGEST = """
 import numpy as np
-from gridnav_ros.core import tabular_kernel
-from gridnav_ros.core.config import TrainConfig
-from gridnav_ros.core.factory import build_agent, build_world
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.train import train
+from gridnav_ros.core.agents import tabular_kernel
+from gridnav_ros.core.training.config import TrainConfig
+from gridnav_ros.core.training.factory import build_agent, build_world
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.training.loop import train
 
 
 def digest():
@@ -261,7 +261,7 @@ def test_without_a_compiler_the_python_path_gives_the_same_results(tmp_path, cc)
 
 def test_the_library_is_built_once_into_the_cache_and_loaded_from_it(tmp_path):
     """A fresh cache: the first process compiles; the next one loads the library, with no compiler on its PATH."""
-    code = "from gridnav_ros.core import tabular_kernel as tk; print(tk.available())"
+    code = "from gridnav_ros.core.agents import tabular_kernel as tk; print(tk.available())"
     env = dict(os.environ, PYTHONPATH=str(ROOT), **{tk.CACHE_ENV: str(tmp_path)})
     env.pop(tk.ENV_SWITCH, None)
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
@@ -278,7 +278,7 @@ def test_the_library_is_built_once_into_the_cache_and_loaded_from_it(tmp_path):
 def test_no_plot_skips_curves_and_the_plot_writer_still_draws(tmp_path):
     """``gridnav train --no-plot`` writes the run folder less curves.png; ``plot_curves`` draws a PNG."""
     from gridnav_ros.cli import main
-    from gridnav_ros.core.runlog import plot_curves, read_records
+    from gridnav_ros.core.records.runlog import plot_curves, read_records
 
     run_dir = tmp_path / "run"
     assert main(["train", "--world", "grid4", "--algo", "q_learning", "--episodes", "15", "--seed", "2",

@@ -16,14 +16,14 @@
 
 import numpy as np
 
-from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent
-from gridnav_ros.core.grid import parse_map
-from gridnav_ros.core.kinematic_world import KinematicGridWorld
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.rewards import Event
-from gridnav_ros.core.ssmr import SSMRAction
-from gridnav_ros.core.train import train
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.agents.tabular import EpsilonSchedule, TabularAgent
+from gridnav_ros.core.worlds.grid import parse_map
+from gridnav_ros.core.worlds.kinematic import KinematicGridWorld
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.worlds.rewards import Event
+from gridnav_ros.core.robots.ssmr import SSMRAction
+from gridnav_ros.core.training.loop import train
+from gridnav_ros.core.worlds.registry import make_world
 
 
 def test_state_is_cell_and_heading_and_every_action_changes_it():
@@ -80,7 +80,7 @@ def test_dyna_q_drives_the_robot_to_the_goal():
 
 def test_a_diagonal_move_past_a_corner_is_blocked():
     """Seed: a robot cannot pass between two obstacles that touch at a corner, nor graze one."""
-    from gridnav_ros.core.ssmr import SSMRAction
+    from gridnav_ros.core.robots.ssmr import SSMRAction
 
     w = KinematicGridWorld(parse_map(["S...#", ".##.#", "...#G", "#...."]), "thesis")
     fwd = SSMRAction.FORWARD

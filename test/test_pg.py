@@ -25,18 +25,18 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from gridnav_ros.cli import main  # noqa: E402
-from gridnav_ros.core.config import make_config  # noqa: E402
-from gridnav_ros.core.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.factory import build_agent, build_world  # noqa: E402
-from gridnav_ros.core.pg import (ActionSpec, PolicyAgent, TabularActorCritic, gae, make_pg_config,  # noqa: E402
-                                 returns_to_go)
-from gridnav_ros.core.pg.distributions import (categorical_entropy, categorical_log_prob,  # noqa: E402
-                                               gaussian_entropy, gaussian_log_prob, sample_categorical,
-                                               tanh_log_det)
-from gridnav_ros.core.pg.losses import clipped_surrogate, value_loss  # noqa: E402
-from gridnav_ros.core.pg.network import ActorCriticNet  # noqa: E402
-from gridnav_ros.core.pg.optim import FlatOptimizer  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import make_config  # noqa: E402
+from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.training.factory import build_agent, build_world  # noqa: E402
+from gridnav_ros.core.agents.pg import (ActionSpec, PolicyAgent, TabularActorCritic, gae,  # noqa: E402
+                                        make_pg_config, returns_to_go)
+from gridnav_ros.core.agents.pg.distributions import (categorical_entropy,  # noqa: E402
+                                                      categorical_log_prob, gaussian_entropy,
+                                                      gaussian_log_prob, sample_categorical, tanh_log_det)
+from gridnav_ros.core.agents.pg.losses import clipped_surrogate, value_loss  # noqa: E402
+from gridnav_ros.core.agents.pg.network import ActorCriticNet  # noqa: E402
+from gridnav_ros.core.agents.pg.optim import FlatOptimizer  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 
 # ------------------------------------------------------------------ returns and advantages
 
@@ -326,7 +326,7 @@ class _Killed(Exception):
     {"world": "windy5", "algo": "actor_critic", "pg": {"network": "tabular", "lr": 0.3}},
 ])
 def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
-    from gridnav_ros.core.runlog import read_records
+    from gridnav_ros.core.records.runlog import read_records
 
     cfg = dict(settings, episodes=20, seed=4, plot=False)
     run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=6)
@@ -346,7 +346,7 @@ def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
 
 
 def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
-    from gridnav_ros.core.arena_train import run_arena
+    from gridnav_ros.core.training.arena import run_arena
 
     cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "episodes": 12, "num_envs": 4, "seed": 1,
                        "eval_episodes": 4, "pg": {"n_steps": 16, "batch_size": 32}, "run_dir": str(tmp_path / "a"),
@@ -365,8 +365,8 @@ def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
 
 
 def test_the_arena_policy_agents_default_to_the_arena_preset():
-    from gridnav_ros.core.arena_train import arena_agent, arena_config
-    from gridnav_ros.core.pg.presets import PRESETS
+    from gridnav_ros.core.training.arena import arena_agent, arena_config
+    from gridnav_ros.core.agents.pg.presets import PRESETS
 
     def agent(pg):
         cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "num_envs": 2, "pg": pg})
@@ -379,8 +379,8 @@ def test_the_arena_policy_agents_default_to_the_arena_preset():
 
 
 def test_a_continuous_velocity_command_in_the_arena(tmp_path):
-    from gridnav_ros.core.arena import ACTION_DIRECTIONS, ArenaConfig, VecArena
-    from gridnav_ros.core.arena_train import run_arena
+    from gridnav_ros.core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
+    from gridnav_ros.core.training.arena import run_arena
 
     # a unit command along an action's direction moves exactly as that action
     a, b = VecArena(ArenaConfig(obs="state"), 3, seed=2), VecArena(ArenaConfig(obs="state"), 3, seed=2)

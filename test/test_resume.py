@@ -25,12 +25,12 @@ import time
 import numpy as np
 import pytest
 
-from gridnav_ros.core.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
-from gridnav_ros.core.config import make_config
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.factory import build_agent, build_world
-from gridnav_ros.core.run import run_training
-from gridnav_ros.core.runlog import read_records
+from gridnav_ros.core.agents.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
+from gridnav_ros.core.training.config import make_config
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.training.factory import build_agent, build_world
+from gridnav_ros.core.training.session import run_training
+from gridnav_ros.core.records.runlog import read_records
 
 FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "greedy_optimal",
            "success_rate", "convergence_episode")
@@ -121,7 +121,7 @@ def test_a_dqn_run_cannot_be_resumed_and_says_why(tmp_path):
 
 
 def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path, monkeypatch):
-    import gridnav_ros.core.checkpoint as checkpoint
+    import gridnav_ros.core.agents.checkpoint as checkpoint
 
     written = []
     real = checkpoint.save_checkpoint

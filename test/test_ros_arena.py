@@ -32,7 +32,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import Image, LaserScan, Range  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from gridnav_ros.core.arena import ArenaConfig, VecArena  # noqa: E402
+from gridnav_ros.core.arena.vec import ArenaConfig, VecArena  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
@@ -206,8 +206,8 @@ def test_lockstep_arena_run_is_the_headless_run(tmp_path, time_feature):
     """sim_node + agent_node + trainer_node in lock-step = run_arena with one arena, episode for episode
     (with the time feature, the agent counts the frames from the stamps as VecArena does).
     """
-    from gridnav_ros.core.arena_train import run_arena
-    from gridnav_ros.core.config import make_config
+    from gridnav_ros.core.training.arena import run_arena
+    from gridnav_ros.core.training.config import make_config
 
     episodes, seed = 4, 3
     run = tmp_path / "run"

@@ -98,7 +98,7 @@ def test_the_installed_package_builds_its_tabular_kernel(install, tmp_path):
     env = _installed_env(install)
     env["GRIDNAV_KERNEL_CACHE"] = str(tmp_path / "cache")
     env.pop("GRIDNAV_KERNEL", None)
-    code = ("from gridnav_ros.core import tabular_kernel as tk; "
+    code = ("from gridnav_ros.core.agents import tabular_kernel as tk; "
             "print(tk.SOURCE); print(tk.available())")
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, env=env,
                          timeout=120)

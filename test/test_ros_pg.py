@@ -24,8 +24,8 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from gridnav_ros.core.config import load_config  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import load_config  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, json_lines, node_env  # noqa: E402
 

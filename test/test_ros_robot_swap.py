@@ -35,11 +35,11 @@ from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from gridnav_ros.core.agents import EpsilonSchedule, TabularAgent  # noqa: E402
-from gridnav_ros.core.grid import load_map  # noqa: E402
-from gridnav_ros.core.kinematic_world import KinematicGridWorld  # noqa: E402
-from gridnav_ros.core.metrics import PolicyScorer  # noqa: E402
-from gridnav_ros.core.train import train  # noqa: E402
+from gridnav_ros.core.agents.tabular import EpsilonSchedule, TabularAgent  # noqa: E402
+from gridnav_ros.core.worlds.grid import load_map  # noqa: E402
+from gridnav_ros.core.worlds.kinematic import KinematicGridWorld  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.training.loop import train  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import REPO, NodeProcess, Probe, node_env, write_params  # noqa: E402
@@ -143,7 +143,7 @@ def test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle(tmp_p
 
 def _greedy_cells(q_file, map_file):
     """The cells of the greedy path of a holonomic Q-table on a map (excluding the start)."""
-    from gridnav_ros.core.env import GridWorld
+    from gridnav_ros.core.worlds.gridworld import GridWorld
 
     world = GridWorld(load_map(map_file), "step")
     q = np.load(q_file, allow_pickle=False)["Q"]
@@ -160,7 +160,7 @@ def _greedy_cells(q_file, map_file):
 
 
 def _train_holonomic(map_file, out):
-    from gridnav_ros.core.env import GridWorld
+    from gridnav_ros.core.worlds.gridworld import GridWorld
 
     world = GridWorld(load_map(map_file), "step", max_steps=200, seed=0)
     agent = TabularAgent(world.n_states, world.n_actions, algorithm="dyna_q", n_planning=50, gamma=0.95,

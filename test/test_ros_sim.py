@@ -27,7 +27,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from gridnav_ros.core.grid import GridMap, parse_map, save_map_server  # noqa: E402
+from gridnav_ros.core.worlds.grid import GridMap, parse_map, save_map_server  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.compat import tf_message_type  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402

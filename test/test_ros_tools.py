@@ -36,9 +36,9 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters  # noqa: E402
 from rclpy.parameter import parameter_value_to_python  # noqa: E402
 
-from gridnav_ros.core.config import make_config  # noqa: E402
-from gridnav_ros.core.metrics import RESULT_FIELDS  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import make_config  # noqa: E402
+from gridnav_ros.core.records.metrics import RESULT_FIELDS  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import TIMEOUT, NodeProcess, Probe, node_env, write_params  # noqa: E402

@@ -26,8 +26,8 @@ pytest.importorskip("rclpy")
 
 from std_msgs.msg import String  # noqa: E402
 
-from gridnav_ros.core.config import load_config  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
+from gridnav_ros.core.training.config import load_config  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from gridnav_ros.nodes.trainer_node import STATS_FIELDS  # noqa: E402
@@ -127,7 +127,7 @@ def _has_dqn() -> bool:
     if importlib.util.find_spec("torch") is None:
         return False
     try:
-        from gridnav_ros.core import dqn
+        from gridnav_ros.core.agents import dqn
     except ImportError:
         return False
     return hasattr(dqn, "make_dqn_agent")

@@ -24,15 +24,15 @@ import re
 import numpy as np
 import pytest
 
-from gridnav_ros.core.config import load_config
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.factory import agent_rng, build_agent, build_world
-from gridnav_ros.core.factory import build_world as headless_world
-from gridnav_ros.core.grid import WALL, parse_map
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.rewards import Event
-from gridnav_ros.core.ssmr import SSMRAction, wrap_angle
-from gridnav_ros.core.train import train
+from gridnav_ros.core.training.config import load_config
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.training.factory import agent_rng, build_agent, build_world
+from gridnav_ros.core.training.factory import build_world as headless_world
+from gridnav_ros.core.worlds.grid import WALL, parse_map
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.worlds.rewards import Event
+from gridnav_ros.core.robots.ssmr import SSMRAction, wrap_angle
+from gridnav_ros.core.training.loop import train
 from gridnav_ros.nodes.distro import default_stamped_cmd_vel
 from gridnav_ros.nodes.domain import lease_domain
 from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
@@ -151,8 +151,7 @@ def test_occupancy_rows_bottom_first_and_unknown_is_occupied():
 
 def test_message_conversions():
     pytest.importorskip("geometry_msgs")
-    from gridnav_ros.nodes.convert import (occupancy_from_message, occupancy_grid, quaternion_to_yaw,
-                                           yaw_to_quaternion)
+    from gridnav_ros.nodes.convert import occupancy_from_message, occupancy_grid, quaternion_to_yaw, yaw_to_quaternion
 
     for yaw in (0.0, 1.0, -2.5, math.pi):
         assert wrap_angle(quaternion_to_yaw(*yaw_to_quaternion(yaw)) - yaw) == pytest.approx(0.0, abs=1e-12)

@@ -26,7 +26,7 @@ pytest.importorskip("visualization_msgs")
 from nav_msgs.msg import OccupancyGrid, Path  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from gridnav_ros.core.worlds import make_world  # noqa: E402
+from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402

@@ -20,7 +20,7 @@ import sys
 
 import pytest
 
-from gridnav_ros.core.errors import ConfigError
+from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.experiments import run_all
 from gridnav_ros.runmany import Task, run_tasks
 from gridnav_ros.runmany.engine import check_engine

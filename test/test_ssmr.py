@@ -20,25 +20,10 @@ import math
 
 import pytest
 
-from gridnav_ros.core.ssmr import (
-    Arena,
-    KinematicModel,
-    SSMRAction,
-    SSMRControl,
-    SSMRParams,
-    action_wheel_speeds,
-    bin_heading,
-    body_velocity,
-    cell_center,
-    default_control,
-    heading_bin,
-    integrate,
-    pose_to_cell,
-    side_velocities,
-    wheel_speeds,
-    world_velocity,
-    wrap_angle,
-)
+from gridnav_ros.core.robots.ssmr import (Arena, KinematicModel, SSMRAction, SSMRControl, SSMRParams,
+                                          action_wheel_speeds, bin_heading, body_velocity, cell_center,
+                                          default_control, heading_bin, integrate, pose_to_cell, side_velocities,
+                                          wheel_speeds, world_velocity, wrap_angle)
 
 P = SSMRParams()
 P0 = SSMRParams(x_icr=0.0)

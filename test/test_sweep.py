@@ -27,8 +27,8 @@ from pathlib import Path
 import pytest
 
 from gridnav_ros.cli import main
-from gridnav_ros.core.errors import ConfigError
-from gridnav_ros.core.metrics import RESULT_FIELDS
+from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.records.metrics import RESULT_FIELDS
 from gridnav_ros.runmany.sweep import draw_trials, load_sweep
 from sweep_trials import sweep_trials
 

@@ -31,11 +31,11 @@ pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator, SCALARS  # noqa: E402
 
 from gridnav_ros.cli import main  # noqa: E402
-from gridnav_ros.core.config import make_config  # noqa: E402
-from gridnav_ros.core.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.run import run_training  # noqa: E402
-from gridnav_ros.core.runlog import read_records  # noqa: E402
-from gridnav_ros.core.tensorboard import TAGS  # noqa: E402
+from gridnav_ros.core.training.config import make_config  # noqa: E402
+from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
+from gridnav_ros.core.training.session import run_training  # noqa: E402
+from gridnav_ros.core.records.runlog import read_records  # noqa: E402
+from gridnav_ros.core.records.tensorboard import TAGS  # noqa: E402
 
 ROLLOUT = ("rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/success_rate")
 #: What a tabular run on a grid writes: no loss.
@@ -229,7 +229,7 @@ class _Port:
 
 
 def test_the_trainer_logs_its_records_and_the_agents_loss(tmp_path):
-    from gridnav_ros.core.metrics import EpisodeEnd, EpisodeRecord
+    from gridnav_ros.core.records.metrics import EpisodeEnd, EpisodeRecord
     from gridnav_ros.nodes.params import trainer_specs, validate
     from gridnav_ros.nodes.trainer_control import TrainerController, trainer_setup
 

@@ -21,10 +21,10 @@ import math
 import numpy as np
 import pytest
 
-from gridnav_ros.core.grid import WALL
-from gridnav_ros.core.mdp import value_iteration
-from gridnav_ros.core.metrics import PolicyScorer
-from gridnav_ros.core.worlds import make_world
+from gridnav_ros.core.worlds.grid import WALL
+from gridnav_ros.core.worlds.mdp import value_iteration
+from gridnav_ros.core.records.metrics import PolicyScorer
+from gridnav_ros.core.worlds.registry import make_world
 from gridnav_ros.nodes.policy_view import MOVE, STAY, TURN, PolicyViewer
 from gridnav_ros.nodes.robots import make_model
 from gridnav_ros.nodes.worlds import map_frame

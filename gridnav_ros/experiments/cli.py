@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_cli(args: argparse.Namespace) -> int:
     """Carry out ``gridnav experiment ...``; returns the exit status."""
-    from ..core.errors import ConfigError
+    from ..core.base.errors import ConfigError
     from . import list_studies, run_all, run_study
 
     if args.action == "list":

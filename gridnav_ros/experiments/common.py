@@ -17,8 +17,8 @@
 A study trains one :class:`Run` per (setting, seed) with :func:`train_run`
 and turns the runs into curves (``(seeds, episodes)`` arrays) and table
 cells.  The optimum always comes from the exact model: the world's
-``optimal_steps()`` (BFS over the model, :func:`~gridnav_ros.core.mdp.optimal_steps`), value iteration
-(:func:`~gridnav_ros.core.mdp.value_iteration`) and the greedy rollout of
+``optimal_steps()`` (BFS over the model, :func:`~gridnav_ros.core.worlds.mdp.optimal_steps`), value iteration
+(:func:`~gridnav_ros.core.worlds.mdp.value_iteration`) and the greedy rollout of
 Q* (:func:`rollout`).
 """
 
@@ -32,10 +32,10 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..core.agents import EpsilonSchedule, TabularAgent
-from ..core.mdp import TabularMDP, value_iteration
-from ..core.metrics import EpisodeRecord, PolicyScorer, streak_start, summarize
-from ..core.train import run_episode
+from ..core.agents.tabular import EpsilonSchedule, TabularAgent
+from ..core.worlds.mdp import TabularMDP, value_iteration
+from ..core.records.metrics import EpisodeRecord, PolicyScorer, streak_start, summarize
+from ..core.training.loop import run_episode
 
 
 # ------------------------------------------------------------------ agents

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.metrics import PolicyScorer, streak_start
-from ..core.worlds import make_world
+from ..core.records.metrics import PolicyScorer, streak_start
+from ..core.worlds.registry import make_world
 from .common import convergence_episodes, run_seeds, stack, tabular_agent
 from .report import Report, fmt, mean_or_none
 from .study import StudyContext, find

@@ -17,7 +17,7 @@ every agent family, and policy gradients on CartPole.
 
 * ``s000_actor_critic`` -- seed 000's actor-critic on the 20x20 grid: a base learning rate, ×0.1,
   ×10, ×100, and the base with γ 0.5.  The seed does not give its network or its base rate; we use
-  the tabular one-step actor-critic (Sutton & Barto §13.5, :class:`~gridnav_ros.core.pg.TabularActorCritic`),
+  the tabular one-step actor-critic (Sutton & Barto §13.5, :class:`~gridnav_ros.core.agents.pg.TabularActorCritic`),
   whose step size plays the learning rate's part, with the base 0.01 and γ 0.95 (the lecture's).
 * ``s000_goal_centre`` -- the same actor-critic on the 20x20 *wrapping* grid (the seed: "an edge
   wrapping environment"), goal in the corner -- two wrapping moves from the start -- or the centre.
@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.config import make_config
-from ..core.metrics import PolicyScorer
-from ..core.worlds import make_world
+from ..core.training.config import make_config
+from ..core.records.metrics import PolicyScorer
+from ..core.worlds.registry import make_world
 from .common import (Run, agent_seed, convergence_episodes, final_greedy_steps, optimum, run_seeds, stack,
                      success_rate, train_run, window_mean)
 from .report import Report, fmt, mean_or_none
@@ -49,7 +49,7 @@ AC_BASE_LR = 0.01
 
 def actor_critic(world, seed: int, lr: float, gamma: float = AC_GAMMA):
     """The tabular actor-critic of these studies (actor and critic with the same step size)."""
-    from ..core.pg import TabularActorCritic
+    from ..core.agents.pg import TabularActorCritic
 
     return TabularActorCritic(world.n_states, world.n_actions, lr=lr, gamma=gamma, rng=agent_seed(seed))
 
@@ -229,7 +229,7 @@ COMPARE_AGENTS = (
 
 
 def _compare_agent(world, seed: int, algo: str, options: dict):
-    from ..core.factory import build_agent
+    from ..core.training.factory import build_agent
     from .seed000 import lecture_agent
 
     if algo == "q_learning":
@@ -325,7 +325,7 @@ class PolicyGradientResult:
 
 
 def _pg_cartpole(algo: str, options: dict, episodes: int, seed: int, max_steps: int):
-    from ..core.pg.vector import train_vector
+    from ..core.agents.pg.vector import train_vector
     from ..gym.pg_run import pool_agent
     from ..gym.pool import EnvPool
 

@@ -30,7 +30,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..core.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, bootstrap_band
+from ..core.records.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, bootstrap_band
 
 
 def fmt(value: Any, digits: int = 3) -> str:
@@ -100,7 +100,7 @@ def curve_bands(curves: Mapping[str, np.ndarray], window: int = 1, confidence: f
 
     Each value of ``curves`` is a ``(runs, points)`` array (one row per seed); each
     row is smoothed first (:func:`smooth`, a trailing moving average over
-    ``window``), then :func:`~gridnav_ros.core.stats.bootstrap_band` gives the mean
+    ``window``), then :func:`~gridnav_ros.core.records.stats.bootstrap_band` gives the mean
     across runs and its pointwise ``confidence`` percentile-bootstrap interval
     (seeded: the same curves give the same band; one run: ``low == high == mean``).
     """

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from .report import Report, fmt
 from .study import Study, StudyContext, headline_of
 

@@ -32,11 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.agents import EpsilonSchedule
-from ..core.metrics import PolicyScorer, streak_start
-from ..core.worlds import make_world
-from .common import (Run, all_starts, convergence_episodes, final_greedy_steps, optimum, rollout,
-                     run_seeds, stack, success_rate, tabular_agent, train_run, window_mean)
+from ..core.agents.tabular import EpsilonSchedule
+from ..core.records.metrics import PolicyScorer, streak_start
+from ..core.worlds.registry import make_world
+from .common import (Run, all_starts, convergence_episodes, final_greedy_steps, optimum, rollout, run_seeds, stack,
+                     success_rate, tabular_agent, train_run, window_mean)
 from .report import Report, fmt, mean_or_none
 from .study import StudyContext, find
 
@@ -799,8 +799,8 @@ class DqnEncodingResult:
 
 def compute_dqn_encoding(ctx: StudyContext) -> DqnEncodingResult:
     """DQN with a one-hot state versus (row, col) coordinates on the static 5x5 grid."""
-    from ..core.dqn import DQNAgent, make_config
-    from ..core.dqn.encodings import encoding_table
+    from ..core.agents.dqn import DQNAgent, make_config
+    from ..core.agents.dqn.encodings import encoding_table
 
     episodes = ctx.pick(300, 8)
     world = static5(0, max_steps=DQN_MAX_STEPS)

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.agents import EpsilonSchedule
-from ..core.worlds import make_world
+from ..core.agents.tabular import EpsilonSchedule
+from ..core.worlds.registry import make_world
 from .common import optimum, rollout, run_seeds, stack, success_rate, tabular_agent, window_mean
 from .report import Report, fmt, mean_or_none
 from .study import StudyContext

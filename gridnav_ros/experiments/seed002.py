@@ -33,9 +33,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..core.agents import EpsilonSchedule
-from ..core.mdp import TabularMDP
-from ..core.worlds import make_world
+from ..core.agents.tabular import EpsilonSchedule
+from ..core.worlds.mdp import TabularMDP
+from ..core.worlds.registry import make_world
 from .common import run_seeds, stack, success_rate, tabular_agent, window_mean
 from .report import Report, fmt, mean_or_none
 from .runner import available
@@ -219,7 +219,7 @@ def _basic_policy_returns(episodes: int, seed: int, max_steps: int) -> np.ndarra
 
 
 def _dqn_run(options: dict, episodes: int, seed: int, max_steps: int):
-    from ..core.train import run_episode
+    from ..core.training.loop import run_episode
     from ..gym.adapter import make_gym_world
     from ..gym.box_dqn import make_box_dqn
 

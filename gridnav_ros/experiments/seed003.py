@@ -57,13 +57,13 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..core.agents import EpsilonSchedule, thesis_epsilon
-from ..core.env import GridWorld
-from ..core.grid import generate_maze
-from ..core.metrics import PolicyScorer
-from ..core.worlds import MAZE25_DENSITY, MAZE25_SEED, make_world
-from .common import (Run, ThesisCap, all_starts, convergence_episodes, optimum, stack, success_rate,
-                     tabular_agent, train_run, window_mean)
+from ..core.agents.tabular import EpsilonSchedule, thesis_epsilon
+from ..core.worlds.gridworld import GridWorld
+from ..core.worlds.grid import generate_maze
+from ..core.records.metrics import PolicyScorer
+from ..core.worlds.registry import MAZE25_DENSITY, MAZE25_SEED, make_world
+from .common import (Run, ThesisCap, all_starts, convergence_episodes, optimum, stack, success_rate, tabular_agent,
+                     train_run, window_mean)
 from .report import Report, fmt, mean_or_none
 from .study import StudyContext, find
 
@@ -293,7 +293,7 @@ def render_table43(res: Table43Result, rep: Report) -> None:
 
 def _dqn_runs(seeds, episodes: int, scorer: PolicyScorer) -> list[Run] | None:
     try:
-        from ..core.dqn import DQNAgent, make_config
+        from ..core.agents.dqn import DQNAgent, make_config
     except ImportError:
         return None
     config = make_config(DQN_OPTIONS)

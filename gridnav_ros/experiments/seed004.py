@@ -14,7 +14,7 @@
 
 """Seed 004 (a guided study: DQN dodging circles sprayed from the centre of a 400 x 400 arena).
 
-``s004_avoidance``: the DQN of :mod:`gridnav_ros.core.arena_train` learns to
+``s004_avoidance``: the DQN of :mod:`gridnav_ros.core.training.arena` learns to
 survive, on the seed's deterministic arena and on our randomised variant
 (random start, spawn phase and obstacle speeds); so does PPO (pg preset ``arena``,
 a finer scan with the time feature, noisy training arenas), as a second arm.  The report has the seed's
@@ -26,7 +26,7 @@ The seed's Table 4-2 lists the trained model at 82 / 7 / 21.64 and the
 untrained one at 1179 / 35 / 704.51; its text and Figure 4-3 say the trained
 model survives longer, so its two rows look swapped.  Our random row lands
 near 82 / 7 / 21.64 (our radius, speed and start were chosen so that it does;
-see :mod:`gridnav_ros.core.arena`), which supports reading them as swapped.
+see :mod:`gridnav_ros.core.arena.vec`), which supports reading them as swapped.
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena import ArenaConfig, VecArena
-from ..core.arena_train import ARENA_WORLDS, evaluate, train_arena
+from ..core.arena.vec import ArenaConfig, VecArena
+from ..core.training.arena import ARENA_WORLDS, evaluate, train_arena
 from .report import Report, fmt
 from .study import StudyContext
 
@@ -93,8 +93,8 @@ class AvoidanceResult:
 
 
 def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
-    from ..core.arena_train import arena_agent, arena_config
-    from ..core.config import make_config
+    from ..core.training.arena import arena_agent, arena_config
+    from ..core.training.config import make_config
 
     cfg = make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
                        "dqn": dict(options)})
@@ -109,9 +109,9 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     """PPO on ``world`` for ``transitions`` steps in the noisy training arenas; returns the evaluation
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
-    from ..core.arena import make_arena_config
-    from ..core.arena_train import arena_agent, arena_config, train_pg_arena
-    from ..core.config import make_config
+    from ..core.arena.vec import make_arena_config
+    from ..core.training.arena import arena_agent, arena_config, train_pg_arena
+    from ..core.training.config import make_config
 
     cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})

@@ -21,8 +21,7 @@ environment class; :func:`make_gym_world` wraps any Gymnasium id as a world
 the core's trainer and scorer accept (:mod:`gridnav_ros.gym.adapter`).
 """
 
-from .adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld, make_gym_world,
-                      mdp_from_P)
+from .adapter import BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld, make_gym_world, mdp_from_P
 from .arena_env import ARENA_IDS, ArenaEnv, ArenaVectorEnv, register_arena_envs
 from .env import GridNavEnv
 from .registration import ENV_IDS, WORLD_IDS, register_envs

@@ -16,8 +16,8 @@
 
 :func:`make_gym_world` turns an environment id into a *world*: an object with
 the attributes and methods the core's trainer and scorer use
-(:func:`~gridnav_ros.core.train.run_episode`,
-:class:`~gridnav_ros.core.metrics.PolicyScorer`)::
+(:func:`~gridnav_ros.core.training.loop.run_episode`,
+:class:`~gridnav_ros.core.records.metrics.PolicyScorer`)::
 
     from gridnav_ros.gym.adapter import make_gym_world
     world = make_gym_world("FrozenLake-v1", seed=1, max_steps=100, is_slippery=False)
@@ -74,9 +74,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ..core.errors import ConfigError
-from ..core.mdp import TabularMDP, optimal_steps
-from ..core.rewards import Event
+from ..core.base.errors import ConfigError
+from ..core.worlds.mdp import TabularMDP, optimal_steps
+from ..core.worlds.rewards import Event
 
 DEFAULT_MAX_STEPS = 1000
 
@@ -240,7 +240,7 @@ class GymWorld:
 class TabularGymWorld(GymWorld):
     """A :class:`GymWorld` whose environment exposes its model ``unwrapped.P``.
 
-    Adds what :class:`~gridnav_ros.core.metrics.PolicyScorer` needs:
+    Adds what :class:`~gridnav_ros.core.records.metrics.PolicyScorer` needs:
     ``mdp()``, ``start_state`` (the most likely reset state; Taxi resets
     uniformly over ``start_states()``, so its score is from that one state),
     ``is_goal(s)`` (``s`` is the end of a successful terminating transition
@@ -384,7 +384,7 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
     ``env_kwargs`` go to ``gymnasium.make`` (e.g. ``is_slippery=False``);
     ``max_steps`` sets its ``TimeLimit`` (default: the env's own, or
     1000); ``success`` overrides the success rule.  Raises
-    :class:`~gridnav_ros.core.errors.ConfigError` for an unknown id or
+    :class:`~gridnav_ros.core.base.errors.ConfigError` for an unknown id or
     unsupported spaces.
     """
     env_id, spec = gym_spec(env_id, max_steps)

@@ -14,7 +14,7 @@
 
 """DQN on Box observations (CartPole): the core's DQN, fed through an observation ring.
 
-The core's :class:`~gridnav_ros.core.dqn.DQNAgent` learns over *integer*
+The core's :class:`~gridnav_ros.core.agents.dqn.DQNAgent` learns over *integer*
 states: its Q-network looks each state's features up in an encoding table,
 and its replay buffer stores state numbers.  :class:`BoxDQNAgent` keeps that
 machinery unchanged and makes the table an **observation ring**: every
@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..core.dqn import DQNAgent, DQNConfig, make_config
+from ..core.agents.dqn import DQNAgent, DQNConfig, make_config
 
 
 class BoxObservationRing:
@@ -95,9 +95,9 @@ class BoxObservationRing:
 
 
 class BoxDQNAgent(DQNAgent):
-    """:class:`~gridnav_ros.core.dqn.DQNAgent` over a :class:`BoxObservationRing`'s rows.
+    """:class:`~gridnav_ros.core.agents.dqn.DQNAgent` over a :class:`BoxObservationRing`'s rows.
 
-    ``options`` are the core's DQN options (:mod:`gridnav_ros.core.dqn.presets`);
+    ``options`` are the core's DQN options (:mod:`gridnav_ros.core.agents.dqn.presets`);
     ``encoding`` is ignored (the observation is the input).  Use
     :func:`box_ring_rows` to size the ring for the buffer.
     """

@@ -14,7 +14,7 @@
 
 """The gridnav worlds as Gymnasium environments.
 
-:class:`GridNavEnv` wraps any world :func:`~gridnav_ros.core.worlds.make_world`
+:class:`GridNavEnv` wraps any world :func:`~gridnav_ros.core.worlds.registry.make_world`
 builds (a built-in name or a map file)::
 
     import gymnasium as gym
@@ -36,10 +36,10 @@ it, so a seeded reset followed by the same actions replays exactly.
 Episodes end (``terminated``) at the goal or in a hole; the world's own
 ``max_steps`` truncates them (``truncated``), so ``gymnasium.make`` adds no
 ``TimeLimit`` on top.  ``info`` carries ``event`` (a
-:class:`~gridnav_ros.core.rewards.Event`) and ``cell`` ``(row, col)``.
+:class:`~gridnav_ros.core.worlds.rewards.Event`) and ``cell`` ``(row, col)``.
 
 The exact model is data: :meth:`GridNavEnv.mdp` returns the world's
-:class:`~gridnav_ros.core.mdp.TabularMDP` and :attr:`GridNavEnv.P` the same
+:class:`~gridnav_ros.core.worlds.mdp.TabularMDP` and :attr:`GridNavEnv.P` the same
 outcomes in FrozenLake's dict form.  They are the tables that drive
 :meth:`step`, so they never disagree with the simulator.
 """
@@ -52,9 +52,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ..core.errors import ConfigError
-from ..core.mdp import TabularMDP
-from ..core.worlds import make_world
+from ..core.base.errors import ConfigError
+from ..core.worlds.mdp import TabularMDP
+from ..core.worlds.registry import make_world
 
 RENDER_MODES = ("ansi",)
 
@@ -64,7 +64,7 @@ class GridNavEnv(gymnasium.Env):
 
     ``world`` is a built-in world name (``gridnav worlds`` lists them) or a
     map file; every other keyword goes to
-    :func:`~gridnav_ros.core.worlds.make_world` (``reward``, ``max_steps``,
+    :func:`~gridnav_ros.core.worlds.registry.make_world` (``reward``, ``max_steps``,
     ``slip``, ``random_start``, ``start``, ``goal``, ...).  ``seed`` seeds the
     world before the first ``reset``.
     """

@@ -15,7 +15,7 @@
 """``gridnav train --env ID --algo reinforce|actor_critic|a2c|ppo``: K Gymnasium environments, one run folder.
 
 The policy agents learn from ``pg["envs"]`` environments stepped together
-(:class:`~gridnav_ros.gym.pool.EnvPool`, :func:`~gridnav_ros.core.pg.vector.train_vector`)
+(:class:`~gridnav_ros.gym.pool.EnvPool`, :func:`~gridnav_ros.core.agents.pg.vector.train_vector`)
 and the run folder is the grids' one: ``episodes.jsonl``/``.csv`` (one record per
 finished episode), ``summary.json``, ``curves.png``, ``policy.pt`` and every
 ``checkpoint_every`` episodes ``checkpoint.pt``.  The run stops after
@@ -32,11 +32,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..core.config import TrainConfig
-from ..core.errors import ConfigError
-from ..core.metrics import RunSummary
-from ..core.pg import ActionSpec, PolicyAgent, make_pg_config, pg_options
-from ..core.pg.vector import train_vector
+from ..core.training.config import TrainConfig
+from ..core.base.errors import ConfigError
+from ..core.records.metrics import RunSummary
+from ..core.agents.pg import ActionSpec, PolicyAgent, make_pg_config, pg_options
+from ..core.agents.pg.vector import train_vector
 from .pool import EnvPool
 
 CHECKPOINT = PolicyAgent.CHECKPOINT
@@ -93,8 +93,8 @@ def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | 
     training goes on in environments seeded ``seed + 1000 · episodes done + k`` -- a
     continuation, since a Gymnasium environment's inner state is not saved.
     """
-    from ..core.runlog import RunLogger, default_run_dir, read_records
-    from ..core.tensorboard import has_loss, training_loss
+    from ..core.records.runlog import RunLogger, default_run_dir, read_records
+    from ..core.records.tensorboard import has_loss, training_loss
 
     c = make_pg_config(cfg.algo, pg_options(cfg))
     done = 0

@@ -14,7 +14,7 @@
 
 """K Gymnasium environments in one process, reset in the same step an episode ends.
 
-:class:`EnvPool` is the pool :func:`gridnav_ros.core.pg.vector.train_vector` drives: K
+:class:`EnvPool` is the pool :func:`gridnav_ros.core.agents.pg.vector.train_vector` drives: K
 ``gymnasium.make`` environments (what SB3's ``DummyVecEnv`` holds), environment ``k``
 seeded ``seed + k`` at the first reset and continuing its own generator afterwards.
 It returns the last observation of an ended episode beside the first of the next one
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from .adapter import gym_spec, make_env, parse_success
 
 

@@ -52,14 +52,14 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..core.config import TrainConfig
-from ..core.errors import ConfigError
-from ..core.factory import build_agent, check_policy_file, checkpoint_file_name, policy_file_name, preload
-from ..core.grid import HOLE, WALL
-from ..core.mdp import shortest_route
-from ..core.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
-from ..core.tensorboard import has_loss, training_loss
-from ..core.train import describe_start
+from ..core.training.config import TrainConfig
+from ..core.base.errors import ConfigError
+from ..core.training.factory import build_agent, check_policy_file, checkpoint_file_name, policy_file_name, preload
+from ..core.worlds.grid import HOLE, WALL
+from ..core.worlds.mdp import shortest_route
+from ..core.records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
+from ..core.records.tensorboard import has_loss, training_loss
+from ..core.training.loop import describe_start
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, agent_map, model_world
@@ -495,7 +495,7 @@ class AgentController:
 
     def _resume(self, agent, world) -> bool:
         """Load the checkpoint a killed run left (once); False (the node fails) if it cannot be."""
-        from ..core.checkpoint import load_checkpoint
+        from ..core.agents.checkpoint import load_checkpoint
 
         path, self.resume_path = self.resume_path, None
         try:
@@ -521,8 +521,8 @@ class AgentController:
 
     def _checkpoint(self) -> None:
         """Write the learner's state after ``self.episode`` episodes (tabular and policy agents, train mode)."""
-        from ..core.checkpoint import save_checkpoint
-        from ..core.run import resumable
+        from ..core.agents.checkpoint import save_checkpoint
+        from ..core.training.session import resumable
 
         if not (self.learn and self.p["checkpoint_every"] and resumable(self.agent)):
             return

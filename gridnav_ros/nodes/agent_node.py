@@ -88,7 +88,7 @@ from rclpy.duration import Duration
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from . import qos
 from .agent_control import AgentController, Phase, Pose, agent_config
 from .common import CmdVelMatcher, GridnavNode, node_class, run_node

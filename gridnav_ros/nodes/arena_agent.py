@@ -14,9 +14,9 @@
 
 """The arena agent as a pure controller (no rclpy): what ``agent_node`` runs with ``world: arena``.
 
-The learner is the headless one -- :class:`~gridnav_ros.core.arena_train.ArenaLearner` over
+The learner is the headless one -- :class:`~gridnav_ros.core.training.arena.ArenaLearner` over
 ``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are
-:func:`~gridnav_ros.core.arena_train.train_arena`'s, in its order, so a lock-step run
+:func:`~gridnav_ros.core.training.arena.train_arena`'s, in its order, so a lock-step run
 repeats ``gridnav train --world arena --envs 1`` episode for episode.
 
 What the agent sees (:mod:`gridnav_ros.nodes.arena_sim` has the interfaces): one
@@ -25,7 +25,7 @@ and /scan (obs ``scan``) or ``frame_skip`` images (obs ``pixels``).
 :class:`ArenaObservation` rebuilds the core's observation from them exactly as
 ``VecArena.observe`` builds it (the last ``stack`` scans normalised, newest first, then
 the position / size; or the step's frames), and
-:func:`~gridnav_ros.core.arena.step_outcome` the reward, termination and truncation
+:func:`~gridnav_ros.core.arena.vec.step_outcome` the reward, termination and truncation
 from the stamps and the agent's own step count.
 
 Lock-step: after ``/reset_world`` the start state (the newest state after the answer)
@@ -49,10 +49,10 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena import ArenaConfig, remaining_time, step_outcome
-from ..core.arena_train import ArenaLearner, EpisodeTally, arena_agent, arena_config
-from ..core.config import TrainConfig
-from ..core.errors import ConfigError
+from ..core.arena.vec import ArenaConfig, remaining_time, step_outcome
+from ..core.training.arena import ArenaLearner, EpisodeTally, arena_agent, arena_config
+from ..core.training.config import TrainConfig
+from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
 
 LOCKSTEP_RESEND_S = 0.25

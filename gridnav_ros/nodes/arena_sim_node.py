@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Image, LaserScan, Range
 from std_srvs.srv import Trigger
 
-from ..core.arena_train import arena_config
+from ..core.training.arena import arena_config
 from . import compat, qos
 from .arena_sim import ArenaSim, ArenaState, command_action
 from .common import CmdVelMatcher, GridnavNode

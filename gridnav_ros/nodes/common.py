@@ -56,7 +56,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from . import compat
 from .distro import choose_stamped
 from .params import ROS_BUILTIN, ParamSpec, read_params_file, validate

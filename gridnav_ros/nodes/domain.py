@@ -31,7 +31,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 
 DOMAIN_MIN, DOMAIN_MAX = 1, 101
 

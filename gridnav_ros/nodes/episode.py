@@ -15,7 +15,7 @@
 """One episode driven by observations instead of ``world.step`` (no rclpy).
 
 :class:`EpisodeRunner` makes exactly the agent calls of
-:func:`gridnav_ros.core.train.run_episode`, in the same order::
+:func:`gridnav_ros.core.training.loop.run_episode`, in the same order::
 
     agent.begin_episode(ep); a = agent.act(s)
     loop: (robot moves) s2 observed -> r, terminated from the world model
@@ -30,8 +30,8 @@ from __future__ import annotations
 
 import time
 
-from ..core.metrics import EpisodeEnd, EpisodeRecord
-from ..core.rewards import Event
+from ..core.records.metrics import EpisodeEnd, EpisodeRecord
+from ..core.worlds.rewards import Event
 from .worlds import OutcomeTable
 
 

@@ -23,7 +23,7 @@ keeps the two equal).
 
 Each :class:`ParamSpec` says where its value goes:
 
-* ``train``: the :class:`~gridnav_ros.core.config.TrainConfig` field it sets.
+* ``train``: the :class:`~gridnav_ros.core.training.config.TrainConfig` field it sets.
   :func:`train_config` (the nodes) and :func:`load_params_config`
   (``gridnav train --config params.yaml``) both map a node's parameters onto
   a training config through this one table, so ``robot: ssmr`` in a
@@ -33,9 +33,9 @@ Each :class:`ParamSpec` says where its value goes:
 
 A key no node declares is an error everywhere (``alphaa: 0.5`` is never
 silently dropped).  Values are converted by the one coercer
-(:mod:`gridnav_ros.core.values`): ``1`` is a valid ``control_period``, and
+(:mod:`gridnav_ros.core.base.values`): ``1`` is a valid ``control_period``, and
 ``seed: "abc"`` is reported as "parameter seed='abc' must be an integer".
-A bad value raises :class:`~gridnav_ros.core.errors.ConfigError` with a
+A bad value raises :class:`~gridnav_ros.core.base.errors.ConfigError` with a
 one-line message naming the parameter; the nodes print it and exit with
 status 2.
 
@@ -50,10 +50,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..core.config import MAX_PLANNING_STEPS, TrainConfig, coerce_setting, read_yaml_mapping
-from ..core.errors import ConfigError, unknown_key_hint
-from ..core.rewards import REWARD_NAMES
-from ..core.values import coerce
+from ..core.training.config import MAX_PLANNING_STEPS, TrainConfig, coerce_setting, read_yaml_mapping
+from ..core.base.errors import ConfigError, unknown_key_hint
+from ..core.worlds.rewards import REWARD_NAMES
+from ..core.base.values import coerce
 
 #: Marker default of ``enable_stamped_cmd_vel``: resolved from the ROS distribution at start-up.
 DISTRO_DEFAULT = "<by distro>"
@@ -191,7 +191,7 @@ def _hyper_specs() -> list[ParamSpec]:
 
 
 def _algorithms() -> tuple[str, ...]:
-    from ..core.factory import ALGORITHMS
+    from ..core.training.factory import ALGORITHMS
 
     return tuple(ALGORITHMS)
 
@@ -203,14 +203,14 @@ ARENA_PREFIX = "arena_"
 
 
 def _arena_specs() -> list[ParamSpec]:
-    """The arena worlds' parameters (``arena``, ``arena_random``; see :mod:`gridnav_ros.core.arena`).
+    """The arena worlds' parameters (``arena``, ``arena_random``; see :mod:`gridnav_ros.core.arena.vec`).
 
-    ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.ArenaConfig`'s ``<option>`` (start:
+    ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.vec.ArenaConfig`'s ``<option>`` (start:
     ``arena_start_x``, ``arena_start_y``) where it differs from the arena's default -- the
     default leaves the world's own value (``arena_random``: random start and phase, ±20 %
     speeds) -- and is ignored in the grid worlds.
     """
-    from ..core.arena import ArenaConfig, OBSERVATIONS
+    from ..core.arena.vec import ArenaConfig, OBSERVATIONS
 
     d = ArenaConfig()
     px = "(px; one px is arena_scale m)"
@@ -261,14 +261,14 @@ def _arena_specs() -> list[ParamSpec]:
 
 
 def is_arena_world(world: Any) -> bool:
-    from ..core.arena_train import ARENA_WORLDS
+    from ..core.training.arena import ARENA_WORLDS
 
     return world in ARENA_WORLDS
 
 
 def arena_options(p: Mapping[str, Any]) -> dict[str, Any]:
     """The ``cfg.arena`` options of checked parameters: the arena_* values that are not the default."""
-    from ..core.arena import ArenaConfig
+    from ..core.arena.vec import ArenaConfig
 
     d = ArenaConfig()
     out: dict[str, Any] = {}
@@ -492,7 +492,7 @@ def _config_from(values: Mapping[str, Any]) -> TrainConfig:
             if not isinstance(opts, dict):
                 raise ConfigError(f"parameter {param}={values[key]!r} must be a YAML mapping")
             values[key] = opts
-    from ..core.config import make_config
+    from ..core.training.config import make_config
 
     return make_config(values)
 
@@ -605,7 +605,7 @@ def _agreement_key(name: str, value: Any) -> Any:
 
 def load_params_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> TrainConfig:
     """``gridnav train --config``: a flat settings file or a ROS parameters file, then ``overrides``."""
-    from ..core.config import is_ros_params, make_config
+    from ..core.training.config import is_ros_params, make_config
 
     data = read_yaml_mapping(path)
     if is_ros_params(data):

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.grid import CLIFF, FREE, HOLE, WALL
+from ..core.worlds.grid import CLIFF, FREE, HOLE, WALL
 from .robots import MapFrame, Pose, RobotModel
 
 MOVE, TURN, STAY = "move", "turn", "stay"

@@ -68,7 +68,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 
 from ..bag import BAG_VERSION, DEFAULT_TOPICS, check_record_dir, parse_topics, typestore_for
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from .common import EXIT_FAILURE, GridnavNode, run_node
 from .distro import ros_distro
 from .params import ParamSpec

@@ -41,7 +41,7 @@ So the agent's command for each action is ``res / T`` m/s along the axis:
 with 0.16 m cells and ``T = 1 s``, ``up`` is ``linear.y = +0.16``.  A move
 the world does not offer (``linear4`` has only left/right) is ignored.
 
-ssmr robot (skid-steer, :mod:`gridnav_ros.core.ssmr`)
+ssmr robot (skid-steer, :mod:`gridnav_ros.core.robots.ssmr`)
 -----------------------------------------------------
 ``u = linear.x / v0`` and ``w = angular.z / w0`` with ``v0 = res / T`` (one
 cell per period) and ``w0 = (2 pi / heading_bins) / T`` (one bin per period):
@@ -52,7 +52,7 @@ cell per period) and ``w0 = (2 pi / heading_bins) / T`` (one bin per period):
   a skid-steer robot cannot be commanded sideways).
 
 The pose is the snapped discrete state: the cell centre and the heading-bin
-centre (:class:`~gridnav_ros.core.kinematic_world.KinematicGridWorld`).
+centre (:class:`~gridnav_ros.core.worlds.kinematic.KinematicGridWorld`).
 """
 
 from __future__ import annotations
@@ -61,8 +61,8 @@ import enum
 import math
 from dataclasses import dataclass
 
-from ..core.grid import WALL
-from ..core.ssmr import SSMRAction, bin_heading, heading_bin, wrap_angle
+from ..core.worlds.grid import WALL
+from ..core.robots.ssmr import SSMRAction, bin_heading, heading_bin, wrap_angle
 
 Pose = tuple[float, float, float]
 Velocity = tuple[float, float, float]
@@ -247,7 +247,7 @@ class HolonomicModel(RobotModel):
 
 
 class SkidSteerModel(RobotModel):
-    """The skid-steer robot of :class:`~gridnav_ros.core.kinematic_world.KinematicGridWorld`."""
+    """The skid-steer robot of :class:`~gridnav_ros.core.worlds.kinematic.KinematicGridWorld`."""
 
     kind = RobotKind.SSMR
 

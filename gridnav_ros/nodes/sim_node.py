@@ -33,7 +33,7 @@ interface              type                                 meaning
                                                              cell); the response says where
 =====================  ===================================  ====================================
 
-The dynamics are the core world's (:func:`gridnav_ros.core.factory.build_world`,
+The dynamics are the core world's (:func:`gridnav_ros.core.training.factory.build_world`,
 seeded with ``seed``): walls, slip, wind, holes and cliffs behave exactly as in
 ``gridnav train``, and the world's generator is used only by ``/reset_world``
 (``world.reset()``) and by moves (``world.step()``), in that order -- never at
@@ -73,9 +73,9 @@ from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
-from ..core.factory import build_world
-from ..core.grid import WALL
-from ..core.train import describe_start
+from ..core.training.factory import build_world
+from ..core.worlds.grid import WALL
+from ..core.training.loop import describe_start
 from . import compat, qos
 from .common import CmdVelMatcher, GridnavNode, node_class, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion

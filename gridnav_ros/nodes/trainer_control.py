@@ -17,7 +17,7 @@
 :class:`TrainerController` turns the agent's raw episode results into
 ``/episode_stats`` records (moving-window figures, the optimum of its own
 copy of the world, the convergence episode -- all from
-:class:`~gridnav_ros.core.metrics.RunSummary`, the same accumulator
+:class:`~gridnav_ros.core.records.metrics.RunSummary`, the same accumulator
 ``gridnav train`` uses), writes the run folder, asks the agent to finish
 after ``episodes`` results and writes ``summary.json``.  Its node only turns
 messages into calls and carries out what it asks through a
@@ -43,13 +43,13 @@ from pathlib import Path
 from typing import Any, Protocol
 
 
-from ..core.arena_train import SurvivalTally
-from ..core.atomic import atomic_copy
-from ..core.errors import ConfigError
-from ..core.factory import build_world
-from ..core.metrics import EpisodeRecord, RunSummary
-from ..core.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
-from ..core.tensorboard import check_tensorboard_dir
+from ..core.training.arena import SurvivalTally
+from ..core.base.files import atomic_copy
+from ..core.base.errors import ConfigError
+from ..core.training.factory import build_world
+from ..core.records.metrics import EpisodeRecord, RunSummary
+from ..core.records.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
+from ..core.records.tensorboard import check_tensorboard_dir
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 

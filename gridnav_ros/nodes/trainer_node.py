@@ -25,9 +25,9 @@ convergence episode, and for every finished episode
   schema in ``docs/ros.md``),
 * prints the same line on stdout (``print_stats``),
 * appends it to ``episodes.jsonl`` and ``episodes.csv`` in the run folder
-  (flushed at once; :class:`~gridnav_ros.core.runlog.RunLogger`),
+  (flushed at once; :class:`~gridnav_ros.core.records.runlog.RunLogger`),
 * with ``tensorboard`` set, logs it as TensorBoard scalars in
-  ``<tensorboard>/<run folder name>`` (:mod:`~gridnav_ros.core.tensorboard`,
+  ``<tensorboard>/<run folder name>`` (:mod:`~gridnav_ros.core.records.tensorboard`,
   docs/tensorboard.md).
 
 After ``episodes`` episodes it calls the agent's ``agent/finish`` service (the

@@ -15,7 +15,7 @@
 """The core worlds the nodes run: the simulator's, and the agent's model of what it observes.
 
 No rclpy here.  ``sim_node`` and ``gridnav train`` build the same world from
-the same settings (:func:`gridnav_ros.core.factory.build_world`), which is why
+the same settings (:func:`gridnav_ros.core.training.factory.build_world`), which is why
 a lock-step ROS run reproduces a headless one.  ``agent_node`` rebuilds a world from what a robot
 offers -- the /map walls and the /goal_pose cell (:func:`model_world`) -- and
 reads rewards and episode ends off that world's outcome table
@@ -28,14 +28,14 @@ import dataclasses
 
 import numpy as np
 
-from ..core.coarse import cells_from_values, coarse_factor, coarsen, grid_values
-from ..core.config import TrainConfig
-from ..core.env import GridWorld
-from ..core.errors import ConfigError
-from ..core.factory import build_world
-from ..core.grid import CLIFF, HOLE, WALL, GridMap
-from ..core.kinematic_world import KinematicGridWorld
-from ..core.rewards import Event
+from ..core.worlds.coarse import cells_from_values, coarse_factor, coarsen, grid_values
+from ..core.training.config import TrainConfig
+from ..core.worlds.gridworld import GridWorld
+from ..core.base.errors import ConfigError
+from ..core.training.factory import build_world
+from ..core.worlds.grid import CLIFF, HOLE, WALL, GridMap
+from ..core.worlds.kinematic import KinematicGridWorld
+from ..core.worlds.rewards import Event
 from .robots import MapFrame, RobotKind
 
 
@@ -63,7 +63,7 @@ def agent_map(values: np.ndarray, frame: MapFrame, cell_size: float = 0.0, robot
     """The agent's cells and their frame over a map's occupancy ``values`` (top row first).
 
     ``cell_size`` 0 and ``robot_radius`` 0: the map's own cells.  Otherwise the
-    coarse cells of :func:`gridnav_ros.core.coarse.coarsen` -- the same grid
+    coarse cells of :func:`gridnav_ros.core.worlds.coarse.coarsen` -- the same grid
     ``gridnav train --world MAP.yaml --cell-size ... --robot-radius ...`` learns on.
     """
     if not cell_size and not robot_radius:

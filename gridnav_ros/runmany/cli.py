@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from .engine import ENGINES, Interrupted, Outcome, check_engine
 
 DEFAULT_OUT = "runs/sweeps"

@@ -44,7 +44,7 @@ import traceback
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 
 ENGINES = ("local", "ray")
 

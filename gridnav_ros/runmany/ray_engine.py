@@ -36,7 +36,7 @@ import tempfile
 import time
 from typing import Any, Callable, Sequence
 
-from ..core.errors import ConfigError
+from ..core.base.errors import ConfigError
 from .engine import Interrupted, Outcome, Task, call
 
 RESULT = "result_json"

@@ -58,7 +58,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..core.errors import ConfigError, unknown_key_hint
+from ..core.base.errors import ConfigError, unknown_key_hint
 from .engine import Outcome, Task
 
 KINDS = ("grid", "choice", "uniform", "loguniform")
@@ -198,7 +198,7 @@ def trial_overrides(where: str, settings: dict[str, Any], parser=None) -> tuple[
 
 def make_trial_config(overrides: dict[str, Any], config_file: str | None):
     """The TrainConfig of a trial (``gridnav train``'s, from ``--config`` and the flags)."""
-    from ..core.config import make_config
+    from ..core.training.config import make_config
     from ..nodes.params import load_params_config
 
     return load_params_config(config_file, overrides) if config_file else make_config(overrides)
@@ -382,8 +382,8 @@ def train_trial(overrides: dict[str, Any], config_file: str | None = None, check
                 report: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """One trial: ``gridnav train`` with these settings into ``overrides["run_dir"]``; returns its summary."""
     from ..cli import train_world
-    from ..core.arena_train import is_arena, run_arena
-    from ..core.run import run_training
+    from ..core.training.arena import is_arena, run_arena
+    from ..core.training.session import run_training
 
     cfg = make_trial_config(overrides, config_file)
 

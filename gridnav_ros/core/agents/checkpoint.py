@@ -1,0 +1,136 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Resumable training: a tabular learner's whole state between two episodes, in one atomic file.
+
+``checkpoint.npz`` (written with :func:`~gridnav_ros.core.agents.tabular.save_npz_atomic`,
+read with ``allow_pickle=False``) holds the Q-table, Dyna-Q's model (every pair
+seen and every outcome count, in the order they were seen), the number of
+episodes done, and the states of the agent's and the world's generators (as
+JSON).  A run resumed from it continues exactly as the uninterrupted run would
+have: same seed, same episode curve.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .tabular import DynaModel, TabularAgent, save_npz_atomic
+from ..base.errors import ConfigError
+
+CHECKPOINT = "checkpoint.npz"
+FORMAT = 1
+
+
+def _generator_state(rng: np.random.Generator) -> np.ndarray:
+    return np.array(json.dumps(rng.bit_generator.state))
+
+
+def _set_generator_state(rng: np.random.Generator, text) -> None:
+    state = json.loads(str(text))
+    kind = rng.bit_generator.__class__.__name__
+    if not isinstance(state, dict) or state.get("bit_generator") != kind:
+        raise ConfigError(f"checkpoint generator {str(text)[:40]!r} is not a {kind} state")
+    rng.bit_generator.state = state
+
+
+def checkpoint_name(agent) -> str:
+    """The run checkpoint's file name for ``agent``: ``checkpoint.npz``, or the agent's own."""
+    return CHECKPOINT if isinstance(agent, TabularAgent) else getattr(agent, "CHECKPOINT", CHECKPOINT)
+
+
+def save_checkpoint(path: str | Path, agent: TabularAgent, world, episodes_done: int) -> None:
+    """Write ``agent``'s and ``world``'s state after ``episodes_done`` episodes to ``path`` (atomic).
+
+    Agents other than :class:`TabularAgent` that offer ``save_run_checkpoint`` (the
+    policy-gradient ones) write their own format.
+    """
+    if not isinstance(agent, TabularAgent) and hasattr(agent, "save_run_checkpoint"):
+        agent.save_run_checkpoint(path, world, episodes_done)
+        return
+    if not isinstance(agent, TabularAgent):
+        raise ConfigError(f"{type(agent).__name__} has no resumable checkpoint (tabular agents only)")
+    arrays = {"format": np.array(FORMAT), "episodes_done": np.array(int(episodes_done)), "Q": agent.Q,
+              "n_states": np.array(agent.n_states), "n_actions": np.array(agent.n_actions),
+              "algorithm": np.array(agent.algorithm), "agent_rng": _generator_state(agent.rng),
+              "world_rng": _generator_state(world.np_random)}
+    m = agent.model
+    if m is not None:
+        n = m.n
+        rows = [(slot, s2, r, done, count) for slot in range(n) for (s2, r, done), count in m._counts[slot].items()]
+        arrays.update(dyna_sa=m._sa[:n], dyna_s2=m._s2[:n], dyna_r=m._r[:n], dyna_done=m._done[:n],
+                      dyna_count_slot=np.array([x[0] for x in rows], dtype=np.int64),
+                      dyna_count_s2=np.array([x[1] for x in rows], dtype=np.int64),
+                      dyna_count_r=np.array([x[2] for x in rows], dtype=np.float64),
+                      dyna_count_done=np.array([x[3] for x in rows], dtype=bool),
+                      dyna_count_n=np.array([x[4] for x in rows], dtype=np.int64))
+    save_npz_atomic(path, **arrays)
+
+
+def load_checkpoint(path: str | Path, agent: TabularAgent, world) -> int:
+    """Restore ``agent`` and ``world`` from ``path``; the number of episodes done (ConfigError, one line)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"no checkpoint {str(path)!r} to resume from")
+    if not isinstance(agent, TabularAgent) and hasattr(agent, "load_run_checkpoint"):
+        return agent.load_run_checkpoint(path, world)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ConfigError(f"checkpoint {str(path)!r} cannot be read: {exc}") from None
+    try:
+        if int(d["format"]) != FORMAT:
+            raise ConfigError(f"checkpoint {str(path)!r} has format {int(d['format'])}, not {FORMAT}")
+        shape = (int(d["n_states"]), int(d["n_actions"]))
+        if shape != (agent.n_states, agent.n_actions) or str(d["algorithm"]) != agent.algorithm:
+            raise ConfigError(f"checkpoint {str(path)!r} is {d['algorithm']} over {shape[0]} x {shape[1]}, the run "
+                              f"{agent.algorithm} over {agent.n_states} x {agent.n_actions}")
+        agent.Q = np.array(d["Q"], dtype=np.float64).reshape(shape)
+        _set_generator_state(agent.rng, d["agent_rng"])
+        _set_generator_state(world.np_random, d["world_rng"])
+        if agent.model is not None:
+            agent.model = _dyna_model(d, agent.n_states, agent.n_actions)
+        done = int(d["episodes_done"])
+    except KeyError as exc:
+        raise ConfigError(f"checkpoint {str(path)!r} lacks {exc}") from None
+    if done < 0:
+        raise ConfigError(f"checkpoint {str(path)!r} says {done} episodes were done")
+    return done
+
+
+def _dyna_model(d, n_states: int, n_actions: int) -> DynaModel:
+    m = DynaModel(n_states, n_actions)
+    sa = np.asarray(d["dyna_sa"], dtype=np.int64)
+    n = len(sa)
+    if n and (sa.min() < 0 or sa.max() >= n_states * n_actions):
+        raise ConfigError("checkpoint's Dyna-Q model names a state-action pair outside the world")
+    size = max(64, 1 << max(0, (n - 1).bit_length()))
+    m._sa, m._s2 = np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64)
+    m._r, m._done = np.zeros(size), np.zeros(size, dtype=bool)
+    m._sa[:n], m._s2[:n] = sa, d["dyna_s2"]
+    m._r[:n], m._done[:n] = d["dyna_r"], d["dyna_done"]
+    m.n = n
+    m.index[sa] = np.arange(n)
+    for slot, s2, r, done, count in zip(d["dyna_count_slot"], d["dyna_count_s2"], d["dyna_count_r"],
+                                        d["dyna_count_done"], d["dyna_count_n"]):
+        m._counts.setdefault(int(slot), {})[(int(s2), float(r), bool(done))] = int(count)
+    for slot, counts in m._counts.items():
+        if len(counts) > 1:
+            m._multi[slot] = counts
+    return m

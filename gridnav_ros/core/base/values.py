@@ -1,0 +1,124 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The one value coercer: how a setting's value from YAML, a command line or a ROS
+parameter becomes the type it must have.
+
+Every reader of user settings -- :class:`~gridnav_ros.core.training.config.TrainConfig`
+(``gridnav train``, flat YAML), the node parameters
+(:class:`~gridnav_ros.nodes.params.ParamSpec`), the DQN options and the
+launcher's ``--set`` -- converts through :func:`coerce`, so a value means the
+same everywhere:
+
+* ``bool``: ``true``/``false``, or the strings ROS 2's YAML parser and YAML 1.1
+  read as booleans (``true yes on y`` / ``false no off n``, any case).  Numbers
+  are not booleans: ``random_start: 5`` is an error, not "true".
+* ``int``: an integer, an integral float (``3.0``) or a string of one (``"3"``).
+* ``float``: a number or a numeric string (``"5e-4"``: YAML 1.1 reads that as a
+  string); never NaN or infinite.
+* ``str``: a string.
+* ``cell``: ``[row, col]`` of two non-negative integers; ``[]``, None and the YAML
+  null spellings (``null``, ``~``, ``""`` -- what ``ros2 param dump`` writes for an
+  unset value) mean unset (None).
+
+A bad value raises :class:`~gridnav_ros.core.base.errors.ConfigError` with one line
+``<label>=<value> must be ...``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any
+
+from .errors import ConfigError
+
+TRUE_WORDS = frozenset({"true", "yes", "on", "y"})
+FALSE_WORDS = frozenset({"false", "no", "off", "n"})
+NULL_WORDS = frozenset({"", "null", "~", "none"})
+KINDS = ("bool", "int", "float", "str", "cell")
+
+
+def coerce(value: Any, kind: str, label: str) -> Any:
+    """``value`` as ``kind`` (see the module docstring); ConfigError naming ``label``."""
+    if kind == "bool":
+        return to_bool(value, label)
+    if kind == "int":
+        return to_int(value, label)
+    if kind == "float":
+        return to_float(value, label)
+    if kind == "str":
+        if isinstance(value, str):
+            return value
+        raise ConfigError(f"{label}={value!r} must be a string")
+    if kind == "cell":
+        return to_cell(value, label)
+    raise ValueError(f"unknown value kind {kind!r} (one of {', '.join(KINDS)})")
+
+
+def to_bool(value: Any, label: str) -> bool:
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str):
+        word = value.strip().lower()
+        if word in TRUE_WORDS:
+            return True
+        if word in FALSE_WORDS:
+            return False
+    raise ConfigError(f"{label}={value!r} must be true or false")
+
+
+def to_int(value: Any, label: str) -> int:
+    if isinstance(value, str):
+        try:
+            value = float(value) if any(c in value for c in ".eE") else int(value.strip())
+        except ValueError:
+            raise ConfigError(f"{label}={value!r} must be an integer") from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{label}={value!r} must be an integer")
+    if not isinstance(value, numbers.Integral) and not (math.isfinite(value) and float(value).is_integer()):
+        raise ConfigError(f"{label}={value!r} must be an integer")
+    return int(value)
+
+
+def to_float(value: Any, label: str) -> float:
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ConfigError(f"{label}={value!r} must be a number") from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{label}={value!r} must be a number")
+    if not math.isfinite(value):
+        raise ConfigError(f"{label}={value!r} must be finite")
+    return float(value)
+
+
+def is_null(value: Any) -> bool:
+    """Whether ``value`` spells "unset": None, or a YAML null word as a string."""
+    return value is None or (isinstance(value, str) and value.strip().lower() in NULL_WORDS)
+
+
+def to_cell(value: Any, label: str) -> list[int] | None:
+    if is_null(value):
+        return None
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise ConfigError(f"{label}={value!r} must be a cell [row, col]")
+    cell = list(value)
+    if not cell:
+        return None
+    if len(cell) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0
+                             for v in cell):
+        raise ConfigError(f"{label}={cell!r} must be a cell [row, col] of two non-negative integers")
+    return [int(cell[0]), int(cell[1])]

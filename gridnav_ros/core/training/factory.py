@@ -1,0 +1,166 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Build the world and the agent a :class:`~gridnav_ros.core.training.config.TrainConfig` describes.
+
+The one place where an algorithm name becomes an agent, shared by
+``gridnav train``, the studies and the ROS ``agent_node``.  Every agent
+follows the protocol of :mod:`gridnav_ros.core.agents.tabular` and offers
+``q_values()`` (the ``(n_states, n_actions)`` table its greedy policy
+follows), so it can be scored against the exact optimum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..agents.tabular import ALGORITHMS as TABULAR_ALGORITHMS
+from ..agents.tabular import TabularAgent
+from .config import TrainConfig
+from ..base.errors import ConfigError
+from ..agents.pg.presets import PG_ALGORITHMS
+from ..worlds.registry import make_world
+
+ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",) + PG_ALGORITHMS
+
+
+def build_world(cfg: TrainConfig, seed: int | None = None):
+    """The world of ``cfg``, seeded: a built-in name or a map file, driven by ``cfg.robot``.
+
+    ``robot: holonomic`` gets the world as defined (the thesis's grid moves);
+    ``robot: ssmr`` gets the skid-steer kinematic world: ``ssmr_maze25`` as
+    is, any other map wrapped in a :class:`KinematicGridWorld` with that map's
+    reward, step limit and cliffs (slip and wind do not apply to it);
+    ``robot: None`` gets the world's own robot (ssmr for ``ssmr_maze25``).
+    ``gridnav train``, ``sim_node``, ``agent_node`` and ``trainer_node`` all
+    build their world here, which is why a lock-step ROS run reproduces a
+    headless one.
+    """
+    from ..worlds.registry import BUILTIN_WORLDS
+
+    seed = cfg.seed if seed is None else seed
+    spec = BUILTIN_WORLDS.get(cfg.world)
+    kinematic_spec = bool(spec and spec.kinematic)
+    kwargs = {"random_start": True} if cfg.random_start else {}
+    if kinematic_spec and cfg.heading_bins != 8:
+        kwargs["heading_bins"] = cfg.heading_bins
+    if cfg.robot == "holonomic" and kinematic_spec:
+        raise ConfigError(f"world {cfg.world!r} is a skid-steer world: set robot to ssmr")
+    world = make_world(cfg.world, reward=cfg.reward, max_steps=cfg.max_steps, seed=seed,
+                       start=tuple(cfg.start) if cfg.start else None,
+                       goal=tuple(cfg.goal) if cfg.goal else None, cell_size=cfg.cell_size,
+                       robot_radius=cfg.robot_radius, unknown_blocked=cfg.unknown_blocked, **kwargs)
+    if cfg.robot == "ssmr" and not kinematic_spec:
+        world = kinematic_from(world, cfg.heading_bins, seed=seed)
+    return world
+
+
+def kinematic_from(world, heading_bins: int, seed: int | None = None):
+    """A skid-steer version of a grid world: same map, reward, step limit and cliffs."""
+    from ..worlds.kinematic import KinematicGridWorld
+
+    grid = world.grid
+    return KinematicGridWorld(grid, world.reward_fn, heading_bins=heading_bins,
+                              arena_m=grid.resolution * max(grid.shape),
+                              max_steps=world.max_steps, random_start=world.random_start,
+                              cliff_penalty=world.cliff_penalty, seed=seed, name=world.name)
+
+
+def agent_rng(seed: int) -> np.random.Generator:
+    """The agent's generator: independent of the world's, derived from the same seed."""
+    return np.random.default_rng([int(seed), 1])
+
+
+def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
+    """The agent of ``cfg`` for a world with these sizes."""
+    if cfg.algo not in ALGORITHMS:
+        raise ConfigError(f"unknown algorithm {cfg.algo!r} (choose from {', '.join(ALGORITHMS)})")
+    if cfg.algo == "dqn":
+        from ..agents.dqn import make_dqn_agent   # imports torch only when asked for
+
+        return make_dqn_agent(cfg, n_states, n_actions, world)
+    if cfg.algo in PG_ALGORITHMS:
+        from ..agents.pg import make_pg_agent    # imports torch only when asked for
+
+        return make_pg_agent(cfg, n_states, n_actions, world)
+    agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
+                         gamma=cfg.gamma, n_planning=cfg.planning_steps,
+                         epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
+                         planning=cfg.planning, rng=agent_rng(cfg.seed))
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent
+
+
+def preload(cfg: TrainConfig) -> None:
+    """Import what :func:`build_agent` will need for ``cfg`` (torch for DQN and the neural policy
+    agents) now, so that a node does not stall for seconds when it first builds its agent.
+    """
+    if cfg.algo == "dqn":
+        from ..agents import dqn  # noqa: F401
+    elif uses_torch(cfg.algo, cfg.pg):
+        from ..agents.pg import agent  # noqa: F401
+
+
+def uses_torch(algo: str, pg: dict | None = None) -> bool:
+    """Whether an agent of ``algo`` (with policy-gradient options ``pg``) is a torch network: DQN and
+    the neural policy-gradient agents, not the tabular ones (``pg: {network: tabular}`` included).
+    """
+    return algo == "dqn" or algo in PG_ALGORITHMS and (pg or {}).get("network", "mlp") != "tabular"
+
+
+def policy_file_name(algo: str, pg: dict | None = None) -> str:
+    """The policy file a run of ``algo`` writes: ``policy.pt`` (torch agents: DQN and the neural
+    policy-gradient ones), ``actor_critic.npz`` (the tabular actor-critic, ``pg: {network: tabular}``),
+    else ``q_table.npz``.
+    """
+    if uses_torch(algo, pg):
+        return "policy.pt"
+    return "actor_critic.npz" if algo in PG_ALGORITHMS else "q_table.npz"
+
+
+def checkpoint_file_name(algo: str, pg: dict | None = None) -> str:
+    """The run checkpoint an agent of ``algo`` writes: ``checkpoint.pt`` (the neural policy-gradient
+    agents), else ``checkpoint.npz`` (tabular agents and the tabular actor-critic; DQN writes none).
+    """
+    return "checkpoint.pt" if uses_torch(algo, pg) and algo != "dqn" else "checkpoint.npz"
+
+
+def check_policy_file(path: str) -> None:
+    """Read a policy file as :func:`build_agent` will (a ``.pt`` DQN or policy-gradient checkpoint,
+    else a ``.npz`` Q-table or actor-critic table), without a world: a missing, corrupt or foreign
+    file is a ConfigError naming it.
+    """
+    if str(path).endswith(".pt"):
+        from ..agents.dqn import agent as dqn
+        from ..agents.pg import agent as pg
+
+        dqn.read_torch_checkpoint(path, {dqn.CHECKPOINT_FORMAT: dqn.CHECKPOINT_VERSION,
+                                         pg.CHECKPOINT_FORMAT: pg.CHECKPOINT_VERSION}, "DQN or policy")
+        return
+    from ..agents.tabular import load_q_table
+
+    try:
+        load_q_table(path)
+    except ConfigError:
+        if not _is_actor_critic_table(path):
+            raise
+
+
+def _is_actor_critic_table(path: str) -> bool:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return "H" in data and "V" in data
+    except Exception:  # noqa: BLE001 - any failure means "not one"
+        return False
