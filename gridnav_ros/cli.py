@@ -283,7 +283,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
     from .core.training.arena import format_arena_summary, is_arena, run_arena
-    from .core.training.factory import PG_ALGORITHMS
+    from .core.base.algorithms import PG_ALGORITHMS
 
     if is_arena(cfg.world):
         every = 100 if args.checkpoint_every is None else args.checkpoint_every

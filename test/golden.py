@@ -276,7 +276,7 @@ def main() -> int:
             print(f"{name}: not run now")
             bad += 1
             continue
-        d = diff(before[name]["result"], now[name]["result"])
+        d = diff(_strip(before[name]["result"]), now[name]["result"])
         if d:
             bad += 1
             print(f"{name}: differs")

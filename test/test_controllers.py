@@ -23,7 +23,7 @@ import json
 import numpy as np
 import pytest
 
-from gridnav_ros.core.worlds.coarse import grid_values
+from gridnav_ros.core.worlds.grid import grid_values
 from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.core.records.metrics import EpisodeEnd, EpisodeRecord
 from gridnav_ros.core.worlds.registry import make_world

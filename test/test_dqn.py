@@ -24,13 +24,12 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from gridnav_ros.core.training.config import TrainConfig  # noqa: E402
+from gridnav_ros.core.training.config import TrainConfig, dqn_options  # noqa: E402
 from gridnav_ros.core.agents.dqn import (Batch, DQNAgent, ReplayBuffer, SumTree,  # noqa: E402
-                                         dqn_options, encoding_table,
-                                         make_config, make_dqn_agent, train_parallel)
+                                         encoding_table, make_config, train_parallel)
 from gridnav_ros.core.agents.dqn.network import QNetwork  # noqa: E402
 from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.training.factory import build_agent  # noqa: E402
+from gridnav_ros.core.training.factory import build_agent, make_dqn_agent  # noqa: E402
 from gridnav_ros.core.worlds.grid import parse_map  # noqa: E402
 from gridnav_ros.core.worlds.gridworld import GridWorld  # noqa: E402
 from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402

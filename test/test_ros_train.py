@@ -130,10 +130,10 @@ def _has_dqn() -> bool:
         from gridnav_ros.core.agents import dqn
     except ImportError:
         return False
-    return hasattr(dqn, "make_dqn_agent")
+    return hasattr(dqn, "DQNAgent")
 
 
-@pytest.mark.skipif(not _has_dqn(), reason="core.dqn.make_dqn_agent or torch is not available")
+@pytest.mark.skipif(not _has_dqn(), reason="core.agents.dqn or torch is not available")
 def test_dqn_over_ros(tmp_path):
     run = tmp_path / "run"
     with lease_domain() as lease:

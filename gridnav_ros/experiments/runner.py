@@ -16,7 +16,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any, Callable, Sequence
 
 from ..core.base.errors import ConfigError
 from .report import Report, fmt
-from .study import Study, StudyContext, headline_of
+from .study import Study, StudyContext, available, headline_of
 
 
 @dataclass
@@ -39,14 +38,6 @@ class StudyResult:
     skipped: str | None = None          # why it did not run (a missing optional dependency)
     plots: list[Path] = field(default_factory=list)
     computed: Any = None                # what the study's compute returned (None if skipped)
-
-
-def available(module: str) -> bool:
-    """Whether ``module`` can be imported (without importing it)."""
-    try:
-        return importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):        # a parent missing, or a module blocked in sys.modules
-        return False
 
 
 def list_studies() -> tuple[Study, ...]:

@@ -38,8 +38,7 @@ from ..core.worlds.mdp import TabularMDP
 from ..core.worlds.registry import make_world
 from .common import run_seeds, stack, success_rate, tabular_agent, window_mean
 from .report import Report, fmt, mean_or_none
-from .runner import available
-from .study import StudyContext
+from .study import StudyContext, available
 
 # gridnav's actions are (up, down, left, right); FrozenLake's are (left, down, right, up)
 GYM_ACTION_OF = (3, 1, 0, 2)

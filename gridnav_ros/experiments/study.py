@@ -28,10 +28,19 @@ code runs at full size and in the tiny ``smoke`` size the tests use.
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import asdict, dataclass
 from typing import Any, Callable, Iterable
 
 from .report import Report
+
+
+def available(module: str) -> bool:
+    """Whether ``module`` can be imported (without importing it)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):        # a parent missing, or a module blocked in sys.modules
+        return False
 
 
 @dataclass(frozen=True)

@@ -357,7 +357,7 @@ def gym_spec(env_id: str, max_steps: int | None = None):
     """``(id, spec)`` of a Gymnasium id (gridnav's own registered, a ``module:`` prefix imported);
     ConfigError for an unknown id or a ``max_steps`` below 1.
     """
-    from . import register_envs
+    from .registration import register_envs
 
     register_envs()
     env_id = _import_prefix(env_id)

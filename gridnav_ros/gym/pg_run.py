@@ -32,10 +32,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..core.training.config import TrainConfig
+from ..core.training.config import TrainConfig, pg_options
 from ..core.base.errors import ConfigError
 from ..core.records.metrics import RunSummary
-from ..core.agents.pg import ActionSpec, PolicyAgent, make_pg_config, pg_options
+from ..core.agents.pg import ActionSpec, PolicyAgent, make_pg_config
 from ..core.agents.pg.vector import train_vector
 from .pool import EnvPool
 

@@ -59,7 +59,7 @@ from ..core.worlds.grid import HOLE, WALL
 from ..core.worlds.mdp import shortest_route
 from ..core.records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from ..core.records.tensorboard import has_loss, training_loss
-from ..core.training.loop import describe_start
+from ..core.records.metrics import describe_start
 from .episode import EpisodeRunner
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, agent_map, model_world

@@ -191,7 +191,7 @@ def _hyper_specs() -> list[ParamSpec]:
 
 
 def _algorithms() -> tuple[str, ...]:
-    from ..core.training.factory import ALGORITHMS
+    from ..core.base.algorithms import ALGORITHMS
 
     return tuple(ALGORITHMS)
 

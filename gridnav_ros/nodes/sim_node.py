@@ -75,7 +75,7 @@ from std_srvs.srv import Trigger
 
 from ..core.training.factory import build_world
 from ..core.worlds.grid import WALL
-from ..core.training.loop import describe_start
+from ..core.records.metrics import describe_start
 from . import compat, qos
 from .common import CmdVelMatcher, GridnavNode, node_class, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion

@@ -28,7 +28,8 @@ import dataclasses
 
 import numpy as np
 
-from ..core.worlds.coarse import cells_from_values, coarse_factor, coarsen, grid_values
+from ..core.worlds.coarse import coarse_factor, coarsen
+from ..core.worlds.grid import cells_from_values, grid_values
 from ..core.training.config import TrainConfig
 from ..core.worlds.gridworld import GridWorld
 from ..core.base.errors import ConfigError

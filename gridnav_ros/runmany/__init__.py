@@ -23,6 +23,7 @@
 Nothing here imports rclpy, and Ray is imported only when ``engine="ray"`` runs.
 """
 
-from .engine import ENGINES, Interrupted, Outcome, Task, call, default_workers, run_tasks
+from .engine import ENGINES, run_tasks
+from .task import Interrupted, Outcome, Task, call, default_workers
 
 __all__ = ["ENGINES", "Interrupted", "Outcome", "Task", "call", "default_workers", "run_tasks"]

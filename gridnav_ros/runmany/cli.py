@@ -36,7 +36,8 @@ from pathlib import Path
 from typing import Any
 
 from ..core.base.errors import ConfigError
-from .engine import ENGINES, Interrupted, Outcome, check_engine
+from .engine import ENGINES, check_engine
+from .task import Interrupted, Outcome
 
 DEFAULT_OUT = "runs/sweeps"
 

@@ -37,7 +37,7 @@ import time
 from typing import Any, Callable, Sequence
 
 from ..core.base.errors import ConfigError
-from .engine import Interrupted, Outcome, Task, call
+from .task import Interrupted, Outcome, Task, call, default_workers
 
 RESULT = "result_json"
 
@@ -92,8 +92,6 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
         if address:
             ray.init(address=address, **kwargs)
         else:
-            from .engine import default_workers
-
             ray.init(num_cpus=workers or default_workers(), include_dashboard=False, **kwargs)
         started = True
     seen: dict[int, Outcome] = {}

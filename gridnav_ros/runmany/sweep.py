@@ -38,7 +38,7 @@ so a trial is exactly ``gridnav train`` with those flags.  The trials are the
 Cartesian product of the ``grid`` values, ``samples`` times each, with the
 ``choice``/``uniform``/``loguniform`` values drawn from ``seed``.
 
-Every trial is one :class:`~gridnav_ros.runmany.engine.Task` of
+Every trial is one :class:`~gridnav_ros.runmany.task.Task` of
 :func:`train_trial`; its run folder ``SWEEP/trials/trial_NNN`` holds the files
 of a ``gridnav train`` run folder.  :func:`write_report` writes
 ``results.csv``, ``results.md``, ``best.yaml`` (the best trial's settings:
@@ -59,7 +59,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..core.base.errors import ConfigError, unknown_key_hint
-from .engine import Outcome, Task
+from .task import Outcome, Task
 
 KINDS = ("grid", "choice", "uniform", "loguniform")
 TOP_KEYS = ("base", "space", "samples", "metric", "mode", "seed")

@@ -49,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..base.algorithms import TABULAR_ALGORITHMS
 from ..base.files import atomic_open
 from ..base.errors import ConfigError, check_range
 
@@ -176,9 +177,6 @@ class DynaModel:
         return sa // self.n_actions, sa % self.n_actions, r, s2, done
 
 
-ALGORITHMS = ("random", "q_learning", "sarsa", "dyna_q")
-
-
 class TabularAgent:
     """Q-learning (``n_planning=0``), Dyna-Q (``n_planning>0``) or SARSA over a Q-table."""
 
@@ -187,8 +185,8 @@ class TabularAgent:
                  epsilon: EpsilonSchedule | None = None, q_init: float = 0.0,
                  planning: str = "vectorized", rng: np.random.Generator | None = None,
                  check: bool = True) -> None:
-        if algorithm not in ALGORITHMS:
-            raise ConfigError(f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)})")
+        if algorithm not in TABULAR_ALGORITHMS:
+            raise ConfigError(f"unknown algorithm {algorithm!r} (choose from {', '.join(TABULAR_ALGORITHMS)})")
         if check:
             check_range("alpha", alpha, 0.0, 1.0, low_open=True)
             check_range("gamma", gamma, 0.0, 1.0)
@@ -204,7 +202,7 @@ class TabularAgent:
         self.planning = planning
         self.rng = rng if rng is not None else np.random.default_rng()
         self.Q = np.full((self.n_states, self.n_actions), float(q_init))
-        self._kmodel = None     # the compiled kernel's copy of the model (tabular_kernel.KernelModel)
+        self._kmodel = None     # the compiled path's copy of the model (compiled_model)
         self._model_stale = False
         self.model = DynaModel(self.n_states, self.n_actions) if self.n_planning else None
         self.epsilon = self.schedule(0)
@@ -230,14 +228,19 @@ class TabularAgent:
         self._kmodel = None
         self._model_stale = False
 
-    def _kernel_model(self, width: int):
-        """The kernel's arrays of the model (built from :attr:`model` when missing); marks the model stale."""
+    def compiled_model(self, make):
+        """The compiled path's copy of the model, made by ``make(model)`` from :attr:`model` when there is
+        none (:class:`~gridnav_ros.core.agents.tabular_kernel.KernelModel`); from then on :attr:`model` is
+        rebuilt from that copy (its ``to_dyna()``) when next read.
+        """
         if self._kmodel is None:
-            from .tabular_kernel import KernelModel
-
-            self._kmodel = KernelModel.from_dyna(self._model, width)
+            self._kmodel = make(self._model)
         self._model_stale = True
         return self._kmodel
+
+    def has_compiled_model(self) -> bool:
+        """Whether the compiled path holds the model now (:meth:`compiled_model`)."""
+        return self._kmodel is not None
 
     # -- policy
     def begin_episode(self, episode: int) -> None:
@@ -334,5 +337,5 @@ def thesis_epsilon() -> EpsilonSchedule:
     return EpsilonSchedule("exponential", 0.7, 0.01, 0.9)
 
 
-__all__ = ["ALGORITHMS", "DynaModel", "EpsilonSchedule", "TabularAgent", "argmax_random",
+__all__ = ["DynaModel", "EpsilonSchedule", "TabularAgent", "argmax_random",
            "load_q_table", "save_npz_atomic", "td_update", "thesis_epsilon"]

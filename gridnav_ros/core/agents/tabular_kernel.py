@@ -226,7 +226,7 @@ def supports(world, agent) -> bool:
     if not all(isinstance(g, np.random.Generator) for g in gens):
         return False
     model = agent._model
-    return agent._kmodel is not None or model is None or type(model) is DynaModel
+    return agent.has_compiled_model() or model is None or type(model) is DynaModel
 
 
 _ALGO = {"random": 0, "q_learning": 1, "dyna_q": 1, "sarsa": 2}
@@ -264,14 +264,14 @@ class EpisodeRunner:
     def __call__(self, world, agent, episode: int, learn: bool = True):
         """The :class:`~gridnav_ros.core.records.metrics.EpisodeRecord` of episode ``episode`` (0-based)."""
         from ..records.metrics import EpisodeEnd, EpisodeRecord
-        from ..training.loop import describe_start
+        from ..records.metrics import describe_start
 
         if world is not self.world or agent is not self.agent or not learn:
             raise ValueError("EpisodeRunner plays its own world and agent, learning")
         t0 = time.perf_counter()
         agent.begin_episode(episode)
         t = self.tables
-        km = agent._kernel_model(t.width) if agent.n_planning else self._dummy
+        km = agent.compiled_model(lambda m: KernelModel.from_dyna(m, t.width)) if agent.n_planning else self._dummy
         if agent.n_planning:
             km.reserve(world.max_steps)
         if not (agent.Q.flags.c_contiguous and agent.Q.dtype == np.float64):

@@ -334,6 +334,12 @@ def step_outcome(config: ArenaConfig, start_frame: int, end_frame: int,
     return reward, False, end_frame >= config.max_frames
 
 
+def arena_seeds(seed, num_envs: int) -> list[list[int]]:
+    """Arena ``k``'s seed: ``[seed, k]`` (an int ``seed``), or ``[*seed, k]`` (a tuple of ints)."""
+    base = [int(v) for v in seed] if isinstance(seed, (tuple, list)) else [int(seed)]
+    return [base + [k] for k in range(int(num_envs))]
+
+
 class VecArena:
     """``num_envs`` arenas stepped together (the numpy state of all of them).
 

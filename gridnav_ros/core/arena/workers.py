@@ -34,8 +34,7 @@ import multiprocessing as mp
 
 import numpy as np
 
-from .vec import ArenaConfig, VecArena
-from ..training.arena import arena_seeds
+from .vec import ArenaConfig, VecArena, arena_seeds
 from ..base.errors import ConfigError
 
 

@@ -21,7 +21,8 @@ never a mix.  The temporary file is created with mode ``0o666`` filtered by
 the process umask, as ``open()`` would, so every run file -- summaries,
 Q-tables, checkpoints -- gets the same permissions (0644 under the usual
 umask 022).  Q-tables, DQN checkpoints, ``summary.json``/``config.json`` and
-copied policies all go through here.
+copied policies all go through here.  :func:`check_folder_path` refuses a folder path that
+a file stands in the way of.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ import os
 import shutil
 from pathlib import Path
 from typing import IO, Iterator
+
+from .errors import ConfigError
 
 
 @contextlib.contextmanager
@@ -68,3 +71,17 @@ def atomic_copy(src: str | Path, dst: str | Path) -> None:
     """Copy the contents of ``src`` to ``dst`` atomically."""
     with open(src, "rb") as fin, atomic_open(dst, "wb") as fout:
         shutil.copyfileobj(fin, fout)
+
+
+def check_folder_path(path: Path, what: str) -> None:
+    """Refuse a folder ``path`` that is a file or lies below one (ConfigError, one line, naming ``what``).
+
+    A path that cannot be looked at (a name too long) raises OSError, which the caller words.
+    """
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{what} {str(path)!r} is a file")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"{what} {str(path)!r} lies below the file {str(parent)!r}")
+            break

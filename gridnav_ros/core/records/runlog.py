@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from ..base.files import atomic_write_text
+from ..base.files import atomic_write_text, check_folder_path
 from ..base.errors import ConfigError
 
 CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
@@ -162,20 +162,6 @@ class RunLogger:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def check_folder_path(path: Path, what: str) -> None:
-    """Refuse a folder ``path`` that is a file or lies below one (ConfigError, one line, naming ``what``).
-
-    A path that cannot be looked at (a name too long) raises OSError, which the caller words.
-    """
-    if path.exists() and not path.is_dir():
-        raise ConfigError(f"{what} {str(path)!r} is a file")
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ConfigError(f"{what} {str(path)!r} lies below the file {str(parent)!r}")
-            break
 
 
 def check_run_dir(path: str | Path, overwrite: bool = False) -> None:

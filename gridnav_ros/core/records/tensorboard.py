@@ -53,8 +53,9 @@ from collections import deque
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+from ..base.algorithms import uses_epsilon
 from ..base.errors import ConfigError
-from .runlog import check_folder_path
+from ..base.files import check_folder_path
 
 #: The writer's package, as requirements.txt pins it (named in the message when it is missing).
 PACKAGE = "tensorboard==2.21.0"
@@ -159,13 +160,6 @@ class ScalarStream:
             if optimal is not None:
                 out["eval/optimality_gap"] = float(greedy) - float(optimal)
         return self.steps, out
-
-
-def uses_epsilon(algo: str | None) -> bool:
-    """Whether ``algo`` explores ε-greedily (every algorithm but the policy-gradient ones)."""
-    from ..agents.pg.presets import PG_ALGORITHMS
-
-    return algo not in PG_ALGORITHMS
 
 
 class TensorBoardLog:

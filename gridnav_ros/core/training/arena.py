@@ -43,10 +43,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..arena.vec import ACTION_DIRECTIONS, N_ACTIONS, ArenaConfig, VecArena
+from ..arena.vec import ACTION_DIRECTIONS, N_ACTIONS, ArenaConfig, VecArena, arena_seeds
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeEnd, EpisodeRecord
-from ..agents.pg.presets import PG_ALGORITHMS
+from ..base.algorithms import PG_ALGORITHMS
 
 POLICIES = ("greedy", "random", "heuristic")
 
@@ -126,12 +126,6 @@ def train_arena(config: ArenaConfig, agent, episodes: int, *, num_envs: int = 16
     arenas = VecArena(config, num_envs)
     arenas.seed(arena_seeds(seed, arenas.num_envs))
     return _train(config, arenas, agent, episodes, callback, keep, start_episode, stop)
-
-
-def arena_seeds(seed, num_envs: int) -> list[list[int]]:
-    """Arena ``k``'s seed: ``[seed, k]`` (an int ``seed``), or ``[*seed, k]`` (a tuple of ints)."""
-    base = [int(v) for v in seed] if isinstance(seed, (tuple, list)) else [int(seed)]
-    return [base + [k] for k in range(int(num_envs))]
 
 
 def _train(config, arenas, agent, episodes, callback, keep, start_episode, stop) -> list[EpisodeRecord]:
@@ -381,7 +375,8 @@ def arena_agent(cfg, config: ArenaConfig):
     """
     if cfg.algo in PG_ALGORITHMS:
         return _pg_arena_agent(cfg, config)
-    from ..agents.dqn import dqn_options, make_config
+    from ..agents.dqn import make_config
+    from .config import dqn_options
     from ..agents.dqn.observations import ObservationDQNAgent
 
     options = dqn_options(cfg)
@@ -400,7 +395,8 @@ def _pg_arena_agent(cfg, config: ArenaConfig):
     continuous velocity command ``(vx, vy)`` in units of the agent's speed (a diagonal Gaussian;
     :meth:`~gridnav_ros.core.arena.vec.VecArena.step_velocity`) instead of the 9 actions.
     """
-    from ..agents.pg import make_pg_config, pg_options
+    from ..agents.pg import make_pg_config
+    from .config import pg_options
     from ..agents.pg.agent import ActionSpec, PolicyAgent
 
     if config.obs == "pixels":

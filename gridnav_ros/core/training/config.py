@@ -124,11 +124,10 @@ class TrainConfig:
             raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
         if int(self.seed) < 0:
             raise ConfigError(f"seed={self.seed!r} must not be negative")
-        from ..agents.pg.presets import PG_ALGORITHMS, make_pg_config
+        from ..agents.pg.presets import make_pg_config
+        from ..base.algorithms import PG_ALGORITHMS
 
         if self.algo in PG_ALGORITHMS:          # the options a node or a run would build its agent from
-            from ..agents.pg import pg_options
-
             make_pg_config(self.algo, pg_options(self))
         return self
 
@@ -140,6 +139,54 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+#: TrainConfig fields that also mean something to DQN, and the DQN option each sets.
+DQN_SHARED_FIELDS = {"gamma": "gamma", "epsilon": "epsilon", "epsilon_min": "epsilon_min",
+                     "epsilon_decay": "epsilon_decay", "epsilon_schedule": "epsilon_schedule",
+                     "epsilon_decay_episodes": "epsilon_decay_episodes"}
+
+
+def dqn_options(cfg: TrainConfig) -> dict[str, Any]:
+    """The DQN options of ``cfg``, lowest to highest precedence:
+
+    1. the preset ``cfg.dqn["preset"]`` (``default`` if absent) -- it defines every option;
+    2. the TrainConfig fields ``gamma``, ``epsilon``, ``epsilon_min``, ``epsilon_decay``,
+       ``epsilon_schedule``, ``epsilon_decay_episodes`` -- but only those whose value differs
+       from TrainConfig's own (tabular) default, i.e. that a user set (``--gamma 0.99``);
+       setting one to exactly the tabular default is indistinguishable from not setting it,
+       so use ``cfg.dqn`` for that;
+    3. the other keys of ``cfg.dqn`` (any option of :class:`~gridnav_ros.core.agents.dqn.presets.DQNConfig`).
+
+    ``cfg.alpha`` (the tabular step size) is never used: the learning rate is ``dqn["lr"]``.
+    """
+    base = TrainConfig()
+    options: dict[str, Any] = {}
+    for field_name, option in DQN_SHARED_FIELDS.items():
+        value = getattr(cfg, field_name)
+        if value != getattr(base, field_name):
+            options[option] = value
+    options.update(cfg.dqn or {})
+    return options
+
+
+#: TrainConfig fields that also set a pg option when a user set them (differ from TrainConfig's default).
+PG_SHARED_FIELDS = {"gamma": "gamma"}
+
+
+def pg_options(cfg: TrainConfig) -> dict[str, Any]:
+    """The pg options of ``cfg``, lowest to highest precedence: the preset ``cfg.pg["preset"]``
+    over the algorithm's defaults; ``cfg.gamma`` where it differs from TrainConfig's own
+    default (``--gamma 0.95``); the other keys of ``cfg.pg``.  ``cfg.alpha`` and the ε
+    settings are not used (the step size is ``pg["lr"]``; the policy explores by sampling).
+    """
+    base = TrainConfig()
+    options: dict[str, Any] = {}
+    for field_name, option in PG_SHARED_FIELDS.items():
+        if getattr(cfg, field_name) != getattr(base, field_name):
+            options[option] = getattr(cfg, field_name)
+    options.update(cfg.pg or {})
+    return options
 
 
 FIELD_NAMES = tuple(f.name for f in fields(TrainConfig))

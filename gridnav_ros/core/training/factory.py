@@ -25,14 +25,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..agents.tabular import ALGORITHMS as TABULAR_ALGORITHMS
 from ..agents.tabular import TabularAgent
-from .config import TrainConfig
+from .config import TrainConfig, dqn_options, pg_options
 from ..base.errors import ConfigError
-from ..agents.pg.presets import PG_ALGORITHMS
+from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..worlds.registry import make_world
-
-ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",) + PG_ALGORITHMS
 
 
 def build_world(cfg: TrainConfig, seed: int | None = None):
@@ -87,17 +84,67 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     if cfg.algo not in ALGORITHMS:
         raise ConfigError(f"unknown algorithm {cfg.algo!r} (choose from {', '.join(ALGORITHMS)})")
     if cfg.algo == "dqn":
-        from ..agents.dqn import make_dqn_agent   # imports torch only when asked for
-
-        return make_dqn_agent(cfg, n_states, n_actions, world)
+        return make_dqn_agent(cfg, n_states, n_actions, world)      # imports torch only when asked for
     if cfg.algo in PG_ALGORITHMS:
-        from ..agents.pg import make_pg_agent    # imports torch only when asked for
-
-        return make_pg_agent(cfg, n_states, n_actions, world)
+        return make_pg_agent(cfg, n_states, n_actions, world)       # imports torch only when asked for
     agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
                          gamma=cfg.gamma, n_planning=cfg.planning_steps,
                          epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
                          planning=cfg.planning, rng=agent_rng(cfg.seed))
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent
+
+
+def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
+    """The DQN agent ``cfg`` describes (called by ``factory.build_agent`` for ``algo == "dqn"``).
+
+    Options: see :func:`dqn_options`.  Seeded with ``cfg.seed``.  If the
+    resolved options name ``max_steps`` (the ``thesis`` preset: 2000) and
+    ``cfg.max_steps`` is None, ``world.max_steps`` is set to it -- the run's
+    own ``max_steps`` always wins.  ``cfg.policy`` names a checkpoint to
+    resume from (its options replace the resolved ones).  The agent's
+    ``gamma`` attribute is the discount it uses (for scoring).
+    """
+    from ..agents.dqn import DQNAgent, make_config
+
+    config = make_config(dqn_options(cfg))
+    if world is not None and cfg.max_steps is None and config.max_steps is not None:
+        world.max_steps = int(config.max_steps)
+    agent = DQNAgent(n_states, n_actions, config, world=world, seed=cfg.seed)
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent
+
+
+def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
+    """The policy-based agent ``cfg`` describes for a world of these sizes (one environment).
+
+    A world with a state table (grids, FrozenLake) feeds the encoding ``pg["encoding"]``
+    of its integer states; a Box-observation world (``obs_dim``) its vectors.
+    ``network: tabular`` gives :class:`TabularActorCritic`.  ``cfg.policy`` names a
+    file to start from.
+    """
+    from ..agents.pg import TabularActorCritic, make_pg_config
+
+    c = make_pg_config(cfg.algo, pg_options(cfg))
+    if c.network == "tabular":
+        if world is not None and hasattr(world, "obs_dim"):
+            raise ConfigError(f"network=tabular needs integer states; {getattr(world, 'name', 'this world')} "
+                              "has vector observations")
+        agent = TabularActorCritic(n_states, n_actions, lr=c.lr, critic_lr=c.critic_lr, gamma=c.gamma,
+                                   rng=agent_rng(cfg.seed))
+    else:
+        if world is not None and hasattr(world, "obs_dim"):
+            n_in, table = int(world.obs_dim), None
+        else:
+            from ..agents.dqn.encodings import encoding_table
+
+            table = encoding_table(world, c.encoding, n_states=n_states)
+            n_in = table.shape[1]
+        from ..agents.pg.agent import ActionSpec, PolicyAgent
+
+        agent = PolicyAgent(n_in, ActionSpec(n=int(n_actions)), c, table=table, seed=cfg.seed)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent

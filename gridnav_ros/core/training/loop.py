@@ -28,7 +28,7 @@ import time
 from typing import Callable
 
 from ..agents.tabular import TabularAgent
-from ..records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
+from ..records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer, describe_start
 from ..worlds.rewards import Event
 
 
@@ -56,16 +56,6 @@ def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord
     return EpisodeRecord(episode + 1, steps, float(ret), bool(success), int(collisions),
                          float(agent.epsilon), time.perf_counter() - t0, end=end,
                          start=describe_start(world, start))
-
-
-def describe_start(world, state: int) -> dict:
-    """Where an episode began: ``{"state": s}``, plus ``"cell"`` (and ``"heading"``) in a grid world."""
-    out: dict = {"state": int(state)}
-    if hasattr(world, "cell_of") and hasattr(world, "grid"):
-        out["cell"] = [int(v) for v in world.cell_of(state)]
-        if hasattr(world, "heading_of"):
-            out["heading"] = int(world.heading_of(state))
-    return out
 
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,

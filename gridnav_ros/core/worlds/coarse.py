@@ -45,28 +45,7 @@ import math
 import numpy as np
 
 from ..base.errors import ConfigError
-from .grid import CLIFF, FREE, HOLE, WALL, GridMap
-
-#: Occupancy values at or above this are obstacles (map_server publishes 100 for occupied).
-OCCUPIED_THRESHOLD = 50
-
-
-def grid_values(grid: GridMap) -> np.ndarray:
-    """The occupancy values of ``grid``'s cells, top row first: 100 for walls, 0 otherwise."""
-    return np.where(grid.cells == WALL, 100, 0).astype(np.int8)
-
-
-def cells_from_values(values: np.ndarray, unknown_blocked: bool = True) -> np.ndarray:
-    """Grid cells (WALL/FREE, uint8) of occupancy ``values`` (any shape)."""
-    return np.where(blocked_cells(values, unknown_blocked), WALL, FREE).astype(np.uint8)
-
-
-def blocked_cells(values: np.ndarray, unknown_blocked: bool = True) -> np.ndarray:
-    v = np.asarray(values, dtype=np.int16)
-    blocked = v >= OCCUPIED_THRESHOLD
-    if unknown_blocked:
-        blocked |= v < 0
-    return blocked
+from .grid import CLIFF, FREE, HOLE, WALL, GridMap, blocked_cells, grid_values
 
 
 def coarse_factor(resolution: float, cell_size: float) -> int:

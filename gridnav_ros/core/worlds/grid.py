@@ -288,8 +288,6 @@ def read_map_server(path: str | Path) -> tuple[np.ndarray, dict]:
 
 
 def _load_map_server(path: Path, start: Cell | None, goal: Cell | None, unknown_blocked: bool = True) -> GridMap:
-    from .coarse import cells_from_values
-
     values, meta = read_map_server(path)
     start = start or meta.get("start")
     goal = goal or meta.get("goal")
@@ -313,6 +311,28 @@ def save_map_server(grid: GridMap, yaml_path: str | Path) -> None:
         f"origin: [{grid.origin[0]}, {grid.origin[1]}, 0.0]\nnegate: 0\n"
         f"occupied_thresh: 0.65\nfree_thresh: 0.196\n"
         f"start: [{grid.start[0]}, {grid.start[1]}]\ngoal: [{grid.goal[0]}, {grid.goal[1]}]\n")
+
+
+#: Occupancy values at or above this are obstacles (map_server publishes 100 for occupied).
+OCCUPIED_THRESHOLD = 50
+
+
+def grid_values(grid: GridMap) -> np.ndarray:
+    """The occupancy values of ``grid``'s cells, top row first: 100 for walls, 0 otherwise."""
+    return np.where(grid.cells == WALL, 100, 0).astype(np.int8)
+
+
+def cells_from_values(values: np.ndarray, unknown_blocked: bool = True) -> np.ndarray:
+    """Grid cells (WALL/FREE, uint8) of occupancy ``values`` (any shape)."""
+    return np.where(blocked_cells(values, unknown_blocked), WALL, FREE).astype(np.uint8)
+
+
+def blocked_cells(values: np.ndarray, unknown_blocked: bool = True) -> np.ndarray:
+    v = np.asarray(values, dtype=np.int16)
+    blocked = v >= OCCUPIED_THRESHOLD
+    if unknown_blocked:
+        blocked |= v < 0
+    return blocked
 
 
 MOVES = {"up": (-1, 0), "down": (1, 0), "left": (0, -1), "right": (0, 1)}

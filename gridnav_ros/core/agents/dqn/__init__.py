@@ -25,15 +25,13 @@ Pieces (each usable alone):
   ``default`` (tuned), ``thesis`` and ``thesis_literal``;
 * :mod:`.parallel` -- :func:`train_parallel` (K actors, one batched forward pass per step).
 
-From a :class:`~gridnav_ros.core.training.config.TrainConfig` (``algo: dqn``) use
-:func:`make_dqn_agent`; where each option comes from is explained there.
+From a :class:`~gridnav_ros.core.training.config.TrainConfig` (``algo: dqn``),
+:func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent; where each option comes
+from is explained at :func:`gridnav_ros.core.training.config.dqn_options`.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
-from ...training.config import TrainConfig
 from .agent import DQNAgent, configure_torch, read_checkpoint
 from .encodings import ENCODINGS, encoding_table
 from .network import QNetwork
@@ -42,55 +40,6 @@ from .presets import DQNConfig, OPTION_NAMES, PRESETS, make_config
 from .replay import Batch, ReplayBuffer
 from .sumtree import SumTree
 
-#: TrainConfig fields that also mean something to DQN, and the DQN option each sets.
-SHARED_FIELDS = {"gamma": "gamma", "epsilon": "epsilon", "epsilon_min": "epsilon_min",
-                 "epsilon_decay": "epsilon_decay", "epsilon_schedule": "epsilon_schedule",
-                 "epsilon_decay_episodes": "epsilon_decay_episodes"}
-
-
-def dqn_options(cfg: TrainConfig) -> dict[str, Any]:
-    """The DQN options of ``cfg``, lowest to highest precedence:
-
-    1. the preset ``cfg.dqn["preset"]`` (``default`` if absent) -- it defines every option;
-    2. the TrainConfig fields ``gamma``, ``epsilon``, ``epsilon_min``, ``epsilon_decay``,
-       ``epsilon_schedule``, ``epsilon_decay_episodes`` -- but only those whose value differs
-       from TrainConfig's own (tabular) default, i.e. that a user set (``--gamma 0.99``);
-       setting one to exactly the tabular default is indistinguishable from not setting it,
-       so use ``cfg.dqn`` for that;
-    3. the other keys of ``cfg.dqn`` (any option of :class:`DQNConfig`).
-
-    ``cfg.alpha`` (the tabular step size) is never used: the learning rate is ``dqn["lr"]``.
-    """
-    base = TrainConfig()
-    options: dict[str, Any] = {}
-    for field_name, option in SHARED_FIELDS.items():
-        value = getattr(cfg, field_name)
-        if value != getattr(base, field_name):
-            options[option] = value
-    options.update(cfg.dqn or {})
-    return options
-
-
-def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None) -> DQNAgent:
-    """The DQN agent ``cfg`` describes (called by ``factory.build_agent`` for ``algo == "dqn"``).
-
-    Options: see :func:`dqn_options`.  Seeded with ``cfg.seed``.  If the
-    resolved options name ``max_steps`` (the ``thesis`` preset: 2000) and
-    ``cfg.max_steps`` is None, ``world.max_steps`` is set to it -- the run's
-    own ``max_steps`` always wins.  ``cfg.policy`` names a checkpoint to
-    resume from (its options replace the resolved ones).  The agent's
-    ``gamma`` attribute is the discount it uses (for scoring).
-    """
-    config = make_config(dqn_options(cfg))
-    if world is not None and cfg.max_steps is None and config.max_steps is not None:
-        world.max_steps = int(config.max_steps)
-    agent = DQNAgent(n_states, n_actions, config, world=world, seed=cfg.seed)
-    if cfg.policy:
-        agent.load(cfg.policy)
-    return agent
-
-
 __all__ = ["Batch", "DQNAgent", "DQNConfig", "ENCODINGS", "OPTION_NAMES", "PRESETS", "QNetwork",
-           "ReplayBuffer", "SHARED_FIELDS", "SumTree", "collect_throughput", "configure_torch",
-           "dqn_options", "encoding_table", "make_config", "make_dqn_agent", "read_checkpoint",
-           "train_parallel"]
+           "ReplayBuffer", "SumTree", "collect_throughput", "configure_torch", "encoding_table", "make_config",
+           "read_checkpoint", "train_parallel"]

@@ -28,15 +28,12 @@ Pieces (each usable alone), laid out as :mod:`gridnav_ros.core.agents.dqn` is:
 Importing the package imports no torch: :mod:`.agent` (and so torch) loads when a
 neural agent is built or one of its names is first used.
 
-From a :class:`~gridnav_ros.core.training.config.TrainConfig` use :func:`make_pg_agent`.
+From a :class:`~gridnav_ros.core.training.config.TrainConfig`,
+:func:`gridnav_ros.core.training.factory.make_pg_agent` builds the agent.
 """
 
 from __future__ import annotations
 
-from typing import Any
-
-from ...training.config import TrainConfig
-from ...base.errors import ConfigError
 from .advantages import gae, returns_to_go
 from .presets import OPTION_NAMES, PG_ALGORITHMS, PGConfig, PRESETS, make_pg_config
 from .tabular import TabularActorCritic
@@ -54,58 +51,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-#: TrainConfig fields that also set a pg option when a user set them (differ from TrainConfig's default).
-SHARED_FIELDS = {"gamma": "gamma"}
-
-
-def pg_options(cfg: TrainConfig) -> dict[str, Any]:
-    """The pg options of ``cfg``, lowest to highest precedence: the preset ``cfg.pg["preset"]``
-    over the algorithm's defaults; ``cfg.gamma`` where it differs from TrainConfig's own
-    default (``--gamma 0.95``); the other keys of ``cfg.pg``.  ``cfg.alpha`` and the ε
-    settings are not used (the step size is ``pg["lr"]``; the policy explores by sampling).
-    """
-    base = TrainConfig()
-    options: dict[str, Any] = {}
-    for field_name, option in SHARED_FIELDS.items():
-        if getattr(cfg, field_name) != getattr(base, field_name):
-            options[option] = getattr(cfg, field_name)
-    options.update(cfg.pg or {})
-    return options
-
-
-def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
-    """The policy-based agent ``cfg`` describes for a world of these sizes (one environment).
-
-    A world with a state table (grids, FrozenLake) feeds the encoding ``pg["encoding"]``
-    of its integer states; a Box-observation world (``obs_dim``) its vectors.
-    ``network: tabular`` gives :class:`TabularActorCritic`.  ``cfg.policy`` names a
-    file to start from.
-    """
-    from ...training.factory import agent_rng
-
-    c = make_pg_config(cfg.algo, pg_options(cfg))
-    if c.network == "tabular":
-        if world is not None and hasattr(world, "obs_dim"):
-            raise ConfigError(f"network=tabular needs integer states; {getattr(world, 'name', 'this world')} "
-                              "has vector observations")
-        agent = TabularActorCritic(n_states, n_actions, lr=c.lr, critic_lr=c.critic_lr, gamma=c.gamma,
-                                   rng=agent_rng(cfg.seed))
-    else:
-        if world is not None and hasattr(world, "obs_dim"):
-            n_in, table = int(world.obs_dim), None
-        else:
-            from ..dqn.encodings import encoding_table
-
-            table = encoding_table(world, c.encoding, n_states=n_states)
-            n_in = table.shape[1]
-        from .agent import ActionSpec, PolicyAgent
-
-        agent = PolicyAgent(n_in, ActionSpec(n=int(n_actions)), c, table=table, seed=cfg.seed)
-    if cfg.policy:
-        agent.load(cfg.policy)
-    return agent
-
-
 __all__ = ["ActionSpec", "OPTION_NAMES", "PG_ALGORITHMS", "PGConfig", "PRESETS", "PolicyAgent",
-           "TabularActorCritic", "gae", "make_pg_agent", "make_pg_config", "pg_options",
+           "TabularActorCritic", "gae", "make_pg_config",
            "read_pg_checkpoint", "returns_to_go"]

@@ -45,10 +45,10 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from ...base.algorithms import PG_ALGORITHMS
 from ...base.errors import ConfigError, check_range, unknown_key_hint
 from ...base.values import coerce
 
-PG_ALGORITHMS = ("reinforce", "actor_critic", "a2c", "ppo")
 NETWORKS = ("mlp", "tabular")
 ACTIONS = ("auto", "discrete", "gaussian")
 SCHEDULES = ("constant", "linear")
