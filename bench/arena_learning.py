@@ -47,8 +47,8 @@ import numpy as np  # noqa: E402
 
 from gridnav_ros.cli import _key_values as key_values  # noqa: E402
 from gridnav_ros.core.arena.vec import make_arena_config  # noqa: E402
-from gridnav_ros.core.training.arena import (arena_agent, arena_config, evaluate, train_arena,  # noqa: E402
-                                             train_pg_arena)
+from gridnav_ros.core.training.arena import arena_config, evaluate_arena, train_arena  # noqa: E402
+from gridnav_ros.core.training.factory import arena_agent  # noqa: E402
 from gridnav_ros.core.training.config import make_config  # noqa: E402
 
 
@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     train_options = key_values(args.train_arena, "--train-arena")
     train_config = make_arena_config({**config.to_dict(), **train_options}) if train_options else config
     eval_seed = 10_000 + args.seed
-    random = evaluate(config, "random", args.eval_episodes, seed=eval_seed)
+    random = evaluate_arena(config, "random", args.eval_episodes, seed=eval_seed)
     preset = getattr(agent.config, "preset", pg.get("preset", "arena"))
     store = (f"; replay store {agent.store.nbytes / 2 ** 30:.2f} GiB for {agent.store.rows} rows"
              if hasattr(agent, "store") else "")
@@ -112,8 +112,8 @@ def main(argv=None) -> int:
 
     def evaluation(episode: int, elapsed: float) -> None:
         e0 = time.perf_counter()
-        learned = evaluate(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed, epsilon=0.05)
-        greedy = evaluate(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed)
+        learned = evaluate_arena(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed, epsilon=0.05)
+        greedy = evaluate_arena(config, "greedy", args.eval_episodes, agent=agent, seed=eval_seed)
         row = {"minutes": round(elapsed / 60, 2), "episodes": episode,
                "transitions": getattr(agent, "env_steps", getattr(agent, "steps", 0)),
                "updates": agent.updates, "updates_per_s": round(agent.updates / elapsed, 1),
@@ -127,12 +127,8 @@ def main(argv=None) -> int:
         clock["paused"] += time.perf_counter() - e0          # evaluation time is not training time
         clock["next"] += args.eval_every * 60.0
 
-    if args.algo == "dqn":
-        train_arena(train_config, agent, 10 ** 9, num_envs=args.envs, seed=args.seed, callback=on_episode, keep=False,
-                    stop=lambda: training_time() >= budget)
-    else:
-        train_pg_arena(train_config, agent, args.envs, args.seed, callback=on_episode,
-                       stop=lambda: training_time() >= budget)
+    train_arena(train_config, agent, num_envs=args.envs, seed=args.seed, callback=on_episode, keep=False,
+                stop=lambda: training_time() >= budget)
     end = training_time()
     if not results or results[-1]["minutes"] < round(end / 60, 2) - 0.01:     # the budget's own evaluation
         evaluation(clock.get("episode", 0), end)

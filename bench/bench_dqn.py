@@ -17,7 +17,7 @@
 Not a test: it prints tables.  For each preset (``default``, ``thesis``,
 ``thesis_literal``) and variant (the preset as is, then with Double /
 Dueling / PER / n-step / soft target updates / optimism switched the other
-way) it plays episodes with :func:`gridnav_ros.core.training.loop.run_episode` (what
+way) it plays episodes with :func:`gridnav_ros.core.training.loop.train` (what
 ``train`` does) and scores the greedy policy after every episode with
 :class:`~gridnav_ros.core.records.metrics.PolicyScorer`.  "as is" runs every seed of
 ``--seeds``, the variants the first ``--variant-seeds`` of them.
@@ -32,8 +32,8 @@ Columns (one value per seed where comma-separated; '-' = not reached)
   steps/s, upd/s   environment steps and gradient updates per training second
 
 Then gradient updates/s by torch thread count, and the K-actors table
-(:func:`train_parallel`, default preset): env steps/s with learning (same
-replay ratio for every K) and acting alone (:func:`collect_throughput`).
+(a :class:`~gridnav_ros.core.training.learners.StepLearner` over K worlds, default preset): env steps/s with
+learning (same replay ratio for every K) and acting alone (``learn=False``).
 
     python bench/bench_dqn.py            # everything (~25 min on 2 cores)
     python bench/bench_dqn.py --quick    # presets as they are, one seed; threads; K scaling
@@ -51,9 +51,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import torch  # noqa: E402
 
-from gridnav_ros.core.agents.dqn import DQNAgent, collect_throughput, make_config, train_parallel  # noqa: E402
+from gridnav_ros.core.agents.dqn import DQNAgent, make_config  # noqa: E402
+from gridnav_ros.core.training.learners import StepLearner  # noqa: E402
 from gridnav_ros.core.records.metrics import PolicyScorer, Streak, summarize  # noqa: E402
-from gridnav_ros.core.training.loop import run_episode  # noqa: E402
+from gridnav_ros.core.training.loop import run, train  # noqa: E402
+from gridnav_ros.core.worlds.pool import WorldPool  # noqa: E402
 from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 #: variants: name -> option overrides, relative to each preset ("as is" first)
@@ -89,13 +91,14 @@ def run_one(world_name: str, preset: str, overrides: dict, seed: int, episodes: 
     agent = DQNAgent(world.n_states, world.n_actions, cfg, world=world, seed=seed)
     scorer = PolicyScorer(world, agent.gamma)
     records, streak, t0 = [], Streak(), time.perf_counter()
-    for ep in range(episodes):
-        rec = run_episode(world, agent, ep)
+
+    def after(rec) -> None:
         rec.greedy_steps, rec.greedy_optimal = scorer.score(agent.q_values())
         records.append(rec)
         streak.update(rec.greedy_optimal, rec.episode)
-        if (patience and streak.length >= patience) or time.perf_counter() - t0 > max_seconds:
-            break
+
+    train(world, agent, episodes, callback=after, keep=False,
+          stop=lambda: bool(patience and streak.length >= patience) or time.perf_counter() - t0 > max_seconds)
     wall = time.perf_counter() - t0
     summary = summarize(records, optimal_steps=scorer.optimal_steps,
                         final_greedy_steps=records[-1].greedy_steps)
@@ -159,6 +162,13 @@ def bench_threads(args) -> None:
     torch.set_num_threads(1)
 
 
+def _acting(worlds, agent, steps: int) -> float:
+    """Environment steps per second of acting alone (batched ε-greedy, no learning)."""
+    t0 = time.perf_counter()
+    run(WorldPool(worlds), StepLearner(agent, len(worlds), learn=False), steps=steps)
+    return steps / (time.perf_counter() - t0)
+
+
 def bench_actors(args) -> None:
     print(f"\n## K parallel actors on {args.world} (default preset, {args.actor_episodes} episodes "
           f"after warm-up; one batched forward pass per step)")
@@ -167,11 +177,11 @@ def bench_actors(args) -> None:
         worlds = [make_world(args.world, seed=100 + i) for i in range(k)]
         agent = DQNAgent(worlds[0].n_states, worlds[0].n_actions, make_config({}), world=worlds[0],
                          seed=1)
-        train_parallel(worlds, agent, max(k, 2))              # warm-up: fills the buffer past warmup
+        run(WorldPool(worlds), StepLearner(agent, k), episodes=max(k, 2))      # warm-up: fills the buffer
         steps0, upd0, t0 = agent.env_steps, agent.updates, time.perf_counter()
-        train_parallel(worlds, agent, args.actor_episodes, start_episode=max(k, 2))
+        run(WorldPool(worlds), StepLearner(agent, k), episodes=args.actor_episodes, start_episode=max(k, 2))
         dt = time.perf_counter() - t0
-        acting = collect_throughput(worlds, agent, 20_000 if not args.quick else 5_000)
+        acting = _acting(worlds, agent, 20_000 if not args.quick else 5_000)
         print(f"{k:3d} {(agent.env_steps - steps0) / dt:17.0f} {(agent.updates - upd0) / dt:7.0f} "
               f"{acting:20.0f}", flush=True)
 

@@ -17,7 +17,7 @@
 Not a test: it prints tables.  Each task runs ours and SB3's interleaved (seed 1 ours,
 seed 1 SB3, seed 2 ours, ...), one torch thread each, both on ``gymnasium.make``
 environments (SB3: ``make_vec_env`` → DummyVecEnv of Monitor-wrapped envs; ours:
-:class:`gridnav_ros.gym.pool.EnvPool`), with the rl-baselines3-zoo settings on both
+:func:`gridnav_ros.core.worlds.gym_env.gym_pool`), with the rl-baselines3-zoo settings on both
 sides (gridnav's presets ``cartpole`` / ``pendulum`` hold the same numbers; SB3's
 Pendulum setting uses gSDE, which gridnav does not implement: ours uses a plain
 state-independent Gaussian).
@@ -75,23 +75,23 @@ class Window:
 
 
 def run_ours(task: str, seed: int, steps: int, target: float | None) -> tuple[int | None, float, float]:
-    from gridnav_ros.core.training.config import make_config
-    from gridnav_ros.core.agents.pg.vector import train_vector
-    from gridnav_ros.gym.pg_run import pool_agent
-    from gridnav_ros.gym.pool import EnvPool
-
     from gridnav_ros.core.agents.pg import make_pg_config
+    from gridnav_ros.core.training.config import make_config
+    from gridnav_ros.core.training.factory import make_pg_agent
+    from gridnav_ros.core.training.learners import make_learner
+    from gridnav_ros.core.training.loop import run
+    from gridnav_ros.core.worlds.gym_env import gym_pool
 
     algo, preset = OURS[task]
     pg = {"preset": preset, "total_steps": steps}     # the schedules run over the same budget as SB3's
     cfg = make_config({"env": ENV[task], "algo": algo, "seed": seed, "pg": pg})
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    pool = EnvPool(ENV[task], make_pg_config(algo, pg).envs, seed=seed)
-    agent = pool_agent(cfg, pool)
+    pool = gym_pool(ENV[task], make_pg_config(algo, pg).envs, seed=seed)
+    agent = make_pg_agent(cfg, pool.n_states, pool.n_actions, pool.worlds[0], num_envs=pool.num_envs)
     win = Window(20, target)
-    train_vector(pool, agent, steps=steps, callback=lambda r: win.add(r.return_, agent.steps),
-                 stop=lambda: win.hit_steps is not None)
+    run(pool, make_learner(agent, pool.num_envs), steps=steps, callback=lambda r: win.add(r.return_, agent.steps),
+        stop=lambda: win.hit_steps is not None)
     return win.hit_steps, time.perf_counter() - t0, win.mean
 
 

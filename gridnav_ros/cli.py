@@ -39,9 +39,6 @@ from typing import Any, Sequence
 from .core.base.errors import ConfigError
 
 EXIT_USAGE = 2
-#: gridnav train, tabular, without --checkpoint-every: a checkpoint every 10 episodes, but at most once per
-#: this many seconds (at 100 writes/s of a fast Dyna-Q run, checkpoints cost more than learning)
-CHECKPOINT_MIN_S = 5.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -110,9 +107,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--resume", metavar="RUN_DIR",
                    help="continue the run in RUN_DIR from its last checkpoint (as configured; --episodes may grow)")
     g.add_argument("--checkpoint-every", type=int, metavar="N",
-                   help="write a checkpoint every N episodes (checkpoint.npz of a tabular agent, default: every "
-                        f"10, at most once per {CHECKPOINT_MIN_S:g} s; checkpoint.pt of an arena DQN, default 100; "
-                        "0: never)")
+                   help="write a checkpoint every N episodes (default: every 10, at most once per 5 s; "
+                        "0: never): checkpoint.npz of a tabular agent, checkpoint.pt of a torch one")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
     g.add_argument("--no-plot", dest="plot", action="store_false", default=None,
@@ -224,20 +220,13 @@ def format_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-def train_world(cfg):
-    """The world ``gridnav train`` trains in: a built-in/map world, or a Gymnasium env (``--env``)."""
-    if cfg.env:
-        from .gym.adapter import make_gym_world
-
-        return make_gym_world(cfg.env, seed=cfg.seed, max_steps=cfg.max_steps)
-    from .core.training.factory import build_world
-
-    return build_world(cfg)
+#: Settings that change only what a run writes, not what it learns: a resumed run may change them.
+_OUTPUT_ONLY = ("tensorboard", "plot")
 
 
 def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):
-    """The config of the run in ``run_dir`` (its config.json); only the episode count (and the TensorBoard
-    folder, which does not change what is learned) may change.
+    """The config of the run in ``run_dir`` (its config.json); only the episode count (and what the run writes,
+    :data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
     """
     import json
 
@@ -250,13 +239,13 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
         saved = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise ConfigError(f"--resume {run_dir}: config.json cannot be read: {exc}") from None
-    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir", "tensorboard"))
+    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir") + _OUTPUT_ONLY)
     if changed or args.config:
         what = ", ".join(changed + (["--config"] if args.config else []))
         raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
     if not isinstance(saved, dict):
         raise ConfigError(f"--resume {run_dir}: config.json is not a mapping")
-    saved.update({k: v for k, v in overrides.items() if k in ("episodes", "tensorboard")})
+    saved.update({k: v for k, v in overrides.items() if k in ("episodes",) + _OUTPUT_ONLY})
     saved["run_dir"] = str(run_dir)
     return make_config(saved)
 
@@ -282,28 +271,14 @@ def cmd_train(args: argparse.Namespace) -> int:
 
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
     progress = Progress(cfg.episodes, enabled=not args.no_progress)
-    from .core.training.arena import format_arena_summary, is_arena, run_arena
-    from .core.base.algorithms import PG_ALGORITHMS
+    from .core.training.arena import format_arena_summary, is_arena
+    from .core.training.session import CHECKPOINT_EVERY, CHECKPOINT_MIN_S
 
-    if is_arena(cfg.world):
-        every = 100 if args.checkpoint_every is None else args.checkpoint_every
-        summary, _ = run_arena(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
-                               checkpoint_every=every)
-        table = format_arena_summary
-    elif cfg.env and cfg.algo in PG_ALGORITHMS:
-        from .gym.pg_run import run_pg_env
-
-        every = 100 if args.checkpoint_every is None else args.checkpoint_every
-        summary, _ = run_pg_env(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
-                                checkpoint_every=every)
-        table = format_summary
-    else:
-        every = 10 if args.checkpoint_every is None else args.checkpoint_every
-        min_s = CHECKPOINT_MIN_S if args.checkpoint_every is None else 0.0     # a given N: exactly every N
-        summary, _, _ = run_training(cfg, train_world(cfg), on_episode=progress, overwrite=args.overwrite,
-                                     resume=bool(args.resume), checkpoint_every=every, keep_records=False,
-                                     checkpoint_min_s=min_s)
-        table = format_summary
+    every = CHECKPOINT_EVERY if args.checkpoint_every is None else args.checkpoint_every
+    min_s = CHECKPOINT_MIN_S if args.checkpoint_every is None else 0.0     # a given N: exactly every N
+    summary, _, _ = run_training(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
+                                 checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
+    table = format_arena_summary if is_arena(cfg.world) else format_summary
     if args.json:
         from .core.records.runlog import dumps
 

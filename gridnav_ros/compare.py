@@ -331,12 +331,22 @@ def row_cells(f: dict[str, Any]) -> list[str]:
     ]
 
 
+#: The columns that need an exact optimum (a grid world, a Gymnasium model): left out of a table where no
+#: run has one (arenas, CartPole), rather than shown empty.
+OPTIMUM_COLUMNS = ("converged", "convergence_episode", "greedy_steps", "optimal_steps", "greedy_optimal")
+
+
 def markdown_table(keys: Sequence[str], groups: Sequence[Group]) -> str:
-    """The comparison table: a row per group, the columns of :data:`COLUMNS`."""
-    headers = [", ".join(keys)] + [h for _, h in COLUMNS]
+    """The comparison table: a row per group, the columns of :data:`COLUMNS` (without
+    :data:`OPTIMUM_COLUMNS` where no run was scored against an optimum).
+    """
+    scored = any(g.figures["optimum_known"] or g.figures["converged"] for g in groups)
+    keep = [i for i, (name, _) in enumerate(COLUMNS) if scored or name not in OPTIMUM_COLUMNS]
+    headers = [", ".join(keys)] + [COLUMNS[i][1] for i in keep]
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
     for g in groups:
-        lines.append("| " + " | ".join([g.label.replace("|", "\\|")] + row_cells(g.figures)) + " |")
+        cells = row_cells(g.figures)
+        lines.append("| " + " | ".join([g.label.replace("|", "\\|")] + [cells[i] for i in keep]) + " |")
     return "\n".join(lines)
 
 

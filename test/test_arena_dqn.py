@@ -22,7 +22,8 @@ import torch
 
 from gridnav_ros.cli import main
 from gridnav_ros.core.arena.vec import ArenaConfig, VecArena
-from gridnav_ros.core.training.arena import evaluate, heuristic_actions, train_arena
+from gridnav_ros.core.arena.heuristic import heuristic_actions
+from gridnav_ros.core.training.arena import evaluate_arena, train_arena
 from gridnav_ros.core.agents.dqn import make_config
 from gridnav_ros.core.agents.dqn.observations import (ObservationDQNAgent, ObservationStore, pack_frames, store_rows,
                                                       unpack_frames)
@@ -122,20 +123,20 @@ def test_worker_processes_give_the_same_curve():
 
 def test_dqn_learns_the_tiny_arena():
     config = ArenaConfig(obs="state", **TINY)
-    random = evaluate(config, "random", 64, seed=50)
+    random = evaluate_arena(config, "random", 64, seed=50)
     agent = agent_for(config, seed=2, actors=8, **FAST)
     train_arena(config, agent, 500, num_envs=8, seed=2)
-    learned = evaluate(config, "greedy", 64, agent=agent, seed=50, epsilon=0.05)
+    learned = evaluate_arena(config, "greedy", 64, agent=agent, seed=50, epsilon=0.05)
     assert learned.mean() > 2.0 * random.mean(), (learned.mean(), random.mean())
 
 
 def test_the_seed004_preset_learns_a_reduced_pixel_arena():
     config = ArenaConfig(obs="pixels", image_size=40, **TINY)
-    random = evaluate(config, "random", 32, seed=50)
+    random = evaluate_arena(config, "random", 32, seed=50)
     agent = agent_for(config, seed=1, actors=8, buffer_size=20_000, warmup=256, train_freq=8, lr=5e-4,
                       epsilon_decay_steps=4000, tau=0.02, batch_size=64)
     train_arena(config, agent, 200, num_envs=8, seed=1)
-    learned = evaluate(config, "greedy", 32, agent=agent, seed=50, epsilon=0.05)
+    learned = evaluate_arena(config, "greedy", 32, agent=agent, seed=50, epsilon=0.05)
     assert learned.mean() > 1.5 * random.mean(), (learned.mean(), random.mean())
 
 
@@ -157,19 +158,19 @@ def test_checkpoint_round_trip_gives_the_same_values(tmp_path):
 
 def test_evaluation_baselines_random_and_heuristic():
     config = ArenaConfig(obs="state")
-    random = evaluate(config, "random", 40, seed=7, num_envs=20)
-    again = evaluate(config, "random", 40, seed=7, num_envs=20)
+    random = evaluate_arena(config, "random", 40, seed=7, num_envs=20)
+    again = evaluate_arena(config, "random", 40, seed=7, num_envs=20)
     np.testing.assert_array_equal(random, again)
     assert len(random) == 40 and 10 < random.mean() < 40        # the seed's random row: 21.64 on average
-    heuristic = evaluate(config, "heuristic", 4, seed=7, num_envs=4)
+    heuristic = evaluate_arena(config, "heuristic", 4, seed=7, num_envs=4)
     assert heuristic.mean() > 2 * random.mean()
     arenas = VecArena(config, 3, seed=0)
     arenas.reset()
     assert heuristic_actions(arenas).shape == (3,)
     with pytest.raises(ConfigError, match="policy"):
-        evaluate(config, "clever", 4)
+        evaluate_arena(config, "clever", 4)
     with pytest.raises(ConfigError, match="agent"):
-        evaluate(config, "greedy", 4)
+        evaluate_arena(config, "greedy", 4)
 
 
 def test_gridnav_train_in_the_arena_writes_a_run_folder(tmp_path, capsys):

@@ -26,14 +26,16 @@ torch = pytest.importorskip("torch")
 
 from gridnav_ros.core.training.config import TrainConfig, dqn_options  # noqa: E402
 from gridnav_ros.core.agents.dqn import (Batch, DQNAgent, ReplayBuffer, SumTree,  # noqa: E402
-                                         encoding_table, make_config, train_parallel)
+                                         encoding_table, make_config)
 from gridnav_ros.core.agents.dqn.network import QNetwork  # noqa: E402
 from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
 from gridnav_ros.core.training.factory import build_agent, make_dqn_agent  # noqa: E402
 from gridnav_ros.core.worlds.grid import parse_map  # noqa: E402
 from gridnav_ros.core.worlds.gridworld import GridWorld  # noqa: E402
 from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
-from gridnav_ros.core.training.loop import train  # noqa: E402
+from gridnav_ros.core.training.learners import StepLearner  # noqa: E402
+from gridnav_ros.core.training.loop import run, train  # noqa: E402
+from gridnav_ros.core.worlds.pool import WorldPool  # noqa: E402
 from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 #: small, fast settings for the learning tests
@@ -432,24 +434,24 @@ def test_same_seed_same_curve_and_another_seed_differs():
 
 # ----------------------------------------------------------------- parallel
 
-def test_one_parallel_actor_reproduces_train():
-    world = make_world("grid4")
-    a1 = DQNAgent(16, 4, FAST, world=world, seed=2)
-    ref = train(world, a1, 10)
-    a2 = DQNAgent(16, 4, FAST, world=world, seed=2)
-    par = train_parallel([make_world("grid4")], a2, 10)
-    assert [(r.episode, r.steps, r.return_) for r in par] == [(r.episode, r.steps, r.return_) for r in ref]
-    np.testing.assert_array_equal(a1.q_values(), a2.q_values())
-
-
-def test_k_actors_play_exactly_the_requested_episodes_and_learn():
+def _k_actors(seed: int, episodes: int = 50):
     worlds = [make_world("grid4") for _ in range(4)]
-    agent = DQNAgent(16, 4, {**FAST, "train_freq": 1}, world=worlds[0], seed=1)
-    scorer = PolicyScorer(worlds[0], agent.gamma)
-    records = train_parallel(worlds, agent, 50, scorer=scorer)
+    agent = DQNAgent(16, 4, {**FAST, "train_freq": 1}, world=worlds[0], seed=seed)
+    records = []
+    run(WorldPool(worlds), StepLearner(agent, 4), episodes=episodes, callback=records.append,
+        scorer=PolicyScorer(worlds[0], agent.gamma))
+    return agent, records
+
+
+def test_k_actors_share_one_learner_and_number_episodes_as_they_end():
+    agent, records = _k_actors(1)
     assert [r.episode for r in records] == list(range(1, 51))
-    assert agent.env_steps == sum(r.steps for r in records)
+    assert agent.env_steps >= sum(r.steps for r in records)     # the episodes still running at the end count too
     assert records[-1].greedy_optimal
+    schedule = {agent.schedule(i) for i in range(50 + 4)}        # each actor's ε: its episode's, as it began
+    assert {r.epsilon for r in records} <= schedule and len({r.epsilon for r in records}) > 1
+    again = _k_actors(1)[1]
+    assert [(r.steps, r.return_, r.epsilon) for r in again] == [(r.steps, r.return_, r.epsilon) for r in records]
 
 
 def test_act_batch_is_greedy_per_state_without_exploration():

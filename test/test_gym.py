@@ -31,8 +31,8 @@ from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
 from gridnav_ros.core.worlds.rewards import Event  # noqa: E402
 from gridnav_ros.core.training.loop import train  # noqa: E402
 from gridnav_ros.core.worlds.registry import WORLD_NAMES  # noqa: E402
-from gridnav_ros.gym.adapter import (BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld,  # noqa: E402
-                                     make_gym_world, parse_success)
+from gridnav_ros.core.worlds.gym_env import (GymWorld, SuccessRule, TabularGymWorld,  # noqa: E402
+                                             make_gym_world, parse_success)
 
 ISSUE_WORLDS = ("linear4", "grid3", "grid20", "grid4", "wrap5", "windy5", "cliff", "frozenlake4",
                 "maze25", "ssmr_maze25", "dyna_maze")
@@ -226,9 +226,10 @@ def test_gridnav_ids_through_the_adapter_keep_their_events():
     assert world.optimal_steps() == 13
 
 
-def test_box_observations_become_a_box_world():
+def test_box_observations_become_a_vector_world():
     world = make_gym_world("CartPole-v1", seed=0, max_steps=30)
-    assert isinstance(world, BoxGymWorld) and world.n_states == 4 and world.n_actions == 2
+    assert isinstance(world, GymWorld) and world.vector and world.obs_dim == 4 and world.n_actions == 2
+    assert not hasattr(world, "n_states")
     obs, _ = world.reset()
     assert obs.shape == (4,) and obs.dtype == np.float32
     assert not hasattr(world, "mdp")
@@ -244,25 +245,22 @@ def test_box_observations_become_a_box_world():
 def test_bad_environments_are_config_errors():
     with pytest.raises(ConfigError, match="'NoSuchEnv-v0'"):
         make_gym_world("NoSuchEnv-v0")
-    with pytest.raises(ConfigError, match="Pendulum-v1"):
-        make_gym_world("Pendulum-v1")                          # Box actions
+    pendulum = make_gym_world("Pendulum-v1")                   # Box actions: continuous
+    assert pendulum.continuous and pendulum.action_low == (-2.0,) and pendulum.action_high == (2.0,)
     with pytest.raises(ConfigError, match="max_steps=0"):
         make_gym_world("FrozenLake-v1", max_steps=0)
-    with pytest.raises(ConfigError, match="not a Box|Discrete"):
-        BoxGymWorld(gym.make("FrozenLake-v1"), name="FrozenLake-v1")
+    with pytest.raises(ConfigError, match="Discrete or Box observations"):
+        GymWorld(gym.make("Blackjack-v1"), name="Blackjack-v1")            # a Tuple observation
     assert isinstance(GymWorld(gym.make("FrozenLake-v1"), name="x"), GymWorld)
 
 
 def test_the_trainer_runs_on_a_gymnasium_id():
-    from gridnav_ros.cli import train_world
     from gridnav_ros.core.training.config import load_config
     from gridnav_ros.core.training.session import run_training
 
     cfg = load_config(overrides={"env": "CliffWalking-v1", "algo": "q_learning", "episodes": 200,
                                  "alpha": 0.5, "gamma": 0.99, "epsilon": 1.0, "epsilon_decay": 0.97})
-    with pytest.raises(ConfigError, match="pass the Gymnasium world in"):
-        run_training(cfg, write=False)
-    summary, agent, records = run_training(cfg, train_world(cfg), write=False)
+    summary, agent, records = run_training(cfg, write=False)
     assert summary["optimal_steps"] == 13 and summary["greedy_steps"] == 13
 
 
@@ -270,8 +268,8 @@ def test_the_trainer_runs_on_a_gymnasium_id():
 
 def test_box_dqn_ring_feeds_the_core_dqn():
     torch = pytest.importorskip("torch")
-    from gridnav_ros.core.training.loop import run_episode
-    from gridnav_ros.gym.box_dqn import box_ring_rows, make_box_dqn
+    from gridnav_ros.core.agents.dqn.ring import box_ring_rows, make_box_dqn
+    from gridnav_ros.core.training.loop import train
 
     options = {"hidden": [16], "buffer_size": 64, "batch_size": 8, "warmup": 8, "n_step": 1}
     assert box_ring_rows(options) == 2 * 64 + 1 + 2
@@ -281,7 +279,7 @@ def test_box_dqn_ring_feeds_the_core_dqn():
     assert agent.online.input.table is ring.table and agent.target.input.table is ring.table
     q_row = agent.online(torch.tensor([row])).detach().numpy()
     np.testing.assert_allclose(agent.q_of(info["observation"]), q_row, rtol=1e-5, atol=1e-6)
-    recs = [run_episode(ring, agent, ep) for ep in range(4)]
+    recs = train(ring, agent, 4)
     assert agent.updates > 0 and len(agent.buffer) == min(64, sum(r.steps for r in recs))
     assert all(1 <= r.steps <= 40 for r in recs)
     states = agent.buffer.states[:len(agent.buffer)]

@@ -88,7 +88,7 @@ def test_kernel_gives_the_python_paths_results(world, robot, random_start, episo
 def test_the_kernel_really_runs_and_learns():
     cfg, w, agent = setup("maze25", "dyna_q", n=20)
     assert tk.supports(w, agent)
-    runner = tk.EpisodeRunner(w, agent)
+    runner = tk.CompiledEpisodes(w, agent)
     recs = [runner(w, agent, ep) for ep in range(40)]
     assert recs[-1].success and recs[-1].steps < recs[0].steps
     assert agent.model.n > 100 and np.abs(agent.Q).sum() > 0
@@ -108,14 +108,14 @@ def test_python_and_kernel_may_take_turns_within_a_run():
 def test_by_default_every_episode_runs_in_the_kernel(monkeypatch):
     python = run(False, 30, world="frozenlake4", algo="sarsa")
     used = []
-    real = tk.EpisodeRunner
+    real = tk.CompiledEpisodes
 
     class Spy(real):
         def __call__(self, *a, **kw):
             used.append(a[2])
             return super().__call__(*a, **kw)
 
-    monkeypatch.setattr(tk, "EpisodeRunner", Spy)
+    monkeypatch.setattr(tk, "CompiledEpisodes", Spy)
     assert run(True, 30, world="frozenlake4", algo="sarsa") == python
     assert used == list(range(30))
     used.clear()
@@ -128,9 +128,11 @@ def test_a_checkpoint_of_a_kernel_run_resumes_exactly(tmp_path):
     full = run(True, 50, score=False, world="windy5", random_start=True)
     cfg, w, agent = setup("windy5", random_start=True)
     first = train(w, agent, 20, kernel=True)
-    save_checkpoint(tmp_path / "checkpoint.npz", agent, w, 20)
+    save_checkpoint(tmp_path / "checkpoint.npz", agent, w.np_random.bit_generator.state, 20)
     cfg, w2, agent2 = setup("windy5", random_start=True)
-    assert load_checkpoint(tmp_path / "checkpoint.npz", agent2, w2) == 20
+    done, world_rng = load_checkpoint(tmp_path / "checkpoint.npz", agent2)
+    assert done == 20
+    w2.np_random.bit_generator.state = world_rng
     rest = train(w2, agent2, 30, kernel=True, start_episode=20)
     assert state(w2, agent2, first + rest) == full
 
@@ -205,7 +207,7 @@ def test_what_the_kernel_does_not_take():
     assert tk.supports(KinematicGridWorld(w.grid, "thesis", seed=1),
                        TabularAgent(w.grid.rows * w.grid.cols * 8, 4))
     with pytest.raises(ValueError):
-        tk.EpisodeRunner(w, agent)(own, agent, 0)
+        tk.CompiledEpisodes(w, agent)(own, agent, 0)
 
 
 def test_switched_off_by_the_environment(monkeypatch):

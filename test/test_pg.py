@@ -195,7 +195,7 @@ def test_bad_options_name_the_value(options, fragment):
     (["--world", "grid4", "--algo", "a2c", "--pg", "gae_lambda=2"], "gae_lambda"),
     (["--world", "grid4", "--algo", "ppo", "--pg", "action=gaussian"], "action=gaussian"),
     (["--env", "Pendulum-v1", "--algo", "ppo", "--pg", "action=discrete"], "action=discrete"),
-    (["--env", "Pendulum-v1", "--algo", "dqn"], "Discrete actions"),
+    (["--env", "Pendulum-v1", "--algo", "dqn"], "chooses among discrete actions"),
     (["--env", "CartPole-v1", "--algo", "actor_critic", "--pg", "network=tabular"], "network=tabular"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, argv, fragment):
@@ -279,12 +279,10 @@ def test_checkpoint_round_trip_continues_identically(tmp_path):
 
 def test_cartpole_ppo_learns_at_smoke_size(tmp_path):
     pytest.importorskip("gymnasium")
-    from gridnav_ros.gym.pg_run import run_pg_env
-
     cfg = make_config({"env": "CartPole-v1", "algo": "ppo", "seed": 1, "episodes": 10_000, "eval_episodes": 8,
                        "pg": {"preset": "cartpole", "total_steps": 40_000}, "run_dir": str(tmp_path / "cp"),
                        "plot": False})
-    summary, agent = run_pg_env(cfg, checkpoint_every=50)
+    summary, agent, _ = run_training(cfg, checkpoint_every=50)
     assert agent.steps >= 40_000 and summary["env_steps"] == agent.steps
     assert summary["eval"]["mean_return"] >= 300, summary["eval"]
     assert (tmp_path / "cp" / "policy.pt").is_file() and (tmp_path / "cp" / "checkpoint.pt").is_file()
@@ -292,21 +290,20 @@ def test_cartpole_ppo_learns_at_smoke_size(tmp_path):
 
 def test_pendulum_continuous_actions_stay_in_bounds(tmp_path):
     pytest.importorskip("gymnasium")
-    from gridnav_ros.gym.pg_run import pool_agent
-    from gridnav_ros.gym.pool import EnvPool
+    from gridnav_ros.core.training.factory import build_run
 
     for squash in (False, True):
         cfg = make_config({"env": "Pendulum-v1", "algo": "ppo", "seed": 1,
                            "pg": {"envs": 2, "n_steps": 64, "squash": squash, "log_std_init": 1.0}})
-        pool = EnvPool("Pendulum-v1", 2, seed=1)
-        agent = pool_agent(cfg, pool)
-        assert agent.continuous and agent.actions.low == (-2.0,)
-        obs = pool.reset()
+        parts = build_run(cfg)
+        pool, agent = parts.pool, parts.agent
+        assert pool.num_envs == 2 and agent.continuous and agent.actions.low == (-2.0,)
+        obs, _ = pool.reset()
         for _ in range(70):
             a = agent.act_batch(obs)
             assert a.shape == (2, 1) and np.all(np.abs(a) <= 2.0)
-            obs, r, term, trunc, final, _ = pool.step(a)
-            agent.observe_batch(r, final, term, trunc)
+            obs, r, term, trunc, info = pool.step(a)
+            agent.observe_batch(r, info["final_obs"], term, trunc)
         assert agent.updates == 1
         pool.close()
 
@@ -346,12 +343,10 @@ def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
 
 
 def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
-    from gridnav_ros.core.training.arena import run_arena
-
     cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "episodes": 12, "num_envs": 4, "seed": 1,
                        "eval_episodes": 4, "pg": {"n_steps": 16, "batch_size": 32}, "run_dir": str(tmp_path / "a"),
                        "plot": False})
-    summary, agent = run_arena(cfg, checkpoint_every=5)
+    summary, agent, _ = run_training(cfg, checkpoint_every=5)
     recs = [json.loads(x) for x in (tmp_path / "a" / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in recs] == list(range(1, 13))
     assert all(r["end"] in ("collision", "truncated") for r in recs) and agent.updates >= 1
@@ -359,14 +354,15 @@ def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
     assert summary["eval"]["episodes"] == 4 and summary["mean_steps"] == np.mean([r["steps"] for r in recs])
     assert (tmp_path / "a" / "policy.pt").is_file() and (tmp_path / "a" / "checkpoint.pt").is_file()
     with pytest.raises(ConfigError, match="pixels need"):
-        run_arena(make_config({"world": "arena", "obs": "pixels", "algo": "ppo", "episodes": 1}), write=False)
+        run_training(make_config({"world": "arena", "obs": "pixels", "algo": "ppo", "episodes": 1}), write=False)
     with pytest.raises(ConfigError, match="workers=2"):
-        run_arena(make_config({"world": "arena", "algo": "a2c", "episodes": 1, "workers": 2}), write=False)
+        run_training(make_config({"world": "arena", "algo": "a2c", "episodes": 1, "workers": 2}), write=False)
 
 
 def test_the_arena_policy_agents_default_to_the_arena_preset():
-    from gridnav_ros.core.training.arena import arena_agent, arena_config
     from gridnav_ros.core.agents.pg.presets import PRESETS
+    from gridnav_ros.core.training.arena import arena_config
+    from gridnav_ros.core.training.factory import arena_agent
 
     def agent(pg):
         cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "num_envs": 2, "pg": pg})
@@ -380,7 +376,6 @@ def test_the_arena_policy_agents_default_to_the_arena_preset():
 
 def test_a_continuous_velocity_command_in_the_arena(tmp_path):
     from gridnav_ros.core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
-    from gridnav_ros.core.training.arena import run_arena
 
     # a unit command along an action's direction moves exactly as that action
     a, b = VecArena(ArenaConfig(obs="state"), 3, seed=2), VecArena(ArenaConfig(obs="state"), 3, seed=2)
@@ -398,5 +393,5 @@ def test_a_continuous_velocity_command_in_the_arena(tmp_path):
     cfg = make_config({"world": "arena", "obs": "state", "algo": "ppo", "episodes": 6, "num_envs": 3, "seed": 1,
                        "eval_episodes": 3, "pg": {"action": "gaussian", "n_steps": 16}, "run_dir": str(tmp_path / "c"),
                        "plot": False})
-    summary, agent = run_arena(cfg)
+    summary, agent, _ = run_training(cfg)
     assert agent.continuous and agent.actions.dim == 2 and summary["eval"]["episodes"] == 3

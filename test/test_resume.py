@@ -74,16 +74,16 @@ def test_a_checkpoint_of_another_run_or_a_damaged_one_is_refused(tmp_path):
     cfg = make_config({"world": "grid4", "algo": "q_learning", "seed": 1})
     world = build_world(cfg)
     agent = build_agent(cfg, world.n_states, world.n_actions, world)
-    save_checkpoint(tmp_path / CHECKPOINT, agent, world, 5)
+    save_checkpoint(tmp_path / CHECKPOINT, agent, world.np_random.bit_generator.state, 5)
     other = make_config({"world": "maze25", "algo": "q_learning"})
     w2 = build_world(other)
     with pytest.raises(ConfigError, match="over 16 x 4, the run q_learning over 625 x 4"):
-        load_checkpoint(tmp_path / CHECKPOINT, build_agent(other, w2.n_states, w2.n_actions, w2), w2)
+        load_checkpoint(tmp_path / CHECKPOINT, build_agent(other, w2.n_states, w2.n_actions, w2))
     data = (tmp_path / CHECKPOINT).read_bytes()
     (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
     with pytest.raises(ConfigError, match="cannot be read"):
-        load_checkpoint(tmp_path / "cut.npz", agent, world)
-    assert load_checkpoint(tmp_path / CHECKPOINT, agent, world) == 5
+        load_checkpoint(tmp_path / "cut.npz", agent)
+    assert load_checkpoint(tmp_path / CHECKPOINT, agent) == (5, world.np_random.bit_generator.state)
 
 
 def test_gridnav_train_resume_after_sigkill(tmp_path):
@@ -113,11 +113,32 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
 
 
-def test_a_dqn_run_cannot_be_resumed_and_says_why(tmp_path):
-    cfg = make_config({"world": "grid4", "algo": "dqn", "episodes": 2, "run_dir": str(tmp_path / "r"),
-                       "plot": False})
-    with pytest.raises(ConfigError, match="dqn runs write no checkpoint"):
-        run_training(cfg, resume=True)
+def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path):
+    """The DQN's run checkpoint holds its replay (n-step windows included), optimizer, generators and the
+    world's generator: cut at a checkpoint and resumed, the run repeats the uninterrupted one.
+    """
+    cfg = {"world": "windy5", "algo": "dqn", "episodes": 12, "seed": 3, "random_start": True, "plot": False,
+           "dqn": {"hidden": [16], "warmup": 16, "batch_size": 16, "n_step": 3}}
+    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=4)
+
+    class Killed(Exception):
+        pass
+
+    def kill_at_10(rec):
+        if rec["episode"] == 10:
+            raise Killed                    # the checkpoint is at 8
+
+    with pytest.raises(Killed):
+        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_10,
+                     checkpoint_every=4)
+    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
+                                 checkpoint_every=4)
+    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
+    keys = ("episode", "steps", "return", "success", "epsilon", "greedy_steps", "start", "loss")
+    assert [[r[k] for k in keys] for r in b] == [[r[k] for k in keys] for r in a]
+    assert summary["resumed_from"] == 8 and summary["episodes"] == 12
+    with pytest.raises(ConfigError, match="no checkpoint.pt there"):
+        run_training(make_config(cfg, {"run_dir": str(tmp_path / "none"), "episodes": 2}), resume=True)
 
 
 def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path, monkeypatch):
@@ -143,5 +164,5 @@ def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path
     run_training(cfg, checkpoint_every=4)       # no minimum: every 4 episodes
     assert written == [4, 8, 12]
     world = build_world(cfg)
-    assert load_checkpoint(tmp_path / "c" / CHECKPOINT, build_agent(cfg, world.n_states, world.n_actions, world),
-                           world) == 12
+    assert load_checkpoint(tmp_path / "c" / CHECKPOINT, build_agent(cfg, world.n_states, world.n_actions,
+                                                                     world))[0] == 12

@@ -203,11 +203,11 @@ def test_bad_arena_parameter(tmp_path, bad, text):
 @pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
 @pytest.mark.parametrize("time_feature", [False, True])
 def test_lockstep_arena_run_is_the_headless_run(tmp_path, time_feature):
-    """sim_node + agent_node + trainer_node in lock-step = run_arena with one arena, episode for episode
+    """sim_node + agent_node + trainer_node in lock-step = the headless run with one arena, episode for episode
     (with the time feature, the agent counts the frames from the stamps as VecArena does).
     """
-    from gridnav_ros.core.training.arena import run_arena
     from gridnav_ros.core.training.config import make_config
+    from gridnav_ros.core.training.session import run_training
 
     episodes, seed = 4, 3
     run = tmp_path / "run"
@@ -229,7 +229,7 @@ def test_lockstep_arena_run_is_the_headless_run(tmp_path, time_feature):
                        "num_envs": 1, "eval_episodes": 0, "arena": {"max_frames": 300, "time_feature": time_feature},
                        "dqn": {"hidden": [32], "warmup": 64, "epsilon": 0.0, "epsilon_min": 0.0}})
     headless: list[dict] = []
-    summary, _ = run_arena(cfg, on_episode=headless.append, write=False)
+    summary, _, _ = run_training(cfg, on_episode=headless.append, write=False)
     assert [(r["steps"], r["return"], r["end"]) for r in records] == \
         [(r["steps"], r["return"], r["end"]) for r in headless]
     ros = json.loads((run / "summary.json").read_text())

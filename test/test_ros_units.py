@@ -35,7 +35,7 @@ from gridnav_ros.core.robots.ssmr import SSMRAction, wrap_angle
 from gridnav_ros.core.training.loop import train
 from gridnav_ros.nodes.distro import default_stamped_cmd_vel
 from gridnav_ros.nodes.domain import lease_domain
-from gridnav_ros.nodes.episode import EpisodeEnd, EpisodeRunner
+from gridnav_ros.nodes.episode import EpisodeEnd, ObservedEpisode
 from gridnav_ros.nodes import params as params_mod
 from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
 from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, make_model
@@ -206,8 +206,8 @@ def test_outcome_table_scores_the_impossible_by_cell():
     {"world": "frozenlake4", "algo": "dyna_q", "random_start": True, "seed": 3},
     {"world": "cliff", "algo": "sarsa", "seed": 1},
     {"world": "windy5", "algo": "q_learning", "seed": 2}])
-def test_episode_runner_reproduces_run_episode(settings):
-    """The agent calls of core.train.run_episode, driven by observed states only."""
+def test_an_observed_episode_reproduces_the_training_loop(settings):
+    """The training loop's learner calls, driven by observed states only."""
     cfg = load_config(None, dict(settings, episodes=15))
     ref_world = headless_world(cfg)
     ref_agent = build_agent(cfg, ref_world.n_states, ref_world.n_actions, ref_world)
@@ -216,7 +216,7 @@ def test_episode_runner_reproduces_run_episode(settings):
     sim = headless_world(cfg)                               # what sim_node steps
     model = build_world(cfg)           # what agent_node models
     agent = build_agent(cfg, model.n_states, model.n_actions, model)
-    runner = EpisodeRunner(agent, OutcomeTable(model), model.max_steps)
+    runner = ObservedEpisode(agent, OutcomeTable(model), model.max_steps)
     scorer = PolicyScorer(model, cfg.gamma)
     got = []
     for ep in range(cfg.episodes):

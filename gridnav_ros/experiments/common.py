@@ -35,7 +35,7 @@ import numpy as np
 from ..core.agents.tabular import EpsilonSchedule, TabularAgent
 from ..core.worlds.mdp import TabularMDP, value_iteration
 from ..core.records.metrics import EpisodeRecord, PolicyScorer, streak_start, summarize
-from ..core.training.loop import run_episode
+from ..core.training.loop import train
 
 
 # ------------------------------------------------------------------ agents
@@ -83,22 +83,6 @@ class ThesisCap:
         world.max_steps = max(1, int(limit))
 
 
-class _StartRecorder:
-    """Passes everything to ``world`` and remembers each episode's start state."""
-
-    def __init__(self, world) -> None:
-        self._world = world
-        self.starts: list[int] = []
-
-    def reset(self, **kwargs):
-        s, info = self._world.reset(**kwargs)
-        self.starts.append(s)
-        return s, info
-
-    def __getattr__(self, name: str):
-        return getattr(self._world, name)
-
-
 @dataclass
 class Run:
     """One seeded training run."""
@@ -129,38 +113,39 @@ class Run:
 def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
               score_every: int = 1, cap: ThesisCap | None = None, start_episode: int = 0,
               evaluate: Callable[[Any], float] | None = None, eval_every: int = 10) -> Run:
-    """Train ``agent`` in ``world`` for ``episodes`` episodes (the core's :func:`run_episode`).
+    """Train ``agent`` in ``world`` for ``episodes`` episodes (:func:`~gridnav_ros.core.training.loop.train`).
 
     ``scorer`` scores the greedy policy every ``score_every`` episodes (and
     after the last); ``evaluate(agent)`` is called every ``eval_every``.  A
     Q-table that turns NaN/inf (α > 1) stops the run: ``diverged_at``.
     """
-    rec_world = _StartRecorder(world)
     records: list[EpisodeRecord] = []
     run = Run(records, agent, 0.0)
-    t0 = time.perf_counter()
     last = start_episode + episodes - 1
-    for ep in range(start_episode, start_episode + episodes):
-        with np.errstate(over="ignore", invalid="ignore"):
-            try:
-                rec = run_episode(rec_world, agent, ep)
-            except (ValueError, IndexError):      # argmax over a NaN row
-                run.diverged_at = ep + 1
-                break
+
+    def after(rec: EpisodeRecord) -> None:
+        ep = rec.episode - 1
+        records.append(rec)
         q = agent.q_values() if hasattr(agent, "q_values") else None
         if q is not None and hasattr(q, "dtype") and not np.all(np.isfinite(q)):
-            records.append(rec)
             run.diverged_at = ep + 1
-            break
+            return
         if scorer is not None and ((ep - start_episode) % score_every == 0 or ep == last):
             rec.greedy_steps, rec.greedy_optimal = scorer.score(q)
         if evaluate is not None and ((ep - start_episode + 1) % eval_every == 0 or ep == last):
             run.evals[ep + 1] = float(evaluate(agent))
         if cap is not None:
             cap.update(world, rec)
-        records.append(rec)
+
+    t0 = time.perf_counter()
+    with np.errstate(over="ignore", invalid="ignore"):
+        try:
+            train(world, agent, episodes, callback=after, start_episode=start_episode, keep=False,
+                  stop=lambda: run.diverged_at is not None)
+        except (ValueError, IndexError):      # argmax over a NaN row
+            run.diverged_at = start_episode + len(records) + 1
     run.elapsed_s = time.perf_counter() - t0
-    run.starts = rec_world.starts
+    run.starts = [rec.start["state"] for rec in records]
     return run
 
 

@@ -325,16 +325,17 @@ class PolicyGradientResult:
 
 
 def _pg_cartpole(algo: str, options: dict, episodes: int, seed: int, max_steps: int):
-    from ..core.agents.pg.vector import train_vector
-    from ..gym.pg_run import pool_agent
-    from ..gym.pool import EnvPool
+    from ..core.training.factory import make_pg_agent
+    from ..core.training.learners import make_learner
+    from ..core.training.loop import run
+    from ..core.worlds.gym_env import gym_pool
 
     cfg = make_config({"env": "CartPole-v1", "algo": algo, "seed": seed, "max_steps": max_steps, "pg": options})
     t0 = time.perf_counter()
-    pool = EnvPool("CartPole-v1", int(options.get("envs", 1)), seed=seed, max_steps=max_steps)
-    agent = pool_agent(cfg, pool)
+    pool = gym_pool("CartPole-v1", int(options.get("envs", 1)), seed=seed, max_steps=max_steps)
+    agent = make_pg_agent(cfg, pool.n_states, pool.n_actions, pool.worlds[0], num_envs=pool.num_envs)
     returns: list[float] = []
-    train_vector(pool, agent, episodes=episodes, callback=lambda r: returns.append(r.return_))
+    run(pool, make_learner(agent, pool.num_envs), episodes=episodes, callback=lambda r: returns.append(r.return_))
     pool.close()
     return np.array(returns), agent.steps, time.perf_counter() - t0
 

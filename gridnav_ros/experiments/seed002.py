@@ -22,7 +22,7 @@
   checking that the two models are the same.
 * CartPole-v1: the seed's hard-coded policy (push towards the side the pole
   leans to) and its replay-buffer DQN, on Box observations through
-  :mod:`gridnav_ros.gym.box_dqn`.
+  :mod:`gridnav_ros.core.agents.dqn.ring`.
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def compute_frozenlake(ctx: StudyContext) -> FrozenLakeResult:
     builders: dict[str, Callable[[int], Any]] = {"frozenlake4": lambda s: make_world("frozenlake4", seed=s)}
     dT = dR = None
     if available("gymnasium"):
-        from ..gym.adapter import make_gym_world
+        from ..core.worlds.gym_env import make_gym_world
 
         builders["FrozenLake-v1"] = lambda s: make_gym_world("FrozenLake-v1", seed=s)
         dT, dR = _model_difference(ours.mdp(), make_gym_world("FrozenLake-v1", seed=0).mdp())
@@ -201,31 +201,22 @@ def basic_policy(obs) -> int:
 
 
 def _basic_policy_returns(episodes: int, seed: int, max_steps: int) -> np.ndarray:
-    from ..gym.adapter import make_gym_world
+    from ..core.training.loop import evaluate
+    from ..core.worlds.gym_env import gym_pool
 
-    world = make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps)
-    returns = []
-    for _ in range(episodes):
-        obs, _ = world.reset()
-        total = 0.0
-        while True:
-            obs, r, term, trunc, _ = world.step(basic_policy(obs))
-            total += r
-            if term or trunc:
-                break
-        returns.append(total)
-    return np.array(returns)
+    pool = gym_pool("CartPole-v1", 1, seed=seed, max_steps=max_steps)
+    return evaluate(pool, lambda obs: [basic_policy(obs[0])], episodes)["returns"]
 
 
 def _dqn_run(options: dict, episodes: int, seed: int, max_steps: int):
-    from ..core.training.loop import run_episode
-    from ..gym.adapter import make_gym_world
-    from ..gym.box_dqn import make_box_dqn
+    from ..core.agents.dqn.ring import make_box_dqn
+    from ..core.training.loop import train
+    from ..core.worlds.gym_env import make_gym_world
 
     ring, agent = make_box_dqn(make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps),
                                options, seed=seed)
     t0 = time.perf_counter()
-    returns = [run_episode(ring, agent, ep).return_ for ep in range(episodes)]
+    returns = [rec.return_ for rec in train(ring, agent, episodes)]
     return np.array(returns), time.perf_counter() - t0
 
 
@@ -300,7 +291,7 @@ def render_cartpole(res: CartPoleResult, rep: Report) -> None:
     rep.text(f"CartPole-v1 with episodes cut at {h.max_steps} steps, as in the seed's loops (so the "
              f"best return is {h.max_steps}).  The DQN input is the 4-float observation (cart "
              f"position and velocity, pole angle and angular velocity), through the core's "
-             f"`DQNAgent` with an observation ring (`gridnav_ros.gym.box_dqn`).")
+             f"`DQNAgent` with an observation ring (`gridnav_ros.core.agents.dqn.ring`).")
     sb = SEED_BASIC
     rep.table(["policy", "return mean", "std", "min", "max"],
               [[f"hard-coded (pole angle), {res.basic_per_seed} episodes × {len(res.ctx.seeds)} seeds",

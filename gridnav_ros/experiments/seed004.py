@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena.vec import ArenaConfig, VecArena
-from ..core.training.arena import ARENA_WORLDS, evaluate, train_arena
+from ..core.arena.vec import ArenaConfig
+from ..core.training.arena import ARENA_WORLDS, evaluate_arena, train_arena
 from .report import Report, fmt
 from .study import StudyContext
 
@@ -93,8 +93,9 @@ class AvoidanceResult:
 
 
 def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
-    from ..core.training.arena import arena_agent, arena_config
+    from ..core.training.arena import arena_config
     from ..core.training.config import make_config
+    from ..core.training.factory import arena_agent
 
     cfg = make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
                        "dqn": dict(options)})
@@ -110,8 +111,9 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
     from ..core.arena.vec import make_arena_config
-    from ..core.training.arena import arena_agent, arena_config, train_pg_arena
+    from ..core.training.arena import arena_config
     from ..core.training.config import make_config
+    from ..core.training.factory import arena_agent
 
     cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
@@ -120,23 +122,24 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
     steps: list[int] = []
     t0 = time.perf_counter()
-    train_pg_arena(noisy, agent, num_envs, seed, steps=transitions, callback=lambda rec: steps.append(rec.steps))
+    train_arena(noisy, agent, num_envs=num_envs, seed=seed, steps=transitions, keep=False,
+                callback=lambda rec: steps.append(rec.steps))
     return config, agent, np.array(steps), time.perf_counter() - t0
 
 
-def _track(config: ArenaConfig, agent, seed: int, max_steps: int) -> dict[str, Any]:
+def _track(config: ArenaConfig, agent, seed: int) -> dict[str, Any]:
     """One greedy episode: per step the agent's position and the live obstacles'."""
-    arenas = VecArena(config, 1, seed=seed)
-    obs = arenas.reset()
-    agent_xy, obstacles = [arenas.agent[0].copy()], [arenas.obstacles(0)[0]]
-    for _ in range(max_steps):
-        obs, _, term, trunc = arenas.step(agent.greedy_obs(obs).astype(np.int64))
+    agent_xy, obstacles, collided = [], [], []
+
+    def snapshot(pool) -> None:
+        arenas = pool.arenas
         agent_xy.append(arenas.agent[0].copy())
         obstacles.append(arenas.obstacles(0)[0])
-        if term[0] or trunc[0]:
-            break
+        collided[:] = [bool(arenas.collided[0])]
+
+    evaluate_arena(config, "greedy", 1, agent=agent, seed=seed, num_envs=1, on_step=snapshot)
     return {"agent": np.array(agent_xy), "obstacles": obstacles, "radius": config.radius, "size": config.size,
-            "collided": bool(arenas.collided[0])}
+            "collided": collided[0]}
 
 
 def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
@@ -169,21 +172,19 @@ def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
     for arena in ("arena", "arena_random"):
         config = trained[arena][0]
         seed = 10_000 + ctx.seeds[0]
-        figures[("trained here", arena)] = evaluate(config, "greedy", evals, agent=trained[arena][1],
-                                                    seed=seed, epsilon=EVAL_EPSILON)
         other = "arena_random" if arena == "arena" else "arena"
-        figures[(f"trained on {other}", arena)] = evaluate(config, "greedy", evals, agent=trained[other][1],
-                                                           seed=seed, epsilon=EVAL_EPSILON)
-        figures[("PPO trained here", arena)] = evaluate(ppo[arena][0], "greedy", evals, agent=ppo[arena][1],
-                                                        seed=seed, epsilon=EVAL_EPSILON)
-        figures[("random", arena)] = evaluate(config, "random", evals, seed=seed)
-        figures[("heuristic", arena)] = evaluate(config, "heuristic", evals, seed=seed)
-    greedy = evaluate(trained["arena"][0], "greedy", 1, agent=trained["arena"][1], seed=10_000 + ctx.seeds[0])
-    ppo_greedy = evaluate(ppo["arena"][0], "greedy", 1, agent=ppo["arena"][1], seed=10_000 + ctx.seeds[0])
+        models = (("trained here", config, trained[arena][1]), (f"trained on {other}", config, trained[other][1]),
+                  ("PPO trained here", ppo[arena][0], ppo[arena][1]))
+        for model, cfg, agent in models:
+            figures[(model, arena)] = evaluate_arena(cfg, "greedy", evals, agent=agent, seed=seed, epsilon=EVAL_EPSILON)
+        figures[("random", arena)] = evaluate_arena(config, "random", evals, seed=seed)
+        figures[("heuristic", arena)] = evaluate_arena(config, "heuristic", evals, seed=seed)
+    greedy = evaluate_arena(trained["arena"][0], "greedy", 1, agent=trained["arena"][1], seed=10_000 + ctx.seeds[0])
+    ppo_greedy = evaluate_arena(ppo["arena"][0], "greedy", 1, agent=ppo["arena"][1], seed=10_000 + ctx.seeds[0])
     for (model, arena), v in figures.items():
         rows.append(SurvivalRow(model, arena, int(v.max()), int(v.min()), float(v.mean())))
     det_config, det_agent = trained["arena"]
-    track = _track(det_config, det_agent, 10_000 + ctx.seeds[0], det_config.max_steps)
+    track = _track(det_config, det_agent, 10_000 + ctx.seeds[0])
 
     def mean(model, arena):
         return float(figures[(model, arena)].mean())

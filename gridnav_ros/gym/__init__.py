@@ -12,16 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Gymnasium, both ways: the gridnav worlds as Gymnasium environments, and
-gridnav agents on any Gymnasium environment.
+"""The gridnav worlds as Gymnasium environments.
 
 ``import gridnav_ros.gym`` registers the ``gridnav/`` ids
-(:mod:`gridnav_ros.gym.registration`); :class:`GridNavEnv` is the
-environment class; :func:`make_gym_world` wraps any Gymnasium id as a world
-the core's trainer and scorer accept (:mod:`gridnav_ros.gym.adapter`).
+(:mod:`gridnav_ros.gym.registration`); :class:`GridNavEnv` is the grid
+worlds' environment class, :class:`ArenaEnv` the arena's.  The other way round,
+any Gymnasium environment as a gridnav world (and K of them as a pool) is
+:mod:`gridnav_ros.core.worlds.gym_env`.
 """
 
-from .adapter import BoxGymWorld, GymWorld, SuccessRule, TabularGymWorld, make_gym_world, mdp_from_P
 from .arena_env import ARENA_IDS, ArenaEnv, ArenaVectorEnv, register_arena_envs
 from .env import GridNavEnv
 from .registration import ENV_IDS, WORLD_IDS, register_envs
@@ -29,6 +28,5 @@ from .registration import ENV_IDS, WORLD_IDS, register_envs
 register_envs()
 register_arena_envs()
 
-__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "BoxGymWorld", "ENV_IDS", "GridNavEnv", "GymWorld",
-           "SuccessRule", "TabularGymWorld", "WORLD_IDS", "make_gym_world", "mdp_from_P", "register_arena_envs",
+__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "ENV_IDS", "GridNavEnv", "WORLD_IDS", "register_arena_envs",
            "register_envs"]

@@ -59,8 +59,8 @@ from ..core.worlds.grid import HOLE, WALL
 from ..core.worlds.mdp import shortest_route
 from ..core.records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
 from ..core.records.tensorboard import has_loss, training_loss
-from ..core.records.metrics import describe_start
-from .episode import EpisodeRunner
+from ..core.worlds.pool import describe_state
+from .episode import ObservedEpisode
 from .robots import MapFrame, MoveTracker, RobotKind, Velocity, make_model
 from .worlds import OutcomeTable, agent_map, model_world
 
@@ -483,7 +483,7 @@ class AgentController:
         self.agent = agent
         gamma = getattr(self.agent, "gamma", self.cfg.gamma)
         self.scorer = PolicyScorer(world, gamma) if hasattr(world, "mdp") else None
-        self.runner = EpisodeRunner(self.agent, self.table, world.max_steps, learn=self.learn)
+        self.runner = ObservedEpisode(self.agent, self.table, world.max_steps, learn=self.learn)
         self.tracker = MoveTracker(self.model, p["position_tolerance"], p["heading_tolerance"],
                                    diff_drive=p["execution"] == "diff_drive",
                                    max_linear=p["max_linear_speed"], max_angular=p["max_angular_speed"],
@@ -495,11 +495,13 @@ class AgentController:
 
     def _resume(self, agent, world) -> bool:
         """Load the checkpoint a killed run left (once); False (the node fails) if it cannot be."""
-        from ..core.agents.checkpoint import load_checkpoint
+        from ..core.agents.checkpoint import load_checkpoint, set_generator_state
 
         path, self.resume_path = self.resume_path, None
         try:
-            done = load_checkpoint(path, agent, world)
+            done, world_rng = load_checkpoint(path, agent)
+            if world_rng is not None:
+                set_generator_state(world.np_random, world_rng)
         except ConfigError as exc:
             self._fail(f"cannot resume: {exc} (remove it, or set resume:=false to start over)")
             return False
@@ -527,7 +529,8 @@ class AgentController:
         if not (self.learn and self.p["checkpoint_every"] and resumable(self.agent)):
             return
         try:
-            save_checkpoint(self.checkpoint_path(), self.agent, self.world, self.episode)
+            save_checkpoint(self.checkpoint_path(), self.agent, self.world.np_random.bit_generator.state,
+                            self.episode)
         except OSError as exc:
             self.port.log("error", f"cannot write the checkpoint {self.checkpoint_path()}: {exc}", 30.0)
 
@@ -600,7 +603,7 @@ class AgentController:
         self.port.send(ZERO, self.pose.stamp if self.pose else None)
         rec = self.runner.result()
         start = self.runner.start_state
-        rec.start = describe_start(self.world, start)
+        rec.start = describe_state(self.world, start)
         last = self.episode + 1 >= self.p["episodes"]
         view_due = self.p["visualize"] and (now >= self.view_due or last)
         Q = self.agent.q_values() if self.scorer is not None or view_due else None
@@ -741,7 +744,7 @@ class AgentController:
         if not limit or self._stuck[1] < limit:
             return False
         self.port.log("warning", f"the robot made no progress on action {self.tracker.action} from "
-                                 f"{describe_start(self.world, state)} {limit} times in a row: "
+                                 f"{describe_state(self.world, state)} {limit} times in a row: "
                                  "episode ended as stuck")
         self.runner.step(state, self.pose.time_s)        # the last try counts as blocked too
         self.runner.stop(EpisodeEnd.STUCK)
@@ -821,7 +824,7 @@ class AgentController:
         route = shortest_route(state, self._target_states(self.return_target), self.world.n_actions,
                                self._route_step)
         if not route or not self.tracker.begin(state, route[0], self._pose3()):
-            self.port.log("warning", f"no route from {describe_start(self.world, state)} to the start "
+            self.port.log("warning", f"no route from {describe_state(self.world, state)} to the start "
                                      f"cell {self.return_target} in the agent's grid")
             self._give_up_return(now)
             return
@@ -834,7 +837,7 @@ class AgentController:
         if outcome == "stalled" and self._stuck[1] >= max(1, self.p["stuck_after"]):
             # something the map does not show: route around it
             self.port.log("warning", f"no progress on action {self.tracker.action} from "
-                                     f"{describe_start(self.world, state)} towards the start cell "
+                                     f"{describe_state(self.world, state)} towards the start cell "
                                      f"{self.return_target}: taken as blocked, finding another way")
             self.return_blocked.add(self._stuck[0])
             self._stuck = (None, 0)

@@ -50,8 +50,8 @@ step's event off its own world model -- a core world built from /map and
 /goal_pose (plus, with ``use_world``, the holes, cliffs, noise and reward of
 parameter ``world`` when that world's walls match /map) -- via
 :class:`~gridnav_ros.nodes.worlds.OutcomeTable`.  The agent calls are those of
-``core.train.run_episode``, in the same order and with the same seed
-(:class:`~gridnav_ros.nodes.episode.EpisodeRunner`).
+the training loop's (:func:`gridnav_ros.core.training.loop.run`), in the same order and with the same seed
+(:class:`~gridnav_ros.nodes.episode.ObservedEpisode`).
 
 * With a ``reset_world`` service (a simulator): every episode starts with a
   reset; ``episodes`` episodes, then the agent saves and idles.

@@ -14,10 +14,11 @@
 
 """The arena agent as a pure controller (no rclpy): what ``agent_node`` runs with ``world: arena``.
 
-The learner is the headless one -- :class:`~gridnav_ros.core.training.arena.ArenaLearner` over
-``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are
-:func:`~gridnav_ros.core.training.arena.train_arena`'s, in its order, so a lock-step run
-repeats ``gridnav train --world arena --envs 1`` episode for episode.
+The learner is the headless one -- :class:`~gridnav_ros.core.training.learners.ObservationLearner`
+over ``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are the training loop's
+(:func:`~gridnav_ros.core.training.loop.run`), in its order, with its episode tally
+(:class:`~gridnav_ros.core.training.loop.EpisodeTally`), so a lock-step run repeats
+``gridnav train --world arena --envs 1`` episode for episode.
 
 What the agent sees (:mod:`gridnav_ros.nodes.arena_sim` has the interfaces): one
 *state* per stamp -- /odom, /bumper (its stamp: the contact frame, else the state's),
@@ -50,7 +51,11 @@ from typing import Any
 import numpy as np
 
 from ..core.arena.vec import ArenaConfig, remaining_time, step_outcome
-from ..core.training.arena import ArenaLearner, EpisodeTally, arena_agent, arena_config
+from ..core.training.arena import arena_config
+from ..core.training.factory import arena_agent
+from ..core.training.learners import ObservationLearner
+from ..core.training.loop import EpisodeTally
+from ..core.worlds.rewards import Event
 from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
@@ -140,8 +145,9 @@ class ArenaAgentController:
         self.config = arena_config(cfg)
         self.scale = params["arena_scale"]
         self.agent = arena_agent(cfg, self.config)
-        self.learner = ArenaLearner(self.agent, 1)
-        self.tally = EpisodeTally(1)
+        self.learner = ObservationLearner(self.agent, 1)
+        self.tally = EpisodeTally(1, survival=True)
+        self.episode_t0 = time.perf_counter()
         self.obs = ArenaObservation(self.config, self.scale)
         self.phase = Phase.WAITING
         self.episode = 0
@@ -236,12 +242,10 @@ class ArenaAgentController:
 
     def _begin(self, stamp_ns: int, st: StateMsgs, now: float) -> None:
         obs = self._observation(st, True, 0)[None]
-        if not self.started:
-            self.learner.start(obs)
-            self.started = True
-        else:
-            self.learner.restart(np.ones(1, dtype=bool), obs)
-        self.tally.restart(np.ones(1, dtype=bool))
+        self.learner.start(obs)             # one arena: its new episode's first observation
+        self.started = True
+        self.tally.begin(0, {"x": st.odom[0], "y": st.odom[1]})
+        self.episode_t0 = time.perf_counter()
         self.episode_start_ns = stamp_ns
         self.start_xy = st.odom
         self.steps = 0
@@ -263,22 +267,21 @@ class ArenaAgentController:
         reward, terminated, truncated = step_outcome(c, start, end, contact)
         obs = self._observation(st, False, contact if terminated else end)[None]
         r, term, trunc = np.array([reward]), np.array([terminated]), np.array([truncated])
-        self.learner.feedback(obs, r, term, trunc)
-        ended = self.tally.add(r, term, trunc)
+        self.learner.feedback(obs, obs, r, term, trunc)
+        event = Event.COLLISION if terminated else Event.MOVE
+        self.tally.add(r, [event])
         self.steps += 1
-        if not ended[0]:
+        if not (terminated or truncated):
             self._act(st, now)
             return
         self.episode += 1
-        rec = self.tally.record(0, self.episode, self.learner.epsilon, terminated,
-                                frames=contact if terminated else end)
-        rec.sim_time_s = (stamp_ns - self.episode_start_ns) / 1e9
-        rec.start = {"x": self.start_xy[0], "y": self.start_xy[1]}
-        rec.time = time.time()
+        rec = self.tally.record(0, self.episode, event, terminated, self.learner.epsilon(0),
+                                time.perf_counter() - self.episode_t0,
+                                extra={"arena": 0, "frames": contact if terminated else end},
+                                sim_time_s=(stamp_ns - self.episode_start_ns) / 1e9, time=time.time())
         self.port.publish_result(self.result_json(rec))
         if self.episode >= self.p["episodes"]:
-            self.learner.finish()
-            self.agent.next_episode = max(self.agent.next_episode, self.episode)
+            self.learner.finish(self.episode)
             self.phase = Phase.DONE
             self.port.log("info", f"finished {self.episode} episodes")
             self.save()
@@ -359,7 +362,7 @@ class ArenaAgentController:
     def finish(self) -> tuple[bool, str]:
         """The trainer's agent/finish: stop and save; ``(success, message)``."""
         if self.phase is not Phase.DONE:
-            self.learner.finish()
+            self.learner.finish(self.episode)
         self.phase = Phase.DONE
         path = self.save()
         return (True, str(path)) if path else (False, "nothing learned yet: not saved")
@@ -367,7 +370,7 @@ class ArenaAgentController:
     def stop(self, signal_name: str | None) -> Path | None:
         """Shutting down: on a signal, the policy saved."""
         if signal_name and self.phase is not Phase.DONE and self.started:
-            self.learner.finish()
+            self.learner.finish(self.episode)
             self.phase = Phase.DONE
             return self.save()
         return None

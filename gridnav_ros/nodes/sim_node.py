@@ -75,7 +75,7 @@ from std_srvs.srv import Trigger
 
 from ..core.training.factory import build_world
 from ..core.worlds.grid import WALL
-from ..core.records.metrics import describe_start
+from ..core.worlds.pool import describe_state
 from . import compat, qos
 from .common import CmdVelMatcher, GridnavNode, node_class, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
@@ -351,7 +351,7 @@ class SimNode(GridnavNode):
         return response
 
     def _where(self, s: int) -> str:
-        d = describe_start(self.world, s)
+        d = describe_state(self.world, s)
         x, y, yaw = self.model.pose(s)
         heading = f" heading {d['heading']}" if "heading" in d else ""
         return (f"cell {tuple(d['cell'])}{heading}: x={x:.3f} y={y:.3f} yaw={yaw:.3f} "

@@ -381,9 +381,7 @@ def train_trial(overrides: dict[str, Any], config_file: str | None = None, check
                 metric: str = "convergence_episode", report_every: int = 1,
                 report: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """One trial: ``gridnav train`` with these settings into ``overrides["run_dir"]``; returns its summary."""
-    from ..cli import train_world
-    from ..core.training.arena import is_arena, run_arena
-    from ..core.training.session import run_training
+    from ..core.training.session import CHECKPOINT_EVERY, run_training
 
     cfg = make_trial_config(overrides, config_file)
 
@@ -392,13 +390,9 @@ def train_trial(overrides: dict[str, Any], config_file: str | None = None, check
             report(episode_metrics(rec, metric))
 
     on_episode = to_tune if report is not None else None
-    if is_arena(cfg.world):
-        every = 100 if checkpoint_every is None else checkpoint_every
-        summary, _ = run_arena(cfg, on_episode=on_episode, overwrite=True, checkpoint_every=every)
-    else:
-        every = 10 if checkpoint_every is None else checkpoint_every
-        summary, _, _ = run_training(cfg, train_world(cfg), on_episode=on_episode, overwrite=True,
-                                     checkpoint_every=every, keep_records=False)
+    every = CHECKPOINT_EVERY if checkpoint_every is None else checkpoint_every
+    summary, _, _ = run_training(cfg, on_episode=on_episode, overwrite=True, checkpoint_every=every,
+                                 keep_records=False)
     return json.loads(json.dumps(summary, default=str))
 
 

@@ -12,14 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Resumable training: a tabular learner's whole state between two episodes, in one atomic file.
+"""Resumable training: a learner's whole state between two episodes, in one atomic file.
 
-``checkpoint.npz`` (written with :func:`~gridnav_ros.core.agents.tabular.save_npz_atomic`,
+``checkpoint.npz`` of a tabular agent (written with :func:`~gridnav_ros.core.agents.tabular.save_npz_atomic`,
 read with ``allow_pickle=False``) holds the Q-table, Dyna-Q's model (every pair
 seen and every outcome count, in the order they were seen), the number of
 episodes done, and the states of the agent's and the world's generators (as
-JSON).  A run resumed from it continues exactly as the uninterrupted run would
-have: same seed, same episode curve.
+JSON; the world's is the state the next episode's reset draws from).  A run resumed
+from it continues exactly as the uninterrupted run would have: same seed, same
+episode curve.  The other agents write their own (``save_run_checkpoint``): the same
+contents in their formats.  ``world_rng`` may be None (a world whose generator cannot
+be saved, such as a Gymnasium environment's): the run then resumes as a continuation.
 """
 
 from __future__ import annotations
@@ -42,10 +45,30 @@ def _generator_state(rng: np.random.Generator) -> np.ndarray:
 
 
 def _set_generator_state(rng: np.random.Generator, text) -> None:
-    state = json.loads(str(text))
+    set_generator_state(rng, state_of_text(text))
+
+
+def state_text(state: dict) -> np.ndarray:
+    """A generator's ``bit_generator.state`` as the JSON text a checkpoint holds."""
+    return np.array(json.dumps(state))
+
+
+def state_of_text(text) -> dict:
+    """The ``bit_generator.state`` a checkpoint's JSON text holds (ConfigError if it is not one)."""
+    try:
+        state = json.loads(str(text))
+    except ValueError:
+        state = None
+    if not isinstance(state, dict) or "bit_generator" not in state:
+        raise ConfigError(f"checkpoint generator {str(text)[:40]!r} is not a generator state")
+    return state
+
+
+def set_generator_state(rng: np.random.Generator, state: dict) -> None:
+    """Give ``rng`` a saved ``bit_generator.state`` (ConfigError if it is another kind of generator)."""
     kind = rng.bit_generator.__class__.__name__
-    if not isinstance(state, dict) or state.get("bit_generator") != kind:
-        raise ConfigError(f"checkpoint generator {str(text)[:40]!r} is not a {kind} state")
+    if state.get("bit_generator") != kind:
+        raise ConfigError(f"checkpoint generator {str(state)[:40]!r} is not a {kind} state")
     rng.bit_generator.state = state
 
 
@@ -54,21 +77,23 @@ def checkpoint_name(agent) -> str:
     return CHECKPOINT if isinstance(agent, TabularAgent) else getattr(agent, "CHECKPOINT", CHECKPOINT)
 
 
-def save_checkpoint(path: str | Path, agent: TabularAgent, world, episodes_done: int) -> None:
-    """Write ``agent``'s and ``world``'s state after ``episodes_done`` episodes to ``path`` (atomic).
+def save_checkpoint(path: str | Path, agent: TabularAgent, world_rng: dict | None, episodes_done: int) -> None:
+    """Write ``agent``'s state after ``episodes_done`` episodes, and the world generator's state
+    ``world_rng`` (a ``bit_generator.state``, or None), to ``path`` (atomic).
 
-    Agents other than :class:`TabularAgent` that offer ``save_run_checkpoint`` (the
+    Agents other than :class:`TabularAgent` that offer ``save_run_checkpoint`` (DQN, the
     policy-gradient ones) write their own format.
     """
     if not isinstance(agent, TabularAgent) and hasattr(agent, "save_run_checkpoint"):
-        agent.save_run_checkpoint(path, world, episodes_done)
+        agent.save_run_checkpoint(path, world_rng, episodes_done)
         return
     if not isinstance(agent, TabularAgent):
-        raise ConfigError(f"{type(agent).__name__} has no resumable checkpoint (tabular agents only)")
+        raise ConfigError(f"{type(agent).__name__} has no resumable checkpoint")
     arrays = {"format": np.array(FORMAT), "episodes_done": np.array(int(episodes_done)), "Q": agent.Q,
               "n_states": np.array(agent.n_states), "n_actions": np.array(agent.n_actions),
-              "algorithm": np.array(agent.algorithm), "agent_rng": _generator_state(agent.rng),
-              "world_rng": _generator_state(world.np_random)}
+              "algorithm": np.array(agent.algorithm), "agent_rng": _generator_state(agent.rng)}
+    if world_rng is not None:
+        arrays["world_rng"] = state_text(world_rng)
     m = agent.model
     if m is not None:
         n = m.n
@@ -82,13 +107,15 @@ def save_checkpoint(path: str | Path, agent: TabularAgent, world, episodes_done:
     save_npz_atomic(path, **arrays)
 
 
-def load_checkpoint(path: str | Path, agent: TabularAgent, world) -> int:
-    """Restore ``agent`` and ``world`` from ``path``; the number of episodes done (ConfigError, one line)."""
+def load_checkpoint(path: str | Path, agent: TabularAgent) -> tuple[int, dict | None]:
+    """Restore ``agent`` from ``path``; ``(episodes done, the world generator's state or None)``
+    (ConfigError, one line).
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"no checkpoint {str(path)!r} to resume from")
     if not isinstance(agent, TabularAgent) and hasattr(agent, "load_run_checkpoint"):
-        return agent.load_run_checkpoint(path, world)
+        return agent.load_run_checkpoint(path)
     try:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
@@ -103,7 +130,7 @@ def load_checkpoint(path: str | Path, agent: TabularAgent, world) -> int:
                               f"{agent.algorithm} over {agent.n_states} x {agent.n_actions}")
         agent.Q = np.array(d["Q"], dtype=np.float64).reshape(shape)
         _set_generator_state(agent.rng, d["agent_rng"])
-        _set_generator_state(world.np_random, d["world_rng"])
+        world_rng = state_of_text(d["world_rng"]) if "world_rng" in d else None
         if agent.model is not None:
             agent.model = _dyna_model(d, agent.n_states, agent.n_actions)
         done = int(d["episodes_done"])
@@ -111,7 +138,7 @@ def load_checkpoint(path: str | Path, agent: TabularAgent, world) -> int:
         raise ConfigError(f"checkpoint {str(path)!r} lacks {exc}") from None
     if done < 0:
         raise ConfigError(f"checkpoint {str(path)!r} says {done} episodes were done")
-    return done
+    return done, world_rng
 
 
 def _dyna_model(d, n_states: int, n_actions: int) -> DynaModel:

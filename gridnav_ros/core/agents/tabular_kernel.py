@@ -232,8 +232,8 @@ def supports(world, agent) -> bool:
 _ALGO = {"random": 0, "q_learning": 1, "dyna_q": 1, "sarsa": 2}
 
 
-class EpisodeRunner:
-    """Plays episodes of a tabular agent in a grid world in the kernel: a drop-in for ``run_episode``."""
+class CompiledEpisodes:
+    """Plays whole episodes of a tabular agent in a grid world in the kernel (the training loop's fast path)."""
 
     def __init__(self, world, agent) -> None:
         self.world, self.agent = world, agent
@@ -264,10 +264,10 @@ class EpisodeRunner:
     def __call__(self, world, agent, episode: int, learn: bool = True):
         """The :class:`~gridnav_ros.core.records.metrics.EpisodeRecord` of episode ``episode`` (0-based)."""
         from ..records.metrics import EpisodeEnd, EpisodeRecord
-        from ..records.metrics import describe_start
+        from ..worlds.pool import describe_state
 
         if world is not self.world or agent is not self.agent or not learn:
-            raise ValueError("EpisodeRunner plays its own world and agent, learning")
+            raise ValueError("CompiledEpisodes plays its own world and agent, learning")
         t0 = time.perf_counter()
         agent.begin_episode(episode)
         t = self.tables
@@ -295,7 +295,7 @@ class EpisodeRunner:
         success = term and event == 2       # Event.GOAL
         end = EpisodeEnd.GOAL if success else EpisodeEnd.HOLE if term else EpisodeEnd.TRUNCATED
         return EpisodeRecord(episode + 1, steps, float(ret), bool(success), collisions, float(agent.epsilon),
-                             time.perf_counter() - t0, end=end, start=describe_start(world, start))
+                             time.perf_counter() - t0, end=end, start=describe_state(world, start))
 
 
 class KernelScorer:
@@ -328,5 +328,5 @@ class KernelScorer:
         return steps, steps is not None and steps == self.scorer.optimal_from(start)
 
 
-__all__ = ["CACHE_ENV", "ENV_SWITCH", "EpisodeRunner", "KernelModel", "KernelScorer", "WorldTables", "available",
+__all__ = ["CACHE_ENV", "ENV_SWITCH", "CompiledEpisodes", "KernelModel", "KernelScorer", "WorldTables", "available",
            "supports"]

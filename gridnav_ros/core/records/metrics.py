@@ -129,16 +129,6 @@ RECORD_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon
 """The keys of :meth:`EpisodeRecord.to_dict`, in order (before ``extra``)."""
 
 
-def describe_start(world, state: int) -> dict:
-    """Where an episode began: ``{"state": s}``, plus ``"cell"`` (and ``"heading"``) in a grid world."""
-    out: dict = {"state": int(state)}
-    if hasattr(world, "cell_of") and hasattr(world, "grid"):
-        out["cell"] = [int(v) for v in world.cell_of(state)]
-        if hasattr(world, "heading_of"):
-            out["heading"] = int(world.heading_of(state))
-    return out
-
-
 class PolicyScorer:
     """Scores a Q-table's greedy policy against the world's exact optimum.
 

@@ -23,6 +23,9 @@ follows), so it can be scored against the exact optimum.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any, Callable
+
 import numpy as np
 
 from ..agents.tabular import TabularAgent
@@ -117,34 +120,46 @@ def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     return agent
 
 
-def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
-    """The policy-based agent ``cfg`` describes for a world of these sizes (one environment).
+def make_pg_agent(cfg: TrainConfig, n_states: int | None, n_actions: int | None, world=None, num_envs: int = 1):
+    """The policy-based agent ``cfg`` describes for ``num_envs`` worlds like ``world``.
 
-    A world with a state table (grids, FrozenLake) feeds the encoding ``pg["encoding"]``
-    of its integer states; a Box-observation world (``obs_dim``) its vectors.
-    ``network: tabular`` gives :class:`TabularActorCritic`.  ``cfg.policy`` names a
-    file to start from.
+    A world of integer states (grids, FrozenLake) feeds the encoding ``pg["encoding"]`` of its
+    states; a Box-observation world (``obs_dim``) its vectors.  Continuous actions
+    (``world.continuous``: a Box action space) get a Gaussian policy within the world's bounds.
+    ``network: tabular`` gives :class:`~gridnav_ros.core.agents.pg.tabular.TabularActorCritic` (integer
+    states, one world).  ``cfg.policy`` names a file to start from.
     """
     from ..agents.pg import TabularActorCritic, make_pg_config
 
     c = make_pg_config(cfg.algo, pg_options(cfg))
+    name = getattr(world, "name", "this world")
+    vector = world is not None and hasattr(world, "obs_dim")
     if c.network == "tabular":
-        if world is not None and hasattr(world, "obs_dim"):
-            raise ConfigError(f"network=tabular needs integer states; {getattr(world, 'name', 'this world')} "
-                              "has vector observations")
+        if vector:
+            raise ConfigError(f"network=tabular needs integer states; {name!r} has vector observations")
+        if num_envs != 1:
+            raise ConfigError(f"network=tabular learns over a world's states one environment at a time: not on "
+                              f"{name!r} with {num_envs} environments (pg envs=1)")
         agent = TabularActorCritic(n_states, n_actions, lr=c.lr, critic_lr=c.critic_lr, gamma=c.gamma,
                                    rng=agent_rng(cfg.seed))
     else:
-        if world is not None and hasattr(world, "obs_dim"):
+        from ..agents.pg.agent import ActionSpec, PolicyAgent
+
+        if vector:
             n_in, table = int(world.obs_dim), None
         else:
             from ..agents.dqn.encodings import encoding_table
 
             table = encoding_table(world, c.encoding, n_states=n_states)
             n_in = table.shape[1]
-        from ..agents.pg.agent import ActionSpec, PolicyAgent
-
-        agent = PolicyAgent(n_in, ActionSpec(n=int(n_actions)), c, table=table, seed=cfg.seed)
+        if getattr(world, "continuous", False):
+            low, high = np.asarray(world.action_low), np.asarray(world.action_high)
+            if c.squash and not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+                raise ConfigError(f"pg option squash=true needs finite action bounds; {name!r} has {low} .. {high}")
+            actions = ActionSpec(low=tuple(world.action_low), high=tuple(world.action_high))
+        else:
+            actions = ActionSpec(n=int(n_actions))
+        agent = PolicyAgent(n_in, actions, c, table=table, seed=cfg.seed, num_envs=num_envs)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
@@ -178,10 +193,10 @@ def policy_file_name(algo: str, pg: dict | None = None) -> str:
 
 
 def checkpoint_file_name(algo: str, pg: dict | None = None) -> str:
-    """The run checkpoint an agent of ``algo`` writes: ``checkpoint.pt`` (the neural policy-gradient
-    agents), else ``checkpoint.npz`` (tabular agents and the tabular actor-critic; DQN writes none).
+    """The run checkpoint an agent of ``algo`` writes: ``checkpoint.pt`` (torch agents: DQN and the
+    neural policy-gradient ones), else ``checkpoint.npz`` (tabular agents and the tabular actor-critic).
     """
-    return "checkpoint.pt" if uses_torch(algo, pg) and algo != "dqn" else "checkpoint.npz"
+    return "checkpoint.pt" if uses_torch(algo, pg) else "checkpoint.npz"
 
 
 def check_policy_file(path: str) -> None:
@@ -211,3 +226,167 @@ def _is_actor_critic_table(path: str) -> bool:
             return "H" in data and "V" in data
     except Exception:  # noqa: BLE001 - any failure means "not one"
         return False
+
+
+# ------------------------------------------------------------------ a run: its pool and its agent
+
+#: The algorithms that keep a table over integer states (and need Discrete observations and actions).
+_TABLE_ALGOS = ("q_learning", "sarsa", "dyna_q")
+
+
+@dataclass
+class RunParts:
+    """What one run trains: its pool, its agent (None: uniform random actions from ``rng``) and what
+    the session needs to know of them.
+    """
+
+    kind: str                   # "grid" (a built-in world or a map), "env" (Gymnasium), "arena"
+    name: str                   # the world's name in the summary and the run folder's name
+    pool: Any
+    agent: Any
+    rng: np.random.Generator    # the random actions' generator (agent None)
+    scored: bool                # the pool's one world has an exact model the greedy policy is scored against
+    arena: Any = None           # the ArenaConfig of an arena run
+    evaluate_greedy: Callable[[Any, int, int], dict[str, Any]] | None = None
+
+
+def run_kind(cfg: TrainConfig) -> str:
+    """``arena``, ``env`` (``cfg.env``: a Gymnasium id) or ``grid``."""
+    from .arena import is_arena
+
+    return "arena" if is_arena(cfg.world) else "env" if cfg.env else "grid"
+
+
+def _refuse(cfg: TrainConfig, pool, name: str) -> None:
+    """A one-line ConfigError where ``cfg.algo`` cannot learn in ``pool`` (before anything is built on it)."""
+    from ..base.algorithms import PG_ALGORITHMS
+
+    policy_agents = ", ".join(PG_ALGORITHMS)
+    if cfg.algo in _TABLE_ALGOS and pool.n_states is None:
+        raise ConfigError(f"algorithm {cfg.algo!r} learns a table over integer states: {name!r} has vector "
+                          f"observations (use dqn or a policy agent: {policy_agents})")
+    if cfg.algo not in PG_ALGORITHMS and pool.continuous:
+        raise ConfigError(f"algorithm {cfg.algo!r} chooses among discrete actions: {name!r} has continuous "
+                          f"actions (use a policy agent: {policy_agents})")
+
+
+def build_run(cfg: TrainConfig) -> RunParts:
+    """The pool and the agent of a run of ``cfg``: the world's kind decides the pool, the algorithm
+    and the pool's spaces the agent; a combination that cannot learn is a one-line ConfigError.
+
+    * grid: one world (:func:`build_world`) and :func:`build_agent`'s agent;
+    * env: ``cfg.env``'s Gymnasium environments -- the policy agents step ``pg["envs"]`` of them, the
+      others one; a Box observation gives the DQN an observation ring
+      (:mod:`~gridnav_ros.core.agents.dqn.ring`) and ``random`` uniform actions;
+    * arena: ``cfg.num_envs`` arenas (in ``cfg.workers`` processes) and the arena's DQN or policy agent.
+    """
+    from ..base.algorithms import PG_ALGORITHMS
+    from ..worlds.pool import WorldPool
+
+    kind = run_kind(cfg)
+    rng = agent_rng(cfg.seed)
+    if kind == "arena":
+        from .arena import ARENA_ALGOS, arena_config
+
+        if cfg.algo not in ARENA_ALGOS:
+            raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from "
+                              f"{', '.join(ARENA_ALGOS)}; the heuristic baseline is in `gridnav experiment run "
+                              "s004_avoidance`)")
+        config = arena_config(cfg)
+        if cfg.algo in PG_ALGORITHMS and cfg.workers:
+            raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
+                              "processes are the DQN's actors)")
+        from ..arena.pool import ArenaPool
+
+        agent = None if cfg.algo == "random" else arena_agent(cfg, config)
+        pool = ArenaPool(config, cfg.num_envs, cfg.seed, continuous=bool(getattr(agent, "continuous", False)),
+                         workers=cfg.workers)
+        return RunParts(kind, cfg.world, pool, agent, rng, False, arena=config)
+    if kind == "grid":
+        world = build_world(cfg)
+        pool = WorldPool([world])
+        return RunParts(kind, cfg.world, pool, build_agent(cfg, world.n_states, world.n_actions, world), rng,
+                        hasattr(world, "mdp"))
+    from ..worlds.gym_env import gym_pool
+
+    envs = pg_config(cfg).envs if cfg.algo in PG_ALGORITHMS else 1
+    pool = gym_pool(cfg.env, envs, seed=cfg.seed, max_steps=cfg.max_steps)
+    _refuse(cfg, pool, cfg.env)
+    world = pool.worlds[0]
+
+    def evaluate_greedy(agent, episodes: int, seed: int) -> dict[str, Any]:
+        """The greedy policy's returns: one episode in each of ``episodes`` environments seeded ``seed + k``."""
+        from .loop import evaluate
+
+        ev = evaluate(gym_pool(cfg.env, episodes, seed=seed, max_steps=cfg.max_steps), agent.greedy_obs, episodes)
+        return {"episodes": int(episodes), "mean_return": float(ev["returns"].mean()),
+                "min_return": float(ev["returns"].min()), "max_return": float(ev["returns"].max()),
+                "mean_steps": float(ev["steps"].mean())}
+
+    if cfg.algo in PG_ALGORITHMS:
+        agent = make_pg_agent(cfg, pool.n_states, pool.n_actions, world, num_envs=pool.num_envs)
+    elif pool.n_states is not None:
+        agent = build_agent(cfg, world.n_states, world.n_actions, world)
+    elif cfg.algo == "dqn":
+        from ..agents.dqn.ring import make_box_dqn
+
+        ring, agent = make_box_dqn(world, dqn_options(cfg), seed=cfg.seed)
+        if cfg.policy:
+            agent.load(cfg.policy)
+        pool = WorldPool([ring], name=cfg.env)
+    else:
+        agent = None            # random: uniform actions
+    scored = hasattr(world, "mdp") and agent is not None and _has_table(agent)
+    return RunParts(kind, cfg.env, pool, agent, rng, scored, evaluate_greedy=evaluate_greedy)
+
+
+def _has_table(agent) -> bool:
+    """Whether ``agent`` gives a value (or logit) table over the world's states to score."""
+    try:
+        return agent.q_values() is not None
+    except ConfigError:
+        return False
+
+
+def pg_config(cfg: TrainConfig, preset: str | None = None):
+    """The policy-agent options of ``cfg`` as a config (``preset``: the default preset where ``cfg`` names none)."""
+    from ..agents.pg import make_pg_config
+
+    options = pg_options(cfg)
+    if preset is not None:
+        options.setdefault("preset", preset)
+    return make_pg_config(cfg.algo, options)
+
+
+def arena_agent(cfg: TrainConfig, config):
+    """The arena's agent of ``cfg``: the DQN (preset ``arena`` for scan and state, ``seed004`` for pixels,
+    unless ``cfg.dqn`` names one) or a policy agent over the scan or state vector (preset ``arena``;
+    ``pg: {action: gaussian}``: the continuous velocity command ``(vx, vy)`` in units of the agent's
+    speed, a diagonal Gaussian, instead of the 9 actions).  ``cfg.gamma``/ε apply as for the grids.
+    """
+    from ..arena.vec import N_ACTIONS
+    from ..base.algorithms import PG_ALGORITHMS
+
+    if cfg.algo in PG_ALGORITHMS:
+        if config.obs == "pixels":
+            raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels "
+                              "need a convolutional network: use algo dqn")
+        from ..agents.pg.agent import ActionSpec, PolicyAgent
+
+        c = pg_config(cfg, preset="arena")
+        if c.network == "tabular":
+            raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
+        actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" \
+            else ActionSpec(n=N_ACTIONS)
+        agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
+    else:
+        from ..agents.dqn import make_config
+        from ..agents.dqn.observations import ObservationDQNAgent
+
+        options = dqn_options(cfg)
+        options.setdefault("preset", "seed004" if config.obs == "pixels" else "arena")
+        agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, make_config(options),
+                                    seed=cfg.seed, actors=cfg.num_envs, max_steps=config.max_steps)
+    if cfg.policy:
+        agent.load(cfg.policy)
+    return agent

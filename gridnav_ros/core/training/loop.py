@@ -12,83 +12,240 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The headless training loop: world → observation → agent → action → world.
+"""The training loop: world → observation → agent → action → world, for every pool and agent.
 
-:func:`run_episode` plays one episode and returns its :class:`EpisodeRecord`;
-:func:`train` runs many, scoring the greedy policy after each against the
-exact optimum (:class:`~gridnav_ros.core.records.metrics.PolicyScorer`), and calls an
-optional callback with each record (progress bars, JSONL writers, ROS
-publishers).  The ROS ``agent_node`` drives the same agent methods in the
-same order, which is why a lock-step ROS run reproduces a headless one.
+:func:`run` drives a pool (:mod:`gridnav_ros.core.worlds.pool`: K grid worlds, Gymnasium
+environments or arenas) with a learner (:mod:`gridnav_ros.core.training.learners`), in named
+stages::
+
+    a = learner.act()                                       # act
+    obs, r, terminated, truncated, info = pool.step(a)      # step (ended envs reset in the same step)
+    learner.feedback(obs, info["final_obs"], r, ...)        # store and learn
+    records of the episodes that ended                      # in env order; scored, then handed on
+    learner.restart(ended, episode numbers)                 # their next episodes begin
+
+Episodes are numbered in the order they end.  The run stops when ``episodes`` have ended (the
+episodes still running then are dropped), after ``steps`` environment steps, or when ``stop()``
+says so after a step.  In a pool of one, the run's last episode is not followed by a reset (as
+the compiled path, and a run resumed from its checkpoint, expect: its next episode has not begun).
+An episode's ``wall_time_s`` is the time since the previous episode ended (evaluation excluded),
+so the records' times add up to the run's training time whatever K is.
+
+A pool of one grid world with a tabular agent plays whole episodes in the compiled
+:mod:`~gridnav_ros.core.agents.tabular_kernel` (same records, Q-table and generator states, bit for
+bit).  :class:`EpisodeTally` is the one place an episode's counts become its record (the ROS
+``agent_node`` keeps its tally here too); :func:`evaluate` plays a policy without learning.
 """
 
 from __future__ import annotations
 
 import time
-from typing import Callable
+from typing import Any, Callable
+
+import numpy as np
 
 from ..agents.tabular import TabularAgent
-from ..records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer, describe_start
+from ..records.metrics import EpisodeEnd, EpisodeRecord, PolicyScorer
+from ..worlds.pool import WorldPool
 from ..worlds.rewards import Event
+from .learners import make_learner
 
 
-def run_episode(world, agent, episode: int, learn: bool = True) -> EpisodeRecord:
-    """Play episode ``episode`` (0-based index); the record says ``episode + 1``."""
-    t0 = time.perf_counter()
-    agent.begin_episode(episode)
-    s, _ = world.reset()
-    start = s
-    ret, steps, collisions, success = 0.0, 0, 0, False
+def episode_end(event: int, terminated: bool, survival: bool = False) -> tuple[bool, EpisodeEnd]:
+    """``(success, end)`` of an episode whose last step had ``event``: the goal is a success; any other
+    termination a failure (a collision, or a hole); the step limit a success where ``survival`` (seed
+    004: surviving to the limit is the task), else a truncation.
+    """
+    if event == Event.GOAL:
+        return True, EpisodeEnd.GOAL
+    if terminated:
+        return False, EpisodeEnd.COLLISION if event == Event.COLLISION else EpisodeEnd.HOLE
+    return bool(survival), EpisodeEnd.TRUNCATED
+
+
+class EpisodeTally:
+    """Steps, return and collisions of K environments' current episodes, and their records."""
+
+    def __init__(self, num_envs: int, survival: bool = False) -> None:
+        self.survival = bool(survival)
+        self.steps = np.zeros(num_envs, dtype=np.int64)
+        self.returns = np.zeros(num_envs)
+        self.collisions = np.zeros(num_envs, dtype=np.int64)
+        self.starts: list[Any] = [None] * num_envs
+
+    def begin(self, k: int, start: dict[str, Any] | None = None) -> None:
+        self.steps[k] = 0
+        self.returns[k] = 0.0
+        self.collisions[k] = 0
+        self.starts[k] = start
+
+    def add(self, rewards, events) -> None:
+        """Count one step of every environment."""
+        self.steps += 1
+        self.returns += rewards
+        self.collisions += np.asarray(events) == Event.COLLISION
+
+    def record(self, k: int, episode: int, event: int, terminated: bool, epsilon: float, wall_time_s: float,
+               **fields: Any) -> EpisodeRecord:
+        """Environment ``k``'s episode that just ended (``episode``: its 1-based number)."""
+        success, end = episode_end(event, terminated, self.survival)
+        return EpisodeRecord(episode, int(self.steps[k]), float(self.returns[k]), success, int(self.collisions[k]),
+                             float(epsilon), float(wall_time_s), end=end, start=self.starts[k], **fields)
+
+
+def _score(rec: EpisodeRecord, scorer, agent, score=None) -> None:
+    """The greedy policy's figures after ``rec``'s episode, from where it began (not timed: evaluation)."""
+    start = rec.start["state"]
+    rec.greedy_steps, rec.greedy_optimal = (score or scorer.score)(agent.q_values(), start)
+    rec.extra["optimal_steps"] = scorer.optimal_from(start)
+
+
+def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
+        stop: Callable[[], bool] | None = None, callback: Callable[[EpisodeRecord], None] | None = None,
+        start_episode: int = 0, scorer: PolicyScorer | None = None, kernel: bool = True) -> int:
+    """Train ``learner`` in ``pool`` (see the module docstring); returns the episodes that ended.
+
+    ``scorer`` scores the learner's greedy policy (its agent's ``q_values()``) after every episode,
+    from where that episode began.  ``kernel``: play whole episodes compiled where the pool and agent
+    allow it (:mod:`~gridnav_ros.core.agents.tabular_kernel`; a C compiler, or the library built
+    already, and ``GRIDNAV_KERNEL`` not ``python``).
+    """
+    if episodes is None and steps is None and stop is None:
+        raise ValueError("run needs episodes, steps or stop")
+    if kernel:
+        compiled = _compiled(pool, learner)
+        if compiled is not None and episodes is not None:
+            return _run_compiled(compiled, pool, learner, episodes, stop, callback, start_episode, scorer)
+    K = pool.num_envs
+    tally = EpisodeTally(K, pool.survival)
+    obs, info = pool.reset()
+    for k in range(K):
+        tally.begin(k, info["start"][k])
+    learner.start(obs, np.arange(start_episode, start_episode + K))
+    begun = start_episode + K          # the next episode's 0-based number
+    done = taken = 0
+    last = time.perf_counter()
+    upcoming = np.zeros(K, dtype=np.int64)
+    last_one = K == 1 and episodes is not None     # one env: its episode that ends the run is not followed
     while True:
-        a = agent.act(s)
-        s2, r, terminated, truncated, info = world.step(a)
-        if learn:
-            agent.observe(s, a, r, s2, terminated, truncated)
-        ret += r
-        steps += 1
-        event = info["event"]
-        collisions += event == Event.COLLISION
-        s = s2
-        if terminated or truncated:
-            success = event == Event.GOAL
-            break
-    end = EpisodeEnd.GOAL if success else EpisodeEnd.HOLE if terminated else EpisodeEnd.TRUNCATED
-    return EpisodeRecord(episode + 1, steps, float(ret), bool(success), int(collisions),
-                         float(agent.epsilon), time.perf_counter() - t0, end=end,
-                         start=describe_start(world, start))
+        actions = learner.act()
+        obs, rewards, terminated, truncated, info = pool.step(actions, autoreset=not (last_one and
+                                                                                        done + 1 >= episodes))
+        learner.feedback(obs, info["final_obs"], rewards, terminated, truncated)
+        tally.add(rewards, info["event"])
+        taken += K
+        ended = terminated | truncated
+        if ended.any():
+            now = time.perf_counter()
+            events = info["event"]
+            for k in np.flatnonzero(ended):
+                done += 1
+                rec = tally.record(k, start_episode + done, int(events[k]), bool(terminated[k]),
+                                   learner.epsilon(k), now - last, extra=pool.extra(k))
+                if scorer is not None:
+                    _score(rec, scorer, learner.agent)
+                if callback is not None:
+                    callback(rec)
+                now = last = time.perf_counter()
+                if episodes is not None and done >= episodes:
+                    learner.finish(start_episode + done)
+                    return done
+                tally.begin(k, info["start"][k])
+                upcoming[k] = begun
+                begun += 1
+            learner.restart(ended, upcoming)
+        if steps is not None and taken >= steps or stop is not None and stop():
+            learner.finish(start_episode + done)
+            return done
+
+
+def _compiled(pool, learner):
+    """The compiled episode runner for this pool and learner, or None where only the Python path runs."""
+    agent = getattr(learner, "agent", None)
+    if not isinstance(pool, WorldPool) or pool.num_envs != 1 or type(agent) is not TabularAgent \
+            or not getattr(learner, "learn", False):
+        return None
+    from ..agents import tabular_kernel as tk
+
+    world = pool.world
+    if not tk.supports(world, agent):
+        return None
+    return tk.CompiledEpisodes(world, agent)
+
+
+def _run_compiled(runner, pool, learner, episodes, stop, callback, start_episode, scorer) -> int:
+    from ..agents import tabular_kernel as tk
+
+    world, agent = runner.world, runner.agent
+    score = None
+    if scorer is not None:
+        score = tk.KernelScorer(scorer).score if tk.KernelScorer.usable(scorer) else scorer.score
+    for done in range(1, episodes + 1):
+        rec = runner(world, agent, start_episode + done - 1)
+        pool.between_episodes()
+        if scorer is not None:
+            _score(rec, scorer, agent, score)
+        if callback is not None:
+            callback(rec)
+        if stop is not None and stop():
+            return done
+    return episodes
 
 
 def train(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
-          callback: Callable[[EpisodeRecord], None] | None = None,
+          callback: Callable[[EpisodeRecord], None] | None = None, stop: Callable[[], bool] | None = None,
           start_episode: int = 0, keep: bool = True, kernel: bool = True) -> list[EpisodeRecord]:
-    """Train ``agent`` for ``episodes`` episodes; returns every record (``keep``), else none.
+    """:func:`run` ``agent`` in one ``world`` for ``episodes`` episodes; returns their records (``keep``)."""
+    records: list[EpisodeRecord] = []
 
-    ``keep=False`` holds no record in memory (a long run would grow without bound;
-    ``callback`` sees each one, and the run folder has them on disk).
-
-    ``kernel``: play the episodes (and score deterministic worlds) in the compiled
-    :mod:`~gridnav_ros.core.agents.tabular_kernel` where it supports the world and agent --
-    the same records, Q-table and generator states as the Python loop, so the two
-    may take turns within a run.  True (default): where it can run (a C compiler,
-    or the library already built; ``GRIDNAV_KERNEL`` not ``python``); False: never.
-    """
-    play, score = run_episode, (scorer.score if scorer is not None else None)
-    if kernel and type(agent) is TabularAgent:
-        from ..agents import tabular_kernel as tk
-
-        if tk.supports(world, agent):
-            play = tk.EpisodeRunner(world, agent)
-            if scorer is not None and tk.KernelScorer.usable(scorer):
-                score = tk.KernelScorer(scorer).score
-    records = []
-    for ep in range(start_episode, start_episode + episodes):
-        rec = play(world, agent, ep)
-        if scorer is not None:      # from where the episode began; not timed: evaluation
-            start = rec.start["state"]
-            rec.greedy_steps, rec.greedy_optimal = score(agent.q_values(), start)
-            rec.extra["optimal_steps"] = scorer.optimal_from(start)
+    def collect(rec: EpisodeRecord) -> None:
         if keep:
             records.append(rec)
         if callback is not None:
             callback(rec)
+
+    run(WorldPool([world]), make_learner(agent), episodes=episodes, callback=collect, stop=stop,
+        start_episode=start_episode, scorer=scorer, kernel=kernel)
     return records
+
+
+def evaluate(pool, act: Callable[[np.ndarray], np.ndarray], episodes: int, *,
+             on_step: Callable[[Any], None] | None = None) -> dict[str, np.ndarray]:
+    """Play ``act`` (observations -> actions, no learning) in ``pool`` until ``episodes`` episodes ended.
+
+    An environment begins a new episode only while more are owed, so with ``pool.num_envs ==
+    episodes`` every environment plays exactly its first episode (short ones are not over-counted).
+    Returns the episodes' ``steps``, ``returns`` and ``success`` (arrays in the order they ended);
+    ``on_step(pool)`` is called after the first reset and after every step (trajectory snapshots).
+    """
+    K = pool.num_envs
+    obs, _ = pool.reset()
+    if on_step is not None:
+        on_step(pool)
+    tally = EpisodeTally(K, pool.survival)
+    active = np.ones(K, dtype=bool)
+    owed = episodes - K                 # episodes still to begin
+    out: dict[str, list] = {"steps": [], "returns": [], "success": []}
+    while len(out["steps"]) < episodes:
+        obs, rewards, terminated, truncated, info = pool.step(act(obs))
+        tally.add(rewards, info["event"])
+        if on_step is not None:
+            on_step(pool)
+        again = np.zeros(K, dtype=bool)
+        for k in np.flatnonzero((terminated | truncated) & active):
+            success, _ = episode_end(int(info["event"][k]), bool(terminated[k]), pool.survival)
+            out["steps"].append(int(tally.steps[k]))
+            out["returns"].append(float(tally.returns[k]))
+            out["success"].append(success)
+            tally.begin(k)
+            if owed > 0:
+                owed -= 1
+                again[k] = True
+            else:
+                active[k] = False
+        if not pool.autoreset and again.any():      # the others stay as they ended
+            obs = pool.reset_envs(again)
+    return {key: np.asarray(v[:episodes]) for key, v in out.items()}
+
+
+__all__ = ["EpisodeTally", "episode_end", "evaluate", "run", "train"]

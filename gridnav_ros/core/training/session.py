@@ -12,9 +12,29 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""One headless training run from a config to a run folder and a summary.
+"""One run session, from a config to a run folder and a summary, for every world and agent.
 
-This is what ``gridnav train`` does; the studies call it too.
+:func:`run_training` is what ``gridnav train``, ``gridnav sweep`` and the benchmarks call.  It
+builds the pool and the agent (:func:`~gridnav_ros.core.training.factory.build_run`: grids, the
+skid-steer grid, Gymnasium environments, arenas), then owns the run folder:
+
+* the resume check: the checkpoint loaded, the records after it dropped (and run again), the rest
+  read back into the summary;
+* the records: ``episodes.jsonl``/``.csv`` (with the moving-window figures and the agent's
+  loss), TensorBoard scalars (``cfg.tensorboard``), the ``on_episode`` callback;
+* the checkpoint cadence: every ``checkpoint_every`` episodes, but with ``checkpoint_min_s``
+  at most once per that many seconds (and at the run's last episode);
+* the training itself (:func:`~gridnav_ros.core.training.loop.run`), the evaluation after it
+  (the greedy policy in fresh environments, where no exact model scores it), the summary, the
+  policy file and ``curves.png``.
+
+Checkpoints.  A run in one world whose generator can be saved (the grid worlds) resumes *exactly*:
+the checkpoint holds the learner's whole state and the generator state the next episode's reset
+draws from, so the resumed run repeats the uninterrupted one episode for episode.  Elsewhere
+(Gymnasium environments, arenas: their inner state is not saved) a resumed run is a *continuation*:
+the agent as it was, in environments seeded anew from the seed and the episodes done (arena ``k``:
+``[seed, done, k]``; Gymnasium environment ``k``: ``seed + 1000 · done + k``), the replay of the
+observation DQNs refilled.
 """
 
 from __future__ import annotations
@@ -23,122 +43,205 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from .config import TrainConfig
 from ..base.errors import ConfigError
-from .factory import build_agent, build_world, policy_file_name
-from ..agents.tabular import TabularAgent
 from ..records.metrics import EpisodeRecord, PolicyScorer, RunSummary
-from ..records.runlog import RunLogger, default_run_dir
+from ..records.runlog import RunLogger, default_run_dir, read_records
 from ..records.tensorboard import has_loss, training_loss
-from .loop import train
+from .config import TrainConfig
+from .factory import build_run, policy_file_name
+from .learners import make_learner
+from .loop import run
+
+#: ``gridnav train``'s checkpoint cadence when none is asked for: every 10 episodes, but at most once per
+#: 5 s (at 100 episodes/s of a compiled Dyna-Q run, checkpoints would cost more than learning).
+CHECKPOINT_EVERY = 10
+CHECKPOINT_MIN_S = 5.0
 
 
 def resumable(agent) -> bool:
-    """Whether ``agent`` writes a run checkpoint (tabular and policy-gradient agents; not DQN)."""
+    """Whether ``agent`` writes a run checkpoint that resumes exactly (tabular, DQN and policy agents)."""
+    from ..agents.tabular import TabularAgent
+
     return isinstance(agent, TabularAgent) or hasattr(agent, "save_run_checkpoint")
 
 
-def run_training(cfg: TrainConfig, world=None,
-                 on_episode: Callable[[dict[str, Any]], None] | None = None,
+def checkpoint_name(agent) -> str:
+    from ..agents.checkpoint import checkpoint_name as name
+
+    return name(agent)
+
+
+class _Checkpoints:
+    """Writes and reads a run's checkpoint: exact (a world's generator saved with it) or a continuation."""
+
+    def __init__(self, run_dir: Path | None, agent, pool) -> None:
+        self.agent, self.pool = agent, pool
+        self.path = None if run_dir is None or agent is None else run_dir / checkpoint_name(agent)
+        self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and resumable(agent))
+
+    def save(self, done: int) -> None:
+        from ..agents.checkpoint import save_checkpoint
+
+        if self.exact:
+            save_checkpoint(self.path, self.agent, self.pool.began[0], done)
+        elif hasattr(self.agent, "next_episode"):
+            self.agent.next_episode = done
+            self.agent.save(self.path)
+        else:
+            save_checkpoint(self.path, self.agent, None, done)
+
+    def load(self, seed: int) -> int:
+        """Restore the agent (and the pool: exactly, or seeded anew); the episodes done."""
+        from ..agents.checkpoint import load_checkpoint, set_generator_state
+
+        if self.path is None or not self.path.is_file():
+            raise ConfigError(f"--resume {str(self.path.parent) if self.path else ''!r}: no "
+                              f"{self.path.name if self.path else 'checkpoint'} there (checkpoints are written "
+                              "every --checkpoint-every episodes)")
+        if self.exact:
+            done, world_rng = load_checkpoint(self.path, self.agent)
+            if world_rng is None:
+                raise ConfigError(f"checkpoint {str(self.path)!r} holds no world generator to resume exactly")
+            set_generator_state(self.pool.worlds[0].np_random, world_rng)
+            return done
+        if hasattr(self.agent, "next_episode"):
+            self.agent.load(self.path)
+            done = int(self.agent.next_episode)
+        else:
+            done, _ = load_checkpoint(self.path, self.agent)
+        self.pool.reseed(self.pool.resume_seed(seed, done))
+        return done
+
+
+def _kept_records(run_dir: Path, done: int) -> list[dict[str, Any]]:
+    jsonl = run_dir / "episodes.jsonl"
+    kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
+    if [r.get("episode") for r in kept] != list(range(1, done + 1)):
+        raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
+    return kept
+
+
+def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | None = None,
                  write: bool = True, overwrite: bool = False, resume: bool = False,
-                 checkpoint_every: int = 10, keep_records: bool = True, checkpoint_min_s: float = 0.0,
-                 ) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
-    """Train as ``cfg`` says in ``world`` (default: :func:`build_world(cfg)
-    <gridnav_ros.core.training.factory.build_world>`); returns ``(summary, agent, records)``.
+                 checkpoint_every: int = CHECKPOINT_EVERY, keep_records: bool = True,
+                 checkpoint_min_s: float = 0.0) -> tuple[dict[str, Any], Any, list[EpisodeRecord]]:
+    """Train as ``cfg`` says; returns ``(summary, agent, records)`` (see the module docstring).
 
-    With ``write`` the run folder (``cfg.run_dir``, or a new folder under
-    ``cfg.out`` or ``runs/``) receives episodes.jsonl/.csv, summary.json,
-    curves.png and the policy (``q_table.npz``, or the DQN checkpoint
-    ``policy.pt``), and with ``cfg.tensorboard`` the TensorBoard scalars
-    (:mod:`~gridnav_ros.core.records.tensorboard`).  ``on_episode`` gets each record as a dict (with the
-    moving-window stats, and a DQN's or policy agent's ``loss``).  An existing run in the folder
-    is refused unless ``overwrite``.
-
-    Tabular agents write ``checkpoint.npz`` every ``checkpoint_every`` episodes (0:
-    never; with ``checkpoint_min_s``, only when that many seconds have also passed since the
-    last one, and at the run's last episode; :mod:`~gridnav_ros.core.agents.checkpoint`), the policy-gradient
-    ones their own (``checkpoint.pt``: weights, optimizer, the rollout in progress, generators).  ``resume``
-    continues the run in
-    ``cfg.run_dir`` from its checkpoint: the records after it are dropped (and run again),
-    the rest are read back into the
-    summary, and the run goes on exactly as the uninterrupted one would; the summary
-    says ``resumed_from`` (the episodes done at the checkpoint).  ``keep_records=False``
-    returns no records (memory stays flat over any number of episodes).
+    With ``write`` the run folder (``cfg.run_dir``, or a new folder under ``cfg.out`` or ``runs/``)
+    receives episodes.jsonl/.csv, summary.json, curves.png (``cfg.plot``), the policy (``q_table.npz``,
+    ``actor_critic.npz`` or ``policy.pt``) and the checkpoints; an existing run there is refused
+    unless ``overwrite``.  ``on_episode`` gets each record as a dict (with the moving-window
+    figures).  ``resume`` continues the run in ``cfg.run_dir`` from its checkpoint (``--episodes``
+    may have grown); the summary says ``resumed_from``.  ``keep_records=False`` returns no records
+    (memory stays flat over any number of episodes).
     """
-    if world is None:
-        if cfg.env:
-            raise ConfigError(f"env={cfg.env!r}: pass the Gymnasium world in "
-                              "(gridnav_ros.cli.train_world builds it)")
-        world = build_world(cfg)
-    agent = build_agent(cfg, world.n_states, world.n_actions, world)
-    scorer = PolicyScorer(world, getattr(agent, "gamma", cfg.gamma)) \
-        if hasattr(world, "mdp") else None
-    name = cfg.env or cfg.world
-    run_dir = None
+    from .arena import SurvivalTally, evaluate_arena, survival_table
+
+    parts = build_run(cfg)
+    pool, agent = parts.pool, parts.agent
+    learner = make_learner(agent, pool.num_envs, rng=parts.rng, n_actions=pool.n_actions)
+    scorer = None
+    if parts.scored:
+        scorer = PolicyScorer(pool.worlds[0], getattr(agent, "gamma", cfg.gamma))
+    run_dir: Path | None = None
     logger = None
     stats = RunSummary(cfg.window)
+    survival = SurvivalTally(cfg.window) if pool.survival else None
     done = 0
     if resume:
         if not (write and cfg.run_dir):
             raise ConfigError("resume needs the run folder to continue (run_dir)")
-        from ..agents.checkpoint import checkpoint_name, load_checkpoint
-        from ..records.runlog import read_records
-
+        if agent is None:
+            raise ConfigError(f"{cfg.algo} in {parts.name!r} draws uniform actions and keeps no state: nothing to "
+                              "resume (run it again with the episodes you want)")
         run_dir = Path(cfg.run_dir)
-        if not resumable(agent):
-            raise ConfigError(f"--resume needs a tabular or policy-gradient run: {cfg.algo} runs write no "
-                              "checkpoint (their replay buffer is not saved)")
-        done = load_checkpoint(run_dir / checkpoint_name(agent), agent, world)
-        jsonl = run_dir / "episodes.jsonl"
-        kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
-        if [r.get("episode") for r in kept] != list(range(1, done + 1)):
-            raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
+        checkpoints = _Checkpoints(run_dir, agent, pool)
+        done = checkpoints.load(cfg.seed)
+        kept = _kept_records(run_dir, done)
+        if done >= cfg.episodes:
+            raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
+                              "nothing to resume (give more --episodes)")
         stats = RunSummary.of_records(kept, cfg.window)
+        if survival is not None:
+            for r in kept:
+                survival.add(int(r["steps"]))
         logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept)
     elif write:
-        run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", name, cfg.algo,
+        run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", parts.name, cfg.algo,
                                                                         cfg.seed)
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
+        checkpoints = _Checkpoints(run_dir, agent, pool)
+    else:
+        checkpoints = _Checkpoints(None, agent, pool)
     optimal = scorer.optimal_steps if scorer else None
-    checkpoints = bool(logger and checkpoint_every and resumable(agent))
+    every = checkpoint_every if logger is not None and checkpoints.path is not None else 0
     last_checkpoint = [time.perf_counter()]
-    losses = has_loss(agent)
+    losses = agent is not None and has_loss(agent)
+    records: list[EpisodeRecord] = []
 
     def callback(rec: EpisodeRecord) -> None:
+        if keep_records:
+            records.append(rec)
         d = rec.to_dict()
         d.update(stats.add(rec))
         d.setdefault("optimal_steps", optimal)     # per episode: from where it began
+        if survival is not None:
+            d["mean_steps_window"] = survival.add(rec.steps)
         if losses:
             d["loss"] = training_loss(agent)        # the last update's (None before the first)
-        if logger:
+        if logger is not None:
             logger.write(d)
-            if checkpoints and rec.episode % checkpoint_every == 0 and (
+            if every and rec.episode % every == 0 and (
                     rec.episode == cfg.episodes or time.perf_counter() - last_checkpoint[0] >= checkpoint_min_s):
-                from ..agents.checkpoint import checkpoint_name, save_checkpoint
-
-                save_checkpoint(run_dir / checkpoint_name(agent), agent, world, rec.episode)
+                checkpoints.save(rec.episode)
                 last_checkpoint[0] = time.perf_counter()
-        if on_episode:
+        if on_episode is not None:
             on_episode(d)
 
-    if done >= cfg.episodes:
-        raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
-                          "nothing to resume (give more --episodes)")
+    steps = None
+    total = getattr(getattr(agent, "config", None), "total_steps", None)
+    if total is not None and hasattr(agent, "observe_batch"):
+        steps = max(0, int(total) - int(agent.steps))
     t0 = time.perf_counter()
     try:
-        records = train(world, agent, cfg.episodes - done, scorer=scorer, callback=callback, start_episode=done,
-                        keep=keep_records)
+        if steps != 0:
+            run(pool, learner, episodes=cfg.episodes - done, steps=steps, callback=callback, start_episode=done,
+                scorer=scorer)
     except BaseException:
-        if logger:
+        if logger is not None:
             logger.close()          # an error or Ctrl-C: what was logged reaches the disk (TensorBoard's queue)
         raise
+    finally:
+        pool.close()
     elapsed = time.perf_counter() - t0
     final_greedy = scorer.greedy_steps(agent.q_values()) if scorer else None
-    summary = stats.result(optimal_steps=optimal, final_greedy_steps=final_greedy,
-                           world=name, algo=cfg.algo, seed=cfg.seed)
+    context: dict[str, Any] = {"world": parts.name, "algo": cfg.algo, "seed": cfg.seed}
+    if parts.arena is not None:
+        context["obs"] = parts.arena.obs
+    summary = stats.result(optimal_steps=optimal, final_greedy_steps=final_greedy, **context)
     summary["elapsed_s"] = elapsed
+    if survival is not None:
+        summary.update(survival.figures(pool.max_steps))
+        summary["arena"] = parts.arena.to_dict()
     if resume:
         summary["resumed_from"] = done
-    if logger:
+    if agent is not None and hasattr(agent, "stats"):
+        summary.update(agent.stats())
+    if agent is not None and hasattr(agent, "observe_batch"):
+        summary["pg"] = dict(agent.config.to_dict(), envs=pool.num_envs)      # the environments it stepped
+    if cfg.eval_episodes and agent is not None and hasattr(agent, "greedy_obs") and parts.kind != "grid":
+        if parts.arena is not None:
+            ev = evaluate_arena(parts.arena, "greedy", cfg.eval_episodes, agent=agent, seed=10_000 + cfg.seed,
+                                num_envs=cfg.num_envs)
+            summary["eval"] = survival_table({"greedy": ev})[0]
+        else:
+            summary["eval"] = parts.evaluate_greedy(agent, int(cfg.eval_episodes), 10_000 + cfg.seed)
+    if logger is not None and agent is not None:
         logger.finish_with_policy(summary, agent, policy_file_name(cfg.algo, cfg.pg), plot=cfg.plot)
+    elif logger is not None:
+        summary["run_dir"] = str(run_dir)
+        logger.finish(summary, plot=cfg.plot)
     return summary, agent, records
+
+
+__all__ = ["CHECKPOINT_EVERY", "CHECKPOINT_MIN_S", "checkpoint_name", "resumable", "run_training"]

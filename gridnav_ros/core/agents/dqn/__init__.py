@@ -23,7 +23,11 @@ Pieces (each usable alone):
 * :mod:`.agent` -- :class:`DQNAgent` (the algorithm and checkpoints);
 * :mod:`.presets` -- :class:`DQNConfig` (every option documented there), the presets
   ``default`` (tuned), ``thesis`` and ``thesis_literal``;
-* :mod:`.parallel` -- :func:`train_parallel` (K actors, one batched forward pass per step).
+* :mod:`.observations` -- :class:`ObservationDQNAgent` (observation vectors or frames, the arena's);
+* :mod:`.ring` -- :class:`BoxDQNAgent`: the DQN over a Box observation through an observation ring.
+
+K parallel actors with one batched forward pass per step are the training loop's
+(:class:`~gridnav_ros.core.training.learners.StepLearner` over a pool of K worlds).
 
 From a :class:`~gridnav_ros.core.training.config.TrainConfig` (``algo: dqn``),
 :func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent; where each option comes
@@ -35,11 +39,9 @@ from __future__ import annotations
 from .agent import DQNAgent, configure_torch, read_checkpoint
 from .encodings import ENCODINGS, encoding_table
 from .network import QNetwork
-from .parallel import collect_throughput, train_parallel
 from .presets import DQNConfig, OPTION_NAMES, PRESETS, make_config
 from .replay import Batch, ReplayBuffer
 from .sumtree import SumTree
 
 __all__ = ["Batch", "DQNAgent", "DQNConfig", "ENCODINGS", "OPTION_NAMES", "PRESETS", "QNetwork",
-           "ReplayBuffer", "SumTree", "collect_throughput", "configure_torch", "encoding_table", "make_config",
-           "read_checkpoint", "train_parallel"]
+           "ReplayBuffer", "SumTree", "configure_torch", "encoding_table", "make_config", "read_checkpoint"]

@@ -71,6 +71,7 @@ it stopped.  :meth:`DQNAgent.load` reads it with ``torch.load(weights_only=True)
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -351,6 +352,31 @@ class DQNAgent:
         if include_replay:
             state["replay"] = _to_torch(self.buffer.state_dict())
         return state
+
+    # -- a run's checkpoint: the whole learner and the world's generator between two episodes
+    CHECKPOINT = "checkpoint.pt"
+
+    def save_run_checkpoint(self, path: str | Path, world_rng: dict | None, episodes_done: int) -> None:
+        """Write :meth:`checkpoint` with the replay (its n-step windows included), the last loss, the
+        episodes done and the world generator's state (atomic): a run resumed from it goes on exactly
+        as the uninterrupted one.
+        """
+        state = self.checkpoint(include_replay=True)
+        state.update(episodes_done=int(episodes_done), last_loss=float(self.last_loss))
+        if world_rng is not None:
+            state["world_rng"] = json.dumps(world_rng)
+        with atomic_open(path, "wb") as fh:
+            torch.save(state, fh)
+
+    def load_run_checkpoint(self, path: str | Path) -> tuple[int, dict | None]:
+        """Restore a :meth:`save_run_checkpoint` file; ``(episodes done, the world generator's state)``."""
+        state = read_checkpoint(path)
+        if "episodes_done" not in state or "replay" not in state:
+            raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
+        self.load_state(state, source=str(path))
+        self.last_loss = float(state.get("last_loss", float("nan")))
+        world_rng = json.loads(state["world_rng"]) if "world_rng" in state else None
+        return int(state["episodes_done"]), world_rng
 
     def save(self, path: str | Path, include_replay: bool = True) -> None:
         """Write a checkpoint to ``path`` atomically (:func:`~gridnav_ros.core.base.files.atomic_open`)."""

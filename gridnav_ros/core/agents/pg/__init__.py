@@ -23,7 +23,6 @@ Pieces (each usable alone), laid out as :mod:`gridnav_ros.core.agents.dqn` is:
   ``cartpole``, ``pendulum``;
 * :mod:`.agent` -- :class:`PolicyAgent` (the four algorithms, batched and one-environment faces, checkpoints);
 * :mod:`.tabular` -- :class:`TabularActorCritic` (Sutton & Barto §13.5);
-* :mod:`.vector` -- :func:`train_vector`: K synchronous Gymnasium environments.
 
 Importing the package imports no torch: :mod:`.agent` (and so torch) loads when a
 neural agent is built or one of its names is first used.

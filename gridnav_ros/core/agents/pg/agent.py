@@ -373,21 +373,23 @@ class PolicyAgent:
     # -- a run's checkpoint: the agent and the world's generator between two episodes
     CHECKPOINT = "checkpoint.pt"
 
-    def save_run_checkpoint(self, path: str | Path, world, episodes_done: int) -> None:
-        """Write :meth:`save`'s state plus the episodes done and ``world``'s generator (atomic)."""
+    def save_run_checkpoint(self, path: str | Path, world_rng: dict | None, episodes_done: int) -> None:
+        """Write :meth:`save`'s state plus the episodes done and the world generator's state (atomic)."""
         state = self.state_dict()
-        state.update(episodes_done=int(episodes_done), world_rng=json.dumps(world.np_random.bit_generator.state))
+        state["episodes_done"] = int(episodes_done)
+        if world_rng is not None:
+            state["world_rng"] = json.dumps(world_rng)
         with atomic_open(path, "wb") as fh:
             torch.save(state, fh)
 
-    def load_run_checkpoint(self, path: str | Path, world) -> int:
-        """Restore a :meth:`save_run_checkpoint` file into this agent and ``world``; the episodes done."""
+    def load_run_checkpoint(self, path: str | Path) -> tuple[int, dict | None]:
+        """Restore a :meth:`save_run_checkpoint` file; ``(episodes done, the world generator's state)``."""
         state = read_pg_checkpoint(path)
-        if "episodes_done" not in state or "world_rng" not in state:
+        if "episodes_done" not in state:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
         self._load_state(state, path)
-        world.np_random.bit_generator.state = json.loads(state["world_rng"])
-        return int(state["episodes_done"])
+        world_rng = json.loads(state["world_rng"]) if "world_rng" in state else None
+        return int(state["episodes_done"]), world_rng
 
 
 def read_pg_checkpoint(path: str | Path) -> dict[str, Any]:

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..tabular import argmax_random, save_npz_atomic
-from ..checkpoint import _generator_state, _set_generator_state
+from ..checkpoint import _generator_state, _set_generator_state, state_of_text, state_text
 from ...base.errors import ConfigError, check_range
 
 
@@ -142,15 +142,14 @@ class TabularActorCritic:
     # -- a run's checkpoint: the tables and both generators between two episodes
     CHECKPOINT = "checkpoint.npz"
 
-    def save_run_checkpoint(self, path: str | Path, world, episodes_done: int) -> None:
-        """Write :meth:`save`'s arrays, the episodes done and ``world``'s generator (atomic)."""
-        save_npz_atomic(path, **self._arrays(), world_rng=_generator_state(world.np_random),
-                        episodes_done=np.array(int(episodes_done)))
+    def save_run_checkpoint(self, path: str | Path, world_rng: dict | None, episodes_done: int) -> None:
+        """Write :meth:`save`'s arrays, the episodes done and the world generator's state (atomic)."""
+        extra = {} if world_rng is None else {"world_rng": state_text(world_rng)}
+        save_npz_atomic(path, **self._arrays(), **extra, episodes_done=np.array(int(episodes_done)))
 
-    def load_run_checkpoint(self, path: str | Path, world) -> int:
-        """Restore a :meth:`save_run_checkpoint` file into this agent and ``world``; the episodes done."""
+    def load_run_checkpoint(self, path: str | Path) -> tuple[int, dict | None]:
+        """Restore a :meth:`save_run_checkpoint` file; ``(episodes done, the world generator's state)``."""
         d = self._read(path)
-        if "world_rng" not in d or "episodes_done" not in d:
+        if "episodes_done" not in d:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy file, not a run checkpoint")
-        _set_generator_state(world.np_random, d["world_rng"])
-        return int(d["episodes_done"])
+        return int(d["episodes_done"]), state_of_text(d["world_rng"]) if "world_rng" in d else None

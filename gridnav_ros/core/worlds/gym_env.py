@@ -12,29 +12,34 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Train gridnav agents on any Gymnasium environment.
+"""Any Gymnasium environment as a gridnav world, and K of them as a pool.
 
 :func:`make_gym_world` turns an environment id into a *world*: an object with
-the attributes and methods the core's trainer and scorer use
-(:func:`~gridnav_ros.core.training.loop.run_episode`,
-:class:`~gridnav_ros.core.records.metrics.PolicyScorer`)::
+the one-environment interface the pools hold (:mod:`~gridnav_ros.core.worlds.pool`)
+and, where the environment has an exact model, what the scorer needs
+(:class:`~gridnav_ros.core.records.metrics.PolicyScorer`); :func:`gym_pool` makes K
+of them, world ``k`` seeded ``seed + k``::
 
-    from gridnav_ros.gym.adapter import make_gym_world
+    from gridnav_ros.core.worlds.gym_env import make_gym_world
     world = make_gym_world("FrozenLake-v1", seed=1, max_steps=100, is_slippery=False)
     world.n_states, world.n_actions          # 16, 4
     s, info = world.reset()
     s2, r, terminated, truncated, info = world.step(2)
     info["event"]                            # an Event: GOAL, HOLE, CLIFF, COLLISION or MOVE
 
-Three kinds of world come back:
+Two kinds of world come back:
 
+* :class:`GymWorld` -- Discrete or Box observations (integer states, or float32 vectors of
+  length ``obs_dim``: CartPole), Discrete or Box actions (``n_actions``, or ``continuous``
+  with ``action_low``/``action_high``: Pendulum).
 * :class:`TabularGymWorld` -- Discrete observations and actions and an exact
   model ``env.unwrapped.P`` (FrozenLake, CliffWalking, Taxi, the gridnav/
   ids): it also offers ``mdp()``, ``start_state``, ``is_goal`` and
   ``optimal_steps()``, so the greedy policy is scored against the optimum.
-* :class:`GymWorld` -- Discrete spaces, no model: trains, but is not scored.
-* :class:`BoxGymWorld` -- a Box observation (CartPole): for DQN only;
-  observations are float32 vectors and ``n_states`` is their length.
+
+Gymnasium is imported with this module: the rest of the core never needs it.  The
+``gridnav/`` ids are registered by importing :mod:`gridnav_ros.gym` (by name, as
+``gymnasium.make("module:Id")`` imports a module), so they work here too.
 
 Success.  Gymnasium has no notion of "reaching the goal", so each
 environment family has a rule (:data:`SUCCESS_RULES`) deciding when a
@@ -56,7 +61,8 @@ anything else      terminated with reward > 0
 
 ``success=`` overrides the rule: ``"positive"``, ``"terminated"``,
 ``"survive"`` or ``"reward>=X"``.  A non-terminal step that leaves a
-Discrete observation unchanged is a ``COLLISION`` (a bump into a wall).
+Discrete observation unchanged is a ``COLLISION`` (a bump into a wall).  A
+terminating step that is not a success is a ``HOLE``.
 
 Step limit: ``max_steps`` (default: the environment's own limit, or 1000 if
 it has none, e.g. CliffWalking-v1) becomes the ``TimeLimit`` of
@@ -74,9 +80,10 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ..core.base.errors import ConfigError
-from ..core.worlds.mdp import TabularMDP, optimal_steps
-from ..core.worlds.rewards import Event
+from ..base.errors import ConfigError
+from .mdp import TabularMDP, optimal_steps
+from .pool import WorldPool
+from .rewards import Event
 
 DEFAULT_MAX_STEPS = 1000
 
@@ -156,10 +163,13 @@ def parse_success(spec: str | SuccessRule | None, env_id: str) -> SuccessRule:
 # ------------------------------------------------------------------ worlds
 
 class GymWorld:
-    """A Gymnasium environment with Discrete spaces, seen as a gridnav world.
+    """A Gymnasium environment seen as a gridnav world.
 
     ``reset()`` returns ``(state, info)``; ``step(a)`` returns Gymnasium's
-    5-tuple with ``info["event"]`` set (see the module docstring).
+    5-tuple with ``info["event"]`` set (see the module docstring).  A Discrete
+    observation is an integer state (``n_states``), a Box one a float32 vector
+    (``obs_dim``); a Discrete action space gives ``n_actions``, a Box one
+    ``continuous`` actions within ``action_low``/``action_high``.
     """
 
     def __init__(self, env: gymnasium.Env, *, name: str, seed: int | None = None,
@@ -171,28 +181,39 @@ class GymWorld:
         self._seed = seed
         self._last_obs: Any = None
         self.steps = 0
-        env.action_space.seed(seed)
-        self._check_spaces()
+        obs_space, act_space = env.observation_space, env.action_space
+        if isinstance(obs_space, spaces.Discrete):
+            self.n_states = int(obs_space.n)
+            self._offset = int(getattr(obs_space, "start", 0))
+        elif isinstance(obs_space, spaces.Box):
+            self.obs_dim = int(np.prod(obs_space.shape))
+        else:
+            raise ConfigError(f"environment {name!r} has observation space {obs_space}; gridnav agents take "
+                              "Discrete or Box observations")
+        self.continuous = isinstance(act_space, spaces.Box)
+        if self.continuous:
+            self.action_low = tuple(float(v) for v in np.asarray(act_space.low, dtype=np.float64).reshape(-1))
+            self.action_high = tuple(float(v) for v in np.asarray(act_space.high, dtype=np.float64).reshape(-1))
+        elif isinstance(act_space, spaces.Discrete):
+            self.n_actions = int(act_space.n)
+        else:
+            raise ConfigError(f"environment {name!r} has action space {act_space}; gridnav agents take Discrete "
+                              "or Box actions")
+        act_space.seed(seed)
 
-    def _check_spaces(self) -> None:
-        if not isinstance(self.env.action_space, spaces.Discrete):
-            raise ConfigError(f"environment {self.name!r} has action space {self.env.action_space}, "
-                              f"gridnav agents need Discrete actions")
-        if not isinstance(self.env.observation_space, spaces.Discrete):
-            raise ConfigError(f"environment {self.name!r} has observation space "
-                              f"{self.env.observation_space}; tabular agents need Discrete "
-                              f"observations (DQN takes Box ones: use BoxGymWorld)")
+    def reseed(self, seed: int | None) -> None:
+        """The next reset seeds the environment with ``seed`` (as its first one did)."""
+        self._seed = seed
 
     @property
-    def n_states(self) -> int:
-        return int(self.env.observation_space.n)
-
-    @property
-    def n_actions(self) -> int:
-        return int(self.env.action_space.n)
+    def vector(self) -> bool:
+        """Whether observations are vectors (a Box space), not integer states."""
+        return hasattr(self, "obs_dim")
 
     def _obs(self, obs):
-        return int(obs) - int(getattr(self.env.observation_space, "start", 0))
+        if self.vector:
+            return np.asarray(obs, dtype=np.float32).reshape(-1)
+        return int(obs) - self._offset
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode (the first one with the world's seed)."""
@@ -203,8 +224,9 @@ class GymWorld:
         self.steps = 0
         return self._last_obs, dict(info)
 
-    def step(self, action: int):
-        obs, reward, terminated, truncated, info = self.env.step(int(action))
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float32) if self.continuous else int(action)
+        obs, reward, terminated, truncated, info = self.env.step(a)
         obs = self._obs(obs)
         reward, terminated, truncated = float(reward), bool(terminated), bool(truncated)
         info = dict(info)
@@ -223,12 +245,9 @@ class GymWorld:
             return Event.HOLE
         if rule.cliff_reward is not None and reward <= rule.cliff_reward:
             return Event.CLIFF
-        if self._same_obs(obs):
+        if not self.vector and obs == self._last_obs:
             return Event.COLLISION
         return Event.MOVE
-
-    def _same_obs(self, obs) -> bool:
-        return obs == self._last_obs
 
     def render(self):
         return self.env.render()
@@ -283,38 +302,6 @@ class TabularGymWorld(GymWorld):
         return frozenset(goals)
 
 
-class BoxGymWorld(GymWorld):
-    """A Gymnasium environment with a Box observation (e.g. CartPole), for DQN.
-
-    Observations are float32 vectors; ``n_states`` is their length
-    (``obs_dim``).  There is no exact model, so runs are not scored.
-    """
-
-    def _check_spaces(self) -> None:
-        if not isinstance(self.env.action_space, spaces.Discrete):
-            raise ConfigError(f"environment {self.name!r} has action space {self.env.action_space}, "
-                              f"gridnav agents need Discrete actions")
-        if not isinstance(self.env.observation_space, spaces.Box):
-            raise ConfigError(f"environment {self.name!r} has observation space "
-                              f"{self.env.observation_space}, not a Box")
-
-    @property
-    def obs_dim(self) -> int:
-        return int(np.prod(self.env.observation_space.shape))
-
-    @property
-    def n_states(self) -> int:
-        return self.obs_dim
-
-    def _obs(self, obs):
-        return np.asarray(obs, dtype=np.float32).reshape(-1)
-
-    def _same_obs(self, obs) -> bool:
-        return False
-
-
-# --------------------------------------------------------------- factories
-
 def mdp_from_P(P: dict, n_states: int, n_actions: int) -> TabularMDP:
     """A :class:`TabularMDP` from Gymnasium's toy-text model ``P[s][a] = [(p, s2, r, done), ...]``."""
     return TabularMDP.from_outcomes([[P[s][a] for a in range(n_actions)] for s in range(n_states)])
@@ -357,9 +344,7 @@ def gym_spec(env_id: str, max_steps: int | None = None):
     """``(id, spec)`` of a Gymnasium id (gridnav's own registered, a ``module:`` prefix imported);
     ConfigError for an unknown id or a ``max_steps`` below 1.
     """
-    from .registration import register_envs
-
-    register_envs()
+    importlib.import_module("gridnav_ros.gym")      # registers the gridnav/ ids (by name: a layer above)
     env_id = _import_prefix(env_id)
     if max_steps is not None and int(max_steps) < 1:
         raise ConfigError(f"max_steps={max_steps!r} must be at least 1")
@@ -401,8 +386,16 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
         world = TabularGymWorld(env, name=env_id, seed=seed, success=rule)
         world.max_steps = env.unwrapped.world.max_steps
         return world
-    if isinstance(env.observation_space, spaces.Box):
-        return BoxGymWorld(env, name=env_id, seed=seed, success=rule)
-    if hasattr(env.unwrapped, "P"):
+    if hasattr(env.unwrapped, "P") and isinstance(env.observation_space, spaces.Discrete) \
+            and isinstance(env.action_space, spaces.Discrete):
         return TabularGymWorld(env, name=env_id, seed=seed, success=rule)
     return GymWorld(env, name=env_id, seed=seed, success=rule)
+
+
+def gym_pool(env_id: str, num_envs: int, seed: int = 0, max_steps: int | None = None,
+             success: str | SuccessRule | None = None, **env_kwargs: Any) -> WorldPool:
+    """``num_envs`` worlds of ``env_id`` as a pool (:class:`~gridnav_ros.core.worlds.pool.WorldPool`);
+    world ``k`` seeded ``seed + k`` at its first reset, continuing its own generator afterwards.
+    """
+    return WorldPool([make_gym_world(env_id, seed=seed + k, max_steps=max_steps, success=success, **env_kwargs)
+                      for k in range(int(num_envs))], name=env_id)

@@ -27,7 +27,7 @@ overwritten row.
 
     world = BoxObservationRing(make_gym_world("CartPole-v1", seed=1), capacity)
     agent = BoxDQNAgent(world, {"hidden": [32, 32], "gamma": 0.95, ...}, seed=1)
-    run_episode(world, agent, episode)          # the core's trainer, unchanged
+    train(world, agent, episodes)               # the core's loop, unchanged
 
 ``q_values()`` of this agent is over ring rows, not states: there is no
 table of states to score, so Box runs are not compared with an optimum.
@@ -40,13 +40,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..core.agents.dqn import DQNAgent, DQNConfig, make_config
+from .agent import DQNAgent
+from .presets import DQNConfig, make_config
 
 
 class BoxObservationRing:
     """A world whose observations are vectors, seen as integer ring rows.
 
-    Wraps a :class:`~gridnav_ros.gym.adapter.BoxGymWorld` (anything with
+    Wraps a Box-observation :class:`~gridnav_ros.core.worlds.gym_env.GymWorld` (anything with
     ``reset``/``step`` returning float vectors): ``reset``/``step`` return
     the row where the observation was written.  :meth:`attach` points the
     rows at an agent's network tables.
@@ -87,6 +88,9 @@ class BoxObservationRing:
         info["observation"] = obs
         return self._store(obs), r, term, trunc, info
 
+    def reseed(self, seed: int | None) -> None:
+        self.world.reseed(seed)
+
     def render(self):
         return self.world.render()
 
@@ -125,6 +129,16 @@ class BoxDQNAgent(DQNAgent):
         with torch.inference_mode():
             return self.online.forward_features(x).double().numpy()
 
+    def greedy_obs(self, observations) -> np.ndarray:
+        """The greedy actions of raw observation vectors (an evaluation's)."""
+        return np.argmax(self.q_of(observations), axis=1)
+
+    def save(self, path, include_replay: bool = False) -> None:
+        """The weights, optimizer, counters and generators; never the replay, whose rows name ring
+        observations that are not saved (a resumed run refills its buffer, as the arena's DQN does).
+        """
+        super().save(path, include_replay=False)
+
 
 def box_ring_rows(options: dict[str, Any] | DQNConfig) -> int:
     """Ring rows enough for the replay buffer of ``options`` (2 · buffer_size + n_step + 2)."""
@@ -133,7 +147,7 @@ def box_ring_rows(options: dict[str, Any] | DQNConfig) -> int:
 
 
 def make_box_dqn(world, options: dict[str, Any] | None = None, seed: int = 0):
-    """``(ring_world, agent)`` for DQN on a Box-observation world (e.g. ``BoxGymWorld``)."""
+    """``(ring_world, agent)`` for DQN on a Box-observation world (e.g. CartPole's ``GymWorld``)."""
     options = dict(options or {})
     ring = BoxObservationRing(world, box_ring_rows(options))
     return ring, BoxDQNAgent(ring, options, seed=seed)
