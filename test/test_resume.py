@@ -164,5 +164,5 @@ def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path
     run_training(cfg, checkpoint_every=4)       # no minimum: every 4 episodes
     assert written == [4, 8, 12]
     world = build_world(cfg)
-    assert load_checkpoint(tmp_path / "c" / CHECKPOINT, build_agent(cfg, world.n_states, world.n_actions,
-                                                                     world))[0] == 12
+    agent = build_agent(cfg, world.n_states, world.n_actions, world)
+    assert load_checkpoint(tmp_path / "c" / CHECKPOINT, agent)[0] == 12

@@ -129,8 +129,8 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
     last_one = K == 1 and episodes is not None     # one env: its episode that ends the run is not followed
     while True:
         actions = learner.act()
-        obs, rewards, terminated, truncated, info = pool.step(actions, autoreset=not (last_one and
-                                                                                        done + 1 >= episodes))
+        final_step = last_one and done + 1 >= episodes
+        obs, rewards, terminated, truncated, info = pool.step(actions, autoreset=not final_step)
         learner.feedback(obs, info["final_obs"], rewards, terminated, truncated)
         tally.add(rewards, info["event"])
         taken += K
