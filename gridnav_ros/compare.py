@@ -27,7 +27,7 @@ run's ``config.json``, then its ``summary.json`` (``world``, ``algo``, ``seed``:
 summary first).  The table (markdown, on stdout
 and in ``compare.md``; numbers in ``compare.csv``) has one row per group; the
 figure ``compare.png`` has the mean curve of each group and its 95 % bootstrap
-band (:func:`gridnav_ros.experiments.report.plot_curves`, the studies' plot),
+band (:func:`gridnav_ros.core.records.report.plot_curves`, the studies' plot),
 with the points in ``compare_curves.csv``.  The definitions are in docs/compare.md.
 """
 
@@ -300,7 +300,7 @@ def group_figures(runs: Sequence[Run], confidence: float = DEFAULT_CONFIDENCE, r
 
 def fmt_estimate(e: Estimate | None) -> str:
     """``value [low, high]`` (a single run: ``value``; no value: ``—``)."""
-    from .experiments.report import fmt
+    from .core.records.report import fmt
 
     if e is None:
         return "—"
@@ -311,7 +311,7 @@ def fmt_estimate(e: Estimate | None) -> str:
 
 def row_cells(f: dict[str, Any]) -> list[str]:
     """The markdown cells of a group's figures (after the group's own cell)."""
-    from .experiments.report import fmt
+    from .core.records.report import fmt
 
     n = f["runs"]
     greedy = "—" if f["greedy_steps"] is None else fmt(f["greedy_steps"].value)
@@ -409,7 +409,7 @@ def compare(paths: Sequence[str | Path], by: str = DEFAULT_BY, metric: str = DEF
             confidence: float = DEFAULT_CONFIDENCE, resamples: int = DEFAULT_RESAMPLES, seed: int = DEFAULT_SEED,
             title: str | None = None) -> Comparison:
     """Group the runs of ``paths`` by ``by``, write compare.md/.csv, compare_curves.csv and (``plot``) compare.png."""
-    from .experiments.report import curve_bands, plot_curves
+    from .core.records.report import curve_bands, plot_curves
 
     _check_options(window, confidence, resamples)
     keys = parse_keys(by)

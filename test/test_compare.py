@@ -29,7 +29,7 @@ import pytest
 
 from gridnav_ros.cli import main
 from gridnav_ros.core.records import stats
-from gridnav_ros.experiments.report import fmt
+from gridnav_ros.core.records.report import fmt
 
 REPO = Path(__file__).resolve().parents[1]
 EPISODES = 120          # more than the summary's 100-episode tail
@@ -133,7 +133,7 @@ def test_bootstrap_band_is_the_interval_of_each_column():
 
 
 def test_report_plot_curves_draws_the_bootstrap_band(tmp_path):
-    from gridnav_ros.experiments.report import Report, curve_bands, smooth
+    from gridnav_ros.core.records.report import Report, curve_bands, smooth
 
     rng = np.random.default_rng(0)
     curves = {"a": rng.normal(size=(3, 30)), "b": rng.normal(size=(1, 30))}

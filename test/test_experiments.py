@@ -44,7 +44,7 @@ from gridnav_ros.experiments import common, dyna_maze, policy, seed000, seed002,
 from gridnav_ros.experiments.cli import add_arguments, run_cli
 from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
-from gridnav_ros.experiments.report import Report, fmt, mean_std, smooth
+from gridnav_ros.core.records.report import Report, fmt, mean_std, smooth
 from gridnav_ros.experiments.runner import available
 from gridnav_ros.experiments.seed002 import success_probability
 

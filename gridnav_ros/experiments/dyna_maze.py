@@ -32,8 +32,8 @@ import numpy as np
 
 from ..core.records.metrics import PolicyScorer, streak_start
 from ..core.worlds.registry import make_world
+from ..core.records.report import Report, fmt, mean_or_none
 from .common import convergence_episodes, run_seeds, stack, tabular_agent
-from .report import Report, fmt, mean_or_none
 from .study import StudyContext, find
 
 ALPHA, GAMMA, EPSILON = 0.1, 0.95, 0.1

@@ -37,9 +37,9 @@ import numpy as np
 from ..core.training.config import make_config
 from ..core.records.metrics import PolicyScorer
 from ..core.worlds.registry import make_world
+from ..core.records.report import Report, fmt, mean_or_none
 from .common import (Run, agent_seed, convergence_episodes, final_greedy_steps, optimum, run_seeds, stack,
                      success_rate, train_run, window_mean)
-from .report import Report, fmt, mean_or_none
 from .seed000 import FIRST_20, GoalCentreResult, goal_study
 from .study import StudyContext
 

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..core.base.errors import ConfigError
-from .report import Report, fmt
+from ..core.records.report import Report, fmt
 from .study import Study, StudyContext, available, headline_of
 
 

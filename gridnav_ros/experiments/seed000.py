@@ -37,7 +37,7 @@ from ..core.records.metrics import PolicyScorer, streak_start
 from ..core.worlds.registry import make_world
 from .common import (Run, all_starts, convergence_episodes, final_greedy_steps, optimum, rollout, run_seeds, stack,
                      success_rate, tabular_agent, train_run, window_mean)
-from .report import Report, fmt, mean_or_none
+from ..core.records.report import Report, fmt, mean_or_none
 from .study import StudyContext, find
 
 ALPHA, GAMMA, Q_INIT = 0.1, 0.95, (-2.0, 0.0)

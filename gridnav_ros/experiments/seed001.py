@@ -29,8 +29,8 @@ import numpy as np
 
 from ..core.agents.tabular import EpsilonSchedule
 from ..core.worlds.registry import make_world
+from ..core.records.report import Report, fmt, mean_or_none
 from .common import optimum, rollout, run_seeds, stack, success_rate, tabular_agent, window_mean
-from .report import Report, fmt, mean_or_none
 from .study import StudyContext
 
 ALPHA, GAMMA = 0.1, 0.9

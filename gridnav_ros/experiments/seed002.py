@@ -36,8 +36,8 @@ import numpy as np
 from ..core.agents.tabular import EpsilonSchedule
 from ..core.worlds.mdp import TabularMDP
 from ..core.worlds.registry import make_world
+from ..core.records.report import Report, fmt, mean_or_none
 from .common import run_seeds, stack, success_rate, tabular_agent, window_mean
-from .report import Report, fmt, mean_or_none
 from .study import StudyContext, available
 
 # gridnav's actions are (up, down, left, right); FrozenLake's are (left, down, right, up)

@@ -64,7 +64,7 @@ from ..core.records.metrics import PolicyScorer
 from ..core.worlds.registry import MAZE25_DENSITY, MAZE25_SEED, make_world
 from .common import (Run, ThesisCap, all_starts, convergence_episodes, optimum, stack, success_rate, tabular_agent,
                      train_run, window_mean)
-from .report import Report, fmt, mean_or_none
+from ..core.records.report import Report, fmt, mean_or_none
 from .study import StudyContext, find
 
 ALPHA, GAMMA, N_PLANNING, MAX_STEPS = 0.8, 0.9, 100, 500

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..core.arena.vec import ArenaConfig, VecArena
 from ..core.training.arena import ARENA_WORLDS, evaluate, train_arena
-from .report import Report, fmt
+from ..core.records.report import Report, fmt
 from .study import StudyContext
 
 #: seed 004's Table 4-2 as printed (rows in its order: "trained", then "untrained")

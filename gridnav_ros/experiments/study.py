@@ -32,7 +32,7 @@ import importlib.util
 from dataclasses import asdict, dataclass
 from typing import Any, Callable, Iterable
 
-from .report import Report
+from ..core.records.report import Report
 
 
 def available(module: str) -> bool:

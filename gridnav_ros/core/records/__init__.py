@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Records: per-episode records and scoring, run summaries, run folders, TensorBoard, statistics."""
+"""Records: per-episode records and scoring, run summaries, run folders, TensorBoard, statistics, reports."""

@@ -15,7 +15,7 @@
 """Statistics across runs: the interquartile mean and percentile-bootstrap confidence intervals.
 
 numpy only (no rclpy, no scipy); ``gridnav compare`` and the studies' plots
-(:func:`gridnav_ros.experiments.report.plot_curves`) use it.  Definitions
+(:func:`gridnav_ros.core.records.report.plot_curves`) use it.  Definitions
 (docs/compare.md repeats them):
 
 * **IQM** (interquartile mean, as rliable's ``scipy.stats.trim_mean(x, 0.25)``):

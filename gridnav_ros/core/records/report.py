@@ -12,13 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A study's report: markdown text, tables and PNG plots in its run folder.
+"""A report: markdown text, tables and PNG plots in a folder (a study's, or ``gridnav compare``'s).
 
 :class:`Report` collects sections while a study runs and writes
 ``report.md`` at the end; every plot is a PNG next to it, drawn with
 matplotlib's Agg backend (no display needed).  Learning curves are
-:func:`plot_curves`: the mean over seeds and its 95 % bootstrap band, the
-figure ``gridnav compare`` draws too.
+:func:`plot_curves`: the mean over seeds and its 95 % bootstrap band
+(:mod:`.stats`), the figure ``gridnav compare`` draws too; :func:`fmt` writes
+the table cells of both.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..core.records.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, bootstrap_band
+from .stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, bootstrap_band
 
 
 def fmt(value: Any, digits: int = 3) -> str:
