@@ -26,8 +26,10 @@ the smoke size is enough to show it, the claim the study exists to make.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
+import pkgutil
 from collections import deque
 from dataclasses import fields, replace
 
@@ -40,13 +42,16 @@ from gridnav_ros.core.worlds.mdp import value_iteration
 from gridnav_ros.core.records.metrics import EpisodeRecord
 from gridnav_ros.core.worlds.registry import MAZE25_DENSITY, make_world
 from gridnav_ros.experiments import get_study, list_studies, run_all, run_study
-from gridnav_ros.experiments import common, dyna_maze, policy, seed000, seed002, seed003
+from gridnav_ros.experiments import common, dyna_maze
 from gridnav_ros.experiments.cli import add_arguments, run_cli
 from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
 from gridnav_ros.core.records.report import Report, fmt, mean_std, smooth
 from gridnav_ros.experiments.runner import available
-from gridnav_ros.experiments.seed002 import success_probability
+from gridnav_ros.experiments.seed000 import lecture, parameters, random_start
+from gridnav_ros.experiments.seed002 import cartpole
+from gridnav_ros.experiments.seed002.frozenlake import success_probability
+from gridnav_ros.experiments.seed003 import maps, planning, table43, thesis
 
 NAMES = tuple(s.name for s in list_studies())
 
@@ -197,7 +202,7 @@ def test_random_start(smoke):
 def test_learning_rate(smoke):
     h = figures(smoke, "s000_learning_rate")
     assert (h.optimal_steps, h.optimal_return) == (8, 93)
-    assert tuple(r.alpha for r in h.rates) == seed000.LEARNING_RATES
+    assert tuple(r.alpha for r in h.rates) == parameters.LEARNING_RATES
     for r in h.rates:
         assert at_most(r.mean_return, 93) and at_most(r.final_return, 93) and rate(r.success_rate)
         assert r.converged_runs <= r.runs and at_most(r.convergence, r.episodes)
@@ -334,7 +339,7 @@ def test_frozenlake(smoke):
 
 def test_cartpole(smoke):
     h = figures(smoke, "s002_cartpole")
-    seed = seed002.SEED_BASIC
+    seed = cartpole.SEED_BASIC
     assert h.max_steps == 200
     assert 1 <= h.basic_min <= h.basic_mean <= h.basic_max <= 200
     # the seed's hard-coded policy: mean 41.7, std 8.9 over its episodes; ours within 4 standard errors
@@ -366,8 +371,8 @@ def _render(name, computed, tmp_path) -> str:
 def test_table43_quotes_the_thesis_from_one_place(smoke, tmp_path, monkeypatch):
     """THESIS_43 is the single source of the seed column: change it and the report follows."""
     res = smoke[1]["s003_table43"]
-    thesis = dict(seed003.THESIS_43, dyna_q=replace(seed003.THESIS_43["dyna_q"], conv=987, success=0.123))
-    monkeypatch.setattr(seed003, "THESIS_43", thesis)
+    figures43 = dict(table43.THESIS_43, dyna_q=replace(table43.THESIS_43["dyna_q"], conv=987, success=0.123))
+    monkeypatch.setattr(table43, "THESIS_43", figures43)
     text = _render("s003_table43", res.computed, tmp_path)
     assert "| 987 vs 170 episodes |" in text and "| 12.3 % vs 65.8 % |" in text
     assert "| convergence speed | 170 episodes | 987 episodes | 600 episodes |" in text
@@ -388,9 +393,9 @@ def test_transfer_claims_the_computed_optimum(smoke, tmp_path):
 
 def test_planning(smoke):
     h = figures(smoke, "s003_planning")
-    assert h.optimal_steps == 28 and tuple(p.n for p in h.by_n) == seed003.PLANNING_STEPS
+    assert h.optimal_steps == 28 and tuple(p.n for p in h.by_n) == planning.PLANNING_STEPS
     for p in h.by_n:
-        assert rate(p.success) and at_least(p.first10_steps, 28) and at_most(p.first10_steps, seed003.MAX_STEPS)
+        assert rate(p.success) and at_least(p.first10_steps, 28) and at_most(p.first10_steps, thesis.MAX_STEPS)
     assert h.at(100).conv is not None and (h.at(0).conv is None or h.at(0).conv > h.at(100).conv)
 
 
@@ -405,7 +410,7 @@ def test_s003_random_start(smoke):
 
 def test_maps(smoke):
     h = figures(smoke, "s003_maps")
-    assert {(m.env, m.protocol) for m in h.maps} == {(e, p) for e in seed003.THESIS_MAPS for p in ("fixed", "thesis")}
+    assert {(m.env, m.protocol) for m in h.maps} == {(e, p) for e in maps.THESIS_MAPS for p in ("fixed", "thesis")}
     for m in h.maps:
         assert m.optimal_steps == grid_steps(maze_rows(m.maze_seed))
         assert rate(m.dyna_q.success) and at_least(m.dyna_q.greedy_steps, m.optimal_steps)
@@ -496,9 +501,16 @@ def test_each_study_writes_its_report(smoke, name):
     assert set(data["headline"]) == {f.name for f in fields(res.computed.headline)}
 
 
-_TRAINING = ("train_run", "run_seeds", "run_episode", "_train", "_dqn_run", "_dqn_runs", "_basic_policy_returns",
-             "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
+_TRAINING = ("train_run", "run_seeds", "run_episode", "train_seeds", "dqn_returns", "_dqn_runs", "basic_policy_returns",
+             "_pg_cartpole", "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
              "make_gym_world", "maze", "static5", "PolicyScorer")
+
+
+def _study_modules():
+    """Every module of gridnav_ros.experiments (the studies and what they share)."""
+    import gridnav_ros.experiments as package
+
+    return [importlib.import_module(m.name) for m in pkgutil.walk_packages(package.__path__, package.__name__ + ".")]
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -513,8 +525,7 @@ def test_render_reads_only_its_result(smoke, name, tmp_path, monkeypatch):
         raise AssertionError("render trained or recomputed")
 
     import gridnav_ros.core.training.loop as core_train
-    for module in (common, seed000, seed002, seed003, dyna_maze, core_train, policy,
-                   __import__("gridnav_ros.experiments.seed001", fromlist=["x"])):
+    for module in (core_train, *_study_modules()):
         for attr in _TRAINING:
             if hasattr(module, attr):
                 monkeypatch.setattr(module, attr, refuse)
@@ -574,13 +585,13 @@ def test_convergence_episode_skips_unscored_episodes():
 
 
 def test_settled_and_near_optimal_episodes():
-    world = seed000.static5(0)
+    world = lecture.static5(0)
     dist = goal_distances(world.mdp(), world.is_goal)
     run = _run([None] * 4)
     run.starts = [world.start_state] * 4
     for rec, steps in zip(run.records, (12, 8, 9, 8)):           # (0, 0) is 8 steps from the goal
         rec.steps = steps
-    assert seed000._settled_episode(run, dist) == 4
+    assert random_start._settled_episode(run, dist) == 4
     assert dyna_maze._near_optimal_episode(np.array([100.0, 20.0, 30.0, 21.0, 14.0]), 14) == 4   # ≤ 1.5 × 14
 
 
@@ -642,7 +653,7 @@ def test_thesis_cap_shrinks_the_limit():
 
 
 def test_thesis_epsilon_floor_episode():
-    assert seed003.floor_episode(seed003.thesis_epsilon()) == 42     # 0.7·0.9^41 = 0.0093 ≤ 0.01 < 0.7·0.9^40
+    assert thesis.floor_episode(thesis.thesis_epsilon()) == 42     # 0.7·0.9^41 = 0.0093 ≤ 0.01 < 0.7·0.9^40
 
 
 def test_train_run_stops_a_diverging_table():

@@ -1,0 +1,21 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Seed 002 (RL lecture: FrozenLake and CartPole with OpenAI Gym).
+
+* :mod:`.frozenlake` -- ``s002_frozenlake``: Q-learning on the slippery 4x4 lake, the learned and the
+  optimal policy's success probability
+* :mod:`.cartpole` -- ``s002_cartpole``: the seed's hard-coded policy and its replay-buffer DQN
+* :mod:`.policy_gradient` -- ``s002_policy_gradient``: REINFORCE and PPO beside those two
+"""
