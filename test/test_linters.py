@@ -16,7 +16,9 @@
 
 ament_flake8 uses ROS 2's settings with this project's line length (.flake8); ament_pep257
 the ament convention, also ignoring D205, D213, D400, D401 and D415: summaries here may
-wrap onto a second line and need not be imperative.  ament_copyright has no PyPI wheel:
+wrap onto a second line and need not be imperative; and D406, D407 and D413, the numpy
+section layout, so that a docstring's sections are Google's ``Args:``/``Returns:`` (as
+pydocstyle's google convention has them).  ament_copyright has no PyPI wheel:
 where it is missing (the venv), the same rule -- an Apache-2.0 header naming the copyright
 holder in every Python file, and the LICENSE file -- is checked directly.
 """
@@ -28,7 +30,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = [str(REPO / p) for p in ("gridnav_ros", "launch", "test", "bench", "setup.py")]
-PEP257_IGNORES = ["D205", "D213", "D400", "D401", "D415"]
+PEP257_IGNORES = ["D205", "D213", "D400", "D401", "D406", "D407", "D413", "D415"]
 
 
 def _have(module: str) -> bool:

@@ -50,7 +50,7 @@ RES, ORIGIN = 0.2, (-1.0, 0.5)
 
 def train_policy(map_file, out) -> int:
     """Dyna-Q on the skid-steer world of ``map_file`` until greedy-optimal; the optimal step count."""
-    world = KinematicGridWorld(load_map(map_file), "step", arena_m=RES * len(MAP), max_steps=200, seed=0)
+    world = KinematicGridWorld(load_map(map_file), "step", area_m=RES * len(MAP), max_steps=200, seed=0)
     agent = TabularAgent(world.n_states, world.n_actions, algorithm="dyna_q", n_planning=50, gamma=0.95,
                          epsilon=EpsilonSchedule("constant", 0.3), rng=np.random.default_rng(0))
     scorer = PolicyScorer(world, 0.95)

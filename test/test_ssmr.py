@@ -20,14 +20,14 @@ import math
 
 import pytest
 
-from gridnav_ros.core.robots.ssmr import (Arena, KinematicModel, SSMRAction, SSMRControl, SSMRParams,
-                                          action_wheel_speeds, bin_heading, body_velocity, cell_center,
-                                          default_control, heading_bin, integrate, pose_to_cell, side_velocities,
-                                          wheel_speeds, world_velocity, wrap_angle)
+from gridnav_ros.core.robots.ssmr import (DriveArea, KinematicModel, SSMRAction, SSMRControl, SSMRParams,
+                                          action_wheel_speeds, arc_step, bin_heading, body_velocity, cell_center,
+                                          cell_move, default_control, heading_bin, integrate, pose_to_cell,
+                                          side_velocities, step_pose, wheel_speeds, world_velocity, wrap_angle)
 
 P = SSMRParams()
 P0 = SSMRParams(x_icr=0.0)
-A = Arena()
+A = DriveArea()
 SPINS = (SSMRAction.SPIN_LEFT, SSMRAction.SPIN_RIGHT)
 MOVES = (SSMRAction.FORWARD, SSMRAction.BACKWARD)
 
@@ -65,9 +65,9 @@ def test_x_icr_limits_are_inclusive():
     ({"height_m": float("inf")}, "height_m=inf"),
     ({"heading_bins": 0}, "heading_bins=0"),
 ])
-def test_invalid_arena_raises_naming_the_value(kwargs, text):
+def test_invalid_drive_area_raises_naming_the_value(kwargs, text):
     with pytest.raises(ValueError, match=text):
-        Arena(**kwargs)
+        DriveArea(**kwargs)
 
 
 @pytest.mark.parametrize("kwargs, text", [
@@ -202,6 +202,19 @@ def test_theta_is_wrapped():
     assert wrap_angle(3 * math.pi) == pytest.approx(math.pi)
 
 
+def test_arc_step_known_answers():
+    assert arc_step((0.5, 1.0, 0.0), (0.16, 0.0, 0.0), 2.0) == (0.5 + 0.32, 1.0, 0.0)     # straight along x
+    # a quarter circle of radius 1 about (0, 1), counter-clockwise from the origin: ends at (1, 1)
+    x, y, th = arc_step((0.0, 0.0, 0.0), (math.pi / 2, 0.0, math.pi / 2), 1.0)
+    assert (x, y, th) == pytest.approx((1.0, 1.0, math.pi / 2), abs=1e-15)
+    # theta is not wrapped: a full turn ends at 2 pi, where it started
+    assert arc_step((1.0, 2.0, 0.0), (1.0, 0.0, 2 * math.pi), 1.0) == pytest.approx((1.0, 2.0, 2 * math.pi))
+    # integrate is body_velocity, then arc_step, then the wrap
+    vel = body_velocity(2.0, 5.0, P)
+    x, y, th = arc_step((0.3, 0.4, 3.0), vel, 4.0)
+    assert integrate((0.3, 0.4, 3.0), 2.0, 5.0, 4.0, P) == (x, y, wrap_angle(th))
+
+
 @pytest.mark.parametrize("kwargs, text", [
     ({"dt": -1.0}, "dt=-1.0"),
     ({"substeps": 0}, "substeps=0"),
@@ -247,10 +260,10 @@ def test_pose_to_cell_rejects_or_clips_outside_points():
 
 
 def test_cell_center_round_trips_every_cell():
-    arena = Arena(width_m=3.0, height_m=2.0, rows=10, cols=15)
-    for row in range(arena.rows):
-        for col in range(arena.cols):
-            assert pose_to_cell(*cell_center(row, col, arena), arena) == (row, col)
+    area = DriveArea(width_m=3.0, height_m=2.0, rows=10, cols=15)
+    for row in range(area.rows):
+        for col in range(area.cols):
+            assert pose_to_cell(*cell_center(row, col, area), area) == (row, col)
     assert cell_center(0, 0, A) == pytest.approx((0.08, 3.92))
     assert cell_center(24, 24, A) == pytest.approx((3.92, 0.08))
     with pytest.raises(ValueError, match="outside"):
@@ -289,11 +302,11 @@ def test_bin_heading_values_and_errors():
         heading_bin(0.0, 0)
 
 
-def test_arena_from_cells():
-    arena = Arena.from_cells(10, 20, cell_m=0.2)
-    assert (arena.width_m, arena.height_m, arena.rows, arena.cols) == (4.0, 2.0, 10, 20)
-    assert arena.cell_w == pytest.approx(0.2) and arena.cell_h == pytest.approx(0.2)
-    assert arena.contains(9, 19) and not arena.contains(10, 0) and not arena.contains(0, -1)
+def test_drive_area_from_cells():
+    area = DriveArea.from_cells(10, 20, cell_m=0.2)
+    assert (area.width_m, area.height_m, area.rows, area.cols) == (4.0, 2.0, 10, 20)
+    assert area.cell_w == pytest.approx(0.2) and area.cell_h == pytest.approx(0.2)
+    assert area.contains(9, 19) and not area.contains(10, 0) and not area.contains(0, -1)
 
 
 # ---------------------------------------------------------------- actions and control
@@ -348,8 +361,8 @@ def test_spin_slip_of_the_default_control_is_a_quarter_cell():
 @pytest.mark.parametrize("bins", [2, 3, 4, 6, 8, 12, 16])
 @pytest.mark.parametrize("params", [P, P0, SSMRParams(x_icr=-0.055)])
 def test_every_action_changes_the_discrete_state(bins, params):
-    arena = Arena(heading_bins=bins)
-    model = KinematicModel(arena, params, default_control(arena, params))
+    area = DriveArea(heading_bins=bins)
+    model = KinematicModel(area, params, default_control(area, params))
     for hbin in range(bins):
         for row, col in ((12, 12), (0, 0), (24, 24), (3, 17)):
             for action in MOVES:
@@ -384,7 +397,20 @@ def test_discrete_step_matches_snapped_continuous_step():
                     assert model.step_discrete(row, col, hbin, action) == expected
 
 
-def test_discrete_step_off_the_edge_leaves_the_arena():
+def test_the_model_is_its_pure_functions():
+    """step_pose and step_discrete are step_pose and cell_move with the model's robot, area and control."""
+    model = KinematicModel(A, P)
+    for hbin in range(8):
+        for action in SSMRAction:
+            pose = model.state_to_pose(7, 9, hbin)
+            assert model.step_pose(pose, action) == step_pose(pose, action, P, model.control)
+            d_row, d_col, d_bin = cell_move(hbin, action, A, P, model.control)
+            assert model.step_discrete(7, 9, hbin, action) == (7 + d_row, 9 + d_col, (hbin + d_bin) % 8)
+    assert cell_move(0, SSMRAction.FORWARD, A, P, model.control) == (0, 1, 0)       # east: one column right
+    assert cell_move(2, int(SSMRAction.BACKWARD), A, P, model.control) == (1, 0, 0)  # facing north, back: down
+
+
+def test_discrete_step_off_the_edge_leaves_the_drive_area():
     model = KinematicModel(A, P)
     row, col, _ = model.step_discrete(0, 24, 1, SSMRAction.FORWARD)
     assert (row, col) == (-1, 25) and not A.contains(row, col)
@@ -405,14 +431,14 @@ def test_model_rejects_controls_that_do_not_move():
     with pytest.raises(ValueError, match="FORWARD from heading bin 0"):
         KinematicModel(A, P, slow)   # 3 cm per step: never leaves a 16 cm cell
     with pytest.raises(ValueError, match="heading_bins=1"):
-        KinematicModel(Arena(heading_bins=1), P)
+        KinematicModel(DriveArea(heading_bins=1), P)
     with pytest.raises(ValueError, match="BACKWARD"):
-        KinematicModel(Arena(width_m=4.0, height_m=2.0), P)   # 2:1 cells, L = half a cell
+        KinematicModel(DriveArea(width_m=4.0, height_m=2.0), P)   # 2:1 cells, L = half a cell
 
 
 def test_model_on_mildly_non_square_cells():
-    arena = Arena(width_m=4.0, height_m=3.0)
-    model = KinematicModel(arena, P)
-    assert model.control.wheel_speed_fwd == pytest.approx(arena.cell_h / P.r)
+    area = DriveArea(width_m=4.0, height_m=3.0)
+    model = KinematicModel(area, P)
+    assert model.control.wheel_speed_fwd == pytest.approx(area.cell_h / P.r)
     assert model.step_discrete(5, 5, 0, SSMRAction.FORWARD) == (5, 6, 0)
     assert model.step_discrete(5, 5, 2, SSMRAction.FORWARD) == (4, 5, 2)

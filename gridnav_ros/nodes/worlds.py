@@ -114,7 +114,7 @@ def model_world(cfg: TrainConfig, walls: np.ndarray, frame: MapFrame, goal: tupl
     max_steps = cfg.max_steps or 500
     if robot is RobotKind.SSMR:
         world = KinematicGridWorld(grid, reward, heading_bins=heading_bins,
-                                   arena_m=frame.resolution * max(grid.shape), max_steps=max_steps)
+                                   area_m=frame.resolution * max(grid.shape), max_steps=max_steps)
     else:
         world = GridWorld(grid, reward, max_steps=max_steps)
     return world, source

@@ -14,161 +14,29 @@
 
 """Kinematics of a four-wheeled skid-steer mobile robot (SSMR) on a grid.
 
-This module is the robot model of the *kinematic* grid world: a continuous
-skid-steer model (the thesis's section 2.2.2, equations 2.10-2.13) plus the
-rules that turn its poses into discrete grid states ``(row, col, heading_bin)``.
-It is pure Python (``math`` only), has no global state and never imports
-``rclpy``.
+The robot model of the *kinematic* grid world: the continuous skid-steer model
+of seed 003's thesis (section 2.2.2, eqs. 2.10-2.13, after Kozłowski & Pazderski,
+"Modeling and control of a 4-wheel skid-steering mobile robot", 2004), integrated
+exactly over a control period (the circular arc of the velocity motion model,
+Thrun, Burgard & Fox, *Probabilistic Robotics*, 2005, section 5.3), and the rules
+that snap its poses to discrete grid states ``(row, col, heading_bin)`` on a
+:class:`DriveArea`.  Units and frames follow REP-103: metres, seconds, radians;
+``x`` east, ``y`` north, ``theta`` counter-clockwise from ``+x``, wrapped to
+``(-pi, pi]``.  Pure Python (``math`` only), no global state, never ``rclpy``.
 
-Units and conventions (REP-103)
--------------------------------
-* Lengths in metres, times in seconds, angles in radians, wheel speeds in
-  rad/s.
-* World frame: ``x`` points east (right on a printed map), ``y`` points north
-  (up on a printed map), ``theta`` is measured counter-clockwise from ``+x``
-  and is always returned wrapped to ``(-pi, pi]``.
-* Body frame: ``x`` forward, ``y`` to the robot's left, yaw rate ``omega``
-  positive counter-clockwise.  ``omega_l``/``omega_r`` are the left/right
-  wheel angular speeds (both wheels of a side turn together), positive when
-  the wheel rolls the robot forward.
-* A pose is the tuple ``(x, y, theta)``; ``(x, y)`` is the centre of mass,
-  measured from the lower-left corner of the arena.
+The derivation, its worked numbers and the references are in docs/ssmr.md.  Each
+step is a pure function:
 
-Equations (parameters in :class:`SSMRParams`)
----------------------------------------------
-Wheel speeds to body velocities, eq. 2.11, and the lateral-slip constraint,
-eq. 2.12::
+* :func:`body_velocity` -- wheel speeds -> body velocity ``(v_x, v_y, omega)`` (eqs. 2.11, 2.12)
+* :func:`side_velocities` -- the wheel pairs' and axles' speeds (eq. 2.10)
+* :func:`world_velocity` -- wheel speeds at a heading -> world velocity (eq. 2.13)
+* :func:`arc_step` -- pose, body velocity, step time -> pose (the exact solution of eq. 2.13)
+* :func:`integrate` -- pose, wheel speeds, step time -> pose
+* :func:`step_pose` -- pose, action -> the pose one control period later
+* :func:`cell_move` -- an action's discrete move from a heading bin (the snapped :func:`step_pose`)
 
-    v_x   = r (omega_l + omega_r) / 2
-    omega = r (-omega_l + omega_r) / (2 c)
-    v_y   = -x_icr * omega                 (x_icr in [-a, b])
-
-``x_icr`` is the body-frame x coordinate of the instantaneous centre of
-rotation (ICR): with ``x_icr > 0`` the robot pivots about a point ahead of its
-centre, so even a spin in place (``v_x = 0``) slides the centre sideways.
-
-Side velocities, eq. 2.10 (``V_L``, ``V_R``: longitudinal speeds of the left
-and right wheel pairs; ``V_F``, ``V_B``: lateral skid speeds of the front and
-back axles)::
-
-    V_L = v_x - c omega       V_F = (b - x_icr) omega
-    V_R = v_x + c omega       V_B = (-x_icr - a) omega
-
-World-frame velocities, eq. 2.13 (rotation of ``(v_x, v_y)`` by ``theta``)::
-
-    x_dot     = cos(theta) v_x - sin(theta) v_y
-    y_dot     = sin(theta) v_x + cos(theta) v_y
-    theta_dot = omega
-
-Note: the thesis's code listing writes ``vy = Xicr * omega``; this module
-follows its equations 2.12/2.13 (``v_y = -x_icr * omega``), which also agree
-with the geometry of eq. 2.10 (the lateral speed of the body point at
-``x = x_icr`` is zero).
-
-Integration (:func:`integrate`).  For wheel speeds held constant over ``dt``
-the body velocities ``(v_x, v_y, omega)`` are constant and eq. 2.13 has the
-exact solution, with ``h = omega dt / 2`` and ``theta_m = theta + h``::
-
-    k       = dt * sin(h) / h          (k = dt when omega == 0)
-    x'      = x + k (v_x cos(theta_m) - v_y sin(theta_m))
-    y'      = y + k (v_x sin(theta_m) + v_y cos(theta_m))
-    theta'  = theta + omega dt
-
-i.e. a circular arc about the ICR (a chord of length ``k |v|``), which reduces
-to the straight line ``x' = x + v_x dt cos(theta)`` when ``omega == 0``.  No
-Euler error: a straight run over ``t`` covers exactly ``v_x t``, and a spin in
-place with ``x_icr = 0`` leaves the centre exactly where it was (with
-``x_icr != 0`` the centre moves on a circle of radius ``|x_icr|`` about the
-ICR: a spin by ``dtheta`` displaces it by ``2 |x_icr| sin(dtheta / 2)``).
-
-Discretisation (:class:`Arena`)
--------------------------------
-The arena is ``width_m x height_m`` metres split into ``rows x cols`` cells of
-``cell_w = width_m / cols`` by ``cell_h = height_m / rows``.  Row 0 is the TOP
-row of the map as printed (as in :mod:`gridnav_ros.core.worlds.grid`), so::
-
-    col = floor(x / cell_w)
-    row = rows - 1 - floor(y / cell_h)
-
-A point on a cell boundary belongs to the cell to its right / above it (the
-far edges ``x = width_m`` and ``y = height_m`` belong to the last column /
-top row).  Headings are split into ``heading_bins`` equal sectors; bin 0 is
-centred on ``theta = 0`` (east) and bins increase counter-clockwise::
-
-    bin = floor(theta / (2 pi / bins) + 1/2) mod bins
-
-With 8 bins: 0 = east, 2 = north, 4 = west, 6 = south; bin ``k`` covers
-``[(k - 1/2) 45 deg, (k + 1/2) 45 deg)``.
-
-Example: on the default 4 m x 4 m arena with 25 x 25 cells (0.16 m cells) and
-8 heading bins, ``x = 2.5 m, y = 3.5 m, theta = 90 deg`` maps to
-``col = floor(2.5 / 0.16) = 15``, ``row = 24 - floor(3.5 / 0.16) = 24 - 21 = 3``
-and ``bin = 2``: the state ``(3, 15, 2)``, i.e. row 3 from the top, column 15,
-facing north.  (The thesis reports ``(15, 21, 5)`` for this pose: it lists
-``x`` first, counts ``y`` from the bottom and uses 20 heading sectors with
-edges, not centres, at 0; the cell is the same.)
-
-Actions and the default control (:func:`default_control`)
----------------------------------------------------------
-The thesis's four wheel-speed commands, each held for one control period
-``T = period_s``:
-
-==================  ============================  ==============================
-action              wheel speeds                  motion
-==================  ============================  ==============================
-``FORWARD``         ``omega_l = omega_r = +w``    straight, ``v_x = +r w``
-``BACKWARD``        ``omega_l = omega_r = -w``    straight, ``v_x = -r w``
-``SPIN_LEFT``       ``omega_r = -omega_l = +s``   in place, ``omega = +r s / c``
-``SPIN_RIGHT``      ``omega_l = -omega_r = +s``   in place, ``omega = -r s / c``
-==================  ============================  ==============================
-
-:func:`default_control` picks ``T = 1 s`` and derives the speeds from the
-arena so that one action is one grid move:
-
-* ``w = L / (r T)`` with ``L = min(cell_w, cell_h)``: FORWARD/BACKWARD cover
-  exactly one cell length in one period.  On square cells, starting from a
-  cell centre along an axis-aligned heading, the robot lands exactly on the
-  neighbouring cell centre.
-* ``s = (2 pi / bins) c / (r T)``: a spin turns exactly one heading bin.
-
-For the defaults (r = 0.03 m, c = 0.065 m, 0.16 m cells, 8 bins) this gives
-``w = 5.333 rad/s`` (``v_x = 0.16 m/s``) and ``s = 1.702 rad/s``
-(``omega = 45 deg/s``).  ``T = 1 s`` was picked because it keeps the numbers
-readable and puts the spin speed at the thesis's 1.7 rad/s (its listing uses
-1.7 rad/s for all four commands; with one shared speed a forward step could
-not be one cell while a spin is one bin).  Any other period gives the same
-discrete world (pass ``period_s``).  On non-square cells a step is the
-shorter cell side, so moves along the longer side are not exact; cells of
-aspect ratio 2 or more are rejected by :class:`KinematicModel` because a
-step would then not leave the cell.
-
-The discrete step (:class:`KinematicModel`)
--------------------------------------------
-The discrete state is a deterministic function of the previous state and the
-action: the robot is placed at the centre of its cell facing the centre of its
-heading bin, the action is integrated exactly for one period, and the result
-is snapped back to a cell centre and a bin centre:
-
-* FORWARD/BACKWARD: the new cell is the one the continuous pose lands in
-  (``omega == 0`` exactly, so the heading bin is unchanged).  Along the four
-  axis headings that is the 4-neighbour.  Along a diagonal bin (45 deg on
-  square cells) the robot moves ``L`` at 45 deg, i.e. ``0.71`` cells along
-  each axis, and lands in the diagonal neighbour: the discrete robot makes a
-  king's move of ``sqrt(2)`` cells while the continuous robot travelled one
-  cell length; the snap absorbs the difference.  Other bin counts give other
-  neighbours; :class:`KinematicModel` checks that every move leaves the cell.
-* SPIN_LEFT/SPIN_RIGHT: the bin changes by +1/-1 and the cell is kept.  The
-  lateral-slip displacement of the thesis's model (``2 |x_icr| sin(pi/8) =
-  4.2 cm`` for the defaults, about a quarter cell) is reported by
-  :meth:`KinematicModel.step_pose` but discarded by the discrete step, which
-  snaps the robot back to its cell centre.
-
-Because the grid is uniform, the move in cells depends only on the heading
-bin and the action; :class:`KinematicModel` computes that table once (ties
-exactly on a cell boundary go to the cell to the right / above, as in
-:func:`pose_to_cell`), so the discrete world is the same everywhere on the
-map.  The caller checks the target cell for obstacles and for leaving the
-arena (:meth:`Arena.contains`).
+:class:`KinematicModel` holds a robot, its drive area and its control, and
+tabulates :func:`cell_move` once for the discrete step.
 """
 
 from __future__ import annotations
@@ -256,7 +124,16 @@ class SSMRParams:
 
 def body_velocity(omega_l: float, omega_r: float,
                   params: SSMRParams) -> tuple[float, float, float]:
-    """Body-frame ``(v_x, v_y, omega)`` from wheel speeds (eqs. 2.11, 2.12).
+    """Body-frame velocity from wheel speeds: the thesis's eqs. 2.11 and 2.12 (docs/ssmr.md, Equations).
+
+    Args:
+        omega_l: left wheel speed, rad/s (positive rolls the robot forward).
+        omega_r: right wheel speed, rad/s.
+        params: the robot's geometry.
+
+    Returns:
+        ``(v_x, v_y, omega)``: forward and lateral speed in m/s (``v_y = -x_icr omega``, the lateral
+        slip), yaw rate in rad/s.
 
     >>> body_velocity(1.0, 1.0, SSMRParams())
     (0.03, -0.0, 0.0)
@@ -268,9 +145,16 @@ def body_velocity(omega_l: float, omega_r: float,
 
 
 def wheel_speeds(vx: float, omega: float, params: SSMRParams) -> tuple[float, float]:
-    """Wheel speeds ``(omega_l, omega_r)`` giving ``(v_x, omega)``: eq. 2.11 inverted.
+    """Wheel speeds giving a forward speed and a yaw rate: eq. 2.11 inverted.
 
-    ``v_y`` is not a free input: it follows from ``omega`` by eq. 2.12.
+    Args:
+        vx: forward speed, m/s.
+        omega: yaw rate, rad/s.
+        params: the robot's geometry.
+
+    Returns:
+        ``(omega_l, omega_r)`` in rad/s.  ``v_y`` is not a free input: it follows from ``omega``
+        by eq. 2.12.
     """
     omega_l = (vx - params.c * omega) / params.r
     omega_r = (vx + params.c * omega) / params.r
@@ -279,11 +163,16 @@ def wheel_speeds(vx: float, omega: float, params: SSMRParams) -> tuple[float, fl
 
 def side_velocities(vx: float, omega: float,
                     params: SSMRParams) -> tuple[float, float, float, float]:
-    """``(V_L, V_R, V_F, V_B)`` of eq. 2.10, in m/s.
+    """The speeds of the wheel pairs and the axles: the thesis's eq. 2.10.
 
-    ``V_L``/``V_R`` are the longitudinal speeds of the left/right wheel
-    pairs; ``V_F``/``V_B`` the lateral (body-y) skid speeds of the front/back
-    axles.
+    Args:
+        vx: forward speed, m/s.
+        omega: yaw rate, rad/s.
+        params: the robot's geometry.
+
+    Returns:
+        ``(V_L, V_R, V_F, V_B)`` in m/s: the longitudinal speeds of the left/right wheel pairs
+        and the lateral (body-y) skid speeds of the front/back axles.
     """
     return (vx - params.c * omega,
             vx + params.c * omega,
@@ -293,7 +182,17 @@ def side_velocities(vx: float, omega: float,
 
 def world_velocity(omega_l: float, omega_r: float, theta: float,
                    params: SSMRParams) -> tuple[float, float, float]:
-    """World-frame ``(x_dot, y_dot, theta_dot)`` at heading ``theta`` (eq. 2.13)."""
+    """World-frame velocity: the body velocity rotated by the heading, the thesis's eq. 2.13.
+
+    Args:
+        omega_l: left wheel speed, rad/s.
+        omega_r: right wheel speed, rad/s.
+        theta: heading, rad.
+        params: the robot's geometry.
+
+    Returns:
+        ``(x_dot, y_dot, theta_dot)`` in m/s, m/s, rad/s.
+    """
     vx, vy, omega = body_velocity(omega_l, omega_r, params)
     cos_t, sin_t = math.cos(theta), math.sin(theta)
     return cos_t * vx - sin_t * vy, sin_t * vx + cos_t * vy, omega
@@ -309,27 +208,53 @@ def wrap_angle(theta: float) -> float:
     return math.pi if wrapped <= -math.pi else wrapped
 
 
-def _arc(theta: float, vx: float, vy: float, omega: float,
-         dt: float) -> tuple[float, float]:
-    """Exact displacement ``(dx, dy)`` over ``dt`` at constant body velocities."""
-    half = 0.5 * omega * dt
-    chord_t = dt if half == 0.0 else dt * math.sin(half) / half
+def arc_step(pose: Pose, velocity: tuple[float, float, float], step_time: float) -> Pose:
+    """Pose after ``step_time`` at a constant body velocity: the exact solution of eq. 2.13.
+
+    A circular arc about the ICR, a straight line when ``omega == 0`` (docs/ssmr.md,
+    "Exact integration"; with ``v_y = 0`` it is the arc of Thrun, Burgard & Fox,
+    *Probabilistic Robotics*, section 5.3).
+
+    Args:
+        pose: ``(x, y, theta)`` in metres and radians.
+        velocity: body-frame ``(v_x, v_y, omega)`` in m/s and rad/s (:func:`body_velocity`).
+        step_time: seconds.
+
+    Returns:
+        The pose ``step_time`` later; its theta is ``theta + omega step_time``, not wrapped
+        (:func:`integrate` wraps it).
+    """
+    x, y, theta = pose
+    vx, vy, omega = velocity
+    half = 0.5 * omega * step_time
+    chord_t = step_time if half == 0.0 else step_time * math.sin(half) / half
     mid = theta + half
     cos_m, sin_m = math.cos(mid), math.sin(mid)
-    return chord_t * (vx * cos_m - vy * sin_m), chord_t * (vx * sin_m + vy * cos_m)
+    return (x + chord_t * (vx * cos_m - vy * sin_m), y + chord_t * (vx * sin_m + vy * cos_m),
+            theta + omega * step_time)
 
 
 def integrate(pose: Pose, omega_l: float, omega_r: float, dt: float,
               params: SSMRParams, substeps: int = 1) -> Pose:
-    """Pose after holding wheel speeds ``(omega_l, omega_r)`` for ``dt`` seconds.
+    """Pose after holding wheel speeds for ``dt`` seconds: :func:`body_velocity`, then :func:`arc_step`.
 
-    Uses the exact closed form (see the module docstring): an arc about the
+    The exact closed form (docs/ssmr.md, "Exact integration"): an arc about the
     ICR when ``omega != 0``, a straight line when ``omega == 0``, with the
     constant lateral slip ``v_y`` rotating with the body.  Since the solution
-    is exact, ``substeps`` (>= 1 equal sub-intervals) only changes round-off;
-    it is kept for callers that want intermediate poses to agree with a
-    stepped simulation.  The result's theta is wrapped to ``(-pi, pi]``; the
-    position is not clipped to any arena.
+    is exact, ``substeps`` only changes round-off; it is kept for callers that
+    want intermediate poses to agree with a stepped simulation.
+
+    Args:
+        pose: ``(x, y, theta)`` in metres and radians.
+        omega_l: left wheel speed, rad/s.
+        omega_r: right wheel speed, rad/s.
+        dt: seconds, >= 0.
+        params: the robot's geometry.
+        substeps: equal sub-intervals, >= 1.
+
+    Returns:
+        The pose ``dt`` later, theta wrapped to ``(-pi, pi]``; the position is not clipped to
+        any drive area.  A bad input raises :class:`ConfigError` naming it.
     """
     x, y, theta = (_finite(name, v) for name, v in zip(("x", "y", "theta"), pose))
     dt = _finite("dt", dt)
@@ -340,19 +265,18 @@ def integrate(pose: Pose, omega_l: float, omega_r: float, dt: float,
                                   _finite("omega_r", omega_r), params)
     h = dt / steps
     for _ in range(steps):
-        dx, dy = _arc(theta, vx, vy, omega, h)
-        x, y, theta = x + dx, y + dy, theta + omega * h
+        x, y, theta = arc_step((x, y, theta), (vx, vy, omega), h)
     return x, y, wrap_angle(theta)
 
 
 # ---------------------------------------------------------------- the grid
 
 @dataclass(frozen=True)
-class Arena:
-    """A ``width_m x height_m`` rectangle split into ``rows x cols`` cells.
+class DriveArea:
+    """The area the robot drives in: a ``width_m x height_m`` rectangle split into ``rows x cols`` cells.
 
     ``(0, 0)`` metres is the lower-left corner; row 0 is the top row.
-    ``heading_bins`` is the number of discrete headings.
+    ``heading_bins`` is the number of discrete headings (docs/ssmr.md, Discretisation).
     """
 
     width_m: float = 4.0
@@ -370,8 +294,8 @@ class Arena:
 
     @classmethod
     def from_cells(cls, rows: int, cols: int, cell_m: float = 0.16,
-                   heading_bins: int = 8) -> "Arena":
-        """An arena of ``rows x cols`` square cells of side ``cell_m`` metres."""
+                   heading_bins: int = 8) -> "DriveArea":
+        """A drive area of ``rows x cols`` square cells of side ``cell_m`` metres."""
         cell_m = _positive("cell_m", cell_m)
         return cls(width_m=_integer("cols", cols, 1) * cell_m,
                    height_m=_integer("rows", rows, 1) * cell_m,
@@ -388,41 +312,47 @@ class Arena:
         return self.height_m / self.rows
 
     def contains(self, row: int, col: int) -> bool:
-        """Whether ``(row, col)`` is a cell of the arena."""
+        """Whether ``(row, col)`` is a cell of the drive area."""
         return 0 <= row < self.rows and 0 <= col < self.cols
 
 
-def pose_to_cell(x: float, y: float, arena: Arena,
+def pose_to_cell(x: float, y: float, area: DriveArea,
                  clip: bool = False) -> tuple[int, int]:
-    """The ``(row, col)`` containing point ``(x, y)``; row 0 is the top row.
+    """The cell containing a point (docs/ssmr.md, Discretisation).
 
-    Points on the closed far edges (``x == width_m``, ``y == height_m``)
-    belong to the last column / top row.  A point outside the arena raises
-    :class:`ConfigError`, unless ``clip`` is true, which maps it to the
-    nearest cell.
+    Args:
+        x: metres from the drive area's left edge.
+        y: metres from its bottom edge.
+        area: the drive area.
+        clip: map a point outside the area to the nearest cell instead of raising.
 
-    >>> pose_to_cell(2.5, 3.5, Arena())
+    Returns:
+        ``(row, col)``, row 0 the top row.  Points on the closed far edges (``x == width_m``,
+        ``y == height_m``) belong to the last column / top row; a point outside the area
+        raises :class:`ConfigError` unless ``clip``.
+
+    >>> pose_to_cell(2.5, 3.5, DriveArea())
     (3, 15)
     """
     x, y = _finite("x", x), _finite("y", y)
-    if not clip and not (0.0 <= x <= arena.width_m and 0.0 <= y <= arena.height_m):
+    if not clip and not (0.0 <= x <= area.width_m and 0.0 <= y <= area.height_m):
         raise ConfigError(
-            f"point ({x!r}, {y!r}) is outside the {arena.width_m} x {arena.height_m} m arena")
-    col = min(max(math.floor(x / arena.cell_w), 0), arena.cols - 1)
-    y_index = min(max(math.floor(y / arena.cell_h), 0), arena.rows - 1)
-    return arena.rows - 1 - y_index, col
+            f"point ({x!r}, {y!r}) is outside the {area.width_m} x {area.height_m} m drive area")
+    col = min(max(math.floor(x / area.cell_w), 0), area.cols - 1)
+    y_index = min(max(math.floor(y / area.cell_h), 0), area.rows - 1)
+    return area.rows - 1 - y_index, col
 
 
-def cell_center(row: int, col: int, arena: Arena) -> tuple[float, float]:
-    """Centre ``(x, y)`` in metres of cell ``(row, col)``.
+def cell_center(row: int, col: int, area: DriveArea) -> tuple[float, float]:
+    """Centre ``(x, y)`` in metres of cell ``(row, col)`` of ``area`` (ConfigError if it has no such cell).
 
-    >>> cell_center(24, 0, Arena())
+    >>> cell_center(24, 0, DriveArea())
     (0.08, 0.08)
     """
-    if not arena.contains(row, col):
+    if not area.contains(row, col):
         raise ConfigError(
-            f"cell ({row!r}, {col!r}) is outside the {arena.rows}x{arena.cols} arena")
-    return (col + 0.5) * arena.cell_w, (arena.rows - 1 - row + 0.5) * arena.cell_h
+            f"cell ({row!r}, {col!r}) is outside the {area.rows}x{area.cols} drive area")
+    return (col + 0.5) * area.cell_w, (area.rows - 1 - row + 0.5) * area.cell_h
 
 
 def heading_bin(theta: float, bins: int) -> int:
@@ -480,7 +410,7 @@ def as_action(action: SSMRAction | int) -> SSMRAction:
 
 def action_wheel_speeds(action: SSMRAction | int,
                         control: SSMRControl) -> tuple[float, float]:
-    """``(omega_l, omega_r)`` commanded by ``action``."""
+    """``(omega_l, omega_r)`` commanded by ``action`` (docs/ssmr.md, Actions: the thesis's four commands)."""
     w, s = control.wheel_speed_fwd, control.wheel_speed_spin
     action = as_action(action)
     if action is SSMRAction.FORWARD:
@@ -492,17 +422,17 @@ def action_wheel_speeds(action: SSMRAction | int,
     return s, -s
 
 
-def default_control(arena: Arena, params: SSMRParams, bins: int | None = None,
+def default_control(area: DriveArea, params: SSMRParams, bins: int | None = None,
                     period_s: float = 1.0) -> SSMRControl:
-    """Control making each action one grid move (see the module docstring).
+    """Control making each action one grid move (docs/ssmr.md, Actions and the default control).
 
     FORWARD/BACKWARD travel ``min(cell_w, cell_h)`` in one period (exactly
     one cell on square cells); a spin turns exactly ``2 pi / bins``
-    (``bins`` defaults to ``arena.heading_bins``).
+    (``bins`` defaults to ``area.heading_bins``).
     """
-    bins = arena.heading_bins if bins is None else _integer("bins", bins, 1)
+    bins = area.heading_bins if bins is None else _integer("bins", bins, 1)
     period_s = _positive("period_s", period_s)
-    step_m = min(arena.cell_w, arena.cell_h)
+    step_m = min(area.cell_w, area.cell_h)
     return SSMRControl(period_s=period_s,
                        wheel_speed_fwd=step_m / (params.r * period_s),
                        wheel_speed_spin=(TWO_PI / bins) * params.c / (params.r * period_s))
@@ -515,26 +445,70 @@ def _snap_offset(offset: float) -> int:
     return math.floor(round(offset, _TIE_DIGITS) + 0.5)
 
 
+def step_pose(pose: Pose, action: SSMRAction | int, params: SSMRParams, control: SSMRControl) -> Pose:
+    """The continuous pose one control period after ``action`` (no snapping): :func:`integrate`.
+
+    Args:
+        pose: ``(x, y, theta)`` in metres and radians.
+        action: an :class:`SSMRAction` (or its index).
+        params: the robot's geometry.
+        control: the wheel speeds and the period of the actions.
+
+    Returns:
+        The pose ``control.period_s`` later, theta wrapped to ``(-pi, pi]``.
+    """
+    omega_l, omega_r = action_wheel_speeds(action, control)
+    return integrate(pose, omega_l, omega_r, control.period_s, params)
+
+
+def cell_move(hbin: int, action: SSMRAction | int, area: DriveArea, params: SSMRParams,
+              control: SSMRControl) -> tuple[int, int, int]:
+    """The discrete move of ``action`` from a cell centre facing bin ``hbin`` (docs/ssmr.md, The discrete step).
+
+    The action is integrated exactly for one period from the centre, then snapped to a cell
+    centre and a bin centre; a spin's lateral slip is discarded (the cell is kept).
+
+    Args:
+        hbin: the heading bin, in ``[0, area.heading_bins)``.
+        action: an :class:`SSMRAction` (or its index).
+        area: the drive area (its cell sizes and heading bins).
+        params: the robot's geometry.
+        control: the wheel speeds and the period of the actions.
+
+    Returns:
+        ``(d_row, d_col, d_bin)``: cells down, cells right, bins counter-clockwise.
+    """
+    bins = _integer("heading_bins", area.heading_bins, 2)
+    theta = bin_heading(hbin, bins)
+    omega_l, omega_r = action_wheel_speeds(action, control)
+    dt = control.period_s
+    d_bin = _snap_offset(body_velocity(omega_l, omega_r, params)[2] * dt / (TWO_PI / bins))
+    if action in (SSMRAction.SPIN_LEFT, SSMRAction.SPIN_RIGHT):
+        return 0, 0, d_bin  # lateral slip discarded: snap back to the cell
+    dx, dy, _ = integrate((0.0, 0.0, theta), omega_l, omega_r, dt, params)
+    return -_snap_offset(dy / area.cell_h), _snap_offset(dx / area.cell_w), d_bin
+
+
 class KinematicModel:
-    """Continuous and discrete steps of the SSMR on an :class:`Arena`.
+    """Continuous and discrete steps of the SSMR on a :class:`DriveArea`.
 
     ``control`` defaults to :func:`default_control`.  The discrete heading
-    uses ``arena.heading_bins`` (at least 2).  Construction raises
+    uses ``area.heading_bins`` (at least 2).  Construction raises
     :class:`ConfigError` unless every action changes the discrete state from
     every heading bin (FORWARD/BACKWARD leave the cell, spins change the bin).
     """
 
-    def __init__(self, arena: Arena, params: SSMRParams,
+    def __init__(self, area: DriveArea, params: SSMRParams,
                  control: SSMRControl | None = None) -> None:
-        self._arena = arena
+        self._area = area
         self._params = params
-        self._bins = _integer("heading_bins", arena.heading_bins, 2)
-        self._control = default_control(arena, params) if control is None else control
+        self._bins = _integer("heading_bins", area.heading_bins, 2)
+        self._control = default_control(area, params) if control is None else control
         self._moves = self._move_table()
 
     @property
-    def arena(self) -> Arena:
-        return self._arena
+    def area(self) -> DriveArea:
+        return self._area
 
     @property
     def params(self) -> SSMRParams:
@@ -545,21 +519,20 @@ class KinematicModel:
         return self._control
 
     def step_pose(self, pose: Pose, action: SSMRAction | int) -> Pose:
-        """Continuous pose after one control period of ``action`` (no snapping)."""
-        omega_l, omega_r = action_wheel_speeds(action, self._control)
-        return integrate(pose, omega_l, omega_r, self._control.period_s, self._params)
+        """Continuous pose after one control period of ``action`` (no snapping): :func:`step_pose`."""
+        return step_pose(pose, action, self._params, self._control)
 
     def step_discrete(self, row: int, col: int, hbin: int,
                       action: SSMRAction | int) -> tuple[int, int, int]:
         """Discrete state after ``action`` from ``(row, col, hbin)``.
 
-        The returned cell may lie outside the arena (a move off the edge);
-        check it with :meth:`Arena.contains` and against obstacles.
+        The returned cell may lie outside the drive area (a move off the edge);
+        check it with :meth:`DriveArea.contains` and against obstacles.
         """
-        if not self._arena.contains(row, col):
-            arena = self._arena
+        if not self._area.contains(row, col):
+            area = self._area
             raise ConfigError(
-                f"cell ({row!r}, {col!r}) is outside the {arena.rows}x{arena.cols} arena")
+                f"cell ({row!r}, {col!r}) is outside the {area.rows}x{area.cols} drive area")
         if not 0 <= hbin < self._bins:
             raise ConfigError(f"heading bin {hbin!r} is outside [0, {self._bins})")
         d_row, d_col, d_bin = self._moves[hbin][as_action(action)]
@@ -567,32 +540,19 @@ class KinematicModel:
 
     def pose_to_state(self, pose: Pose, clip: bool = False) -> tuple[int, int, int]:
         """``(row, col, heading_bin)`` of a continuous pose."""
-        row, col = pose_to_cell(pose[0], pose[1], self._arena, clip=clip)
+        row, col = pose_to_cell(pose[0], pose[1], self._area, clip=clip)
         return row, col, heading_bin(pose[2], self._bins)
 
     def state_to_pose(self, row: int, col: int, hbin: int) -> Pose:
         """The pose the discrete state stands for: cell centre, bin centre."""
-        x, y = cell_center(row, col, self._arena)
+        x, y = cell_center(row, col, self._area)
         return x, y, bin_heading(hbin, self._bins)
 
-    def _move(self, hbin: int, action: SSMRAction) -> tuple[int, int, int]:
-        """``(d_row, d_col, d_bin)`` of ``action`` from a centre facing bin ``hbin``."""
-        theta = bin_heading(hbin, self._bins)
-        omega_l, omega_r = action_wheel_speeds(action, self._control)
-        dt = self._control.period_s
-        d_bin = _snap_offset(body_velocity(omega_l, omega_r, self._params)[2] * dt
-                             / (TWO_PI / self._bins))
-        if action in (SSMRAction.SPIN_LEFT, SSMRAction.SPIN_RIGHT):
-            return 0, 0, d_bin  # lateral slip discarded: snap back to the cell
-        dx, dy, _ = integrate((0.0, 0.0, theta), omega_l, omega_r, dt, self._params)
-        return (-_snap_offset(dy / self._arena.cell_h),
-                _snap_offset(dx / self._arena.cell_w), d_bin)
-
     def _move_table(self) -> list[dict[SSMRAction, tuple[int, int, int]]]:
-        """The move of every (bin, action); checks each changes the state."""
+        """The :func:`cell_move` of every (bin, action); checks each changes the state."""
         table = []
         for hbin in range(self._bins):
-            moves = {action: self._move(hbin, action) for action in SSMRAction}
+            moves = {action: cell_move(hbin, action, self._area, self._params, self._control) for action in SSMRAction}
             for action, (d_row, d_col, d_bin) in moves.items():
                 if (d_row, d_col) == (0, 0) and d_bin % self._bins == 0:
                     raise ConfigError(

@@ -69,7 +69,7 @@ def kinematic_from(world, heading_bins: int, seed: int | None = None):
 
     grid = world.grid
     return KinematicGridWorld(grid, world.reward_fn, heading_bins=heading_bins,
-                              arena_m=grid.resolution * max(grid.shape),
+                              area_m=grid.resolution * max(grid.shape),
                               max_steps=world.max_steps, random_start=world.random_start,
                               cliff_penalty=world.cliff_penalty, seed=seed, name=world.name)
 

@@ -35,20 +35,20 @@ from __future__ import annotations
 
 from .gridworld import GridWorld
 from .grid import WALL, Cell, GridMap
-from ..robots.ssmr import Arena, KinematicModel, SSMRAction, SSMRParams
+from ..robots.ssmr import DriveArea, KinematicModel, SSMRAction, SSMRParams
 
 
 class KinematicGridWorld(GridWorld):
     """A :class:`GridWorld` whose robot is a skid-steer vehicle with a heading."""
 
     def __init__(self, grid: GridMap, reward="thesis", *, heading_bins: int = 8,
-                 start_heading: int = 0, arena_m: float = 4.0,
+                 start_heading: int = 0, area_m: float = 4.0,
                  params: SSMRParams | None = None, **kwargs) -> None:
         self.heading_bins = int(heading_bins)
         self.start_heading = int(start_heading) % self.heading_bins
-        self.arena = Arena(arena_m * grid.cols / max(grid.shape), arena_m * grid.rows / max(grid.shape),
-                           grid.rows, grid.cols, self.heading_bins)
-        self.kinematics = KinematicModel(self.arena, params or SSMRParams())
+        self.area = DriveArea(area_m * grid.cols / max(grid.shape), area_m * grid.rows / max(grid.shape),
+                              grid.rows, grid.cols, self.heading_bins)
+        self.kinematics = KinematicModel(self.area, params or SSMRParams())
         kwargs["actions"] = ("up", "down", "left", "right")   # placeholders: 4 commands
         super().__init__(grid, reward, **kwargs)
         self.action_names = tuple(a.name.lower() for a in SSMRAction)
@@ -72,7 +72,7 @@ class KinematicGridWorld(GridWorld):
 
     def free(self, r: int, c: int) -> bool:
         """Whether cell ``(r, c)`` is on the map and not an obstacle."""
-        return self.arena.contains(r, c) and self.grid.cells[r, c] != WALL
+        return self.area.contains(r, c) and self.grid.cells[r, c] != WALL
 
     def target(self, s: int, a: int) -> int | None:
         """The state action ``a`` leads to from ``s``, or None if it is blocked.
