@@ -52,8 +52,6 @@ DEFAULT_BY = "algo"
 DEFAULT_METRIC = "return"
 DEFAULT_WINDOW = 10
 DEFAULT_OUT = "."
-#: The files a comparison writes into its --out folder.
-OUTPUTS = ("compare.md", "compare.csv", "compare_curves.csv", "compare.png")
 #: --by keys read from summary.json before config.json (the run's identity as the summary names it).
 SUMMARY_FIRST = ("world", "algo", "algorithm", "seed")
 #: Other names of a --by key (the ROS trainer's config.json says ``algorithm``).

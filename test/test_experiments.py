@@ -47,7 +47,7 @@ from gridnav_ros.experiments.cli import add_arguments, run_cli
 from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
 from gridnav_ros.core.records.report import Report, fmt, mean_std, smooth
-from gridnav_ros.experiments.runner import available
+from gridnav_ros.experiments.study import available
 from gridnav_ros.experiments.seed000 import lecture, parameters, random_start
 from gridnav_ros.experiments.seed002 import cartpole
 from gridnav_ros.experiments.seed002.frozenlake import success_probability

@@ -388,11 +388,6 @@ class CmdVelMatcher:
         return self.stamped
 
 
-def _type_name(msg_type) -> str:
-    module = msg_type.__module__.split(".")[0]
-    return f"{module}/msg/{msg_type.__name__}"
-
-
 def node_class(argv: Sequence[str] | None, specs, grid_cls, arena_module: str, arena_name: str, name: str):
     """``grid_cls``, or the arena node class when the parameters name an arena world.
 

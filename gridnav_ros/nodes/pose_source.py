@@ -82,10 +82,6 @@ class FrameResolver:
             self.buffer = tf2_ros.Buffer()
             self._listener = tf2_ros.TransformListener(self.buffer, node, spin_thread=False)
 
-    @property
-    def has_tf(self) -> bool:
-        return self.buffer is not None
-
     def to_map(self, frame: str, pose: Pose2D, what: str, odometry: bool = False) -> Pose2D | None:
         """``pose`` (in ``frame``) in the map frame, or None (dropped, with a throttled warning)."""
         if not frame or frame == self.map_frame or frame.lstrip("/") == self.map_frame:
