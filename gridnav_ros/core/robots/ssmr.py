@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from ..base.errors import ConfigError
+from ..base.values import to_float
 
 Pose = tuple[float, float, float]
 """``(x, y, theta)``: metres, metres, radians in ``(-pi, pi]``."""
@@ -57,20 +58,9 @@ _TIE_DIGITS = 9  # cell/bin offsets are rounded to 1e-9 before snapping
 
 # ---------------------------------------------------------------- validation
 
-def _finite(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise ConfigError if it is not finite."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ConfigError(f"{name}={value!r} must be finite")
-    return v
-
-
 def _positive(name: str, value: float) -> float:
     """Return ``value`` if it is a finite number > 0, else raise ConfigError."""
-    v = _finite(name, value)
+    v = to_float(value, name)
     if v <= 0.0:
         raise ConfigError(f"{name}={value!r} must be > 0")
     return v
@@ -112,9 +102,9 @@ class SSMRParams:
         _positive("r", self.r)
         _positive("c", self.c)
         for name in ("a", "b"):
-            if _finite(name, getattr(self, name)) < 0.0:
+            if to_float(getattr(self, name), name) < 0.0:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be >= 0")
-        x_icr = _finite("x_icr", self.x_icr)
+        x_icr = to_float(self.x_icr, "x_icr")
         if not -self.a <= x_icr <= self.b:
             raise ConfigError(
                 f"x_icr={self.x_icr!r} must lie in [-a, b] = [{-self.a}, {self.b}]")
@@ -256,13 +246,12 @@ def integrate(pose: Pose, omega_l: float, omega_r: float, dt: float,
         The pose ``dt`` later, theta wrapped to ``(-pi, pi]``; the position is not clipped to
         any drive area.  A bad input raises :class:`ConfigError` naming it.
     """
-    x, y, theta = (_finite(name, v) for name, v in zip(("x", "y", "theta"), pose))
-    dt = _finite("dt", dt)
+    x, y, theta = (to_float(v, name) for name, v in zip(("x", "y", "theta"), pose))
+    dt = to_float(dt, "dt")
     if dt < 0.0:
         raise ConfigError(f"dt={dt!r} must be >= 0")
     steps = _integer("substeps", substeps, 1)
-    vx, vy, omega = body_velocity(_finite("omega_l", omega_l),
-                                  _finite("omega_r", omega_r), params)
+    vx, vy, omega = body_velocity(to_float(omega_l, "omega_l"), to_float(omega_r, "omega_r"), params)
     h = dt / steps
     for _ in range(steps):
         x, y, theta = arc_step((x, y, theta), (vx, vy, omega), h)
@@ -334,7 +323,7 @@ def pose_to_cell(x: float, y: float, area: DriveArea,
     >>> pose_to_cell(2.5, 3.5, DriveArea())
     (3, 15)
     """
-    x, y = _finite("x", x), _finite("y", y)
+    x, y = to_float(x, "x"), to_float(y, "y")
     if not clip and not (0.0 <= x <= area.width_m and 0.0 <= y <= area.height_m):
         raise ConfigError(
             f"point ({x!r}, {y!r}) is outside the {area.width_m} x {area.height_m} m drive area")
@@ -363,7 +352,7 @@ def heading_bin(theta: float, bins: int) -> int:
     """
     bins = _integer("bins", bins, 1)
     width = TWO_PI / bins
-    return math.floor(wrap_angle(_finite("theta", theta)) / width + 0.5) % bins
+    return math.floor(wrap_angle(to_float(theta, "theta")) / width + 0.5) % bins
 
 
 def bin_heading(hbin: int, bins: int) -> float:
