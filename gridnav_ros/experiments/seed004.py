@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from ..core.arena.vec import ArenaConfig
+from ..core.records.report import Report, fmt
 from ..core.training.arena import ARENA_WORLDS, evaluate_arena, train_arena
-from .report import Report, fmt
 from .study import StudyContext
 
 #: seed 004's Table 4-2 as printed (rows in its order: "trained", then "untrained")
