@@ -501,8 +501,8 @@ def test_each_study_writes_its_report(smoke, name):
     assert set(data["headline"]) == {f.name for f in fields(res.computed.headline)}
 
 
-_TRAINING = ("train_run", "run_seeds", "run", "train", "evaluate", "train_seeds", "dqn_returns", "_dqn_runs", "basic_policy_returns",
-             "_pg_cartpole", "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
+_TRAINING = ("train_run", "run_seeds", "run", "train", "evaluate", "train_seeds", "dqn_returns", "_dqn_runs",
+             "basic_policy_returns", "_pg_cartpole", "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
              "make_gym_world", "maze", "static5", "PolicyScorer")
 
 
