@@ -502,8 +502,8 @@ def test_each_study_writes_its_report(smoke, name):
 
 
 _TRAINING = ("train_run", "run_seeds", "run", "train", "evaluate", "train_seeds", "dqn_returns", "_dqn_runs",
-             "basic_policy_returns", "_pg_cartpole", "optimum", "all_starts", "value_iteration", "rollout", "success_probability", "make_world",
-             "make_gym_world", "maze", "static5", "PolicyScorer")
+             "basic_policy_returns", "_pg_cartpole", "optimum", "all_starts", "value_iteration", "rollout",
+             "success_probability", "make_world", "make_gym_world", "maze", "static5", "PolicyScorer")
 
 
 def _study_modules():
