@@ -14,113 +14,19 @@
 
 """Seed 004's arena: dodge circles sprayed from the centre, K arenas at once (numpy, or a compiled kernel).
 
-The world (seed 004, §3.1), in pixels and frames
-================================================
-A ``size`` x ``size`` (400 x 400) area, origin top-left, x right, y down; every
-object a circle; one frame is ``dt = 1/60`` s.  While an episode runs, every
-``spawn_every`` (12) frames 16 obstacles appear at the centre: for ``i`` in 0..7
-one at angle ``2πi/8 + offset`` with speed 90 px/s and one at ``2πi/8 − offset``
-with speed 60 px/s, ``offset = sin(t/1440 · 2π) · 2π`` (``t`` the frame).  One
-frame, in the seed's order: spawn (when due) → every obstacle moves ``v · dt``
-and is deleted once its centre leaves the area → the agent moves → collision
-(centre distance ≤ the sum of the radii) → ``t += 1``.  The episode ends on a
-collision (terminated) or when ``t`` reaches ``max_frames`` (3600; truncated).
+A ``size`` x ``size`` area (400 px) of frames of ``dt = 1/60`` s: every ``spawn_every`` frames 16 obstacles
+leave the centre along a rotating pattern; the agent has 9 actions (stay and 8 directions) at ``agent_speed``;
+one step repeats the action for ``frame_skip`` frames (+0.1 a frame survived, −1.0 for a collision); an episode
+ends on a collision (terminated) or at ``max_frames`` (truncated).  Observations ``pixels`` (the seed's stacked
+frames), ``scan`` (a 2D laser plus the position) or ``state`` (the position and the nearest obstacles); seeded
+variants ``random_start``, ``random_phase``, ``speed_jitter`` and ``action_noise``; an optional time feature.
 
-The agent has 9 actions (0 stay, 1 up, 2 up-right, 3 right, 4 down-right, 5 down,
-6 down-left, 7 left, 8 up-left) at ``agent_speed`` px/s, diagonals scaled by
-√2/2; a move that would take any part of the agent out of the area is refused
-(velocity 0, the seed's "invalid action").  One step repeats the action for
-``frame_skip`` (3) frames; its reward is +0.1 per frame survived and −1.0 when
-the episode ended by a collision and the step would have ended before
-``max_frames`` (the seed checks ``time < 3600`` after the step's last frame, so a
-collision in the final step goes unpunished).  An ended arena stays frozen (the
-seed keeps moving it to the end of the step; only the final observation's
-later frames differ).  An episode therefore
-lasts at most 3600 / 3 = 1200 steps.  (The seed's ``reset`` also runs one step
-of action 0 to fill its first frame stack; here ``reset`` returns the frames of
-the start instead, so the agent chooses from frame 0 and all 1200 steps are its.)
-
-What the seed leaves open, and our values (all parameters of :class:`ArenaConfig`)
--------------------------------------------------------------------------------
-``radius`` 5 px (agent and obstacles: the seed's ``EnvObject`` gives every object
-the same radius ``R``).  With it a uniformly random policy survives 27 steps on
-average (min 11, max 71 over 300 episodes), near the seed's random row (Table
-4-2: mean 21.64, min 7, max 82), and a planner that reads the true simulator
-(30-step rollouts per action) survives all 1200 steps; at 8 px the same planner
-dies after 86 steps (the spray leaves no gap to pass), so the seed's trained
-704 steps would be out of reach.  2 px in the 160 x 160 frames.
-``agent_speed`` 120 px/s: faster than the fastest obstacle (90 px/s), so dodging
-is possible, not so fast that it is trivial.  ``start`` (200, 300): 100 px below
-the centre, so the first wave arrives after about one second -- the seed's
-remark that nothing is near the agent in the first 60 frames.
-
-Seeded variants (so a policy has to generalise): ``random_start`` (a uniform
-start at least ``start_clearance`` px from the centre), ``random_phase`` (the
-spawn pattern starts at a random ``t`` offset in [0, 1440)), ``speed_jitter``
-``j`` (each obstacle's speed × U(1 − j, 1 + j)), and ``action_noise`` ``p`` (a
-step's action replaced by a uniformly random one with probability ``p``; in
-training arenas it keeps a policy from learning one fixed path through the
-deterministic spray, as sticky actions do for the ALE).  Each arena draws them
-from its own generator at reset (``action_noise``: the episode's draws, one per
-step), so K arenas equal K single ones with the same seeds.
-
-Observations (``obs``)
-----------------------
-``pixels``  the seed's: greyscale frames, background 128, obstacles 0, the agent
-            255, the ``frame_skip`` frames of the step stacked, ``image_size``
-            square (160), uint8 ``(3, H, W)``.  Drawn directly at that size: a
-            pixel is an object's when its centre lies within the radius (scaled),
-            so a frame holds exactly the three values (the seed draws at 400 and
-            resizes, which blurs edges).
-``scan``    a 2D laser at the agent's centre: ``beams`` (32) rays, beam ``j`` at
-            angle ``2πj/beams`` counter-clockwise from +x with y *up* (REP 103:
-            the arena's y axis flipped), the range to the nearest obstacle edge or
-            wall, clipped at ``max_range`` (200 px), divided by it; the scans of
-            the last ``stack`` (2) steps, newest first, then the agent's position
-            (x, y) / size.  float32.
-``state``   the agent's position / size, then the nearest ``nearest`` (8)
-            obstacles' relative position / size and velocity / 90 px/s, nearest
-            first, each with a presence flag (0 rows when fewer exist).  float32.
-
-With ``time_feature`` (off by default) the ``scan`` and ``state`` vectors end with
-the part of the episode still to run, ``1 - t / max_frames``: the episodes are
-truncated at ``max_frames``, so without it the frame cap is a state the agent cannot
-see (Pardo et al., "Time Limits in Reinforcement Learning", 2018; SB3-contrib's
-``TimeFeatureWrapper``).
-
-:class:`VecArena` keeps every arena in arrays -- obstacle slots ``(K, S)``, one
-slot ring per arena (a wave overwrites the slots of one that has surely left) --
-so a step of K arenas is a fixed number of numpy calls, with no Python loop over
-arenas or obstacles.  A step does the work over all ``K x S`` slots once, not
-once a frame: each frame adds ``v · dt`` to every position (the seed's
-incremental sum, bit for bit), but deletion and collision are checked only on
-the step's candidates, the live obstacles within ``2·radius + frame_skip ·
-(obstacle + agent step)`` of the agent on each axis (nothing else can touch it
-in the step) or within ``frame_skip`` obstacle steps of a wall (nothing else
-can leave), plus the waves spawned within reach during the step.  The agent's
-path through the step is worked out first (it does not depend on the
-obstacles).  The scan tries only the beams within an obstacle's half-angle of
-its bearing, the pixel discs are drawn from a separable row + column test, and
-``state`` picks the nearest by repeated argmin: all give the same numbers as
-trying every beam, pixel and slot.
-
-The compiled kernel
--------------------
-Where a C compiler is found, :class:`VecArena` steps, scans, lists and draws its
-arenas in ``arena_kernel.c`` (beside this file; built and loaded at first use by
-:mod:`~gridnav_ros.core.base.cbuild`, as the tabular kernel is): one call advances every
-running arena the step's frames (spawns, moves, deletions, the agent, collisions,
-and the pixel frames with the copy the step returns), one scans, one lists the
-nearest obstacles, one draws.  It loops over the arenas and their slots: every
-live slot is tested each frame (no candidates, so no ``speed_bound``), and the
-scan tries on each obstacle the beams near its bearing (a rough arctangent with a
-wide margin picks them; the per-pair test decides, so the ranges are those of
-every beam).  Its results equal the numpy path's, bit for bit for the same seed
-(the same floating-point operations in the same order; the waves' velocities,
-which need ``sin``/``cos``, are computed by numpy and passed in): rewards, ends,
-the agents, every slot's position and velocity, and the observations.
-``GRIDNAV_KERNEL=python`` in the environment, ``VecArena(..., kernel=False)`` or no
-compiler gives the numpy path; ``test/test_arena_kernel.py`` runs both side by side.
+:class:`VecArena` keeps every arena in arrays, so a step of K arenas is a fixed number of numpy calls; where a C
+compiler is found it steps, scans, lists and draws in ``arena_kernel.c`` (beside this file; built at first use
+by :mod:`~gridnav_ros.core.base.cbuild`) with the numpy path's results bit for bit
+(``GRIDNAV_KERNEL=python`` or ``VecArena(..., kernel=False)``: numpy).  The world's rules as the seed states
+them, what it leaves open and our values, the observations and both simulators' algorithms are specified in
+``docs/arena.md``.
 """
 
 from __future__ import annotations
