@@ -524,7 +524,7 @@ class AgentController:
     def _checkpoint(self) -> None:
         """Write the learner's state after ``self.episode`` episodes (tabular and policy agents, train mode)."""
         from ..core.agents.checkpoint import save_checkpoint
-        from ..core.training.session import resumable
+        from ..core.agents.checkpoint import resumable
 
         if not (self.learn and self.p["checkpoint_every"] and resumable(self.agent)):
             return

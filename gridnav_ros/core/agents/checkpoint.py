@@ -72,6 +72,11 @@ def set_generator_state(rng: np.random.Generator, state: dict) -> None:
     rng.bit_generator.state = state
 
 
+def resumable(agent) -> bool:
+    """Whether ``agent`` writes a run checkpoint that resumes exactly (tabular, DQN and policy agents)."""
+    return isinstance(agent, TabularAgent) or hasattr(agent, "save_run_checkpoint")
+
+
 def checkpoint_name(agent) -> str:
     """The run checkpoint's file name for ``agent``: ``checkpoint.npz``, or the agent's own."""
     return CHECKPOINT if isinstance(agent, TabularAgent) else getattr(agent, "CHECKPOINT", CHECKPOINT)

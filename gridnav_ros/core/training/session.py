@@ -43,6 +43,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+from ..agents import checkpoint as ckpt
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeRecord, PolicyScorer, RunSummary
 from ..records.runlog import RunLogger, default_run_dir, read_records
@@ -58,57 +59,40 @@ CHECKPOINT_EVERY = 10
 CHECKPOINT_MIN_S = 5.0
 
 
-def resumable(agent) -> bool:
-    """Whether ``agent`` writes a run checkpoint that resumes exactly (tabular, DQN and policy agents)."""
-    from ..agents.tabular import TabularAgent
-
-    return isinstance(agent, TabularAgent) or hasattr(agent, "save_run_checkpoint")
-
-
-def checkpoint_name(agent) -> str:
-    from ..agents.checkpoint import checkpoint_name as name
-
-    return name(agent)
-
-
 class _Checkpoints:
     """Writes and reads a run's checkpoint: exact (a world's generator saved with it) or a continuation."""
 
     def __init__(self, run_dir: Path | None, agent, pool) -> None:
         self.agent, self.pool = agent, pool
-        self.path = None if run_dir is None or agent is None else run_dir / checkpoint_name(agent)
-        self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and resumable(agent))
+        self.path = None if run_dir is None or agent is None else run_dir / ckpt.checkpoint_name(agent)
+        # exact: a world's generator saved beside the learner (grid worlds); else a continuation
+        self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and ckpt.resumable(agent))
 
     def save(self, done: int) -> None:
-        from ..agents.checkpoint import save_checkpoint
-
         if self.exact:
-            save_checkpoint(self.path, self.agent, self.pool.began[0], done)
+            ckpt.save_checkpoint(self.path, self.agent, self.pool.began[0], done)
         elif hasattr(self.agent, "next_episode"):
             self.agent.next_episode = done
             self.agent.save(self.path)
         else:
-            save_checkpoint(self.path, self.agent, None, done)
+            ckpt.save_checkpoint(self.path, self.agent, None, done)
 
     def load(self, seed: int) -> int:
         """Restore the agent (and the pool: exactly, or seeded anew); the episodes done."""
-        from ..agents.checkpoint import load_checkpoint, set_generator_state
-
-        if self.path is None or not self.path.is_file():
-            raise ConfigError(f"--resume {str(self.path.parent) if self.path else ''!r}: no "
-                              f"{self.path.name if self.path else 'checkpoint'} there (checkpoints are written "
-                              "every --checkpoint-every episodes)")
+        if not self.path.is_file():
+            raise ConfigError(f"--resume {str(self.path.parent)!r}: no {self.path.name} there (checkpoints are "
+                              "written every --checkpoint-every episodes)")
         if self.exact:
-            done, world_rng = load_checkpoint(self.path, self.agent)
+            done, world_rng = ckpt.load_checkpoint(self.path, self.agent)
             if world_rng is None:
                 raise ConfigError(f"checkpoint {str(self.path)!r} holds no world generator to resume exactly")
-            set_generator_state(self.pool.worlds[0].np_random, world_rng)
+            ckpt.set_generator_state(self.pool.worlds[0].np_random, world_rng)
             return done
         if hasattr(self.agent, "next_episode"):
             self.agent.load(self.path)
             done = int(self.agent.next_episode)
         else:
-            done, _ = load_checkpoint(self.path, self.agent)
+            done, _ = ckpt.load_checkpoint(self.path, self.agent)
         self.pool.reseed(self.pool.resume_seed(seed, done))
         return done
 
@@ -244,4 +228,4 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     return summary, agent, records
 
 
-__all__ = ["CHECKPOINT_EVERY", "CHECKPOINT_MIN_S", "checkpoint_name", "resumable", "run_training"]
+__all__ = ["CHECKPOINT_EVERY", "CHECKPOINT_MIN_S", "run_training"]
