@@ -27,6 +27,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -52,7 +53,11 @@ def write_params(path: Path, params: dict[str, dict[str, Any]]) -> Path:
 
 
 class NodeProcess:
-    """A gridnav node (``python -m gridnav_ros.nodes.<name>``) or a script, in its own process."""
+    """A gridnav node (``python -m gridnav_ros.nodes.<name>``) or a script, in its own process.
+
+    Its stdout and stderr are read as they come (:meth:`wait_for_stderr` waits on a line); after
+    :meth:`stop` or :meth:`wait`, ``stdout`` and ``stderr`` hold all of them.
+    """
 
     live: list["NodeProcess"] = []      # every process started (conftest kills those a test left running)
 
@@ -60,8 +65,26 @@ class NodeProcess:
         self.argv = argv
         self.proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True)
-        self.stdout = self.stderr = ""
+        self._out: list[str] = []
+        self._err: list[str] = []
+        self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)
+                         for stream, into in ((self.proc.stdout, self._out), (self.proc.stderr, self._err))]
+        for t in self._readers:
+            t.start()
         NodeProcess.live.append(self)
+
+    @staticmethod
+    def _read(stream, into: list[str]) -> None:
+        for line in stream:
+            into.append(line)
+
+    @property
+    def stdout(self) -> str:
+        return "".join(self._out)
+
+    @property
+    def stderr(self) -> str:
+        return "".join(self._err)
 
     @classmethod
     def node(cls, name: str, env, params_file: Path | None = None, extra: list[str] = (), cwd=None):
@@ -73,25 +96,40 @@ class NodeProcess:
     def running(self) -> bool:
         return self.proc.poll() is None
 
+    def wait_for_stderr(self, text: str, timeout: float = TIMEOUT) -> None:
+        """Wait until ``text`` appears on the process's stderr (AssertionError, with its stderr, if not)."""
+        end = time.monotonic() + timeout
+        while text not in self.stderr:
+            if time.monotonic() > end or not self.running():
+                raise AssertionError(f"{self.argv[2:4]} never wrote {text!r} on stderr:\n{self.stderr[-3000:]}")
+            time.sleep(0.05)
+
+    def _finish(self) -> None:
+        for t in self._readers:
+            t.join(timeout=10)
+
     def stop(self, timeout: float = 20.0) -> int:
         """SIGINT and wait (SIGKILL after ``timeout``); the exit status."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
         try:
-            self.stdout, self.stderr = self.proc.communicate(timeout=timeout)
+            self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            self.stdout, self.stderr = self.proc.communicate()
+            self.proc.wait()
+        self._finish()
         return self.proc.returncode
 
     def wait(self, timeout: float = TIMEOUT) -> int:
         """Wait for the process to exit by itself; the exit status."""
         try:
-            self.stdout, self.stderr = self.proc.communicate(timeout=timeout)
+            self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            self.stdout, self.stderr = self.proc.communicate()
+            self.proc.wait()
+            self._finish()
             raise AssertionError(f"{self.argv[2:4]} did not exit within {timeout} s:\n{self.stderr[-3000:]}")
+        self._finish()
         return self.proc.returncode
 
 

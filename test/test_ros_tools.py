@@ -166,9 +166,10 @@ def test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it
     assert "/cmd_vel: Twist, the type its publishers use (not enable_stamped_cmd_vel:=true)" in sim.stderr
     with lease_domain() as lease:           # an agent alone says what it waits for
         agent = NodeProcess.node("agent_node", node_env(lease), None, ["-p", "status_period:=0.5"], cwd=tmp_path)
-        time.sleep(4.0)
-        assert agent.stop() == 0, agent.stderr[-2000:]
-    assert "still waiting for /map, /goal_pose, a pose on odom, a /cmd_vel subscriber" in agent.stderr
+        try:
+            agent.wait_for_stderr("still waiting for /map, /goal_pose, a pose on odom, a /cmd_vel subscriber")
+        finally:
+            assert agent.stop() == 0, agent.stderr[-2000:]
 
 
 def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
