@@ -28,9 +28,12 @@ same everywhere:
 * ``float``: a number or a numeric string (``"5e-4"``: YAML 1.1 reads that as a
   string); never NaN or infinite.
 * ``str``: a string.
-* ``cell``: ``[row, col]`` of two non-negative integers; ``[]``, None and the YAML
-  null spellings (``null``, ``~``, ``""`` -- what ``ros2 param dump`` writes for an
-  unset value) mean unset (None).
+* ``cell``: ``[row, col]`` of two non-negative integers (or integer strings: a command
+  line's ``--start 2 3``); ``[]``, None and the YAML null spellings (``null``, ``~``,
+  ``""`` -- what ``ros2 param dump`` writes for an unset value) mean unset (None).
+* ``ints``: layer sizes, a tuple of positive integers: ``[64, 64]``, ``64`` (one layer)
+  or the string ``"64,64"`` / ``"[64, 64]"`` (a command line or a ROS string).
+* ``point``: ``(x, y)``, two numbers.
 
 A bad value raises :class:`~gridnav_ros.core.base.errors.ConfigError` with one line
 ``<label>=<value> must be ...``.
@@ -47,7 +50,7 @@ from .errors import ConfigError
 TRUE_WORDS = frozenset({"true", "yes", "on", "y"})
 FALSE_WORDS = frozenset({"false", "no", "off", "n"})
 NULL_WORDS = frozenset({"", "null", "~", "none"})
-KINDS = ("bool", "int", "float", "str", "cell")
+KINDS = ("bool", "int", "float", "str", "cell", "ints", "point")
 
 
 def coerce(value: Any, kind: str, label: str) -> Any:
@@ -64,6 +67,10 @@ def coerce(value: Any, kind: str, label: str) -> Any:
         raise ConfigError(f"{label}={value!r} must be a string")
     if kind == "cell":
         return to_cell(value, label)
+    if kind == "ints":
+        return to_ints(value, label)
+    if kind == "point":
+        return to_point(value, label)
     raise ValueError(f"unknown value kind {kind!r} (one of {', '.join(KINDS)})")
 
 
@@ -118,7 +125,29 @@ def to_cell(value: Any, label: str) -> list[int] | None:
     cell = list(value)
     if not cell:
         return None
-    if len(cell) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0
-                             for v in cell):
+    ints = [int(v) if isinstance(v, str) and v.strip().isdigit() else v for v in cell]
+    if len(ints) != 2 or any(isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0
+                             for v in ints):
         raise ConfigError(f"{label}={cell!r} must be a cell [row, col] of two non-negative integers")
-    return [int(cell[0]), int(cell[1])]
+    return [int(ints[0]), int(ints[1])]
+
+
+def to_ints(value: Any, label: str) -> tuple[int, ...]:
+    """Layer sizes: a list of positive integers, one integer, or a string of them (``"64,64"``)."""
+    if isinstance(value, str):
+        value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
+    elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ConfigError(f"{label}={value!r} must be a list of layer sizes, e.g. [64, 64]")
+    sizes = tuple(to_int(v, label) for v in value)
+    if min(sizes) < 1:
+        raise ConfigError(f"{label}={list(sizes)!r}: every layer needs at least 1 unit")
+    return sizes
+
+
+def to_point(value: Any, label: str) -> tuple[float, float]:
+    """``(x, y)``: two numbers."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ConfigError(f"{label}={value!r} must be two numbers (x, y)")
+    return (to_float(value[0], label), to_float(value[1], label))
