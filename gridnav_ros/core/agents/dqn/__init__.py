@@ -26,19 +26,32 @@ Pieces (each usable alone):
 * :mod:`.parallel` -- :func:`train_parallel` (K actors, one batched forward pass per step).
 
 From a :class:`~gridnav_ros.core.training.config.TrainConfig` (``algo: dqn``),
-:func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent; where each option comes
-from is explained at :func:`gridnav_ros.core.training.config.dqn_options`.
+:func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent from the options the
+config resolved (:attr:`~gridnav_ros.core.training.config.TrainConfig.dqn_config`; where each
+option comes from is explained there).
+
+The options and presets load without torch (the command line lists them, a config file is
+checked with them); the torch parts load when first named here.
 """
 
 from __future__ import annotations
 
-from .agent import DQNAgent, configure_torch, read_checkpoint
+import importlib
+
 from .encodings import ENCODINGS, encoding_table
-from .network import QNetwork
-from .parallel import collect_throughput, train_parallel
 from .presets import DQNConfig, OPTION_NAMES, PRESETS, make_config
-from .replay import Batch, ReplayBuffer
-from .sumtree import SumTree
+
+#: The torch parts, by the module that defines them: imported when first used.
+_TORCH = {"DQNAgent": "agent", "configure_torch": "agent", "read_checkpoint": "agent", "QNetwork": "network",
+          "collect_throughput": "parallel", "train_parallel": "parallel", "Batch": "replay",
+          "ReplayBuffer": "replay", "SumTree": "sumtree"}
+
+
+def __getattr__(name: str):
+    if name in _TORCH:
+        return getattr(importlib.import_module(f".{_TORCH[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Batch", "DQNAgent", "DQNConfig", "ENCODINGS", "OPTION_NAMES", "PRESETS", "QNetwork",
            "ReplayBuffer", "SumTree", "collect_throughput", "configure_torch", "encoding_table", "make_config",

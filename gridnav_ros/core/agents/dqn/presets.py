@@ -12,80 +12,32 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""DQN options (:class:`DQNConfig`) and the named presets ``default`` and ``thesis``.
+"""DQN options (:class:`DQNConfig`, each field documented where it is declared) and the named presets.
 
-Every option, its meaning and its ``default``-preset value
-==========================================================
+Where an option's meaning needs more than its line:
 
-Representation and network
-    ``encoding`` (``onehot``)         state encoding, see :mod:`.encodings`
-    ``patch_radius`` (2)              half-width of the ``patch`` encoding
-    ``hidden`` ([64])                 hidden layer sizes
-    ``activation`` (``relu``)         ``relu``, ``tanh`` or ``elu``
-    ``dueling`` (False)               dueling head ``Q = V + A − mean(A)``
-    ``bias`` (True)                   give every layer a bias
-    ``network`` (``mlp``)             ``mlp``, or ``conv``: seed 004's convolutional
-                                      network, for pixel observations only
-                                      (:mod:`.observations`)
-Learning
-    ``lr`` (0.003)                    Adam learning rate (TrainConfig.alpha is *not* used)
-    ``gamma`` (0.95)                  discount factor
-    ``loss`` (``huber``)              ``mse`` or ``huber`` (``huber_delta``, 1.0)
-    ``grad_clip`` (10.0)              max gradient L2 norm; 0 = no clipping
-    ``double`` (True)                 Double DQN target: the online network picks
-                                      ``a'``, the target network evaluates it
-    ``n_step`` (1)                    n-step returns, cut at episode ends.  Uncorrected
-                                      n-step returns follow the exploring behaviour, so
-                                      they are biased low where random actions are costly
-                                      (maze25: −10 per bump); hence 1 by default
-Replay
-    ``buffer_size`` (50000)           ring capacity, in transitions
-    ``batch_size`` (64)               transitions per gradient update
-    ``warmup`` (500)                  transitions stored before the first update
-    ``train_freq`` (1)                env steps per learning phase ("replay"); 0 =
-                                      one learning phase at the end of every episode
-    ``gradient_steps`` (1)            gradient updates per learning phase
-    ``sequential_fit`` (False)        apply each sampled batch as ``batch_size``
-                                      one-transition updates in a row (seed 003's
-                                      Keras ``fit`` per sample); targets are
-                                      computed once for the whole batch
-    ``prioritized`` (False)           prioritized replay (sum tree)
-    ``per_alpha`` (0.6), ``per_eps`` (0.001)   priority ``(|δ| + eps)^alpha``
-    ``per_beta`` (0.4), ``per_beta_updates`` (20000)   importance exponent β,
-                                      annealed linearly to 1 over that many updates
-Target network
-    ``target_update`` (100)           hard copy every N learning phases (used when tau = 0)
-    ``tau`` (0.0)                     soft update ``θ' ← (1 − τ) θ' + τ θ`` after
-                                      every gradient update when > 0
-Exploration (ε-greedy on the integer state, ε set per episode)
-    ``epsilon`` (1.0), ``epsilon_min`` (0.02), ``epsilon_decay`` (0.9),
-    ``epsilon_schedule`` (``exponential``), ``epsilon_decay_episodes`` (100) --
-    as :class:`~gridnav_ros.core.agents.tabular.EpsilonSchedule`
-    ``epsilon_decay_steps`` (0)       observation agents (the arena): ε falls linearly
-                                      from ``epsilon`` to ``epsilon_min`` over this many
-                                      transitions (seed 004's schedule); 0 = per episode
-    ``optimism`` (0.0)                count-based optimistic values, the network
-                                      counterpart of a Q-table's ``q_init``: acting and
-                                      the bootstrap use ``Q⁺(s,a) = Q + κ^N (q_opt − Q)``
-                                      with ``q_opt`` = this value, ``N(s,a)`` the times
-                                      the pair was tried and ``κ`` = ``optimism_decay``
-                                      (0.5), so an untried pair is worth ``q_opt`` and the
-                                      network's own estimate takes over as it is tried.
-                                      ``None`` = off (plain ε-greedy).  ``greedy`` and
-                                      ``q_values`` use Q⁺ too (as a Q-table keeps q_init in
-                                      untried entries).  Without it ε-greedy DQN often never
-                                      finds the maze25 goal (a shared network has no
-                                      untried-action optimism; see bench/bench_dqn.py).
-                                      Ignored by agents built without a world (their state
-                                      numbers need not name states, e.g. observation rows)
-Episodes and runtime
-    ``max_steps`` (None)              episode step limit the preset wants; applied to the
-                                      world by ``make_dqn_agent`` unless the run sets its own
-    ``threads`` (1)                   ``torch.set_num_threads`` (process-wide); 0 = leave as is
-    ``deterministic`` (True)          ``torch.use_deterministic_algorithms`` (process-wide)
-    ``device`` (``auto``)             observation agents (the arena): where the networks
-                                      run -- ``auto`` picks ``cuda`` when torch sees a GPU,
-                                      else ``cpu``; ``cuda`` without one is an error
+``n_step``
+    Uncorrected n-step returns follow the exploring behaviour, so they are biased low
+    where random actions are costly (maze25: −10 per bump); hence 1 by default.
+``sequential_fit``
+    Seed 003's Keras ``fit`` per sample: each sampled batch is applied as
+    ``batch_size`` one-transition updates in a row, targets computed once for the batch.
+``optimism``
+    Count-based optimistic values, the network counterpart of a Q-table's ``q_init``:
+    acting and the bootstrap use ``Q⁺(s,a) = Q + κ^N (q_opt − Q)`` with ``q_opt`` this
+    value, ``N(s,a)`` the times the pair was tried and ``κ`` = ``optimism_decay``, so an
+    untried pair is worth ``q_opt`` and the network's own estimate takes over as it is
+    tried.  ``greedy`` and ``q_values`` use Q⁺ too (as a Q-table keeps q_init in untried
+    entries).  Without it ε-greedy DQN often never finds the maze25 goal (a shared
+    network has no untried-action optimism; see bench/bench_dqn.py).  Ignored by agents
+    built without a world (their state numbers need not name states, e.g. observation rows).
+ε (``epsilon``, ``epsilon_min``, ``epsilon_decay``, ``epsilon_schedule``, ``epsilon_decay_episodes``)
+    The shared ε settings of :class:`~gridnav_ros.core.agents.exploration.EpsilonConfig`,
+    with the DQN family's defaults (:data:`~gridnav_ros.core.agents.exploration.EPSILON_DEFAULTS`);
+    set per episode on the integer state.  ``epsilon_decay_steps`` replaces the episode
+    schedule for the observation agents (the arena) by seed 004's linear one over transitions.
+``threads``, ``deterministic``
+    Process-wide torch settings (``torch.set_num_threads``, ``torch.use_deterministic_algorithms``).
 
 Presets
 =======
@@ -129,73 +81,98 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
-from ..tabular import EpsilonSchedule
+from ..exploration import EPSILON_DEFAULTS, EpsilonConfig
 from ...base.errors import ConfigError, check_range
-from ...base.values import coerce, is_null, to_bool, to_float, to_int
+from ...base.schema import check_choice, setting, settings_of
+from ...base.schema import coerce_options as _coerce
 from .encodings import ENCODINGS
-from .network import ACTIVATIONS
 
 LOSSES = ("mse", "huber")
 NETWORKS = ("mlp", "conv")
 DEVICES = ("auto", "cpu", "cuda")
+#: The hidden-layer activations (:data:`gridnav_ros.core.agents.dqn.network.ACTIVATIONS` holds their functions).
+ACTIVATIONS = ("tanh", "relu", "elu")
+_EPS = EPSILON_DEFAULTS["dqn"]
+_EPS_HELP = settings_of(EpsilonConfig)
+
+
+def _presets() -> tuple[str, ...]:
+    return tuple(PRESETS)
+
+
+def _eps(name: str) -> Any:
+    return setting(getattr(_EPS, name), _EPS_HELP[name].kind, _EPS_HELP[name].help,
+                   choices=_EPS_HELP[name].choices)
 
 
 @dataclass(frozen=True)
 class DQNConfig:
-    """Validated DQN options (see the module docstring); values are plain Python types."""
+    """Validated DQN options; the defaults are the ``default`` preset (see the module docstring)."""
 
-    preset: str = "default"
-    encoding: str = "onehot"
-    patch_radius: int = 2
-    hidden: tuple[int, ...] = (64,)
-    activation: str = "relu"
-    dueling: bool = False
-    bias: bool = True
-    network: str = "mlp"
-    lr: float = 3e-3
-    gamma: float = 0.95
-    loss: str = "huber"
-    huber_delta: float = 1.0
-    grad_clip: float = 10.0
-    double: bool = True
-    n_step: int = 1
-    buffer_size: int = 50_000
-    batch_size: int = 64
-    warmup: int = 500
-    train_freq: int = 1
-    gradient_steps: int = 1
-    sequential_fit: bool = False
-    optimism: float | None = 0.0
-    optimism_decay: float = 0.5
-    prioritized: bool = False
-    per_alpha: float = 0.6
-    per_beta: float = 0.4
-    per_beta_updates: int = 20_000
-    per_eps: float = 1e-3
-    target_update: int = 100
-    tau: float = 0.0
-    epsilon: float = 1.0
-    epsilon_min: float = 0.02
-    epsilon_decay: float = 0.9
-    epsilon_schedule: str = "exponential"
-    epsilon_decay_episodes: int = 100
-    epsilon_decay_steps: int = 0
-    max_steps: int | None = None
-    threads: int = 1
-    deterministic: bool = True
-    device: str = "auto"
+    preset: str = setting("default", "str", "the preset the other options start from", choices=_presets)
+    # representation and network
+    encoding: str = setting("onehot", "str", "state encoding (see .encodings)", choices=ENCODINGS)
+    patch_radius: int = setting(2, "int", "half-width of the patch encoding")
+    hidden: tuple[int, ...] = setting((64,), "ints", "hidden layer sizes")
+    activation: str = setting("relu", "str", "hidden-layer activation", choices=ACTIVATIONS)
+    dueling: bool = setting(False, "bool", "dueling head Q = V + A − mean(A)")
+    bias: bool = setting(True, "bool", "give every layer a bias")
+    network: str = setting("mlp", "str", "mlp, or conv: seed 004's convolutional network (pixel observations only)",
+                           choices=NETWORKS)
+    # learning
+    lr: float = setting(3e-3, "float", "Adam learning rate (TrainConfig.alpha is not used)")
+    gamma: float = setting(0.95, "float", "discount factor, [0, 1]")
+    loss: str = setting("huber", "str", "the TD loss", choices=LOSSES)
+    huber_delta: float = setting(1.0, "float", "the Huber loss's δ")
+    grad_clip: float = setting(10.0, "float", "max gradient L2 norm; 0 = no clipping")
+    double: bool = setting(True, "bool", "Double DQN target: the online network picks a', the target network "
+                                         "evaluates it")
+    n_step: int = setting(1, "int", "n-step returns, cut at episode ends")
+    # replay
+    buffer_size: int = setting(50_000, "int", "replay ring capacity, in transitions")
+    batch_size: int = setting(64, "int", "transitions per gradient update")
+    warmup: int = setting(500, "int", "transitions stored before the first update")
+    train_freq: int = setting(1, "int", "env steps per learning phase; 0 = one phase at the end of every episode")
+    gradient_steps: int = setting(1, "int", "gradient updates per learning phase")
+    sequential_fit: bool = setting(False, "bool", "apply a sampled batch as one-transition updates in a row")
+    optimism: float | None = setting(0.0, "float", "count-based optimistic value q_opt",
+                                     unset="off: plain ε-greedy")
+    optimism_decay: float = setting(0.5, "float", "κ of the optimism, [0, 1]")
+    prioritized: bool = setting(False, "bool", "prioritized replay (sum tree)")
+    per_alpha: float = setting(0.6, "float", "priority (|δ| + per_eps)^per_alpha, [0, 1]")
+    per_beta: float = setting(0.4, "float", "importance exponent β, annealed linearly to 1, [0, 1]")
+    per_beta_updates: int = setting(20_000, "int", "updates over which β reaches 1")
+    per_eps: float = setting(1e-3, "float", "priority offset")
+    # target network
+    target_update: int = setting(100, "int", "hard target copy every N learning phases (when tau is 0)")
+    tau: float = setting(0.0, "float", "soft target update θ' ← (1 − τ) θ' + τ θ after every update when > 0")
+    # exploration: the shared ε settings, the DQN family's defaults
+    epsilon: float = _eps("epsilon")
+    epsilon_min: float = _eps("epsilon_min")
+    epsilon_decay: float = _eps("epsilon_decay")
+    epsilon_schedule: str = _eps("epsilon_schedule")
+    epsilon_decay_episodes: int = _eps("epsilon_decay_episodes")
+    epsilon_decay_steps: int = setting(0, "int", "observation agents: ε linear from epsilon to epsilon_min over "
+                                                 "this many transitions; 0 = per episode")
+    # episodes and runtime
+    max_steps: int | None = setting(None, "int", "episode step limit the preset wants (the run's own wins)",
+                                    unset="the world's own")
+    threads: int = setting(1, "int", "torch.set_num_threads (process-wide); 0 = leave as is")
+    deterministic: bool = setting(True, "bool", "torch.use_deterministic_algorithms (process-wide)")
+    device: str = setting("auto", "str", "observation agents: where the networks run (auto: cuda when torch "
+                                         "sees a GPU)", choices=DEVICES)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        _choice("preset", self.preset, tuple(PRESETS))
-        _choice("encoding", self.encoding, ENCODINGS)
-        _choice("activation", self.activation, tuple(ACTIVATIONS))
-        _choice("loss", self.loss, LOSSES)
-        _choice("network", self.network, NETWORKS)
-        _choice("device", self.device, DEVICES)
+        check_choice("preset", self.preset, tuple(PRESETS))
+        check_choice("encoding", self.encoding, ENCODINGS)
+        check_choice("activation", self.activation, ACTIVATIONS)
+        check_choice("loss", self.loss, LOSSES)
+        check_choice("network", self.network, NETWORKS)
+        check_choice("device", self.device, DEVICES)
         if not self.hidden or min(self.hidden) < 1:
             raise ConfigError(f"hidden={list(self.hidden)!r} must list at least one layer size, each at least 1")
         for name in ("lr", "huber_delta", "per_eps"):
@@ -221,9 +198,13 @@ class DQNConfig:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
         self.epsilon_schedule_obj()
 
-    def epsilon_schedule_obj(self) -> EpsilonSchedule:
-        return EpsilonSchedule(self.epsilon_schedule, self.epsilon, self.epsilon_min,
-                               self.epsilon_decay, self.epsilon_decay_episodes)
+    def epsilon_config(self) -> EpsilonConfig:
+        """The shared ε settings of these options."""
+        return EpsilonConfig(self.epsilon, self.epsilon_min, self.epsilon_decay, self.epsilon_schedule,
+                             self.epsilon_decay_episodes)
+
+    def epsilon_schedule_obj(self):
+        return self.epsilon_config().schedule()
 
     def replace(self, **changes: Any) -> "DQNConfig":
         return make_config({**self.to_dict(), **changes})
@@ -233,11 +214,6 @@ class DQNConfig:
         d = dataclasses.asdict(self)
         d["hidden"] = list(self.hidden)
         return d
-
-
-def _choice(name: str, value: Any, options: tuple[str, ...]) -> None:
-    if value not in options:
-        raise ConfigError(f"unknown {name} {value!r} (choose from {', '.join(options)})")
 
 
 PRESETS: dict[str, dict[str, Any]] = {
@@ -263,49 +239,26 @@ PRESETS["arena"] = dict(
     warmup=5_000, train_freq=16, gradient_steps=1, tau=0.005, epsilon=1.0, epsilon_min=0.02,
     epsilon_decay_steps=300_000, optimism=None)
 
-OPTION_NAMES = tuple(f.name for f in fields(DQNConfig))
-_FIELD_TYPES = {f.name: f for f in fields(DQNConfig)}
+OPTION_NAMES = tuple(settings_of(DQNConfig))
 
 
-def _coerce(name: str, value: Any) -> Any:
-    """Turn strings (command-line ``key=value``, ROS parameters) into the option's type
-    (the one coercer, :mod:`gridnav_ros.core.base.values`).
+def coerce_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """DQN options (YAML, ``--dqn KEY=VALUE``, ROS ``dqn_options``) as field values: unknown keys and
+    bad values are a ConfigError naming them (the one coercer; ``optimism: off`` is None).
     """
-    default = getattr(DQNConfig(), name)
-    label = f"DQN option {name}"
-    if name == "hidden":
-        if isinstance(value, str):
-            value = [v for v in value.replace("[", "").replace("]", "").split(",") if v.strip()]
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{label}={value!r} must be a list of layer sizes")
-        return tuple(to_int(v, label) for v in value)
-    if name in ("max_steps", "optimism"):
-        if is_null(value) or (isinstance(value, str) and value.strip().lower() == "off"):
-            return None
-        return to_int(value, label) if name == "max_steps" else to_float(value, label)
-    if isinstance(default, bool):
-        return to_bool(value, label)
-    if isinstance(default, int):
-        return to_int(value, label)
-    if isinstance(default, float):
-        return to_float(value, label)
-    return coerce(value, "str", label)
+    options = dict(options or {})
+    if isinstance(options.get("optimism"), str) and options["optimism"].strip().lower() == "off":
+        options["optimism"] = None
+    return _coerce(DQNConfig, options, "DQN option", label="DQN option")
 
 
 def make_config(options: dict[str, Any] | None = None) -> DQNConfig:
     """A :class:`DQNConfig` from a preset (``options["preset"]``, default ``default``)
     overridden by the other keys of ``options``.  Unknown keys raise ConfigError.
     """
-    options = dict(options or {})
-    preset = options.get("preset", "default")
-    _choice("preset", preset, tuple(PRESETS))
-    merged = {**PRESETS[preset], **options, "preset": preset}
-    values = {}
-    for key, value in merged.items():
-        if key not in _FIELD_TYPES:
-            raise ConfigError(f"unknown DQN option {key!r}")
-        values[key] = _coerce(key, value)
-    return DQNConfig(**values)
+    values = coerce_options(options)
+    preset = values.get("preset", "default")
+    return DQNConfig(**{**coerce_options(PRESETS[preset]), **values, "preset": preset})
 
 
-__all__ = ["DQNConfig", "LOSSES", "OPTION_NAMES", "PRESETS", "make_config"]
+__all__ = ["ACTIVATIONS", "DQNConfig", "LOSSES", "OPTION_NAMES", "PRESETS", "coerce_options", "make_config"]
