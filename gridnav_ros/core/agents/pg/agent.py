@@ -87,7 +87,7 @@ class PolicyAgent:
 
     def __init__(self, n_in: int, actions: ActionSpec, config: PGConfig, *, table: np.ndarray | None = None,
                  seed: int = 0, num_envs: int = 1) -> None:
-        c = config.validate()
+        c = config
         if c.network != "mlp":
             raise ConfigError(f"PolicyAgent is the neural agent: network={c.network!r} is TabularActorCritic's")
         if actions.continuous and c.action == "discrete" or not actions.continuous and c.action == "gaussian":

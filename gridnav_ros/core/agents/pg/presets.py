@@ -42,63 +42,64 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from typing import Any
 
 from ...base.algorithms import PG_ALGORITHMS
-from ...base.errors import ConfigError, check_range, unknown_key_hint
-from ...base.values import coerce
+from ...base.errors import ConfigError, check_range
+from ...base.schema import check_choice, coerce_options, setting, settings_of
 
 NETWORKS = ("mlp", "tabular")
 ACTIONS = ("auto", "discrete", "gaussian")
 SCHEDULES = ("constant", "linear")
+ENCODINGS = ("onehot", "coords", "distance", "patch")
 
 
-@dataclass
+@dataclass(frozen=True)
 class PGConfig:
     """Every option of the policy-based agents (see the module docstring for what uses which)."""
 
-    algo: str = "ppo"
-    network: str = "mlp"                # mlp | tabular (actor_critic on integer-state worlds)
-    hidden: list[int] = field(default_factory=lambda: [64, 64])
-    activation: str = "tanh"            # tanh | relu
-    shared: bool = False                # one body for actor and critic (else two, as SB3's MlpPolicy)
-    ortho_init: bool = True             # orthogonal init: body √2, policy 0.01, value 1 (SB3, CleanRL)
-    encoding: str = "onehot"            # integer-state worlds: onehot | coords | distance | patch
-    action: str = "auto"                # auto (the env's space) | discrete | gaussian
-    log_std_init: float = 0.0
-    state_dependent_std: bool = False   # log σ from the network (else one learned vector)
-    squash: bool = False                # tanh-squash Gaussian actions into the action bounds
-    lr: float = 3e-4
-    lr_schedule: str = "constant"       # constant | linear (to 0 at total_steps)
-    critic_lr: float | None = None      # tabular actor-critic: the critic's step size (None: lr)
-    optimizer: str = "adam"             # adam | rmsprop
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    envs: int = 1                       # K synchronous environments (Gymnasium runs, the arena)
-    n_steps: int = 128                  # steps per environment per update (a2c, ppo)
-    episodes_per_update: int = 1        # reinforce
-    epochs: int = 10                    # ppo
-    batch_size: int = 64                # ppo minibatch
-    clip_range: float = 0.2             # ppo
-    clip_schedule: str = "constant"     # constant | linear (to 0 at total_steps)
-    clip_range_vf: float | None = None  # ppo: clip the value change (None: no clipping)
-    normalize_advantage: bool = True
-    ent_coef: float = 0.0
-    vf_coef: float = 0.5
-    max_grad_norm: float | None = 0.5
-    total_steps: int | None = None      # env steps the schedules run over (and a run's step budget)
-    threads: int = 1                    # torch threads
+    algo: str = setting("ppo", "str", "the algorithm (set by the run)", choices=PG_ALGORITHMS, noun="algorithm")
+    network: str = setting("mlp", "str", "mlp, or tabular: the tabular actor-critic (integer-state worlds)",
+                           choices=NETWORKS)
+    hidden: tuple[int, ...] = setting((64, 64), "ints", "hidden layer sizes")
+    activation: str = setting("tanh", "str", "hidden-layer activation", choices=("tanh", "relu"))
+    shared: bool = setting(False, "bool", "one body for actor and critic (else two, as SB3's MlpPolicy)")
+    ortho_init: bool = setting(True, "bool", "orthogonal init: body √2, policy 0.01, value 1 (SB3, CleanRL)")
+    encoding: str = setting("onehot", "str", "integer-state worlds: the state encoding", choices=ENCODINGS)
+    action: str = setting("auto", "str", "auto (the env's action space), discrete, or gaussian", choices=ACTIONS)
+    log_std_init: float = setting(0.0, "float", "Gaussian actions: initial log σ, [-20, 2]")
+    state_dependent_std: bool = setting(False, "bool", "log σ from the network (else one learned vector)")
+    squash: bool = setting(False, "bool", "tanh-squash Gaussian actions into the action bounds")
+    lr: float = setting(3e-4, "float", "learning rate (TrainConfig.alpha is not used)")
+    lr_schedule: str = setting("constant", "str", "constant, or linear to 0 at total_steps", choices=SCHEDULES)
+    critic_lr: float | None = setting(None, "float", "tabular actor-critic: the critic's step size", unset="lr")
+    optimizer: str = setting("adam", "str", "the optimizer", choices=("adam", "rmsprop"))
+    gamma: float = setting(0.99, "float", "discount factor, [0, 1]")
+    gae_lambda: float = setting(0.95, "float", "GAE λ, [0, 1] (1: Monte Carlo advantages)")
+    envs: int = setting(1, "int", "K synchronous environments (Gymnasium runs, the arena)")
+    n_steps: int = setting(128, "int", "a2c, ppo: steps per environment per update")
+    episodes_per_update: int = setting(1, "int", "reinforce: episodes per update")
+    epochs: int = setting(10, "int", "ppo: passes over each rollout")
+    batch_size: int = setting(64, "int", "ppo: minibatch size")
+    clip_range: float = setting(0.2, "float", "ppo: the surrogate's clip range, > 0")
+    clip_schedule: str = setting("constant", "str", "constant, or linear to 0 at total_steps", choices=SCHEDULES)
+    clip_range_vf: float | None = setting(None, "float", "ppo: clip the value change, > 0", unset="no clipping")
+    normalize_advantage: bool = setting(True, "bool", "normalise the advantages of each batch")
+    ent_coef: float = setting(0.0, "float", "entropy bonus coefficient")
+    vf_coef: float = setting(0.5, "float", "value loss coefficient")
+    max_grad_norm: float | None = setting(0.5, "float", "gradient norm clip, > 0", unset="no clipping")
+    total_steps: int | None = setting(None, "int", "env steps the schedules run over (and a run's step budget)",
+                                      unset="none")
+    threads: int = setting(1, "int", "torch threads")
 
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    def validate(self) -> "PGConfig":
-        for name, allowed in (("algo", PG_ALGORITHMS), ("network", NETWORKS), ("action", ACTIONS),
-                              ("lr_schedule", SCHEDULES), ("clip_schedule", SCHEDULES),
-                              ("activation", ("tanh", "relu")), ("optimizer", ("adam", "rmsprop"))):
-            if getattr(self, name) not in allowed:
-                raise ConfigError(f"pg option {name}={getattr(self, name)!r} is not one of: {', '.join(allowed)}")
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        for name, info in settings_of(PGConfig).items():
+            if info.allowed():
+                value = getattr(self, name)
+                if value not in info.allowed():
+                    raise ConfigError(f"pg option {name}={value!r} is not one of: {', '.join(info.allowed())}")
         if self.network == "tabular" and self.algo != "actor_critic":
             raise ConfigError(f"pg option network=tabular is the tabular actor-critic: algo actor_critic, "
                               f"not {self.algo}")
@@ -119,27 +120,24 @@ class PGConfig:
         for name in ("envs", "n_steps", "episodes_per_update", "epochs", "batch_size", "threads"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"pg option {name}={getattr(self, name)!r} must be at least 1")
-        if any(int(h) < 1 for h in self.hidden):
-            raise ConfigError(f"pg option hidden={self.hidden!r}: every layer needs at least 1 unit")
+        if not self.hidden or min(self.hidden) < 1:
+            raise ConfigError(f"pg option hidden={list(self.hidden)!r}: every layer needs at least 1 unit")
         if self.total_steps is not None and int(self.total_steps) < 1:
             raise ConfigError(f"pg option total_steps={self.total_steps!r} must be at least 1")
         if self.total_steps is None:
             for name in ("lr_schedule", "clip_schedule"):
                 if getattr(self, name) == "linear":
                     raise ConfigError(f"pg option {name}=linear needs total_steps (the steps it runs over)")
-        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (``hidden`` a list), safe for ``weights_only`` checkpoints."""
+        d = dataclasses.asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
 
 
-OPTION_NAMES = tuple(f.name for f in fields(PGConfig))
-_KINDS = {"algo": "str", "network": "str", "activation": "str", "shared": "bool", "ortho_init": "bool",
-          "encoding": "str", "action": "str", "log_std_init": "float", "state_dependent_std": "bool",
-          "squash": "bool", "lr": "float", "lr_schedule": "str", "critic_lr": "float", "optimizer": "str",
-          "gamma": "float", "gae_lambda": "float", "envs": "int", "n_steps": "int",
-          "episodes_per_update": "int", "epochs": "int", "batch_size": "int", "clip_range": "float",
-          "clip_schedule": "str", "clip_range_vf": "float", "normalize_advantage": "bool",
-          "ent_coef": "float", "vf_coef": "float", "max_grad_norm": "float", "total_steps": "int",
-          "threads": "int"}
-_OPTIONAL = {"critic_lr", "clip_range_vf", "max_grad_norm", "total_steps"}
+OPTION_NAMES = tuple(settings_of(PGConfig))
+
 
 #: Each algorithm's own defaults (over PGConfig's).
 ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -191,35 +189,38 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
 }
 
 
-def coerce_option(name: str, value: Any) -> Any:
-    """``value`` converted for option ``name`` (ConfigError naming it)."""
-    if name not in OPTION_NAMES:
-        raise ConfigError(f"unknown pg option {name!r}{unknown_key_hint(name, OPTION_NAMES + ('preset',))}")
-    if name == "hidden":
-        if isinstance(value, int) and not isinstance(value, bool):
-            value = [value]
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"pg option hidden={value!r} must be a list of layer widths, e.g. [64, 64]")
-        return [coerce(v, "int", "hidden") for v in value]
-    if name in _OPTIONAL and (value is None or (isinstance(value, str) and value.lower() in ("null", "none"))):
-        return None
-    return coerce(value, _KINDS[name], name)
+def _presets() -> tuple[str, ...]:
+    return tuple(PRESETS)
+
+
+@dataclass(frozen=True)
+class PGOptions(PGConfig):
+    """The schema of a ``pg`` mapping: PGConfig's options and the preset they start from (never built:
+    :func:`make_pg_config` resolves the mapping into a :class:`PGConfig`, whose checkpointed fields
+    hold no preset).
+    """
+
+    preset: str = setting("default", "str", "the preset the other options start from", choices=_presets,
+                          noun="pg preset")
+
+
+def coerce_pg_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """A ``pg`` mapping (YAML, ``--pg KEY=VALUE``, ROS ``pg_options``) as option values: unknown keys and
+    bad values are a ConfigError naming them (the one coercer).
+    """
+    return coerce_options(PGOptions, options, "pg option", label="pg option", noun="pg")
 
 
 def make_pg_config(algo: str, options: dict[str, Any] | None = None) -> PGConfig:
     """The validated options of ``algo``: PGConfig ← the algorithm's defaults ← the preset
     ``options["preset"]`` (``default``) ← the other ``options``.
     """
-    if algo not in PG_ALGORITHMS:
-        raise ConfigError(f"unknown policy-based algorithm {algo!r} (choose from {', '.join(PG_ALGORITHMS)})")
-    options = dict(options or {})
-    preset = options.pop("preset", "default")
-    if preset not in PRESETS:
-        raise ConfigError(f"unknown pg preset {preset!r} (choose from {', '.join(PRESETS)})")
-    cfg = PGConfig(algo=algo)
-    for layer in (ALGO_DEFAULTS[algo], PRESETS[preset][algo], options):
-        for key, value in layer.items():
-            setattr(cfg, key, coerce_option(key, value))
-    if cfg.algo != algo:
-        raise ConfigError(f"pg option algo={cfg.algo!r} contradicts the run's algorithm {algo!r}")
-    return cfg.validate()
+    check_choice("policy-based algorithm", algo, PG_ALGORITHMS)
+    values = coerce_pg_options(options)
+    preset = values.pop("preset", "default")
+    if values.get("algo", algo) != algo:
+        raise ConfigError(f"pg option algo={values['algo']!r} contradicts the run's algorithm {algo!r}")
+    layers = {}
+    for layer in (ALGO_DEFAULTS[algo], PRESETS[preset][algo]):
+        layers.update(coerce_pg_options(layer))
+    return PGConfig(**{**layers, **values, "algo": algo})
