@@ -136,8 +136,8 @@ import numpy as np
 
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
-from ..base.errors import ConfigError, unknown_key_hint
-from ..base.values import to_bool, to_float, to_int
+from ..base.errors import ConfigError
+from ..base.schema import coerce_options, setting, settings_of
 
 OBSERVATIONS = ("pixels", "scan", "state")
 ACTION_NAMES = ("stay", "up", "up-right", "right", "down-right", "down", "down-left", "left", "up-left")
@@ -154,31 +154,31 @@ WAVE = 16                      # obstacles per spawn: 8 directions x 2 speeds
 class ArenaConfig:
     """The arena's parameters; the defaults are seed 004's world (see the module docstring)."""
 
-    size: float = 400.0               # side of the square area [px]
-    dt: float = 1.0 / 60.0            # one frame [s]
-    max_frames: int = 3600            # episode cap (truncation)
-    frame_skip: int = 3               # frames per step (the action repeats)
-    spawn_every: int = 12             # frames between waves
-    fast_speed: float = 90.0          # obstacle speeds [px/s]
-    slow_speed: float = 60.0
-    offset_period: float = 1440.0     # frames of one turn of the spray pattern
-    radius: float = 5.0               # every object's radius [px] (ours)
-    agent_speed: float = 120.0        # [px/s] (ours)
-    start: tuple[float, float] = (200.0, 300.0)   # agent start (x, y) [px] (ours)
-    survive_reward: float = 0.1       # per frame survived
-    collision_reward: float = -1.0    # once, on a collision before max_frames
-    random_start: bool = False
-    start_clearance: float = 100.0    # random_start: at least this far from the centre [px]
-    random_phase: bool = False
-    speed_jitter: float = 0.0         # obstacle speed x U(1 - j, 1 + j)
-    action_noise: float = 0.0         # a step's action replaced by a uniformly random one with this probability
-    obs: str = "scan"
-    image_size: int = 160             # pixels: side of the frames
-    beams: int = 32                   # scan: rays over 360 degrees
-    max_range: float = 200.0          # scan: clip [px]
-    stack: int = 2                    # scan: steps of scans in one observation
-    nearest: int = 8                  # state: obstacles listed
-    time_feature: bool = False        # scan, state: end with the remaining time 1 - t / max_frames
+    size: float = setting(400.0, "float", "side of the square area (px)")
+    dt: float = setting(1.0 / 60.0, "float", "seconds of one frame")
+    max_frames: int = setting(3600, "int", "frames before an episode is truncated (the seed's 3600 = 60 s)")
+    frame_skip: int = setting(3, "int", "frames of one step (the action repeats)")
+    spawn_every: int = setting(12, "int", "frames between waves of 16 obstacles")
+    fast_speed: float = setting(90.0, "float", "speed of the fast obstacles (px/s)")
+    slow_speed: float = setting(60.0, "float", "speed of the slow obstacles (px/s)")
+    offset_period: float = setting(1440.0, "float", "frames of one turn of the spray pattern")
+    radius: float = setting(5.0, "float", "radius of the agent and of every obstacle (px; ours)")
+    agent_speed: float = setting(120.0, "float", "the agent's speed (px/s; ours)")
+    start: tuple[float, float] = setting((200.0, 300.0), "point", "agent start (x, y) in px, y down (ours)")
+    survive_reward: float = setting(0.1, "float", "reward per frame survived")
+    collision_reward: float = setting(-1.0, "float", "reward of a collision before max_frames (once)")
+    random_start: bool = setting(False, "bool", "a seeded uniform start at least start_clearance from the centre")
+    start_clearance: float = setting(100.0, "float", "random_start: distance from the centre (px)")
+    random_phase: bool = setting(False, "bool", "the spray pattern starts at a seeded random phase")
+    speed_jitter: float = setting(0.0, "float", "each obstacle's speed x U(1 - j, 1 + j), [0, 1)")
+    action_noise: float = setting(0.0, "float", "probability that a step's action is replaced by a random one")
+    obs: str = setting("scan", "str", "the agent's observation", choices=OBSERVATIONS, noun="arena observation")
+    image_size: int = setting(160, "int", "pixels: side of the frames")
+    beams: int = setting(32, "int", "scan: rays over 360 degrees")
+    max_range: float = setting(200.0, "float", "scan: range clip (px)")
+    stack: int = setting(2, "int", "scan: the last N steps' scans in one observation")
+    nearest: int = setting(8, "int", "state: obstacles listed")
+    time_feature: bool = setting(False, "bool", "scan, state: end with the remaining time 1 - t / max_frames")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", tuple(float(v) for v in self.start))
@@ -249,31 +249,24 @@ def remaining_time(frames, max_frames: int) -> np.ndarray:
     return (1.0 - np.asarray(frames, dtype=np.float64) / max_frames).astype(np.float32)
 
 
-ARENA_OPTIONS = tuple(f.name for f in dataclasses.fields(ArenaConfig))
+ARENA_OPTIONS = tuple(settings_of(ArenaConfig))
+#: The arena worlds (``gridnav train --world``): each one's ArenaConfig options over the defaults.
+ARENA_WORLDS: dict[str, dict[str, Any]] = {
+    "arena": {},
+    "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
+}
+
+
+def coerce_arena_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """Arena options (YAML, ``--arena KEY=VALUE``, the ROS ``arena_*`` parameters) as ArenaConfig values:
+    an unknown key or a bad value is a ConfigError naming it (the one coercer).
+    """
+    return coerce_options(ArenaConfig, options, "arena parameter", label="arena")
 
 
 def make_arena_config(options: dict[str, Any] | None = None) -> ArenaConfig:
     """An :class:`ArenaConfig` from plain options (YAML/command line); unknown keys raise ConfigError."""
-    options = dict(options or {})
-    values: dict[str, Any] = {}
-    defaults = ArenaConfig()
-    for key, value in options.items():
-        if key not in ARENA_OPTIONS:
-            raise ConfigError(f"unknown arena parameter {key!r}{unknown_key_hint(key, ARENA_OPTIONS)}")
-        default = getattr(defaults, key)
-        label = f"arena {key}"
-        if key == "start":
-            if not isinstance(value, (list, tuple)) or len(value) != 2:
-                raise ConfigError(f"arena start={value!r} must be two numbers (x, y) in px")
-            value = tuple(to_float(v, label) for v in value)
-        elif isinstance(default, bool):
-            value = to_bool(value, label)
-        elif isinstance(default, int):
-            value = to_int(value, label)
-        elif isinstance(default, float):
-            value = to_float(value, label)
-        values[key] = value
-    return ArenaConfig(**values)
+    return ArenaConfig(**coerce_arena_options(options))
 
 
 _NARROW = 4096         # above this many slots (K x S), a step checks only its candidate obstacles each frame
@@ -999,5 +992,6 @@ class VecArena:
                 np.stack([self.vx[k, live], self.vy[k, live]], axis=1))
 
 
-__all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ArenaConfig", "N_ACTIONS", "OBSERVATIONS",
-           "VecArena", "kernel_available", "make_arena_config", "step_outcome", "survival_reward"]
+__all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ARENA_WORLDS", "ArenaConfig", "N_ACTIONS",
+           "OBSERVATIONS", "VecArena", "coerce_arena_options", "kernel_available", "make_arena_config",
+           "step_outcome", "survival_reward"]

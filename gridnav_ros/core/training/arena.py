@@ -43,7 +43,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..arena.vec import ACTION_DIRECTIONS, N_ACTIONS, ArenaConfig, VecArena, arena_seeds
+from ..arena.vec import ACTION_DIRECTIONS, ARENA_WORLDS, N_ACTIONS, ArenaConfig, VecArena, arena_seeds
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeEnd, EpisodeRecord
 from ..base.algorithms import PG_ALGORITHMS
@@ -315,10 +315,6 @@ def survival_table(rows: dict[str, np.ndarray]) -> list[dict[str, Any]]:
 
 #: The arena worlds ``gridnav train --world`` knows: the seed's deterministic arena and our
 #: randomised variant (random start, spawn phase and ±20 % obstacle speeds).
-ARENA_WORLDS: dict[str, dict[str, Any]] = {
-    "arena": {},
-    "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
-}
 ARENA_ALGOS = ("dqn", "random") + PG_ALGORITHMS
 
 
@@ -582,7 +578,7 @@ def format_arena_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "ArenaLearner", "EpisodeTally", "SurvivalTally", "arena_agent",
+__all__ = ["ARENA_ALGOS", "POLICIES", "ArenaLearner", "EpisodeTally", "SurvivalTally", "arena_agent",
            "arena_config",
            "evaluate",
            "format_arena_summary", "heuristic_actions", "is_arena", "run_arena", "survival_table", "train_arena"]
