@@ -140,14 +140,14 @@ def textbook_dyna_q(s2_table, r_table, term_table, start, max_steps, episodes, a
 
 def _setup(episodes: int, planning: str, n: int, seed: int):
     cfg = TrainConfig(world="maze25", algo="dyna_q", episodes=episodes, seed=seed, planning=planning,
-                      planning_steps=n).validate()
+                      planning_steps=n)
     world = build_world(cfg)
     return cfg, world, build_agent(cfg, world.n_states, world.n_actions, world)
 
 
 def run_ours(episodes: int, planning: str, n: int, seed: int, kernel: bool, score: bool = False) -> dict:
     cfg, world, agent = _setup(episodes, planning, n, seed)
-    scorer = PolicyScorer(world, cfg.gamma) if score else None
+    scorer = PolicyScorer(world, cfg.discount) if score else None
     t0 = time.perf_counter()
     recs = train(world, agent, episodes, scorer=scorer, kernel=kernel)
     wall = time.perf_counter() - t0
@@ -164,8 +164,9 @@ def run_textbook(fn, episodes: int, n: int, seed: int) -> dict:
     r = np.array([[outs[0][1] for _, outs in row] for row in fast], dtype=np.float64)
     term = np.array([[outs[0][2] for _, outs in row] for row in fast], dtype=np.bool_)
     assert s2.shape == (S, A) and not world.stochastic
-    args = (s2, r, term, world.start_state, world.max_steps, episodes, cfg.alpha, cfg.gamma, cfg.epsilon,
-            cfg.epsilon_min, cfg.epsilon_decay, n, seed)
+    eps = cfg.epsilon_config
+    args = (s2, r, term, world.start_state, world.max_steps, episodes, cfg.alpha, cfg.discount, eps.epsilon,
+            eps.epsilon_min, eps.epsilon_decay, n, seed)
     t0 = time.perf_counter()
     _, steps = fn(*args)
     wall = time.perf_counter() - t0

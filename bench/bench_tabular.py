@@ -50,7 +50,7 @@ def bench(algo: str, seeds: list[int], episodes: int, planning: str = "vectorize
     rows = []
     for seed in seeds:
         cfg = TrainConfig(world="maze25", algo=algo, episodes=episodes, seed=seed,
-                          planning_steps=100 if algo == "dyna_q" else 0, planning=planning).validate()
+                          planning_steps=100 if algo == "dyna_q" else 0, planning=planning)
         t0 = time.perf_counter()
         summary, _, _ = run_training(cfg, write=False)
         summary["bench_wall_s"] = time.perf_counter() - t0

@@ -38,12 +38,9 @@ agent_node:
     max_steps: 0             # 0: the world's own (maze25: 500)
     reward: ""               # "": the world's own
     alpha: 0.8
-    gamma: 0.9
-    epsilon: 0.7
-    epsilon_min: 0.01
-    epsilon_decay: 0.9
-    epsilon_schedule: exponential
-    epsilon_decay_episodes: 100
+    # gamma and the epsilon settings are left unset: each algorithm family's own applies (tabular
+    # gamma 0.9, epsilon 0.7 -> 0.01 by x0.9; DQN and PG their preset's).  A value set here applies
+    # to every algorithm, e.g. gamma: 0.95
     planning_steps: 100
     planning: vectorized
     q_init: 0.0

@@ -53,7 +53,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .core.base.errors import ConfigError
-from .nodes.params import NODES, SHARED, check_params, read_params_file, train_config
+from .nodes.params import ALIASES, NODES, SHARED, check_params, read_params_file, train_config
 
 EXIT_USAGE = 2
 STOP_GRACE_S = 5.0
@@ -182,8 +182,9 @@ def set_param(params: dict[str, dict[str, Any]], key: str, value: Any, node: str
 
     A node-specific entry beats a /** one in ROS 2, so setting a shared value
     also removes the key from every node's own section.  The launcher's flags
-    and the launch files' arguments go through here.
+    and the launch files' arguments go through here.  An alias (``algo``) sets its parameter (``algorithm``).
     """
+    key = ALIASES.get(key, key)
     params.setdefault(node, {})[key] = value
     if node == SHARED:
         for name in NODES:

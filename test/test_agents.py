@@ -156,7 +156,7 @@ def test_bad_agent_settings(kwargs, message):
 
 
 def test_factory_builds_what_the_config_says():
-    cfg = TrainConfig(world="grid3", algo="sarsa", alpha=0.3, seed=4).validate()
+    cfg = TrainConfig(world="grid3", algo="sarsa", alpha=0.3, seed=4)
     w = build_world(cfg)
     a = build_agent(cfg, w.n_states, w.n_actions, w)
     assert a.algorithm == "sarsa" and a.alpha == 0.3 and a.n_planning == 0

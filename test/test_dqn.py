@@ -24,7 +24,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from gridnav_ros.core.training.config import TrainConfig, dqn_options  # noqa: E402
+from gridnav_ros.core.training.config import TrainConfig  # noqa: E402
 from gridnav_ros.core.agents.dqn import (Batch, DQNAgent, ReplayBuffer, SumTree,  # noqa: E402
                                          encoding_table, make_config, train_parallel)
 from gridnav_ros.core.agents.dqn.network import QNetwork  # noqa: E402
@@ -336,8 +336,10 @@ def test_option_precedence_preset_then_explicit_trainconfig_then_dqn_dict():
     cfg = TrainConfig(algo="dqn", gamma=0.7, max_steps=50, dqn={"preset": "thesis", "epsilon_min": 0.2})
     agent = make_dqn_agent(cfg, world.n_states, 4, world)
     assert agent.gamma == 0.7 and agent.config.epsilon_min == 0.2 and world.max_steps == 50
-    assert dqn_options(TrainConfig(gamma=0.7, dqn={"gamma": 0.8}))["gamma"] == 0.8
-    assert "gamma" not in dqn_options(TrainConfig())               # tabular default = not set
+    assert TrainConfig(algo="dqn", gamma=0.7, dqn={"gamma": 0.8}).dqn_config.gamma == 0.8
+    assert TrainConfig(algo="dqn").dqn_config.gamma == 0.95 and TrainConfig().gamma is None   # unset: the preset's
+    explicit = TrainConfig(algo="dqn", gamma=0.9, epsilon=0.7).dqn_config       # set: applied, also at the
+    assert (explicit.gamma, explicit.epsilon) == (0.9, 0.7)                     # tabular defaults' values
 
 
 # ------------------------------------------------------------ checkpoints

@@ -47,7 +47,7 @@ WORLDS = [  # (world, robot, random_start, episodes): deterministic, wind, slip,
 
 def setup(world="grid4", algo="dyna_q", planning="vectorized", n=15, robot=None, random_start=False, seed=3):
     cfg = TrainConfig(world=world, algo=algo, seed=seed, planning=planning, planning_steps=n, robot=robot,
-                      random_start=random_start).validate()
+                      random_start=random_start)
     w = build_world(cfg)
     return cfg, w, build_agent(cfg, w.n_states, w.n_actions, w)
 
@@ -69,7 +69,7 @@ def run(kernel, episodes, score=True, **kw):
     Python's policy evaluation on both paths, and slow).
     """
     cfg, w, agent = setup(**kw)
-    scorer = PolicyScorer(w, cfg.gamma) if score and not w.stochastic else None
+    scorer = PolicyScorer(w, cfg.discount) if score and not w.stochastic else None
     recs = train(w, agent, episodes, scorer=scorer, kernel=kernel)
     return state(w, agent, recs)
 
@@ -171,7 +171,7 @@ def test_compiled_scorer_equals_the_python_scorer():
     rng = np.random.default_rng(0)
     for world, robot in (("maze25", None), ("grid4", "ssmr"), ("cliff", None)):
         cfg, w, _ = setup(world, robot=robot)
-        scorer = PolicyScorer(w, cfg.gamma)
+        scorer = PolicyScorer(w, cfg.discount)
         fast = tk.KernelScorer(scorer)
         starts = w.start_states()
         for i in range(30):   # random tables, coarse values (ties), and one that solves the world
@@ -228,10 +228,10 @@ def digest():
     out = {"kernel_available": tabular_kernel.available()}
     for world, algo, planning in (("windy5", "dyna_q", "sequential"), ("frozenlake4", "sarsa", "vectorized"),
                                   ("grid4", "dyna_q", "vectorized")):
-        cfg = TrainConfig(world=world, algo=algo, seed=5, planning=planning, planning_steps=10).validate()
+        cfg = TrainConfig(world=world, algo=algo, seed=5, planning=planning, planning_steps=10)
         w = build_world(cfg)
         agent = build_agent(cfg, w.n_states, w.n_actions, w)
-        recs = train(w, agent, 30, scorer=PolicyScorer(w, cfg.gamma), kernel=True)
+        recs = train(w, agent, 30, scorer=PolicyScorer(w, cfg.discount), kernel=True)
         out[world] = {"Q": agent.Q.tolist(), "rng": agent.rng.bit_generator.state["state"],
                       "records": [(r.steps, r.return_, r.success, r.collisions, r.epsilon, r.greedy_steps,
                                    r.greedy_optimal) for r in recs]}

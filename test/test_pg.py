@@ -365,17 +365,18 @@ def test_ppo_in_the_arena_writes_the_arena_run_folder(tmp_path):
 
 
 def test_the_arena_policy_agents_default_to_the_arena_preset():
-    from gridnav_ros.core.training.arena import arena_agent, arena_config
+    from gridnav_ros.core.training.arena import arena_agent
     from gridnav_ros.core.agents.pg.presets import PRESETS
 
     def agent(pg):
         cfg = make_config({"world": "arena", "obs": "scan", "algo": "ppo", "num_envs": 2, "pg": pg})
-        return arena_agent(cfg, arena_config(cfg)).config
+        assert cfg.pg_config == arena_agent(cfg, cfg.arena_config).config      # the agent is built from it
+        return cfg.pg_config
 
     for key, value in PRESETS["arena"]["ppo"].items():
-        assert getattr(agent({}), key) == value, key
-    assert agent({"batch_size": 64}).batch_size == 64 and agent({}).hidden == [256, 256]
-    assert agent({"preset": "default"}).hidden == [64, 64]
+        assert agent({}).to_dict()[key] == value, key
+    assert agent({"batch_size": 64}).batch_size == 64 and agent({}).hidden == (256, 256)
+    assert agent({"preset": "default"}).hidden == (64, 64)
 
 
 def test_a_continuous_velocity_command_in_the_arena(tmp_path):

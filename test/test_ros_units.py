@@ -211,13 +211,13 @@ def test_episode_runner_reproduces_run_episode(settings):
     cfg = load_config(None, dict(settings, episodes=15))
     ref_world = headless_world(cfg)
     ref_agent = build_agent(cfg, ref_world.n_states, ref_world.n_actions, ref_world)
-    ref = train(ref_world, ref_agent, cfg.episodes, scorer=PolicyScorer(ref_world, cfg.gamma))
+    ref = train(ref_world, ref_agent, cfg.episodes, scorer=PolicyScorer(ref_world, cfg.discount))
 
     sim = headless_world(cfg)                               # what sim_node steps
     model = build_world(cfg)           # what agent_node models
     agent = build_agent(cfg, model.n_states, model.n_actions, model)
     runner = EpisodeRunner(agent, OutcomeTable(model), model.max_steps)
-    scorer = PolicyScorer(model, cfg.gamma)
+    scorer = PolicyScorer(model, cfg.discount)
     got = []
     for ep in range(cfg.episodes):
         s, _ = sim.reset()

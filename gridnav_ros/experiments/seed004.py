@@ -37,8 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena.vec import ArenaConfig, VecArena
-from ..core.training.arena import ARENA_WORLDS, evaluate, train_arena
+from ..core.arena.vec import ARENA_WORLDS, ArenaConfig, VecArena
+from ..core.training.arena import evaluate, train_arena
 from .report import Report, fmt
 from .study import StudyContext
 
@@ -93,12 +93,12 @@ class AvoidanceResult:
 
 
 def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
-    from ..core.training.arena import arena_agent, arena_config
+    from ..core.training.arena import arena_agent
     from ..core.training.config import make_config
 
     cfg = make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
                        "dqn": dict(options)})
-    config = arena_config(cfg)
+    config = cfg.arena_config
     agent = arena_agent(cfg, config)
     t0 = time.perf_counter()
     records = train_arena(config, agent, episodes, num_envs=num_envs, seed=seed)
@@ -110,12 +110,12 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
     from ..core.arena.vec import make_arena_config
-    from ..core.training.arena import arena_agent, arena_config, train_pg_arena
+    from ..core.training.arena import arena_agent, train_pg_arena
     from ..core.training.config import make_config
 
     cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
-    config = arena_config(cfg)
+    config = cfg.arena_config
     agent = arena_agent(cfg, config)
     noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
     steps: list[int] = []

@@ -32,10 +32,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..core.training.config import TrainConfig, pg_options
+from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from ..core.records.metrics import RunSummary
-from ..core.agents.pg import ActionSpec, PolicyAgent, make_pg_config
+from ..core.agents.pg import ActionSpec, PolicyAgent
 from ..core.agents.pg.vector import train_vector
 from .pool import EnvPool
 
@@ -44,7 +44,7 @@ CHECKPOINT = PolicyAgent.CHECKPOINT
 
 def pool_agent(cfg: TrainConfig, pool: EnvPool) -> PolicyAgent:
     """The policy agent of ``cfg`` for ``pool``'s spaces (K = its size)."""
-    c = make_pg_config(cfg.algo, pg_options(cfg))
+    c = cfg.pg_config
     if c.network == "tabular":
         raise ConfigError(f"network=tabular learns over a world's states one environment at a time: "
                           f"not on {pool.name!r} with K environments (use a built-in world)")
@@ -96,7 +96,7 @@ def run_pg_env(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | 
     from ..core.records.runlog import RunLogger, default_run_dir, read_records
     from ..core.records.tensorboard import has_loss, training_loss
 
-    c = make_pg_config(cfg.algo, pg_options(cfg))
+    c = cfg.pg_config
     done = 0
     stats = RunSummary(cfg.window)
     logger = run_dir = None

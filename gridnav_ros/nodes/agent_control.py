@@ -41,6 +41,7 @@ which is sim time under ``use_sim_time``.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import json
 import math
@@ -161,11 +162,11 @@ def agent_config(p: dict[str, Any]) -> TrainConfig:
     if p["mode"] == "eval":
         if not p["policy"]:
             raise ConfigError("parameter policy must name a policy file in mode eval")
-        cfg.epsilon, cfg.epsilon_min, cfg.epsilon_schedule = 0.0, 0.0, "constant"
+        cfg = dataclasses.replace(cfg, epsilon=0.0, epsilon_min=0.0, epsilon_schedule="constant")
     if p["policy"]:
         check_policy_file(p["policy"])
     preload(cfg)            # torch, if the agent needs it: at start, not in the middle of an episode
-    return cfg.validate()
+    return cfg
 
 
 class AgentController:

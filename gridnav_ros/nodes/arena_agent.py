@@ -15,7 +15,7 @@
 """The arena agent as a pure controller (no rclpy): what ``agent_node`` runs with ``world: arena``.
 
 The learner is the headless one -- :class:`~gridnav_ros.core.training.arena.ArenaLearner` over
-``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are
+``arena_agent(cfg, cfg.arena_config)`` with one arena -- and the calls are
 :func:`~gridnav_ros.core.training.arena.train_arena`'s, in its order, so a lock-step run
 repeats ``gridnav train --world arena --envs 1`` episode for episode.
 
@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from ..core.arena.vec import ArenaConfig, remaining_time, step_outcome
-from ..core.training.arena import ArenaLearner, EpisodeTally, arena_agent, arena_config
+from ..core.training.arena import ArenaLearner, EpisodeTally, arena_agent
 from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
@@ -80,7 +80,7 @@ def arena_agent_config(p: dict[str, Any]) -> TrainConfig:
     if p["stepping"] != "lockstep":
         raise ConfigError("parameter stepping=realtime: the arena agent runs in lockstep only (sim_node "
                           "itself runs realtime)")
-    config = arena_config(cfg)
+    config = cfg.arena_config
     if config.obs == "state":
         raise ConfigError("parameter obs=state has no ROS interface (the obstacles' true state): use scan or pixels")
     return dataclasses.replace(cfg, num_envs=1)
@@ -137,7 +137,7 @@ class ArenaAgentController:
         self.p = params
         self.cfg = cfg
         self.port = port
-        self.config = arena_config(cfg)
+        self.config = cfg.arena_config
         self.scale = params["arena_scale"]
         self.agent = arena_agent(cfg, self.config)
         self.learner = ArenaLearner(self.agent, 1)

@@ -32,7 +32,6 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import Image, LaserScan, Range
 from std_srvs.srv import Trigger
 
-from ..core.training.arena import arena_config
 from . import compat, qos
 from .arena_sim import ArenaSim, ArenaState, command_action
 from .common import CmdVelMatcher, GridnavNode
@@ -57,7 +56,7 @@ class ArenaSimNode(GridnavNode):
     @classmethod
     def configure(cls, params):
         """The arena's config (a bad arena parameter: one line before ROS starts)."""
-        return arena_config(train_config(params))
+        return train_config(params).arena_config
 
     def __init__(self, context, argv: Sequence[str] = (), preflight=None) -> None:
         super().__init__(context, argv, preflight)

@@ -59,7 +59,7 @@ from rclpy.node import Node
 from ..core.base.errors import ConfigError
 from . import compat
 from .distro import choose_stamped
-from .params import ROS_BUILTIN, ParamSpec, read_params_file, validate
+from .params import ALIASES, ROS_BUILTIN, ParamSpec, canonical_params, read_params_file, validate
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -73,8 +73,11 @@ INT64_MAX = 2 ** 63 - 1
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     """The ROS parameter descriptor of ``spec``: type, range, choices, read-only."""
     d = ParameterDescriptor(description=spec.description, read_only=not spec.dynamic)
-    if spec.kind in _ROS_TYPES:
+    if spec.kind in _ROS_TYPES and spec.default is not None:
         d.type = _ROS_TYPES[spec.kind]
+    elif spec.kind in _ROS_TYPES:
+        d.dynamic_typing = True         # unset by default (the algorithm's or the world's own), or a value
+        d.additional_constraints = f"a {spec.kind}, or unset"
     else:
         d.dynamic_typing = True         # a cell: [row, col], or unset
         d.additional_constraints = "[row, col] of two non-negative integers, or unset ([] / null)"
@@ -142,8 +145,8 @@ def params_files(argv: Sequence[str]) -> list[str]:
 
 def declare_parameters(node: Node, specs: Sequence[ParamSpec], argv: Sequence[str] = ()) -> dict[str, Any]:
     """Declare every parameter of ``specs`` on ``node``; the checked values (see the module docstring)."""
-    overrides = {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()}
-    cli = command_line_params(argv, node.get_name())
+    overrides = canonical_params({name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()})
+    cli = canonical_params(command_line_params(argv, node.get_name()))
     overrides.update(cli)
     values: dict[str, Any] = {}
     for s in specs:
@@ -168,7 +171,7 @@ def _report_unknown(node: Node, declared: set[str], cli: dict[str, Any], argv: S
             if key == name:
                 given.update({k: f"--params-file {path} ({name})" for k in section})
     for key, where in given.items():
-        if key not in declared and not node.has_parameter(key):
+        if ALIASES.get(key, key) not in declared and not node.has_parameter(key):
             logger.warning(f"ignoring unknown parameter {key!r} from {where}: {name} does not declare it")
 
 
@@ -190,7 +193,7 @@ def preflight_params(specs: Sequence[ParamSpec], node_name: str, argv: Sequence[
             continue            # reported by the node (a warning): rcl has its own view of the file
         given.update(sections.get("/**", {}))
         given.update(sections.get(name, {}))
-    given.update(command_line_params(argv, name))
+    given.update(canonical_params(command_line_params(argv, name)))
     declared = {s.name for s in specs} | set(ROS_BUILTIN)
     return validate(specs, {k: v for k, v in given.items() if k in declared})
 

@@ -50,10 +50,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from ..core.training.config import MAX_PLANNING_STEPS, TrainConfig, coerce_setting, read_yaml_mapping
+from ..core.agents.exploration import EPSILON_FIELDS
+from ..core.arena.vec import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
 from ..core.base.errors import ConfigError, unknown_key_hint
-from ..core.worlds.rewards import REWARD_NAMES
+from ..core.base.schema import settings_of
 from ..core.base.values import coerce
+from ..core.training.config import (MAX_PLANNING_STEPS, PLANNING, ROBOTS, SETTINGS, TrainConfig, make_config,
+                                    read_yaml_mapping)
+from ..core.worlds.rewards import REWARD_NAMES
 
 #: Marker default of ``enable_stamped_cmd_vel``: resolved from the ROS distribution at start-up.
 DISTRO_DEFAULT = "<by distro>"
@@ -64,6 +68,8 @@ NODES = ("sim_node", "agent_node", "trainer_node")
 KINDS = ("bool", "int", "float", "str", "cell")
 #: Parameters rclpy declares on every node itself: accepted in any node's section, never mapped.
 ROS_BUILTIN = ("use_sim_time", "start_type_description_service")
+#: Other spellings of a parameter in a parameters file or a ``-p`` rule (the command line's names).
+ALIASES = {"algo": "algorithm"}
 
 
 @dataclass(frozen=True)
@@ -137,7 +143,7 @@ def _robot_specs() -> list[ParamSpec]:
     return [
         _spec("robot", "holonomic", "str", "robot model: holonomic (Twist linear.x/linear.y, one "
               "cell per command) or ssmr (skid-steer: linear.x and angular.z)",
-              choices=("holonomic", "ssmr"), train="robot"),
+              choices=ROBOTS, train="robot"),
         _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2,
               train="heading_bins"),
         _spec("control_period", 1.0, "float", "seconds one action takes: one grid move or one "
@@ -161,32 +167,37 @@ def _episode_specs() -> list[ParamSpec]:
     ]
 
 
+def _meaning(name: str) -> str:
+    """What TrainConfig's setting ``name`` means (its documented line; where unset, what applies)."""
+    info = SETTINGS[name]
+    return info.help + (f"; unset: {info.unset}" if info.unset else "")
+
+
 def _hyper_specs() -> list[ParamSpec]:
     d = TrainConfig()
-    return [
-        _spec("alpha", d.alpha, "float", "learning rate, (0, 1]", minimum=0.0,
-              exclusive_minimum=True, maximum=1.0, train="alpha"),
-        _spec("gamma", d.gamma, "float", "discount factor, [0, 1]", minimum=0.0, maximum=1.0,
-              train="gamma"),
-        _spec("epsilon", d.epsilon, "float", "initial exploration rate ε", minimum=0.0, maximum=1.0,
-              train="epsilon"),
-        _spec("epsilon_min", d.epsilon_min, "float", "floor of ε", minimum=0.0, maximum=1.0,
-              train="epsilon_min"),
-        _spec("epsilon_decay", d.epsilon_decay, "float", "ε factor per episode (exponential)",
-              minimum=0.0, maximum=1.0, train="epsilon_decay"),
-        _spec("epsilon_schedule", d.epsilon_schedule, "str", "ε schedule",
-              choices=("exponential", "linear", "constant"), train="epsilon_schedule"),
-        _spec("epsilon_decay_episodes", d.epsilon_decay_episodes, "int",
-              "episodes of the linear schedule", minimum=1, train="epsilon_decay_episodes"),
-        _spec("planning_steps", d.planning_steps, "int", "Dyna-Q planning steps per real step",
-              minimum=0, maximum=MAX_PLANNING_STEPS, train="planning_steps"),
-        _spec("planning", d.planning, "str", "Dyna-Q planning: vectorized or sequential",
-              choices=("vectorized", "sequential"), train="planning"),
-        _spec("q_init", d.q_init, "float", "initial Q value", train="q_init"),
+    unit = dict(minimum=0.0, maximum=1.0)
+    ranges = {"epsilon": unit, "epsilon_min": unit, "epsilon_decay": unit, "epsilon_decay_episodes": dict(minimum=1)}
+    out = [
+        _spec("alpha", d.alpha, "float", _meaning("alpha"), minimum=0.0, exclusive_minimum=True, maximum=1.0,
+              train="alpha"),
+        _spec("gamma", None, "float", _meaning("gamma"), minimum=0.0, maximum=1.0, train="gamma"),
+    ]
+    for name in EPSILON_FIELDS:         # unset: the algorithm family's own (core.agents.exploration)
+        if SETTINGS[name].kind == "str":
+            out.append(_spec(name, "", "str", _meaning(name).replace("; unset:", "; '':"),
+                             choices=("",) + SETTINGS[name].allowed(), train=name))
+        else:
+            out.append(_spec(name, None, SETTINGS[name].kind, _meaning(name), train=name, **ranges[name]))
+    return out + [
+        _spec("planning_steps", d.planning_steps, "int", _meaning("planning_steps"), minimum=0,
+              maximum=MAX_PLANNING_STEPS, train="planning_steps"),
+        _spec("planning", d.planning, "str", _meaning("planning"), choices=PLANNING, train="planning"),
+        _spec("q_init", d.q_init, "float", _meaning("q_init"), train="q_init"),
         _spec("dqn_options", "", "str", "DQN options as a YAML/JSON mapping, e.g. "
-              "'{double: true, lr: 5.0e-4}' (see core.dqn)", train="dqn"),
+              "'{double: true, lr: 5.0e-4}' (see core.agents.dqn.presets)", train="dqn"),
         _spec("pg_options", "", "str", "policy-gradient options (reinforce, actor_critic, a2c, ppo) as a "
-              "YAML/JSON mapping, e.g. '{preset: grid, clip_range: 0.1}' (see core.pg)", train="pg"),
+              "YAML/JSON mapping, e.g. '{preset: grid, clip_range: 0.1}' (see docs/policy_gradient.md)",
+              train="pg"),
     ]
 
 
@@ -206,13 +217,12 @@ def _arena_specs() -> list[ParamSpec]:
     """The arena worlds' parameters (``arena``, ``arena_random``; see :mod:`gridnav_ros.core.arena.vec`).
 
     ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.vec.ArenaConfig`'s ``<option>`` (start:
-    ``arena_start_x``, ``arena_start_y``) where it differs from the arena's default -- the
-    default leaves the world's own value (``arena_random``: random start and phase, ±20 %
-    speeds) -- and is ignored in the grid worlds.
+    ``arena_start_x``, ``arena_start_y``) when it is set; unset, the world has its own value
+    (``arena_random``: random start and phase, ±20 % speeds; the table shows the ``arena``
+    world's).  Ignored in the grid worlds.
     """
-    from ..core.arena.vec import ArenaConfig, OBSERVATIONS
-
     d = ArenaConfig()
+    kinds = {name: info.kind for name, info in settings_of(ArenaConfig).items()}
     px = "(px; one px is arena_scale m)"
     rows = [
         ("size", "float", "side of the square arena " + px, dict(minimum=0.0, exclusive_minimum=True)),
@@ -253,36 +263,33 @@ def _arena_specs() -> list[ParamSpec]:
               "on every topic)", minimum=0.0, exclusive_minimum=True),
     ]
     for name, kind, text, kw in rows:
-        default = d.start[0] if name == "start_x" else d.start[1] if name == "start_y" else getattr(d, name)
-        default = float(default) if kind == "float" else default
-        out.append(_spec(ARENA_PREFIX + name, default, kind, "arena worlds: " + text,
-                         train="arena." + name, **kw))
+        value = d.start[0] if name == "start_x" else d.start[1] if name == "start_y" else getattr(d, name)
+        kind = kinds.get(name, kind)
+        shown = str(value).lower() if isinstance(value, bool) else repr(float(value)) if kind == "float" else value
+        out.append(_spec(ARENA_PREFIX + name, None, kind, f"arena worlds: {text}; unset: the world's own "
+                         f"(arena: {shown})", train="arena." + name, **kw))
     return out
 
 
 def is_arena_world(world: Any) -> bool:
-    from ..core.training.arena import ARENA_WORLDS
-
     return world in ARENA_WORLDS
 
 
 def arena_options(p: Mapping[str, Any]) -> dict[str, Any]:
-    """The ``cfg.arena`` options of checked parameters: the arena_* values that are not the default."""
-    from ..core.arena.vec import ArenaConfig
-
-    d = ArenaConfig()
+    """The ``cfg.arena`` options of checked parameters: every arena_* value that is set (the start from
+    ``arena_start_x`` and ``arena_start_y``, the arena's default for the one not set).
+    """
     out: dict[str, Any] = {}
-    start = list(d.start)
+    start = list(ArenaConfig().start)
     for name, value in p.items():
         if not name.startswith(ARENA_PREFIX) or name == "arena_scale" or value is None:
             continue
         option = name[len(ARENA_PREFIX):]
         if option in ("start_x", "start_y"):
             start["xy".index(option[-1])] = float(value)
-        elif value != getattr(d, option):
+            out["start"] = start
+        else:
             out[option] = value
-    if tuple(start) != tuple(d.start):
-        out["start"] = start
     return out
 
 
@@ -398,13 +405,13 @@ def trainer_specs() -> list[ParamSpec]:
     """Parameters of ``trainer_node``."""
     return _world_specs() + [
         _spec("robot", "holonomic", "str", "robot model of the sim (for optimal_steps)",
-              choices=("holonomic", "ssmr"), train="robot"),
+              choices=ROBOTS, train="robot"),
         _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2,
               train="heading_bins"),
         _spec("episodes", TrainConfig.episodes, "int", "stop after this many episodes", minimum=1,
               train="episodes"),
         _spec("algorithm", TrainConfig.algo, "str", "algorithm name for the run folder and "
-              "records (the agent's own report wins)", train="algo"),
+              "records (the agent's own report wins)", choices=_algorithms(), train="algo"),
         _spec("window", 100, "int", "moving window of success_rate and mean_return", minimum=1,
               train="window"),
         _spec("out", "runs", "str", "base folder of run folders", train="out"),
@@ -434,10 +441,12 @@ def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], node: str = 
              unknown: bool = False) -> dict[str, Any]:
     """Checked values of every parameter in ``specs`` (defaults fill what ``values`` lacks).
 
-    With ``unknown`` true, a key of ``values`` that no spec declares is an error.
+    With ``unknown`` true, a key of ``values`` that no spec declares is an error.  A key may be
+    an alias (:data:`ALIASES`: ``algo`` for ``algorithm``).
     """
     specs = list(specs)
     names = {s.name for s in specs}
+    values = canonical_params(values)
     if unknown:
         for key in values:
             if key not in names and key not in ROS_BUILTIN:
@@ -449,13 +458,26 @@ def validate(specs: Iterable[ParamSpec], values: Mapping[str, Any], node: str = 
     return {s.name: s.check(values.get(s.name, s.default)) for s in specs}
 
 
+def canonical_params(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with every alias (:data:`ALIASES`) replaced by its parameter's name; an alias and its
+    parameter given different values is a ConfigError.
+    """
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        name = ALIASES.get(key, key)
+        if name != key and name in values and values[name] != value:
+            raise ConfigError(f"parameter {key}={value!r} and {name}={values[name]!r} name the same parameter")
+        out[name] = value
+    return out
+
+
 def train_config(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> TrainConfig:
     """The :class:`TrainConfig` a node's checked parameters describe (validated).
 
-    Every spec with a ``train`` field sets it; ROS's "unset" spellings (``''``,
-    and ``0`` for ``max_steps``) leave the config's default.
+    Every spec with a ``train`` field sets it when set; ROS's "unset" spellings (None,
+    ``''``, and ``0`` for ``max_steps`` and ``cell_size``) leave the setting unset.
     """
-    return _config_from(_train_values(p, specs))
+    return make_config(_options_parsed(_train_values(p, specs)))
 
 
 def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> dict[str, Any]:
@@ -479,7 +501,8 @@ def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None
     return out
 
 
-def _config_from(values: Mapping[str, Any]) -> TrainConfig:
+def _options_parsed(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The settings with ``dqn_options`` and ``pg_options`` read as YAML mappings."""
     import yaml
 
     values = dict(values)
@@ -492,9 +515,7 @@ def _config_from(values: Mapping[str, Any]) -> TrainConfig:
             if not isinstance(opts, dict):
                 raise ConfigError(f"parameter {param}={values[key]!r} must be a YAML mapping")
             values[key] = opts
-    from ..core.training.config import make_config
-
-    return make_config(values)
+    return values
 
 
 def _all_specs() -> list[ParamSpec]:
@@ -531,7 +552,10 @@ def read_params_file(path: str | Path, nodes: Iterable[str] | None = NODES) -> d
         if known is not None and key != SHARED and key not in known:
             raise ConfigError(f"config file {str(path)!r}: unknown node {name!r} "
                               f"(nodes: {', '.join(known)}, or /** for all)")
-        out.setdefault(key, {}).update(section["ros__parameters"])
+        try:
+            out.setdefault(key, {}).update(canonical_params(section["ros__parameters"]))
+        except ConfigError as exc:
+            raise ConfigError(f"config file {str(path)!r}: {name!r}: {exc}") from None
     return out
 
 
@@ -597,21 +621,21 @@ def training_settings(params: Mapping[str, Mapping[str, Any]], where: str = "") 
 
 
 def _agreement_key(name: str, value: Any) -> Any:
+    from ..core.base.schema import coerce_value, defaults_of
+
     try:
-        return coerce_setting(name, value)
+        return coerce_value(SETTINGS[name], value, name, defaults_of(TrainConfig)[name])
     except ConfigError:
         return value
 
 
 def load_params_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> TrainConfig:
     """``gridnav train --config``: a flat settings file or a ROS parameters file, then ``overrides``."""
-    from ..core.training.config import is_ros_params, make_config
+    from ..core.training.config import is_ros_params
 
     data = read_yaml_mapping(path)
     if is_ros_params(data):
-        settings = training_settings(read_params_file(path), str(path))
-        cfg = _config_from(settings)
-        return make_config(cfg.to_dict(), dict(overrides or {}))
+        data = _options_parsed(training_settings(read_params_file(path), str(path)))
     return make_config(data, dict(overrides or {}))
 
 

@@ -96,7 +96,7 @@ def defaults_of(cls) -> dict[str, Any]:
 
 
 def check_choice(label: str, value: Any, choices: Sequence[str]) -> None:
-    """ConfigError ``unknown <label> 'x' (choose from ...)`` unless ``value`` is one of ``choices``."""
+    """Refuse ``value`` unless it is one of ``choices``: ``unknown <label> 'x' (choose from ...)``."""
     if value not in choices:
         raise ConfigError(f"unknown {label} {value!r} (choose from {', '.join(map(str, choices))})")
 

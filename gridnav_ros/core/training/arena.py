@@ -353,31 +353,15 @@ def is_arena(world: str | None) -> bool:
     return world in ARENA_WORLDS
 
 
-def arena_config(cfg) -> ArenaConfig:
-    """The :class:`ArenaConfig` of a TrainConfig: the world's variant, then ``cfg.arena``, then ``cfg.obs``."""
-    from ..arena.vec import make_arena_config
-
-    options = {**ARENA_WORLDS[cfg.world], **(cfg.arena or {})}
-    if cfg.obs is not None:
-        options["obs"] = cfg.obs
-    if cfg.max_steps is not None:
-        options["max_frames"] = int(cfg.max_steps) * int(options.get("frame_skip", ArenaConfig.frame_skip))
-    return make_arena_config(options)
-
-
 def arena_agent(cfg, config: ArenaConfig):
-    """The DQN of a TrainConfig for this arena: preset ``arena`` (scan, state) or ``seed004``
-    (pixels) unless ``cfg.dqn`` names one; ``cfg.gamma``/ε fields apply as for the grids.
+    """The DQN of a TrainConfig for this arena (:attr:`~gridnav_ros.core.training.config.TrainConfig.dqn_config`:
+    preset ``arena`` for scan and state, ``seed004`` for pixels, unless ``cfg.dqn`` names one), or its policy agent.
     """
     if cfg.algo in PG_ALGORITHMS:
         return _pg_arena_agent(cfg, config)
-    from ..agents.dqn import make_config
-    from .config import dqn_options
     from ..agents.dqn.observations import ObservationDQNAgent
 
-    options = dqn_options(cfg)
-    options.setdefault("preset", "seed004" if config.obs == "pixels" else "arena")
-    agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, make_config(options),
+    agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, cfg.dqn_config,
                                 seed=cfg.seed, actors=cfg.num_envs, max_steps=config.max_steps)
     if cfg.policy:
         agent.load(cfg.policy)
@@ -391,16 +375,12 @@ def _pg_arena_agent(cfg, config: ArenaConfig):
     continuous velocity command ``(vx, vy)`` in units of the agent's speed (a diagonal Gaussian;
     :meth:`~gridnav_ros.core.arena.vec.VecArena.step_velocity`) instead of the 9 actions.
     """
-    from ..agents.pg import make_pg_config
-    from .config import pg_options
     from ..agents.pg.agent import ActionSpec, PolicyAgent
 
     if config.obs == "pixels":
         raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels need "
                           "a convolutional network: use algo dqn")
-    options = pg_options(cfg)
-    options.setdefault("preset", "arena")
-    c = make_pg_config(cfg.algo, options)
+    c = cfg.pg_config
     if c.network == "tabular":
         raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
     actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" else ActionSpec(n=N_ACTIONS)
@@ -464,7 +444,7 @@ def run_arena(cfg, on_episode=None, write: bool = True, overwrite: bool = False,
     if cfg.algo not in ARENA_ALGOS:
         raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from {', '.join(ARENA_ALGOS)}; "
                           "the heuristic baseline is in `gridnav experiment run s004_avoidance`)")
-    config = arena_config(cfg)
+    config = cfg.arena_config
     if cfg.algo in PG_ALGORITHMS and cfg.workers:
         raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
                           "processes are the DQN's actors)")
@@ -579,6 +559,5 @@ def format_arena_summary(s: dict[str, Any]) -> str:
 
 
 __all__ = ["ARENA_ALGOS", "POLICIES", "ArenaLearner", "EpisodeTally", "SurvivalTally", "arena_agent",
-           "arena_config",
            "evaluate",
            "format_arena_summary", "heuristic_actions", "is_arena", "run_arena", "survival_table", "train_arena"]

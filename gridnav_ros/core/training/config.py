@@ -12,214 +12,338 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Training configuration: one validated dataclass shared by the CLI, YAML files and ROS nodes.
+"""The training configuration: one frozen, validated :class:`TrainConfig`, the schema every reader shares.
 
-Every field has the thesis's default (seed 003, table 3.1).  :func:`load_config`
-merges, in order: the defaults, settings from a file, then explicit overrides
-such as command-line flags.  Values are converted by the one coercer
-(:mod:`gridnav_ros.core.base.values`); unknown keys and out-of-range values raise
-:class:`~gridnav_ros.core.base.errors.ConfigError` naming them.
+``gridnav train``'s flags (:mod:`gridnav_ros.cli`), flat YAML files, ROS parameters files
+and the nodes' parameters (:mod:`gridnav_ros.nodes.params`), sweep files
+(:mod:`gridnav_ros.runmany.sweep`) and ``config.json`` in a run folder all become a
+TrainConfig through :func:`make_config`, so an option means the same everywhere and is
+checked once, when the config is made -- before any world or agent is built.  Each
+field is a :func:`~gridnav_ros.core.base.schema.setting`: its kind, meaning and choices
+are declared with it, and the command line's flags and help are generated from them.
 
-A settings file is either *flat* (``world: maze25``, ``alpha: 0.5``: the field
-names below, plus the aliases ``algorithm`` and ``n_planning``) or a ROS 2
-parameters file (``<node>: {ros__parameters: {...}}``).  A ROS file is read by
-:func:`gridnav_ros.nodes.params.load_params_config` -- the same table of node
-parameters the nodes declare and the launcher checks -- so that a key a node
-would honour is never silently dropped by ``gridnav train``.
+:func:`make_config` merges, in order: the defaults, then each mapping of settings (a
+file, then explicit overrides such as command-line flags).  Keys are field names or
+their aliases (``algorithm`` for ``algo``, ``n_planning`` for ``planning_steps``);
+the option mappings ``dqn``, ``pg`` and ``arena`` merge key by key; a value of None
+leaves what the earlier layers set.  Values go through the one coercer; unknown keys
+and bad values are a one-line :class:`~gridnav_ros.core.base.errors.ConfigError`
+naming them.
+
+What a user sets is what applies -- also a value equal to some default.  The settings
+that several agent families share, ``gamma`` and the ε settings, are None unless set:
+"the agent's own".  Where each option of a run comes from, lowest to highest precedence:
+
+* :attr:`TrainConfig.epsilon_config` (the tabular agents): their family's ε defaults
+  (:data:`~gridnav_ros.core.agents.exploration.EPSILON_DEFAULTS`) ← the ε settings set;
+  :attr:`TrainConfig.discount`: ``gamma``, or :data:`TABULAR_GAMMA`;
+* :attr:`TrainConfig.dqn_config` (``algo: dqn``): the preset ``dqn["preset"]``
+  (default ``default``; in the arena worlds ``arena`` for the ``scan`` and ``state``
+  observations, ``seed004`` for ``pixels``) ← ``gamma`` and the ε settings, where set ←
+  the other keys of ``dqn``.  ``alpha`` (the tabular step size) is never used: the
+  learning rate is ``dqn["lr"]``;
+* :attr:`TrainConfig.pg_config` (the policy-based agents): the algorithm's defaults ←
+  the preset ``pg["preset"]`` (default ``default``; in the arena worlds ``arena``) ←
+  ``gamma``, where set ← the other keys of ``pg``.  ``alpha`` and ε are not used (the
+  step size is ``pg["lr"]``; the policy explores by sampling);
+* :attr:`TrainConfig.arena_config` (the arena worlds): the arena's defaults ← the
+  world's variant (:data:`~gridnav_ros.core.arena.vec.ARENA_WORLDS`) ← ``arena`` ←
+  ``obs``, where set ← ``max_frames = max_steps × frame_skip``, where set.
+
+A settings file is either *flat* (``world: maze25``, ``alpha: 0.5``: the field names
+below and their aliases) or a ROS 2 parameters file (``<node>: {ros__parameters:
+{...}}``).  A ROS file is read by :func:`gridnav_ros.nodes.params.load_params_config`
+-- the same table of node parameters the nodes declare and the launcher checks -- so
+that a key a node would honour is never silently dropped by ``gridnav train``.
+:meth:`TrainConfig.to_dict` is what a run folder's ``config.json`` holds: the settings,
+None where unset, which :func:`make_config` reads back into the same config
+(``gridnav train --resume``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
-from ..base.errors import ConfigError, check_range, unknown_key_hint
-from ..base.values import coerce, is_null
+from ..agents.dqn.presets import coerce_options as coerce_dqn_options
+from ..agents.dqn.presets import make_config as make_dqn_config
+from ..agents.exploration import EPSILON_DEFAULTS, EPSILON_FIELDS, EpsilonConfig, epsilon_defaults
+from ..agents.pg.presets import coerce_pg_options, make_pg_config
+from ..arena.vec import ARENA_WORLDS, OBSERVATIONS, ArenaConfig, coerce_arena_options
+from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
+from ..base.errors import ConfigError, check_range
+from ..base.schema import canonical_key, coerce_value, setting, settings_of
+from ..worlds.rewards import REWARD_NAMES
 
 ROBOTS = ("holonomic", "ssmr")
+PLANNING = ("vectorized", "sequential")
 #: The most Dyna-Q planning steps per real step (vectorised planning holds arrays of this length).
 MAX_PLANNING_STEPS = 1_000_000
+#: The tabular agents' discount when ``gamma`` is not set (the thesis's, seed 003 table 3.1).
+TABULAR_GAMMA = 0.9
+#: The option mappings: each is the options of a sub-config, merged key by key over the layers.
+OPTION_MAPPINGS = ("dqn", "pg", "arena")
 
 
-@dataclass
+def _world_names() -> tuple[str, ...]:
+    from ..worlds.registry import WORLD_NAMES
+
+    return WORLD_NAMES + tuple(ARENA_WORLDS)
+
+
+_EPS = settings_of(EpsilonConfig)
+_EPS_UNSET = "the algorithm family's: tabular {t}, dqn {d}"
+
+
+def _eps(name: str) -> Any:
+    info = _EPS[name]
+    tabular, dqn = (getattr(epsilon_defaults(a), name) for a in ("q_learning", "dqn"))
+    return setting(None, info.kind, info.help, choices=info.choices, noun=info.noun, group="agent",
+                   unset=_EPS_UNSET.format(t=tabular, d=dqn))
+
+
+@dataclass(frozen=True)
 class TrainConfig:
-    """Settings of one training run (headless or over ROS)."""
+    """Settings of one training run (headless or over ROS); every field is documented where it is declared.
 
-    world: str = "maze25"
-    algo: str = "dyna_q"
-    episodes: int = 1000
-    seed: int = 1
-    robot: str | None = None            # holonomic: grid moves; ssmr: the skid-steer robot; None: the world's own
-    heading_bins: int = 8               # ssmr: discrete headings
-    reward: str | None = None           # None: the world's own reward
-    max_steps: int | None = None        # None: the world's own limit (maze25: 500)
-    random_start: bool = False
-    start: list[int] | None = None
-    goal: list[int] | None = None
-    cell_size: float | None = None      # metres per agent cell over the map (None: the map's resolution)
-    robot_radius: float = 0.0           # metres: obstacles inflated by it (with cell_size)
-    unknown_blocked: bool = True        # map_server maps: unknown cells are obstacles
-    alpha: float = 0.8
-    gamma: float = 0.9
-    epsilon: float = 0.7
-    epsilon_min: float = 0.01
-    epsilon_decay: float = 0.9
-    epsilon_schedule: str = "exponential"
-    epsilon_decay_episodes: int = 100
-    planning_steps: int = 100
-    planning: str = "vectorized"
-    q_init: float = 0.0
-    window: int = 100                   # moving window of success_rate / mean_return
-    out: str | None = None              # base folder of run folders (default runs/)
-    run_dir: str | None = None          # the run folder itself (default: a new one under out)
-    plot: bool = True                   # write curves.png
-    tensorboard: str | None = None      # a folder of TensorBoard runs: this run's scalars (core.tensorboard)
-    policy: str | None = None           # a Q-table / checkpoint to start from
-    dqn: dict[str, Any] = field(default_factory=dict)   # DQN options (see core.dqn)
-    pg: dict[str, Any] = field(default_factory=dict)    # policy-gradient options (see core.pg)
-    env: str | None = None              # a Gymnasium environment id instead of a world
-    obs: str | None = None              # arena worlds: pixels | scan | state (None: scan)
-    arena: dict[str, Any] = field(default_factory=dict)   # arena parameters (see core.arena)
-    num_envs: int = 16                  # arena worlds: arenas stepped together
-    workers: int = 0                    # arena worlds: processes stepping them (0: this process)
-    eval_episodes: int = 100            # arena worlds: greedy evaluation episodes after training
+    Made through :func:`make_config` (or directly, with values of the right kinds), it is
+    validated when made; the resolved options of its agent and arena are
+    :attr:`epsilon_config`, :attr:`discount`, :attr:`dqn_config`, :attr:`pg_config` and
+    :attr:`arena_config` (see the module docstring).
+    """
 
-    def validate(self) -> "TrainConfig":
-        from ..agents.tabular import EpsilonSchedule
+    # the world
+    world: str = setting("maze25", "str", "built-in world (gridnav worlds), arena world, or a map file (ASCII "
+                         "or map_server YAML)", choices=_world_names, closed=False, group="world")
+    env: str | None = setting(None, "str", "a Gymnasium environment id instead of a world (e.g. FrozenLake-v1)",
+                              unset="none (a world)", group="world")
+    reward: str | None = setting(None, "str", "reward function", choices=REWARD_NAMES, unset="the world's own",
+                                 group="world")
+    max_steps: int | None = setting(None, "int", "steps per episode before truncation",
+                                    unset="the world's own (maze25: 500)", group="world")
+    random_start: bool = setting(False, "bool", "start each episode in a random free cell", group="world")
+    start: tuple[int, int] | None = setting(None, "cell", "start cell [row, col]", unset="the world's own",
+                                            group="world", metavar=("ROW", "COL"))
+    goal: tuple[int, int] | None = setting(None, "cell", "goal cell [row, col]", unset="the world's own",
+                                           group="world", metavar=("ROW", "COL"))
+    robot: str | None = setting(None, "str", "holonomic (grid moves) or ssmr (the skid-steer robot)",
+                                choices=ROBOTS, unset="the world's own (holonomic; ssmr_maze25: ssmr)",
+                                group="world")
+    heading_bins: int = setting(8, "int", "ssmr: discrete headings", group="world")
+    cell_size: float | None = setting(None, "float", "learn on coarse cells of M metres over the map (a whole "
+                                      "multiple of its resolution), as agent_node's cell_size does",
+                                      unset="the map's own cells", group="world", metavar="M")
+    robot_radius: float = setting(0.0, "float", "with cell_size: inflate obstacles by the robot's radius (m)",
+                                  group="world", metavar="M")
+    unknown_blocked: bool = setting(True, "bool", "map_server maps: unknown cells are obstacles",
+                                    flag="--unknown-free", group="world")
+    # the arena worlds
+    obs: str | None = setting(None, "str", "arena worlds: the agent's observation", choices=OBSERVATIONS,
+                              unset="scan", noun="arena observation", group="arena")
+    arena: dict[str, Any] = setting(None, "mapping", "arena parameters (core.arena.vec.ArenaConfig), e.g. "
+                                    "--arena radius=6 --arena beams=64", factory=dict, group="arena",
+                                    metavar="KEY=VALUE")
+    num_envs: int = setting(16, "int", "arena worlds: arenas stepped together", flag="--envs", group="arena",
+                            metavar="K")
+    workers: int = setting(0, "int", "arena worlds: step the arenas in N worker processes (seed 004's parallel "
+                           "actors; 0: in this process)", group="arena", metavar="N")
+    eval_episodes: int = setting(100, "int", "arena worlds: greedy evaluation episodes after training (0: none)",
+                                 group="arena", metavar="N")
+    # the agent
+    algo: str = setting("dyna_q", "str", "the learning algorithm", choices=ALGORITHMS, aliases=("algorithm",),
+                        noun="algorithm", group="agent")
+    episodes: int = setting(1000, "int", "episodes to train", group="agent")
+    seed: int = setting(1, "int", "seed of the world and the agent", group="agent")
+    alpha: float = setting(0.8, "float", "tabular learning rate, (0, 1]", group="agent")
+    gamma: float | None = setting(None, "float", "discount factor, [0, 1]", group="agent",
+                                  unset=f"the agent's own: tabular {TABULAR_GAMMA}, DQN and PG their preset's")
+    epsilon: float | None = _eps("epsilon")
+    epsilon_min: float | None = _eps("epsilon_min")
+    epsilon_decay: float | None = _eps("epsilon_decay")
+    epsilon_schedule: str | None = _eps("epsilon_schedule")
+    epsilon_decay_episodes: int | None = _eps("epsilon_decay_episodes")
+    planning_steps: int = setting(100, "int", "Dyna-Q planning steps n per real step", aliases=("n_planning",),
+                                  group="agent")
+    planning: str = setting("vectorized", "str", "Dyna-Q planning order", choices=PLANNING, group="agent")
+    q_init: float = setting(0.0, "float", "initial Q value", group="agent")
+    policy: str | None = setting(None, "str", "start from this Q-table (.npz) or DQN / policy checkpoint (.pt)",
+                                 unset="none", group="agent")
+    dqn: dict[str, Any] = setting(None, "mapping", "DQN options (core.agents.dqn.presets), e.g. --dqn double=true "
+                                  "--dqn lr=5e-4", factory=dict, group="agent", metavar="KEY=VALUE")
+    pg: dict[str, Any] = setting(None, "mapping", "policy-gradient options (docs/policy_gradient.md), e.g. --pg "
+                                 "lr=1e-3 --pg clip_range=0.1", factory=dict, group="agent", metavar="KEY=VALUE")
+    # the records
+    window: int = setting(100, "int", "moving window of success_rate and mean_return", group="output")
+    out: str | None = setting(None, "str", "base folder of run folders", unset="runs", flag="", group="output")
+    run_dir: str | None = setting(None, "str", "the run folder", flag="--out", group="output",
+                                  unset="a new one, <out>/<world>-<algo>-s<seed>-<time>")
+    plot: bool = setting(True, "bool", "write curves.png (no: skips matplotlib, most of a short run's time)",
+                         flag="--no-plot", group="output")
+    tensorboard: str | None = setting(None, "str", "also write TensorBoard scalars (rollout/ep_rew_mean, "
+                                      "train/loss, ...) to DIR/<run folder name> (docs/tensorboard.md)",
+                                      unset="none", group="output", metavar="DIR")
 
-        if self.robot is not None and self.robot not in ROBOTS:
-            raise ConfigError(f"robot={self.robot!r} is not one of: {', '.join(ROBOTS)}")
-        if int(self.heading_bins) < 2:
+    def __post_init__(self) -> None:
+        for name, info in SETTINGS.items():         # the one coercer: direct construction is checked too
+            value = coerce_value(info, getattr(self, name), name, _DEFAULTS[name], info.noun or name)
+            if info.kind == "cell" and value is not None:
+                value = tuple(value)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "dqn", coerce_dqn_options(self.dqn))
+        object.__setattr__(self, "pg", coerce_pg_options(self.pg))
+        object.__setattr__(self, "arena", coerce_arena_options(self.arena))
+        self._check()
+        self._resolve()
+
+    def _check(self) -> None:
+        if self.heading_bins < 2:
             raise ConfigError(f"heading_bins={self.heading_bins!r} must be at least 2")
         check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
-        check_range("gamma", self.gamma, 0.0, 1.0)
-        EpsilonSchedule(self.epsilon_schedule, self.epsilon, self.epsilon_min,
-                        self.epsilon_decay, self.epsilon_decay_episodes)
+        if self.gamma is not None:
+            check_range("gamma", self.gamma, 0.0, 1.0)
         for name in ("episodes", "window"):
-            if int(getattr(self, name)) < 1:
+            if getattr(self, name) < 1:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
-        if int(self.planning_steps) < 0:
+        if self.planning_steps < 0:
             raise ConfigError(f"planning_steps={self.planning_steps!r} must not be negative")
-        if int(self.planning_steps) > MAX_PLANNING_STEPS:
+        if self.planning_steps > MAX_PLANNING_STEPS:
             raise ConfigError(f"planning_steps={self.planning_steps!r} is more than {MAX_PLANNING_STEPS:,} "
                               "(each real step would plan that many updates)")
-        if self.start is not None and self.goal is not None and list(self.start) == list(self.goal):
+        if self.start is not None and self.goal is not None and self.start == self.goal:
             raise ConfigError(f"start={list(self.start)} is the goal: an episode would end before it began")
         if self.cell_size is not None:
             check_range("cell_size", self.cell_size, 0.0, math.inf, low_open=True)
         check_range("robot_radius", self.robot_radius, 0.0, math.inf)
-        if self.max_steps is not None and int(self.max_steps) < 1:
+        if self.max_steps is not None and self.max_steps < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
-        if (self.obs is not None or self.arena) and self.world not in ("arena", "arena_random"):
+        if (self.obs is not None or self.arena) and self.world not in ARENA_WORLDS:
             what = "obs" if self.obs is not None else "arena"
-            raise ConfigError(f"{what} is a setting of the arena worlds (arena, arena_random), not of {self.world!r}")
-        if int(self.num_envs) < 1:
+            raise ConfigError(f"{what} is a setting of the arena worlds ({', '.join(ARENA_WORLDS)}), "
+                              f"not of {self.world!r}")
+        if self.num_envs < 1:
             raise ConfigError(f"num_envs={self.num_envs!r} must be at least 1 (K arenas)")
-        if int(self.workers) < 0 or int(self.workers) > int(self.num_envs):
+        if self.workers < 0 or self.workers > self.num_envs:
             raise ConfigError(f"workers={self.workers!r} must lie in 0..num_envs ({self.num_envs})")
-        if int(self.eval_episodes) < 0:
+        if self.eval_episodes < 0:
             raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
-        if int(self.seed) < 0:
+        if self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must not be negative")
-        from ..agents.pg.presets import make_pg_config
-        from ..base.algorithms import PG_ALGORITHMS
 
-        if self.algo in PG_ALGORITHMS:          # the options a node or a run would build its agent from
-            make_pg_config(self.algo, pg_options(self))
-        return self
+    def _resolve(self) -> None:
+        """Build (and so validate) every sub-config this run uses, once; options given for an agent
+        the run does not use are checked as far as they can be without it.
+        """
+        given = {k: getattr(self, k) for k in ("gamma",) + EPSILON_FIELDS if getattr(self, k) is not None}
+        family = epsilon_defaults(self.algo)
+        eps = dataclasses.replace(family or EPSILON_DEFAULTS["tabular"],         # checked, whoever uses it
+                                  **{k: v for k, v in given.items() if k != "gamma"})
+        if family is None or self.algo == "dqn":
+            eps = None                  # DQN's ε is in its options; the policy agents have none
+        arena = self._arena_config() if self.world in ARENA_WORLDS else None
+        dqn = pg = None
+        if self.algo == "dqn":
+            preset = "default" if arena is None else "seed004" if arena.obs == "pixels" else "arena"
+            dqn = make_dqn_config({"preset": preset, **given, **self.dqn})
+        elif self.dqn:
+            make_dqn_config(self.dqn)
+        if self.algo in PG_ALGORITHMS:
+            shared = {"gamma": given["gamma"]} if "gamma" in given else {}
+            pg = make_pg_config(self.algo, {"preset": "default" if arena is None else "arena", **shared, **self.pg})
+        for name, value in (("_epsilon", eps), ("_arena", arena), ("_dqn", dqn), ("_pg", pg)):
+            object.__setattr__(self, name, value)
+
+    def _arena_config(self) -> ArenaConfig:
+        options = {**ARENA_WORLDS[self.world], **self.arena}
+        if self.obs is not None:
+            options["obs"] = self.obs
+        if self.max_steps is not None:
+            options["max_frames"] = self.max_steps * int(options.get("frame_skip", ArenaConfig.frame_skip))
+        return ArenaConfig(**options)
+
+    @property
+    def epsilon_config(self) -> EpsilonConfig | None:
+        """The ε settings of a tabular agent (its family's defaults ← the ε settings set); None for the others
+        (DQN's are in :attr:`dqn_config`; the policy-based agents have no ε).
+        """
+        return self._epsilon
 
     def epsilon_schedule_obj(self):
-        from ..agents.tabular import EpsilonSchedule
+        """The tabular agent's ε schedule (:attr:`epsilon_config`)."""
+        return self._epsilon.schedule()
 
-        return EpsilonSchedule(self.epsilon_schedule, self.epsilon, self.epsilon_min,
-                               self.epsilon_decay, self.epsilon_decay_episodes)
+    @property
+    def discount(self) -> float:
+        """The discount the agent uses: ``gamma`` where set, else its own (tabular :data:`TABULAR_GAMMA`)."""
+        if self._dqn is not None:
+            return self._dqn.gamma
+        if self._pg is not None:
+            return self._pg.gamma
+        return TABULAR_GAMMA if self.gamma is None else self.gamma
+
+    @property
+    def dqn_config(self):
+        """The DQN's options (:class:`~gridnav_ros.core.agents.dqn.presets.DQNConfig`; ``algo: dqn`` only,
+        else None).
+        """
+        return self._dqn
+
+    @property
+    def pg_config(self):
+        """The policy agent's options (:class:`~gridnav_ros.core.agents.pg.presets.PGConfig`; the policy-based
+        algorithms only, else None).
+        """
+        return self._pg
+
+    @property
+    def arena_config(self) -> ArenaConfig | None:
+        """The arena of an arena world (:class:`~gridnav_ros.core.arena.vec.ArenaConfig`), else None."""
+        return self._arena
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """The settings (None where unset), as ``config.json`` holds them; :func:`make_config` reads them back."""
+        d = dataclasses.asdict(self)
+        for name in ("start", "goal"):
+            if d[name] is not None:
+                d[name] = list(d[name])
+        return d
 
 
-#: TrainConfig fields that also mean something to DQN, and the DQN option each sets.
-DQN_SHARED_FIELDS = {"gamma": "gamma", "epsilon": "epsilon", "epsilon_min": "epsilon_min",
-                     "epsilon_decay": "epsilon_decay", "epsilon_schedule": "epsilon_schedule",
-                     "epsilon_decay_episodes": "epsilon_decay_episodes"}
+SETTINGS = settings_of(TrainConfig)
+_DEFAULTS = {f.name: (f.default_factory() if f.default is dataclasses.MISSING else f.default)
+             for f in dataclasses.fields(TrainConfig)}
+FIELD_NAMES = tuple(SETTINGS)
 
 
-def dqn_options(cfg: TrainConfig) -> dict[str, Any]:
-    """The DQN options of ``cfg``, lowest to highest precedence:
+def setting_name(key: Any) -> str:
+    """The field a settings key names (a field name, an alias, or ``-`` for ``_``); ConfigError otherwise."""
+    return canonical_key(TrainConfig, key, "setting")
 
-    1. the preset ``cfg.dqn["preset"]`` (``default`` if absent) -- it defines every option;
-    2. the TrainConfig fields ``gamma``, ``epsilon``, ``epsilon_min``, ``epsilon_decay``,
-       ``epsilon_schedule``, ``epsilon_decay_episodes`` -- but only those whose value differs
-       from TrainConfig's own (tabular) default, i.e. that a user set (``--gamma 0.99``);
-       setting one to exactly the tabular default is indistinguishable from not setting it,
-       so use ``cfg.dqn`` for that;
-    3. the other keys of ``cfg.dqn`` (any option of :class:`~gridnav_ros.core.agents.dqn.presets.DQNConfig`).
 
-    ``cfg.alpha`` (the tabular step size) is never used: the learning rate is ``dqn["lr"]``.
+def merge_settings(*layers: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The mappings of settings, later ones winning key by key (the option mappings too): the keys are
+    field names (aliases resolved, unknown keys a ConfigError), a None value leaves the earlier layers'.
     """
-    base = TrainConfig()
-    options: dict[str, Any] = {}
-    for field_name, option in DQN_SHARED_FIELDS.items():
-        value = getattr(cfg, field_name)
-        if value != getattr(base, field_name):
-            options[option] = value
-    options.update(cfg.dqn or {})
-    return options
+    merged: dict[str, Any] = {}
+    for layer in layers:
+        for key, value in (layer or {}).items():
+            name = setting_name(key)
+            if value is None:
+                continue
+            if name in OPTION_MAPPINGS:
+                if not isinstance(value, Mapping):
+                    raise ConfigError(f"{name}={value!r} must be a mapping of options")
+                merged[name] = {**merged.get(name, {}), **value}
+            else:
+                merged[name] = value
+    return merged
 
 
-#: TrainConfig fields that also set a pg option when a user set them (differ from TrainConfig's default).
-PG_SHARED_FIELDS = {"gamma": "gamma"}
-
-
-def pg_options(cfg: TrainConfig) -> dict[str, Any]:
-    """The pg options of ``cfg``, lowest to highest precedence: the preset ``cfg.pg["preset"]``
-    over the algorithm's defaults; ``cfg.gamma`` where it differs from TrainConfig's own
-    default (``--gamma 0.95``); the other keys of ``cfg.pg``.  ``cfg.alpha`` and the ε
-    settings are not used (the step size is ``pg["lr"]``; the policy explores by sampling).
-    """
-    base = TrainConfig()
-    options: dict[str, Any] = {}
-    for field_name, option in PG_SHARED_FIELDS.items():
-        if getattr(cfg, field_name) != getattr(base, field_name):
-            options[option] = getattr(cfg, field_name)
-    options.update(cfg.pg or {})
-    return options
-
-
-FIELD_NAMES = tuple(f.name for f in fields(TrainConfig))
-ALIASES = {"algorithm": "algo", "n_planning": "planning_steps"}
-
-#: The value kind of each field (see :mod:`gridnav_ros.core.base.values`); "optional" fields
-#: (default None) also take a null.
-FIELD_KINDS: dict[str, str] = {
-    "world": "str", "algo": "str", "episodes": "int", "seed": "int", "robot": "str",
-    "heading_bins": "int", "reward": "str", "max_steps": "int", "random_start": "bool",
-    "start": "cell", "goal": "cell", "cell_size": "float", "robot_radius": "float",
-    "unknown_blocked": "bool", "alpha": "float", "gamma": "float", "epsilon": "float",
-    "epsilon_min": "float", "epsilon_decay": "float", "epsilon_schedule": "str",
-    "epsilon_decay_episodes": "int", "planning_steps": "int", "planning": "str",
-    "q_init": "float", "window": "int", "out": "str", "run_dir": "str", "plot": "bool", "tensorboard": "str",
-    "policy": "str", "dqn": "mapping", "pg": "mapping", "env": "str", "obs": "str", "arena": "mapping",
-    "num_envs": "int", "workers": "int", "eval_episodes": "int",
-}
-_OPTIONAL = frozenset(f.name for f in fields(TrainConfig) if f.default is None)
-
-
-def coerce_setting(name: str, value: Any) -> Any:
-    """``value`` converted for field ``name`` (ConfigError naming it)."""
-    kind = FIELD_KINDS[name]
-    if kind == "mapping":
-        if value is None:
-            return {}
-        if not isinstance(value, dict):
-            raise ConfigError(f"{name}={value!r} must be a mapping of options")
-        return dict(value)
-    if name in _OPTIONAL and kind != "cell" and is_null(value):
-        return None
-    return coerce(value, kind, name)
+def make_config(*layers: Mapping[str, Any] | None) -> TrainConfig:
+    """Defaults, then each mapping of settings in turn (see :func:`merge_settings`), validated."""
+    return TrainConfig(**merge_settings(*layers))
 
 
 def is_ros_params(data: dict[str, Any]) -> bool:
@@ -246,24 +370,6 @@ def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ConfigError(f"config file {str(path)!r} must hold a mapping")
     return data
-
-
-def make_config(*layers: dict[str, Any] | None) -> TrainConfig:
-    """Defaults, then each mapping of settings in turn (later ones win), validated.
-
-    Keys are field names or their aliases; a value of None in a layer leaves
-    the field as the earlier layers set it.
-    """
-    cfg = TrainConfig()
-    for layer in layers:
-        for key, value in (layer or {}).items():
-            name = ALIASES.get(key, key)
-            if name not in FIELD_NAMES:
-                raise ConfigError(f"unknown setting {key!r}{unknown_key_hint(key, FIELD_NAMES + tuple(ALIASES))}")
-            if value is None:
-                continue
-            setattr(cfg, name, coerce_setting(name, value))
-    return cfg.validate()
 
 
 def load_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> TrainConfig:

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..agents.tabular import TabularAgent
-from .config import TrainConfig, dqn_options, pg_options
+from .config import TrainConfig
 from ..base.errors import ConfigError
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..worlds.registry import make_world
@@ -88,7 +88,7 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     if cfg.algo in PG_ALGORITHMS:
         return make_pg_agent(cfg, n_states, n_actions, world)       # imports torch only when asked for
     agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
-                         gamma=cfg.gamma, n_planning=cfg.planning_steps,
+                         gamma=cfg.discount, n_planning=cfg.planning_steps,
                          epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
                          planning=cfg.planning, rng=agent_rng(cfg.seed))
     if cfg.policy:
@@ -99,16 +99,16 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     """The DQN agent ``cfg`` describes (called by ``factory.build_agent`` for ``algo == "dqn"``).
 
-    Options: see :func:`dqn_options`.  Seeded with ``cfg.seed``.  If the
+    Options: ``cfg.dqn_config`` (where each comes from: :mod:`.config`).  Seeded with ``cfg.seed``.  If the
     resolved options name ``max_steps`` (the ``thesis`` preset: 2000) and
     ``cfg.max_steps`` is None, ``world.max_steps`` is set to it -- the run's
     own ``max_steps`` always wins.  ``cfg.policy`` names a checkpoint to
     resume from (its options replace the resolved ones).  The agent's
     ``gamma`` attribute is the discount it uses (for scoring).
     """
-    from ..agents.dqn import DQNAgent, make_config
+    from ..agents.dqn import DQNAgent
 
-    config = make_config(dqn_options(cfg))
+    config = cfg.dqn_config
     if world is not None and cfg.max_steps is None and config.max_steps is not None:
         world.max_steps = int(config.max_steps)
     agent = DQNAgent(n_states, n_actions, config, world=world, seed=cfg.seed)
@@ -125,9 +125,9 @@ def make_pg_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     ``network: tabular`` gives :class:`TabularActorCritic`.  ``cfg.policy`` names a
     file to start from.
     """
-    from ..agents.pg import TabularActorCritic, make_pg_config
+    from ..agents.pg import TabularActorCritic
 
-    c = make_pg_config(cfg.algo, pg_options(cfg))
+    c = cfg.pg_config
     if c.network == "tabular":
         if world is not None and hasattr(world, "obs_dim"):
             raise ConfigError(f"network=tabular needs integer states; {getattr(world, 'name', 'this world')} "

@@ -201,7 +201,7 @@ class PGOptions(PGConfig):
     """
 
     preset: str = setting("default", "str", "the preset the other options start from", choices=_presets,
-                          noun="pg preset")
+                          noun="preset")
 
 
 def coerce_pg_options(options: dict[str, Any] | None) -> dict[str, Any]:
