@@ -51,60 +51,66 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
+#: The --help groups of gridnav train's flags (a setting's ``group``), in order.
+GROUPS = {"world": "world", "arena": "arena (--world arena | arena_random: seed 004's moving obstacles)",
+          "agent": "agent", "output": "output"}
+#: Flags that set one option of an option mapping: (flag, mapping, option).
+PRESET_FLAGS = (("--dqn-preset", "dqn", "preset"), ("--pg-preset", "pg", "preset"))
+
+
+def _flag(name: str, info) -> list[str]:
+    """The command-line spellings of setting ``name`` (none when its ``flag`` is "")."""
+    if info.flag == "":
+        return []
+    flags = [info.flag or "--" + name.replace("_", "-")]
+    return flags + ["--" + a.replace("_", "-") for a in info.aliases if a != "n_planning"]
+
+
+def _help(text: str) -> str:
+    return text.replace("%", "%%")          # argparse formats help with %
+
+
+def _preset_help(mapping: str) -> str:
+    from .core.agents.dqn.presets import DQNConfig
+    from .core.agents.pg.presets import PGOptions
+    from .core.base.schema import settings_of
+
+    info = settings_of(DQNConfig if mapping == "dqn" else PGOptions)["preset"]
+    what = "DQN" if mapping == "dqn" else "policy-gradient"
+    return f"{what} preset: {' | '.join(info.allowed())} (default: default; the arena worlds: arena" + \
+        (", pixels seed004)" if mapping == "dqn" else ")")
+
+
 def _train_args(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("world")
-    g.add_argument("--world", help="built-in world name or map file (ASCII or map_server YAML); default maze25")
-    g.add_argument("--env", help="a Gymnasium environment id instead of a world (e.g. FrozenLake-v1)")
-    g.add_argument("--reward", help="thesis | step | closer | sparse (default: the world's own)")
-    g.add_argument("--max-steps", type=int, help="steps per episode before truncation (maze25: 500)")
-    g.add_argument("--random-start", action="store_true", default=None,
-                   help="start each episode in a random free cell")
-    g.add_argument("--start", type=int, nargs=2, metavar=("ROW", "COL"))
-    g.add_argument("--robot", help="holonomic (grid moves, default) | ssmr (the skid-steer robot)")
-    g.add_argument("--heading-bins", type=int, help="ssmr: discrete headings (default 8)")
-    g.add_argument("--goal", type=int, nargs=2, metavar=("ROW", "COL"))
-    g.add_argument("--cell-size", type=float, metavar="M",
-                   help="learn on coarse cells of M metres over the map (a whole multiple of its resolution), "
-                        "as agent_node's cell_size does")
-    g.add_argument("--robot-radius", type=float, metavar="M",
-                   help="with --cell-size: inflate obstacles by the robot's radius (default 0)")
-    g.add_argument("--unknown-free", dest="unknown_blocked", action="store_false", default=None,
-                   help="treat the map's unknown cells as free (default: blocked)")
-    g = p.add_argument_group("arena (--world arena | arena_random: seed 004's moving obstacles)")
-    g.add_argument("--obs", help="pixels | scan | state (default scan)")
-    g.add_argument("--arena", action="append", default=[], metavar="KEY=VALUE",
-                   help="an arena parameter, e.g. --arena radius=6 --arena beams=64 (repeatable)")
-    g.add_argument("--envs", dest="num_envs", type=int, metavar="K", help="arenas stepped together (default 16)")
-    g.add_argument("--workers", type=int, metavar="N",
-                   help="step the arenas in N worker processes (seed 004's parallel actors; default 0: in process)")
-    g.add_argument("--eval-episodes", type=int, metavar="N",
-                   help="greedy evaluation episodes after training (default 100; 0: none)")
-    g = p.add_argument_group("agent")
-    g.add_argument("--algo", help="random | q_learning | sarsa | dyna_q | dqn | reinforce | actor_critic | a2c | ppo "
-                                  "(default dyna_q)")
-    g.add_argument("--episodes", type=int)
-    g.add_argument("--seed", type=int)
-    g.add_argument("--alpha", type=float, help="learning rate, (0, 1] (default 0.8)")
-    g.add_argument("--gamma", type=float, help="discount, [0, 1] (default 0.9)")
-    g.add_argument("--epsilon", type=float, help="initial ε, [0, 1] (default 0.7)")
-    g.add_argument("--epsilon-min", type=float, help="ε floor (default 0.01)")
-    g.add_argument("--epsilon-decay", type=float, help="ε factor per episode (default 0.9)")
-    g.add_argument("--epsilon-schedule", help="exponential | linear | constant")
-    g.add_argument("--epsilon-decay-episodes", type=int, help="episodes of the linear schedule")
-    g.add_argument("--planning-steps", type=int, help="Dyna-Q planning steps n (default 100)")
-    g.add_argument("--planning", help="vectorized | sequential Dyna-Q planning")
-    g.add_argument("--q-init", type=float, help="initial Q value (default 0)")
-    g.add_argument("--policy", help="start from this Q-table (.npz) or DQN checkpoint (.pt)")
-    g.add_argument("--dqn-preset", help="DQN preset: default | thesis")
-    g.add_argument("--dqn", action="append", default=[], metavar="KEY=VALUE",
-                   help="a DQN option, e.g. --dqn double=true --dqn lr=5e-4 (repeatable)")
-    g.add_argument("--pg-preset", help="policy-gradient preset: default | grid | cartpole | pendulum (rl-zoo settings)")
-    g.add_argument("--pg", action="append", default=[], metavar="KEY=VALUE",
-                   help="a policy-gradient option, e.g. --pg lr=1e-3 --pg clip_range=0.1 --pg network=tabular "
-                        "(repeatable; see docs/policy_gradient.md)")
-    g = p.add_argument_group("output")
+    """The flags of ``gridnav train``: one per TrainConfig setting (its help, choices and default from the schema),
+    the preset flags, and the run's own (--config, --resume, --checkpoint-every, ...).
+    """
+    from .core.base.schema import describe
+    from .core.training.config import SETTINGS, TrainConfig
+
+    groups = {key: p.add_argument_group(title) for key, title in GROUPS.items()}
+    for name, info in SETTINGS.items():
+        flags = _flag(name, info)
+        if not flags:
+            continue
+        g = groups[info.group]
+        kw: dict[str, Any] = {"dest": name, "help": _help(describe(TrainConfig, name))}
+        if info.kind == "bool" and getattr(TrainConfig, name) is True:       # --no-plot: plot false
+            kw.update(action="store_false", default=None, help=_help(f"{name} false (default true: {info.help})"))
+        elif info.kind == "bool":
+            kw.update(action="store_true", default=None)
+        elif info.kind == "mapping":
+            kw.update(action="append", default=[], metavar=info.metavar)
+        elif info.kind == "cell":
+            kw.update(nargs=2, metavar=info.metavar)
+        elif info.metavar:
+            kw.update(metavar=info.metavar)
+        g.add_argument(*flags, **kw)
+        for flag, mapping, option in PRESET_FLAGS:
+            if mapping == name:
+                g.add_argument(flag, dest=f"{mapping}_{option}", help=_help(_preset_help(mapping)))
+    g = groups["output"]
     g.add_argument("--config", help="YAML file of settings (flat keys or a ROS params file)")
-    g.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
     g.add_argument("--overwrite", action="store_true",
                    help="reuse a run folder that holds an earlier run (its records are replaced)")
     g.add_argument("--resume", metavar="RUN_DIR",
@@ -115,14 +121,10 @@ def _train_args(p: argparse.ArgumentParser) -> None:
                         "0: never)")
     g.add_argument("--json", action="store_true", help="print the summary as one JSON line on stdout")
     g.add_argument("--no-progress", action="store_true", help="no progress bar")
-    g.add_argument("--no-plot", dest="plot", action="store_false", default=None,
-                   help="write no curves.png (plot: false; skips matplotlib, most of a short run's time)")
-    g.add_argument("--tensorboard", metavar="DIR",
-                   help="also write TensorBoard scalars (rollout/ep_rew_mean, train/loss, ...) to DIR/<run folder "
-                        "name>, for tensorboard --logdir DIR (docs/tensorboard.md)")
 
 
 def _key_values(items: list[str], flag: str) -> dict[str, Any]:
+    """``KEY=VALUE`` items (values read as YAML) as a mapping; ConfigError naming a bad item."""
     if not items:
         return {}
     import yaml
@@ -139,34 +141,22 @@ def _key_values(items: list[str], flag: str) -> dict[str, Any]:
     return opts
 
 
-def _dqn_options(args: argparse.Namespace) -> dict[str, Any] | None:
-    opts: dict[str, Any] = {}
-    if args.dqn_preset:
-        opts["preset"] = args.dqn_preset
-    opts.update(_key_values(args.dqn, "--dqn"))
-    return opts or None
-
-
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
-    keys = ("world", "env", "reward", "max_steps", "random_start", "start", "goal", "robot",
-            "heading_bins", "cell_size", "robot_radius", "unknown_blocked", "algo",
-            "episodes", "seed", "alpha", "gamma", "epsilon", "epsilon_min", "epsilon_decay",
-            "epsilon_schedule", "epsilon_decay_episodes", "planning_steps", "planning", "q_init",
-            "policy", "obs", "num_envs", "workers", "eval_episodes", "plot", "tensorboard")
-    out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
-    if args.out:
-        out["run_dir"] = args.out
-    dqn = _dqn_options(args)
-    if dqn:
-        out["dqn"] = dqn
-    pg = _key_values(args.pg, "--pg")
-    if args.pg_preset:
-        pg["preset"] = args.pg_preset
-    if pg:
-        out["pg"] = pg
-    arena = _key_values(args.arena, "--arena")
-    if arena:
-        out["arena"] = arena
+    """The settings the command line gives (only those given): what :func:`make_config` layers last."""
+    from .core.training.config import SETTINGS
+
+    out: dict[str, Any] = {}
+    for name, info in SETTINGS.items():
+        flags = _flag(name, info)
+        value = getattr(args, name, None) if flags else None
+        if info.kind == "mapping":
+            value = _key_values(value or [], flags[0] if flags else name) or None
+        if value is not None:
+            out[name] = value
+    for _, mapping, option in PRESET_FLAGS:
+        value = getattr(args, f"{mapping}_{option}", None)
+        if value is not None:
+            out[mapping] = {option: value, **out.get(mapping, {})}
     return out
 
 
@@ -322,8 +312,7 @@ def cmd_worlds(args: argparse.Namespace) -> int:
         size = f"{w.grid.rows}x{w.grid.cols}"
         print(f"{name:<13} {size:>7} {w.n_states:>6} {w.n_actions:>4} {str(w.optimal_steps()):>7}  "
               f"{spec.source.split(' (')[0]:<10} {spec.description}")
-    from .core.arena.vec import ArenaConfig
-    from .core.training.arena import ARENA_WORLDS
+    from .core.arena.vec import ARENA_WORLDS, ArenaConfig
 
     c = ArenaConfig()
     for name, variant in ARENA_WORLDS.items():

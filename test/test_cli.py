@@ -83,7 +83,7 @@ BAD = [
     (["--gamma", "1.1"], "gamma=1.1"),
     (["--epsilon", "-0.1"], "epsilon=-0.1"),
     (["--planning-steps", "-1"], "planning_steps=-1"),
-    (["--episodes", "abc"], "invalid int value: 'abc'"),
+    (["--episodes", "abc"], "episodes='abc' must be an integer"),
 ]
 
 
