@@ -87,3 +87,22 @@ def test_a_sweep_on_a_two_node_cluster_gives_the_local_results(cluster, tmp_path
     best = json.loads((tmp_path / "ray" / "best.json").read_text())
     assert best == json.loads((tmp_path / "local" / "best.json").read_text()) | {
         "run_dir": str(tmp_path / "ray" / "trials" / best["trial"]), "summary": best["summary"]}
+
+
+def test_each_tune_trial_carries_its_swept_values_as_its_config(cluster, tmp_path):
+    from ray.tune import ExperimentAnalysis, ResultGrid
+
+    space = tmp_path / "space.yaml"
+    space.write_text(SWEEP.replace("alpha: {grid: [0.2, 0.9]}", "alpha: {grid: [0.2, 0.9]}\n  dqn.lr: {grid: [0.01]}")
+                     + "metric: mean_return\n")
+    assert main(["sweep", str(space), "--engine", "ray", "--address", cluster.address, "--workers", "2",
+                 "--out", str(tmp_path / "ray"), "--no-progress"]) == 0
+    best = json.loads((tmp_path / "ray" / "best.json").read_text())
+    grid = ResultGrid(ExperimentAnalysis(str(tmp_path / "ray" / "ray" / "tune")))
+    configs = sorted((r.config for r in grid), key=lambda c: c["trial"])
+    assert configs == [{"trial": f"trial_{i:03d}", "alpha": a, "seed": s, "dqn.lr": 0.01}
+                       for i, (a, s) in enumerate([(0.2, 1), (0.2, 2), (0.9, 1), (0.9, 2)])]
+    top = grid.get_best_result(metric="final_mean_return", mode="max")       # Tune's own pick: the sweep's best
+    assert top.metrics["final_mean_return"] == best["value"]
+    assert top.config in configs and (top.config == {"trial": best["trial"], **best["params"]}
+                                      or sum(r.metrics["final_mean_return"] == best["value"] for r in grid) > 1)

@@ -72,6 +72,34 @@ def test_choice_draws_only_its_values_and_flags_take_dashes(tmp_path):
     assert len({t["planning-steps"] for t in sweep.trials}) > 1
 
 
+def test_a_trial_is_made_by_the_config_schema(tmp_path):
+    from gridnav_ros.runmany.sweep import make_trial_config, tasks_of, trial_settings
+
+    sweep = load_sweep(_write(tmp_path, "base: {world: grid4, algorithm: dqn, dqn: {preset: thesis}, gamma: 0.9}\n"
+                                        "space:\n  dqn.lr: {grid: [0.01, 0.02]}\n  envs: {grid: [2]}\n"))
+    cfgs = [make_trial_config(*trial_settings("t", {**sweep.base, **values})[:2]) for values in sweep.trials]
+    assert [(c.dqn_config.preset, c.dqn_config.lr, c.num_envs) for c in cfgs] == [("thesis", 0.01, 2),
+                                                                                   ("thesis", 0.02, 2)]
+    assert cfgs[0].dqn_config.gamma == 0.9          # set, so applied (the thesis preset's own is 0.98)
+    tasks = tasks_of(sweep, tmp_path / "out")
+    assert [t.params for t in tasks] == [{"dqn.lr": 0.01, "envs": 2}, {"dqn.lr": 0.02, "envs": 2}]
+    assert tasks[1].kwargs["settings"]["dqn"] == {"preset": "thesis", "lr": 0.02}
+
+
+def test_the_sweep_does_not_import_the_command_line():
+    import ast
+
+    for path in (REPO / "gridnav_ros" / "runmany").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                names = [f"{'.' * node.level}{node.module or ''}"] + [f"{'.' * node.level}{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            assert not any(n in ("..cli", "gridnav_ros.cli") for n in names), (path.name, names)
+
+
 def test_the_local_engine_gives_the_serial_results(tmp_path, capsys):
     space = _write(tmp_path, SMALL)
     assert main(["sweep", str(space), "--workers", "2", "--out", str(tmp_path / "pool")]) == 0
@@ -118,6 +146,9 @@ BAD = [
     ("spaces:\n  alpha: {grid: [0.1]}\n", "unknown key 'spaces'"),
     ("base: {planning-steps: 5}\nspace:\n  planning_steps: {grid: [1]}\n", "is both in base and in space"),
     ("space: [\n", "is not valid YAML"),
+    ("space:\n  dqn.lrr: {grid: [0.1]}\n", "trial 0 (dqn.lrr=0.1): unknown DQN option 'lrr' (did you mean 'lr'?)"),
+    ("space:\n  world.size: {grid: [1]}\n", "'world.size': only the options of dqn, pg, arena"),
+    ("space:\n  arena.radius: {grid: [3]}\n", "arena is a setting of the arena worlds"),
 ]
 
 

@@ -130,7 +130,7 @@ def _sweep_dir(args: argparse.Namespace) -> Path:
 
 def tune_settings(args: argparse.Namespace, sweep, out: Path) -> dict[str, Any] | None:
     """The Tune settings of a Ray sweep (ASHA's, if asked for); None on the local engine."""
-    from .sweep import EPISODE_METRICS, make_trial_config, trial_overrides
+    from .sweep import EPISODE_METRICS, make_trial_config, trial_settings
 
     if args.asha and args.engine != "ray":
         raise ConfigError("--asha needs --engine ray (Tune's scheduler)")
@@ -144,8 +144,8 @@ def tune_settings(args: argparse.Namespace, sweep, out: Path) -> dict[str, Any] 
         if sweep.metric not in EPISODE_METRICS:
             raise ConfigError(f"--asha compares trials as they train: metric {sweep.metric!r} has no value before "
                               f"the end (use one of {', '.join(sorted(EPISODE_METRICS))})")
-        overrides, config_file, _ = trial_overrides(sweep.path, {**sweep.base, **sweep.trials[0]})
-        episodes = make_trial_config(overrides, config_file).episodes
+        settings, config_file, _ = trial_settings(sweep.path, {**sweep.base, **sweep.trials[0]})
+        episodes = make_trial_config(settings, config_file).episodes
         grace = args.grace_period if args.grace_period is not None else max(1, episodes // 10)
         if grace < 1:
             raise ConfigError(f"--grace-period {grace} must be at least 1")

@@ -22,7 +22,9 @@ machine belongs to, ``ray://HOST:PORT``: a Ray client connection, or a GCS
 shut down after it).  Each trial is a function trainable that runs its task with
 a ``report`` hook handing the task's intermediate metrics to ``tune.report``, so
 a scheduler (ASHA) can stop it; its last report carries the task's result as
-JSON.  A task's files go where its arguments say (a sweep trial's run folder is
+JSON.  A trial's config is its task's ``params`` (a sweep trial's swept values) and
+``trial``, the task's key, so ``ResultGrid.get_best_result().config`` names the best
+hyper-parameters.  A task's files go where its arguments say (a sweep trial's run folder is
 an absolute path: on a cluster it lands on the node that ran it, so give a
 folder the nodes share), and trials run in the driver's working directory
 where the node has it.
@@ -40,6 +42,8 @@ from ..core.base.errors import ConfigError
 from .task import Interrupted, Outcome, Task, call, default_workers
 
 RESULT = "result_json"
+#: The key of a trial's config that names its task.
+TRIAL = "trial"
 
 
 def _trainable(config: dict[str, Any], tasks: Sequence[Task] = (), cwd: str | None = None) -> None:
@@ -47,7 +51,7 @@ def _trainable(config: dict[str, Any], tasks: Sequence[Task] = (), cwd: str | No
 
     if cwd and os.path.isdir(cwd):
         os.chdir(cwd)                  # Tune starts a trial in its own folder; a task's paths are the driver's
-    task = tasks[config["index"]]
+    task = next(t for t in tasks if t.key == config[TRIAL])
     pending: dict[str, Any] = {}
     t0 = time.perf_counter()
 
@@ -61,6 +65,24 @@ def _trainable(config: dict[str, Any], tasks: Sequence[Task] = (), cwd: str | No
 
     result = call(task, report=report)
     tune.report({**pending, "task_elapsed_s": time.perf_counter() - t0, RESULT: json.dumps(result)})
+
+
+def param_space(tasks: Sequence[Task]) -> dict[str, Any]:
+    """Tune's search space of ``tasks``: one trial per task, its config ``{"trial": key, **task.params}``.
+
+    The trials are the tasks' (a grid search over their keys); each param is looked up from its
+    task's, so Tune records the hyper-parameters a trial ran with (None where a task has none of that name).
+    """
+    from ray import tune
+
+    table = {t.key: dict(t.params) for t in tasks}
+    names = list(dict.fromkeys(name for t in tasks for name in t.params))
+    if TRIAL in names:
+        raise ConfigError(f"a task param may not be called {TRIAL!r} (the key of a Tune trial's task)")
+    space: dict[str, Any] = {TRIAL: tune.grid_search([t.key for t in tasks])}
+    for name in names:
+        space[name] = tune.sample_from(lambda config, name=name: table[config[TRIAL]].get(name))
+    return space
 
 
 def _outcome(index: int, key: str, metrics: dict[str, Any] | None, error: Any) -> Outcome:
@@ -106,7 +128,7 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
             return {"keys": self.keys, "listener": None, "store": {}}
 
         def _done(self, trial, error=None) -> None:
-            index = trial.config["index"]
+            index = self.keys.index(trial.config[TRIAL])
             if index in self.store:
                 return
             self.store[index] = _outcome(index, self.keys[index], trial.last_result, error)
@@ -137,7 +159,7 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
                                     {"cpu": 1})
     tuner = tune.Tuner(
         trainable,
-        param_space={"index": tune.grid_search(list(range(len(tasks))))},
+        param_space=param_space(tasks),
         tune_config=tune.TuneConfig(metric=metric, mode=mode, scheduler=scheduler,
                                     max_concurrent_trials=workers or None, reuse_actors=False),
         run_config=tune.RunConfig(name=settings.get("name", "gridnav"), storage_path=os.path.abspath(storage),
@@ -145,8 +167,9 @@ def run_ray(tasks: Sequence[Task], workers: int | None, address: str | None,
                                   failure_config=tune.FailureConfig(max_failures=0)))
     try:
         grid = tuner.fit()
+        keys = [t.key for t in tasks]
         for res in grid:
-            index = res.config["index"]
+            index = keys.index(res.config[TRIAL])
             if index not in seen:
                 seen[index] = _outcome(index, tasks[index].key, res.metrics, res.error)
                 if on_outcome:

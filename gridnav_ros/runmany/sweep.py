@@ -32,15 +32,21 @@ A sweep file::
     mode: min
     seed: 0                   # the seed of the draws
 
-Option names are ``gridnav train``'s flags (``planning-steps`` or
-``planning_steps``); values go through the same parser as the command line,
-so a trial is exactly ``gridnav train`` with those flags.  The trials are the
-Cartesian product of the ``grid`` values, ``samples`` times each, with the
-``choice``/``uniform``/``loguniform`` values drawn from ``seed``.
+Option names are the training settings
+(:class:`~gridnav_ros.core.training.config.TrainConfig`: ``planning_steps`` or
+``planning-steps``, the aliases ``algorithm`` and ``n_planning``, and the flag
+names ``envs``, ``dqn_preset``, ``pg_preset``), one option of an option mapping
+written ``dqn.lr``, ``pg.clip_range`` or ``arena.radius``, and the run options
+``config`` (a settings file every trial starts from, as ``gridnav train --config``)
+and ``checkpoint_every``.  Each trial's settings are made into a TrainConfig by the
+one schema, so a trial is exactly ``gridnav train`` with those settings, and every
+trial is checked before any runs.  The trials are the Cartesian product of the
+``grid`` values, ``samples`` times each, with the ``choice``/``uniform``/``loguniform``
+values drawn from ``seed``.
 
-Every trial is one :class:`~gridnav_ros.runmany.task.Task` of
-:func:`train_trial`; its run folder ``SWEEP/trials/trial_NNN`` holds the files
-of a ``gridnav train`` run folder.  :func:`write_report` writes
+Every trial is one :class:`~gridnav_ros.runmany.task.Task` of :func:`train_trial`,
+its swept values the task's ``params`` (a Ray Tune trial's config); its run folder
+``SWEEP/trials/trial_NNN`` holds the files of a ``gridnav train`` run folder.  :func:`write_report` writes
 ``results.csv``, ``results.md``, ``best.yaml`` (the best trial's settings:
 ``gridnav train --config SWEEP/best.yaml`` runs it again), ``best.json`` and
 ``plot.png`` (the metric against each swept option).
@@ -48,23 +54,27 @@ of a ``gridnav train`` run folder.  :func:`write_report` writes
 
 from __future__ import annotations
 
-import argparse
 import csv
+import dataclasses
 import itertools
 import json
 import math
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from ..core.base.errors import ConfigError, unknown_key_hint
 from .task import Outcome, Task
 
 KINDS = ("grid", "choice", "uniform", "loguniform")
 TOP_KEYS = ("base", "space", "samples", "metric", "mode", "seed")
-#: gridnav train options a sweep sets itself (or that make no sense per trial).
-RESERVED = ("out", "resume", "overwrite", "json", "no_progress")
+#: Options a sweep sets itself (each trial's own folder), or that make no sense per trial.
+RESERVED = ("out", "run_dir", "resume", "overwrite", "json", "no_progress")
+#: Options of a trial's run that are no training setting: its settings file and its checkpoints.
+RUN_OPTIONS = ("config", "checkpoint_every")
+#: Command-line spellings of a setting, or of one option of an option mapping.
+FLAG_NAMES = {"envs": "num_envs", "dqn_preset": "dqn.preset", "pg_preset": "pg.preset"}
 #: Summary figures a sweep may rank by; smaller is better for the first group.
 LOWER_IS_BETTER = ("convergence_episode", "thesis_convergence_episode", "greedy_steps", "greedy_gap",
                    "total_steps", "collisions", "wall_time_s", "time_to_converge_s", "elapsed_s")
@@ -78,130 +88,85 @@ TRIALS = "trials"
 
 @dataclass(frozen=True)
 class Param:
-    """One swept option: its flag's dest, its kind and its values (grid, choice) or bounds."""
+    """One swept option: its name as the file writes it, its kind and its values (grid, choice) or bounds."""
 
-    name: str
-    kind: str
-    values: tuple[Any, ...] = ()
-    low: float = 0.0
+    name: str                           # as written (``planning-steps``, ``dqn.lr``): the results' column
+    kind: str                           # grid | choice | uniform | loguniform
+    values: tuple[Any, ...] = ()        # grid, choice: the values
+    low: float = 0.0                    # uniform, loguniform: the bounds
     high: float = 0.0
 
 
-@dataclass
+@dataclass(frozen=True)
 class Sweep:
-    """A parsed sweep file."""
+    """A sweep file, checked: the fixed options, the search space and how trials are ranked."""
 
-    path: str
-    base: dict[str, Any]
-    params: list[Param]
-    samples: int = 1
-    metric: str = "convergence_episode"
-    mode: str = "min"
-    seed: int = 0
-    trials: list[dict[str, Any]] = field(default_factory=list)     # the swept values of each trial
+    path: str                           # the file (named in errors and in the report)
+    base: dict[str, Any]                # the options every trial has, as written
+    params: tuple[Param, ...]           # the search space
+    samples: int = 1                    # draws of the random kinds per grid point
+    metric: str = "convergence_episode"     # a summary figure (canonical_metric)
+    mode: str = "min"                   # min | max: which end of the metric is better
+    seed: int = 0                       # the seed of the draws
+    trials: tuple[dict[str, Any], ...] = ()     # the swept values of each trial (draw_trials)
 
 
 # ------------------------------------------------------------------ options
 
-class _OptionParser(argparse.ArgumentParser):
-    """The ``gridnav train`` parser, raising ConfigError instead of exiting."""
+def option_key(where: str, key: Any) -> tuple[str, str | None]:
+    """``(setting, option)`` of a sweep key: a TrainConfig setting (``option`` None), one option of an
+    option mapping (``("dqn", "lr")`` for ``dqn.lr``), or a run option (:data:`RUN_OPTIONS`).
+    ConfigError (naming the nearest) for anything else, or for an option the sweep sets itself.
+    """
+    from ..core.training.config import OPTION_MAPPINGS, SETTINGS, setting_name
 
-    def error(self, message: str):  # noqa: D401 - argparse API
-        raise ConfigError(message)
-
-
-def train_parser() -> argparse.ArgumentParser:
-    """The parser of ``gridnav train``'s options (the very same definitions)."""
-    from ..cli import _train_args
-
-    p = _OptionParser(prog="gridnav train", add_help=False)
-    _train_args(p)
-    return p
-
-
-def _options(parser: argparse.ArgumentParser) -> dict[str, argparse.Action]:
-    """Each option by name: its flag without dashes (``planning_steps``) and its dest."""
-    out: dict[str, argparse.Action] = {}
-    for action in parser._actions:
-        for flag in action.option_strings:
-            out[flag.lstrip("-").replace("-", "_")] = action
-    for action in parser._actions:
-        if action.option_strings:
-            out.setdefault(action.dest, action)
-    return out
-
-
-def _flag_args(where: str, key: str, action: argparse.Action, value: Any) -> list[str]:
-    """The command-line words of ``--flag value`` for one option."""
-    import yaml
-
-    flag = action.option_strings[-1]
-    if action.nargs == 0:                      # store_true / store_false
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: {key}={value!r} must be true or false")
-        wanted = isinstance(action, argparse._StoreTrueAction)
-        return [flag] if value == wanted else []
-    if isinstance(action, argparse._AppendAction):    # --dqn / --arena KEY=VALUE
-        if isinstance(value, dict):
-            items = [f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()}"
-                     for k, v in value.items()]
-        elif isinstance(value, (list, tuple)):
-            items = [str(v) for v in value]
-        else:
-            items = [str(value)]
-        return [w for item in items for w in (flag, item)]
-    if isinstance(action.nargs, int):
-        if not isinstance(value, (list, tuple)) or len(value) != action.nargs:
-            raise ConfigError(f"{where}: {key}={value!r} must be a list of {action.nargs} values")
-        return [flag, *(_word(v) for v in value)]
-    if isinstance(value, (list, tuple, dict)):
-        raise ConfigError(f"{where}: {key}={value!r} must be a single value")
-    return [flag, _word(value)]
-
-
-def _word(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def option_name(where: str, key: Any, options: dict[str, argparse.Action]) -> str:
-    """The canonical name (the flag's dest) of the option ``key`` (ConfigError if there is none)."""
-    name = str(key).replace("-", "_")
-    if name not in options:
-        known = sorted(k for k in options if k not in RESERVED)
-        raise ConfigError(f"{where}: unknown option {key!r}{unknown_key_hint(name, known)}")
-    dest = options[name].dest
-    if dest in RESERVED or name in RESERVED:
+    text = str(key).replace("-", "_")
+    text = FLAG_NAMES.get(text, text)
+    if text in RESERVED:
         raise ConfigError(f"{where}: option {key!r} is set by the sweep itself (each trial's own folder)")
-    return name
-
-
-def trial_overrides(where: str, settings: dict[str, Any], parser=None) -> tuple[dict[str, Any], str | None, int | None]:
-    """``(overrides, config file, checkpoint_every)`` of a trial's options, as ``gridnav train`` parses them."""
-    from ..cli import _overrides
-
-    parser = parser or train_parser()
-    options = _options(parser)
-    argv: list[str] = []
-    for key, value in settings.items():
-        name = option_name(where, key, options)
-        argv += _flag_args(where, key, options[name], value)
+    if text in RUN_OPTIONS:
+        return text, None
+    head, dot, option = text.partition(".")
+    if dot:
+        if head not in OPTION_MAPPINGS:
+            raise ConfigError(f"{where}: {key!r}: only the options of {', '.join(OPTION_MAPPINGS)} are written "
+                              "MAPPING.OPTION")
+        return head, option
     try:
-        args = parser.parse_args(argv)
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
-    return _overrides(args), args.config, args.checkpoint_every
+        return setting_name(text), None
+    except ConfigError:
+        known = sorted(set(SETTINGS) - set(RESERVED)) + list(RUN_OPTIONS) + list(FLAG_NAMES)
+        raise ConfigError(f"{where}: unknown option {key!r}{unknown_key_hint(text, known)}") from None
 
 
-def make_trial_config(overrides: dict[str, Any], config_file: str | None):
-    """The TrainConfig of a trial (``gridnav train``'s, from ``--config`` and the flags)."""
+def trial_settings(where: str, options: Mapping[str, Any]) -> tuple[dict[str, Any], str | None, int | None]:
+    """``(settings, config file, checkpoint_every)`` of a trial's options (base and swept values): the
+    settings a TrainConfig is made from (``dqn.lr: 0.001`` becomes ``dqn: {lr: 0.001}``).
+    """
+    from ..core.base.values import coerce
+
+    settings: dict[str, Any] = {}
+    run: dict[str, Any] = {}
+    for key, value in options.items():
+        name, option = option_key(where, key)
+        if name in RUN_OPTIONS:
+            run[name] = None if value is None else coerce(value, "str" if name == "config" else "int",
+                                                          f"{where}: {name}")
+        elif option is not None:
+            settings.setdefault(name, {})[option] = value
+        elif isinstance(value, Mapping) and isinstance(settings.get(name), dict):
+            settings[name] = {**value, **settings[name]}
+        else:
+            settings[name] = value
+    return settings, run.get("config"), run.get("checkpoint_every")
+
+
+def make_trial_config(settings: Mapping[str, Any], config_file: str | None = None):
+    """The TrainConfig of a trial (``gridnav train``'s: the ``config`` file, then the settings)."""
     from ..core.training.config import make_config
     from ..nodes.params import load_params_config
 
-    return load_params_config(config_file, overrides) if config_file else make_config(overrides)
+    return load_params_config(config_file, settings) if config_file else make_config(settings)
 
 
 # ------------------------------------------------------------------ the file
@@ -271,12 +236,11 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
         raise ConfigError(f"{where}: base must be a mapping of gridnav train options")
     if not isinstance(space, dict) or not space:
         raise ConfigError(f"{where}: space must be a mapping of at least one option to a kind")
-    parser = train_parser()
-    options = _options(parser)
-    fixed = {options[option_name(f"{where}: base", key, options)].dest for key in base}
+    fixed = {option_key(f"{where}: base", key) for key in base}
     params = []
     for key, spec in space.items():
-        if options[option_name(f"{where}: space", key, options)].dest in fixed:
+        name, option = option_key(f"{where}: space", key)
+        if (name, option) in fixed:
             raise ConfigError(f"{where}: option {key!r} is both in base and in space")
         params.append(_param(f"{where}: space.{key}", str(key), spec))
     samples = data.get("samples", 1) if samples is None else samples
@@ -292,19 +256,19 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
     if samples > 1 and all(p.kind == "grid" for p in params):
         raise ConfigError(f"{where}: samples={samples} would repeat identical trials: the space has only grid "
                           "kinds (sweep seed with a grid instead)")
-    sweep = Sweep(where, dict(base), params, samples, metric, mode, seed)
-    sweep.trials = draw_trials(sweep)
+    sweep = Sweep(where, dict(base), tuple(params), samples, metric, mode, seed)
+    sweep = dataclasses.replace(sweep, trials=draw_trials(sweep))
     for i, values in enumerate(sweep.trials):      # every trial's settings are checked before any runs
-        overrides, config_file, _ = trial_overrides(f"{where}: trial {i} ({describe(values)})",
-                                                    {**base, **values}, parser)
+        label = f"{where}: trial {i} ({describe(values)})"
+        settings, config_file, _ = trial_settings(label, {**base, **values})
         try:
-            make_trial_config(overrides, config_file)
+            make_trial_config(settings, config_file)
         except ConfigError as exc:
-            raise ConfigError(f"{where}: trial {i} ({describe(values)}): {exc}") from None
+            raise ConfigError(f"{label}: {exc}") from None
     return sweep
 
 
-def draw_trials(sweep: Sweep) -> list[dict[str, Any]]:
+def draw_trials(sweep: Sweep) -> tuple[dict[str, Any], ...]:
     """The swept values of every trial: the grid's product, ``samples`` draws each (seeded by ``seed``)."""
     import numpy as np
 
@@ -325,7 +289,7 @@ def draw_trials(sweep: Sweep) -> list[dict[str, Any]]:
                 else:
                     values[p.name] = float(math.exp(rng.uniform(math.log(p.low), math.log(p.high))))
             trials.append(values)
-    return trials
+    return tuple(trials)
 
 
 def describe(values: dict[str, Any]) -> str:
@@ -342,18 +306,19 @@ def trial_key(index: int) -> str:
 
 
 def tasks_of(sweep: Sweep, out_dir: str | Path, report_every: int = 1) -> list[Task]:
-    """One :func:`train_trial` task per trial, its run folder under ``out_dir/trials``."""
+    """One :func:`train_trial` task per trial, its run folder under ``out_dir/trials``, its swept values its
+    ``params`` (what a Ray Tune trial shows as its config).
+    """
     root = Path(out_dir).resolve() / TRIALS
     tasks = []
     for i, values in enumerate(sweep.trials):
-        settings = {**sweep.base, **values}
-        overrides, config_file, every = trial_overrides(sweep.path, settings)
-        overrides["run_dir"] = str(root / trial_key(i))
+        settings, config_file, every = trial_settings(sweep.path, {**sweep.base, **values})
+        settings["run_dir"] = str(root / trial_key(i))
         if config_file:
             config_file = str(Path(config_file).resolve())
         tasks.append(Task(trial_key(i), "gridnav_ros.runmany.sweep:train_trial",
-                          {"overrides": overrides, "config_file": config_file, "checkpoint_every": every,
-                           "metric": sweep.metric, "report_every": report_every}))
+                          {"settings": settings, "config_file": config_file, "checkpoint_every": every,
+                           "metric": sweep.metric, "report_every": report_every}, params=dict(values)))
     return tasks
 
 
@@ -377,15 +342,14 @@ def episode_metrics(rec: dict[str, Any], metric: str) -> dict[str, Any]:
     return out
 
 
-def train_trial(overrides: dict[str, Any], config_file: str | None = None, checkpoint_every: int | None = None,
+def train_trial(settings: dict[str, Any], config_file: str | None = None, checkpoint_every: int | None = None,
                 metric: str = "convergence_episode", report_every: int = 1,
                 report: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
-    """One trial: ``gridnav train`` with these settings into ``overrides["run_dir"]``; returns its summary."""
-    from ..cli import train_world
+    """One trial: ``gridnav train`` with these settings into ``settings["run_dir"]``; returns its summary."""
     from ..core.training.arena import is_arena, run_arena
     from ..core.training.session import run_training
 
-    cfg = make_trial_config(overrides, config_file)
+    cfg = make_trial_config(settings, config_file)
 
     def to_tune(rec: dict[str, Any]) -> None:
         if rec["episode"] % report_every == 0 or rec["episode"] == cfg.episodes:
@@ -396,8 +360,13 @@ def train_trial(overrides: dict[str, Any], config_file: str | None = None, check
         every = 100 if checkpoint_every is None else checkpoint_every
         summary, _ = run_arena(cfg, on_episode=on_episode, overwrite=True, checkpoint_every=every)
     else:
+        world = None                    # a built-in world or map: run_training builds it
+        if cfg.env:
+            from ..gym.adapter import make_gym_world
+
+            world = make_gym_world(cfg.env, seed=cfg.seed, max_steps=cfg.max_steps)
         every = 10 if checkpoint_every is None else checkpoint_every
-        summary, _, _ = run_training(cfg, train_world(cfg), on_episode=on_episode, overwrite=True,
+        summary, _, _ = run_training(cfg, world, on_episode=on_episode, overwrite=True,
                                      checkpoint_every=every, keep_records=False)
     return json.loads(json.dumps(summary, default=str))
 

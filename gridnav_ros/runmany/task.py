@@ -29,9 +29,11 @@ from ..core.base.errors import ConfigError
 class Task:
     """One run: ``fn(**kwargs)`` where ``fn`` is ``"module:function"`` (importable on any worker)."""
 
-    key: str
+    key: str                    # unique in a run of tasks: the name of its folder, its Tune trial
     fn: str
     kwargs: dict[str, Any] = field(default_factory=dict)
+    #: what sets it apart from the others (a sweep trial's swept values): a Ray Tune trial's config
+    params: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
