@@ -342,8 +342,12 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     parser = _Parser(prog="gridnav", description=__doc__.split("\n")[0],
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
+    command = words[0] if words else None
+    known = {"train", "worlds", "experiment"} | {name for name, _, _ in _DELEGATED}
     p = sub.add_parser("train", help="train an agent headless and write a run folder")
-    _train_args(p)
+    if command not in known or command == "train":
+        _train_args(p)              # the config schema is imported for train (and for help and errors)
     p.set_defaults(func=cmd_train)
     p = sub.add_parser("worlds", help="list the built-in worlds")
     p.set_defaults(func=cmd_worlds)
@@ -357,9 +361,6 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         p.set_defaults(func=cmd_experiment)
     import importlib
 
-    words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
-    command = words[0] if words else None
-    known = {"train", "worlds", "experiment"} | {name for name, _, _ in _DELEGATED}
     for name, module, text in _DELEGATED:
         p = sub.add_parser(name, help=text)
         if command in known and command != name:

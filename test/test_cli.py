@@ -98,6 +98,47 @@ def test_bad_flags_one_line_exit_2(args, message, tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+def test_bad_options_are_refused_before_the_run_folder_is_made(tmp_path, capsys):
+    for args, message in [(["--algo", "dqn", "--dqn", "lrr=1"], "unknown DQN option 'lrr'"),
+                          (["--dqn-preset", "nope"], "unknown DQN preset 'nope'"),
+                          (["--algo", "ppo", "--pg-preset", "atari"], "unknown pg preset 'atari'"),
+                          (["--world", "arena", "--arena", "colour=3"], "unknown arena parameter 'colour'"),
+                          (["--arena", "radius=6"], "arena is a setting of the arena worlds")]:
+        assert main(["train", "--no-progress", "--out", str(tmp_path / "r"), *args]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], (args, err)
+        assert not (tmp_path / "r").exists()
+
+
+def test_flags_given_are_applied_at_any_value():
+    from gridnav_ros.cli import _overrides, build_parser
+    from gridnav_ros.core.training.config import make_config
+
+    def cfg(*argv):
+        return make_config(_overrides(build_parser(["train"]).parse_args(["train", *argv])))
+
+    assert cfg("--algo", "dqn").dqn_config.gamma == 0.95                     # unset: the preset's
+    assert cfg("--algo", "dqn", "--gamma", "0.9").dqn_config.gamma == 0.9     # set: applied (ignored before)
+    assert cfg("--algorithm", "ppo", "--gamma", "0.9").pg_config.gamma == 0.9
+    c = cfg("--algo", "dqn", "--dqn-preset", "thesis", "--dqn", "lr=5e-4", "--start", "1", "2", "--no-plot")
+    assert (c.dqn_config.preset, c.dqn_config.lr, c.start, c.plot) == ("thesis", 5e-4, (1, 2), False)
+
+
+def test_train_help_lists_what_the_code_defines(capsys):
+    from gridnav_ros.core.agents.dqn.presets import PRESETS as DQN_PRESETS
+    from gridnav_ros.core.agents.pg.presets import PRESETS as PG_PRESETS
+    from gridnav_ros.core.base.algorithms import ALGORITHMS
+    from gridnav_ros.core.worlds.registry import WORLD_NAMES
+    from gridnav_ros.core.worlds.rewards import REWARD_NAMES
+
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for names in (DQN_PRESETS, PG_PRESETS, ALGORITHMS, REWARD_NAMES, WORLD_NAMES):
+        assert " | ".join(names) in text, names
+    assert "--algo ALGO, --algorithm ALGO" in text and "(default: dyna_q)" in text and "(default: 0.8)" in text
+
+
 @pytest.mark.parametrize("text, message", [
     ("S.x\n..G\n", "unknown character 'x'"),
     ("S..\n.G\n", "ragged rows"),

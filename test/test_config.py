@@ -16,6 +16,7 @@
 atomic writer, the optimum and the solvers' convergence.
 """
 
+import dataclasses
 import json
 import os
 import re
@@ -81,6 +82,54 @@ def test_every_reader_spells_booleans_alike():
             validate(sim_specs(), {"random_start": bad})
         with pytest.raises(ConfigError, match="true or false"):
             dqn_config({"double": bad})
+
+
+# ------------------------------------------------------------ the schema
+
+def test_a_setting_given_applies_also_at_a_default_value():
+    """gamma and ε unset: each family's own, in one place; set -- even to the tabular default -- applied."""
+    from gridnav_ros.core.agents.exploration import EPSILON_DEFAULTS
+
+    tabular = make_config({})
+    assert (tabular.gamma, tabular.discount, tabular.epsilon_config) == (None, 0.9, EPSILON_DEFAULTS["tabular"])
+    assert make_config({"algo": "dqn"}).dqn_config.gamma == 0.95
+    assert make_config({"algo": "dqn", "gamma": 0.9}).dqn_config.gamma == 0.9           # ignored before
+    assert make_config({"algo": "ppo"}).pg_config.gamma == 0.99
+    assert make_config({"algo": "ppo", "gamma": 0.9}).pg_config.gamma == 0.9
+    dqn = make_config({"algo": "dqn", "epsilon": 0.7}).dqn_config
+    assert (dqn.epsilon, dqn.epsilon_min) == (0.7, EPSILON_DEFAULTS["dqn"].epsilon_min)
+    assert make_config({"algo": "dqn", "dqn": {"preset": "thesis"}}).dqn_config.epsilon_min == 0.001
+    assert make_config({"algo": "dqn", "epsilon_min": 0.01, "dqn": {"preset": "thesis"}}).dqn_config.epsilon_min == 0.01
+
+
+def test_option_mappings_merge_key_by_key_and_the_config_round_trips():
+    cfg = make_config({"world": "arena_random", "algo": "ppo", "pg": {"preset": "grid"}, "arena": {"radius": 6}},
+                      {"pg": {"lr": "1e-3"}, "max_steps": 40, "algorithm": "a2c"})
+    assert cfg.pg == {"preset": "grid", "lr": 0.001} and cfg.algo == "a2c"
+    assert (cfg.pg_config.lr, cfg.pg_config.n_steps) == (0.001, 8)           # the grid preset's a2c, lr set
+    assert (cfg.arena_config.radius, cfg.arena_config.max_frames, cfg.arena_config.random_start) == (6.0, 120, True)
+    assert make_config(json.loads(json.dumps(cfg.to_dict()))) == cfg          # what config.json holds
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.alpha = 0.5
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"dqn": {"lrr": 1}}, "unknown DQN option 'lrr' (did you mean 'lr'?)"),
+    ({"dqn": {"preset": "nope"}}, "unknown DQN preset 'nope'"),
+    ({"algo": "dqn", "dqn": {"loss": "l1"}}, "unknown DQN loss 'l1'"),
+    ({"pg": {"bogus": 1}}, "unknown pg option 'bogus'"),
+    ({"algo": "ppo", "pg": {"clip_range": 0}}, "clip_range=0"),
+    ({"world": "arena", "arena": {"colour": 3}}, "unknown arena parameter 'colour'"),
+    ({"world": "arena", "arena": {"radius": "big"}}, "arena radius='big' must be a number"),
+    ({"world": "arena", "obs": "lidar"}, "unknown arena observation 'lidar'"),
+    ({"epsilon_schedule": "cosine"}, "unknown epsilon schedule 'cosine'"),
+    ({"algo": "ppo", "epsilon": 1.5}, "epsilon=1.5 is outside"),     # checked, though PPO has no ε
+    ({"robot": "tank"}, "unknown robot 'tank'"),
+    ({"algorithm": "trpo"}, "unknown algorithm 'trpo'"),
+])
+def test_a_bad_option_anywhere_is_one_line_when_the_config_is_made(settings, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        make_config(settings)
 
 
 # ------------------------------------------------------------ params files

@@ -30,6 +30,9 @@ CASES = [
     ("sim_node", ["-p", "world:=ssmr_maze25"], "world 'ssmr_maze25' is a skid-steer world"),
     ("agent_node", ["-p", "alpha:=2.0"], "parameter alpha=2.0 must be <= 1"),
     ("agent_node", ["-p", "algorithm:=trpo"], "parameter algorithm='trpo' is not one of"),
+    ("agent_node", ["-p", "algo:=trpo"], "parameter algorithm='trpo' is not one of"),     # the CLI's spelling
+    ("agent_node", ["-p", "gamma:=1.5"], "parameter gamma=1.5 must be <= 1"),            # unset by default
+    ("agent_node", ["-p", "algorithm:=dqn", "-p", "dqn_options:='{lrr: 1}'"], "unknown DQN option 'lrr'"),
     ("agent_node", ["-p", "mode:=eval"], "parameter policy must name a policy file in mode eval"),
     ("agent_node", ["-p", "start:=[1]"], "parameter start=[1] must be a cell [row, col]"),
     ("trainer_node", ["-p", "episodes:=0"], "parameter episodes=0 must be >= 1"),

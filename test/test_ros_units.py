@@ -76,6 +76,23 @@ def test_agent_parameters_make_the_train_config():
         train_config(validate(agent_specs(), {"algorithm": "ppo", "pg_options": "{clip_range: 0}"}))
 
 
+def test_parameters_set_apply_and_unset_ones_leave_the_agents_own():
+    """gamma and ε are unset unless given (each family's own then); given, they apply, at any value."""
+    dqn = train_config(validate(agent_specs(), {"algorithm": "dqn"})).dqn_config
+    assert (dqn.gamma, dqn.epsilon) == (0.95, 1.0)                  # the DQN preset's, not the tabular 0.9, 0.7
+    dqn = train_config(validate(agent_specs(), {"algorithm": "dqn", "gamma": 0.9, "epsilon": 0.7})).dqn_config
+    assert (dqn.gamma, dqn.epsilon) == (0.9, 0.7)
+    tabular = train_config(validate(agent_specs(), {"algo": "sarsa"}))          # algo: the CLI's spelling
+    assert tabular.algo == "sarsa" and tabular.discount == 0.9 and tabular.epsilon_config.epsilon == 0.7
+    with pytest.raises(ConfigError, match="name the same parameter"):
+        validate(agent_specs(), {"algo": "sarsa", "algorithm": "dyna_q"})
+    arena = validate(agent_specs(), {"world": "arena_random", "algorithm": "dqn", "arena_random_start": False,
+                                     "arena_radius": 5.0})
+    config = train_config(arena).arena_config
+    assert config.random_start is False and config.random_phase is True      # set: applied; unset: the world's
+    assert train_config(arena).arena == {"random_start": False, "radius": 5.0}
+
+
 @pytest.mark.parametrize("distro, stamped", [("humble", False), ("jazzy", False), ("kilted", True),
                                              ("rolling", True)])
 def test_stamped_cmd_vel_default_follows_nav2(distro, stamped):

@@ -15,11 +15,12 @@
 """The one value coercer: how a setting's value from YAML, a command line or a ROS
 parameter becomes the type it must have.
 
-Every reader of user settings -- :class:`~gridnav_ros.core.training.config.TrainConfig`
-(``gridnav train``, flat YAML), the node parameters
-(:class:`~gridnav_ros.nodes.params.ParamSpec`), the DQN options and the
-launcher's ``--set`` -- converts through :func:`coerce`, so a value means the
-same everywhere:
+Every reader of user settings -- the settings classes of
+:mod:`gridnav_ros.core.base.schema` (:class:`~gridnav_ros.core.training.config.TrainConfig`:
+``gridnav train``'s flags, flat YAML, sweep files, ``config.json``; the DQN, policy-gradient
+and arena options), the node parameters (:class:`~gridnav_ros.nodes.params.ParamSpec`) and
+the launcher's ``--set`` -- converts through :func:`coerce`, so a value means the same
+everywhere:
 
 * ``bool``: ``true``/``false``, or the strings ROS 2's YAML parser and YAML 1.1
   read as booleans (``true yes on y`` / ``false no off n``, any case).  Numbers

@@ -249,7 +249,7 @@ def coerce_options(options: dict[str, Any] | None) -> dict[str, Any]:
     options = dict(options or {})
     if isinstance(options.get("optimism"), str) and options["optimism"].strip().lower() == "off":
         options["optimism"] = None
-    return _coerce(DQNConfig, options, "DQN option", label="DQN option")
+    return _coerce(DQNConfig, options, "DQN option", label="DQN option", noun="DQN")
 
 
 def make_config(options: dict[str, Any] | None = None) -> DQNConfig:
