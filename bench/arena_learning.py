@@ -47,7 +47,7 @@ import numpy as np  # noqa: E402
 
 from gridnav_ros.cli import _key_values as key_values  # noqa: E402
 from gridnav_ros.core.arena.vec import make_arena_config  # noqa: E402
-from gridnav_ros.core.training.arena import (arena_agent, arena_config, evaluate, train_arena,  # noqa: E402
+from gridnav_ros.core.training.arena import (arena_agent, evaluate, train_arena,  # noqa: E402
                                              train_pg_arena)
 from gridnav_ros.core.training.config import make_config  # noqa: E402
 
@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     pg = key_values(args.pg, "--pg")
     cfg = make_config({"world": args.world, "obs": args.obs, "algo": args.algo, "seed": args.seed,
                        "num_envs": args.envs, "dqn": dqn, "pg": pg, "arena": arena})
-    config = arena_config(cfg)                  # the evaluations' arena
+    config = cfg.arena_config                   # the evaluations' arena
     agent = arena_agent(cfg, config)
     train_options = key_values(args.train_arena, "--train-arena")
     train_config = make_arena_config({**config.to_dict(), **train_options}) if train_options else config
