@@ -37,18 +37,22 @@ from ..base.schema import setting, settings_of
 from .tabular import EpsilonSchedule
 
 SCHEDULES = ("exponential", "linear", "constant")
+#: The tabular agents' schedule (the thesis's; a TabularAgent's when it is given none).
+_TABULAR = EpsilonSchedule()
 
 
 @dataclass(frozen=True)
 class EpsilonConfig:
     """ε per episode; the defaults are the tabular agents' (see the module docstring)."""
 
-    epsilon: float = setting(0.7, "float", "initial exploration rate ε, [0, 1]", group="agent")
-    epsilon_min: float = setting(0.01, "float", "floor of ε, [0, 1]", group="agent")
-    epsilon_decay: float = setting(0.9, "float", "ε factor per episode (exponential schedule)", group="agent")
-    epsilon_schedule: str = setting("exponential", "str", "how ε falls", choices=SCHEDULES,
+    epsilon: float = setting(_TABULAR.start, "float", "initial exploration rate ε, [0, 1]", group="agent")
+    epsilon_min: float = setting(_TABULAR.end, "float", "floor of ε, [0, 1]", group="agent")
+    epsilon_decay: float = setting(_TABULAR.decay, "float", "ε factor per episode (exponential schedule)",
+                                   group="agent")
+    epsilon_schedule: str = setting(_TABULAR.kind, "str", "how ε falls", choices=SCHEDULES,
                                     noun="epsilon schedule", group="agent")
-    epsilon_decay_episodes: int = setting(100, "int", "episodes of the linear schedule", group="agent")
+    epsilon_decay_episodes: int = setting(_TABULAR.decay_episodes, "int", "episodes of the linear schedule",
+                                          group="agent")
 
     def __post_init__(self) -> None:
         self.schedule()
