@@ -155,7 +155,7 @@ def preload(cfg: TrainConfig) -> None:
     agents) now, so that a node does not stall for seconds when it first builds its agent.
     """
     if cfg.algo == "dqn":
-        from ..agents import dqn  # noqa: F401
+        from ..agents.dqn import agent, observations  # noqa: F401 - the package itself loads without torch
     elif uses_torch(cfg.algo, cfg.pg):
         from ..agents.pg import agent  # noqa: F401
 
