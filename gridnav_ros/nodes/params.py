@@ -325,7 +325,8 @@ def sim_specs() -> list[ParamSpec]:
 def agent_specs() -> list[ParamSpec]:
     """Parameters of ``agent_node``."""
     return _world_specs() + _robot_specs() + _episode_specs() + [
-        _spec("algorithm", TrainConfig.algo, "str", "learning algorithm", choices=_algorithms(),
+        _spec("algorithm", TrainConfig.algo, "str", "learning algorithm (also spelled algo, as gridnav train's "
+              "--algo)", choices=_algorithms(),
               train="algo"),
         _spec("mode", "train", "str", "train: learn ε-greedily; eval: follow the loaded policy "
               "greedily without learning", choices=("train", "eval")),
