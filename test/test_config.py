@@ -87,7 +87,7 @@ def test_every_reader_spells_booleans_alike():
 # ------------------------------------------------------------ the schema
 
 def test_a_setting_given_applies_also_at_a_default_value():
-    """gamma and ε unset: each family's own, in one place; set -- even to the tabular default -- applied."""
+    """Unset, γ and ε are each family's own (one place); set -- even to the tabular default -- they apply."""
     from gridnav_ros.core.agents.exploration import EPSILON_DEFAULTS
 
     tabular = make_config({})

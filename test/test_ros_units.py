@@ -77,7 +77,7 @@ def test_agent_parameters_make_the_train_config():
 
 
 def test_parameters_set_apply_and_unset_ones_leave_the_agents_own():
-    """gamma and ε are unset unless given (each family's own then); given, they apply, at any value."""
+    """The γ and ε parameters are unset unless given (each family's own then); given, they apply, at any value."""
     dqn = train_config(validate(agent_specs(), {"algorithm": "dqn"})).dqn_config
     assert (dqn.gamma, dqn.epsilon) == (0.95, 1.0)                  # the DQN preset's, not the tabular 0.9, 0.7
     dqn = train_config(validate(agent_specs(), {"algorithm": "dqn", "gamma": 0.9, "epsilon": 0.7})).dqn_config

@@ -78,8 +78,8 @@ def test_a_trial_is_made_by_the_config_schema(tmp_path):
     sweep = load_sweep(_write(tmp_path, "base: {world: grid4, algorithm: dqn, dqn: {preset: thesis}, gamma: 0.9}\n"
                                         "space:\n  dqn.lr: {grid: [0.01, 0.02]}\n  envs: {grid: [2]}\n"))
     cfgs = [make_trial_config(*trial_settings("t", {**sweep.base, **values})[:2]) for values in sweep.trials]
-    assert [(c.dqn_config.preset, c.dqn_config.lr, c.num_envs) for c in cfgs] == [("thesis", 0.01, 2),
-                                                                                   ("thesis", 0.02, 2)]
+    assert [(c.dqn_config.preset, c.dqn_config.lr, c.num_envs) for c in cfgs] == [
+        ("thesis", 0.01, 2), ("thesis", 0.02, 2)]
     assert cfgs[0].dqn_config.gamma == 0.9          # set, so applied (the thesis preset's own is 0.98)
     tasks = tasks_of(sweep, tmp_path / "out")
     assert [t.params for t in tasks] == [{"dqn.lr": 0.01, "envs": 2}, {"dqn.lr": 0.02, "envs": 2}]
