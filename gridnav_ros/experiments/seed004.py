@@ -37,9 +37,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena.vec import ArenaConfig
+from ..core.arena.vec import ARENA_WORLDS, ArenaConfig
 from ..core.records.report import Report, fmt
-from ..core.training.arena import ARENA_WORLDS, evaluate_arena, train_arena
+from ..core.training.arena import evaluate_arena, train_arena
 from .study import StudyContext
 
 #: seed 004's Table 4-2 as printed (rows in its order: "trained", then "untrained")
@@ -93,13 +93,12 @@ class AvoidanceResult:
 
 
 def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
-    from ..core.training.arena import arena_config
     from ..core.training.config import make_config
     from ..core.training.factory import arena_agent
 
     cfg = make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
                        "dqn": dict(options)})
-    config = arena_config(cfg)
+    config = cfg.arena_config
     agent = arena_agent(cfg, config)
     t0 = time.perf_counter()
     records = train_arena(config, agent, episodes, num_envs=num_envs, seed=seed)
@@ -111,13 +110,12 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
     from ..core.arena.vec import make_arena_config
-    from ..core.training.arena import arena_config
     from ..core.training.config import make_config
     from ..core.training.factory import arena_agent
 
     cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
-    config = arena_config(cfg)
+    config = cfg.arena_config
     agent = arena_agent(cfg, config)
     noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
     steps: list[int] = []

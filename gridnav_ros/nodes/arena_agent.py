@@ -15,7 +15,7 @@
 """The arena agent as a pure controller (no rclpy): what ``agent_node`` runs with ``world: arena``.
 
 The learner is the headless one -- :class:`~gridnav_ros.core.training.learners.ObservationLearner`
-over ``arena_agent(cfg, arena_config(cfg))`` with one arena -- and the calls are the training loop's
+over ``arena_agent(cfg, cfg.arena_config)`` with one arena -- and the calls are the training loop's
 (:func:`~gridnav_ros.core.training.loop.run`), in its order, with its episode tally
 (:class:`~gridnav_ros.core.training.loop.EpisodeTally`), so a lock-step run repeats
 ``gridnav train --world arena --envs 1`` episode for episode.
@@ -51,7 +51,6 @@ from typing import Any
 import numpy as np
 
 from ..core.arena.vec import ArenaConfig, remaining_time, step_outcome
-from ..core.training.arena import arena_config
 from ..core.training.factory import arena_agent
 from ..core.training.learners import ObservationLearner
 from ..core.training.loop import EpisodeTally
@@ -85,7 +84,7 @@ def arena_agent_config(p: dict[str, Any]) -> TrainConfig:
     if p["stepping"] != "lockstep":
         raise ConfigError("parameter stepping=realtime: the arena agent runs in lockstep only (sim_node "
                           "itself runs realtime)")
-    config = arena_config(cfg)
+    config = cfg.arena_config
     if config.obs == "state":
         raise ConfigError("parameter obs=state has no ROS interface (the obstacles' true state): use scan or pixels")
     return dataclasses.replace(cfg, num_envs=1)
@@ -142,7 +141,7 @@ class ArenaAgentController:
         self.p = params
         self.cfg = cfg
         self.port = port
-        self.config = arena_config(cfg)
+        self.config = cfg.arena_config
         self.scale = params["arena_scale"]
         self.agent = arena_agent(cfg, self.config)
         self.learner = ObservationLearner(self.agent, 1)

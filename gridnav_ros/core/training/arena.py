@@ -34,7 +34,7 @@ import numpy as np
 
 from ..arena.heuristic import heuristic_actions
 from ..arena.pool import ArenaPool
-from ..arena.vec import N_ACTIONS, ArenaConfig
+from ..arena.vec import ARENA_WORLDS, N_ACTIONS, ArenaConfig
 from ..base.algorithms import PG_ALGORITHMS
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeRecord
@@ -42,27 +42,11 @@ from .learners import make_learner
 from .loop import evaluate, run
 
 POLICIES = ("greedy", "random", "heuristic")
-ARENA_WORLDS: dict[str, dict[str, Any]] = {
-    "arena": {},
-    "arena_random": {"random_start": True, "random_phase": True, "speed_jitter": 0.2},
-}
 ARENA_ALGOS = ("dqn", "random") + PG_ALGORITHMS
 
 
 def is_arena(world: str | None) -> bool:
     return world in ARENA_WORLDS
-
-
-def arena_config(cfg) -> ArenaConfig:
-    """The :class:`ArenaConfig` of a TrainConfig: the world's variant, then ``cfg.arena``, then ``cfg.obs``."""
-    from ..arena.vec import make_arena_config
-
-    options = {**ARENA_WORLDS[cfg.world], **(cfg.arena or {})}
-    if cfg.obs is not None:
-        options["obs"] = cfg.obs
-    if cfg.max_steps is not None:
-        options["max_frames"] = int(cfg.max_steps) * int(options.get("frame_skip", ArenaConfig.frame_skip))
-    return make_arena_config(options)
 
 
 def train_arena(config: ArenaConfig, agent, episodes: int | None = None, *, num_envs: int = 16, seed=0,
@@ -187,5 +171,5 @@ def format_arena_summary(s: dict[str, Any]) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-__all__ = ["ARENA_ALGOS", "ARENA_WORLDS", "POLICIES", "SurvivalTally", "arena_config", "evaluate_arena",
+__all__ = ["ARENA_ALGOS", "POLICIES", "SurvivalTally", "evaluate_arena",
            "format_arena_summary", "is_arena", "survival_table", "train_arena"]

@@ -29,7 +29,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..agents.tabular import TabularAgent
-from .config import TrainConfig, dqn_options, pg_options
+from .config import TrainConfig
 from ..base.errors import ConfigError
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..worlds.registry import make_world
@@ -91,7 +91,7 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     if cfg.algo in PG_ALGORITHMS:
         return make_pg_agent(cfg, n_states, n_actions, world)       # imports torch only when asked for
     agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
-                         gamma=cfg.gamma, n_planning=cfg.planning_steps,
+                         gamma=cfg.discount, n_planning=cfg.planning_steps,
                          epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
                          planning=cfg.planning, rng=agent_rng(cfg.seed))
     if cfg.policy:
@@ -102,16 +102,16 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     """The DQN agent ``cfg`` describes (called by ``factory.build_agent`` for ``algo == "dqn"``).
 
-    Options: see :func:`dqn_options`.  Seeded with ``cfg.seed``.  If the
+    Options: ``cfg.dqn_config`` (where each comes from: :mod:`.config`).  Seeded with ``cfg.seed``.  If the
     resolved options name ``max_steps`` (the ``thesis`` preset: 2000) and
     ``cfg.max_steps`` is None, ``world.max_steps`` is set to it -- the run's
     own ``max_steps`` always wins.  ``cfg.policy`` names a checkpoint to
     resume from (its options replace the resolved ones).  The agent's
     ``gamma`` attribute is the discount it uses (for scoring).
     """
-    from ..agents.dqn import DQNAgent, make_config
+    from ..agents.dqn import DQNAgent
 
-    config = make_config(dqn_options(cfg))
+    config = cfg.dqn_config
     if world is not None and cfg.max_steps is None and config.max_steps is not None:
         world.max_steps = int(config.max_steps)
     agent = DQNAgent(n_states, n_actions, config, world=world, seed=cfg.seed)
@@ -129,9 +129,9 @@ def make_pg_agent(cfg: TrainConfig, n_states: int | None, n_actions: int | None,
     ``network: tabular`` gives :class:`~gridnav_ros.core.agents.pg.tabular.TabularActorCritic` (integer
     states, one world).  ``cfg.policy`` names a file to start from.
     """
-    from ..agents.pg import TabularActorCritic, make_pg_config
+    from ..agents.pg import TabularActorCritic
 
-    c = make_pg_config(cfg.algo, pg_options(cfg))
+    c = cfg.pg_config
     name = getattr(world, "name", "this world")
     vector = world is not None and hasattr(world, "obs_dim")
     if c.network == "tabular":
@@ -170,7 +170,7 @@ def preload(cfg: TrainConfig) -> None:
     agents) now, so that a node does not stall for seconds when it first builds its agent.
     """
     if cfg.algo == "dqn":
-        from ..agents import dqn  # noqa: F401
+        from ..agents.dqn import agent, observations  # noqa: F401 - the package itself loads without torch
     elif uses_torch(cfg.algo, cfg.pg):
         from ..agents.pg import agent  # noqa: F401
 
@@ -286,13 +286,13 @@ def build_run(cfg: TrainConfig) -> RunParts:
     kind = run_kind(cfg)
     rng = agent_rng(cfg.seed)
     if kind == "arena":
-        from .arena import ARENA_ALGOS, arena_config
+        from .arena import ARENA_ALGOS
 
         if cfg.algo not in ARENA_ALGOS:
             raise ConfigError(f"algorithm {cfg.algo!r} does not run in the arena (choose from "
                               f"{', '.join(ARENA_ALGOS)}; the heuristic baseline is in `gridnav experiment run "
                               "s004_avoidance`)")
-        config = arena_config(cfg)
+        config = cfg.arena_config
         if cfg.algo in PG_ALGORITHMS and cfg.workers:
             raise ConfigError(f"workers={cfg.workers}: {cfg.algo} steps its arenas in this process (the worker "
                               "processes are the DQN's actors)")
@@ -309,7 +309,7 @@ def build_run(cfg: TrainConfig) -> RunParts:
                         hasattr(world, "mdp"))
     from ..worlds.gym_env import gym_pool
 
-    envs = pg_config(cfg).envs if cfg.algo in PG_ALGORITHMS else 1
+    envs = cfg.pg_config.envs if cfg.algo in PG_ALGORITHMS else 1
     pool = gym_pool(cfg.env, envs, seed=cfg.seed, max_steps=cfg.max_steps)
     _refuse(cfg, pool, cfg.env)
     world = pool.worlds[0]
@@ -330,7 +330,7 @@ def build_run(cfg: TrainConfig) -> RunParts:
     elif cfg.algo == "dqn":
         from ..agents.dqn.ring import make_box_dqn
 
-        ring, agent = make_box_dqn(world, dqn_options(cfg), seed=cfg.seed)
+        ring, agent = make_box_dqn(world, cfg.dqn_config, seed=cfg.seed)
         if cfg.policy:
             agent.load(cfg.policy)
         pool = WorldPool([ring], name=cfg.env)
@@ -348,21 +348,11 @@ def _has_table(agent) -> bool:
         return False
 
 
-def pg_config(cfg: TrainConfig, preset: str | None = None):
-    """The policy-agent options of ``cfg`` as a config (``preset``: the default preset where ``cfg`` names none)."""
-    from ..agents.pg import make_pg_config
-
-    options = pg_options(cfg)
-    if preset is not None:
-        options.setdefault("preset", preset)
-    return make_pg_config(cfg.algo, options)
-
-
 def arena_agent(cfg: TrainConfig, config):
-    """The arena's agent of ``cfg``: the DQN (preset ``arena`` for scan and state, ``seed004`` for pixels,
-    unless ``cfg.dqn`` names one) or a policy agent over the scan or state vector (preset ``arena``;
-    ``pg: {action: gaussian}``: the continuous velocity command ``(vx, vy)`` in units of the agent's
-    speed, a diagonal Gaussian, instead of the 9 actions).  ``cfg.gamma``/ε apply as for the grids.
+    """The arena's agent of ``cfg``: the DQN (``cfg.dqn_config``: preset ``arena`` for scan and state,
+    ``seed004`` for pixels, unless ``cfg.dqn`` names one) or a policy agent over the scan or state vector
+    (``cfg.pg_config``: preset ``arena``; ``pg: {action: gaussian}``: the continuous velocity command
+    ``(vx, vy)`` in units of the agent's speed, a diagonal Gaussian, instead of the 9 actions).
     """
     from ..arena.vec import N_ACTIONS
     from ..base.algorithms import PG_ALGORITHMS
@@ -373,19 +363,16 @@ def arena_agent(cfg: TrainConfig, config):
                               "need a convolutional network: use algo dqn")
         from ..agents.pg.agent import ActionSpec, PolicyAgent
 
-        c = pg_config(cfg, preset="arena")
+        c = cfg.pg_config
         if c.network == "tabular":
             raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
         actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" \
             else ActionSpec(n=N_ACTIONS)
         agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
     else:
-        from ..agents.dqn import make_config
         from ..agents.dqn.observations import ObservationDQNAgent
 
-        options = dqn_options(cfg)
-        options.setdefault("preset", "seed004" if config.obs == "pixels" else "arena")
-        agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, make_config(options),
+        agent = ObservationDQNAgent(config.obs_shape, config.obs_dtype, N_ACTIONS, cfg.dqn_config,
                                     seed=cfg.seed, actors=cfg.num_envs, max_steps=config.max_steps)
     if cfg.policy:
         agent.load(cfg.policy)

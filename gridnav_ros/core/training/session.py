@@ -126,7 +126,7 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     learner = make_learner(agent, pool.num_envs, rng=parts.rng, n_actions=pool.n_actions)
     scorer = None
     if parts.scored:
-        scorer = PolicyScorer(pool.worlds[0], getattr(agent, "gamma", cfg.gamma))
+        scorer = PolicyScorer(pool.worlds[0], getattr(agent, "gamma", cfg.discount))
     run_dir: Path | None = None
     logger = None
     stats = RunSummary(cfg.window)
