@@ -146,8 +146,10 @@ def box_ring_rows(options: dict[str, Any] | DQNConfig) -> int:
     return 2 * int(c.buffer_size) + int(c.n_step) + 2
 
 
-def make_box_dqn(world, options: dict[str, Any] | None = None, seed: int = 0):
-    """``(ring_world, agent)`` for DQN on a Box-observation world (e.g. CartPole's ``GymWorld``)."""
-    options = dict(options or {})
-    ring = BoxObservationRing(world, box_ring_rows(options))
-    return ring, BoxDQNAgent(ring, options, seed=seed)
+def make_box_dqn(world, options: dict[str, Any] | DQNConfig | None = None, seed: int = 0):
+    """``(ring_world, agent)`` for DQN on a Box-observation world (e.g. CartPole's ``GymWorld``); ``options``:
+    DQN options or a config (a TrainConfig's ``dqn_config``).
+    """
+    config = options if isinstance(options, DQNConfig) else make_config(dict(options or {}))
+    ring = BoxObservationRing(world, box_ring_rows(config))
+    return ring, BoxDQNAgent(ring, config, seed=seed)
