@@ -54,7 +54,7 @@ from ..core.agents.exploration import EPSILON_FIELDS
 from ..core.arena.vec import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
 from ..core.base.errors import ConfigError, unknown_key_hint
 from ..core.base.schema import settings_of
-from ..core.base.values import coerce
+from ..core.base.values import coerce, is_null
 from ..core.training.config import (MAX_PLANNING_STEPS, PLANNING, ROBOTS, SETTINGS, TrainConfig, make_config,
                                     read_yaml_mapping)
 from ..core.worlds.rewards import REWARD_NAMES
@@ -95,6 +95,8 @@ class ParamSpec:
             value = default_stamped_cmd_vel()
         if value is None and self.default is not None:
             raise ConfigError(f"parameter {self.name} must be set")
+        if self.default is None and is_null(value):
+            return None             # unset, however spelt ('null' in a `ros2 param dump` of an unset one)
         value = None if value is None else coerce(value, self.kind, f"parameter {self.name}")
         if value is None:
             return None

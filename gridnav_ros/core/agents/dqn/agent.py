@@ -14,59 +14,11 @@
 
 """The DQN algorithm: act, store, learn, update the target network; checkpoints.
 
-:class:`DQNAgent` speaks the protocol of :mod:`gridnav_ros.core.agents.tabular`, so
-:func:`gridnav_ros.core.training.loop.train` and the ROS ``agent_node`` drive it
-unchanged::
-
-    agent.begin_episode(episode)   # ε from the schedule (per episode)
-    a = agent.act(s)               # ε-greedy on the integer state
-    agent.observe(s, a, r, s2, terminated, truncated)   # store; learn when due
-    agent.greedy(s); agent.q_values(); agent.save(path); agent.load(path)
-
-Learning
---------
-Every ``train_freq`` environment steps (or, with ``train_freq = 0``, at the
-end of every episode) and once the buffer holds ``warmup`` transitions, the
-agent runs one *learning phase* ("replay"): ``gradient_steps`` updates, each
-on a fresh :class:`~.replay.Batch`.  One update, for every combination of
-options::
-
-    y  = return + discount · Q_target(s', a*)      a* = argmax_a Q_online(s', a)  (double)
-                                                   a* = argmax_a Q_target(s', a)  (vanilla)
-    δ  = y − Q_online(s, a)
-    L  = mean_i( w_i · loss(δ_i) )                 loss: δ²  or  Huber(δ)
-    Adam step on L (gradient norm clipped to grad_clip); soft target update if τ > 0
-
-``discount`` is γ^k from the buffer (0 after a terminal step) and ``w`` the
-importance weights (1 without prioritized replay); prioritized replay then
-gets ``|δ|`` as the new priorities.  With ``tau = 0`` the target network is
-a hard copy, refreshed every ``target_update`` learning phases.
-
-Optimism (option ``optimism`` = q_opt, on in the presets)
----------------------------------------------------------
-A Q-table explores because its untried entries keep their initial value; a
-network generalises from the pairs it was trained on to the ones it was not,
-so an ε-greedy DQN has no such drive (on maze25 it practically never finds
-the goal).  The agent therefore counts the tries ``N(s, a)`` and uses::
-
-    Q⁺(s, a) = Q(s, a) + κ^N(s,a) · (q_opt − Q(s, a))        κ = optimism_decay
-
-everywhere it would use Q: acting (ε-greedy on Q⁺), the bootstrap (``Q`` in
-``y`` above is ``Q⁺``, for both networks), :meth:`greedy` and :meth:`q_values`.
-An untried pair is worth ``q_opt``; after a few tries the network's estimate
-takes over.  :meth:`network_q_values` gives the network's Q alone.
-
-Reproducibility: the networks are initialised from a ``torch.Generator``
-seeded with ``seed``; exploration and replay sampling use numpy Generators
-derived from ``seed``; nothing else is random, so the same seed and world
-give the same episode curve (see ``threads``/``deterministic`` in
-:mod:`.presets`).
-
-Checkpoints (:meth:`DQNAgent.save`) are one file written atomically (temp
-file + ``os.replace``) holding the online and target networks, the optimizer
-state, the options as a plain dict, the counters, the random generators'
-states and (by default) the replay buffer, so training resumes exactly where
-it stopped.  :meth:`DQNAgent.load` reads it with ``torch.load(weights_only=True)``.
+:class:`DQNAgent` speaks the tabular agents' one-environment protocol (``begin_episode``, ``act``,
+``observe``, ``greedy``, ``q_values``, ``save``/``load``) and ``act_batch`` for K actors.  Double or
+vanilla targets, MSE or Huber, count-based optimism (``Q⁺``), hard or soft target updates; seeded from
+``seed`` alone; checkpoints hold everything, the replay included.  The update rule, the optimism and
+the checkpoint contents are written out in ``docs/dqn.md``.
 """
 
 from __future__ import annotations

@@ -14,38 +14,9 @@
 
 """State encodings: how a world's integer state becomes the Q-network's input vector.
 
-Every encoding is computed once per world as a float32 table of shape
-``(n_states, n_features)``; encoding a batch of states is then one index
-operation (``table[states]``), done inside the network.  Choose one by name:
-
-============  ==================================================================
-name          features of a state in cell ``(r, c)``
-============  ==================================================================
-``onehot``    1 at the cell's index, 0 elsewhere: ``rows·cols`` inputs (seed
-              003's network: 625 inputs on the 25x25 maze).  Equivalent to a
-              table, learns fast, does not generalise across cells or maps.
-``coords``    ``r / (rows − 1)`` and ``c / (cols − 1)`` (seed 000's "coordinate
-              representation"): 2 inputs.
-``distance``  seed 000's distance-to-goal gradient ``g = 1 − d / d_max``
-              (``d`` Euclidean, in cells) at the cell and at its four
-              neighbours (up, down, left, right; −1 where a neighbour is an
-              obstacle or off the map), then the signed offset to the goal
-              ``(g_r − r, g_c − c) / (max(rows, cols) − 1)``: 7 inputs.
-``patch``     a ``(2k+1)²`` egocentric occupancy patch centred on the robot
-              (``k = patch_radius``, default 2; obstacles and the outside of
-              the map are 1, holes and cliffs −1, free cells 0; wrapping
-              worlds wrap the patch), then the goal direction: the offset as
-              in ``distance`` and its unit vector.  Nothing in it names an
-              absolute position, so one network can be used on other maps.
-============  ==================================================================
-
-Worlds with a heading (:class:`~gridnav_ros.core.worlds.kinematic.KinematicGridWorld`,
-state = ``cell · heading_bins + bin``) get the heading appended: a one-hot of
-the bin for ``onehot`` (so the table stays 0/1), a one-hot of the bin plus
-``(cos θ, sin θ)`` of the bin's heading for the others.
-
-Without a world (e.g. a Gymnasium environment with a Discrete observation
-space) only ``onehot`` is possible, over ``n_states``.
+Each is a float32 table ``(n_states, n_features)`` computed once per world (a batch is one index):
+``onehot``, ``coords``, ``distance`` and ``patch`` (:data:`ENCODINGS`); a heading is appended in the
+kinematic world; without a grid only ``onehot``.  The features of each are listed in ``docs/dqn.md``.
 """
 
 from __future__ import annotations

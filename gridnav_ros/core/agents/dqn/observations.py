@@ -14,39 +14,10 @@
 
 """DQN on observations (laser scans, state vectors, pixel frames) instead of integer states.
 
-The core's :class:`~.agent.DQNAgent` learns over integer states: its replay
-buffer stores state numbers and its networks look each number's features up.
-:class:`ObservationDQNAgent` keeps all of that (Double, Dueling, n-step,
-prioritized replay, soft/hard targets, the update rule) and makes the numbers
-*rows of an* :class:`ObservationStore`: each observation is written once, into
-the next row, and the transitions in the replay buffer name rows.  So an
-observation is stored once however many transitions use it (as ``s`` of one
-and ``s'`` of the one before), and a 4-step return's ``s'`` costs nothing
-extra.
-
-Pixel frames (seed 004: three 160 x 160 frames per observation, 75 KiB as
-uint8) hold only the three values 0, 128 and 255, so the store packs them at
-2 bits a pixel, four to a byte (19 200 bytes per observation), and unpacks a
-batch through a 256-entry lookup table when it is sampled.  A 200 000-row
-store of seed-004 observations takes 200 000 x 19 200 B = 3.84 GB (3.6 GiB)
-instead of 15.4 GB; the network sees ``x / 128 − 1`` (seed 004, formula 3-10).
-
-Networks (option ``network``)
------------------------------
-``mlp``   the observation vector → ``hidden`` layers → plain or dueling head.
-``conv``  seed 004's (Figure 3-17): conv 32 8x8/4 → 64 4x4/2 → 64 3x3/1, ReLU,
-          flatten, then a value and an advantage branch of 512 ReLU units each,
-          ``Q = V + A − mean A``; He-normal weights (Keras ``he_normal``) on the
-          convolutions and the 512-unit layers, Glorot-uniform on the outputs.
-
-The networks live on option ``device`` (``auto``: ``cuda`` when torch sees a GPU,
-else ``cpu``); batches go there and Q-values come back, so the store, the replay
-buffer and the rest of the agent stay on the CPU.
-
-Rows the replay buffer still names are never overwritten: the store holds
-``buffer_size`` rows plus one per truncated episode in that span plus a margin
-for the actors' pending n-step windows (:func:`store_rows`); a terminated
-step's ``s'`` is never read (its discount is 0), so it is not stored.
+:class:`ObservationDQNAgent` is the core's DQN whose state numbers are rows of an
+:class:`ObservationStore` (each observation written once; pixel frames packed 2 bits a pixel), with
+the ``mlp`` or seed 004's ``conv`` network on option ``device``.  How the store is sized and packed,
+and the networks' layers, are in ``docs/dqn.md``.
 """
 
 from __future__ import annotations

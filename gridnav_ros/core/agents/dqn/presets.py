@@ -14,67 +14,11 @@
 
 """DQN options (:class:`DQNConfig`, each field documented where it is declared) and the named presets.
 
-Where an option's meaning needs more than its line:
-
-``n_step``
-    Uncorrected n-step returns follow the exploring behaviour, so they are biased low
-    where random actions are costly (maze25: −10 per bump); hence 1 by default.
-``sequential_fit``
-    Seed 003's Keras ``fit`` per sample: each sampled batch is applied as
-    ``batch_size`` one-transition updates in a row, targets computed once for the batch.
-``optimism``
-    Count-based optimistic values, the network counterpart of a Q-table's ``q_init``:
-    acting and the bootstrap use ``Q⁺(s,a) = Q + κ^N (q_opt − Q)`` with ``q_opt`` this
-    value, ``N(s,a)`` the times the pair was tried and ``κ`` = ``optimism_decay``, so an
-    untried pair is worth ``q_opt`` and the network's own estimate takes over as it is
-    tried.  ``greedy`` and ``q_values`` use Q⁺ too (as a Q-table keeps q_init in untried
-    entries).  Without it ε-greedy DQN often never finds the maze25 goal (a shared
-    network has no untried-action optimism; see bench/bench_dqn.py).  Ignored by agents
-    built without a world (their state numbers need not name states, e.g. observation rows).
-ε (``epsilon``, ``epsilon_min``, ``epsilon_decay``, ``epsilon_schedule``, ``epsilon_decay_episodes``)
-    The shared ε settings of :class:`~gridnav_ros.core.agents.exploration.EpsilonConfig`,
-    with the DQN family's defaults (:data:`~gridnav_ros.core.agents.exploration.EPSILON_DEFAULTS`);
-    set per episode on the integer state.  ``epsilon_decay_steps`` replaces the episode
-    schedule for the observation agents (the arena) by seed 004's linear one over transitions.
-``threads``, ``deterministic``
-    Process-wide torch settings (``torch.set_num_threads``, ``torch.use_deterministic_algorithms``).
-
-Presets
-=======
-``default`` -- our tuned settings above (bench/bench_dqn.py: maze25's BFS-optimal
-greedy path in ~15-20 episodes, ~10 s on 2 CPU cores).
-
-``thesis`` -- seed 003's DQN hyper-parameters: one-hot input, 625 tanh → 32
-tanh → linear outputs (Glorot-uniform weights, zero biases, as Keras), Adam
-lr 0.001, MSE loss, γ 0.98 (appendix code), replay memory 20000 (table 3.2),
-batch 128, target network copied every 10 replays, ε from 1 by ×0.9 per
-episode down to 0.001, up to 2000 steps per episode, plain DQN targets (no
-Double, Dueling, PER or n-step).  Two things differ from the appendix code
-because without them the agent never reaches the maze25 goal in our runs
-(0 successes in 150 episodes): a replay (one batch update) after every step
-instead of one per episode, and ``optimism`` 0.0 (the thesis's Q-tables
-start at 0 too).
-
-``thesis_literal`` -- ``thesis`` with the appendix code's schedule: a
-2000-transition memory and one replay per episode, 128 sampled transitions
-fitted one at a time (Keras ``fit`` per sample), no optimism.  (Where that
-code's ``fit`` also pulls the untaken actions' outputs towards the target
-network's values, we fit the taken action only, like every DQN.)
-
-``seed004`` -- seed 004's DQN (Table 4-1 and §3.2) for the arena's pixels: its
-convolutional dueling network (``network: conv``, He-normal), MSE, Adam 1e-4,
-γ 0.99, 4-step returns, prioritized replay α 0.6, Double targets, batch 32, a
-200 000-transition replay, ε linear 1 → 0.1 over 6 000 000 steps.  The seed
-leaves open the target update (it describes soft updates, "usually 0.01 or
-0.001"): τ 0.001 after every update; and when learning starts: after 10 000
-transitions, one update per transition.
-
-``arena`` -- ours, for the arena's ``scan`` and ``state`` vectors on a CPU: a
-256-256 ReLU dueling MLP, Huber loss, Adam 5e-4, γ 0.99, 3-step Double
-targets, uniform replay of 300 000, large batches of 512 and one update per
-16 transitions (one per step of 16 arenas: a CPU update costs about the same
-at batch 128 and 512, so few large ones learn more per second), after 5000,
-τ 0.005, ε linear 1 → 0.02 over 300 000 transitions (bench/arena_learning.py).
+Presets: ``default`` (ours, tuned on maze25), ``thesis`` and ``thesis_literal`` (seed 003's network and
+schedule), ``seed004`` (seed 004's convolutional dueling DQN for the arena's pixels) and ``arena`` (ours, for
+its scan and state vectors).  What each preset takes from its seed, what it changes and why, and the options
+that need more than their line (``n_step``, ``sequential_fit``, ``optimism``, ε, ``threads``) are in
+``docs/dqn.md``.
 """
 
 from __future__ import annotations

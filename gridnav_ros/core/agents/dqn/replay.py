@@ -12,39 +12,12 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Experience replay: a preallocated numpy ring of n-step transitions, uniform or prioritized.
+"""Experience replay: a preallocated numpy ring of n-step transitions, uniform or prioritized (a sum tree).
 
-What is stored
---------------
-States are the worlds' integer states (the network encodes them, see
-:mod:`.encodings`), so a slot is five numbers: ``state, action, return,
-next_state, discount``.  The buffer turns the raw steps it is given into
-*n-step* transitions itself, one window per actor::
-
-    return   = r_t + γ r_{t+1} + ... + γ^(k-1) r_{t+k-1}
-    discount = γ^k      (the target is  return + discount · max_a Q(next_state, a))
-
-with ``k = n`` in mid-episode.  Episode ends cut the window short:
-
-* ``terminated`` (goal, hole): every pending step is written with
-  ``next_state`` = the terminal state and ``discount = 0`` -- no bootstrapping;
-* ``truncated`` (step limit): every pending step is written with its shorter
-  ``k`` and ``discount = γ^k`` -- the state is not terminal, so it still
-  bootstraps from ``next_state``.
-
-A sampled :class:`Batch` always carries discounts, importance weights and
-slot indices (weights are 1 for uniform replay), so the learner has one code
-path for every combination of options.
-
-Prioritized replay (Schaul et al.; seed 004, formulas 3-3 to 3-5)
-------------------------------------------------------------------
-Slot ``i`` has priority ``p_i = |δ_i| + ε`` (its last TD error) and is drawn
-with probability ``P(i) = p_i^α / Σ_k p_k^α`` from a :class:`~.sumtree.SumTree`
-(stratified: one draw per equal slice of the total).  A new transition gets
-the largest priority seen so far, so it is replayed at least once soon.  The
-bias is corrected by importance-sampling weights
-``w_i = (N · P(i))^(-β) / max_batch w``, with ``β`` given per call (the agent
-anneals it to 1).
+A slot is ``state, action, return, next_state, discount``; the buffer makes the n-step transitions
+itself, one window per actor (termination: discount 0; truncation: the shorter window bootstraps);
+a sampled :class:`Batch` always carries discounts, importance weights and slot indices.  The
+formulas (n-step returns, Schaul et al.'s priorities and weights) are in ``docs/dqn.md``.
 """
 
 from __future__ import annotations
