@@ -36,7 +36,7 @@ import time
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from gridnav_ros.core.arena.vec import ArenaConfig  # noqa: E402
+from gridnav_ros.core.arena.config import ArenaConfig  # noqa: E402
 from gridnav_ros.core.training.arena import train_arena  # noqa: E402
 from gridnav_ros.core.agents.dqn import make_config  # noqa: E402
 from gridnav_ros.core.agents.dqn.observations import ObservationDQNAgent  # noqa: E402

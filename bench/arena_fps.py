@@ -63,7 +63,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
-from gridnav_ros.core.arena.vec import ArenaConfig, N_ACTIONS, VecArena, kernel_available  # noqa: E402
+from gridnav_ros.core.arena.config import N_ACTIONS, ArenaConfig  # noqa: E402
+from gridnav_ros.core.arena.vec import VecArena, kernel_available  # noqa: E402
 import seed004_loop  # noqa: E402
 
 ACTION_ROWS = 4096          # pre-drawn random actions per case, cycled

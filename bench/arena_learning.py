@@ -46,7 +46,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from gridnav_ros.cli import _key_values as key_values  # noqa: E402
-from gridnav_ros.core.arena.vec import make_arena_config  # noqa: E402
+from gridnav_ros.core.arena.config import make_arena_config  # noqa: E402
 from gridnav_ros.core.training.arena import evaluate_arena, train_arena  # noqa: E402
 from gridnav_ros.core.training.factory import arena_agent  # noqa: E402
 from gridnav_ros.core.training.config import make_config  # noqa: E402

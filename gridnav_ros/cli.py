@@ -287,7 +287,7 @@ def cmd_worlds(args: argparse.Namespace) -> int:
         size = f"{w.grid.rows}x{w.grid.cols}"
         print(f"{name:<13} {size:>7} {w.n_states:>6} {w.n_actions:>4} {str(w.optimal_steps()):>7}  "
               f"{spec.source.split(' (')[0]:<10} {spec.description}")
-    from .core.arena.vec import ARENA_WORLDS, ArenaConfig
+    from .core.arena.config import ARENA_WORLDS, ArenaConfig
 
     c = ArenaConfig()
     for name, variant in ARENA_WORLDS.items():

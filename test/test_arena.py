@@ -22,7 +22,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import gridnav_ros.gym  # noqa: F401  (registers the ids)
-from gridnav_ros.core.arena.vec import ArenaConfig, VecArena, make_arena_config, step_outcome
+from gridnav_ros.core.arena.config import ArenaConfig, make_arena_config, step_outcome
+from gridnav_ros.core.arena.vec import VecArena
 from gridnav_ros.core.base.errors import ConfigError
 
 DT = 1.0 / 60.0

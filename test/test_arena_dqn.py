@@ -21,7 +21,8 @@ import pytest
 import torch
 
 from gridnav_ros.cli import main
-from gridnav_ros.core.arena.vec import ArenaConfig, VecArena
+from gridnav_ros.core.arena.config import ArenaConfig
+from gridnav_ros.core.arena.vec import VecArena
 from gridnav_ros.core.arena.heuristic import heuristic_actions
 from gridnav_ros.core.training.arena import evaluate_arena, train_arena
 from gridnav_ros.core.agents.dqn import make_config

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from gridnav_ros.core.arena import vec as arena_mod
-from gridnav_ros.core.arena.vec import ARENA_WORLDS, ArenaConfig, N_ACTIONS, VecArena, kernel_available
+from gridnav_ros.core.arena.config import ARENA_WORLDS, N_ACTIONS, ArenaConfig
+from gridnav_ros.core.arena.vec import VecArena, kernel_available
 
 if not kernel_available():
     pytest.skip("no C compiler (or GRIDNAV_KERNEL=python): the numpy path alone runs", allow_module_level=True)

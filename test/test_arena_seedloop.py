@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gridnav_ros.core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
+from gridnav_ros.core.arena.config import ACTION_DIRECTIONS, ArenaConfig
+from gridnav_ros.core.arena.vec import VecArena
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 

@@ -375,7 +375,8 @@ def test_the_arena_policy_agents_default_to_the_arena_preset():
 
 
 def test_a_continuous_velocity_command_in_the_arena(tmp_path):
-    from gridnav_ros.core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
+    from gridnav_ros.core.arena.config import ACTION_DIRECTIONS, ArenaConfig
+    from gridnav_ros.core.arena.vec import VecArena
 
     # a unit command along an action's direction moves exactly as that action
     a, b = VecArena(ArenaConfig(obs="state"), 3, seed=2), VecArena(ArenaConfig(obs="state"), 3, seed=2)

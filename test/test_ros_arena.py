@@ -32,7 +32,8 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import Image, LaserScan, Range  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from gridnav_ros.core.arena.vec import ArenaConfig, VecArena  # noqa: E402
+from gridnav_ros.core.arena.config import ArenaConfig  # noqa: E402
+from gridnav_ros.core.arena.vec import VecArena  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402

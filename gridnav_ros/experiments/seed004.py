@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena.vec import ARENA_WORLDS, ArenaConfig
+from ..core.arena.config import ARENA_WORLDS, ArenaConfig
 from ..core.records.report import Report, fmt
 from ..core.training.arena import evaluate_arena, train_arena
 from .study import StudyContext
@@ -109,7 +109,7 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     """PPO on ``world`` for ``transitions`` steps in the noisy training arenas; returns the evaluation
     arena's config (no noise), the agent, the survival steps of its training episodes and the time.
     """
-    from ..core.arena.vec import make_arena_config
+    from ..core.arena.config import make_arena_config
     from ..core.training.config import make_config
     from ..core.training.factory import arena_agent
 

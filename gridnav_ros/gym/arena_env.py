@@ -24,7 +24,7 @@ id                             ``obs``      observation
 
 Actions: ``Discrete(9)`` (0 stay, 1 up, 2 up-right, ... 8 up-left).  Rewards,
 episode ends and every keyword (``radius``, ``agent_speed``, ``random_start``,
-``speed_jitter``, ``beams``, ...) are :class:`~gridnav_ros.core.arena.vec.ArenaConfig`'s;
+``speed_jitter``, ``beams``, ...) are :class:`~gridnav_ros.core.arena.config.ArenaConfig`'s;
 an episode ends by itself (collision: terminated; 1200 steps: truncated), so
 the ids carry no ``TimeLimit``.  ``render_mode="rgb_array"`` gives the whole
 400 x 400 frame as RGB.  ``info`` holds ``frame`` (frames elapsed) and
@@ -47,7 +47,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from ..core.arena.vec import N_ACTIONS, ArenaConfig, VecArena, make_arena_config
+from ..core.arena.config import N_ACTIONS, ArenaConfig, make_arena_config
+from ..core.arena.vec import VecArena
 
 ARENA_IDS: dict[str, str] = {
     "gridnav/Arena-v0": "pixels",

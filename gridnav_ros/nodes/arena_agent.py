@@ -26,7 +26,7 @@ and /scan (obs ``scan``) or ``frame_skip`` images (obs ``pixels``).
 :class:`ArenaObservation` rebuilds the core's observation from them exactly as
 ``VecArena.observe`` builds it (the last ``stack`` scans normalised, newest first, then
 the position / size; or the step's frames), and
-:func:`~gridnav_ros.core.arena.vec.step_outcome` the reward, termination and truncation
+:func:`~gridnav_ros.core.arena.config.step_outcome` the reward, termination and truncation
 from the stamps and the agent's own step count.
 
 Lock-step: after ``/reset_world`` the start state (the newest state after the answer)
@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.arena.vec import ArenaConfig, remaining_time, step_outcome
+from ..core.arena.config import ArenaConfig, remaining_time, step_outcome
 from ..core.training.factory import arena_agent
 from ..core.training.learners import ObservationLearner
 from ..core.training.loop import EpisodeTally

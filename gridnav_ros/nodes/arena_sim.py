@@ -50,7 +50,7 @@ topic                      type                                 meaning
 
 Time: sim time counts frames (``stamp = round(frames · dt · 1e9)`` ns) from 0; a reset
 takes one frame of sim time, so every published state has a stamp of its own.  An
-agent reads the step's reward from the stamps (:func:`~gridnav_ros.core.arena.vec.step_outcome`).
+agent reads the step's reward from the stamps (:func:`~gridnav_ros.core.arena.config.step_outcome`).
 
 Stepping: ``lockstep`` -- one command is one step (``frame_skip`` frames), answered at
 once with /clock, /odom, /scan, /obstacles, /bumper (and the frames), all stamped with
@@ -69,7 +69,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.arena.vec import ACTION_DIRECTIONS, ArenaConfig, VecArena
+from ..core.arena.config import ACTION_DIRECTIONS, ArenaConfig
+from ..core.arena.vec import VecArena
 
 NS_PER_S = 1_000_000_000
 #: (linear.x, linear.y) in the nearest of these 8 directions (k·45° from +x, CCW) is this action

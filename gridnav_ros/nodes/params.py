@@ -51,7 +51,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..core.agents.exploration import EPSILON_FIELDS
-from ..core.arena.vec import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
+from ..core.arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
 from ..core.base.errors import ConfigError, unknown_key_hint
 from ..core.base.schema import settings_of
 from ..core.base.values import coerce, is_null
@@ -218,7 +218,7 @@ ARENA_PREFIX = "arena_"
 def _arena_specs() -> list[ParamSpec]:
     """The arena worlds' parameters (``arena``, ``arena_random``; see :mod:`gridnav_ros.core.arena.vec`).
 
-    ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.vec.ArenaConfig`'s ``<option>`` (start:
+    ``arena_<option>`` sets :class:`~gridnav_ros.core.arena.config.ArenaConfig`'s ``<option>`` (start:
     ``arena_start_x``, ``arena_start_y``) when it is set; unset, the world has its own value
     (``arena_random``: random start and phase, ±20 % speeds; the table shows the ``arena``
     world's).  Ignored in the grid worlds.

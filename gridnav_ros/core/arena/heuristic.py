@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vec import ACTION_DIRECTIONS, N_ACTIONS, VecArena
+from .config import ACTION_DIRECTIONS, N_ACTIONS
+from .vec import VecArena
 
 
 def heuristic_actions(arenas: VecArena, horizon: tuple[int, ...] = (3, 6, 9, 12, 18, 24)) -> np.ndarray:

@@ -18,7 +18,7 @@ An arena's episode ends in a collision (terminated; the step's event is ``COLLIS
 frame limit (truncated, the success: the agent survived, ``survival`` is true), and the arena starts
 its next episode within that step -- or, with ``autoreset=False`` (the evaluations), stays as it
 ended until :meth:`ArenaPool.reset_envs` begins another (an ended arena is frozen).  Arena ``k``
-is seeded ``[seed, k]`` (``seed`` may be a tuple: :func:`~gridnav_ros.core.arena.vec.arena_seeds`).
+is seeded ``[seed, k]`` (``seed`` may be a tuple: :func:`~gridnav_ros.core.arena.config.arena_seeds`).
 ``workers`` > 0 steps the arenas in that many processes (seed 004's parallel actors,
 :mod:`~gridnav_ros.core.arena.workers`): the same results.
 """
@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 
 from ..worlds.rewards import Event
-from .vec import N_ACTIONS, ArenaConfig, VecArena, arena_seeds
+from .config import N_ACTIONS, ArenaConfig, arena_seeds
+from .vec import VecArena
 
 
 class ArenaPool:

@@ -34,7 +34,8 @@ import multiprocessing as mp
 
 import numpy as np
 
-from .vec import ArenaConfig, VecArena, arena_seeds
+from .config import ArenaConfig, arena_seeds
+from .vec import VecArena
 from ..base.errors import ConfigError
 
 

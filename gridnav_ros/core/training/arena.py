@@ -34,7 +34,7 @@ import numpy as np
 
 from ..arena.heuristic import heuristic_actions
 from ..arena.pool import ArenaPool
-from ..arena.vec import ARENA_WORLDS, N_ACTIONS, ArenaConfig
+from ..arena.config import ARENA_WORLDS, N_ACTIONS, ArenaConfig
 from ..base.algorithms import PG_ALGORITHMS
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeRecord

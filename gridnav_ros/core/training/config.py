@@ -72,7 +72,7 @@ from ..agents.dqn.presets import coerce_options as coerce_dqn_options
 from ..agents.dqn.presets import make_config as make_dqn_config
 from ..agents.exploration import EPSILON_DEFAULTS, EPSILON_FIELDS, EpsilonConfig, epsilon_defaults
 from ..agents.pg.presets import coerce_pg_options, make_pg_config
-from ..arena.vec import ARENA_WORLDS, OBSERVATIONS, ArenaConfig, coerce_arena_options
+from ..arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig, coerce_arena_options
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..base.errors import ConfigError, check_range
 from ..base.schema import canonical_key, coerce_value, setting, settings_of
@@ -143,7 +143,7 @@ class TrainConfig:
     # the arena worlds
     obs: str | None = setting(None, "str", "arena worlds: the agent's observation", choices=OBSERVATIONS,
                               unset="scan", noun="arena observation", group="arena")
-    arena: dict[str, Any] = setting(None, "mapping", "arena parameters (core.arena.vec.ArenaConfig), e.g. "
+    arena: dict[str, Any] = setting(None, "mapping", "arena parameters (core.arena.config.ArenaConfig), e.g. "
                                     "--arena radius=6 --arena beams=64", factory=dict, group="arena",
                                     metavar="KEY=VALUE")
     num_envs: int = setting(16, "int", "arena worlds: arenas stepped together", flag="--envs", group="arena",
@@ -299,7 +299,7 @@ class TrainConfig:
 
     @property
     def arena_config(self) -> ArenaConfig | None:
-        """The arena of an arena world (:class:`~gridnav_ros.core.arena.vec.ArenaConfig`), else None."""
+        """The arena of an arena world (:class:`~gridnav_ros.core.arena.config.ArenaConfig`), else None."""
         return self._arena
 
     def to_dict(self) -> dict[str, Any]:

@@ -354,7 +354,7 @@ def arena_agent(cfg: TrainConfig, config):
     (``cfg.pg_config``: preset ``arena``; ``pg: {action: gaussian}``: the continuous velocity command
     ``(vx, vy)`` in units of the agent's speed, a diagonal Gaussian, instead of the 9 actions).
     """
-    from ..arena.vec import N_ACTIONS
+    from ..arena.config import N_ACTIONS
     from ..base.algorithms import PG_ALGORITHMS
 
     if cfg.algo in PG_ALGORITHMS:
