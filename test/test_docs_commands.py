@@ -361,8 +361,8 @@ EVAL = "--eval-episodes 1"       # arena and --env runs: one greedy evaluation e
 TORCH, GYM, RCLPY, RAY = ("torch",), ("gymnasium",), ("rclpy",), ("ray",)
 TORCH_GYM = ("torch", "gymnasium")
 STUDY = dict(add="--smoke", timeout=300.0)     # a study without torch leaves its torch parts out
-# a bench's temporary folder in its own folder (Ray's where it always is: its sockets' paths must be short)
-BENCH_TMP = {"TMPDIR": "{folder}/tmp", "RAY_TMPDIR": "{tmp}"}
+BENCH_TMP = {"TMPDIR": "{folder}/tmp"}         # a bench's temporary folder, in its own folder
+RAY_TMP = {"RAY_TMPDIR": "{ray}"}              # Ray's session files: a short path (for its sockets), removed after
 MAKE_TMP = "mkdir -p tmp"
 RVIZ_ERROR = ("gridnav_launch: error: --rviz: rviz2 is not on PATH (source a ROS 2 install that has RViz, "
               "or run ros2 launch gridnav_ros train.launch.py use_rviz:=true)")
@@ -590,7 +590,7 @@ CHECKS: dict[str, Check] = {
         Run(sub={"config/sweeps/": "smoke/", "--samples 32": "--samples 2"}, prep=(SmokeSweep("random_search"),)),
     "gridnav sweep config/sweeps/random_search.yaml --engine ray --asha --grace-period 20":
         Run(sub={"config/sweeps/": "smoke/", "--grace-period 20": "--grace-period 1"},
-            prep=(SmokeSweep("random_search"),), needs=RAY, timeout=300.0),
+            prep=(SmokeSweep("random_search"),), env=RAY_TMP, needs=RAY, timeout=300.0),
     "gridnav sweep space.yaml --engine ray --address auto": Covered(
         RAY_CLUSTER, "needs a Ray cluster; a sweep runs there on a two-node cluster by its --address"),
     "gridnav sweep space.yaml --dry-run": Run(prep=(Write("space.yaml", SWEEP_FILE),), shows="trial"),
@@ -616,7 +616,8 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/python bench/bench_sweep.py --studies s000_learning_rate s000_discount s000_random_vs_q s003_planning "
     "s003_random_start s000_cliff --workers 2": Run(add="--smoke", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
     ".venv/bin/python bench/bench_sweep.py --sweep config/sweeps/planning_steps.yaml --workers 2 --ray":
-        Run(sub={"config/sweeps/": "smoke/"}, prep=(SmokeSweep("planning_steps", episodes=15), MAKE_TMP), env=BENCH_TMP,
+        Run(sub={"config/sweeps/": "smoke/"}, prep=(SmokeSweep("planning_steps", episodes=15), MAKE_TMP),
+            env={**BENCH_TMP, **RAY_TMP},
             needs=RAY, timeout=300.0),
     ".venv/bin/python -m pytest -q test/test_ray.py --durations=3": Covered(
         SUITE, "the Ray tests: scripts/test.sh runs them after the suite"),
@@ -680,7 +681,8 @@ def make_checkout(folder: Path) -> None:
     (venv / ".gridnav-stamp").write_text(_stamp() + "\n")
 
 
-def _env(folder: Path, domain_id: int | None = None, extra: Mapping[str, str] | None = None) -> dict[str, str]:
+def _env(folder: Path, domain_id: int | None = None, extra: Mapping[str, str] | None = None,
+         ray: str = "") -> dict[str, str]:
     """The environment of a command run in ``folder`` (the venv first on PATH, this checkout on PYTHONPATH)."""
     env = dict(os.environ)
     env.pop("ROS_LOCALHOST_ONLY", None)
@@ -690,7 +692,7 @@ def _env(folder: Path, domain_id: int | None = None, extra: Mapping[str, str] | 
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(domain_id)
-    env.update({k: v.format(folder=folder, tmp=tempfile.gettempdir()) for k, v in (extra or {}).items()})
+    env.update({k: v.format(folder=folder, ray=ray) for k, v in (extra or {}).items()})
     return env
 
 
@@ -796,17 +798,22 @@ def run_one(key: str, check: Run, folder: Path, n: int) -> Outcome:
     logs = folder / ".logs"
     logs.mkdir(exist_ok=True)
     t0 = time.monotonic()
-    with lease_domain() as lease:
-        env = _env(folder, lease.domain_id, check.env)
-        for i, step in enumerate(check.prep):
-            problem = _prepare(step, folder, env, logs / f"{n}-prep{i}", check.timeout)
-            if problem:
-                return Outcome(problem=problem)
-        command = check.shell(key, folder)
-        if isinstance(check, Node):
-            result = _run_node(command, check.ready, folder, env, logs / str(n), check.timeout)
-        else:
-            result = _run(command, folder, env, logs / str(n), check.timeout)
+    ray = tempfile.mkdtemp(prefix="gridnav-ray-") if any("{ray}" in v for v in check.env.values()) else ""
+    try:
+        with lease_domain() as lease:
+            env = _env(folder, lease.domain_id, check.env, ray)
+            for i, step in enumerate(check.prep):
+                problem = _prepare(step, folder, env, logs / f"{n}-prep{i}", check.timeout)
+                if problem:
+                    return Outcome(problem=problem)
+            command = check.shell(key, folder)
+            if isinstance(check, Node):
+                result = _run_node(command, check.ready, folder, env, logs / str(n), check.timeout)
+            else:
+                result = _run(command, folder, env, logs / str(n), check.timeout)
+    finally:
+        if ray:
+            shutil.rmtree(ray, ignore_errors=True)
     o = Outcome(command, *result, seconds=time.monotonic() - t0)
     o.problem = _verdict(check, expect, o, folder)
     return o
