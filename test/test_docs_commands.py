@@ -236,8 +236,8 @@ class Run:
     cannot run (skipped where missing).  ``missing``: {module: (status, line)}, the documented outcome
     where an optional module is not installed.  ``shows``: text its output must contain.
     ``creates``: paths (globs, in its folder) that must exist afterwards.  ``env``: more variables
-    (``{folder}`` is its folder).  ``no_program``: skipped where this program is on PATH (the
-    expected outcome is its absence's).
+    (``{folder}`` is its folder, ``{ray}`` a short temporary folder).  ``no_program``: skipped where this
+    program is on PATH (the expected outcome is its absence's).
     """
 
     sub: Mapping[str, str] = field(default_factory=dict)
@@ -337,7 +337,7 @@ class Covered:
 
 @dataclass(frozen=True)
 class Same:
-    """A form of the command ``key`` (which runs) with a placeholder; ``why`` says what stands for it."""
+    """Run by the documented command ``key``: ``why`` says how (what fills a placeholder, or what runs the same)."""
 
     key: str
     why: str
@@ -971,7 +971,7 @@ def test_ci_runs_the_documented_test_commands():
 
 
 def test_the_bench_requirements_pin_sb3_and_numba():
-    pins = [line.split("==")[0] for line in (REPO / "bench" / "requirements-bench.txt").read_text().splitlines()
-            if line.strip() and not line.startswith("#")]
-    text = (REPO / "bench" / "requirements-bench.txt").read_text()
-    assert sorted(pins) == ["numba", "stable-baselines3"] and text.count("==") == 2
+    lines = [line.strip() for line in (REPO / "bench" / "requirements-bench.txt").read_text().splitlines()
+             if line.strip() and not line.startswith("#")]
+    assert all("==" in line for line in lines), lines
+    assert sorted(line.partition("==")[0] for line in lines) == ["numba", "stable-baselines3"]
