@@ -518,6 +518,7 @@ CHECKS: dict[str, Check] = {
     "ros2 bag record --use-sim-time": Covered(
         PARAM_TOOLS, "rosbag2's flag, named to compare: the recorder's equivalent is rclpy's use_sim_time, "
                      "set like any node's (ros2 param set use_sim_time is checked there)"),
+    "gridnav train --help": Run(),
     "gridnav_launch --record DIR": Same("gridnav_launch --record runs/g4-bag", "DIR: runs/g4-bag"),
     "gridnav bag summary DIR": Same(".venv/bin/gridnav bag summary runs/g4-bag", "DIR: runs/g4-bag"),
     # ---------------------------------------------------------------- docs/ros.md
@@ -534,6 +535,8 @@ CHECKS: dict[str, Check] = {
                                                                          "describe_parameters service is called"),
     "ros2 param set /sim_node max_linear_speed 0.3": Covered(PARAM_TOOLS, f"{ROS_CLI}; set_parameters is called "
                                                                           "(max_linear_speed 0.5 there)"),
+    "ros2 param get": Covered(PARAM_TOOLS, f"{ROS_CLI}; get_parameters is called (the dump of unset arena_* "
+                                           "parameters is fed back too)"),
     "ros2 param dump /sim_node > sim.yaml": Covered(PARAM_TOOLS, f"{ROS_CLI}; the dump is written as ros2 param "
                                                                  "dump writes it and fed back with --params-file"),
     'ros2 topic pub --once /cmd_vel geometry_msgs/msg/TwistStamped "{twist: {linear: {x: 0.16}}}"': Covered(
