@@ -27,9 +27,10 @@ from gridnav_ros.core.worlds.grid import grid_values
 from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.core.records.metrics import EpisodeEnd, EpisodeRecord
 from gridnav_ros.core.worlds.registry import make_world
-from gridnav_ros.nodes.agent_control import (RESET_RETRY_S, RUN_DIR_GRACE_S, RUN_DIR_WAIT_S, AgentController, Phase,
-                                             Pose, agent_config)
+from gridnav_ros.nodes.agent_control import AgentController, agent_config
+from gridnav_ros.nodes.episode import LOCKSTEP_RESEND_S, RESET_ANSWER_S, RESET_RETRY_S, ObservedPose, Phase
 from gridnav_ros.nodes.params import agent_specs, trainer_specs, validate
+from gridnav_ros.nodes.persistence import RUN_DIR_GRACE_S, RUN_DIR_WAIT_S
 from gridnav_ros.nodes.trainer_control import TrainerController, trainer_setup
 from gridnav_ros.nodes.worlds import map_frame
 
@@ -128,7 +129,7 @@ def _observe_world(ctrl, world, now):
 
 def _pose(frame, cell, t=0.0):
     x, y = frame.centre(*cell)
-    return Pose(x, y, 0.0, None, t)
+    return ObservedPose(x, y, 0.0, None, t)
 
 
 def test_reset_refused_is_retried_then_the_episode_starts(tmp_path):
@@ -152,8 +153,6 @@ def test_a_reset_whose_odometry_never_comes_is_made_again(tmp_path):
     """The simulator answered the reset but its odometry went out before it had matched this agent's
     subscription (another /odom reader, a recorder, let the reset go ahead): reset again.
     """
-    from gridnav_ros.nodes.agent_control import RESET_ANSWER_S
-
     port = FakeAgentPort()
     ctrl = _controller(tmp_path, port)
     world = make_world("grid4")
@@ -419,7 +418,7 @@ def test_a_move_without_progress_counts_as_blocked_then_ends_as_stuck(tmp_path):
     for attempt in range(1, 10):            # the robot never moves: a wall the map does not show
         t += 1.1
         port.time = t
-        ctrl.on_pose(Pose(start.x, start.y, start.yaw, None, t), t)
+        ctrl.on_pose(ObservedPose(start.x, start.y, start.yaw, None, t), t)
         ctrl.on_control(t)
         if port.results:
             break
@@ -484,15 +483,13 @@ def test_a_base_that_does_not_move_sideways_is_reported(tmp_path):
     assert port.sent[-1][1] < 0.0               # the command asks for sideways motion
     start = _pose(frame, world.grid.start)
     port.time = 1.5
-    ctrl.on_pose(Pose(start.x, start.y, start.yaw, None, 1.5), 1.5)
+    ctrl.on_pose(ObservedPose(start.x, start.y, start.yaw, None, 1.5), 1.5)
     ctrl.on_control(1.5)
     assert port.said("did not move sideways", "warning") and port.said("execution:=diff_drive")
 
 
 def test_lockstep_resends_an_unanswered_stamped_command_once_per_period(tmp_path):
     """A command lost on the way (a flood overflowing the sim's queue) is sent again, same stamp."""
-    from gridnav_ros.nodes.agent_control import LOCKSTEP_RESEND_S
-
     for stamped in (True, False):
         port = FakeAgentPort()
         port.stamped = stamped
@@ -500,7 +497,7 @@ def test_lockstep_resends_an_unanswered_stamped_command_once_per_period(tmp_path
         world = make_world("grid4")
         frame = _observe_world(ctrl, world, 0.0)
         ctrl.on_reset_answer(True, "", 0.0)
-        ctrl.on_pose(Pose(*frame.centre(*world.grid.start), 0.0, "stamp-1", 0.0), 0.0)
+        ctrl.on_pose(ObservedPose(*frame.centre(*world.grid.start), 0.0, "stamp-1", 0.0), 0.0)
         assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1
         ctrl.on_tick(LOCKSTEP_RESEND_S / 2)
         assert len(port.sent) == 1
@@ -538,7 +535,7 @@ def _drive(ctrl, port, robot, until, dt=0.05, limit=200_000):
         t += dt
         port.time = t
         robot.advance(port.sent[-1] if port.sent else ZERO, dt)
-        ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, t), t)
+        ctrl.on_pose(ObservedPose(robot.x, robot.y, 0.0, None, t), t)
         ctrl.on_control(t)
     raise AssertionError(f"not done after {limit} steps: {ctrl.phase}")
 
@@ -550,7 +547,7 @@ def test_drive_to_start_runs_episodes_unattended(tmp_path):
     world = make_world("grid4")
     frame = _observe_world(ctrl, world, 0.0)
     robot = Holonomic(frame, world.grid.start)
-    ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+    ctrl.on_pose(ObservedPose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
     assert ctrl.phase is Phase.RUNNING                  # at the start already: the first episode begins
     _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
     assert [r["episode"] for r in port.results] == [1, 2, 3, 4]
@@ -568,7 +565,7 @@ def test_drive_to_start_with_random_start_goes_to_seeded_free_cells(tmp_path):
         world = make_world("grid4")
         frame = _observe_world(ctrl, world, 0.0)
         robot = Holonomic(frame, world.grid.start)
-        ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+        ctrl.on_pose(ObservedPose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
         _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
         starts.append([tuple(r["start"]["cell"]) for r in port.results])
     assert starts[0] == starts[1]                       # seeded
@@ -608,9 +605,9 @@ def test_coarse_agent_cells_over_a_fine_map(tmp_path):
 def test_a_pose_jump_of_more_than_one_move_is_logged(tmp_path):
     port, ctrl, world, frame = _driving(tmp_path)
     x, y = frame.centre(*world.grid.start)
-    ctrl.on_pose(Pose(x + 0.5 * frame.resolution, y, 0.0, None, 0.1), 0.1)
+    ctrl.on_pose(ObservedPose(x + 0.5 * frame.resolution, y, 0.0, None, 0.1), 0.1)
     assert not port.said("the pose jumped")
-    ctrl.on_pose(Pose(x + 2.5 * frame.resolution, y, 0.0, None, 0.2), 0.2)
+    ctrl.on_pose(ObservedPose(x + 2.5 * frame.resolution, y, 0.0, None, 0.2), 0.2)
     assert port.said("the pose jumped 0.320 m", "warning")
 
 
@@ -748,13 +745,13 @@ def test_drive_to_start_routes_around_an_obstacle_the_map_does_not_show(tmp_path
     world = make_world("grid4")
     frame = _observe_world(ctrl, world, 0.0)
     robot = Holonomic(frame, world.grid.start)
-    ctrl.on_pose(Pose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
+    ctrl.on_pose(ObservedPose(robot.x, robot.y, 0.0, None, 0.0), 0.0)
     from gridnav_ros.core.worlds.mdp import shortest_route
 
     goal = world.state_of(world.grid.goal)       # the way back the agent's grid offers first ...
-    route, s, cells = shortest_route(goal, [world.state_of((0, 0))], 4, ctrl._route_step), goal, []
+    route, s, cells = shortest_route(goal, [world.state_of((0, 0))], 4, ctrl.returns.route_step), goal, []
     for a in route:
-        s = ctrl._route_step(s, a)
+        s = ctrl.returns.route_step(s, a)
         cells.append(world.cell_of(s))
     robot.hidden = {cells[-2]}                    # ... is blocked just before the start cell
     _drive(ctrl, port, robot, lambda: ctrl.phase is Phase.DONE)
@@ -773,11 +770,11 @@ def test_a_skid_steer_robot_turns_on_the_goal_to_leave_it(tmp_path):
     world = make_world("ssmr_maze25")
     frame = _observe_world(ctrl, world, 0.0)
     x, y = frame.centre(*world.grid.start)
-    ctrl.on_pose(Pose(x, y, 0.0, None, 0.0), 0.0)
+    ctrl.on_pose(ObservedPose(x, y, 0.0, None, 0.0), 0.0)
     assert ctrl.phase is Phase.RUNNING
     for heading in range(world.heading_bins):        # from the goal, whatever the heading
-        route = shortest_route(world.state_of(world.grid.goal, heading), ctrl._target_states(world.grid.start),
-                               world.n_actions, ctrl._route_step)
+        route = shortest_route(world.state_of(world.grid.goal, heading),
+                               ctrl.returns.target_states(world.grid.start), world.n_actions, ctrl.returns.route_step)
         assert route, heading
 
 

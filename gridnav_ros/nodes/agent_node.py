@@ -41,6 +41,11 @@ interface                      type                     meaning
 The episode logic lives in :class:`~gridnav_ros.nodes.agent_control.AgentController`
 (no rclpy; its docstring describes the phases, and which clocks the timeouts
 use); this node converts messages into its calls and carries out what it asks.
+It is the adapter every world's agent shares
+(:class:`~gridnav_ros.nodes.adapters.AgentAdapter`: /cmd_vel, the reset client,
+agent/episode_result, agent/policy, agent/finish, trainer/run_dir, the stop) with
+the grid world's inputs and RViz view; the arena worlds' is
+:class:`~gridnav_ros.nodes.arena_nodes.ArenaAgentNode`.
 
 How an episode runs
 -------------------
@@ -77,62 +82,40 @@ cannot start, it says every ``status_period`` s what it is still waiting for.
 
 from __future__ import annotations
 
-import json
 import time
-from typing import Any, Sequence
+from typing import Sequence
 
-from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid
-from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
-from std_msgs.msg import String
-from std_srvs.srv import Trigger
 
 from ..core.base.errors import ConfigError
 from . import qos
-from .agent_control import AgentController, Phase, Pose, agent_config
-from .common import CmdVelMatcher, GridnavNode, node_class, run_node
-from .convert import occupancy_from_message, stamp_seconds, twist_message
-from .params import agent_specs
+from .adapters import AgentAdapter
+from .agent_control import AgentController, agent_config
+from .common import names_arena, run_node
+from .convert import occupancy_from_message, stamp_seconds
+from .episode import ObservedPose
 from .pose_source import FrameResolver, PoseSource
-from .robots import Velocity
 
-NODE_NAME = "agent_node"
 CLOCK_WAIT_S = 5.0      # use_sim_time: warn when no /clock came within this
 
 
-class AgentNode(GridnavNode):
-    """The learner's ROS adapter (see the module docstring)."""
-
-    NAME = NODE_NAME
-    SPECS = staticmethod(agent_specs)
+class AgentNode(AgentAdapter):
+    """The grid worlds' agent: /map, /goal_pose and a pose in; the RViz view out (see the module docstring)."""
 
     @classmethod
     def configure(cls, params):
         """The training config (eval: a policy file that loads), checked before ROS starts."""
         return agent_config(params)
 
-    def __init__(self, context, argv: Sequence[str] = (), preflight=None) -> None:
-        super().__init__(context, argv, preflight)
+    def make_controller(self) -> AgentController:
+        self._control_timer = None      # (the controller may start the realtime loop at once)
+        return AgentController(self.params, self.setup, self, time.monotonic())
+
+    def make_inputs(self) -> None:
         p = self.params
-        self.stamped = p["enable_stamped_cmd_vel"]
-        self._control_timer = None
-        self.controller = AgentController(p, self.setup, self, time.monotonic())
-        self._messages: dict[Velocity, Any] = {}
         self._started = time.monotonic()
         self._clock_warned = False
-        self._make_interfaces()
-        self.get_logger().info(
-            f"{p['algorithm']} ({p['mode']}), robot {p['robot']}, {p['stepping']}, "
-            f"{p['episodes']} episodes; /cmd_vel: the type its subscribers take")
-
-    def _make_interfaces(self) -> None:
-        p = self.params
-        self.cmd_pub = None         # created once the subscribers' type is known (CmdVelMatcher)
-        self.cmd_types = CmdVelMatcher(self, self.resolve_topic_name("cmd_vel"), self.stamped,
-                                       publishers=False, switch=self._publish_cmd_vel_as)
-        self.result_pub = self.create_publisher(String, "agent/episode_result", qos.RESULTS)
-        self.policy_pub = self.create_publisher(String, "agent/policy", qos.LATCHED)
         self.viz_pubs = None        # /policy_markers, /value_map, /greedy_path, /trajectory: at first use
         self._markers: dict = {}    # viz.policy_markers' kept markers, for the cells of _marker_frame
         self._marker_frame = None
@@ -142,20 +125,19 @@ class AgentNode(GridnavNode):
         self.frames = FrameResolver(self, p["map_frame"])
         self.pose_source = PoseSource(self, self.resolve_topic_name(p["pose_topic"]), p["pose_type"],
                                       self.frames, self._on_pose, self.guard)
-        self.run_dir_sub = self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir),
-                                                    qos.LATCHED)
-        self.create_service(Trigger, "agent/finish", self._on_finish)
-        self.reset_client = (self.create_client(Trigger, p["reset_service"])
-                             if p["reset_service"] else None)
-        self.create_timer(0.1, self.guard(self._on_tick), clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_timer(0.5, self.guard(self._on_graph_check), clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._on_graph_check()
         if not self.controller.lockstep:
             self.start_control_loop()
 
+    def state_publishers(self) -> int:
+        return self.pose_source.publisher_count()
+
+    def start_line(self) -> str:
+        p = self.params
+        return f"{p['algorithm']} ({p['mode']}), robot {p['robot']}, {p['stepping']}, {p['episodes']} episodes"
+
     # ------------------------------------------------------------ callbacks
     def _on_graph_check(self) -> None:
-        self.cmd_types.check()
+        super()._on_graph_check()
         self.pose_source.check()
 
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -177,19 +159,14 @@ class AgentNode(GridnavNode):
             self.controller.on_goal(goal[0], goal[1], time.monotonic())
             self._check_failed()
 
-    def _on_run_dir(self, msg: String) -> None:
-        self.controller.on_run_dir(msg.data)
-
     def _on_pose(self, x: float, y: float, yaw: float, st) -> None:
-        self.controller.on_pose(Pose(x, y, yaw, st, stamp_seconds(st)), time.monotonic())
+        self.controller.on_pose(ObservedPose(x, y, yaw, st, stamp_seconds(st)), time.monotonic())
         self._check_failed()
 
     def _on_tick(self) -> None:
-        now = time.monotonic()
-        self.controller.on_tick(now)
-        self._check_failed()
-        if not self._clock_warned and not self.controller.lockstep and now - self._started > CLOCK_WAIT_S \
-                and self.ros_time() == 0.0:
+        super()._on_tick()
+        if not self._clock_warned and not self.controller.lockstep \
+                and time.monotonic() - self._started > CLOCK_WAIT_S and self.ros_time() == 0.0:
             self._clock_warned = True      # realtime, use_sim_time true, and no /clock came
             self.get_logger().warning(f"use_sim_time is true but no /clock arrived in {CLOCK_WAIT_S:g} s: "
                                       "ROS time stands still (the realtime control loop cannot run); "
@@ -198,71 +175,7 @@ class AgentNode(GridnavNode):
     def _on_control(self) -> None:
         self.controller.on_control(time.monotonic())
 
-    def _on_finish(self, _request, response):
-        response.success, response.message = self.controller.finish()
-        return response
-
-    def _check_failed(self) -> None:
-        if self.controller.failed and not self.finished:
-            self.fail(self.controller.failed)
-
-    def _publish_cmd_vel_as(self, stamped: bool) -> None:
-        """The /cmd_vel subscribers take ``stamped`` (TwistStamped) or Twist: publish that."""
-        if self.cmd_pub is not None:
-            self.destroy_publisher(self.cmd_pub)
-        self.stamped = stamped
-        self._messages.clear()
-        self.cmd_pub = self.create_publisher(TwistStamped if stamped else Twist, "cmd_vel", qos.COMMAND)
-
-    # ------------------------------------------------- AgentPort (for the controller)
-    def cmd_ready(self) -> bool:
-        return self.cmd_pub is not None
-
-    def stamped_commands(self) -> bool:
-        return self.stamped
-
-    def send(self, velocity: Velocity, stamp: Any) -> None:
-        if self.cmd_pub is None:
-            return                  # nobody takes /cmd_vel yet: nothing would arrive
-        msg = self._messages.get(velocity)
-        if msg is None:
-            msg = twist_message(*velocity, self.stamped, self.params["base_frame"])
-            if len(self._messages) < 64:        # the lock-step commands: built once
-                self._messages[velocity] = msg
-        if self.stamped:
-            msg.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
-        self.cmd_pub.publish(msg)
-
-    def request_reset(self) -> bool:
-        if self.reset_client is None or not self.reset_client.service_is_ready():
-            return False
-        self.reset_client.call_async(Trigger.Request()).add_done_callback(self.guard(self._on_reset_done))
-        return True
-
-    def _on_reset_done(self, future) -> None:
-        try:
-            res = future.result()
-        except Exception as exc:  # noqa: BLE001 - a failed call is retried
-            self.controller.on_reset_answer(False, f"call failed: {exc}", time.monotonic())
-            return
-        if res is None:
-            self.controller.on_reset_answer(False, "no answer", time.monotonic())
-        else:
-            self.controller.on_reset_answer(bool(res.success), res.message, time.monotonic())
-
-    def reset_ready(self) -> bool:
-        return self.reset_client is not None and self.reset_client.service_is_ready()
-
-    def peers_ready(self) -> bool:
-        return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \
-            and self.pose_source.publisher_count() > 0
-
-    def trainer_seen(self) -> bool:
-        return self.count_publishers(self.run_dir_sub.topic_name) > 0
-
-    def publish_result(self, text: str) -> None:
-        self.result_pub.publish(String(data=text))
-
+    # ---------------------------------------- AgentPort: the view and the realtime loop
     def _viz(self):
         if self.viz_pubs is None:
             from nav_msgs.msg import Path as PathMsg
@@ -296,9 +209,6 @@ class AgentNode(GridnavNode):
         return (any(pubs[t].get_subscription_count() > 0 for t in ("policy_markers", "value_map", "greedy_path")),
                 pubs["trajectory"].get_subscription_count() > 0)
 
-    def policy_saved(self, path: str, episode: int) -> None:
-        self.policy_pub.publish(String(data=json.dumps({"path": path, "episode": episode})))
-
     def start_control_loop(self) -> None:
         if self._control_timer is None:
             self._control_timer = self.create_timer(self.params["control_period"] / 10.0,
@@ -307,25 +217,18 @@ class AgentNode(GridnavNode):
     def ros_time(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    # ------------------------------------------------------------ stopping
-    def on_stop(self, signal_name: str | None) -> None:
-        self.controller.stop(signal_name)
-        try:
-            if self.cmd_pub is not None:
-                self.cmd_pub.wait_for_all_acked(Duration(seconds=0.5))
-            self.policy_pub.wait_for_all_acked(Duration(seconds=0.5))
-        except Exception:  # noqa: BLE001 - best effort on the way out
-            pass
-
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :mod:`.arena_agent_node`)."""
-    return run_node(node_class(argv, agent_specs, AgentNode, ".arena_agent_node", "ArenaAgentNode", NODE_NAME),
-                    argv)
+    """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :class:`~.arena_nodes.ArenaAgentNode`)."""
+    if names_arena(argv, AgentNode):
+        from .arena_nodes import ArenaAgentNode
+
+        return run_node(ArenaAgentNode, argv)
+    return run_node(AgentNode, argv)
 
 
 if __name__ == "__main__":
     raise SystemExit(main())
 
 
-__all__ = ["AgentNode", "Phase", "main"]
+__all__ = ["AgentNode", "main"]

@@ -32,17 +32,15 @@ from the stamps and the agent's own step count.
 Lock-step: after ``/reset_world`` the start state (the newest state after the answer)
 begins an episode; each complete state newer than the last answers the command sent
 from the previous one (stamped commands copy the state's stamp, so a command sent again
-after ``LOCKSTEP_RESEND_S`` is never a second step).  An ended episode is published on
-``agent/episode_result`` and the next begins with a reset; after ``episodes`` the n-step
-windows are flushed and the policy saved (``policy.pt``).
+is never a second step).  An ended episode is published on ``agent/episode_result`` and
+the next begins with a reset; after ``episodes`` the n-step windows are flushed and the
+policy saved (``policy.pt``).  The reset client, the resend and the policy file are the
+grid agent's (:mod:`.episode`, :mod:`.persistence`), as are its phases and its node.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import enum
-import json
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,18 +57,8 @@ from ..core.worlds.rewards import Event
 from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
-
-LOCKSTEP_RESEND_S = 0.25
-RESET_RETRY_S = 0.2
-RESET_ANSWER_S = 2.0
-ZERO = (0.0, 0.0, 0.0)
-
-
-class Phase(enum.Enum):
-    WAITING = "waiting"         # for the reset service
-    RESETTING = "resetting"     # a reset was asked for; the start state begins the episode
-    RUNNING = "running"
-    DONE = "done"
+from .episode import LockstepSender, Phase, ResetClient, result_line, session_id
+from .persistence import PolicyStore
 
 
 def arena_agent_config(p: dict[str, Any]) -> TrainConfig:
@@ -136,7 +124,10 @@ class StateMsgs:
 
 
 class ArenaAgentController:
-    """The arena learner and its episode loop (see the module docstring); ``port`` as AgentPort."""
+    """The arena learner and its episode loop (see the module docstring); ``port``: an
+    :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING (for the reset service and
+    the simulator), RESETTING (the start state after the reset begins the episode), RUNNING, DONE.
+    """
 
     def __init__(self, params: dict[str, Any], cfg: TrainConfig, port) -> None:
         self.p = params
@@ -157,15 +148,10 @@ class ArenaAgentController:
         self.last_ns = -1                    # the stamp of the last state used
         self.episode_start_ns = 0
         self.steps = 0
-        self.start_xy: tuple[float, float] | None = None
-        self.reset_answered = False
-        self.reset_pending = False
-        self.reset_at = 0.0
-        self.pending: tuple | None = None    # (velocity, stamp, sent at)
-        self.resends = 0
-        self.run_dir: str | None = None
-        self.session = f"{os.getpid()}-{time.time_ns()}"
-        self._saved: tuple[int, Path] | None = None
+        self.resets = ResetClient(port, params["reset_service"] or "reset_world", state="state")
+        self.sender = LockstepSender(port, state="state")
+        self.store = PolicyStore(params, cfg, port)
+        self.session = session_id()
         self.failed: str | None = None
 
     # ----------------------------------------------------------- messages
@@ -194,7 +180,7 @@ class ArenaAgentController:
             self._check(now)
 
     def on_run_dir(self, path: str) -> None:
-        self.run_dir = path or None
+        self.store.on_run_dir(path)
 
     def _complete(self, stamp_ns: int, st: StateMsgs):
         """The bumper reading of the state at ``stamp_ns`` when all its messages are in, else False."""
@@ -211,7 +197,7 @@ class ArenaAgentController:
         return False
 
     def _check(self, now: float) -> None:
-        if self.phase is Phase.RESETTING and not self.reset_answered:
+        if self.phase is Phase.RESETTING and not self.resets.ok:
             return
         if self.phase not in (Phase.RESETTING, Phase.RUNNING):
             return
@@ -234,7 +220,7 @@ class ArenaAgentController:
         self.last_ns = stamp_ns
         self.states = {s: v for s, v in self.states.items() if s > stamp_ns}
         self.bumpers = [b for b in self.bumpers if b[0] > stamp_ns]
-        self.pending = None
+        self.sender.answered()
 
     # ------------------------------------------------------------ episodes
     def _observation(self, st: StateMsgs, reset: bool, t: int) -> np.ndarray:
@@ -247,7 +233,6 @@ class ArenaAgentController:
         self.tally.begin(0, {"x": st.odom[0], "y": st.odom[1]})
         self.episode_t0 = time.perf_counter()
         self.episode_start_ns = stamp_ns
-        self.start_xy = st.odom
         self.steps = 0
         self.phase = Phase.RUNNING
         self._act(st, now)
@@ -255,9 +240,7 @@ class ArenaAgentController:
     def _act(self, st: StateMsgs, now: float) -> None:
         action = int(self.learner.act()[0])
         vx, vy = action_velocity(action, self.config, self.scale)
-        velocity = (vx, vy, 0.0)
-        self.port.send(velocity, st.stamp)
-        self.pending = (velocity, st.stamp, now)
+        self.sender.send((vx, vy, 0.0), st.stamp, now)
 
     def _stepped(self, stamp_ns: int, st: StateMsgs, bumper, now: float) -> None:
         c = self.config
@@ -284,80 +267,38 @@ class ArenaAgentController:
             self.learner.finish(self.episode)
             self.phase = Phase.DONE
             self.port.log("info", f"finished {self.episode} episodes")
-            self.save()
+            if not self.store.defer(now):      # (deferred: a trainer may not have announced its run folder)
+                self.save()
         else:
             self._request_reset(now)
 
     def result_json(self, rec) -> str:
-        p = self.p
-        d = rec.to_dict()
-        d.update(algorithm=p["algorithm"], world=p["world"], seed=p["seed"], mode=p["mode"],
-                 stepping=p["stepping"], obs=self.config.obs, step_cap=self.config.max_steps,
-                 session=self.session)
-        d.setdefault("optimal_steps", None)
-        return json.dumps(d, separators=(",", ":"))
+        return result_line(rec, self.p, stepping=self.p["stepping"], obs=self.config.obs,
+                           step_cap=self.config.max_steps, session=self.session)
 
     # --------------------------------------------------------------- resets
     def _request_reset(self, now: float) -> None:
         self.phase = Phase.RESETTING
-        self.reset_answered = False
-        self.reset_pending = self.port.request_reset()
-        self.reset_at = now
+        self.resets.call(now)
 
     def on_reset_answer(self, success: bool, message: str, now: float) -> None:
-        self.reset_pending = False
-        if self.phase is not Phase.RESETTING:
-            return
-        if not success:
-            self.port.log("info", f"reset refused: {message}", 5.0)
-            self.reset_at = now - RESET_ANSWER_S + RESET_RETRY_S
-            return
-        self.reset_answered = True
-        self._check(now)
+        if self.resets.answered(success, message, now, self.phase is Phase.RESETTING):
+            self._check(now)
 
     def on_tick(self, now: float) -> None:
-        """The steady-clock timer: start, reset retries, resends."""
+        """The steady-clock timer: start, reset retries, resends, a deferred save."""
+        if self.store.due(now):
+            self.save()
         if self.phase is Phase.WAITING and self.port.reset_ready() and self.port.peers_ready():
             self._request_reset(now)
-        elif self.phase is Phase.RESETTING and not self.reset_answered and \
-                (not self.reset_pending or now - self.reset_at > RESET_ANSWER_S) and \
-                now - self.reset_at > RESET_RETRY_S:
+        elif self.phase is Phase.RESETTING and self.resets.due(now, waiting=True):
             self._request_reset(now)
-        elif self.phase is Phase.RUNNING and self.pending is not None and self.port.stamped_commands() \
-                and now - self.pending[2] > LOCKSTEP_RESEND_S:
-            velocity, stamp, _ = self.pending
-            self.port.send(velocity, stamp)
-            self.pending = (velocity, stamp, now)
-            self.resends += 1
-            if self.resends in (1, 10, 100, 1000):
-                self.port.log("warning", f"lockstep: no state answered a command in {LOCKSTEP_RESEND_S:g} s: "
-                                         f"sent again ({self.resends} so far)")
+        elif self.phase is Phase.RUNNING:
+            self.sender.tick(now)
 
     # ------------------------------------------------------------ finishing
-    def policy_path(self) -> Path:
-        p = self.p
-        if p["policy_out"]:
-            return Path(p["policy_out"])
-        if self.run_dir:
-            return Path(self.run_dir) / "policy.pt"
-        return Path("runs") / f"policy-{p['world']}-{p['algorithm']}-s{p['seed']}.pt"
-
     def save(self) -> Path | None:
-        if not self.started:
-            return None
-        path = self.policy_path()
-        if self._saved == (self.episode, path):
-            return path
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.agent.save(path)
-        except OSError as exc:
-            self.port.log("error", f"cannot save the policy to {path}: {exc}")
-            return None
-        self._saved = (self.episode, path)
-        self.port.log("info", f"policy saved to {path}")
-        self.port.policy_saved(str(path.resolve()), self.episode)
-        return path
+        return self.store.save(self.agent if self.started else None, self.episode, self.phase is Phase.DONE)
 
     def finish(self) -> tuple[bool, str]:
         """The trainer's agent/finish: stop and save; ``(success, message)``."""
@@ -376,4 +317,4 @@ class ArenaAgentController:
         return None
 
 
-__all__ = ["ArenaAgentController", "ArenaObservation", "Phase", "arena_agent_config"]
+__all__ = ["ArenaAgentController", "ArenaObservation", "arena_agent_config"]

@@ -17,7 +17,7 @@ with ``world: arena`` (or ``arena_random``).
 
 :class:`ArenaSim` owns a :class:`~gridnav_ros.core.arena.vec.VecArena` of one arena, seeded
 ``seed`` (so it is arena 0 of ``train_arena(..., num_envs=1, seed=seed)``), and says what to
-publish; ``sim_node`` (:mod:`gridnav_ros.nodes.arena_sim_node`) turns that into messages.
+publish; ``sim_node`` (:class:`~gridnav_ros.nodes.arena_nodes.ArenaSimNode`) turns that into messages.
 
 Units and frames (REP 103, REP 105)
 -----------------------------------

@@ -97,6 +97,21 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return d
 
 
+def _ros_args(argv: Sequence[str], flags: tuple[str, ...]):
+    """The values of the ``flags`` (``-p``, ``--params-file``, ...) in ``argv``'s ``--ros-args`` sections."""
+    args, inside, i = list(argv), False, 0
+    while i < len(args):
+        arg = args[i]
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in flags and i + 1 < len(args):
+            i += 1
+            yield args[i]
+        i += 1
+
+
 def command_line_params(argv: Sequence[str], node_name: str) -> dict[str, Any]:
     """The ``-p [node:]name:=value`` rules of ``argv``'s ``--ros-args`` sections that apply to
     ``node_name``, values read as YAML (as rcl reads them).
@@ -104,40 +119,21 @@ def command_line_params(argv: Sequence[str], node_name: str) -> dict[str, Any]:
     import yaml
 
     out: dict[str, Any] = {}
-    inside = False
-    args = list(argv)
-    i = 0
-    while i < len(args):
-        arg = args[i]
-        if arg == "--ros-args":
-            inside = True
-        elif arg == "--":
-            inside = False
-        elif inside and arg in ("-p", "--param") and i + 1 < len(args):
-            i += 1
-            name, sep, text = args[i].partition(":=")
-            node, colon, pname = name.rpartition(":")
-            if sep and (not colon or node.lstrip("/") in (node_name, "*", "**")):
-                try:
-                    value = yaml.safe_load(text) if text else ""
-                except yaml.YAMLError:
-                    value = text
-                out[pname if colon else name] = value
-        i += 1
+    for rule in _ros_args(argv, ("-p", "--param")):
+        name, sep, text = rule.partition(":=")
+        node, colon, pname = name.rpartition(":")
+        if sep and (not colon or node.lstrip("/") in (node_name, "*", "**")):
+            try:
+                value = yaml.safe_load(text) if text else ""
+            except yaml.YAMLError:
+                value = text
+            out[pname if colon else name] = value
     return out
 
 
 def params_files(argv: Sequence[str]) -> list[str]:
     """The ``--params-file`` paths of ``argv``'s ``--ros-args`` sections."""
-    out, inside, args = [], False, list(argv)
-    for i, arg in enumerate(args):
-        if arg == "--ros-args":
-            inside = True
-        elif arg == "--":
-            inside = False
-        elif inside and arg == "--params-file" and i + 1 < len(args):
-            out.append(args[i + 1])
-    return out
+    return list(_ros_args(argv, ("--params-file",)))
 
 
 def declare_parameters(node: Node, specs: Sequence[ParamSpec], argv: Sequence[str] = ()) -> dict[str, Any]:
@@ -196,16 +192,11 @@ def preflight_params(specs: Sequence[ParamSpec], node_name: str, argv: Sequence[
 
 
 def _remapped_name(argv: Sequence[str]) -> str | None:
-    args, inside, name = list(argv), False, None
-    for i, arg in enumerate(args):
-        if arg == "--ros-args":
-            inside = True
-        elif arg == "--":
-            inside = False
-        elif inside and arg in ("-r", "--remap") and i + 1 < len(args):
-            key, sep, value = args[i + 1].partition(":=")
-            if sep and key.split(":")[-1] == "__node":
-                name = value
+    name = None
+    for rule in _ros_args(argv, ("-r", "--remap")):
+        key, sep, value = rule.partition(":=")
+        if sep and key.split(":")[-1] == "__node":
+            name = value
     return name
 
 
@@ -388,22 +379,17 @@ class CmdVelMatcher:
         return self.stamped
 
 
-def node_class(argv: Sequence[str] | None, specs, grid_cls, arena_module: str, arena_name: str, name: str):
-    """``grid_cls``, or the arena node class when the parameters name an arena world.
-
-    A parameter that does not check leaves ``grid_cls``, whose start-up reports it (one line, exit 2).
+def names_arena(argv: Sequence[str] | None, cls) -> bool:
+    """Whether the parameters of ``argv`` for node ``cls`` name an arena world (``main`` then runs the
+    arena's node).  A parameter that does not check: False, the grid node's start-up reports it.
     """
-    import importlib
-
     from .params import is_arena_world
 
     try:
-        world = preflight_params(specs(), name, list(sys.argv if argv is None else argv))["world"]
+        params = preflight_params(cls.SPECS(), cls.NAME, list(sys.argv if argv is None else argv))
     except ConfigError:
-        return grid_cls
-    if is_arena_world(world):
-        return getattr(importlib.import_module(arena_module, __package__), arena_name)
-    return grid_cls
+        return False
+    return is_arena_world(params["world"])
 
 
 def run_node(cls, argv: Sequence[str] | None = None) -> int:

@@ -13,11 +13,16 @@
 # limitations under the License.
 
 
-"""One episode driven by observations instead of a pool's step (no rclpy).
+"""An agent node's episodes, for the grid and the arena agents (no rclpy).
 
-:class:`ObservedEpisode` drives the training loop's own learner
-(:func:`~gridnav_ros.core.training.learners.make_learner`) and keeps the loop's episode
-tally (:class:`~gridnav_ros.core.training.loop.EpisodeTally`), making the calls of
+Their :class:`Phase` (the controllers' state machine), what a controller asks of its node
+(:class:`AgentPort`), the :class:`ObservedPose` it is given, how an episode starts -- the
+``/reset_world`` client, :class:`ResetClient` -- and steps in lock-step (:class:`LockstepSender`),
+and its ``agent/episode_result`` message (:func:`result_line`).  ``now`` is steady seconds.
+
+One episode driven by observations instead of a pool's step: :class:`ObservedEpisode` drives
+the training loop's own learner (:func:`~gridnav_ros.core.training.learners.make_learner`) and
+keeps the loop's episode tally (:class:`~gridnav_ros.core.training.loop.EpisodeTally`), making the calls of
 :func:`gridnav_ros.core.training.loop.run` in the same order::
 
     learner.start([s], [episode]); a = learner.act()
@@ -31,14 +36,178 @@ world's rule: not terminated and ``steps >= max_steps``.
 
 from __future__ import annotations
 
+import enum
+import json
+import os
 import time
+from dataclasses import dataclass
+from typing import Any, Mapping, Protocol
 
 import numpy as np
 
 from ..core.records.metrics import EpisodeEnd, EpisodeRecord
 from ..core.training.learners import make_learner
 from ..core.training.loop import EpisodeTally, episode_end
+from .robots import MapFrame, Velocity
 from .worlds import OutcomeTable
+
+RESET_RETRY_S = 0.2
+RESET_ANSWER_S = 2.0        # a reset call unanswered this long is made again
+LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
+
+
+class Phase(enum.Enum):
+    """What the agent is doing."""
+
+    WAITING = "waiting for /map and /goal_pose"
+    DISCOVERING = "looking for the reset service and the simulator"
+    RESETTING = "resetting the world"
+    RUNNING = "running an episode"
+    WAIT_GOAL = "waiting for a new /goal_pose"
+    RETURNING = "driving to the start cell"
+    DONE = "done"
+
+
+class AgentPort(Protocol):
+    """What the controller asks of its node (``agent_node``, or a fake in tests)."""
+
+    def send(self, velocity: Velocity, stamp: Any) -> None:
+        """Publish ``velocity`` on /cmd_vel (``stamp``: the odometry stamp it answers, or None)."""
+
+    def request_reset(self) -> bool:
+        """Call the reset service asynchronously (the answer comes to :meth:`on_reset_answer`);
+        False if no call could be made.
+        """
+
+    def reset_ready(self) -> bool:
+        """Whether the reset service is available."""
+
+    def cmd_ready(self) -> bool:
+        """Whether a /cmd_vel publisher of the subscribers' type exists (commands would arrive)."""
+
+    def stamped_commands(self) -> bool:
+        """Whether /cmd_vel is TwistStamped (a lock-step command carries the stamp it answers)."""
+
+    def peers_ready(self) -> bool:
+        """Whether something subscribes to /cmd_vel and something publishes odometry."""
+
+    def trainer_seen(self) -> bool:
+        """Whether something publishes on trainer/run_dir (its latched message may not have arrived yet)."""
+
+    def publish_result(self, text: str) -> None:
+        """Publish one episode result (a JSON object) on agent/episode_result."""
+
+    def publish_view(self, view, frame: MapFrame) -> None:
+        """Publish a :class:`~gridnav_ros.nodes.policy_view.PolicyView` (markers, value map, greedy path)."""
+
+    def publish_trajectory(self, poses: list[tuple[float, float, float]]) -> None:
+        """Publish the current episode's poses (map frame) on /trajectory (the last TRAJECTORY_POSES)."""
+
+    def viz_watched(self) -> tuple[bool, bool]:
+        """Whether anything subscribes to (the policy view topics, /trajectory)."""
+
+    def policy_saved(self, path: str, episode: int) -> None:
+        """Announce that the policy after ``episode`` episodes is saved at ``path``."""
+
+    def ros_time(self) -> float:
+        """The node's ROS time in seconds (sim time under use_sim_time)."""
+
+    def start_control_loop(self) -> None:
+        """Start the realtime control loop (calls :meth:`AgentController.on_control`), once."""
+
+    def log(self, level: str, text: str, throttle: float = 0.0) -> None:
+        """Log ``text`` at ``level`` (debug | info | warning | error), at most every ``throttle`` s."""
+
+
+@dataclass
+class ObservedPose:
+    """A pose of the robot as the agent observes it (odometry, a localisation), in the map frame."""
+
+    x: float
+    y: float
+    yaw: float
+    stamp: Any              # the message's header stamp, passed back with the answering command
+    time_s: float           # the stamp in seconds (ROS time)
+
+
+class ResetClient:
+    """One ``/reset_world`` call at a time, made again until it works: after ``RESET_RETRY_S`` when it
+    could not be made or was refused; after ``RESET_ANSWER_S`` unanswered (a server that died after
+    the call never answers; its graph entry lingers), or answered but without the state following (it
+    went out before the simulator had matched this agent's subscription: another reader let it go ahead).
+    """
+
+    def __init__(self, port, service: str, state: str = "odometry") -> None:
+        self.port, self.service, self.state = port, service, state
+        self.pending = False        # a call is out
+        self.sent_at = 0.0
+        self.ok = False             # the last call succeeded
+        self.ok_at = 0.0
+        self.retry_at = 0.0
+
+    def call(self, now: float) -> None:
+        """Call the service (asynchronously; the answer comes to :meth:`answered`)."""
+        self.ok = False
+        self.pending = self.port.request_reset()
+        self.sent_at = now
+        if not self.pending:
+            self.retry_at = now + RESET_RETRY_S
+
+    def answered(self, success: bool, message: str, now: float, wanted: bool = True) -> bool:
+        """The service answered; whether the reset succeeded (``wanted``: the agent still waits for one)."""
+        self.pending = False
+        if not wanted:
+            return False
+        if not success:
+            self.port.log("info", f"reset refused: {message}", 5.0)
+            self.retry_at = now + RESET_RETRY_S
+            return False
+        self.ok, self.ok_at = True, now
+        return True
+
+    def due(self, now: float, waiting: bool) -> bool:
+        """Whether to call again now (said why); ``waiting``: the reset's state has not arrived yet."""
+        if not self.pending and not self.ok:
+            return now >= self.retry_at
+        if self.pending and now - self.sent_at > RESET_ANSWER_S:
+            self.port.log("warning", f"no answer from {self.service} in {RESET_ANSWER_S:g} s: calling again", 10.0)
+            return True
+        if self.ok and waiting and now - self.ok_at > RESET_ANSWER_S:
+            self.port.log("warning", f"{self.service} succeeded but no {self.state} followed in "
+                                     f"{RESET_ANSWER_S:g} s: resetting again", 10.0)
+            return True
+        return False
+
+
+class LockstepSender:
+    """A lock-step command, sent again while no state answers it -- stamped ones only: the simulator takes
+    a move only when its stamp is the latest state's, so a command and its copy are one step, never two
+    (a flood on /cmd_vel can overflow the simulator's queue and drop the agent's command).
+    """
+
+    def __init__(self, port, state: str = "odometry") -> None:
+        self.port, self.state = port, state
+        self.pending: tuple | None = None   # (velocity, stamp, sent at) of the last command
+        self.resends = 0
+
+    def send(self, velocity, stamp: Any, now: float) -> None:
+        """Publish ``velocity`` answering the state stamped ``stamp``."""
+        self.port.send(velocity, stamp)
+        self.pending = (velocity, stamp, now)
+
+    def answered(self) -> None:
+        """A new state came: the last command is answered."""
+        self.pending = None
+
+    def tick(self, now: float) -> None:
+        """Send the last command again if no state answered it for ``LOCKSTEP_RESEND_S``."""
+        if self.pending is None or not self.port.stamped_commands() or now - self.pending[2] <= LOCKSTEP_RESEND_S:
+            return
+        self.send(*self.pending[:2], now)
+        self.resends += 1
+        if self.resends in (1, 10, 100, 1000):
+            self.port.log("warning", f"lockstep: no {self.state} answered a command in {LOCKSTEP_RESEND_S:g} s: "
+                                     f"sent again ({self.resends} so far)")
 
 
 class ObservedEpisode:
@@ -111,3 +280,16 @@ class ObservedEpisode:
                                 sim_time_s=self._sim - self._sim0, time=time.time())
         rec.end, rec.success = self._end, self._end is EpisodeEnd.GOAL
         return rec
+
+
+def session_id() -> str:
+    """An agent process's name in its results (tells the trainer a restarted agent apart)."""
+    return f"{os.getpid()}-{time.time_ns()}"
+
+
+def result_line(rec: EpisodeRecord, p: Mapping[str, Any], **context) -> str:
+    """The ``agent/episode_result`` message of ``rec``: the record plus the run's ``context``, one JSON object."""
+    d = rec.to_dict()
+    d.update(algorithm=p["algorithm"], world=p["world"] or "map", seed=p["seed"], mode=p["mode"], **context)
+    d.setdefault("optimal_steps", None)
+    return json.dumps(d, separators=(",", ":"))

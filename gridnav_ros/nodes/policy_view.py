@@ -37,13 +37,18 @@ state values, if it has a critic) into a :class:`PolicyView`:
   path the episode records' ``greedy_steps`` count) and whether it reaches the goal.
 
 :mod:`gridnav_ros.nodes.viz` makes the ROS messages (``/policy_markers``,
-``/value_map``, ``/greedy_path``) of a view.
+``/value_map``, ``/greedy_path``) of a view.  :class:`AgentView` is the agent's: it keeps the
+running episode's poses (a point per twentieth of a cell or 0.1 rad) and, throttled to one per
+``viz_period`` (ten times rarer while nothing subscribes; the run's last episode always), publishes
+the view and the trajectory through the agent's port (``publish_view``, ``publish_trajectory``,
+``viz_watched``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,6 +56,7 @@ from ..core.worlds.grid import CLIFF, FREE, HOLE, WALL
 from .robots import MapFrame, Pose, RobotModel
 
 MOVE, TURN, STAY = "move", "turn", "stay"
+UNWATCHED_VIEW_FACTOR = 10  # nothing subscribes to the RViz topics: a view every this many viz_periods
 
 
 @dataclass(frozen=True)
@@ -150,3 +156,55 @@ class PolicyViewer:
                   for s, y, k in zip(best, yaw[best, greedy], kind[best, greedy])]
         path = [self.model.pose(int(s)) for s in path_states]
         return PolicyView(arrows, costs, (v_min, v_max), path, bool(reached))
+
+
+class AgentView:
+    """The policy view and the trajectory of the agent's episodes (see the module docstring)."""
+
+    def __init__(self, params: dict[str, Any], port) -> None:
+        self.p, self.port = params, port
+        self.viewer = None
+        self.trajectory: list[tuple[float, float, float]] = []
+        self.view_due = self.trajectory_due = -math.inf
+
+    def begin(self, pose: tuple[float, float, float]) -> None:
+        """An episode begins at ``pose`` (x, y, yaw in the map frame)."""
+        self.trajectory = [pose]
+
+    def moved(self, pose, resolution: float) -> None:
+        """The robot is at ``pose``: a /trajectory point if it moved a twentieth of a cell or 0.1 rad
+        (a robot's 50 Hz odometry of a standing robot adds nothing).
+        """
+        if not self.p["visualize"]:
+            return
+        last = self.trajectory[-1]
+        if math.hypot(pose.x - last[0], pose.y - last[1]) > 0.05 * resolution \
+                or abs(math.remainder(pose.yaw - last[2], math.tau)) > 0.1:
+            self.trajectory.append((pose.x, pose.y, pose.yaw))
+
+    def tick(self, now: float) -> None:
+        """While an episode runs: the trajectory so far, live for a viewer (the episode's end publishes it anyway)."""
+        if self.p["visualize"] and now >= self.trajectory_due:
+            self.trajectory_due = now + self.p["viz_period"]
+            if self.port.viz_watched()[1]:
+                self.port.publish_trajectory(self.trajectory)
+
+    def due(self, now: float, last: bool) -> bool:
+        """Whether the episode ending now gets a view (``last``: the run's last episode always does)."""
+        return self.p["visualize"] and (now >= self.view_due or last)
+
+    def publish(self, ctrl, Q, start: int, now: float, last: bool) -> None:
+        """The view of ``Q`` (greedy path from ``start``) of ``ctrl``'s learner, and the episode's trajectory."""
+        watched, _ = self.port.viz_watched()
+        self.view_due = now + self.p["viz_period"] * (1 if watched else UNWATCHED_VIEW_FACTOR)
+        self.port.publish_trajectory(self.trajectory)
+        if Q is None:
+            return              # a continuous policy: no table of actions to draw
+        if self.viewer is None or self.viewer.model is not ctrl.model:
+            self.viewer = PolicyViewer(ctrl.world, ctrl.model, ctrl.frame)
+        values = getattr(ctrl.agent, "values", None)
+        V = values() if values is not None else None
+        path, reached = ctrl.scorer.greedy_path(Q, start) if ctrl.scorer is not None else ([], False)
+        view = self.viewer.view(Q, V, path, reached)
+        self.port.publish_view(view, ctrl.frame)
+        self.port.log("info", view.scale_line(), 0.0 if last else 60.0)

@@ -39,6 +39,7 @@ from rclpy.qos import ReliabilityPolicy
 
 from . import qos
 from .convert import quaternion_to_yaw
+from .robots import Pose
 
 try:  # a real ROS 2 install; the PyPI wheels have no tf2_ros
     import tf2_ros  # type: ignore[import-not-found]
@@ -53,10 +54,8 @@ POSE_TYPES = {
 }
 _BY_TYPE_NAME = {name: key for key, (_, name) in POSE_TYPES.items()}
 
-Pose2D = tuple[float, float, float]
 
-
-def compose(a: Pose2D, b: Pose2D) -> Pose2D:
+def compose(a: Pose, b: Pose) -> Pose:
     """The 2-D pose ``b`` (given in frame ``a``) expressed in ``a``'s parent frame."""
     ax, ay, ayaw = a
     bx, by, byaw = b
@@ -82,7 +81,7 @@ class FrameResolver:
             self.buffer = tf2_ros.Buffer()
             self._listener = tf2_ros.TransformListener(self.buffer, node, spin_thread=False)
 
-    def to_map(self, frame: str, pose: Pose2D, what: str, odometry: bool = False) -> Pose2D | None:
+    def to_map(self, frame: str, pose: Pose, what: str, odometry: bool = False) -> Pose | None:
         """``pose`` (in ``frame``) in the map frame, or None (dropped, with a throttled warning)."""
         if not frame or frame == self.map_frame or frame.lstrip("/") == self.map_frame:
             return pose

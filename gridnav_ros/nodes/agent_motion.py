@@ -1,0 +1,240 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""How the grid agent drives a robot in realtime (no rclpy): each move (:class:`MoveDriver`), and back
+to the start cell (:class:`ReturnToStart`) -- as :mod:`.agent_node` describes -- for an
+:class:`~gridnav_ros.nodes.agent_control.AgentController` (``ctrl``), on its pose, model and phase.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.records.metrics import EpisodeEnd
+from ..core.worlds.grid import HOLE, WALL
+from ..core.worlds.mdp import shortest_route
+from ..core.worlds.pool import describe_state
+from .episode import Phase
+from .robots import ZERO, MoveTracker, RobotKind
+
+
+class MoveDriver:
+    """The episode's moves, each driven to its target by a :class:`~gridnav_ros.nodes.robots.MoveTracker`.
+
+    A move that times out in its state counts as blocked; ``stuck_after`` such in a row end the episode
+    as ``stuck``.
+    """
+
+    def __init__(self, ctrl) -> None:
+        self.ctrl = ctrl
+        self.tracker: MoveTracker | None = None
+        self.started = 0.0               # ROS time (s) the current move began
+        self.stuck: tuple = (None, 0)    # ((state, action), timeouts in a row without progress)
+        self._sideways_warned = False
+
+    def new_model(self, model) -> None:
+        """A new robot model (a new map or goal): a tracker of its moves."""
+        p = self.ctrl.p
+        self.tracker = MoveTracker(model, p["position_tolerance"], p["heading_tolerance"],
+                                   diff_drive=p["execution"] == "diff_drive",
+                                   max_linear=p["max_linear_speed"], max_angular=p["max_angular_speed"],
+                                   max_linear_accel=p["max_linear_accel"],
+                                   max_angular_accel=p["max_angular_accel"])
+
+    def begin(self, s: int, a: int, now: float) -> None:
+        """Start driving action ``a``; blocked moves complete at once (collisions)."""
+        c = self.ctrl
+        pose = c.pose3()
+        while not self.tracker.begin(s, a, pose):
+            a = c.runner.step(s, c.pose.time_s)
+            if a is None:
+                c.end_episode(now)
+                return
+        self.started = c.port.ros_time()
+        self.control(pose, s, now)
+
+    def step_timeout(self) -> float:
+        """``step_timeout``, or 5 control periods -- longer where a speed cap makes a move slower."""
+        p = self.ctrl.p
+        if p["step_timeout"]:
+            return p["step_timeout"]
+        slow = self.ctrl.model.v_nominal / self.tracker.v_cap if self.tracker.v_cap > 0 else 1.0
+        return 5.0 * p["control_period"] * max(1.0, slow)
+
+    def track(self, pose, state: int | None) -> str:
+        """One control tick of the current move: ``driving`` (a command was sent), ``stalled``
+        (it timed out without leaving its state: counted in ``stuck``) or ``over``.
+        """
+        timed_out = self.ctrl.port.ros_time() - self.started > self.step_timeout()
+        v = None if timed_out else self.tracker.update(pose, state)
+        if v is not None:
+            self.ctrl.port.send(v, None)
+            return "driving"
+        if timed_out and state == self.tracker.start_state:
+            key = (state, self.tracker.action)
+            self.stuck = (key, self.stuck[1] + 1) if self.stuck[0] == key else (key, 1)
+            return "stalled"
+        self.stuck = (None, 0)             # progress: a later timeout starts a new count
+        return "over"
+
+    def control(self, pose, state: int | None, now: float) -> None:
+        """A control tick of the episode: drive on, or learn from the move's end and begin the next."""
+        outcome = self.track(pose, state)
+        if outcome == "driving" or (outcome == "stalled" and self._count_stuck(state, now)):
+            return
+        a = self.ctrl.arrived(state, now)
+        if a is not None:
+            self.begin(state, a, now)
+
+    def _count_stuck(self, state: int, now: float) -> bool:
+        """A move timed out without progress (counted by :meth:`track`); whether the episode ended as stuck."""
+        c, tracker = self.ctrl, self.tracker
+        if not self._sideways_warned and not tracker.diff_drive and c.model.command(tracker.action)[1] != 0.0:
+            self._sideways_warned = True     # a holonomic move that needs linear.y made no progress
+            c.port.log("warning", "commanded linear.y and the robot did not move sideways: a base "
+                                  "without lateral motion (diff-drive)? set execution:=diff_drive")
+        limit = c.p["stuck_after"]
+        if not limit or self.stuck[1] < limit:
+            return False
+        c.port.log("warning", f"the robot made no progress on action {tracker.action} from "
+                              f"{describe_state(c.world, state)} {limit} times in a row: episode ended as stuck")
+        c.runner.step(state, c.pose.time_s)        # the last try counts as blocked too
+        c.runner.stop(EpisodeEnd.STUCK)
+        c.end_episode(now)
+        return True
+
+
+class ReturnToStart:
+    """No reset service, ``reset_mode: drive_to_start``: to the next start cell (the fixed start, or a
+    seeded random free cell) along the agent's grid, routing around moves found blocked.
+    """
+
+    def __init__(self, ctrl) -> None:
+        self.ctrl = ctrl
+        cfg = ctrl.cfg
+        self.home: tuple[int, int] | None = tuple(cfg.start) if cfg.start else None
+        self.target: tuple[int, int] | None = None
+        self.blocked: set[tuple[int, int]] = set()     # moves found blocked on the way there
+        self.rng = np.random.default_rng([int(cfg.seed), 2])
+
+    def begin(self, now: float) -> None:
+        """Choose the next episode's start cell and drive there (or begin the episode, already there)."""
+        c = self.ctrl
+        cell = c.frame.cell(c.pose.x, c.pose.y) if c.pose is not None else None
+        if cell is None:
+            c.port.log("error", "the robot is off the map: cannot drive to a start cell", 5.0)
+            c.phase = Phase.WAIT_GOAL
+            return
+        if not c.ensure_learner(cell):
+            c.phase = Phase.WAIT_GOAL
+            return
+        if self.home is None:
+            self.home = cell
+        target = self._pick()
+        if target is None:
+            c.port.log("warning", "no free cell to start from: waiting for a new /goal_pose")
+            c.phase = Phase.WAIT_GOAL
+            return
+        if c.state(*c.pose3()) in self.target_states(target):
+            c.start_episode(now)
+            return
+        self.target = target
+        self.blocked = set()
+        c.driver.stuck = (None, 0)
+        c.phase = Phase.RETURNING
+        c.port.log("info", f"driving to the start cell {target} for episode {c.episode + 1}")
+        self.step(c.state(*c.pose3()), now)
+
+    def _pick(self) -> tuple[int, int] | None:
+        """The fixed start (the ``start`` parameter, else the first episode's start), or a random free cell."""
+        grid = self.ctrl.world.grid
+        if not self.ctrl.cfg.random_start:
+            home = tuple(self.home)
+            if grid.cells[home] == WALL or home == tuple(grid.goal):
+                self.ctrl.port.log("warning", f"the start cell {home} is blocked or the goal in the agent's grid")
+                return None
+            return home
+        free = [c for c in grid.free_cells() if tuple(c) != tuple(grid.goal)]
+        return tuple(free[int(self.rng.integers(len(free)))]) if free else None
+
+    def target_states(self, cell: tuple[int, int]) -> list[int]:
+        """The states to drive to: the cell; for ssmr at the fixed start, with the world's start heading."""
+        world = self.ctrl.world
+        bins = getattr(world, "heading_bins", None)
+        if self.ctrl.robot is RobotKind.SSMR and bins:
+            if not self.ctrl.cfg.random_start:
+                return [world.state_of(cell, world.start_heading)]
+            return [world.state_of(cell, h) for h in range(bins)]
+        return [world.state_of(cell)]
+
+    def route_step(self, s: int, a: int) -> int | None:
+        """Where the robot model takes ``a`` from ``s``; None into a wall, a hole, or into the goal from elsewhere."""
+        world = self.ctrl.world
+        s2 = self.ctrl.model.target(s, a)
+        if s2 is None or s2 == s or (s, a) in self.blocked:
+            return None
+        cell = tuple(world.cell_of(s2))
+        grid = world.grid
+        if grid.cells[cell] == HOLE or (cell == tuple(grid.goal) and tuple(world.cell_of(s)) != cell):
+            return None         # into a hole, or back into the goal (turning on it, to leave, is fine)
+        return s2
+
+    def step(self, state: int | None, now: float) -> None:
+        """At ``state`` on the way to the start cell: begin the episode there, or the next move."""
+        c = self.ctrl
+        if state is None:
+            c.port.log("error", "the robot left the map while driving to the start cell")
+            self.give_up(now)
+            return
+        targets = self.target_states(self.target)
+        if state in targets:
+            c.port.send(ZERO, None)
+            c.start_episode(now)
+            return
+        route = shortest_route(state, targets, c.world.n_actions, self.route_step)
+        if not route or not c.driver.tracker.begin(state, route[0], c.pose3()):
+            c.port.log("warning", f"no route from {describe_state(c.world, state)} to the start "
+                                  f"cell {self.target} in the agent's grid")
+            self.give_up(now)
+            return
+        c.driver.started = c.port.ros_time()
+
+    def control(self, pose, state: int | None, now: float) -> None:
+        """A control tick on the way: drive on, or route on from where the move ended."""
+        driver = self.ctrl.driver
+        outcome = driver.track(pose, state)
+        if outcome == "driving":
+            return
+        if outcome == "stalled" and driver.stuck[1] >= max(1, self.ctrl.p["stuck_after"]):
+            # something the map does not show: route around it
+            self.ctrl.port.log("warning", f"no progress on action {driver.tracker.action} from "
+                                          f"{describe_state(self.ctrl.world, state)} towards the start cell "
+                                          f"{self.target}: taken as blocked, finding another way")
+            self.blocked.add(driver.stuck[0])
+            driver.stuck = (None, 0)
+        self.step(state, now)
+
+    def give_up(self, now: float) -> None:
+        """The start cell cannot be reached: the next episode begins where the robot stands."""
+        c = self.ctrl
+        c.port.send(ZERO, None)
+        state = c.state(*c.pose3()) if c.pose is not None else None
+        if state is None or c.world.is_goal(state):      # no episode can begin off the map or at the goal
+            c.port.log("warning", "cannot reach the start cell: waiting for a new /goal_pose")
+            c.goal_used = c.goal_seq
+            c.phase = Phase.WAIT_GOAL
+            return
+        c.port.log("warning", f"cannot reach the start cell {self.target}: episode "
+                              f"{c.episode + 1} begins where the robot stands")
+        c.start_episode(now)

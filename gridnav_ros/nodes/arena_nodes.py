@@ -1,0 +1,226 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``sim_node`` and ``agent_node`` in the arena worlds (``world: arena`` / ``arena_random``): the
+shared adapters (:mod:`.adapters`) with the arena's model and controller; their ``main`` picks these.
+
+:class:`ArenaSimNode` runs :class:`~gridnav_ros.nodes.arena_sim.ArenaSim` (interfaces: that module's
+docstring).  :class:`ArenaAgentNode` runs :class:`~gridnav_ros.nodes.arena_agent.ArenaAgentController`
+on ``/odom``, ``/scan`` (obs scan) or ``/camera/image_raw`` (obs pixels) and ``/bumper``; the rest --
+/cmd_vel, ``agent/episode_result``, ``agent/policy``, ``agent/finish``, the ``reset_world`` client,
+``trainer/run_dir`` -- is the grid agent's.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from array import array
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Image, LaserScan, Range
+
+from ..core.training.arena import arena_config
+from . import compat, qos
+from .adapters import AgentAdapter, SimAdapter
+from .arena_agent import ArenaAgentController, arena_agent_config
+from .arena_sim import ArenaSim, ArenaState, command_action
+from .convert import NS_PER_S
+from .params import train_config
+
+try:                                    # not in every install (the PyPI wheels: ros-visualization-msgs)
+    from visualization_msgs.msg import Marker, MarkerArray
+except ImportError:                     # pragma: no cover - depends on the install
+    Marker = MarkerArray = None
+
+LASER_FRAME = "laser"
+
+
+class ArenaSimNode(SimAdapter):
+    """The arena simulator (see :mod:`gridnav_ros.nodes.arena_sim`)."""
+
+    @classmethod
+    def configure(cls, params):
+        """The arena's config (a bad arena parameter: one line before ROS starts)."""
+        return arena_config(train_config(params))
+
+    def make_world(self) -> None:
+        p = self.params
+        self.config = c = self.setup
+        self.sim = ArenaSim(c, p["seed"], p["arena_scale"], realtime=not self.lockstep, images=p["publish_image"])
+        self.tick_s = c.dt
+        s = p["arena_scale"]
+        self._scan = LaserScan()
+        self._scan.header.frame_id = LASER_FRAME
+        self._scan.angle_min = 0.0
+        self._scan.angle_increment = 2.0 * math.pi / c.beams
+        self._scan.angle_max = self._scan.angle_increment * (c.beams - 1)
+        self._scan.range_min = 0.0
+        self._scan.range_max = float(self.sim.range_max)
+        self._scan.scan_time = c.frame_skip * c.dt
+        self._bumper = Range()
+        self._bumper.header.frame_id = p["base_frame"]
+        self._bumper.radiation_type = Range.INFRARED
+        self._bumper.field_of_view = 2.0 * math.pi
+        self._bumper.min_range = self._bumper.max_range = float(c.radius * s)
+        self._image = Image()
+        self._image.header.frame_id = "camera"
+        self._image.height = self._image.width = c.image_size
+        self._image.encoding = "mono8"
+        self._image.step = c.image_size
+
+    def make_topics(self) -> None:
+        self.scan_pub = self.create_publisher(LaserScan, "scan", qos.STATE)
+        self.bumper_pub = self.create_publisher(Range, "bumper", qos.STATE)
+        self.image_pub = self.create_publisher(Image, "camera/image_raw", qos.STATE) if self.sim.images else None
+        self.markers_pub = None
+        if MarkerArray is not None:
+            self.markers_pub = self.create_publisher(MarkerArray, "obstacles", qos.STATE)
+        else:
+            self.get_logger().info("visualization_msgs is not installed: no /obstacles")
+
+    def static_transforms(self) -> list[tuple[str, str]]:
+        return super().static_transforms() + [(self.params["base_frame"], LASER_FRAME)]
+
+    def start_line(self) -> str:
+        p, c = self.params, self.config
+        return (f"world {p['world']} (arena {c.size:g} px = {c.size * p['arena_scale']:g} m, obs {c.obs}, "
+                f"{c.beams} beams), {p['stepping']}, seed {p['seed']}, /cmd_vel "
+                f"{'TwistStamped' if self.stamped else 'Twist'} (distro {compat.ros_distro()}); "
+                "waiting for /reset_world")
+
+    # ------------------------------------------------------------- commands
+    def command(self, vx: float, vy: float, wz: float) -> int | None:
+        action = command_action(vx, vy, self.config, self.params["arena_scale"])
+        if action is None:
+            self.log("warning", "ignoring a /cmd_vel with NaN, infinite or huge values", 5.0)
+            return None
+        if not self.sim.started or self.sim.ended:
+            self.log("info", "the episode has ended: /cmd_vel ignored until /reset_world"
+                     if self.sim.started else "no episode yet: /cmd_vel ignored until /reset_world", 5.0)
+            return None
+        return action
+
+    def step(self, action: int) -> None:
+        self._publish(self.sim.step(action))
+
+    def tick(self, action: int | None) -> None:
+        if self.sim.started:
+            self._publish(self.sim.tick(action))
+
+    def reset_world(self) -> str:
+        self._publish(self.sim.reset())
+        return self.sim.where()
+
+    # ---------------------------------------------------------- publishing
+    def _publish(self, state: ArenaState) -> None:
+        """/clock, /odom (/tf), then (a full state) /scan, /obstacles, /bumper; the frames."""
+        sec, nsec = self.publish_state(state.stamp_ns, state.x, state.y, 0.0, 1.0, (*state.velocity, 0.0))
+        if state.full:
+            scan = self._scan
+            scan.header.stamp.sec, scan.header.stamp.nanosec = sec, nsec
+            scan.ranges = array("f", self.sim.scan_ranges().tobytes())
+            self.scan_pub.publish(scan)
+            if self.markers_pub is not None:
+                self.markers_pub.publish(self._markers(sec, nsec))
+            b = self._bumper
+            if state.contact_ns is None:
+                b.header.stamp.sec, b.header.stamp.nanosec = sec, nsec
+                b.range = math.inf
+            else:
+                b.header.stamp.sec, b.header.stamp.nanosec = divmod(state.contact_ns, NS_PER_S)
+                b.range = -math.inf
+            self.bumper_pub.publish(b)
+        if self.image_pub is not None:
+            img = self._image
+            img.header.stamp.sec, img.header.stamp.nanosec = sec, nsec
+            for frame in state.frames:
+                img.data = frame.tobytes()
+                self.image_pub.publish(img)
+
+    def _markers(self, sec: int, nsec: int):
+        p = self.params
+        clear = Marker()
+        clear.header.frame_id = p["odom_frame"]
+        clear.header.stamp.sec, clear.header.stamp.nanosec = sec, nsec
+        clear.action = Marker.DELETEALL
+        out = MarkerArray(markers=[clear])
+        d = 2.0 * self.config.radius * p["arena_scale"]
+        for i, (x, y) in enumerate(self.sim.obstacles()):
+            m = Marker()
+            m.header = clear.header
+            m.ns = "obstacles"
+            m.id = i
+            m.type = Marker.CYLINDER
+            m.action = Marker.ADD
+            m.pose.position.x, m.pose.position.y = float(x), float(y)
+            m.pose.orientation.w = 1.0
+            m.scale.x = m.scale.y = d
+            m.scale.z = d
+            m.color.r = m.color.a = 1.0
+            out.markers.append(m)
+        return out
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+class ArenaAgentNode(AgentAdapter):
+    """The arena learner's ROS adapter."""
+
+    TICK_S = 0.05
+    RESET_FALLBACK = "reset_world"
+
+    @classmethod
+    def configure(cls, params):
+        """The training config (one arena, a DQN, lockstep), checked before ROS starts."""
+        return arena_agent_config(params)
+
+    def make_controller(self) -> ArenaAgentController:
+        return ArenaAgentController(self.params, self.setup, self)
+
+    def make_inputs(self) -> None:
+        self.odom_sub = self.create_subscription(Odometry, "odom", self.guard(self._on_odom), qos.STATE)
+        if self.controller.config.obs == "pixels":
+            self.create_subscription(Image, "camera/image_raw", self.guard(self._on_image), qos.STATE)
+        else:
+            self.create_subscription(LaserScan, "scan", self.guard(self._on_scan), qos.STATE)
+        self.create_subscription(Range, "bumper", self.guard(self._on_bumper), qos.STATE)
+
+    def state_publishers(self) -> int:
+        return self.count_publishers(self.odom_sub.topic_name)
+
+    def start_line(self) -> str:
+        p = self.params
+        return f"dqn (train) in {p['world']}, obs {self.controller.config.obs}, lockstep, {p['episodes']} episodes"
+
+    # ------------------------------------------------------------ callbacks
+    def _on_odom(self, msg: Odometry) -> None:
+        pos = msg.pose.pose.position
+        self.controller.on_odom(_ns(msg.header.stamp), pos.x, pos.y, msg.header.stamp, time.monotonic())
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        self.controller.on_scan(_ns(msg.header.stamp), np.asarray(msg.ranges, dtype=np.float32), time.monotonic())
+
+    def _on_image(self, msg: Image) -> None:
+        if msg.encoding != "mono8":
+            self.log("warning", f"ignoring a /camera/image_raw in {msg.encoding!r} (mono8 expected)", 5.0)
+            return
+        frame = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.step)[:, :msg.width]
+        self.controller.on_image(_ns(msg.header.stamp), frame, time.monotonic())
+
+    def _on_bumper(self, msg: Range) -> None:
+        self.controller.on_bumper(_ns(msg.header.stamp), msg.range == float("-inf"), time.monotonic())
