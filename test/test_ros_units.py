@@ -38,7 +38,8 @@ from gridnav_ros.nodes.domain import lease_domain
 from gridnav_ros.nodes.episode import EpisodeEnd, ObservedEpisode
 from gridnav_ros.nodes import params as params_mod
 from gridnav_ros.nodes.params import agent_specs, sim_specs, train_config, validate
-from gridnav_ros.nodes.robots import CommandKind, MapFrame, MoveTracker, make_model
+from gridnav_ros.nodes.agent_motion import MoveTracker
+from gridnav_ros.nodes.robots import CommandKind, MapFrame, make_model
 from gridnav_ros.nodes.worlds import (OutcomeTable, agent_map, map_frame, model_world, occupancy_values,
                                       values_from_occupancy)
 

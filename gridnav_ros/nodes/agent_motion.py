@@ -12,25 +12,163 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""How the grid agent drives a robot in realtime (no rclpy): each move (:class:`MoveDriver`), and back
-to the start cell (:class:`ReturnToStart`) -- as :mod:`.agent_node` describes -- for an
+"""How the grid agent drives a robot in realtime (no rclpy), as :mod:`.agent_node` describes.
+
+:class:`MoveTracker` is the closed-loop law of one move; :class:`MoveDriver` drives the episode's
+moves with it, and :class:`ReturnToStart` the way back to the start cell, for an
 :class:`~gridnav_ros.nodes.agent_control.AgentController` (``ctrl``), on its pose, model and phase.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..core.records.metrics import EpisodeEnd
 from ..core.worlds.grid import HOLE, WALL
 from ..core.worlds.mdp import shortest_route
+from ..core.robots.ssmr import SSMRAction, wrap_angle
 from ..core.worlds.pool import describe_state
 from .episode import Phase
-from .robots import ZERO, MoveTracker, RobotKind
+from .robots import ZERO, HolonomicModel, Pose, RobotKind, RobotModel, Velocity, cap_velocity
+
+
+class MoveTracker:
+    """Closed-loop execution of one action on a robot that moves continuously (realtime mode).
+
+    :meth:`begin` aims at the state the action leads to without noise;
+    :meth:`update` returns the velocity to send for the latest pose, or None
+    when the move is over: the robot is within ``position_tolerance`` (of a
+    cell) and ``heading_tolerance`` (of a heading bin) of the target, or it
+    ended up in a state that is neither the start nor the target (the world
+    deflected it).  Speeds never exceed one cell (one bin) per control period,
+    and a proportional law with gain ``gain / period`` slows the robot down
+    near the target, so a robot that integrates velocity arrives without
+    overshoot and a stepping simulator sees exactly one move.
+    """
+
+    def __init__(self, model: RobotModel, position_tolerance: float = 0.05,
+                 heading_tolerance: float = 0.05, gain: float = 3.0, *, diff_drive: bool = False,
+                 max_linear: float = 0.0, max_angular: float = 0.0, max_linear_accel: float = 0.0,
+                 max_angular_accel: float = 0.0, dt: float | None = None) -> None:
+        self.model = model
+        self.tol_xy = position_tolerance * model.frame.resolution
+        bins = getattr(model, "bins", 1)
+        self.tol_yaw = heading_tolerance * 2.0 * math.pi / bins
+        self.k = gain / model.period
+        # diff_drive: grid moves of a holonomic world driven with linear.x and angular.z only
+        self.diff_drive = bool(diff_drive) and isinstance(model, HolonomicModel)
+        w_nominal = getattr(model, "w_nominal", (math.pi / 2.0) / model.period)
+        self.v_cap = min(model.v_nominal, max_linear) if max_linear > 0 else model.v_nominal
+        self.w_cap = min(w_nominal, max_angular) if max_angular > 0 else w_nominal
+        self.accel = (max_linear_accel, max_angular_accel)
+        self.dt = dt if dt is not None else model.period / 10.0
+        self._last: Velocity = ZERO
+        self.start_state = self.target_state = -1
+        self.action = -1
+        self._goal_xy = (0.0, 0.0)
+
+    def begin(self, state: int, action: int, pose: Pose) -> bool:
+        """Start ``action`` from ``state``; False if a wall blocks it (nothing to drive)."""
+        target = self.model.target(state, action)
+        if target is None:
+            return False
+        self.start_state, self.target_state, self.action = state, target, action
+        if isinstance(self.model, HolonomicModel):
+            dx, dy = self.model.displacement(action)
+            x0, y0, _ = self.model.pose(state)
+            self._goal_xy = (x0 + dx, y0 + dy)      # unwrapped, for wrapping edges
+        else:
+            self._goal_xy = self.model.pose(target)[:2]
+        return True
+
+    def update(self, pose: Pose, state: int | None) -> Velocity | None:
+        """The command for ``pose`` (whose discrete state is ``state``), or None: move over."""
+        if state is not None and state != self.start_state and state != self.target_state:
+            return None
+        tx, ty, tyaw = self.model.pose(self.target_state)
+        x, y, yaw = pose
+        yaw_err = 0.0 if self.diff_drive else wrap_angle(tyaw - yaw)   # a grid move has no heading
+        if state == self.target_state and math.hypot(tx - x, ty - y) < self.tol_xy \
+                and abs(yaw_err) < self.tol_yaw:
+            self._last = ZERO
+            return None
+        if self.diff_drive:
+            v = self._unicycle(x, y, yaw)
+        elif isinstance(self.model, HolonomicModel):
+            v = self._holonomic(x, y)
+        else:
+            v = self._skid_steer(x, y, yaw, tyaw)
+        return self._limited(v)
+
+    def _limited(self, v: Velocity) -> Velocity:
+        """``v`` within the speed caps and, from the last command, the acceleration limits."""
+        vx, vy, wz = v
+        speed = math.hypot(vx, vy)
+        if speed > self.v_cap > 0.0:
+            vx, vy = vx * self.v_cap / speed, vy * self.v_cap / speed
+        wz = _clamp(wz, self.w_cap)
+        a_lin, a_ang = self.accel
+        lx, ly, lw = self._last
+        if a_lin > 0.0:
+            step = a_lin * self.dt
+            vx, vy = lx + _clamp(vx - lx, step), ly + _clamp(vy - ly, step)
+        if a_ang > 0.0:
+            wz = lw + _clamp(wz - lw, a_ang * self.dt)
+        self._last = (vx, vy, wz)
+        return self._last
+
+    def _unicycle(self, x: float, y: float, yaw: float) -> Velocity:
+        """Turn to face the target cell, then drive to its centre (linear.x and angular.z only)."""
+        gx, gy = self._goal_xy
+        if self.model.pose(self.target_state)[:2] != self._goal_xy and \
+                self.model.state_at(x, y, 0.0) == self.target_state:
+            gx, gy = self.model.pose(self.target_state)[:2]   # arrived across a wrapping edge
+        ex, ey = gx - x, gy - y
+        dist = math.hypot(ex, ey)
+        err = wrap_angle(math.atan2(ey, ex) - yaw)
+        if abs(err) > TURN_FIRST_RAD and dist > self.tol_xy:
+            return 0.0, 0.0, self.k * err                     # turn on the spot first
+        speed = min(self.v_cap, self.k * dist) * max(0.0, math.cos(err))
+        return speed, 0.0, self.k * err
+
+    def _holonomic(self, x: float, y: float) -> Velocity:
+        gx, gy = self._goal_xy
+        if self.model.pose(self.target_state)[:2] != self._goal_xy and \
+                self.model.state_at(x, y, 0.0) == self.target_state:
+            gx, gy = self.model.pose(self.target_state)[:2]   # arrived across a wrapping edge
+        vx, vy = self.k * (gx - x), self.k * (gy - y)
+        return cap_velocity(vx, vy, 0.0, self.model.v_nominal, 0.0)
+
+    def _skid_steer(self, x: float, y: float, yaw: float, tyaw: float) -> Velocity:
+        m = self.model
+        w_max = m.w_nominal
+        if self.action in (SSMRAction.SPIN_LEFT, SSMRAction.SPIN_RIGHT):
+            return 0.0, 0.0, _clamp(self.k * wrap_angle(tyaw - yaw), w_max)
+        gx, gy = self._goal_xy
+        ex, ey = gx - x, gy - y
+        dist = math.hypot(ex, ey)
+        backward = self.action == SSMRAction.BACKWARD
+        if dist > 0.25 * m.frame.resolution:        # steer towards the target point
+            bearing = math.atan2(ey, ex) + (math.pi if backward else 0.0)
+            err = wrap_angle(bearing - yaw)
+            speed = min(m.v_nominal, self.k * dist) * max(0.0, math.cos(err))
+            return (-speed if backward else speed), 0.0, _clamp(self.k * err, w_max)
+        along = ex * math.cos(yaw) + ey * math.sin(yaw)   # close: settle on the centre and heading
+        return _clamp(self.k * along, m.v_nominal), 0.0, _clamp(self.k * wrap_angle(tyaw - yaw), w_max)
+
+
+#: diff_drive: a heading error above this (rad) turns on the spot before driving
+TURN_FIRST_RAD = math.radians(20.0)
+
+
+def _clamp(v: float, limit: float) -> float:
+    return max(-limit, min(limit, v))
 
 
 class MoveDriver:
-    """The episode's moves, each driven to its target by a :class:`~gridnav_ros.nodes.robots.MoveTracker`.
+    """The episode's moves, each driven to its target by a :class:`MoveTracker`.
 
     A move that times out in its state counts as blocked; ``stuck_after`` such in a row end the episode
     as ``stuck``.

@@ -71,7 +71,7 @@ the training loop's (:func:`gridnav_ros.core.training.loop.run`), in the same or
 and the next command is published from that odometry callback.
 ``stepping: realtime``: a control loop (10 × the control rate, on the ROS
 clock) drives each action to its target cell centre / heading with a
-proportional law (:class:`~gridnav_ros.nodes.robots.MoveTracker`); the move is
+proportional law (:class:`~gridnav_ros.nodes.agent_motion.MoveTracker`); the move is
 over at the target, when the robot lands elsewhere, or after ``step_timeout``.
 A move the map says is blocked is not driven at all (it counts as a collision).
 
