@@ -61,25 +61,14 @@ class ArenaSimNode(SimAdapter):
         self.config = c = self.setup
         self.sim = ArenaSim(c, p["seed"], p["arena_scale"], realtime=not self.lockstep, images=p["publish_image"])
         self.tick_s = c.dt
-        s = p["arena_scale"]
-        self._scan = LaserScan()
+        inc, r = 2.0 * math.pi / c.beams, float(c.radius * p["arena_scale"])
+        self._scan = LaserScan(angle_min=0.0, angle_increment=inc, angle_max=inc * (c.beams - 1), range_min=0.0,
+                               range_max=float(self.sim.range_max), scan_time=c.frame_skip * c.dt)
         self._scan.header.frame_id = LASER_FRAME
-        self._scan.angle_min = 0.0
-        self._scan.angle_increment = 2.0 * math.pi / c.beams
-        self._scan.angle_max = self._scan.angle_increment * (c.beams - 1)
-        self._scan.range_min = 0.0
-        self._scan.range_max = float(self.sim.range_max)
-        self._scan.scan_time = c.frame_skip * c.dt
-        self._bumper = Range()
+        self._bumper = Range(radiation_type=Range.INFRARED, field_of_view=2.0 * math.pi, min_range=r, max_range=r)
         self._bumper.header.frame_id = p["base_frame"]
-        self._bumper.radiation_type = Range.INFRARED
-        self._bumper.field_of_view = 2.0 * math.pi
-        self._bumper.min_range = self._bumper.max_range = float(c.radius * s)
-        self._image = Image()
+        self._image = Image(height=c.image_size, width=c.image_size, encoding="mono8", step=c.image_size)
         self._image.header.frame_id = "camera"
-        self._image.height = self._image.width = c.image_size
-        self._image.encoding = "mono8"
-        self._image.step = c.image_size
 
     def make_topics(self) -> None:
         self.scan_pub = self.create_publisher(LaserScan, "scan", qos.STATE)
@@ -151,24 +140,15 @@ class ArenaSimNode(SimAdapter):
                 self.image_pub.publish(img)
 
     def _markers(self, sec: int, nsec: int):
-        p = self.params
-        clear = Marker()
-        clear.header.frame_id = p["odom_frame"]
+        clear = Marker(action=Marker.DELETEALL)
+        clear.header.frame_id = self.params["odom_frame"]
         clear.header.stamp.sec, clear.header.stamp.nanosec = sec, nsec
-        clear.action = Marker.DELETEALL
         out = MarkerArray(markers=[clear])
-        d = 2.0 * self.config.radius * p["arena_scale"]
+        d = 2.0 * self.config.radius * self.params["arena_scale"]
         for i, (x, y) in enumerate(self.sim.obstacles()):
-            m = Marker()
-            m.header = clear.header
-            m.ns = "obstacles"
-            m.id = i
-            m.type = Marker.CYLINDER
-            m.action = Marker.ADD
-            m.pose.position.x, m.pose.position.y = float(x), float(y)
-            m.pose.orientation.w = 1.0
-            m.scale.x = m.scale.y = d
-            m.scale.z = d
+            m = Marker(header=clear.header, ns="obstacles", id=i, type=Marker.CYLINDER, action=Marker.ADD)
+            m.pose.position.x, m.pose.position.y, m.pose.orientation.w = float(x), float(y), 1.0
+            m.scale.x = m.scale.y = m.scale.z = d
             m.color.r = m.color.a = 1.0
             out.markers.append(m)
         return out
