@@ -69,7 +69,9 @@ class Phase(enum.Enum):
 
 
 class AgentPort(Protocol):
-    """What the controller asks of its node (``agent_node``, or a fake in tests)."""
+    """What a controller asks of its node (``agent_node``, or a fake in tests); the arena's asks for
+    the part without the RViz view and the realtime control loop.
+    """
 
     def send(self, velocity: Velocity, stamp: Any) -> None:
         """Publish ``velocity`` on /cmd_vel (``stamp``: the odometry stamp it answers, or None)."""
