@@ -12,12 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The agent's and the trainer's logic without DDS: AgentController and TrainerController on a fake
-port and a fake clock (watchdog, reset retry, goal change, save_every, status, timeouts).
+"""The agent's and the trainer's logic without DDS: AgentController, ArenaAgentController and
+TrainerController on a fake port and a fake clock (watchdog, reset retry, goal change, save_every,
+status, timeouts).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import numpy as np
@@ -802,3 +804,34 @@ def test_a_goal_off_the_map_is_refused_and_the_last_goal_stays(tmp_path):
     goal = ctrl.goal_xy
     ctrl.on_goal(100.0, -100.0, 0.1)
     assert ctrl.goal_xy == goal and port.said("off the map; the last goal stays", "warning")
+
+
+@pytest.mark.skipif(importlib.util.find_spec("torch") is None, reason="torch is not installed")
+def test_the_arena_agent_resets_resends_and_saves_as_the_grid_agent(tmp_path):
+    """The arena controller on the grid agent's reset client, lock-step resend and policy store."""
+    from gridnav_ros.nodes.arena_agent import ArenaAgentController, arena_agent_config
+
+    p = validate(agent_specs(), {"world": "arena", "algorithm": "dqn", "episodes": 1, "seed": 1})
+    port = FakeAgentPort()
+    ctrl = ArenaAgentController(p, arena_agent_config(p), port)
+    ctrl.on_tick(0.0)
+    assert ctrl.phase is Phase.RESETTING and port.resets == 1
+    ctrl.on_reset_answer(False, "nothing subscribes to /odom yet", 0.1)
+    ctrl.on_tick(0.1 + RESET_RETRY_S / 2)
+    assert port.resets == 1 and port.said("reset refused", "info")
+    ctrl.on_tick(0.1 + RESET_RETRY_S + 0.01)
+    assert port.resets == 2
+    ctrl.on_reset_answer(True, "robot at x=2.000 y=1.000", 0.4)
+    ctrl.on_tick(0.4 + RESET_ANSWER_S + 0.05)                     # answered, but no state came
+    assert port.resets == 3 and port.said("reset_world succeeded but no state followed", "warning")
+    ctrl.on_reset_answer(True, "robot at x=2.000 y=1.000", 2.5)
+    ctrl.on_odom(1_000, 2.0, 1.0, "stamp-1", 2.6)
+    ctrl.on_scan(1_000, np.full(ctrl.config.beams, 1.0, dtype=np.float32), 2.6)
+    ctrl.on_bumper(1_000, False, 2.6)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1     # the start state: the first command
+    port.stamped = True
+    ctrl.on_tick(2.6 + LOCKSTEP_RESEND_S + 0.01)
+    assert port.sent == [port.sent[0]] * 2 and port.said("no state answered a command", "warning")
+    run = tmp_path / "run"
+    ctrl.on_run_dir(str(run))
+    assert ctrl.finish() == (True, str(run / "policy.pt")) and port.saved == [(str((run / "policy.pt").resolve()), 0)]
