@@ -26,6 +26,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import OccupancyGrid
 
+from ..core.base.errors import ConfigError
 from ..core.worlds.grid import GridMap
 from .robots import MapFrame, Pose
 from .worlds import occupancy_values, values_from_occupancy
@@ -77,13 +78,9 @@ def occupancy_from_message(msg: OccupancyGrid):
     info = msg.info
     q = info.origin.orientation
     if abs(quaternion_to_yaw(q.x, q.y, q.z, q.w)) > 1e-6:
-        from ..core.base.errors import ConfigError
-
         raise ConfigError("/map has a rotated origin, which gridnav does not support")
     rows, cols = int(info.height), int(info.width)
     res, ox, oy = float(info.resolution), float(info.origin.position.x), float(info.origin.position.y)
-    from ..core.base.errors import ConfigError
-
     if not (math.isfinite(res) and res > 0.0):
         raise ConfigError(f"/map has resolution {res!r}: it must be a positive number of metres per cell")
     if not (math.isfinite(ox) and math.isfinite(oy)):

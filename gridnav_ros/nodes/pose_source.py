@@ -38,7 +38,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import ReliabilityPolicy
 
 from . import qos
-from .convert import quaternion_to_yaw
+from .convert import pose_of, quaternion_to_yaw
 from .robots import Pose
 
 try:  # a real ROS 2 install; the PyPI wheels have no tf2_ros
@@ -162,8 +162,7 @@ class PoseSource:
         self._deliver(msg.header, msg.pose, False)
 
     def _deliver(self, header, pose, odometry: bool) -> None:
-        p, q = pose.position, pose.orientation
-        xyyaw = (p.x, p.y, quaternion_to_yaw(q.x, q.y, q.z, q.w))
+        xyyaw = pose_of(pose)
         if not all(math.isfinite(v) for v in xyyaw):
             self.node.log("warning", f"ignoring a pose on {self.topic} that is not finite: {xyyaw}", 5.0)
             return

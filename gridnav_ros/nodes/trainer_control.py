@@ -95,9 +95,7 @@ class TrainerSetup:
 
 def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
-    from .params import train_config
-
-    from .params import is_arena_world
+    from .params import is_arena_world, train_config
 
     arena = is_arena_world(params["world"])
     world = build_world(train_config(params)) if params["world"] and not arena else None
