@@ -835,3 +835,25 @@ def test_the_arena_agent_resets_resends_and_saves_as_the_grid_agent(tmp_path):
     run = tmp_path / "run"
     ctrl.on_run_dir(str(run))
     assert ctrl.finish() == (True, str(run / "policy.pt")) and port.saved == [(str((run / "policy.pt").resolve()), 0)]
+
+
+def test_an_episode_whose_start_waited_on_the_learner_is_not_a_lost_simulator(tmp_path):
+    """The first episode builds the learner (a DQN: seconds on a busy machine) inside the odometry callback
+    that starts it; the node says so (on_busy), and the next tick does not take the wait for a silent
+    simulator -- no resend, no zero Twist, no episode stopped as 'was the simulator restarted?'.
+    """
+    port = FakeAgentPort()
+    port.stamped = True
+    ctrl = _controller(tmp_path, port, odom_timeout=1.0)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_reset_answer(True, "", 0.0)
+    ctrl.on_pose(ObservedPose(*frame.centre(*world.grid.start), 0.0, "stamp-1", 0.0), 0.0)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1
+    ctrl.on_busy(4.3)                               # the callback returned 4.3 s after its odometry came
+    ctrl.on_tick(4.3)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1 and not port.results
+    ctrl.on_tick(4.3 + LOCKSTEP_RESEND_S + 0.01)    # from then on the link's clocks run as before
+    assert len(port.sent) == 2 and port.said("sent again (1 so far)", "warning")
+    ctrl.on_tick(4.3 + 2.1)
+    assert [r["end"] for r in port.results] == ["stopped"] and port.said("was the simulator restarted?")

@@ -46,7 +46,7 @@ class SimAdapter(GridnavNode):
     ``/clock``, ``/tf``, ``/tf_static``, ``/reset_world`` and the stepping.  A world's node
     defines ``make_world()`` (its model from ``self.setup``; ``tick_s``, the realtime timer's period),
     ``make_topics()`` (its own topics and latched messages), ``start_line()``, ``command(vx, vy, wz)``
-    (its command of a /cmd_vel; None: ignored, said why), and -- each publishing with
+    (its command of a /cmd_vel; None: ignored, said why, or no step in lock-step), and -- each publishing with
     :meth:`publish_state` -- ``step(command)`` (lock-step), ``reset_world()`` (where the robot is, in
     words) and ``tick(command)`` (realtime; None: no fresh command).
     """
@@ -75,10 +75,6 @@ class SimAdapter(GridnavNode):
     def static_transforms(self) -> list[tuple[str, str]]:
         """The (parent, child) frames of /tf_static (identities)."""
         return [(self.params["map_frame"], self.params["odom_frame"])]
-
-    def moves(self, command) -> bool:
-        """Whether ``command`` is a lock-step step (a grid's stop is not)."""
-        return True
 
     # ------------------------------------------------------------- set-up
     def _make_interfaces(self) -> None:
@@ -111,10 +107,8 @@ class SimAdapter(GridnavNode):
         self._publish_clock(0)
 
     def _transform(self, parent: str, child: str) -> TransformStamped:
-        t = TransformStamped()
-        t.header.frame_id = parent
-        t.child_frame_id = child
-        t.transform.rotation.w = 1.0
+        t = TransformStamped(child_frame_id=child)
+        t.header.frame_id, t.transform.rotation.w = parent, 1.0
         return t
 
     def _subscribe_cmd_vel(self, stamped: bool):
@@ -176,7 +170,7 @@ class SimAdapter(GridnavNode):
             return
         if not self.lockstep:
             self._latest, self._latest_at = command, time.monotonic()
-        elif self.moves(command) and self._answers(msg):
+        elif self._answers(msg):
             self.step(command)
 
     def _answers(self, msg) -> bool:
@@ -254,7 +248,17 @@ class AgentAdapter(GridnavNode):
         self.controller.on_run_dir(msg.data)
 
     def _on_tick(self) -> None:
-        self.controller.on_tick(time.monotonic())
+        self.tell(self.controller.on_tick)
+
+    def tell(self, call, *args) -> None:
+        """``call(*args, now)`` of the controller; a call that kept the node busy (a learner built: seconds
+        on a busy machine) is reported (``on_busy``), a fatal problem it found ends the node.
+        """
+        now = time.monotonic()
+        call(*args, now)
+        done = time.monotonic()
+        if done - now > self.TICK_S:
+            self.controller.on_busy(done)
         self._check_failed()
 
     def _on_finish(self, _request, response):
@@ -302,12 +306,10 @@ class AgentAdapter(GridnavNode):
         try:
             res = future.result()
         except Exception as exc:  # noqa: BLE001 - a failed call is retried
-            self.controller.on_reset_answer(False, f"call failed: {exc}", time.monotonic())
+            self.tell(self.controller.on_reset_answer, False, f"call failed: {exc}")
             return
-        if res is None:
-            self.controller.on_reset_answer(False, "no answer", time.monotonic())
-        else:
-            self.controller.on_reset_answer(bool(res.success), res.message, time.monotonic())
+        ok, message = (False, "no answer") if res is None else (bool(res.success), res.message)
+        self.tell(self.controller.on_reset_answer, ok, message)
 
     def reset_ready(self) -> bool:
         return self.reset_client is not None and self.reset_client.service_is_ready()

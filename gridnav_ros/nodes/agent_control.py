@@ -207,6 +207,14 @@ class AgentController:
         elif phase in (Phase.WAITING, Phase.WAIT_GOAL):
             self._advance(now)
 
+    def on_busy(self, now: float) -> None:
+        """A call kept the node busy until ``now`` (a learner built: seconds on a busy machine), a wait of its
+        own, not the simulator's silence: the odometry watchdogs and the lock-step resend count from ``now``.
+        """
+        if self.pose is not None:
+            self.odom_at = now
+        self.sender.restart(now)
+
     def state(self, x: float, y: float, yaw: float) -> int | None:
         """The world model's state of a pose (None: off the map)."""
         return self.model.state_at(x, y, yaw if self.robot is RobotKind.SSMR else 0.0)

@@ -149,19 +149,16 @@ class AgentNode(AgentAdapter):
         if msg.header.frame_id and msg.header.frame_id != self.params["map_frame"]:
             self.log("warning", f"/map is in frame '{msg.header.frame_id}', not map_frame "
                                 f"'{self.params['map_frame']}': poses and goals are taken in /map's frame", 30.0)
-        self.controller.on_map(values, frame, time.monotonic())
-        self._check_failed()
+        self.tell(self.controller.on_map, values, frame)
 
     def _on_goal(self, msg: PoseStamped) -> None:
         p = msg.pose.position
         goal = self.frames.to_map(msg.header.frame_id, (p.x, p.y, 0.0), "a /goal_pose")
         if goal is not None:
-            self.controller.on_goal(goal[0], goal[1], time.monotonic())
-            self._check_failed()
+            self.tell(self.controller.on_goal, goal[0], goal[1])
 
     def _on_pose(self, x: float, y: float, yaw: float, st) -> None:
-        self.controller.on_pose(ObservedPose(x, y, yaw, st, stamp_seconds(st)), time.monotonic())
-        self._check_failed()
+        self.tell(self.controller.on_pose, ObservedPose(x, y, yaw, st, stamp_seconds(st)))
 
     def _on_tick(self) -> None:
         super()._on_tick()
@@ -173,7 +170,7 @@ class AgentNode(AgentAdapter):
                                       "start the sim's /clock or set use_sim_time:=false")
 
     def _on_control(self) -> None:
-        self.controller.on_control(time.monotonic())
+        self.tell(self.controller.on_control)
 
     # ---------------------------------------- AgentPort: the view and the realtime loop
     def _viz(self):

@@ -182,6 +182,10 @@ class ArenaAgentController:
     def on_run_dir(self, path: str) -> None:
         self.store.on_run_dir(path)
 
+    def on_busy(self, now: float) -> None:
+        """A call kept the node busy until ``now`` (a learning step): the resend counts from ``now``."""
+        self.sender.restart(now)
+
     def _complete(self, stamp_ns: int, st: StateMsgs):
         """The bumper reading of the state at ``stamp_ns`` when all its messages are in, else False."""
         if st.odom is None:

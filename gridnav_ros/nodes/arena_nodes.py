@@ -25,7 +25,6 @@ on ``/odom``, ``/scan`` (obs scan) or ``/camera/image_raw`` (obs pixels) and ``/
 from __future__ import annotations
 
 import math
-import time
 from array import array
 
 import numpy as np
@@ -190,17 +189,17 @@ class ArenaAgentNode(AgentAdapter):
     # ------------------------------------------------------------ callbacks
     def _on_odom(self, msg: Odometry) -> None:
         pos = msg.pose.pose.position
-        self.controller.on_odom(_ns(msg.header.stamp), pos.x, pos.y, msg.header.stamp, time.monotonic())
+        self.tell(self.controller.on_odom, _ns(msg.header.stamp), pos.x, pos.y, msg.header.stamp)
 
     def _on_scan(self, msg: LaserScan) -> None:
-        self.controller.on_scan(_ns(msg.header.stamp), np.asarray(msg.ranges, dtype=np.float32), time.monotonic())
+        self.tell(self.controller.on_scan, _ns(msg.header.stamp), np.asarray(msg.ranges, dtype=np.float32))
 
     def _on_image(self, msg: Image) -> None:
         if msg.encoding != "mono8":
             self.log("warning", f"ignoring a /camera/image_raw in {msg.encoding!r} (mono8 expected)", 5.0)
             return
         frame = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.step)[:, :msg.width]
-        self.controller.on_image(_ns(msg.header.stamp), frame, time.monotonic())
+        self.tell(self.controller.on_image, _ns(msg.header.stamp), frame)
 
     def _on_bumper(self, msg: Range) -> None:
-        self.controller.on_bumper(_ns(msg.header.stamp), msg.range == float("-inf"), time.monotonic())
+        self.tell(self.controller.on_bumper, _ns(msg.header.stamp), msg.range == float("-inf"))

@@ -201,6 +201,11 @@ class LockstepSender:
         """A new state came: the last command is answered."""
         self.pending = None
 
+    def restart(self, now: float) -> None:
+        """Count the unanswered command as sent at ``now`` (the agent itself was busy until then)."""
+        if self.pending is not None:
+            self.pending = (*self.pending[:2], now)
+
     def tick(self, now: float) -> None:
         """Send the last command again if no state answered it for ``LOCKSTEP_RESEND_S``."""
         if self.pending is None or not self.port.stamped_commands() or now - self.pending[2] <= LOCKSTEP_RESEND_S:

@@ -157,10 +157,7 @@ class SimNode(SimAdapter):
         if cmd.kind is CommandKind.UNAVAILABLE:
             self.get_logger().warning(f"world {self.world.name} has no move in the direction of "
                                       f"this /cmd_vel: ignored", throttle_duration_sec=5.0)
-        return cmd
-
-    def moves(self, command: Command) -> bool:
-        return command.kind is CommandKind.MOVE
+        return None if self.lockstep and cmd.kind is not CommandKind.MOVE else cmd   # (a stop is no step)
 
     def step(self, command: Command) -> None:
         self._lockstep_move(command.action)
