@@ -16,14 +16,12 @@
 
 :class:`AgentController` holds the learner and the episode state machine;
 ``agent_node`` only turns messages into calls of it and carries out what it
-asks through an :class:`AgentPort` (publish a velocity, call the reset
-service, publish a result, log).  Every call that depends on time takes
+asks through an :class:`AgentPort`.  Every call that depends on time takes
 ``now``, seconds of the steady (monotonic) clock, so the watchdogs, retries
-and timeouts run in tests on a fake clock.  The controller's parts, each in
-a module of its own: the realtime driving and the way back to the start cell
-(:mod:`.agent_motion`), the RViz view (:mod:`.policy_view`), and -- shared with
-the arena agent -- the ``/reset_world`` client and the lock-step resend
-(:mod:`.episode`) and the policy and checkpoint files (:mod:`.persistence`).
+and timeouts run in tests on a fake clock.  Its parts: the realtime driving
+(:mod:`.agent_motion`), the RViz view (:mod:`.policy_view`), and -- shared with the
+arena agent -- the reset client and lock-step resend (:mod:`.episode`) and the
+policy and checkpoint files (:mod:`.persistence`).
 
 Phases (:class:`Phase`)::
 
@@ -201,7 +199,7 @@ class AgentController:
             if self.lockstep:
                 a = self.arrived(self.state(*self.pose3()), now)
                 if a is not None:
-                    self._lockstep_send(a, now)
+                    self.sender.send(self.model.command(a), pose.stamp, now)
         elif phase is Phase.RESETTING:
             self._after_reset(now)
         elif phase in (Phase.WAITING, Phase.WAIT_GOAL):
@@ -283,14 +281,9 @@ class AgentController:
                 return
         if self.use_reset:
             self._request_reset(now)
+        elif self.pose is not None and self.drive_to_start:
+            self.returns.begin(now)         # no reset service: to the start cell first
         elif self.pose is not None:
-            self._next_episode(now)
-
-    def _next_episode(self, now: float) -> None:
-        """No reset service: begin the next episode here, or drive to its start cell first."""
-        if self.drive_to_start:
-            self.returns.begin(now)
-        else:
             self.start_episode(now)
 
     def _request_reset(self, now: float) -> None:
@@ -326,8 +319,7 @@ class AgentController:
             return True
         p = self.p
         try:
-            world, source = model_world(self.cfg, self.walls,
-                                        self.frame, goal, start_cell, p["use_world"])
+            world, source = model_world(self.cfg, self.walls, self.frame, goal, start_cell, p["use_world"])
         except ConfigError as exc:
             self.port.log("error", f"cannot model the world: {exc}", 5.0)
             return False
@@ -379,12 +371,9 @@ class AgentController:
         self.view.begin(self.pose3())
         self.driver.stuck = (None, 0)
         if self.lockstep:
-            self._lockstep_send(a, now)
+            self.sender.send(self.model.command(a), self.pose.stamp, now)
         else:
             self.driver.begin(s, a, now)
-
-    def _lockstep_send(self, a: int, now: float) -> None:
-        self.sender.send(self.model.command(a), self.pose.stamp, now)
 
     def arrived(self, state: int | None, now: float) -> int | None:
         """The robot's move ended in ``state`` (None: off the map): learn; the next action.
