@@ -31,7 +31,6 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, LaserScan, Range
 
-from ..core.training.arena import arena_config
 from . import compat, qos
 from .adapters import AgentAdapter, SimAdapter
 from .arena_agent import ArenaAgentController, arena_agent_config
@@ -53,7 +52,7 @@ class ArenaSimNode(SimAdapter):
     @classmethod
     def configure(cls, params):
         """The arena's config (a bad arena parameter: one line before ROS starts)."""
-        return arena_config(train_config(params))
+        return train_config(params).arena_config
 
     def make_world(self) -> None:
         p = self.params

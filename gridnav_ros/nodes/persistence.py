@@ -112,8 +112,7 @@ class PolicyStore:
 
     def checkpoint(self, agent, world, episode: int) -> None:
         """Write ``agent``'s state after ``episode`` episodes (train mode, an agent that resumes exactly)."""
-        from ..core.agents.checkpoint import save_checkpoint
-        from ..core.training.session import resumable
+        from ..core.agents.checkpoint import resumable, save_checkpoint
 
         if not (self.p["mode"] == "train" and self.p["checkpoint_every"] and resumable(agent)):
             return

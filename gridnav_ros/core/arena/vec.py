@@ -14,267 +14,35 @@
 
 """Seed 004's arena: dodge circles sprayed from the centre, K arenas at once (numpy, or a compiled kernel).
 
-The world (seed 004, §3.1), in pixels and frames
-================================================
-A ``size`` x ``size`` (400 x 400) area, origin top-left, x right, y down; every
-object a circle; one frame is ``dt = 1/60`` s.  While an episode runs, every
-``spawn_every`` (12) frames 16 obstacles appear at the centre: for ``i`` in 0..7
-one at angle ``2πi/8 + offset`` with speed 90 px/s and one at ``2πi/8 − offset``
-with speed 60 px/s, ``offset = sin(t/1440 · 2π) · 2π`` (``t`` the frame).  One
-frame, in the seed's order: spawn (when due) → every obstacle moves ``v · dt``
-and is deleted once its centre leaves the area → the agent moves → collision
-(centre distance ≤ the sum of the radii) → ``t += 1``.  The episode ends on a
-collision (terminated) or when ``t`` reaches ``max_frames`` (3600; truncated).
+A ``size`` x ``size`` area (400 px) of frames of ``dt = 1/60`` s: every ``spawn_every`` frames 16 obstacles
+leave the centre along a rotating pattern; the agent has 9 actions (stay and 8 directions) at ``agent_speed``;
+one step repeats the action for ``frame_skip`` frames (+0.1 a frame survived, −1.0 for a collision); an episode
+ends on a collision (terminated) or at ``max_frames`` (truncated).  Observations ``pixels`` (the seed's stacked
+frames), ``scan`` (a 2D laser plus the position) or ``state`` (the position and the nearest obstacles); seeded
+variants ``random_start``, ``random_phase``, ``speed_jitter`` and ``action_noise``; an optional time feature.
 
-The agent has 9 actions (0 stay, 1 up, 2 up-right, 3 right, 4 down-right, 5 down,
-6 down-left, 7 left, 8 up-left) at ``agent_speed`` px/s, diagonals scaled by
-√2/2; a move that would take any part of the agent out of the area is refused
-(velocity 0, the seed's "invalid action").  One step repeats the action for
-``frame_skip`` (3) frames; its reward is +0.1 per frame survived and −1.0 when
-the episode ended by a collision and the step would have ended before
-``max_frames`` (the seed checks ``time < 3600`` after the step's last frame, so a
-collision in the final step goes unpunished).  An ended arena stays frozen (the
-seed keeps moving it to the end of the step; only the final observation's
-later frames differ).  An episode therefore
-lasts at most 3600 / 3 = 1200 steps.  (The seed's ``reset`` also runs one step
-of action 0 to fill its first frame stack; here ``reset`` returns the frames of
-the start instead, so the agent chooses from frame 0 and all 1200 steps are its.)
-
-What the seed leaves open, and our values (all parameters of :class:`ArenaConfig`)
--------------------------------------------------------------------------------
-``radius`` 5 px (agent and obstacles: the seed's ``EnvObject`` gives every object
-the same radius ``R``).  With it a uniformly random policy survives 27 steps on
-average (min 11, max 71 over 300 episodes), near the seed's random row (Table
-4-2: mean 21.64, min 7, max 82), and a planner that reads the true simulator
-(30-step rollouts per action) survives all 1200 steps; at 8 px the same planner
-dies after 86 steps (the spray leaves no gap to pass), so the seed's trained
-704 steps would be out of reach.  2 px in the 160 x 160 frames.
-``agent_speed`` 120 px/s: faster than the fastest obstacle (90 px/s), so dodging
-is possible, not so fast that it is trivial.  ``start`` (200, 300): 100 px below
-the centre, so the first wave arrives after about one second -- the seed's
-remark that nothing is near the agent in the first 60 frames.
-
-Seeded variants (so a policy has to generalise): ``random_start`` (a uniform
-start at least ``start_clearance`` px from the centre), ``random_phase`` (the
-spawn pattern starts at a random ``t`` offset in [0, 1440)), ``speed_jitter``
-``j`` (each obstacle's speed × U(1 − j, 1 + j)), and ``action_noise`` ``p`` (a
-step's action replaced by a uniformly random one with probability ``p``; in
-training arenas it keeps a policy from learning one fixed path through the
-deterministic spray, as sticky actions do for the ALE).  Each arena draws them
-from its own generator at reset (``action_noise``: the episode's draws, one per
-step), so K arenas equal K single ones with the same seeds.
-
-Observations (``obs``)
-----------------------
-``pixels``  the seed's: greyscale frames, background 128, obstacles 0, the agent
-            255, the ``frame_skip`` frames of the step stacked, ``image_size``
-            square (160), uint8 ``(3, H, W)``.  Drawn directly at that size: a
-            pixel is an object's when its centre lies within the radius (scaled),
-            so a frame holds exactly the three values (the seed draws at 400 and
-            resizes, which blurs edges).
-``scan``    a 2D laser at the agent's centre: ``beams`` (32) rays, beam ``j`` at
-            angle ``2πj/beams`` counter-clockwise from +x with y *up* (REP 103:
-            the arena's y axis flipped), the range to the nearest obstacle edge or
-            wall, clipped at ``max_range`` (200 px), divided by it; the scans of
-            the last ``stack`` (2) steps, newest first, then the agent's position
-            (x, y) / size.  float32.
-``state``   the agent's position / size, then the nearest ``nearest`` (8)
-            obstacles' relative position / size and velocity / 90 px/s, nearest
-            first, each with a presence flag (0 rows when fewer exist).  float32.
-
-With ``time_feature`` (off by default) the ``scan`` and ``state`` vectors end with
-the part of the episode still to run, ``1 - t / max_frames``: the episodes are
-truncated at ``max_frames``, so without it the frame cap is a state the agent cannot
-see (Pardo et al., "Time Limits in Reinforcement Learning", 2018; SB3-contrib's
-``TimeFeatureWrapper``).
-
-:class:`VecArena` keeps every arena in arrays -- obstacle slots ``(K, S)``, one
-slot ring per arena (a wave overwrites the slots of one that has surely left) --
-so a step of K arenas is a fixed number of numpy calls, with no Python loop over
-arenas or obstacles.  A step does the work over all ``K x S`` slots once, not
-once a frame: each frame adds ``v · dt`` to every position (the seed's
-incremental sum, bit for bit), but deletion and collision are checked only on
-the step's candidates, the live obstacles within ``2·radius + frame_skip ·
-(obstacle + agent step)`` of the agent on each axis (nothing else can touch it
-in the step) or within ``frame_skip`` obstacle steps of a wall (nothing else
-can leave), plus the waves spawned within reach during the step.  The agent's
-path through the step is worked out first (it does not depend on the
-obstacles).  The scan tries only the beams within an obstacle's half-angle of
-its bearing, the pixel discs are drawn from a separable row + column test, and
-``state`` picks the nearest by repeated argmin: all give the same numbers as
-trying every beam, pixel and slot.
-
-The compiled kernel
--------------------
-Where a C compiler is found, :class:`VecArena` steps, scans, lists and draws its
-arenas in ``arena_kernel.c`` (beside this file; built and loaded at first use by
-:mod:`~gridnav_ros.core.base.cbuild`, as the tabular kernel is): one call advances every
-running arena the step's frames (spawns, moves, deletions, the agent, collisions,
-and the pixel frames with the copy the step returns), one scans, one lists the
-nearest obstacles, one draws.  It loops over the arenas and their slots: every
-live slot is tested each frame (no candidates, so no ``speed_bound``), and the
-scan tries on each obstacle the beams near its bearing (a rough arctangent with a
-wide margin picks them; the per-pair test decides, so the ranges are those of
-every beam).  Its results equal the numpy path's, bit for bit for the same seed
-(the same floating-point operations in the same order; the waves' velocities,
-which need ``sin``/``cos``, are computed by numpy and passed in): rewards, ends,
-the agents, every slot's position and velocity, and the observations.
-``GRIDNAV_KERNEL=python`` in the environment, ``VecArena(..., kernel=False)`` or no
-compiler gives the numpy path; ``test/test_arena_kernel.py`` runs both side by side.
+:class:`VecArena` keeps every arena in arrays, so a step of K arenas is a fixed number of numpy calls; where a C
+compiler is found it steps, scans, lists and draws in ``arena_kernel.c`` (beside this file; built at first use
+by :mod:`~gridnav_ros.core.base.cbuild`) with the numpy path's results bit for bit
+(``GRIDNAV_KERNEL=python`` or ``VecArena(..., kernel=False)``: numpy).  The world's rules as the seed states
+them, what it leaves open and our values, the observations and both simulators' algorithms are specified in
+``docs/arena.md``.
 """
 
 from __future__ import annotations
 
 import ctypes
-import dataclasses
 import math
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
-from ..base.errors import ConfigError, unknown_key_hint
-from ..base.values import to_bool, to_float, to_int
+from ..base.errors import ConfigError
+from .config import ACTION_DIRECTIONS, N_ACTIONS, WAVE, ArenaConfig, remaining_time, survival_reward
 
-OBSERVATIONS = ("pixels", "scan", "state")
-ACTION_NAMES = ("stay", "up", "up-right", "right", "down-right", "down", "down-left", "left", "up-left")
-_DIAG = math.sqrt(2.0) / 2.0
-# (dx, dy) per action in the arena's pixel frame (y down): 1 up is -y.
-ACTION_DIRECTIONS = np.array([(0, 0), (0, -1), (_DIAG, -_DIAG), (1, 0), (_DIAG, _DIAG), (0, 1),
-                              (-_DIAG, _DIAG), (-1, 0), (-_DIAG, -_DIAG)], dtype=np.float64)
-N_ACTIONS = len(ACTION_NAMES)
-BACKGROUND, OBSTACLE, AGENT = 128, 0, 255
-WAVE = 16                      # obstacles per spawn: 8 directions x 2 speeds
-
-
-@dataclass(frozen=True)
-class ArenaConfig:
-    """The arena's parameters; the defaults are seed 004's world (see the module docstring)."""
-
-    size: float = 400.0               # side of the square area [px]
-    dt: float = 1.0 / 60.0            # one frame [s]
-    max_frames: int = 3600            # episode cap (truncation)
-    frame_skip: int = 3               # frames per step (the action repeats)
-    spawn_every: int = 12             # frames between waves
-    fast_speed: float = 90.0          # obstacle speeds [px/s]
-    slow_speed: float = 60.0
-    offset_period: float = 1440.0     # frames of one turn of the spray pattern
-    radius: float = 5.0               # every object's radius [px] (ours)
-    agent_speed: float = 120.0        # [px/s] (ours)
-    start: tuple[float, float] = (200.0, 300.0)   # agent start (x, y) [px] (ours)
-    survive_reward: float = 0.1       # per frame survived
-    collision_reward: float = -1.0    # once, on a collision before max_frames
-    random_start: bool = False
-    start_clearance: float = 100.0    # random_start: at least this far from the centre [px]
-    random_phase: bool = False
-    speed_jitter: float = 0.0         # obstacle speed x U(1 - j, 1 + j)
-    action_noise: float = 0.0         # a step's action replaced by a uniformly random one with this probability
-    obs: str = "scan"
-    image_size: int = 160             # pixels: side of the frames
-    beams: int = 32                   # scan: rays over 360 degrees
-    max_range: float = 200.0          # scan: clip [px]
-    stack: int = 2                    # scan: steps of scans in one observation
-    nearest: int = 8                  # state: obstacles listed
-    time_feature: bool = False        # scan, state: end with the remaining time 1 - t / max_frames
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "start", tuple(float(v) for v in self.start))
-        if self.obs not in OBSERVATIONS:
-            raise ConfigError(f"unknown arena observation {self.obs!r} (choose from {', '.join(OBSERVATIONS)})")
-        for name in ("size", "dt", "fast_speed", "slow_speed", "offset_period", "radius", "agent_speed",
-                     "max_range"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"arena {name}={v!r} must be a positive number")
-        for name in ("max_frames", "frame_skip", "spawn_every", "image_size", "beams", "stack", "nearest"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
-                raise ConfigError(f"arena {name}={v!r} must be a whole number of at least 1")
-        if not 0.0 <= float(self.speed_jitter) < 1.0:
-            raise ConfigError(f"arena speed_jitter={self.speed_jitter!r} must lie in [0, 1)")
-        if not 0.0 <= float(self.action_noise) <= 1.0:
-            raise ConfigError(f"arena action_noise={self.action_noise!r} must lie in [0, 1]")
-        if 2 * self.radius >= self.size:
-            raise ConfigError(f"arena radius={self.radius!r} leaves no room in a {self.size:g} px area")
-        x, y = self.start
-        lo, hi = self.radius, self.size - self.radius
-        if not (lo <= x <= hi and lo <= y <= hi):
-            raise ConfigError(f"arena start={list(self.start)!r} puts the agent outside the area "
-                              f"(x and y in [{lo:g}, {hi:g}])")
-        if self.random_start and self.start_clearance >= self.size / 2 * math.sqrt(2) - self.radius:
-            raise ConfigError(f"arena start_clearance={self.start_clearance!r} leaves no start position")
-
-    @property
-    def centre(self) -> tuple[float, float]:
-        return (self.size / 2.0, self.size / 2.0)
-
-    @property
-    def max_steps(self) -> int:
-        """Steps in an episode that reaches the frame cap (1200)."""
-        return -(-self.max_frames // self.frame_skip)
-
-    @property
-    def obs_shape(self) -> tuple[int, ...]:
-        if self.obs == "pixels":
-            return (self.frame_skip, self.image_size, self.image_size)
-        extra = 1 if self.time_feature else 0
-        if self.obs == "scan":
-            return (self.stack * self.beams + 2 + extra,)
-        return (2 + 5 * self.nearest + extra,)
-
-    @property
-    def obs_dtype(self):
-        return np.uint8 if self.obs == "pixels" else np.float32
-
-    def lifetime_frames(self) -> int:
-        """Frames an obstacle can live at most (the slowest, along a diagonal), plus one."""
-        slowest = self.slow_speed * (1.0 - self.speed_jitter) * self.dt
-        return int(math.ceil(self.size / 2.0 * math.sqrt(2.0) / slowest)) + 1
-
-    def slots(self) -> int:
-        """Obstacle slots per arena: the waves that can be alive at once, 16 each."""
-        return (self.lifetime_frames() // self.spawn_every + 2) * WAVE
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["start"] = list(self.start)
-        return d
-
-
-def remaining_time(frames, max_frames: int) -> np.ndarray:
-    """The ``time_feature``: the part of the episode still to run, ``1 - frames / max_frames``, float32."""
-    return (1.0 - np.asarray(frames, dtype=np.float64) / max_frames).astype(np.float32)
-
-
-ARENA_OPTIONS = tuple(f.name for f in dataclasses.fields(ArenaConfig))
-
-
-def make_arena_config(options: dict[str, Any] | None = None) -> ArenaConfig:
-    """An :class:`ArenaConfig` from plain options (YAML/command line); unknown keys raise ConfigError."""
-    options = dict(options or {})
-    values: dict[str, Any] = {}
-    defaults = ArenaConfig()
-    for key, value in options.items():
-        if key not in ARENA_OPTIONS:
-            raise ConfigError(f"unknown arena parameter {key!r}{unknown_key_hint(key, ARENA_OPTIONS)}")
-        default = getattr(defaults, key)
-        label = f"arena {key}"
-        if key == "start":
-            if not isinstance(value, (list, tuple)) or len(value) != 2:
-                raise ConfigError(f"arena start={value!r} must be two numbers (x, y) in px")
-            value = tuple(to_float(v, label) for v in value)
-        elif isinstance(default, bool):
-            value = to_bool(value, label)
-        elif isinstance(default, int):
-            value = to_int(value, label)
-        elif isinstance(default, float):
-            value = to_float(value, label)
-        values[key] = value
-    return ArenaConfig(**values)
-
+BACKGROUND, OBSTACLE, AGENT = 128, 0, 255       # the pixel frames' grey levels (seed 004)
 
 _NARROW = 4096         # above this many slots (K x S), a step checks only its candidate obstacles each frame
 _DENSE_SCAN = 2048     # up to this many (obstacle, beam) pairs, a scan tries every beam on every obstacle
@@ -305,39 +73,6 @@ _KERNEL = Kernel(Path(__file__).with_name("arena_kernel.c"), "the compiled arena
 def kernel_available() -> bool:
     """Whether the compiled arena kernel can run here (built or loaded; not switched off)."""
     return _KERNEL.available()
-
-
-def survival_reward(config: ArenaConfig, frames: int) -> float:
-    """``survive_reward`` for each of ``frames`` frames survived, summed frame by frame."""
-    reward = 0.0
-    for _ in range(int(frames)):
-        reward += config.survive_reward
-    return reward
-
-
-def step_outcome(config: ArenaConfig, start_frame: int, end_frame: int,
-                 contact_frame: int | None = None) -> tuple[float, bool, bool]:
-    """``(reward, terminated, truncated)`` of one step from its frames (counted from the episode's start):
-    the rule :meth:`VecArena.step` applies to all arenas at once, for one step told by its frames
-    (the ROS agent reads them from the stamps).
-
-    ``survive_reward`` per frame survived (a collision's own frame is not), then
-    ``collision_reward`` on a collision unless the step would have ended at or after
-    ``max_frames``; truncated when the episode reached ``max_frames`` without one.
-    """
-    last = end_frame if contact_frame is None else contact_frame - 1
-    reward = survival_reward(config, max(0, last - start_frame))
-    if contact_frame is not None:
-        if start_frame + config.frame_skip < config.max_frames:
-            reward += config.collision_reward
-        return reward, True, False
-    return reward, False, end_frame >= config.max_frames
-
-
-def arena_seeds(seed, num_envs: int) -> list[list[int]]:
-    """Arena ``k``'s seed: ``[seed, k]`` (an int ``seed``), or ``[*seed, k]`` (a tuple of ints)."""
-    base = [int(v) for v in seed] if isinstance(seed, (tuple, list)) else [int(seed)]
-    return [base + [k] for k in range(int(num_envs))]
 
 
 class VecArena:
@@ -999,5 +734,4 @@ class VecArena:
                 np.stack([self.vx[k, live], self.vy[k, live]], axis=1))
 
 
-__all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ArenaConfig", "N_ACTIONS", "OBSERVATIONS",
-           "VecArena", "kernel_available", "make_arena_config", "step_outcome", "survival_reward"]
+__all__ = ["VecArena", "kernel_available"]

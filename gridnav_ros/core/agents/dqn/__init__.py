@@ -30,18 +30,31 @@ K parallel actors with one batched forward pass per step are the training loop's
 (:class:`~gridnav_ros.core.training.learners.StepLearner` over a pool of K worlds).
 
 From a :class:`~gridnav_ros.core.training.config.TrainConfig` (``algo: dqn``),
-:func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent; where each option comes
-from is explained at :func:`gridnav_ros.core.training.config.dqn_options`.
+:func:`gridnav_ros.core.training.factory.make_dqn_agent` builds the agent from the options the
+config resolved (:attr:`~gridnav_ros.core.training.config.TrainConfig.dqn_config`; where each
+option comes from is explained there).
+
+The options and presets load without torch (the command line lists them, a config file is
+checked with them); the torch parts load when first named here.
 """
 
 from __future__ import annotations
 
-from .agent import DQNAgent, configure_torch, read_checkpoint
+import importlib
+
 from .encodings import ENCODINGS, encoding_table
-from .network import QNetwork
 from .presets import DQNConfig, OPTION_NAMES, PRESETS, make_config
-from .replay import Batch, ReplayBuffer
-from .sumtree import SumTree
+
+#: The torch parts, by the module that defines them: imported when first used.
+_TORCH = {"DQNAgent": "agent", "configure_torch": "agent", "read_checkpoint": "agent", "QNetwork": "network",
+          "Batch": "replay", "ReplayBuffer": "replay", "SumTree": "sumtree"}
+
+
+def __getattr__(name: str):
+    if name in _TORCH:
+        return getattr(importlib.import_module(f".{_TORCH[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Batch", "DQNAgent", "DQNConfig", "ENCODINGS", "OPTION_NAMES", "PRESETS", "QNetwork",
            "ReplayBuffer", "SumTree", "configure_torch", "encoding_table", "make_config", "read_checkpoint"]
