@@ -257,20 +257,20 @@ def test_checkpoint_round_trip_continues_identically(tmp_path):
     a = agent()
     assert (a.n_states, a.n_actions) == (world.n_states, world.n_actions)     # agent_node compares them
     states = np.arange(world.n_states)
+
+    def step(x, t):
+        action = x.act_batch([int(states[t % len(states)])])
+        x.observe_batch([-1.0], [int(states[(t + 1) % len(states)])], [False], [False])
+        return action.tolist()
+
     for t in range(21):                      # an update at 16, a partial rollout of 5 held
-        s = int(states[t % len(states)])
-        act = a.act(s)
-        a.observe(s, act, -1.0, int(states[(t + 1) % len(states)]), False, False)
+        step(a, t)
     a.save(tmp_path / "p.pt")
     b = agent()
     b.load(tmp_path / "p.pt")
     assert (b.steps, b.updates, len(b._rollout)) == (a.steps, a.updates, len(a._rollout)) == (21, 1, 5)
     for t in range(21, 40):                  # both go on: the same actions and the same weights
-        s = int(states[t % len(states)])
-        acts = [x.act(s) for x in (a, b)]
-        assert acts[0] == acts[1]
-        for x in (a, b):
-            x.observe(s, acts[0], -1.0, int(states[(t + 1) % len(states)]), False, False)
+        assert step(a, t) == step(b, t)
     np.testing.assert_array_equal(a.q_values(), b.q_values())
     with pytest.raises(ConfigError, match="not a gridnav policy checkpoint"):
         (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")

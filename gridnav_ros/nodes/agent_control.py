@@ -334,8 +334,6 @@ class AgentController:
             except ConfigError as exc:
                 self._fail(str(exc))
                 return False
-            if not self.learn and hasattr(agent, "explore"):
-                agent.explore = False       # a policy agent in eval: its greedy action, not a sample
             self.agents[goal] = agent
             if self.store.resume_path is not None:
                 try:

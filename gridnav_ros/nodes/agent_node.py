@@ -15,69 +15,13 @@
 """``agent_node``: the learner and controller, using only what a real robot offers.
 
 Run: ``ros2 run gridnav_ros agent_node --ros-args --params-file config/train.yaml``
-(or ``python -m gridnav_ros.nodes.agent_node``).
-
-=============================  =======================  =======================================
-interface                      type                     meaning
-=============================  =======================  =======================================
-``/map`` (in, latched)         OccupancyGrid            walls (>= 50 or unknown: obstacle)
-``/goal_pose`` (in, latched)   PoseStamped              the goal cell; in goal mode each new
-                                                        message starts an episode
-``pose_topic`` (in; ``odom``)  Odometry, PoseStamped    the robot's pose, in ``map_frame`` (TF or
-                               or PoseWith...Stamped    as documented in :mod:`.pose_source`)
-``/cmd_vel`` (out)             Twist / TwistStamped     one action (``enable_stamped_cmd_vel``)
-``reset_world`` (client)       std_srvs/Trigger         restarts an episode, when it exists
-``agent/episode_result`` (out) std_msgs/String          one JSON object per episode
-``agent/policy`` (out, latched) std_msgs/String         ``{"path", "episode"}`` after every save
-``agent/finish`` (service)     std_srvs/Trigger         stop, zero Twist, save; answers the path
-``trainer/run_dir`` (in)       std_msgs/String          where to save when ``policy_out`` is ''
-``/policy_markers`` (latched)  visualization_msgs/      the greedy action of every cell
-                               MarkerArray              (:mod:`.viz`; ``visualize``, ``viz_period``)
-``/value_map`` (latched)       OccupancyGrid            cell values as costs: 0 best .. 100 worst
-``/greedy_path`` (latched)     nav_msgs/Path            the greedy path from the episode's start
-``/trajectory`` (latched)      nav_msgs/Path            the current episode's poses
-=============================  =======================  =======================================
-
-The episode logic lives in :class:`~gridnav_ros.nodes.agent_control.AgentController`
-(no rclpy; its docstring describes the phases, and which clocks the timeouts
-use); this node converts messages into its calls and carries out what it asks.
-It is the adapter every world's agent shares
-(:class:`~gridnav_ros.nodes.adapters.AgentAdapter`: /cmd_vel, the reset client,
-agent/episode_result, agent/policy, agent/finish, trainer/run_dir, the stop) with
-the grid world's inputs and RViz view; the arena worlds' is
-:class:`~gridnav_ros.nodes.arena_nodes.ArenaAgentNode`.
-
-How an episode runs
--------------------
-The agent turns each observed pose into the discrete state (the cell; and the
-heading bin for ``robot: ssmr``), and reads reward, termination and the
-step's event off its own world model -- a core world built from /map and
-/goal_pose (plus, with ``use_world``, the holes, cliffs, noise and reward of
-parameter ``world`` when that world's walls match /map) -- via
-:class:`~gridnav_ros.nodes.worlds.OutcomeTable`.  The agent calls are those of
-the training loop's (:func:`gridnav_ros.core.training.loop.run`), in the same order and with the same seed
-(:class:`~gridnav_ros.nodes.episode.ObservedEpisode`).
-
-* With a ``reset_world`` service (a simulator): every episode starts with a
-  reset; ``episodes`` episodes, then the agent saves and idles.
-* Without one (``reset_service: ''``, or none found within ``reset_wait`` s;
-  a real robot): ``reset_mode: wait_for_goal`` runs one episode per goal, from
-  wherever the robot stands (the latched goal starts the first, each new
-  /goal_pose message the next); ``drive_to_start`` drives the robot back to the
-  start cell after each episode along the agent's own grid and begins the next
-  one by itself (unattended training).  Each goal cell has its own learner.
-
-``stepping: lockstep``: one /cmd_vel per action; the next /odom is its result,
-and the next command is published from that odometry callback.
-``stepping: realtime``: a control loop (10 × the control rate, on the ROS
-clock) drives each action to its target cell centre / heading with a
-proportional law (:class:`~gridnav_ros.nodes.agent_motion.MoveTracker`); the move is
-over at the target, when the robot lands elsewhere, or after ``step_timeout``.
-A move the map says is blocked is not driven at all (it counts as a collision).
-
-Safety: a zero Twist is published when an episode ends, when odometry is older than
-``odom_timeout`` while driving, and on shutdown (SIGINT/SIGTERM).  While the agent
-cannot start, it says every ``status_period`` s what it is still waiting for.
+(or ``python -m gridnav_ros.nodes.agent_node``).  In: ``/map``, ``/goal_pose`` (latched), the pose on
+``pose_topic``, ``trainer/run_dir``; out: ``/cmd_vel``, ``agent/episode_result``, ``agent/policy``
+(latched) and the RViz views; the ``reset_world`` client and the ``agent/finish`` service.  The
+episode logic is :class:`~gridnav_ros.nodes.agent_control.AgentController` (no rclpy); this node is
+the adapter every world's agent shares (:class:`~gridnav_ros.nodes.adapters.AgentAdapter`) with the
+grid world's inputs and views (the arena's: :class:`~gridnav_ros.nodes.arena_nodes.ArenaAgentNode`).
+Every interface, the stepping, the episodes and the safety stops: ``docs/ros.md``.
 """
 
 from __future__ import annotations

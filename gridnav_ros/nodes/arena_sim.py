@@ -15,50 +15,13 @@
 """Seed 004's arena behind ROS interfaces, as a pure controller (no rclpy): what ``sim_node`` runs
 with ``world: arena`` (or ``arena_random``).
 
-:class:`ArenaSim` owns a :class:`~gridnav_ros.core.arena.vec.VecArena` of one arena, seeded
-``seed`` (so it is arena 0 of ``train_arena(..., num_envs=1, seed=seed)``), and says what to
-publish; ``sim_node`` (:class:`~gridnav_ros.nodes.arena_nodes.ArenaSimNode`) turns that into messages.
-
-Units and frames (REP 103, REP 105)
------------------------------------
-One arena pixel is ``arena_scale`` metres (default 0.01: the 400 px arena is 4 m, the
-laser's 200 px 2.0 m).  The arena's pixel y axis points down; ROS's points up::
-
-    x_m = x_px * s,    y_m = (size - y_px) * s
-
-The robot is holonomic with yaw 0: ``base_link`` is parallel to ``odom``.
-
-=========================  ===================================  ===========================================
-topic                      type                                 meaning
-=========================  ===================================  ===========================================
-``/cmd_vel`` (in)          Twist / TwistStamped                 one of the 9 actions (:func:`command_action`)
-``/odom``                  nav_msgs/Odometry                    frame ``odom``, child ``base_link``; twist:
-                                                                the step's commanded velocity
-``/scan``                  sensor_msgs/LaserScan                frame ``laser`` (= base_link); angle_min 0,
-                                                                increment 2π/beams, range_max = max_range·s,
-                                                                ranges = VecArena.scan · range_max (float32)
-``/bumper``                sensor_msgs/Range                    REP 117 fixed distance (min = max = radius·s):
-                                                                range -inf contact, +inf none; stamp: the
-                                                                contact frame's time (else the step's end)
-``/obstacles``             visualization_msgs/MarkerArray       DELETEALL, then one CYLINDER per obstacle
-                                                                (frame odom, diameter 2·radius·s)
-``/camera/image_raw``      sensor_msgs/Image mono8              each frame of the step, in order (after a
-                                                                reset the start frame, frame_skip times)
-``/clock``                 rosgraph_msgs/Clock                  sim time: frames · dt
-``/reset_world``           std_srvs/Trigger                     a new episode; the answer says where
-=========================  ===================================  ===========================================
-
-Time: sim time counts frames (``stamp = round(frames · dt · 1e9)`` ns) from 0; a reset
-takes one frame of sim time, so every published state has a stamp of its own.  An
-agent reads the step's reward from the stamps (:func:`~gridnav_ros.core.arena.config.step_outcome`).
-
-Stepping: ``lockstep`` -- one command is one step (``frame_skip`` frames), answered at
-once with /clock, /odom, /scan, /obstacles, /bumper (and the frames), all stamped with
-the step's end except /bumper's contact stamp; a stop is a step too (action 0).
-``realtime`` -- one frame per tick of a ``dt`` timer with the latest command (stay when
-it is older than ``cmd_vel_timeout``); /clock and /odom every frame, /scan, /obstacles
-and /bumper every ``frame_skip`` frames of the episode and when it ends.  After a
-collision or the frame cap the arena stays ended until /reset_world.
+:class:`ArenaSim` owns a :class:`~gridnav_ros.core.arena.vec.VecArena` of one arena, seeded ``seed``
+(arena 0 of a headless run with ``--envs 1``), and says what to publish (``/odom``, ``/scan``,
+``/bumper``, ``/obstacles``, ``/camera/image_raw``, ``/clock``); ``sim_node``
+(:class:`~gridnav_ros.nodes.arena_nodes.ArenaSimNode`) turns that into messages.  One arena pixel is
+``arena_scale`` metres and the pixel y axis points down (``x_m = x_px·s``, ``y_m = (size − y_px)·s``);
+sim time counts frames.  The topics, their units, stamps and stepping: ``docs/ros.md``, "The arena
+worlds".
 """
 
 from __future__ import annotations

@@ -17,39 +17,12 @@
     ros2 run gridnav_ros recorder_node --ros-args -p bag:=runs/g4-bag
     gridnav_launch --world grid4 --episodes 20 --record runs/g4-bag      # starts it first
 
-What ``ros2 bag record`` does, in a venv that has no rosbag2:
-
-* **Types from the graph.**  Every ``discovery_period`` s it looks up the
-  publishers of each topic in ``topics`` and subscribes with their type; a
-  topic nothing publishes is simply not in the bag.  Before any publisher
-  exists, a topic whose subscribers all take one type over volatile QoS
-  (``/cmd_vel`` of sim_node) is subscribed with that type, so the first
-  command is not lost.  A second type on one topic gets its own connection.
-* **Bytes unchanged.**  Subscriptions are ``raw=True``: the serialized CDR
-  message goes into the bag as it came; the time stamp is the receive time on
-  the node's clock (system time; ``use_sim_time:=true`` for sim time, like
-  ``ros2 bag record --use-sim-time``).
-* **QoS.**  Reliable unless a publisher is best effort; transient local when
-  every publisher is (``/map``, ``/goal_pose``, ``/episode_stats``, the markers:
-  :mod:`gridnav_ros.nodes.qos`), so a latched message published before the
-  recorder started is recorded too.  The publishers' offered profiles go into
-  the bag's metadata (``offered_qos_profiles``), so ``ros2 bag play`` replays
-  those topics latched.  A publisher that the subscription cannot match (a
-  best-effort one joining a reliable subscription) makes it subscribe again.
-* **Message definitions** come from rosbags' typestore of the running
-  distribution (Jazzy or Kilted), checked against the type hash the graph
-  reports; a type the typestore lacks is reported and not recorded.
-* **Stopping.**  SIGINT/SIGTERM (or the end of ``ros2 launch``): it keeps
-  writing what still arrives until the topics are quiet (``drain_timeout``),
-  then closes the bag -- the MCAP summary and ``metadata.yaml`` -- and exits 0.
-  Further signals are ignored until then; the bag is closed however the node
-  ends, short of SIGKILL.
-
-A ``bag`` folder that exists and is not empty (a bag already, or anything
-else) is refused before ROS starts: one line, exit 2.  With ``ready_file``
-set, the node writes that file once it records every topic of
-``ready_topics`` (``gridnav_launch`` starts the agent only then, so a
-lock-step run is recorded from its first command).
+What ``ros2 bag record`` does, in a venv that has no rosbag2: types looked up from the graph, the
+serialized messages recorded unchanged (``raw=True``), the publishers' QoS (latched topics replay
+latched), message definitions from rosbags' typestore checked against the graph's type hashes, and on
+SIGINT/SIGTERM a drain, then the bag closed and exit 0.  A ``bag`` folder that is not empty is refused
+before ROS starts (one line, exit 2); ``ready_file`` tells ``gridnav_launch`` when every
+``ready_topics`` topic is recorded.  The details: ``docs/recording.md``.
 """
 
 from __future__ import annotations

@@ -14,45 +14,13 @@
 
 """Robot models: how a Twist becomes a grid action, and a grid state a pose (no rclpy).
 
-Frames and units (REP-103, REP-105): metres, radians, ``x`` east, ``y``
-north, yaw counter-clockwise from ``+x``.  The map frame's origin is the
-lower-left corner of the map (OccupancyGrid ``info.origin``); grid row 0 is
-the TOP row, so cell ``(row, col)`` has its centre at::
-
-    x = origin_x + (col + 0.5) * resolution
-    y = origin_y + (rows - 1 - row + 0.5) * resolution
-
-``sim_node`` publishes map → odom as the identity, so odometry poses are map
-poses.
-
-holonomic robot (the thesis's grid moves)
------------------------------------------
-The robot never turns (yaw 0, so base_link axes are the map axes).  A command
-``Twist(linear.x = vx, linear.y = vy)`` held for one control period ``T``
-would move it ``ux = vx T / res`` cells east and ``uy = vy T / res`` cells north:
-
-* ``max(|ux|, |uy|) < 0.5``: no move (a stop; ``angular.z`` is ignored);
-* otherwise the dominant axis decides, ``x`` on a tie: ``ux > 0`` → right,
-  ``ux < 0`` → left, ``uy > 0`` → up (row − 1), ``uy < 0`` → down (row + 1);
-* exactly one cell per command, whatever the speed; the world decides what
-  happens (walls block, slip and wind deflect, cliffs send back...).
-
-So the agent's command for each action is ``res / T`` m/s along the axis:
-with 0.16 m cells and ``T = 1 s``, ``up`` is ``linear.y = +0.16``.  A move
-the world does not offer (``linear4`` has only left/right) is ignored.
-
-ssmr robot (skid-steer, :mod:`gridnav_ros.core.robots.ssmr`)
------------------------------------------------------
-``u = linear.x / v0`` and ``w = angular.z / w0`` with ``v0 = res / T`` (one
-cell per period) and ``w0 = (2 pi / heading_bins) / T`` (one bin per period):
-
-* ``max(|u|, |w|) < 0.5``: no move;
-* ``|u| >= |w|``: FORWARD if ``u > 0`` else BACKWARD;
-* otherwise SPIN_LEFT if ``w > 0`` else SPIN_RIGHT (``linear.y`` is ignored:
-  a skid-steer robot cannot be commanded sideways).
-
-The pose is the snapped discrete state: the cell centre and the heading-bin
-centre (:class:`~gridnav_ros.core.worlds.kinematic.KinematicGridWorld`).
+Frames and units REP-103 / REP-105 (metres, radians, ``x`` east, ``y`` north, yaw counter-clockwise
+from ``+x``); the map frame's origin is the lower-left corner, grid row 0 the TOP row, so cell
+``(row, col)`` has its centre at ``x = origin_x + (col + 0.5)·res``, ``y = origin_y + (rows − 1 − row +
+0.5)·res``.  ``holonomic`` (the thesis's grid moves, yaw 0): the dominant axis of the velocity held one
+control period gives one cell; ``ssmr`` (skid-steer, :mod:`gridnav_ros.core.robots.ssmr`): forward,
+backward or a spin by ``linear.x`` against ``angular.z``.  The mapping in full: ``docs/ros.md``,
+"Twist → action".
 """
 
 from __future__ import annotations

@@ -15,53 +15,14 @@
 """``sim_node``: the grid world and its robot, behind the topics a real robot has.
 
 Run: ``ros2 run gridnav_ros sim_node --ros-args --params-file config/train.yaml``
-(or ``python -m gridnav_ros.nodes.sim_node``).
-
-=====================  ===================================  ====================================
-interface              type                                 meaning
-=====================  ===================================  ====================================
-``/cmd_vel`` (in)      Twist, or TwistStamped when           one command = one action (see
-                       ``enable_stamped_cmd_vel``            :mod:`gridnav_ros.nodes.robots`)
-``/initialpose`` (in)  PoseWithCovarianceStamped             places the robot (cell/heading of the pose)
-``/map``               OccupancyGrid, latched                0 free, 100 occupied, frame ``map``
-``/goal_pose``         PoseStamped, latched                  centre of the goal cell
-``/odom``              Odometry                              frame ``odom``, child ``base_link``
-``/clock``             rosgraph_msgs/Clock                   sim time (for ``use_sim_time``)
-``/tf``, ``/tf_static`` tf2_msgs/TFMessage                   odom → base_link, map → odom (identity);
-                                                             only where tf2_msgs is installed
-``/reset_world``       std_srvs/Trigger                      robot to the start (or a random free
-                                                             cell); the response says where
-=====================  ===================================  ====================================
-
-The dynamics are the core world's (:func:`gridnav_ros.core.training.factory.build_world`,
-seeded with ``seed``): walls, slip, wind, holes and cliffs behave exactly as in
-``gridnav train``, and the world's generator is used only by ``/reset_world``
-(``world.reset()``) and by moves (``world.step()``), in that order -- never at
-start-up.
-
-Stepping
---------
-``lockstep``: every /cmd_vel that is a move advances the world one step and
-sim time one ``control_period``, then publishes /clock, /odom (and /tf) at once.
-A stop (zero Twist) or a NaN/inf command is not a step: nothing is published.
-/odom is published only after a move or a reset, and /initialpose only
-changes the state (the next /odom shows it), so a lock-step agent gets
-exactly one odometry message per command.
-
-``realtime``: a wall-clock timer fires ten times per ``control_period``; each
-tick advances sim time by a tenth of the period and publishes /clock, /odom and
-/tf, and every tenth tick applies the latest command if it is younger than
-``cmd_vel_timeout`` -- one world step per control period (a held command keeps
-moving the robot one cell per period; a stale one stops it).
-
-/reset_world answers success=false and changes nothing while nothing
-subscribes to /odom (the new odometry would be lost).
-
-The node is the simulator adapter every world shares
-(:class:`~gridnav_ros.nodes.adapters.SimAdapter`: /cmd_vel, /odom, /clock, /tf,
-/reset_world, the stepping) with the grid world's model and topics.  ``world: arena``
-or ``arena_random`` runs seed 004's moving-obstacle arena instead
-(:class:`~gridnav_ros.nodes.arena_nodes.ArenaSimNode`: /scan, /bumper, /obstacles, /camera/image_raw).
+(or ``python -m gridnav_ros.nodes.sim_node``).  In: ``/cmd_vel``, ``/initialpose``; out: ``/map`` and
+``/goal_pose`` (latched), ``/odom``, ``/clock``, ``/tf``; the ``/reset_world`` service.  The dynamics
+are the core world's (:func:`gridnav_ros.core.training.factory.build_world`, seeded with ``seed``, its
+generator used only by resets and moves, in ``gridnav train``'s order), stepped ``lockstep`` (one
+command, one step, answered at once) or ``realtime``.  The node is the simulator adapter every world
+shares (:class:`~gridnav_ros.nodes.adapters.SimAdapter`) with the grid world's model and topics (the
+arena's: :class:`~gridnav_ros.nodes.arena_nodes.ArenaSimNode`).  Interfaces and stepping:
+``docs/ros.md``.
 """
 
 from __future__ import annotations

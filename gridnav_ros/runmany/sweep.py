@@ -15,41 +15,17 @@
 
 """``gridnav sweep``: a YAML search space over ``gridnav train`` options, its trials and its report.
 
-A sweep file::
-
-    base:                     # fixed options of every trial (any gridnav train option)
-      world: grid20
-      algo: q_learning
-      episodes: 300
-    space:                    # swept options: one kind each
-      alpha: {grid: [0.05, 0.1, 0.5, 1.0]}
-      gamma: {uniform: [0.8, 0.99]}
-      epsilon: {loguniform: [0.01, 0.5]}
-      planning_steps: {choice: [0, 5, 50]}
-      seed: {grid: [1, 2, 3]}
-    samples: 1                # draws of the random kinds per grid point
-    metric: convergence_episode
-    mode: min
-    seed: 0                   # the seed of the draws
-
-Option names are the training settings
-(:class:`~gridnav_ros.core.training.config.TrainConfig`: ``planning_steps`` or
-``planning-steps``, the aliases ``algorithm`` and ``n_planning``, and the flag
-names ``envs``, ``dqn_preset``, ``pg_preset``), one option of an option mapping
-written ``dqn.lr``, ``pg.clip_range`` or ``arena.radius``, and the run options
-``config`` (a settings file every trial starts from, as ``gridnav train --config``)
-and ``checkpoint_every``.  Each trial's settings are made into a TrainConfig by the
-one schema, so a trial is exactly ``gridnav train`` with those settings, and every
-trial is checked before any runs.  The trials are the Cartesian product of the
-``grid`` values, ``samples`` times each, with the ``choice``/``uniform``/``loguniform``
-values drawn from ``seed``.
-
-Every trial is one :class:`~gridnav_ros.runmany.task.Task` of :func:`train_trial`,
-its swept values the task's ``params`` (a Ray Tune trial's config); its run folder
-``SWEEP/trials/trial_NNN`` holds the files of a ``gridnav train`` run folder.  :func:`write_report` writes
-``results.csv``, ``results.md``, ``best.yaml`` (the best trial's settings:
-``gridnav train --config SWEEP/best.yaml`` runs it again), ``best.json`` and
-``plot.png`` (the metric against each swept option).
+A sweep file has ``base`` (the fixed settings of every trial), ``space`` (each swept option with one
+kind: ``grid``, ``choice``, ``uniform`` or ``loguniform``), ``samples``, ``metric``, ``mode`` and
+``seed``.  Option names are the training settings of the one schema
+(:class:`~gridnav_ros.core.training.config.TrainConfig`, their aliases and flag names), ``dqn.lr``-style
+options of a mapping, and the run options ``config`` and ``checkpoint_every``; every trial is made
+into a TrainConfig and checked before any runs.  The trials are the product of the ``grid`` values,
+``samples`` times each, the drawn kinds from ``seed``.  Each is a :class:`~gridnav_ros.runmany.task.Task`
+of :func:`train_trial` (its swept values its ``params``: a Ray Tune trial's config) writing
+``SWEEP/trials/trial_NNN``; :func:`write_report` writes ``results.csv``, ``results.md``, ``best.yaml``
+(``gridnav train --config SWEEP/best.yaml`` runs the best again), ``best.json`` and ``plot.png``.
+The file format and the engines: ``docs/sweeps.md``.
 """
 
 from __future__ import annotations

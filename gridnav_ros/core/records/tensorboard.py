@@ -14,35 +14,15 @@
 
 """TensorBoard scalars of a run, under the tag names of Stable-Baselines3 and CleanRL.
 
-:class:`TensorBoardLog` turns each episode record of a run (what ``episodes.jsonl``
-holds) into one TensorBoard event, written with the ``tensorboard`` package's own
-:class:`~tensorboard.summary.writer.event_file_writer.EventFileWriter` (the writer
-torch's ``SummaryWriter`` uses too) as ``simple_value`` scalars, in a subfolder of
-the TensorBoard folder named like the run folder, so ``tensorboard --logdir DIR``
-shows each run as one curve.  :class:`~gridnav_ros.core.records.runlog.RunLogger` owns it:
-``gridnav train`` (grids, ``--env``, the arena) and the ROS ``trainer_node`` log
-through the same code.  The definitions (docs/tensorboard.md repeats them), for the
-record of the n-th episode of the run:
-
-* global step -- the environment steps of episodes 1..n (SB3's ``num_timesteps`` at
-  the end of the episode; with several environments stepped together, the steps of
-  the episodes finished so far);
-* ``rollout/ep_rew_mean``, ``rollout/ep_len_mean``, ``rollout/success_rate`` -- the
-  mean ``return``, ``steps`` and ``success`` (1 or 0) of the last
-  :data:`STATS_WINDOW` episodes (fewer at first), as SB3's ``ep_info_buffer``;
-* ``train/epsilon`` -- the record's ``epsilon`` (the ε the episode was played with);
-  not written for the policy-gradient algorithms, which have no ε;
-* ``train/loss`` -- the record's ``loss`` (:func:`training_loss`), where it is a number;
-* ``time/fps`` -- environment steps per second of wall-clock time since this logger
-  started (SB3: the steps of this session over its time); a resumed run rewrites the
-  points before the resume with the values it wrote then, where it can read them;
-* ``eval/greedy_steps`` -- the record's ``greedy_steps`` (the greedy policy's path from
-  where the episode began), where the policy reaches the goal;
-* ``eval/optimality_gap`` -- ``greedy_steps − optimal_steps`` of the record, where both
-  are known.
-
-A point that has no value (a greedy policy that does not reach the goal, a DQN before
-its first update) is left out: TensorBoard has no null.
+:class:`TensorBoardLog` turns each episode record of a run (what ``episodes.jsonl`` holds) into one
+TensorBoard event, written with the ``tensorboard`` package's own event-file writer as
+``simple_value`` scalars, in a subfolder named like the run folder, so ``tensorboard --logdir DIR``
+shows each run as one curve.  :class:`~gridnav_ros.core.records.runlog.RunLogger` owns it, so
+``gridnav train`` and the ROS ``trainer_node`` log through the same code.  The tags over the global
+step (the environment steps of the episodes finished so far): ``rollout/ep_rew_mean``,
+``rollout/ep_len_mean``, ``rollout/success_rate`` (the last :data:`STATS_WINDOW` episodes),
+``train/epsilon``, ``train/loss``, ``time/fps``, ``eval/greedy_steps`` and ``eval/optimality_gap``;
+a point with no value is left out.  Their definitions: ``docs/tensorboard.md``.
 """
 
 from __future__ import annotations

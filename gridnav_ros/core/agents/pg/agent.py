@@ -120,7 +120,6 @@ class PolicyAgent:
         self._log_std_np = self.net.numpy_log_std()
         self.rng = np.random.default_rng([int(seed), 2])
         self.epsilon = 0.0
-        self.explore = True             # False: act() takes the greedy action (agent_node's eval mode)
         self.steps = 0                  # environment steps (K per batched step)
         self.updates = 0
         self.next_episode = 0           # episodes done (set by the run for checkpoints)
@@ -193,34 +192,6 @@ class PolicyAgent:
         if due:
             self.update()
         return due
-
-    # -- the one-environment protocol
-    def begin_episode(self, episode: int) -> None:
-        """Nothing to schedule: the policy explores by sampling (ε stays 0)."""
-
-    def act(self, s):
-        if not self.explore:
-            return self.greedy(s)
-        a = self.act_batch([s] if self.table is not None else np.asarray(s, dtype=np.float32)[None])[0]
-        return a if self.continuous else int(a)
-
-    def greedy(self, s):
-        a = self.act_batch([s] if self.table is not None else np.asarray(s, dtype=np.float32)[None], greedy=True)[0]
-        return a if self.continuous else int(a)
-
-    def observe(self, s, a, r: float, s2, terminated: bool, truncated: bool = False) -> None:
-        """Learn from one step of one environment (the action ``a`` taken in ``s``)."""
-        if self.K != 1:
-            raise RuntimeError(f"observe is the one-environment protocol; this agent steps {self.K}")
-        x = self.features_numpy([s] if self.table is not None else np.asarray(s, dtype=np.float32)[None])
-        if self.continuous:
-            pending = self._pending
-            u = pending[1] if pending is not None else np.asarray(a, dtype=np.float64).reshape(1, -1)
-        else:
-            u = np.array([int(a)])
-        self._pending = (x, u)
-        self.observe_batch([r], [s2] if self.table is not None else np.asarray(s2, dtype=np.float32)[None],
-                           [terminated], [truncated])
 
     def q_values(self) -> np.ndarray | None:
         """The softmax policy's logits of every state ``(n_states, n_actions)``: its greedy policy
