@@ -266,21 +266,25 @@ def test_the_trainer_runs_on_a_gymnasium_id():
 
 # ------------------------------------------------------------ DQN on Box observations
 
-def test_box_dqn_ring_feeds_the_core_dqn():
-    torch = pytest.importorskip("torch")
-    from gridnav_ros.core.agents.dqn.ring import box_ring_rows, make_box_dqn
+def test_the_observation_dqn_learns_from_box_observations():
+    """CartPole's float vectors go through the arena's observation DQN: each observation stored once, its
+    row the state the replay keeps; ε follows the episode schedule (no schedule over transitions).
+    """
+    pytest.importorskip("torch")
+    from gridnav_ros.core.agents.dqn import make_config
+    from gridnav_ros.core.training.factory import vector_dqn_agent
     from gridnav_ros.core.training.loop import train
 
-    options = {"hidden": [16], "buffer_size": 64, "batch_size": 8, "warmup": 8, "n_step": 1}
-    assert box_ring_rows(options) == 2 * 64 + 1 + 2
-    ring, agent = make_box_dqn(make_gym_world("CartPole-v1", seed=3, max_steps=40), options, seed=3)
-    row, info = ring.reset()
-    np.testing.assert_allclose(ring.table[row].numpy(), info["observation"])
-    assert agent.online.input.table is ring.table and agent.target.input.table is ring.table
-    q_row = agent.online(torch.tensor([row])).detach().numpy()
-    np.testing.assert_allclose(agent.q_of(info["observation"]), q_row, rtol=1e-5, atol=1e-6)
-    recs = train(ring, agent, 4)
+    options = {"hidden": [16], "buffer_size": 64, "batch_size": 8, "warmup": 8, "n_step": 1,
+               "epsilon": 1.0, "epsilon_decay": 0.5, "epsilon_min": 0.0}
+    world = make_gym_world("CartPole-v1", seed=3, max_steps=40)
+    agent = vector_dqn_agent(make_config(options), world, seed=3)
+    obs, _ = world.reset(seed=3)
+    row = agent.store.add(obs[None])
+    np.testing.assert_allclose(agent.store.get(row)[0], obs)
+    np.testing.assert_array_equal(agent.q_obs(obs[None]), agent.q_obs(agent.store.get(row)))
+    recs = train(make_gym_world("CartPole-v1", seed=3, max_steps=40), agent, 4)
     assert agent.updates > 0 and len(agent.buffer) == min(64, sum(r.steps for r in recs))
     assert all(1 <= r.steps <= 40 for r in recs)
-    states = agent.buffer.states[:len(agent.buffer)]
-    assert states.max() < ring.rows
+    assert [r.epsilon for r in recs] == [1.0, 0.5, 0.25, 0.125]          # the episode schedule
+    assert agent.greedy_obs(obs[None]).shape == (1,)

@@ -276,8 +276,8 @@ def build_run(cfg: TrainConfig) -> RunParts:
 
     * grid: one world (:func:`build_world`) and :func:`build_agent`'s agent;
     * env: ``cfg.env``'s Gymnasium environments -- the policy agents step ``pg["envs"]`` of them, the
-      others one; a Box observation gives the DQN an observation ring
-      (:mod:`~gridnav_ros.core.agents.dqn.ring`) and ``random`` uniform actions;
+      others one; a Box observation gives the observation DQN (:func:`vector_dqn_agent`) and
+      ``random`` uniform actions;
     * arena: ``cfg.num_envs`` arenas (in ``cfg.workers`` processes) and the arena's DQN or policy agent.
     """
     from ..base.algorithms import PG_ALGORITHMS
@@ -328,16 +328,23 @@ def build_run(cfg: TrainConfig) -> RunParts:
     elif pool.n_states is not None:
         agent = build_agent(cfg, world.n_states, world.n_actions, world)
     elif cfg.algo == "dqn":
-        from ..agents.dqn.ring import make_box_dqn
-
-        ring, agent = make_box_dqn(world, cfg.dqn_config, seed=cfg.seed)
+        agent = vector_dqn_agent(cfg.dqn_config, world, seed=cfg.seed)
         if cfg.policy:
             agent.load(cfg.policy)
-        pool = WorldPool([ring], name=cfg.env)
     else:
         agent = None            # random: uniform actions
     scored = hasattr(world, "mdp") and agent is not None and _has_table(agent)
     return RunParts(kind, cfg.env, pool, agent, rng, scored, evaluate_greedy=evaluate_greedy)
+
+
+def vector_dqn_agent(config, world, seed: int = 0):
+    """The DQN over a world's observation vectors (a Box Gymnasium environment: CartPole), one world:
+    :class:`~gridnav_ros.core.agents.dqn.observations.ObservationDQNAgent`, as in the arena.
+    """
+    from ..agents.dqn.observations import ObservationDQNAgent
+
+    return ObservationDQNAgent((int(world.obs_dim),), np.float32, int(world.n_actions), config, seed=seed,
+                               max_steps=world.max_steps or 1000)
 
 
 def _has_table(agent) -> bool:

@@ -138,8 +138,9 @@ class BatchLearner:
 class ObservationLearner:
     """The observation DQN (:class:`~gridnav_ros.core.agents.dqn.observations.ObservationDQNAgent`)
     over K environments: each observation goes into the agent's store once (its row is the state
-    the replay keeps); ε follows the agent's schedule in transitions; an environment that
-    terminated stores no next observation (its transition does not bootstrap).
+    the replay keeps); ε follows the agent's schedule in transitions (or, without one, its episode
+    schedule); an environment that terminated stores no next observation (its transition does not
+    bootstrap).
     """
 
     def __init__(self, agent, num_envs: int = 1, learn: bool = True) -> None:
@@ -151,9 +152,17 @@ class ObservationLearner:
         self.eps = float(agent.epsilon)
         self._obs = None
 
+    def _episode_epsilon(self, episode) -> None:
+        """Without a schedule over transitions (``epsilon_decay_steps`` 0), ε follows the episodes:
+        the schedule's value for the episode that began last (one ε for all K).
+        """
+        if episode is not None and self.agent.config.epsilon_decay_steps <= 0:
+            self.agent.epsilon = self.agent.schedule(int(episode))
+
     def start(self, obs, episodes=None) -> None:
         self._obs = obs
         self.rows = self.agent.store.add(obs)
+        self._episode_epsilon(None if episodes is None else episodes[-1])
 
     def act(self) -> np.ndarray:
         self.eps = self.agent.epsilon = self.agent.step_epsilon()
@@ -177,6 +186,7 @@ class ObservationLearner:
         mask = np.asarray(mask, dtype=bool)
         if mask.any():
             self.rows[mask] = self.agent.store.add(np.asarray(self._obs)[mask])
+            self._episode_epsilon(None if episodes is None else np.asarray(episodes)[mask].max())
 
     def finish(self, episodes_done: int) -> None:
         for k in range(self.num_envs):

@@ -13,7 +13,8 @@
 # limitations under the License.
 
 """``s002_cartpole``: CartPole-v1 with the seed's hard-coded policy (push towards the side the pole
-leans to) and its replay-buffer DQN, on Box observations through :mod:`gridnav_ros.core.agents.dqn.ring`.
+leans to) and its replay-buffer DQN, on Box observations through the observation DQN
+(:mod:`gridnav_ros.core.agents.dqn.observations`).
 """
 
 from __future__ import annotations
@@ -57,14 +58,15 @@ def basic_policy_returns(episodes: int, seed: int, max_steps: int) -> np.ndarray
 
 
 def dqn_returns(options: dict, episodes: int, seed: int, max_steps: int):
-    from ...core.agents.dqn.ring import make_box_dqn
+    from ...core.agents.dqn import make_config
+    from ...core.training.factory import vector_dqn_agent
     from ...core.training.loop import train
     from ...core.worlds.gym_env import make_gym_world
 
-    ring, agent = make_box_dqn(make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps),
-                               options, seed=seed)
+    world = make_gym_world("CartPole-v1", seed=seed, max_steps=max_steps)
+    agent = vector_dqn_agent(make_config(options), world, seed=seed)
     t0 = time.perf_counter()
-    returns = [rec.return_ for rec in train(ring, agent, episodes)]
+    returns = [rec.return_ for rec in train(world, agent, episodes)]
     return np.array(returns), time.perf_counter() - t0
 
 
@@ -139,7 +141,7 @@ def render_cartpole(res: CartPoleResult, rep: Report) -> None:
     rep.text(f"CartPole-v1 with episodes cut at {h.max_steps} steps, as in the seed's loops (so the "
              f"best return is {h.max_steps}).  The DQN input is the 4-float observation (cart "
              f"position and velocity, pole angle and angular velocity), through the core's "
-             f"`DQNAgent` with an observation ring (`gridnav_ros.core.agents.dqn.ring`).")
+             f"`DQNAgent` with an observation ring (`gridnav_ros.core.agents.dqn.observations`, as in the arena).")
     sb = SEED_BASIC
     rep.table(["policy", "return mean", "std", "min", "max"],
               [[f"hard-coded (pole angle), {res.basic_per_seed} episodes × {len(res.ctx.seeds)} seeds",

@@ -24,7 +24,6 @@ Pieces (each usable alone):
 * :mod:`.presets` -- :class:`DQNConfig` (every option documented there), the presets
   ``default`` (tuned), ``thesis`` and ``thesis_literal``;
 * :mod:`.observations` -- :class:`ObservationDQNAgent` (observation vectors or frames, the arena's);
-* :mod:`.ring` -- :class:`BoxDQNAgent`: the DQN over a Box observation through an observation ring.
 
 K parallel actors with one batched forward pass per step are the training loop's
 (:class:`~gridnav_ros.core.training.learners.StepLearner` over a pool of K worlds).
