@@ -434,6 +434,7 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/gridnav train --world arena --obs state --algo ppo --pg action=gaussian":
         Run(add=f"{E2} {EVAL}", needs=TORCH),
     next(c for c in DOCUMENTED if c.startswith("import gymnasium as gym")): Snippet(needs=GYM),
+    next(c for c in DOCUMENTED if c.startswith("from gridnav_ros.core.worlds.gym_env import")): Snippet(needs=GYM),
     ".venv/bin/gridnav experiment list": Run(shows="s003_table43"),
     ".venv/bin/gridnav experiment run s003_table43": Run(**STUDY),
     ".venv/bin/gridnav experiment run all --workers 2": Run(**STUDY),

@@ -14,28 +14,8 @@
 
 """Seed 004's arena as Gymnasium environments: one (:class:`ArenaEnv`) or K at once (:class:`ArenaVectorEnv`).
 
-=============================  ===========  =======================================
-id                             ``obs``      observation
-=============================  ===========  =======================================
-``gridnav/Arena-v0``           ``pixels``   uint8 ``(3, 160, 160)``: the step's frames
-``gridnav/ArenaScan-v0``       ``scan``     float32: 2 laser scans of 32 beams, position
-``gridnav/ArenaState-v0``      ``state``    float32: position, the 8 nearest obstacles
-=============================  ===========  =======================================
-
-Actions: ``Discrete(9)`` (0 stay, 1 up, 2 up-right, ... 8 up-left).  Rewards,
-episode ends and every keyword (``radius``, ``agent_speed``, ``random_start``,
-``speed_jitter``, ``beams``, ...) are :class:`~gridnav_ros.core.arena.config.ArenaConfig`'s;
-an episode ends by itself (collision: terminated; 1200 steps: truncated), so
-the ids carry no ``TimeLimit``.  ``render_mode="rgb_array"`` gives the whole
-400 x 400 frame as RGB.  ``info`` holds ``frame`` (frames elapsed) and
-``collided``.
-
-``gymnasium.make_vec("gridnav/ArenaScan-v0", num_envs=16,
-vectorization_mode="vector_entry_point")`` builds an :class:`ArenaVectorEnv`:
-the 16 arenas advance in one numpy call per frame (no Python loop over arenas or
-obstacles), resetting themselves on the step after an episode ends
-(Gymnasium's next-step autoreset).  ``reset(seed=s)`` seeds sub-environment
-``k`` with ``s + k``, so it equals 16 :class:`ArenaEnv` reset with those seeds.
+The ids, spaces, episode ends and ``make_vec``'s autoreset are in docs/gymnasium.md; every keyword is
+:class:`~gridnav_ros.core.arena.config.ArenaConfig`'s.
 """
 
 from __future__ import annotations

@@ -15,33 +15,11 @@
 """The gridnav worlds as Gymnasium environments.
 
 :class:`GridNavEnv` wraps any world :func:`~gridnav_ros.core.worlds.registry.make_world`
-builds (a built-in name or a map file)::
-
-    import gymnasium as gym
-    import gridnav_ros.gym                      # registers the gridnav/ ids
-    env = gym.make("gridnav/Maze25-v0", render_mode="ansi")
-    obs, info = env.reset(seed=3)
-    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-    print(env.render())                         # the map with the robot as '@'
-    P = env.unwrapped.P                         # P[s][a] = [(p, s2, r, done), ...]
-
-Spaces: observation ``Discrete(n_states)`` (the flat cell index, or
-``cell * heading_bins + heading`` in the kinematic world), action
-``Discrete(n_actions)`` (the world's moves, named in ``action_names``).
-
-Seeding: the environment and its world share one generator.
-``reset(seed=s)`` reseeds it; slips, wind and random starts all draw from
-it, so a seeded reset followed by the same actions replays exactly.
-
-Episodes end (``terminated``) at the goal or in a hole; the world's own
-``max_steps`` truncates them (``truncated``), so ``gymnasium.make`` adds no
-``TimeLimit`` on top.  ``info`` carries ``event`` (a
-:class:`~gridnav_ros.core.worlds.rewards.Event`) and ``cell`` ``(row, col)``.
-
-The exact model is data: :meth:`GridNavEnv.mdp` returns the world's
-:class:`~gridnav_ros.core.worlds.mdp.TabularMDP` and :attr:`GridNavEnv.P` the same
-outcomes in FrozenLake's dict form.  They are the tables that drive
-:meth:`step`, so they never disagree with the simulator.
+builds (a built-in name or a map file): observations ``Discrete(n_states)``, actions
+``Discrete(n_actions)``, one generator shared with the world (``reset(seed=s)`` replays
+exactly), the world's own ``max_steps`` as truncation, ``info["event"]`` and ``info["cell"]``,
+and the exact model as data (:meth:`GridNavEnv.mdp`, :attr:`GridNavEnv.P`: the tables that
+drive :meth:`step`).  Spaces, seeding and episode ends in full: docs/gymnasium.md.
 """
 
 from __future__ import annotations

@@ -12,28 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Gymnasium ids for the built-in worlds, under the ``gridnav/`` namespace.
-
-=========================  ===============  ===================================
-id                         world            from
-=========================  ===============  ===================================
-``gridnav/Linear4-v0``     ``linear4``      seed 000's 4-state track
-``gridnav/Grid3-v0``       ``grid3``        seed 000's 3x3 grid
-``gridnav/Grid20-v0``      ``grid20``       seed 000's 20x20 grid
-``gridnav/Wrap5-v0``       ``wrap5``        seed 000's wrapping ("pacman") grid
-``gridnav/Windy5-v0``      ``windy5``       seed 000's windy grid
-``gridnav/Cliff-v0``       ``cliff``        seed 000's cliff (Sutton & Barto 6.6)
-``gridnav/Grid4-v0``       ``grid4``        seed 001's 4x4 grid, ±1 shaping
-``gridnav/FrozenLake4-v0`` ``frozenlake4``  seed 002's slippery FrozenLake
-``gridnav/Maze25-v0``      ``maze25``       seed 003's 25x25 obstacle maze
-``gridnav/SsmrMaze25-v0``  ``ssmr_maze25``  seed 003's skid-steer robot in maze25
-``gridnav/DynaMaze-v0``    ``dyna_maze``    Sutton & Barto's Dyna maze (fig. 8.2)
-=========================  ===============  ===================================
+"""Gymnasium ids for the built-in worlds, under the ``gridnav/`` namespace (the table: docs/gymnasium.md).
 
 ``import gridnav_ros.gym`` registers them (idempotently); so does
-``gymnasium.make("gridnav_ros.gym:gridnav/Maze25-v0")``, which imports the
-module first.  Keyword arguments of ``gymnasium.make`` reach
-:class:`~gridnav_ros.gym.env.GridNavEnv` (``seed``, ``max_steps``, ``slip``, ...).
+``gymnasium.make("gridnav_ros.gym:gridnav/Maze25-v0")``, which imports the module first.
 """
 
 from __future__ import annotations

@@ -33,12 +33,9 @@ Phases (:class:`Phase`)::
     RETURNING    (no reset service, reset_mode drive_to_start) driving to the next start cell
     DONE         all episodes done (or finished by the trainer); the policy is saved
 
-Clocks: the watchdogs -- ``odom_timeout``, the reset retry, ``reset_wait``,
-the status messages -- run on the steady clock: they exist to notice that a
-peer has stopped, and a stopped simulator also stops sim time, so a sim-time
-watchdog would never fire.  Everything the robot's motion is measured in --
-odometry stamps, ``sim_time_s``, the realtime ``step_timeout`` -- is ROS time,
-which is sim time under ``use_sim_time``.
+Clocks: the watchdogs (``odom_timeout``, the reset retry, ``reset_wait``, the status messages)
+run on the steady clock, the robot's motion (stamps, ``sim_time_s``, ``step_timeout``) on ROS
+time, which is sim time under ``use_sim_time``: docs/ros.md says why.
 """
 
 from __future__ import annotations

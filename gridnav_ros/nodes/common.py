@@ -14,33 +14,16 @@
 
 """What the three nodes share: parameter declaration, contained callbacks and the process entry point.
 
-:func:`run_node` is each node's ``main``: it starts ROS on a fresh context,
-builds the node (which declares and validates its parameters), spins until
-the node is finished or SIGINT/SIGTERM arrives, lets the node stop cleanly
-(:meth:`GridnavNode.on_stop`: the agent publishes a zero Twist, the trainer
-writes its summary) and returns the exit status.  A bad parameter prints one
-line ``<node>: error: parameter ...`` on stderr and returns 2.
-
-Parameters (:func:`declare_parameters`)
----------------------------------------
-* Each is declared with its type, its range (``IntegerRange`` /
-  ``FloatingPointRange``), its choices (``additional_constraints``) and
-  ``read_only`` unless the spec is ``dynamic`` -- what ``ros2 param describe``
-  shows.  ``use_sim_time`` and the ``dynamic`` ones can be set at run time;
-  a dynamic value is checked by its spec before it is accepted.
-* Values are checked by gridnav's one coercer, so ``control_period: 1`` (an
-  int for a double) is fine and ``seed: abc`` is a one-line error.
-* ``-p name:=value`` on the command line beats a parameters file, even a
-  node-specific entry in it (ROS 2 itself lets the file's node entry win over
-  a ``-p``, which would make ``--params-file robot.yaml -p mode:=train``
-  silently keep ``mode: eval``).
-* A ``-p`` or a node-specific file entry that the node does not declare is
-  reported (a warning naming it), as is a ``--params-file`` that is not a ROS
-  parameters file.
-
-Callbacks are wrapped by :meth:`GridnavNode.guard`: an exception inside one
-is logged (one line, throttled) and the message dropped, never fatal -- under
-rclpy's EventsExecutor an escaping exception would kill the process.
+:func:`run_node` is each node's ``main``: it starts ROS on a fresh context, builds the node
+(which declares and validates its parameters), spins until the node is finished or SIGINT/SIGTERM
+arrives, lets the node stop cleanly (:meth:`GridnavNode.on_stop`) and returns the exit status; a
+bad parameter is one line ``<node>: error: parameter ...`` and status 2.
+:func:`declare_parameters` declares each parameter with its type, range, choices and
+``read_only`` flag, checks values with gridnav's one coercer, lets ``-p name:=value`` beat a
+parameters file (even the node's own section) and warns of undeclared keys: docs/ros.md,
+Parameters.  :meth:`GridnavNode.guard` wraps callbacks: an exception inside one is logged (one
+line, throttled) and the message dropped, never fatal -- under rclpy's EventsExecutor an escaping
+exception would kill the process.
 """
 
 from __future__ import annotations

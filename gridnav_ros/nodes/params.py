@@ -15,32 +15,15 @@
 """Every parameter of the three nodes, and the one mapping from a parameters file to a run.
 
 The tables here are plain data (no ``rclpy``): the nodes declare them
-(:func:`gridnav_ros.nodes.common.declare_parameters`, with types, ranges,
-choices and ``read_only`` in each descriptor, so ``ros2 param describe``
-shows them), the launcher and ``gridnav train --config`` check a YAML file
-against them, and ``docs/ros.md`` lists them (:func:`markdown_tables`; a test
-keeps the two equal).
-
-Each :class:`ParamSpec` says where its value goes:
-
-* ``train``: the :class:`~gridnav_ros.core.training.config.TrainConfig` field it sets.
-  :func:`train_config` (the nodes) and :func:`load_params_config`
-  (``gridnav train --config params.yaml``) both map a node's parameters onto
-  a training config through this one table, so ``robot: ssmr`` in a
-  parameters file trains the skid-steer world headless too.
-* no ``train``: a ROS runtime setting (frames, timeouts, QoS-level choices,
-  stepping) that changes how a node talks to the others, not what is learned.
-
-A key no node declares is an error everywhere (``alphaa: 0.5`` is never
-silently dropped).  Values are converted by the one coercer
-(:mod:`gridnav_ros.core.base.values`): ``1`` is a valid ``control_period``, and
-``seed: "abc"`` is reported as "parameter seed='abc' must be an integer".
-A bad value raises :class:`~gridnav_ros.core.base.errors.ConfigError` with a
-one-line message naming the parameter; the nodes print it and exit with
-status 2.
-
-``dynamic`` parameters may be changed while the node runs (``ros2 param
-set``); every other one is declared ``read_only``.
+(:func:`gridnav_ros.nodes.common.declare_parameters`), the launcher and ``gridnav train --config``
+check a YAML file against them, and ``docs/ros.md`` lists them (:func:`markdown_tables`; a test
+keeps the two equal).  A :class:`ParamSpec` with ``train`` sets that
+:class:`~gridnav_ros.core.training.config.TrainConfig` field -- :func:`train_config` (the nodes) and
+:func:`load_params_config` (headless) map parameters onto a config through this one table --;
+one without is a ROS runtime setting (frames, timeouts, QoS, stepping).  An undeclared key is an
+error everywhere, values go through the one coercer (:mod:`gridnav_ros.core.base.values`), and a
+bad value is a one-line :class:`~gridnav_ros.core.base.errors.ConfigError` naming it.  Only
+``dynamic`` parameters may change while the node runs; the rest are ``read_only``.
 """
 
 from __future__ import annotations

@@ -14,34 +14,11 @@
 
 """What the agent has learned, as geometry in the map frame (pure: no rclpy).
 
-:class:`PolicyViewer` turns an agent's ``(n_states, n_actions)`` table (and its
-state values, if it has a critic) into a :class:`PolicyView`:
-
-* one :class:`CellArrow` per free cell but the goal (walls, holes and
-  cliffs have none).  A cell holds one state in a grid world and one per heading bin
-  in the skid-steer world; the arrow is that of the cell's best state (highest
-  value).  Its direction is the direction of the velocity the greedy action
-  commands (:meth:`RobotModel.command`, turned by the state's heading): a grid
-  move points to the next cell; a skid-steer drive points along (or, backing
-  up, against) the heading.  ``kind`` is ``move``, ``turn`` (a spin on the spot;
-  the arrow points to the heading after one control period) or ``stay`` (a zero
-  command).
-* ``costs``: the cell values drawn the way costmaps are: ``0`` for the highest
-  value ``v_max``, ``100`` for the lowest ``v_min``, linear in between
-  (``round(100 (v_max - v) / (v_max - v_min))``; all 0 when every cell has the
-  same value); ``-1`` (unknown) for walls, ``100`` (lethal) for holes and cliffs.  A cell's value is the largest of
-  its states' values: ``max_a Q(s, a)``, or the critic's ``V(s)`` when given.
-  The goal is terminal and has no value of its own: it is drawn ``0`` and left
-  out of ``v_min``/``v_max``.
-* ``path``: the poses of the greedy path (:meth:`PolicyScorer.greedy_path`: the
-  path the episode records' ``greedy_steps`` count) and whether it reaches the goal.
-
-:mod:`gridnav_ros.nodes.viz` makes the ROS messages (``/policy_markers``,
-``/value_map``, ``/greedy_path``) of a view.  :class:`AgentView` is the agent's: it keeps the
-running episode's poses (a point per twentieth of a cell or 0.1 rad) and, throttled to one per
-``viz_period`` (ten times rarer while nothing subscribes; the run's last episode always), publishes
-the view and the trajectory through the agent's port (``publish_view``, ``publish_trajectory``,
-``viz_watched``).
+:class:`PolicyViewer` turns an agent's ``(n_states, n_actions)`` table (and a critic's
+state values) into a :class:`PolicyView`: one :class:`CellArrow` per free cell, the cells'
+values as costmap ``costs`` and the greedy ``path``; :class:`AgentView` keeps the running
+episode's poses and publishes the views, throttled to ``viz_period``, through the agent's
+port.  What is drawn and why: docs/rviz.md; the messages: :mod:`gridnav_ros.nodes.viz`.
 """
 
 from __future__ import annotations

@@ -17,27 +17,11 @@
 Run: ``ros2 run gridnav_ros trainer_node --ros-args --params-file config/train.yaml``
 (or ``python -m gridnav_ros.nodes.trainer_node``).
 
-It listens to the agent's raw results (``agent/episode_result``), adds the
-moving-window statistics, the optimum of its own copy of the world and the
-convergence episode, and for every finished episode
-
-* publishes one compact JSON object on ``/episode_stats`` (std_msgs/String;
-  schema in ``docs/ros.md``),
-* prints the same line on stdout (``print_stats``),
-* appends it to ``episodes.jsonl`` and ``episodes.csv`` in the run folder
-  (flushed at once; :class:`~gridnav_ros.core.records.runlog.RunLogger`),
-* with ``tensorboard`` set, logs it as TensorBoard scalars in
-  ``<tensorboard>/<run folder name>`` (:mod:`~gridnav_ros.core.records.tensorboard`,
-  docs/tensorboard.md).
-
-After ``episodes`` episodes it calls the agent's ``agent/finish`` service (the
-agent stops, publishes a zero Twist and saves its policy), writes
-``summary.json`` and ``curves.png``, and exits 0; the launcher then stops the
-other nodes.  The run folder is logged at start-up and announced on the
-latched topic ``trainer/run_dir``, where the agent saves its policy.  SIGINT
-or SIGTERM writes the summary of the episodes so far, naming the policy the
-agent announced on ``agent/policy`` (it saves on the same Ctrl-C), and exits 0;
-``idle_timeout`` without results exits 1.  The logic is
+It turns the agent's raw results (``agent/episode_result``) into episode records (moving-window
+statistics, the optimum of its own copy of the world, the convergence episode), publishes each on
+``/episode_stats``, prints it, appends it to the run folder (and TensorBoard), and after
+``episodes`` episodes calls ``agent/finish``, writes ``summary.json`` and exits 0; SIGINT writes
+the summary so far.  Topics, files and exit statuses: docs/ros.md.  The logic is
 :class:`~gridnav_ros.nodes.trainer_control.TrainerController` (no rclpy).
 """
 

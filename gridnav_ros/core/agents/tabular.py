@@ -14,32 +14,13 @@
 
 """Tabular agents: random, Q-learning, SARSA and Dyna-Q, with ε schedules.
 
-Every agent speaks the same small protocol, which the headless trainer, the
-Gymnasium adapter and the ROS ``agent_node`` all drive::
-
-    agent.begin_episode(episode)          # sets ε from the schedule
-    a = agent.act(s)                      # behaviour policy (ε-greedy)
-    agent.observe(s, a, r, s2, terminated, truncated)   # learn from one step
-    agent.greedy(s)                       # the learned policy, no exploration
-    agent.q_values()                      # (n_states, n_actions) array, for scoring
-    agent.save(path) / agent.load(path)   # never pickles
-
-Learning goes through one function, :func:`td_update`, for real steps and for
-Dyna-Q's planning steps alike.  Greedy ties break uniformly at random, and all
-randomness comes from the ``numpy.random.Generator`` the agent is given.
-
-Dyna-Q's *n* planning steps after each real step are applied as one
-vectorised :func:`td_update` over *n* transitions sampled from the model (all
-targets computed from the Q-table as it stood before the batch; if a pair is
-drawn twice the last draw wins).  That is a synchronous variant of Sutton &
-Barto's sequential loop which is several times faster in numpy and learns
-as fast (``bench/bench_tabular.py`` measures both side by side);
-``planning="sequential"`` gives the textbook loop.
-
-Headless training in a grid world runs these same steps compiled
-(:mod:`~gridnav_ros.core.agents.tabular_kernel`, C, where a compiler built it): the
-same Q-tables, records and generator states, bit for bit, many times faster.
-The methods here are the reference, and what the ROS ``agent_node`` drives.
+Every agent speaks one protocol (``begin_episode``, ``act``, ``observe``, ``greedy``,
+``q_values``, ``save``/``load``, never pickling); learning goes through one
+:func:`td_update`, for real steps and Dyna-Q's planning batch alike, and every random
+draw comes from the agent's ``numpy.random.Generator``.  These methods are the reference
+(and what the ROS ``agent_node`` drives); headless training runs the same steps compiled
+(:mod:`~gridnav_ros.core.agents.tabular_kernel`), bit for bit.  The protocol and the
+vectorised planning: docs/tabular.md.
 """
 
 from __future__ import annotations

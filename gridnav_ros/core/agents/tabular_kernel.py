@@ -14,36 +14,15 @@
 
 """The compiled tabular kernel: whole episodes of a tabular agent in a grid world, in C.
 
-:func:`~gridnav_ros.core.training.loop.train` plays an episode here when the agent is
-a :class:`~gridnav_ros.core.agents.tabular.TabularAgent` (random, Q-learning, SARSA,
-Dyna-Q with either planning order) and the world a
-:class:`~gridnav_ros.core.worlds.gridworld.GridWorld` (or the kinematic world, which steps
-through the same outcome table): the world's step is read from that table,
-and the agent's act/observe/plan, Dyna-Q's model (feed and sample) and the
-world's reset run in one compiled loop (``tabular_kernel.c``, beside this file).
-
-Same results as the Python path, bit for bit, for the same seed: the loop
-draws from the agent's and the world's own generators (``numpy.random.Generator``)
-through their bit generators (numpy's ``bitgen_t``, so the state is shared) and
-reproduces ``random()`` and ``integers()`` exactly, in the order the Python code
-draws -- ε test, random action, tie break, Dyna-Q's ``integers(n, size=planning_steps)``
-and then one ``random()`` per sampled pair with several observed outcomes
-(``choice(p=...)``'s inverse-CDF draw, same arithmetic), SARSA's next action before its
-update, the world's ``random()`` for a stochastic outcome and ``integers`` for a random
-start -- and applies the same floating-point operations in the same order (the
-vectorised planning batch: every target from the table as it stood before the batch,
-the last draw of a pair wins).  ``test/test_kernel.py`` checks Q-tables, records,
-models and generator states against the Python path.
-
-Dyna-Q's model lives in a :class:`KernelModel` (arrays) while the kernel runs;
-the agent turns it back into its :class:`~gridnav_ros.core.agents.tabular.DynaModel`
-when ``agent.model`` is read (checkpoints).  The greedy-path score after each
-episode (:class:`KernelScorer`) is compiled too, for deterministic worlds.
-
-The C file is built and loaded by :mod:`~gridnav_ros.core.base.cbuild` (the system's C
-compiler at first use, a cache folder, ctypes).  Without a compiler (or with
-``GRIDNAV_KERNEL=python`` in the environment) :func:`available` is false and training
-takes the Python path, with the same results.
+The training loop plays an episode here when the agent is a
+:class:`~gridnav_ros.core.agents.tabular.TabularAgent` and the world a
+:class:`~gridnav_ros.core.worlds.gridworld.GridWorld` (or the kinematic world).
+``tabular_kernel.c`` draws from the agent's and the world's own generators through numpy's
+``bitgen_t``, in the Python path's order and with its arithmetic, so Q-tables, records, models
+and generator states are the same bit for bit (``test/test_kernel.py``).  Dyna-Q's model lives in
+a :class:`KernelModel` while the kernel runs; :class:`KernelScorer` scores greedy paths.  Without
+a compiler (or with ``GRIDNAV_KERNEL=python``) :func:`available` is false and training takes the
+Python path.  The draw order in full: docs/tabular.md.
 """
 
 from __future__ import annotations

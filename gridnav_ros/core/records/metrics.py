@@ -14,30 +14,11 @@
 
 """Per-episode records, policy scoring against the exact optimum, and run summaries.
 
-Definitions (the README repeats them):
-
-* **optimal_steps** -- the fewest steps from the start to the goal in the
-  world's exact model (:meth:`GridWorld.optimal_steps
-  <gridnav_ros.core.worlds.gridworld.GridWorld.optimal_steps>`: breadth-first search over
-  the transitions of positive probability; in a deterministic world the
-  shortest path on the map, in a windy or slippery one the fewest steps the
-  luckiest run can take).  Every report of the figure -- ``gridnav train``,
-  ``gridnav worlds``, the trainer node, the studies -- comes from that one method.
-* **greedy_steps** -- steps the learned greedy policy (argmax Q, ties to the
-  lowest action) takes from the start to the goal in the noise-free model, or
-  None if it never gets there.
-* **greedy_optimal** -- whether the greedy policy is optimal after an episode:
-  in a deterministic world, ``greedy_steps == optimal_steps``; in a stochastic
-  one, its value from the start V^π(start) is within 1e-3·max(1, |V*(start)|)
-  of the optimum V*(start) (value iteration).
-* **convergence_episode** -- the first episode E (1-based) such that the greedy
-  policy was optimal after E and after every episode since.  While training
-  runs it is the start of the current unbroken optimal streak, or None.
-* **thesis_convergence_episode** -- seed 003's own measure (its appendix code):
-  the first episode whose length equals the shortest successful episode of
-  the run.
-* **success_rate** -- fraction of episodes that reached the goal.
-* **max_return** -- the largest undiscounted episode return of the run.
+The one definition of each figure -- ``optimal_steps`` (:meth:`GridWorld.optimal_steps
+<gridnav_ros.core.worlds.gridworld.GridWorld.optimal_steps>`), ``greedy_steps`` and
+``greedy_optimal`` (:class:`PolicyScorer`; in a stochastic world V^π(start) within
+1e-3·max(1, |V*(start)|) of V*(start)), ``convergence_episode``, ``thesis_convergence_episode``,
+``success_rate``, ``max_return`` -- is here; README.md, Metrics, states them in words.
 """
 
 from __future__ import annotations

@@ -14,50 +14,13 @@
 
 """The training configuration: one frozen, validated :class:`TrainConfig`, the schema every reader shares.
 
-``gridnav train``'s flags (:mod:`gridnav_ros.cli`), flat YAML files, ROS parameters files
-and the nodes' parameters (:mod:`gridnav_ros.nodes.params`), sweep files
-(:mod:`gridnav_ros.runmany.sweep`) and ``config.json`` in a run folder all become a
-TrainConfig through :func:`make_config`, so an option means the same everywhere and is
-checked once, when the config is made -- before any world or agent is built.  Each
-field is a :func:`~gridnav_ros.core.base.schema.setting`: its kind, meaning and choices
-are declared with it, and the command line's flags and help are generated from them.
-
-:func:`make_config` merges, in order: the defaults, then each mapping of settings (a
-file, then explicit overrides such as command-line flags).  Keys are field names or
-their aliases (``algorithm`` for ``algo``, ``n_planning`` for ``planning_steps``);
-the option mappings ``dqn``, ``pg`` and ``arena`` merge key by key; a value of None
-leaves what the earlier layers set.  Values go through the one coercer; unknown keys
-and bad values are a one-line :class:`~gridnav_ros.core.base.errors.ConfigError`
-naming them.
-
-What a user sets is what applies -- also a value equal to some default.  The settings
-that several agent families share, ``gamma`` and the ε settings, are None unless set:
-"the agent's own".  Where each option of a run comes from, lowest to highest precedence:
-
-* :attr:`TrainConfig.epsilon_config` (the tabular agents): their family's ε defaults
-  (:data:`~gridnav_ros.core.agents.exploration.EPSILON_DEFAULTS`) ← the ε settings set;
-  :attr:`TrainConfig.discount`: ``gamma``, or :data:`TABULAR_GAMMA`;
-* :attr:`TrainConfig.dqn_config` (``algo: dqn``): the preset ``dqn["preset"]``
-  (default ``default``; in the arena worlds ``arena`` for the ``scan`` and ``state``
-  observations, ``seed004`` for ``pixels``) ← ``gamma`` and the ε settings, where set ←
-  the other keys of ``dqn``.  ``alpha`` (the tabular step size) is never used: the
-  learning rate is ``dqn["lr"]``;
-* :attr:`TrainConfig.pg_config` (the policy-based agents): the algorithm's defaults ←
-  the preset ``pg["preset"]`` (default ``default``; in the arena worlds ``arena``) ←
-  ``gamma``, where set ← the other keys of ``pg``.  ``alpha`` and ε are not used (the
-  step size is ``pg["lr"]``; the policy explores by sampling);
-* :attr:`TrainConfig.arena_config` (the arena worlds): the arena's defaults ← the
-  world's variant (:data:`~gridnav_ros.core.arena.vec.ARENA_WORLDS`) ← ``arena`` ←
-  ``obs``, where set ← ``max_frames = max_steps × frame_skip``, where set.
-
-A settings file is either *flat* (``world: maze25``, ``alpha: 0.5``: the field names
-below and their aliases) or a ROS 2 parameters file (``<node>: {ros__parameters:
-{...}}``).  A ROS file is read by :func:`gridnav_ros.nodes.params.load_params_config`
--- the same table of node parameters the nodes declare and the launcher checks -- so
-that a key a node would honour is never silently dropped by ``gridnav train``.
-:meth:`TrainConfig.to_dict` is what a run folder's ``config.json`` holds: the settings,
-None where unset, which :func:`make_config` reads back into the same config
-(``gridnav train --resume``).
+The CLI's flags, flat YAML files, ROS parameters files and the nodes' parameters, sweep files and
+a run folder's ``config.json`` all become a TrainConfig through :func:`make_config`, which merges
+the defaults and each mapping of settings in turn and checks every value once, before any world
+or agent is built (a one-line :class:`~gridnav_ros.core.base.errors.ConfigError`).  Each field is a
+:func:`~gridnav_ros.core.base.schema.setting`, from which the flags and help are generated.  The
+shared settings ``gamma`` and ε are None unless set ("the agent's own"); how the layers and the
+DQN, PG and arena options merge, and the two file forms: docs/config.md.
 """
 
 from __future__ import annotations

@@ -14,60 +14,13 @@
 
 """Any Gymnasium environment as a gridnav world, and K of them as a pool.
 
-:func:`make_gym_world` turns an environment id into a *world*: an object with
-the one-environment interface the pools hold (:mod:`~gridnav_ros.core.worlds.pool`)
-and, where the environment has an exact model, what the scorer needs
-(:class:`~gridnav_ros.core.records.metrics.PolicyScorer`); :func:`gym_pool` makes K
-of them, world ``k`` seeded ``seed + k``::
-
-    from gridnav_ros.core.worlds.gym_env import make_gym_world
-    world = make_gym_world("FrozenLake-v1", seed=1, max_steps=100, is_slippery=False)
-    world.n_states, world.n_actions          # 16, 4
-    s, info = world.reset()
-    s2, r, terminated, truncated, info = world.step(2)
-    info["event"]                            # an Event: GOAL, HOLE, CLIFF, COLLISION or MOVE
-
-Two kinds of world come back:
-
-* :class:`GymWorld` -- Discrete or Box observations (integer states, or float32 vectors of
-  length ``obs_dim``: CartPole), Discrete or Box actions (``n_actions``, or ``continuous``
-  with ``action_low``/``action_high``: Pendulum).
-* :class:`TabularGymWorld` -- Discrete observations and actions and an exact
-  model ``env.unwrapped.P`` (FrozenLake, CliffWalking, Taxi, the gridnav/
-  ids): it also offers ``mdp()``, ``start_state``, ``is_goal`` and
-  ``optimal_steps()``, so the greedy policy is scored against the optimum.
-
-Gymnasium is imported with this module: the rest of the core never needs it.  The
-``gridnav/`` ids are registered by importing :mod:`gridnav_ros.gym` (by name, as
-``gymnasium.make("module:Id")`` imports a module), so they work here too.
-
-Success.  Gymnasium has no notion of "reaching the goal", so each
-environment family has a rule (:data:`SUCCESS_RULES`) deciding when a
-terminating step is a success (``info["event"] == Event.GOAL``):
-
-=================  ===========================================================
-family             success
-=================  ===========================================================
-FrozenLake         terminated with reward > 0 (the goal; a hole gives 0)
-CliffWalking       terminated (its only terminal cell is the goal); a -100
-                   step is reported as ``Event.CLIFF``
-Taxi               terminated with reward 20 (the passenger delivered)
-CartPole           the episode reached the step limit (pole still up)
-MountainCar,       terminated (the flag / the target height)
-Acrobot
-gridnav/*          the world's own events (goal, hole, cliff, collision)
-anything else      terminated with reward > 0
-=================  ===========================================================
-
-``success=`` overrides the rule: ``"positive"``, ``"terminated"``,
-``"survive"`` or ``"reward>=X"``.  A non-terminal step that leaves a
-Discrete observation unchanged is a ``COLLISION`` (a bump into a wall).  A
-terminating step that is not a success is a ``HOLE``.
-
-Step limit: ``max_steps`` (default: the environment's own limit, or 1000 if
-it has none, e.g. CliffWalking-v1) becomes the ``TimeLimit`` of
-``gymnasium.make``.  Seeding: the first ``reset()`` uses ``seed``; later ones
-continue the same generator, as Gymnasium intends.
+:func:`make_gym_world` turns an environment id into a world with the one-environment
+interface the pools hold (:mod:`~gridnav_ros.core.worlds.pool`): a :class:`GymWorld`
+(Discrete or Box observations and actions) or, where the environment has an exact model
+``env.unwrapped.P``, a :class:`TabularGymWorld` that the scorer measures against the optimum.
+:func:`gym_pool` makes K of them, world ``k`` seeded ``seed + k``.  Each family's success
+rule (:data:`SUCCESS_RULES`), the step limit and the seeding: docs/gymnasium.md.  Gymnasium
+is imported with this module only: the rest of the core never needs it.
 """
 
 from __future__ import annotations

@@ -14,31 +14,10 @@
 
 """The Q-network: encoded state → hidden layers → one Q-value per action.
 
-:class:`QNetwork` is called with a LongTensor of *integer world states*; it
-holds the encoding table of :mod:`.encodings` and looks the features up
-itself.  Layers::
-
-    x = table[s]                          (n_features)
-    h = act(W_1 x + b_1)                  (hidden[0])
-    h = act(W_i h + b_i)                  (hidden[1:], if any)
-    Q = W_out h + b_out                   (n_actions; plain head)
-    Q = V(h) + A(h) − mean_a A(h)         (dueling head, seed 004 formula 3-7)
-
-The dueling head has a value stream ``V`` (1 output) and an advantage stream
-``A`` (``n_actions`` outputs) on the last hidden layer; subtracting the mean
-advantage makes ``V`` the mean of Q over actions, so the split is identifiable.
-
-Speed: when every row of the table has only a few non-zeros (``onehot``: one,
-or two with a heading), the first layer is computed as a sum of the few
-weight rows those entries select, not as a dense product with a mostly-zero
-vector -- the same numbers (up to float rounding); forward + backward of the
-625-input thesis network at batch 128 take ~1.5x less time (the weight
-gradient stays dense, so Adam is unchanged).  :meth:`QNetwork.forward_features` takes feature
-vectors directly (dense path).
-
-Weights are initialised like Keras's ``Dense`` layers (Glorot-uniform
-weights, zero biases) from the ``torch.Generator`` given, so a seed fixes
-the network without touching torch's global random state.
+:class:`QNetwork` takes a LongTensor of integer world states and looks their features up in the
+encoding table it holds (:mod:`.encodings`); a plain or dueling head (``Q = V + A − mean A``); a
+sparse first layer where the table rows have few non-zeros; Keras-like initialisation from the
+``torch.Generator`` given.  The layers and the speed-up: docs/dqn.md.
 """
 
 from __future__ import annotations

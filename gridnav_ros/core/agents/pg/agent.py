@@ -14,31 +14,17 @@
 
 """The policy-gradient engine: REINFORCE, one-step actor-critic, A2C and PPO in one agent.
 
-:class:`PolicyAgent` keeps a rollout of transitions from K environments
-stepped together and updates when the rollout is due (every step for
-``actor_critic``, every ``n_steps`` for ``a2c``/``ppo``, after
-``episodes_per_update`` finished episodes for ``reinforce``).  An update
-computes, in one forward pass over the rollout, the values ``V(s)``, ``V(s')``
-and the log-probabilities of the actions taken (the parameters have not
-changed since they were taken), the advantages by :func:`~.advantages.gae`
-(truncated episodes bootstrap), then takes the gradient steps of the
-algorithm (:mod:`.presets`).
-
-Two faces:
-
-* batched -- ``act_batch(obs)`` → K actions, ``observe_batch(rewards, next_obs,
-  terminated, truncated)``: the Gymnasium vector loop and the arena;
-* the core's one-environment protocol (``begin_episode``, ``act``, ``observe``,
-  ``greedy``, ``q_values``, ``save``/``load``) that ``gridnav train``, the
-  studies and the ROS ``agent_node`` drive (K = 1).
-
-Observations are feature vectors, or integer states looked up in an encoding
-table (:func:`~gridnav_ros.core.agents.dqn.encodings.encoding_table`).  Actions are
-discrete (softmax) or continuous (diagonal Gaussian, optionally tanh-squashed
-into the action bounds; unsquashed actions are clipped to the bounds for the
-environment and stored unclipped, as SB3 does).  Sampling uses the agent's
-numpy generator, so a seed fixes the run.  The policy explores by sampling:
-``epsilon`` is 0.
+:class:`PolicyAgent` keeps a rollout of transitions from K environments stepped together
+(``act_batch(obs)`` → K actions, ``observe_batch(rewards, next_obs, terminated, truncated)``; every
+driver goes through :class:`~gridnav_ros.core.training.learners.BatchLearner`) and updates when the
+rollout is due (every step for ``actor_critic``, every ``n_steps`` for ``a2c``/``ppo``, after
+``episodes_per_update`` episodes for ``reinforce``): one forward pass over the rollout gives
+``V(s)``, ``V(s')`` and the log-probabilities of the actions taken, :func:`~.advantages.gae` the
+advantages (truncated episodes bootstrap), then the algorithm's gradient steps (:mod:`.presets`).
+Observations are feature vectors or encoded integer states; actions are softmax or a diagonal
+Gaussian (optionally tanh-squashed; unsquashed ones clipped for the environment and stored
+unclipped, as SB3 does).  Sampling uses the agent's numpy generator, so a seed fixes the run.
+Details: docs/policy_gradient.md.
 """
 
 from __future__ import annotations
