@@ -267,7 +267,7 @@ def test_the_trainer_runs_on_a_gymnasium_id():
 # ------------------------------------------------------------ DQN on Box observations
 
 def test_the_observation_dqn_learns_from_box_observations():
-    """CartPole's float vectors go through the arena's observation DQN: each observation stored once, its
+    """The float vectors of CartPole go through the arena's observation DQN: each observation stored once, its
     row the state the replay keeps; ε follows the episode schedule (no schedule over transitions).
     """
     pytest.importorskip("torch")
