@@ -63,14 +63,26 @@ def episode_end(event: int, terminated: bool, survival: bool = False) -> tuple[b
     return bool(survival), EpisodeEnd.TRUNCATED
 
 
+_COLLISION = int(Event.COLLISION)      # a plain int: numpy compares an enum member slowly
+
+
 class EpisodeTally:
-    """Steps, return and collisions of K environments' current episodes, and their records."""
+    """Steps, return and collisions of K environments' current episodes, and their records.
+
+    A few environments are counted in Python numbers, many in arrays: a numpy call costs
+    microseconds, more than a pool of one's whole step in a grid world.
+    """
+
+    _ARRAYS_FROM = 8
 
     def __init__(self, num_envs: int, survival: bool = False) -> None:
         self.survival = bool(survival)
-        self.steps = np.zeros(num_envs, dtype=np.int64)
-        self.returns = np.zeros(num_envs)
-        self.collisions = np.zeros(num_envs, dtype=np.int64)
+        self._arrays = num_envs >= self._ARRAYS_FROM
+        if self._arrays:
+            self.steps, self.returns = np.zeros(num_envs, dtype=np.int64), np.zeros(num_envs)
+            self.collisions = np.zeros(num_envs, dtype=np.int64)
+        else:
+            self.steps, self.returns, self.collisions = [0] * num_envs, [0.0] * num_envs, [0] * num_envs
         self.starts: list[Any] = [None] * num_envs
 
     def begin(self, k: int, start: dict[str, Any] | None = None) -> None:
@@ -81,9 +93,16 @@ class EpisodeTally:
 
     def add(self, rewards, events) -> None:
         """Count one step of every environment."""
-        self.steps += 1
-        self.returns += rewards
-        self.collisions += np.asarray(events) == Event.COLLISION
+        if self._arrays:
+            self.steps += 1
+            self.returns += rewards
+            self.collisions += np.equal(events, _COLLISION)
+            return
+        for k in range(len(self.steps)):
+            self.steps[k] += 1
+            self.returns[k] += rewards[k]
+            if events[k] == _COLLISION:
+                self.collisions[k] += 1
 
     def record(self, k: int, episode: int, event: int, terminated: bool, epsilon: float, wall_time_s: float,
                **fields: Any) -> EpisodeRecord:

@@ -30,7 +30,9 @@ import numpy as np
 
 from ...core.agents.tabular import EpsilonSchedule
 from ...core.records.report import Report, fmt, mean_or_none
+from ...core.training.loop import evaluate
 from ...core.worlds.mdp import TabularMDP
+from ...core.worlds.pool import WorldPool
 from ...core.worlds.registry import make_world
 from ..common import run_seeds, stack, success_rate, tabular_agent
 from ..study import StudyContext, available
@@ -61,17 +63,9 @@ def success_probability(mdp: TabularMDP, policy: np.ndarray | None, horizon: int
 
 def _greedy_episodes(world, Q: np.ndarray, episodes: int, seed: int) -> float:
     """Fraction of ``episodes`` greedy episodes (ties: lowest action) that reach the goal."""
-    wins = 0
     greedy = np.argmax(Q, axis=1)
     world.reset(seed=seed)
-    for _ in range(episodes):
-        s, _ = world.reset()
-        while True:
-            s, r, term, trunc, info = world.step(int(greedy[s]))
-            if term or trunc:
-                wins += bool(term and r > 0)
-                break
-    return wins / episodes
+    return float(evaluate(WorldPool([world]), lambda s: greedy[s], episodes)["success"].mean())
 
 
 def _model_difference(ours: TabularMDP, theirs: TabularMDP) -> tuple[float, float]:
