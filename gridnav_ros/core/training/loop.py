@@ -50,6 +50,8 @@ from ..worlds.pool import WorldPool
 from ..worlds.rewards import Event
 from .learners import make_learner
 
+_COLLISION = int(Event.COLLISION)      # a plain int: numpy compares an enum member slowly
+
 
 def episode_end(event: int, terminated: bool, survival: bool = False) -> tuple[bool, EpisodeEnd]:
     """``(success, end)`` of an episode whose last step had ``event``: the goal is a success; any other
@@ -63,33 +65,22 @@ def episode_end(event: int, terminated: bool, survival: bool = False) -> tuple[b
     return bool(survival), EpisodeEnd.TRUNCATED
 
 
-_COLLISION = int(Event.COLLISION)      # a plain int: numpy compares an enum member slowly
-
-
 class EpisodeTally:
     """Steps, return and collisions of K environments' current episodes, and their records.
 
-    A few environments are counted in Python numbers, many in arrays: a numpy call costs
-    microseconds, more than a pool of one's whole step in a grid world.
+    A few environments are counted in Python numbers, many in arrays: a numpy call costs more than
+    a grid world's whole step.
     """
 
-    _ARRAYS_FROM = 8
-
     def __init__(self, num_envs: int, survival: bool = False) -> None:
-        self.survival = bool(survival)
-        self._arrays = num_envs >= self._ARRAYS_FROM
-        if self._arrays:
-            self.steps, self.returns = np.zeros(num_envs, dtype=np.int64), np.zeros(num_envs)
-            self.collisions = np.zeros(num_envs, dtype=np.int64)
-        else:
-            self.steps, self.returns, self.collisions = [0] * num_envs, [0.0] * num_envs, [0] * num_envs
+        self.survival, self._arrays = bool(survival), num_envs >= 8
+        self.steps, self.returns, self.collisions = (
+            (np.zeros(num_envs, np.int64), np.zeros(num_envs), np.zeros(num_envs, np.int64)) if self._arrays
+            else ([0] * num_envs, [0.0] * num_envs, [0] * num_envs))
         self.starts: list[Any] = [None] * num_envs
 
     def begin(self, k: int, start: dict[str, Any] | None = None) -> None:
-        self.steps[k] = 0
-        self.returns[k] = 0.0
-        self.collisions[k] = 0
-        self.starts[k] = start
+        self.steps[k], self.returns[k], self.collisions[k], self.starts[k] = 0, 0.0, 0, start
 
     def add(self, rewards, events) -> None:
         """Count one step of every environment."""
@@ -101,8 +92,7 @@ class EpisodeTally:
         for k in range(len(self.steps)):
             self.steps[k] += 1
             self.returns[k] += rewards[k]
-            if events[k] == _COLLISION:
-                self.collisions[k] += 1
+            self.collisions[k] += int(events[k] == _COLLISION)
 
     def record(self, k: int, episode: int, event: int, terminated: bool, epsilon: float, wall_time_s: float,
                **fields: Any) -> EpisodeRecord:
@@ -153,11 +143,11 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
         learner.feedback(obs, info["final_obs"], rewards, terminated, truncated)
         tally.add(rewards, info["event"])
         taken += K
-        ended = terminated | truncated
-        if ended.any():
+        ends = (terminated | truncated).nonzero()[0]      # not .any(): a bool reduction costs microseconds
+        if len(ends):
             now = time.perf_counter()
             events = info["event"]
-            for k in np.flatnonzero(ended):
+            for k in ends:
                 done += 1
                 rec = tally.record(k, start_episode + done, int(events[k]), bool(terminated[k]),
                                    learner.epsilon(k), now - last, extra=pool.extra(k))
@@ -172,7 +162,7 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
                 tally.begin(k, info["start"][k])
                 upcoming[k] = begun
                 begun += 1
-            learner.restart(ended, upcoming)
+            learner.restart(terminated | truncated, upcoming)
         if steps is not None and taken >= steps or stop is not None and stop():
             learner.finish(start_episode + done)
             return done

@@ -146,12 +146,11 @@ class WorldPool:
     def step(self, actions, autoreset: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                                              dict[str, Any]]:
         K = self.num_envs
-        rewards = np.empty(K)
-        term = np.zeros(K, dtype=bool)
-        trunc = np.zeros(K, dtype=bool)
-        final: list[Any] = [None] * K
+        rewards, term, trunc = np.empty(K), np.zeros(K, dtype=bool), np.zeros(K, dtype=bool)
+        final: list[Any] = [None] * K           # the observations the episodes ended in
         start: list[Any] = [None] * K
         events = self._events
+        reset = False
         for k, w in enumerate(self.worlds):
             a = actions[k] if self.continuous else int(actions[k])
             s2, r, te, tr, info = w.step(a)
@@ -160,11 +159,12 @@ class WorldPool:
             if te or tr:
                 self._mark(k)
                 if autoreset:
-                    s2 = w.reset()[0]
+                    s2, reset = w.reset()[0], True
                     start[k] = describe_state(w, s2)
             self._states[k] = s2
-        info = {"final_obs": self._stack(final), "event": events.copy(), "start": start}
-        return self._stack(self._states), rewards, term, trunc, info
+        obs = self._stack(self._states)
+        info = {"final_obs": self._stack(final) if reset else obs, "event": events.copy(), "start": start}
+        return obs, rewards, term, trunc, info
 
     def extra(self, k: int) -> dict[str, Any]:
         return {}

@@ -283,9 +283,6 @@ class ObservationDQNAgent(DQNAgent):
     def q_values(self) -> np.ndarray:
         raise ConfigError("an observation DQN has no table of states to list Q-values for (use q_obs)")
 
-    def network_q_values(self) -> np.ndarray:
-        return self.q_values()
-
     def checkpoint(self, include_replay: bool = False) -> dict[str, Any]:
         """Weights, optimizer, counters and generators; never the replay (its rows live in the
         store, which is not saved: a resumed run refills its replay buffer).
