@@ -295,7 +295,8 @@ def stop_process(proc: subprocess.Popen, grace: float = STOP_GRACE_S) -> int:
 
 
 def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeout: float = 0.0,
-              out=None, recorder: tuple[list[str], Path] | None = None, rviz: list[str] | None = None) -> int:
+              out=None, recorder: tuple[list[str], Path] | None = None, rviz: list[str] | None = None,
+              pass_fds: tuple[int, ...] = ()) -> int:
     """Start the three nodes, stream the trainer's stdout to ``out``; the trainer's status.
 
     ``recorder`` (a command and its ready file, :func:`recorder_command`) starts
@@ -306,7 +307,8 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
     procs: dict[str, subprocess.Popen] = {}
 
     def start(name: str, cmd: list[str], stdout=None) -> None:
-        procs[name] = subprocess.Popen(cmd, env=env, text=True, stdout=stdout, preexec_fn=_die_with_parent)
+        procs[name] = subprocess.Popen(cmd, env=env, text=True, stdout=stdout, preexec_fn=_die_with_parent,
+                                       pass_fds=pass_fds)
 
     if recorder is not None:
         start("recorder_node", recorder[0])
@@ -443,7 +445,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             ready = ARENA_READY_TOPICS if is_arena_world(checked["sim_node"]["world"]) else READY_TOPICS
             recorder = recorder_command(bag, Path(tmp), ready, args.quiet)
             print(f"gridnav_launch: recording a bag into {bag}", file=sys.stderr, flush=True)
-        status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout, recorder=recorder, rviz=rviz)
+        status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout, recorder=recorder, rviz=rviz,
+                           pass_fds=lease.pass_fds)
     print(f"gridnav_launch: finished with status {status}; run folder {run_dir}", file=sys.stderr, flush=True)
     if bag is not None:
         from .bag import is_bag

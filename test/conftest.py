@@ -33,6 +33,13 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+def pytest_collection_modifyitems(items):
+    """``ros`` marks every test of the ``test_ros_*.py`` files (``-m "not ros"``: the core alone)."""
+    for item in items:
+        if item.path.name.startswith("test_ros_"):
+            item.add_marker(pytest.mark.ros)
+
+
 @pytest.fixture(autouse=True)
 def _no_node_outlives_its_test():
     """Kill the node processes a test started and left running (module fixtures' own are theirs)."""

@@ -38,8 +38,13 @@ REPO = Path(__file__).resolve().parents[1]
 TIMEOUT = 60.0      # generous: a loaded 2-core machine starts a node in ~1-3 s
 
 
+LEASE_FD = "GRIDNAV_TEST_LEASE_FD"     # node_env's note to NodeProcess: the lease's lock, passed to each node
+
+
 def node_env(lease) -> dict[str, str]:
     env = lease.env()
+    if lease.pass_fds:          # a node left running keeps its domain leased: no later test can talk to it
+        env[LEASE_FD] = str(lease.pass_fds[0])
     env["PYTHONPATH"] = str(REPO) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["PYTHONUNBUFFERED"] = "1"
     env["PYTHONFAULTHANDLER"] = "1"      # a crash in a node prints its Python stack
@@ -63,8 +68,10 @@ class NodeProcess:
 
     def __init__(self, argv: list[str], env: dict[str, str], cwd: Path | None = None) -> None:
         self.argv = argv
+        env = dict(env)
+        fds = (int(env.pop(LEASE_FD)),) if LEASE_FD in env else ()
         self.proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True)
+                                     stderr=subprocess.PIPE, text=True, pass_fds=fds)
         self._out: list[str] = []
         self._err: list[str] = []
         self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)

@@ -91,10 +91,14 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     argv = [sys.executable, "-m", "gridnav_ros", "train", "--world", "maze25", "--algo", "q_learning",
             "--episodes", "20000", "--out", str(out), "--no-progress", "--checkpoint-every", "50"]
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    end = time.monotonic() + 60
-    while not (out / CHECKPOINT).exists() and time.monotonic() < end and proc.poll() is None:
+    end = time.monotonic() + 120
+
+    def records_past_the_checkpoint() -> bool:
+        lines = (out / "episodes.jsonl").read_text().count("\n") if (out / "episodes.jsonl").is_file() else 0
+        return (out / CHECKPOINT).exists() and lines > 50
+
+    while not records_past_the_checkpoint() and time.monotonic() < end and proc.poll() is None:
         time.sleep(0.05)
-    time.sleep(0.3)
     proc.send_signal(signal.SIGKILL)
     proc.wait(10)
     assert proc.returncode == -signal.SIGKILL, "the run ended before it could be killed"

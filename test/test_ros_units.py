@@ -19,6 +19,7 @@ domains and the launcher's checks.  Most of this runs without rclpy.
 from __future__ import annotations
 
 import math
+import os
 import re
 
 import numpy as np
@@ -297,6 +298,30 @@ def test_domain_leases_are_exclusive():
         env = a.env({"ROS_LOCALHOST_ONLY": "1"})
         assert env["ROS_DOMAIN_ID"] == str(a.domain_id) and "ROS_LOCALHOST_ONLY" not in env
         assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+
+
+def test_a_process_left_running_keeps_its_domain_leased():
+    """A node that outlives its lease's holder (a launcher killed, a test that failed) still holds the
+    lock it was handed, so no later run is given its domain and talks to it.
+    """
+    import subprocess
+    import sys
+
+    from gridnav_ros.nodes.domain import _try_lock
+
+    lease = lease_domain()
+    child = subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.read()"], stdin=subprocess.PIPE,
+                             pass_fds=lease.pass_fds)
+    try:
+        lease.release()
+        assert _try_lock(lease.domain_id) is None           # the child still holds it
+        with lease_domain() as other:
+            assert other.domain_id != lease.domain_id
+    finally:
+        child.communicate(timeout=60)
+    fd = _try_lock(lease.domain_id)                         # free once the child is gone
+    assert fd is not None
+    os.close(fd)
 
 
 @pytest.mark.parametrize("text, argv, message", [

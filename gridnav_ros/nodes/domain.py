@@ -51,6 +51,13 @@ class DomainLease:
         env.pop("ROS_LOCALHOST_ONLY", None)     # deprecated; conflicts with the range on Jazzy+
         return env
 
+    @property
+    def pass_fds(self) -> tuple[int, ...]:
+        """For ``Popen(pass_fds=...)`` of the processes run in the domain: they share the lock, so the id
+        stays leased until the last of them exits (a node that outlives its launcher keeps it).
+        """
+        return () if self._fd is None else (self._fd,)
+
     def release(self) -> None:
         if self._fd is not None:
             os.close(self._fd)      # closing drops the flock
