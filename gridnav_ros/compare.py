@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import os
@@ -243,20 +244,21 @@ def numeric_fields(record: dict[str, Any]) -> list[str]:
 
 
 def load_curve(run: Run, metric: str) -> np.ndarray:
-    """``metric`` per episode of ``run`` (episodes.jsonl; a bool as 0/1, null as NaN)."""
-    from .core.records.runlog import read_records
+    """``metric`` per episode of ``run`` (episodes.jsonl, streamed: 8 bytes an episode; a bool as 0/1, null as NaN)."""
+    from .core.records.runlog import iter_records
 
-    records = read_records(run.path / "episodes.jsonl")
-    if not records:
+    records = iter_records(run.path / "episodes.jsonl")
+    first = next(records, None)
+    if first is None:
         raise ConfigError(f"{str(run.path)!r}: episodes.jsonl holds no episodes")
-    if metric not in records[0]:
+    if metric not in first:
         raise ConfigError(f"--metric {metric}: not a field of the episode records of {str(run.path)!r} "
-                          f"(choose from {', '.join(numeric_fields(records[0]))})")
+                          f"(choose from {', '.join(numeric_fields(first))})")
     try:
-        return np.array([_number(r.get(metric)) for r in records], dtype=np.float64)
+        return np.fromiter((_number(r.get(metric)) for r in itertools.chain([first], records)), dtype=np.float64)
     except (TypeError, ValueError):
         raise ConfigError(f"--metric {metric}: not a number in the episode records of {str(run.path)!r} "
-                          f"(choose from {', '.join(numeric_fields(records[0]))})") from None
+                          f"(choose from {', '.join(numeric_fields(first))})") from None
 
 
 def _span(values: list[Any]) -> Any:

@@ -38,6 +38,7 @@ Ending (``exit_code`` once ``done``):
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -48,7 +49,7 @@ from ..core.base.files import atomic_copy
 from ..core.base.errors import ConfigError
 from ..core.training.factory import build_world
 from ..core.records.metrics import EpisodeRecord, RunSummary
-from ..core.records.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, read_records
+from ..core.records.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, kept_records
 from ..core.records.tensorboard import check_tensorboard_dir
 
 EXIT_OK, EXIT_FAILURE = 0, 1
@@ -127,13 +128,9 @@ class TrainerController:
         self.optimal_steps = setup.optimal_steps
         self._optimal_from: dict[int, int | None] = {}
         self.run_dir = setup.run_dir
-        jsonl = self.run_dir / "episodes.jsonl"
-        kept = read_records(jsonl) if params["resume"] and jsonl.is_file() else None
-        if kept is not None and [r.get("episode") for r in kept] != list(range(1, len(kept) + 1)):
-            raise ConfigError(f"cannot resume {str(jsonl)!r}: its episodes are not 1..{len(kept)}")
-        self._open_log(kept)
-        if kept:
-            port.log("info", f"resuming the run in {self.run_dir}: {len(kept)} episodes recorded")
+        self._open_log(math.inf if params["resume"] else None)
+        if self.last_episode:
+            port.log("info", f"resuming the run in {self.run_dir}: {self.last_episode} episodes recorded")
         self.last_result_at = now
         self.finishing_since: float | None = None
         self.policy_path: str | None = None
@@ -189,25 +186,26 @@ class TrainerController:
             return
         self.port.log("warning", f"agent_node restarted and goes on from episode {episode}: records "
                                  f"{episode}..{last} are replaced by its own")
-        kept = [r for r in read_records(self.run_dir / "episodes.jsonl") if r.get("episode", 0) < episode]
         self.logger.close()
-        self._open_log(kept)
+        self._open_log(episode - 1)
 
-    def _open_log(self, kept: list[dict[str, Any]] | None) -> None:
-        """(Re)start the run folder's files, summary and counters from ``kept`` records (None: a new run)."""
-        try:
-            self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS, keep=kept)
-        except OSError as exc:
-            raise ConfigError(f"cannot write the run folder {str(self.run_dir)!r}: "
-                              f"{exc.strerror or exc}") from None
-        kept = kept or []
-        self.stats = RunSummary.of_records(kept, self.p["window"])
+    def _open_log(self, last: float | None) -> None:
+        """(Re)start the run folder's files, summary and counters from its records of episodes 1..``last``
+        (streamed: any number; None: a new run).
+        """
+        def kept():
+            return kept_records(self.run_dir / "episodes.jsonl", last) if last is not None else iter(())
+
+        self.stats = RunSummary.of_records(kept(), self.p["window"])
         self.survival = SurvivalTally(self.p["window"])
-        for r in kept:
+        self.sim_time = 0.0
+        for r in kept():
             if "mean_steps_window" in r:         # an arena episode (stats_record below)
                 self.survival.add(int(r["steps"]))
-        self.sim_time = sum(float(r.get("sim_time_s") or 0.0) for r in kept)
-        self.last_episode = len(kept)
+            self.sim_time += float(r.get("sim_time_s") or 0.0)
+        self.last_episode = self.stats.episodes
+        self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS,
+                                keep=kept() if last is not None else None)
 
     def stats_record(self, rec: EpisodeRecord) -> dict[str, Any]:
         """The /episode_stats object of one record (schema: docs/ros.md)."""

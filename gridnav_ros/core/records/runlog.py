@@ -14,24 +14,30 @@
 
 """The run folder: ``episodes.jsonl``, ``episodes.csv``, ``summary.json`` and ``curves.png``.
 
-:class:`RunLogger` appends one record per episode to both episode files and
-flushes them at once, so a crash loses nothing already reported; ``finish``
-writes the summary and the learning-curve plot.  ``gridnav train`` and the
-ROS ``trainer_node`` write the same files through it, and with a TensorBoard
-folder (``tensorboard``) the same records as TensorBoard scalars
+:class:`RunLogger` appends one record per episode to both episode files, each record one
+write, whole or not at all (:class:`~gridnav_ros.core.base.files.LineFile`), so a crash or a full
+disk loses nothing already reported; ``finish`` writes the learning-curve plot and, last, the
+summary (a folder with ``summary.json`` is a whole run).  Every file replaces a link in the
+run folder rather than writing through it; a write that fails (a full disk) is one ConfigError.
+``gridnav train`` and the ROS ``trainer_node`` write the same files through it, and with a
+TensorBoard folder (``tensorboard``) the same records as TensorBoard scalars
 (:class:`~gridnav_ros.core.records.tensorboard.TensorBoardLog`, imported only then).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
+import os
 import time
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
-from ..base.files import atomic_write_text, check_folder_path
+import numpy as np
+
+from ..base.files import LineFile, atomic_open, atomic_write_text, check_folder_path
 from ..base.errors import ConfigError
 
 CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
@@ -76,8 +82,9 @@ class RunLogger:
 
     def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
                  csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False,
-                 keep: list[dict[str, Any]] | None = None, tensorboard: str | Path | None = None) -> None:
-        """A new run folder; with ``keep`` (resuming), the folder's files restart from those records.
+                 keep: Iterable[dict[str, Any]] | None = None, tensorboard: str | Path | None = None) -> None:
+        """A new run folder; with ``keep`` (resuming: records, streamed), the folder's files restart from those
+        records (the old files stay in place until all of them are written).
 
         ``tensorboard`` (default: ``config["tensorboard"]``; None or '': none) is a folder of
         TensorBoard runs: the records also go, as scalars, to its subfolder named like the run folder.
@@ -93,66 +100,94 @@ class RunLogger:
 
             check_tensorboard_dir(tensorboard)      # before the run folder is made
         self.episodes = 0
+        self._jsonl = self._csv_file = None
+        self._row = io.StringIO()        # one CSV row at a time, written as one line
+        self._csv = csv.DictWriter(self._row, fieldnames=list(csv_fields), extrasaction="ignore")
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
-            self._jsonl = open(self.dir / "episodes.jsonl", "w")
-            self._csv_file = open(self.dir / "episodes.csv", "w", newline="")
-        except OSError as exc:
-            raise ConfigError(f"cannot write the run folder {str(self.dir)!r}: {exc.strerror or exc}") from None
-        self._csv = csv.DictWriter(self._csv_file, fieldnames=list(csv_fields), extrasaction="ignore")
-        self._csv.writeheader()
-        if config is not None:
-            write_json(self.dir / "config.json", config)
-        if tensorboard:
-            from .tensorboard import TensorBoardLog
+            self._jsonl = LineFile(self.dir / "episodes.jsonl")
+            self._csv_file = LineFile(self.dir / "episodes.csv")
+            self._csv_file.write(self._csv_line(None))
+            if config is not None:
+                write_json(self.dir / "config.json", config)
+            if tensorboard:
+                from .tensorboard import TensorBoardLog
 
-            algo = (config or {}).get("algo") or (config or {}).get("algorithm")
-            self.tensorboard = TensorBoardLog(tensorboard, self.dir.name, algo=algo, resume=keep is not None,
-                                              overwrite=overwrite)
-        for record in keep or ():
-            self._write(record)
-            if self.tensorboard is not None:
-                self.tensorboard.replay(record)
+                algo = (config or {}).get("algo") or (config or {}).get("algorithm")
+                self.tensorboard = TensorBoardLog(tensorboard, self.dir.name, algo=algo, resume=keep is not None,
+                                                  overwrite=overwrite)
+            for record in keep or ():
+                self._write(record)
+                if self.tensorboard is not None:
+                    self.tensorboard.replay(record)
+            self._jsonl.commit()
+            self._csv_file.commit()
+        except BaseException as exc:
+            self.close()
+            if isinstance(exc, OSError):
+                raise self._error(exc) from None
+            raise
+
+    def _error(self, exc: OSError, what: str = "") -> ConfigError:
+        """The one line of a write that failed (a full disk, a quota, an I/O error)."""
+        return ConfigError(f"cannot write the run folder {str(self.dir)!r}: {exc.strerror or exc}{what}")
+
+    def _csv_line(self, row: dict[str, Any] | None) -> str:
+        self._row.seek(0)
+        self._row.truncate()
+        if row is None:
+            self._csv.writeheader()
+        else:
+            self._csv.writerow(row)
+        return self._row.getvalue()
 
     def write(self, record: dict[str, Any]) -> None:
         """Append one episode record (and log its TensorBoard scalars)."""
-        self._write(record)
+        try:
+            self._write(record)
+        except OSError as exc:
+            raise self._error(exc, f" (at the record of episode {record.get('episode')}: the {self.episodes} "
+                                   "before it are whole)") from None
         if self.tensorboard is not None:
             self.tensorboard.write(record)
 
     def _write(self, record: dict[str, Any]) -> None:
-        self.episodes += 1
         clean = _clean(record)        # once, for both files
         self._jsonl.write(_compact(clean) + "\n")
-        self._jsonl.flush()
-        self._csv.writerow(clean)
-        self._csv_file.flush()
+        self._csv_file.write(self._csv_line(clean))
+        self.episodes += 1
 
     def finish(self, summary: dict[str, Any], plot: bool = True) -> None:
-        """Close the episode files, write ``summary.json`` and (``plot``) ``curves.png``.
+        """Close the episode files, write (``plot``) ``curves.png`` and, last, ``summary.json``.
 
-        The records are not kept in memory (a long run would grow without bound):
-        the plot reads them back from ``episodes.jsonl``.
+        The records are not kept in memory (a long run would grow without bound): the plot
+        streams them back from ``episodes.jsonl`` into a bounded :class:`Curves`.
         """
         self.close()
-        write_json(self.dir / "summary.json", summary)
-        if plot and self.episodes:
-            plot_curves(read_records(self.dir / "episodes.jsonl"), self.dir / "curves.png",
-                        title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
+        try:
+            if plot and self.episodes:
+                plot_curves(iter_records(self.dir / "episodes.jsonl"), self.dir / "curves.png",
+                            title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
+            write_json(self.dir / "summary.json", summary)
+        except OSError as exc:
+            raise self._error(exc) from None
 
     def finish_with_policy(self, summary: dict[str, Any], agent, name: str, plot: bool = True) -> None:
         """Save ``agent``'s policy as ``name`` in the run folder, name it and the folder in ``summary``,
         then :meth:`finish`.
         """
         policy = self.dir / name
-        agent.save(policy)
+        try:
+            agent.save(policy)
+        except OSError as exc:
+            raise self._error(exc) from None
         summary["policy"] = str(policy)
         summary["run_dir"] = str(self.dir)
         self.finish(summary, plot=plot)
 
     def close(self) -> None:
         for fh in (self._jsonl, self._csv_file):
-            if not fh.closed:
+            if fh is not None:
                 fh.close()
         if self.tensorboard is not None:
             self.tensorboard.close()
@@ -172,7 +207,7 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
     path = Path(path)
     try:
         check_folder_path(path, "run folder")
-        held = (path / "episodes.jsonl").exists()
+        held = os.path.lexists(path / "episodes.jsonl")        # a link too (it is replaced, never followed)
     except OSError as exc:          # e.g. a name too long
         raise ConfigError(f"run folder {str(path)!r} cannot be used: {exc.strerror or exc}") from None
     if not overwrite and held:
@@ -180,16 +215,38 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
                           "choose a new folder, or overwrite it (gridnav train --overwrite)")
 
 
-def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """The records of an ``episodes.jsonl`` (a torn last line, from a crash, is skipped)."""
-    out = []
-    with open(path) as fh:
+def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
+    """The records of an ``episodes.jsonl``, one at a time (a line that is no JSON object, such as a
+    torn last line from a crash, is skipped).
+    """
+    with open(path, errors="replace") as fh:
         for line in fh:
             try:
-                out.append(json.loads(line))
+                record = json.loads(line)
             except ValueError:
                 continue
-    return out
+            if isinstance(record, dict):
+                yield record
+
+
+def kept_records(path: str | Path, last: float = math.inf) -> Iterator[dict[str, Any]]:
+    """The records of episodes 1..``last`` of an ``episodes.jsonl`` (none if there is none), streamed: what a
+    resumed run keeps.  ConfigError (one line) unless they are episodes 1, 2, 3, ... in order.
+    """
+    path = Path(path)
+    n = 0
+    for r in iter_records(path) if path.is_file() else ():
+        if r.get("episode", 0) <= last:
+            n += 1
+            if r.get("episode") != n:
+                raise ConfigError(f"{str(path)!r} does not hold episodes 1..{n} in order (episode "
+                                  f"{r.get('episode')!r} in place of {n})")
+            yield r
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """The records of an ``episodes.jsonl`` as a list (:func:`iter_records`)."""
+    return list(iter_records(path))
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> None:
@@ -197,27 +254,98 @@ def write_json(path: str | Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps({k: _jsonable(v) for k, v in data.items()}, indent=2) + "\n")
 
 
-def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = "") -> None:
-    """Steps, return and ε per episode, stacked, as a PNG.
+CURVES = ("steps", "return", "epsilon")
+"""The record fields :func:`plot_curves` draws, one panel each."""
 
-    matplotlib is imported here, only when a plot is written (its import is most of a short
-    run's time: ``plot: false`` / ``gridnav train --no-plot`` skips it).  The figure is drawn
-    without pyplot (no global figure state), with fixed margins (no layout pass) and a fast
-    PNG compression.
+
+class Curves:
+    """The curves of :func:`plot_curves`, fed one record at a time, at a size that does not grow with the run.
+
+    Up to ``bins`` bins of consecutive episodes, each with the mean, min and max of each
+    :data:`CURVES` field: one episode a bin while there are at most ``bins`` episodes, then every
+    two neighbours merge into one (as often as the run is long).  A missing value (null) is a gap.
+    """
+
+    def __init__(self, bins: int = 1024) -> None:
+        if bins < 2 or bins % 2:
+            raise ValueError(f"Curves needs an even number of bins, not {bins}")
+        self.bins, self.width, self.used = bins, 1, 0         # bins; episodes a full bin holds; bins in use
+        self.count = np.zeros(bins)                             # records in each bin
+        self.episode = np.zeros(bins)                           # the sum of their episode numbers
+        shape = (len(CURVES), bins)
+        self.sum, self.numbers = np.zeros(shape), np.zeros(shape)       # of the values that are numbers
+        self.low, self.high = np.full(shape, np.inf), np.full(shape, -np.inf)
+        self.optimal = None                                     # the first optimal_steps given
+
+    def add(self, record: dict[str, Any]) -> None:
+        if not self.used or self.count[self.used - 1] == self.width:
+            if self.used == self.bins:
+                self._merge()
+            self.used += 1
+        i = self.used - 1
+        self.count[i] += 1
+        self.episode[i] += record["episode"]
+        for k, key in enumerate(CURVES):
+            value = record.get(key)
+            if value is not None:
+                self.sum[k, i] += value
+                self.numbers[k, i] += 1
+                self.low[k, i] = min(self.low[k, i], value)
+                self.high[k, i] = max(self.high[k, i], value)
+        if not self.optimal and record.get("optimal_steps"):
+            self.optimal = record["optimal_steps"]
+
+    def _merge(self) -> None:
+        half = self.bins // 2
+        for a, pair, empty in ((self.count, np.add, 0), (self.episode, np.add, 0), (self.sum, np.add, 0),
+                               (self.numbers, np.add, 0), (self.low, np.minimum, np.inf),
+                               (self.high, np.maximum, -np.inf)):
+            a[..., :half] = pair(a[..., 0::2], a[..., 1::2])
+            a[..., half:] = empty
+        self.used, self.width = half, 2 * self.width
+
+    def series(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(episode, mean, low, high)``: each bin's mean episode, and per curve (rows as :data:`CURVES`)
+        its mean, min and max (NaN where it has no value).
+        """
+        n = self.used
+        numbers = self.numbers[:, :n]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = self.sum[:, :n] / numbers
+        missing = numbers == 0
+        return (self.episode[:n] / self.count[:n], mean, np.where(missing, np.nan, self.low[:, :n]),
+                np.where(missing, np.nan, self.high[:, :n]))
+
+
+def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, title: str = ""):
+    """Steps, return and ε per episode, stacked, as a PNG (atomic); returns the figure.
+
+    ``records`` are streamed into a :class:`Curves` (or given as one): up to its number of bins
+    each episode is drawn as it is; a longer run is drawn as the mean of each bin with its
+    min-max band.  matplotlib is imported here, only when a plot is written (its import is most
+    of a short run's time: ``plot: false`` / ``gridnav train --no-plot`` skips it).  The figure
+    is drawn without pyplot (no global figure state), with fixed margins (no layout pass) and a
+    fast PNG compression.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    ep = [r["episode"] for r in records]
+    curves = records
+    if not isinstance(curves, Curves):
+        curves = Curves()
+        for r in records:
+            curves.add(r)
+    ep, mean, low, high = curves.series()
     fig = Figure(figsize=(8, 7))
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 1, sharex=True)
-    for ax, key, label in zip(axes, ("steps", "return", "epsilon"),
-                              ("steps per episode", "return", "ε")):
-        ax.plot(ep, [r[key] for r in records], lw=0.8)
+    for k, (ax, label) in enumerate(zip(axes, ("steps per episode", "return", "ε"))):
+        ax.plot(ep, mean[k], lw=0.8)
+        if curves.width > 1:
+            ax.fill_between(ep, low[k], high[k], alpha=0.25, lw=0)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    opt = next((r.get("optimal_steps") for r in records if r.get("optimal_steps")), None)
+    opt = curves.optimal
     if opt:
         axes[0].axhline(opt, color="tab:green", ls="--", lw=0.8, label=f"optimal ({opt})")
         axes[0].legend(loc="upper right")
@@ -225,4 +353,6 @@ def plot_curves(records: list[dict[str, Any]], path: str | Path, title: str = ""
     if title:
         axes[0].set_title(title)
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95 if title else 0.98, hspace=0.08)
-    fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=100, pil_kwargs={"compress_level": 1})
+    return fig

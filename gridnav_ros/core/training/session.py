@@ -39,6 +39,7 @@ observation DQNs refilled.
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -46,7 +47,7 @@ from typing import Any, Callable
 from ..agents import checkpoint as ckpt
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeRecord, PolicyScorer, RunSummary
-from ..records.runlog import RunLogger, default_run_dir, read_records
+from ..records.runlog import RunLogger, default_run_dir, kept_records
 from ..records.tensorboard import has_loss, training_loss
 from .config import TrainConfig
 from .factory import build_run, policy_file_name
@@ -69,6 +70,14 @@ class _Checkpoints:
         self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and ckpt.resumable(agent))
 
     def save(self, done: int) -> None:
+        """Write the checkpoint after ``done`` episodes (atomic: a failed write keeps the last one)."""
+        try:
+            self._save(done)
+        except OSError as exc:          # a full disk, a quota, an I/O error
+            raise ConfigError(f"cannot write the checkpoint {str(self.path)!r}: {exc.strerror or exc} (one written "
+                              "before is kept whole)") from None
+
+    def _save(self, done: int) -> None:
         if self.exact:
             ckpt.save_checkpoint(self.path, self.agent, self.pool.began[0], done)
         elif hasattr(self.agent, "next_episode"):
@@ -95,14 +104,6 @@ class _Checkpoints:
             done, _ = ckpt.load_checkpoint(self.path, self.agent)
         self.pool.reseed(self.pool.resume_seed(seed, done))
         return done
-
-
-def _kept_records(run_dir: Path, done: int) -> list[dict[str, Any]]:
-    jsonl = run_dir / "episodes.jsonl"
-    kept = [r for r in (read_records(jsonl) if jsonl.is_file() else []) if r.get("episode", 0) <= done]
-    if [r.get("episode") for r in kept] != list(range(1, done + 1)):
-        raise ConfigError(f"{str(jsonl)!r} does not hold the {done} episodes of the checkpoint")
-    return kept
 
 
 def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] | None = None,
@@ -141,15 +142,18 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         run_dir = Path(cfg.run_dir)
         checkpoints = _Checkpoints(run_dir, agent, pool)
         done = checkpoints.load(cfg.seed)
-        kept = _kept_records(run_dir, done)
+        kept = functools.partial(kept_records, run_dir / "episodes.jsonl", done)    # streamed, for each use
+        stats = RunSummary.of_records(kept(), cfg.window)
+        if stats.episodes != done:
+            raise ConfigError(f"{str(run_dir / 'episodes.jsonl')!r} holds {stats.episodes} of the {done} episodes "
+                              "of the checkpoint")
         if done >= cfg.episodes:
             raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
                               "nothing to resume (give more --episodes)")
-        stats = RunSummary.of_records(kept, cfg.window)
         if survival is not None:
-            for r in kept:
+            for r in kept():
                 survival.add(int(r["steps"]))
-        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept)
+        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept())
     elif write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", parts.name, cfg.algo,
                                                                         cfg.seed)

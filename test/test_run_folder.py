@@ -1,0 +1,219 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The run folder never loses work: a full disk, links in the folder, and the plot of a long run."""
+
+import errno
+import json
+import os
+import resource
+import subprocess
+import sys
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gridnav_ros.cli import main
+from gridnav_ros.core.agents.checkpoint import CHECKPOINT
+from gridnav_ros.core.records.runlog import CSV_FIELDS, CURVES, Curves, RunLogger, plot_curves, read_records
+
+REPO = Path(__file__).resolve().parents[1]
+FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "greedy_optimal",
+           "success_rate", "convergence_episode")
+TRAIN = ["train", "--world", "maze25", "--algo", "dyna_q", "--planning-steps", "5", "--episodes", "40",
+         "--seed", "3", "--no-progress", "--no-plot", "--checkpoint-every", "5"]
+
+
+def _figures(run: Path) -> list[list]:
+    return [[r[k] for k in FIGURES] for r in read_records(run / "episodes.jsonl")]
+
+
+def _assert_whole(run: Path) -> int:
+    """Every line of both episode files is whole; the number of records."""
+    jsonl = (run / "episodes.jsonl").read_bytes()
+    assert jsonl.endswith(b"\n")
+    records = [json.loads(line) for line in jsonl.splitlines()]
+    assert [r["episode"] for r in records] == list(range(1, len(records) + 1))
+    rows = (run / "episodes.csv").read_bytes()
+    assert rows.endswith(b"\r\n")
+    rows = rows.decode().splitlines()
+    assert rows[0].split(",") == list(CSV_FIELDS)
+    assert all(len(row.split(",")) == len(CSV_FIELDS) for row in rows[1:])
+    assert len(records) - 1 <= len(rows) - 1 <= len(records)        # the CSV row of the last may be missing
+    return len(records)
+
+
+class FullDisk:
+    """The disk of ``folder`` fills up: ``os.write`` there writes what fits in ``free`` bytes and then
+    raises ``error``; ``os.fsync`` of the checkpoint's file raises it from checkpoint ``checkpoints + 1`` on.
+    """
+
+    def __init__(self, monkeypatch, folder: Path, free: float = float("inf"), checkpoints: float = float("inf"),
+                 error: int = errno.ENOSPC) -> None:
+        write, fsync = os.write, os.fsync
+        self.free, self.checkpoints = free, checkpoints
+
+        def where(fd):
+            return os.readlink(f"/proc/self/fd/{fd}")
+
+        def full_write(fd, data):
+            if not where(fd).startswith(str(folder)):
+                return write(fd, data)
+            if self.free <= 0:
+                raise OSError(error, os.strerror(error))
+            n = write(fd, bytes(data[:int(min(self.free, len(data)))]))
+            self.free -= n
+            return n
+
+        def full_fsync(fd):
+            if Path(where(fd)).name.startswith(f".{CHECKPOINT}."):
+                self.checkpoints -= 1
+                if self.checkpoints < 0:
+                    raise OSError(error, os.strerror(error))
+            fsync(fd)
+
+        monkeypatch.setattr(os, "write", full_write)
+        monkeypatch.setattr(os, "fsync", full_fsync)
+
+
+@pytest.mark.parametrize("disk, message", [
+    ({"free": 9000}, "No space left on device (at the record of episode "),               # a record fails
+    ({"checkpoints": 3, "error": errno.EDQUOT}, "Disk quota exceeded (one written before is kept whole)"),
+    ({"free": 6000, "error": errno.EIO}, "Input/output error (at the record of episode "),
+])
+def test_a_full_disk_ends_the_run_in_one_line_and_the_run_resumes(tmp_path, monkeypatch, capsys, disk, message):
+    assert main(TRAIN + ["--out", str(tmp_path / "straight")]) == 0
+    cut = tmp_path / "cut"
+    with monkeypatch.context() as m:
+        FullDisk(m, cut, **disk)
+        capsys.readouterr()
+        assert main(TRAIN + ["--out", str(cut)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("gridnav: error: cannot write the ") and message in err[0], err
+    written = _assert_whole(cut)
+    assert 0 < written < 40
+    assert not [p.name for p in cut.iterdir() if p.name.endswith(".tmp")]
+    assert main(["train", "--resume", str(cut), "--no-progress", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert summary["resumed_from"] % 5 == 0 and written - 5 <= summary["resumed_from"] <= written
+    assert _figures(cut) == _figures(tmp_path / "straight") and _assert_whole(cut) == 40
+
+
+def test_a_file_size_limit_ends_gridnav_train_in_one_line(tmp_path):
+    """A real write error from the kernel, in a process of its own: RLIMIT_FSIZE (no root needed) makes
+    a write past 8 kB fail with EFBIG (Python ignores SIGXFSZ), as a full disk fails one with ENOSPC.
+    """
+    cut = tmp_path / "cut"
+    grid4 = [*TRAIN, "--world", "grid4", "--algo", "q_learning"]      # its checkpoint takes 4 kB
+    argv = [sys.executable, "-m", "gridnav_ros", *grid4, "--out", str(cut)]
+
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8_000, 8_000))
+
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    limited = subprocess.run(argv, capture_output=True, text=True, timeout=120, env=env, preexec_fn=small_files)
+    assert limited.returncode == 2, limited.stderr
+    assert limited.stderr.startswith("gridnav: error: cannot write the run folder ")
+    assert limited.stderr.count("\n") == 1 and "File too large" in limited.stderr, limited.stderr
+    written = _assert_whole(cut)
+    resumed = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(cut), "--no-progress"],
+                             capture_output=True, text=True, timeout=120, env=env)
+    assert resumed.returncode == 0, resumed.stderr
+    assert main(grid4 + ["--out", str(tmp_path / "straight")]) == 0
+    assert _assert_whole(cut) == 40 > written and _figures(cut) == _figures(tmp_path / "straight")
+
+
+def test_the_run_folder_replaces_links_and_never_writes_through_them(tmp_path, capsys):
+    run, outside = tmp_path / "run", tmp_path / "outside"
+    run.mkdir()
+    outside.mkdir()
+    names = ("episodes.jsonl", "episodes.csv", "config.json", "summary.json", "curves.png", "q_table.npz",
+             CHECKPOINT)
+    for name in names:
+        (outside / name).write_text("precious")
+        (run / name).symlink_to(outside / name)
+        (run / f".{name}.{os.getpid()}.tmp").symlink_to(outside / f"tmp-{name}")    # the temporary names too
+    args = ["train", "--world", "grid4", "--algo", "q_learning", "--episodes", "10", "--no-progress",
+            "--checkpoint-every", "5"]
+    assert main(args + ["--out", str(run)]) == 2                 # a linked episodes.jsonl is an earlier run
+    assert "already holds a run" in capsys.readouterr().err
+    assert main(args + ["--out", str(run), "--overwrite"]) == 0
+    for name in names:
+        assert (outside / name).read_text() == "precious", name
+        assert (run / name).is_file() and not (run / name).is_symlink(), name
+    assert sorted(p.name for p in outside.iterdir()) == sorted(names)
+    (run / "episodes.jsonl").rename(run / "own.jsonl")          # resuming from a link to the run's own records
+    (run / "episodes.jsonl").symlink_to(run / "own.jsonl")
+    assert main(["train", "--resume", str(run), "--episodes", "12", "--no-progress"]) == 0
+    assert not (run / "episodes.jsonl").is_symlink() and len(read_records(run / "episodes.jsonl")) == 12
+    assert len(read_records(run / "own.jsonl")) == 10
+    dangling = tmp_path / "dangling"
+    dangling.mkdir()
+    (dangling / "episodes.jsonl").symlink_to(outside / "nowhere.jsonl")
+    assert main(args + ["--out", str(dangling)]) == 2
+    via = tmp_path / "via"                                       # the run folder itself a link: the user's choice
+    via.symlink_to(dangling)
+    assert main(args + ["--out", str(via), "--overwrite"]) == 0
+    assert not (outside / "nowhere.jsonl").exists() and len(read_records(dangling / "episodes.jsonl")) == 10
+
+
+def _record(i: int) -> dict:
+    return {"episode": i, "steps": 6 + i % 7, "return": 6.0 - i % 5, "success": True, "collisions": i % 3,
+            "epsilon": 0.99 ** i if i % 11 else None, "wall_time_s": 1e-4, "greedy_steps": 6,
+            "greedy_optimal": True, "end": "goal", "sim_time_s": None, "start": {"state": 0, "cell": [0, 0]},
+            "time": None, "optimal_steps": 6, "success_rate": 1.0, "mean_return": 5.5, "convergence_episode": 1}
+
+
+def test_the_plot_of_a_run_takes_the_same_memory_at_any_length(tmp_path):
+    """What ``curves.png`` costs does not grow with the run (it once read every record: 3 kB an episode)."""
+    def peak(n: int) -> int:
+        logger = RunLogger(tmp_path / str(n))
+        for i in range(1, n + 1):
+            logger.write(_record(i))
+        tracemalloc.start()
+        try:
+            logger.finish({"world": "grid4", "algo": "q_learning"})
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    peak(10)                                          # matplotlib imported
+    small, large = peak(2_000), peak(20_000)
+    assert large < small + 256 * 1024, (small, large)     # 18 000 records more: not even 15 bytes each
+    assert (tmp_path / "20000" / "curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_curves_are_the_records_and_bin_statistics_past_the_bins(tmp_path):
+    records = [_record(i) for i in range(1, 301)]
+    fig = plot_curves(iter(records), tmp_path / "c.png", title="t")
+    for ax, key in zip(fig.axes, CURVES):
+        (line, *_) = ax.lines
+        assert np.array_equal(line.get_xdata(), [r["episode"] for r in records])
+        values = np.array([np.nan if r[key] is None else r[key] for r in records])
+        assert np.array_equal(line.get_ydata(), values, equal_nan=True), key
+        assert not ax.collections                       # one episode a bin: no band
+    assert fig.axes[0].get_legend().get_texts()[0].get_text() == "optimal (6)"
+    curves = Curves(bins=8)                             # 40 records: merged to 5 bins of 8
+    for r in records[:40]:
+        curves.add(r)
+    x, mean, low, high = curves.series()
+    assert curves.width == 8 and np.array_equal(x, np.arange(1, 41).reshape(5, 8).mean(axis=1))
+    for k, key in enumerate(CURVES):
+        values = np.array([np.nan if r[key] is None else r[key] for r in records[:40]]).reshape(5, 8)
+        assert np.allclose(mean[k], np.nanmean(values, axis=1), rtol=1e-12)
+        assert np.array_equal(low[k], np.nanmin(values, axis=1)) and np.array_equal(high[k], np.nanmax(values, axis=1))
+    fig = plot_curves(curves, tmp_path / "binned.png")
+    assert all(len(ax.collections) == 1 for ax in fig.axes)       # the min-max band of each bin
