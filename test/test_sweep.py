@@ -21,7 +21,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -224,10 +223,34 @@ def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
     finished = sorted(t.name for t in (out / "trials").iterdir())
     assert 1 <= len(finished) < 8, (finished, lines)
     for name in finished:                                  # every folder kept is a whole run folder
-        assert (out / "trials" / name / "summary.json").is_file()
+        assert (out / "trials" / name / "summary.json").is_file() and (out / "trials" / name / "curves.png").is_file()
     rows = (out / "results.csv").read_text().splitlines()[1:]
     assert sorted(r.split(",")[1] for r in rows) == finished
     assert lines[-1] == f"gridnav: interrupted: {len(finished)} of 8 trials finished, kept in {out}"
     assert "(interrupted)" in (out / "results.md").read_text()
-    time.sleep(0.5)
-    assert not list((out / "trials").glob("*/episodes.jsonl.tmp"))
+    assert not list((out / "trials").glob("*/.*.tmp"))      # the sweep has ended: its workers with it
+
+
+def test_ctrl_c_keeps_the_finished_trials_whose_outcome_it_cut_off(tmp_path, monkeypatch, capsys):
+    """A trial that wrote its summary.json (its last file) but whose outcome Ctrl-C stopped on its way to
+    the sweep (a pool's result queue) is kept and reported; a trial cut short is removed.
+    """
+    from gridnav_ros.runmany import engine
+    from gridnav_ros.runmany.task import Interrupted
+
+    out = tmp_path / "sweep"
+
+    def ctrl_c_at_the_end(tasks, **kwargs):
+        done = engine._run_here(tasks[:3], None)      # three trials ran to their end
+        (out / "trials" / "trial_003").mkdir(parents=True)
+        (out / "trials" / "trial_003" / "episodes.jsonl").write_text("")      # one was cut short
+        raise Interrupted(done[:1])                   # one outcome reached the sweep before Ctrl-C
+
+    monkeypatch.setattr(engine, "run_tasks", ctrl_c_at_the_end)
+    assert main(["sweep", str(_write(tmp_path, SMALL)), "--out", str(out), "--no-progress"]) == 130
+    assert sorted(t.name for t in (out / "trials").iterdir()) == ["trial_000", "trial_001", "trial_002"]
+    rows = [r.split(",") for r in (out / "results.csv").read_text().splitlines()[1:]]
+    assert sorted((r[1], r[2]) for r in rows) == [("trial_000", "done"), ("trial_001", "done"), ("trial_002", "done")]
+    assert all(r[5] for r in rows)                    # each with its metric (mean_return)
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == f"gridnav: interrupted: 3 of 4 trials finished, kept in {out}"

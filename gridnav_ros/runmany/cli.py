@@ -159,7 +159,7 @@ def tune_settings(args: argparse.Namespace, sweep, out: Path) -> dict[str, Any] 
 def run_cli(args: argparse.Namespace) -> int:
     """Carry out ``gridnav sweep ...``; returns the exit status (130 after Ctrl-C, finished trials kept)."""
     from .engine import run_tasks
-    from .sweep import clear_unfinished, describe, load_sweep, tasks_of, write_report
+    from .sweep import clear_unfinished, describe, finished_outcomes, load_sweep, tasks_of, write_report
 
     sweep = load_sweep(args.space, samples=args.samples, metric=args.metric, mode=args.mode, seed=args.seed)
     workers = check_engine(args.engine, args.workers, args.address)
@@ -187,7 +187,7 @@ def run_cli(args: argparse.Namespace) -> int:
         outcomes = run_tasks(tasks, engine=args.engine, workers=args.workers, address=args.address,
                              on_outcome=progress, tune=tune)
     except Interrupted as stop:
-        kept = sorted(stop.outcomes, key=lambda o: o.index)
+        kept = finished_outcomes(sweep, out, stop.outcomes)     # with those whose report Ctrl-C cut off
         clear_unfinished(out, kept)
         write_report(sweep, out, kept, engine=args.engine, wall_s=time.perf_counter() - t0, interrupted=True)
         print(f"gridnav: interrupted: {len(kept)} of {len(tasks)} trials finished, kept in {out}",

@@ -465,13 +465,33 @@ def plot_metric(sweep: Sweep, outcomes: Sequence[Outcome], path: Path) -> None:
     plt.close(fig)
 
 
+def finished_outcomes(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome]) -> list[Outcome]:
+    """``outcomes`` and every trial whose folder holds its ``summary.json`` (written last: a whole run folder)
+    but whose outcome never reached the sweep (Ctrl-C between its end and its report), by trial.
+    """
+    found = {o.key: o for o in outcomes}
+    for i in range(len(sweep.trials)):
+        summary = Path(out_dir) / TRIALS / trial_key(i) / "summary.json"
+        if trial_key(i) not in found and summary.is_file():
+            try:
+                result = json.loads(summary.read_text())
+            except (OSError, ValueError):
+                continue
+            found[trial_key(i)] = Outcome(i, trial_key(i), "done", result=result,
+                                          elapsed_s=float(result.get("elapsed_s") or 0.0))
+    return sorted(found.values(), key=lambda o: o.index)
+
+
 def clear_unfinished(out_dir: str | Path, outcomes: Sequence[Outcome]) -> list[str]:
-    """Remove the trial folders of trials that did not finish (after Ctrl-C); returns their names."""
+    """Remove the trial folders of trials that did not finish (after Ctrl-C); returns their names.
+
+    A folder with its ``summary.json`` (a finished trial) is never removed.
+    """
     keep = {o.key for o in outcomes}
     removed = []
     root = Path(out_dir) / TRIALS
     for folder in sorted(root.glob("trial_*")) if root.is_dir() else []:
-        if folder.name not in keep:
+        if folder.name not in keep and not (folder / "summary.json").exists():
             shutil.rmtree(folder, ignore_errors=True)
             removed.append(folder.name)
     return removed
