@@ -19,8 +19,10 @@ status, timeouts).
 
 from __future__ import annotations
 
+import errno
 import importlib.util
 import json
+import os
 
 import numpy as np
 import pytest
@@ -795,6 +797,26 @@ def test_a_restarted_trainer_resumes_its_run_folder(tmp_path):
         t2.on_result(_raw(ep), 10.0 + ep)
     lines = [json.loads(x) for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in lines] == [1, 2, 3, 4] and t2.stats.episodes == 4
+
+
+def test_a_full_disk_ends_the_trainer_in_one_line_with_the_records_whole(tmp_path, monkeypatch):
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, episodes=4)
+    t.on_result(_raw(1), 1.0)
+    write, calls = os.write, []
+
+    def full(fd, data):
+        calls.append(fd)
+        if len(calls) == 1:
+            return write(fd, data[:len(data) // 2])     # half of the record fits...
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))      # ...then the disk is full
+
+    monkeypatch.setattr(os, "write", full)
+    assert t.on_result(_raw(2), 2.0) is None and t.done and t.exit_code == 1
+    monkeypatch.undo()
+    assert port.logs[-1][0] == "error" and "No space left on device (at the record of episode 2" in port.logs[-1][1]
+    assert [json.loads(x)["episode"] for x in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()] == [1]
+    assert t.on_result(_raw(3), 3.0) is None
 
 
 def test_a_goal_off_the_map_is_refused_and_the_last_goal_stays(tmp_path):

@@ -164,7 +164,13 @@ class TrainerController:
         self.sim_time += float(out["sim_time_s"] or 0.0)
         line = dumps(out)
         self.port.publish_stats(line)
-        self.logger.write(out)
+        try:
+            self.logger.write(out)
+        except ConfigError as exc:          # the run folder cannot be written (a full disk): the run ends
+            self.port.log("error", str(exc))
+            self.logger.close()
+            self.done, self.exit_code = True, EXIT_FAILURE
+            return None
         if self.p["print_stats"]:
             self.port.print_line(line)
         if self.stats.episodes >= self.p["episodes"]:
