@@ -157,6 +157,58 @@ def test_checkpoint_round_trip_gives_the_same_values(tmp_path):
         other.load(path)
 
 
+def _trace(config: ArenaConfig, steps: int) -> list[tuple]:
+    """``steps`` steps of two arenas under random actions: ``(obs, next_obs, rewards, terminated, truncated)``."""
+    arenas, rng = VecArena(config, 2, seed=4), np.random.default_rng(0)
+    obs, out = arenas.reset(), []
+    for _ in range(steps):
+        nxt, rewards, terminated, truncated = arenas.step(rng.integers(9, size=2))
+        out.append((obs, nxt, rewards, terminated, truncated))
+        arenas.reset_arenas(terminated | truncated)
+        obs = arenas.observe()
+    return out
+
+
+def _feed(agent: ObservationDQNAgent, trace: list[tuple]) -> np.ndarray:
+    """Store and learn from ``trace``'s steps; the actions the agent chose (ε 0.5) on the way."""
+    chosen = []
+    for obs, nxt, rewards, terminated, truncated in trace:
+        rows = agent.store.add(obs)
+        chosen.append(agent.act_batch(rows, 0.5))
+        next_rows = agent.store.add(nxt)
+        for k in range(len(rows)):
+            agent.observe(int(rows[k]), int(chosen[-1][k]), float(rewards[k]), int(next_rows[k]),
+                          bool(terminated[k]), bool(truncated[k]), actor=k)
+    return np.array(chosen)
+
+
+@pytest.mark.parametrize("obs", ["state", "pixels"])
+def test_a_run_checkpoint_holds_the_replay_and_the_store_so_the_agent_goes_on_alike(tmp_path, obs):
+    """Replay ring, priorities, n-step windows, stored (packed) observations, counters and generators: an
+    agent restored from a run checkpoint learns from the same steps exactly as the one that wrote it.
+    """
+    config = ArenaConfig(obs=obs, **dict(TINY, image_size=40))
+    options = dict(FAST, buffer_size=60, warmup=16, batch_size=8, n_step=3, prioritized=True)
+    trace = _trace(config, 50)
+    agent = agent_for(config, seed=1, actors=2, **options)
+    _feed(agent, trace[:35])                # mid-episode: both actors' n-step windows hold steps
+    assert all(len(w) for w in agent.buffer._windows.values()) and agent.updates > 0
+    agent.save_run_checkpoint(tmp_path / "checkpoint.pt", None, 3)
+    fresh = agent_for(config, seed=9, actors=2, **options)
+    assert fresh.load_run_checkpoint(tmp_path / "checkpoint.pt") == (3, None)
+    assert fresh.buffer._windows == agent.buffer._windows
+    np.testing.assert_array_equal(fresh.buffer.tree.nodes, agent.buffer.tree.nodes)
+    np.testing.assert_array_equal(fresh.store.data, agent.store.data)
+    np.testing.assert_array_equal(_feed(fresh, trace[35:]), _feed(agent, trace[35:]))
+    for name in ("states", "actions", "returns", "next_states", "discounts"):
+        np.testing.assert_array_equal(getattr(fresh.buffer, name), getattr(agent.buffer, name))
+    for key, value in agent.online.state_dict().items():
+        assert torch.equal(fresh.online.state_dict()[key], value), key
+    assert (fresh.updates, fresh.env_steps, fresh.last_loss) == (agent.updates, agent.env_steps, agent.last_loss)
+    agent.save(tmp_path / "policy.pt")       # a policy file holds no replay
+    assert "store" not in torch.load(tmp_path / "policy.pt", weights_only=True)
+
+
 def test_evaluation_baselines_random_and_heuristic():
     config = ArenaConfig(obs="state")
     random = evaluate_arena(config, "random", 40, seed=7, num_envs=20)

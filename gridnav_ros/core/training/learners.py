@@ -160,6 +160,8 @@ class ObservationLearner:
             self.agent.epsilon = self.agent.schedule(int(episode))
 
     def start(self, obs, episodes=None) -> None:
+        for k in range(self.num_envs):
+            self.agent.buffer.flush(k)      # steps of episodes a resumed run cut: stored as truncated
         self._obs = obs
         self.rows = self.agent.store.add(obs)
         self._episode_epsilon(None if episodes is None else episodes[-1])

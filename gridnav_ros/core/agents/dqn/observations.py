@@ -284,12 +284,16 @@ class ObservationDQNAgent(DQNAgent):
         raise ConfigError("an observation DQN has no table of states to list Q-values for (use q_obs)")
 
     def checkpoint(self, include_replay: bool = False) -> dict[str, Any]:
-        """Weights, optimizer, counters and generators; never the replay (its rows live in the
-        store, which is not saved: a resumed run refills its replay buffer).
+        """Weights, optimizer, counters and generators; with ``include_replay`` (a run's checkpoint) the
+        replay buffer and the store rows it names too, never in a policy file (:meth:`save`).
         """
-        state = super().checkpoint(include_replay=False)
+        state = super().checkpoint(include_replay=include_replay)
         state["observation"] = {"shape": list(self.obs_shape), "dtype": str(self.obs_dtype),
                                 "max_steps": self._max_steps}
+        if include_replay:
+            store, n = self.store, min(self.store.written, self.store.rows)
+            data = store.data if n == store.rows else store.data[:n].copy()     # torch saves a view's whole storage
+            state["store"] = {"data": torch.from_numpy(data), "next": store._next, "written": store.written}
         return state
 
     def save(self, path, include_replay: bool = False) -> None:
@@ -301,8 +305,16 @@ class ObservationDQNAgent(DQNAgent):
             raise ConfigError(f"{source!r} is not a checkpoint for observations of shape {list(self.obs_shape)}")
         state = dict(state)
         state["n_states"] = self.n_states            # store rows: sized by this run, not saved
-        state.pop("replay", None)
+        if "store" not in state:
+            state.pop("replay", None)
         super().load_state(state, source)
+        if "store" in state:
+            data = state["store"]["data"].numpy()
+            if data.shape[1:] != self.store.data.shape[1:] or len(data) > self.store.rows:
+                raise ConfigError(f"{source!r} holds {len(data)} stored observations of shape {list(data.shape[1:])}; "
+                                  f"this store takes {self.store.rows} of {list(self.store.data.shape[1:])}")
+            self.store.data[:len(data)] = data
+            self.store._next, self.store.written = int(state["store"]["next"]), int(state["store"]["written"])
 
 
 __all__ = ["ACTIVATIONS", "ConvQNetwork", "ObservationDQNAgent", "ObservationStore", "StoreNetwork",
