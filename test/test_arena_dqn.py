@@ -252,10 +252,13 @@ def test_an_arena_run_resumes_from_its_checkpoint(tmp_path, capsys):
     assert main(base + ["--episodes", "10", "--checkpoint-every", "4", "--out", str(out)]) == 0
     first = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert (out / "checkpoint.pt").is_file() and first["episodes"] == 10
+    saved = torch.load(out / "checkpoint.pt", weights_only=True)
     assert main(["train", "--resume", str(out), "--episodes", "14", "--checkpoint-every", "4", "--no-progress",
                  "--json"]) == 0
     resumed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert resumed["resumed_from"] == 8 and resumed["episodes"] == 14
+    # a continuation (the arenas seeded anew) with the replay as it was, not refilled
+    assert resumed["buffer"] > resumed["env_steps"] - saved["counters"]["env_steps"] and saved["replay"]["count"]
     records = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, 15))
     assert main(["train", "--resume", str(out), "--episodes", "12", "--no-progress"]) == 2   # checkpoint at 12

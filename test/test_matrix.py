@@ -12,9 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Every algorithm in every kind of world, through ``gridnav train``: it runs (a run folder, a checkpoint,
-a resume that goes on from it) or is refused in one line before anything starts; ``gridnav compare``
-reads every run folder the matrix wrote.
+"""Every algorithm in every kind of world, through ``gridnav train``: it runs (a run folder, a checkpoint, a
+DQN's with its replay, a resume that goes on from it) or is refused in one line before anything starts;
+``gridnav compare`` reads every run folder the matrix wrote.
 """
 
 import json
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("torch")
+torch = pytest.importorskip("torch")
 pytest.importorskip("gymnasium")
 
 from gridnav_ros.cli import main  # noqa: E402
@@ -77,6 +77,9 @@ def test_every_algorithm_in_every_world_runs_checkpoints_and_resumes_or_is_refus
         return
     checkpoints = sorted(p.name for p in run.glob("checkpoint.*"))
     assert len(checkpoints) == 1, checkpoints
+    if algo == "dqn":           # every DQN's checkpoint holds its replay buffer (the stored observations too)
+        saved = torch.load(run / checkpoints[0], weights_only=True)
+        assert saved["replay"]["count"] > 0 and ("store" in saved) == (world in ("box_env", "arena")), world
     rc, out, err = _train(["--resume", str(run), "--episodes", "6"], capsys)
     assert rc == 0, err[-2000:]
     resumed = json.loads(out)

@@ -44,6 +44,7 @@ class Killed(Exception):
     {"world": "maze25", "algo": "dyna_q", "planning_steps": 20},
     {"world": "windy5", "algo": "sarsa"},                     # a stochastic world: the world's generator too
     {"world": "frozenlake4", "algo": "dyna_q", "planning_steps": 10, "random_start": True},
+    {"env": "FrozenLake-v1", "algo": "q_learning"},            # a Gymnasium environment's np_random
 ])
 def test_a_resumed_run_is_the_uninterrupted_run(tmp_path, settings):
     cfg = dict(settings, episodes=30, seed=3, plot=False)
@@ -117,32 +118,101 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
 
 
-def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path):
-    """The DQN's run checkpoint holds its replay (n-step windows included), optimizer, generators and the
-    world's generator: cut at a checkpoint and resumed, the run repeats the uninterrupted one.
+def _tensors(path):
+    """A torch checkpoint's values by path (``online/input.weight``, ``replay/states``, ...)."""
+    import torch
+
+    def walk(value, prefix):
+        if isinstance(value, dict):
+            for k, v in value.items():
+                yield from walk(v, f"{prefix}/{k}")
+        elif isinstance(value, (list, tuple)):
+            for i, v in enumerate(value):
+                yield from walk(v, f"{prefix}/{i}")
+        else:
+            yield prefix, value.numpy() if isinstance(value, torch.Tensor) else value
+
+    return dict(walk(torch.load(path, weights_only=True), ""))
+
+
+def _differences(a, b) -> list[str]:
+    """The values two torch checkpoints differ in (NaN equal to NaN)."""
+    x, y = _tensors(a), _tensors(b)
+
+    def same(u, v) -> bool:
+        u, v = np.asarray(u), np.asarray(v)
+        return u.shape == v.shape and np.array_equal(u, v, equal_nan=u.dtype.kind == v.dtype.kind == "f")
+
+    return [k for k in sorted(set(x) | set(y)) if k not in x or k not in y or not same(x[k], y[k])]
+
+
+DQN_SMOKE = {"hidden": [16], "warmup": 16, "batch_size": 16, "buffer_size": 300}
+
+
+@pytest.mark.parametrize("settings", [
+    {"world": "windy5", "random_start": True, "max_steps": 40, "dqn": dict(DQN_SMOKE, n_step=3)},
+    {"world": "grid4", "robot": "ssmr", "max_steps": 40, "dqn": dict(DQN_SMOKE, prioritized=True, n_step=3)},
+    {"env": "CartPole-v1", "max_steps": 40, "dqn": dict(DQN_SMOKE, prioritized=True, n_step=2)},   # observations
+])
+def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path, settings):
+    """The DQN's run checkpoint holds its weights, optimizer, counters, replay (the prioritized replay's
+    priorities, the n-step windows; the observation DQN's stored observations) and every generator, the
+    world's included: cut at a checkpoint and resumed, the run repeats the uninterrupted one bit for bit.
     """
-    cfg = {"world": "windy5", "algo": "dqn", "episodes": 12, "seed": 3, "random_start": True, "plot": False,
-           "dqn": {"hidden": [16], "warmup": 16, "batch_size": 16, "n_step": 3}}
-    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=4)
+    cfg = dict(settings, algo="dqn", episodes=10, seed=3, plot=False)
+    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=3)
 
-    class Killed(Exception):
-        pass
-
-    def kill_at_10(rec):
-        if rec["episode"] == 10:
-            raise Killed                    # the checkpoint is at 8
+    def kill_at_8(rec):
+        if rec["episode"] == 8:
+            raise Killed                    # the checkpoint is at 6
 
     with pytest.raises(Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_10,
-                     checkpoint_every=4)
+        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_8,
+                     checkpoint_every=3)
+    saved = _tensors(tmp_path / "cut" / "checkpoint.pt")
+    assert any(k.startswith("/replay/") for k in saved) and ("/store/data" in saved) == ("env" in settings)
     summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                 checkpoint_every=4)
+                                 checkpoint_every=3)
     a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    keys = ("episode", "steps", "return", "success", "epsilon", "greedy_steps", "start", "loss")
-    assert [[r[k] for k in keys] for r in b] == [[r[k] for k in keys] for r in a]
-    assert summary["resumed_from"] == 8 and summary["episodes"] == 12
+    clock = ("wall_time_s", "time")
+    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
+        [{k: v for k, v in r.items() if k not in clock} for r in a]
+    assert summary["resumed_from"] == 6 and summary["episodes"] == 10 and summary["updates"] > 0
+    for name in ("policy.pt", "checkpoint.pt"):         # weights, optimizer, replay, generators
+        assert _differences(tmp_path / "straight" / name, tmp_path / "cut" / name) == [], name
     with pytest.raises(ConfigError, match="no checkpoint.pt there"):
         run_training(make_config(cfg, {"run_dir": str(tmp_path / "none"), "episodes": 2}), resume=True)
+
+
+def test_gridnav_train_dqn_resumed_after_sigkill_is_the_uninterrupted_run(tmp_path):
+    out = tmp_path / "run"
+    settings = ["--world", "grid4", "--max-steps", "30", "--algo", "dqn", "--seed", "5", "--dqn", "warmup=16",
+                "--no-plot"]
+    argv = [sys.executable, "-m", "gridnav_ros", "train", *settings, "--episodes", "100000", "--out", str(out),
+            "--no-progress", "--checkpoint-every", "5"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    jsonl = out / "episodes.jsonl"
+    end = time.monotonic() + 120
+    # killed once a checkpoint is written and the run has gone on past it
+    while proc.poll() is None and time.monotonic() < end and not (
+            (out / "checkpoint.pt").exists() and jsonl.exists() and len(jsonl.read_text().splitlines()) > 7):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    assert proc.returncode == -signal.SIGKILL, "the run ended before it could be killed"
+    total = len(read_records(jsonl)) + 3
+    resumed = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--episodes",
+                              str(total), "--no-progress", "--json"], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert json.loads(resumed.stdout.strip().splitlines()[-1])["resumed_from"] % 5 == 0
+    cfg = make_config(json.loads((out / "config.json").read_text()),
+                      {"run_dir": str(tmp_path / "straight"), "episodes": total})
+    run_training(cfg, checkpoint_every=5)
+    clock = ("wall_time_s", "time")
+    a, b = (read_records(p / "episodes.jsonl") for p in (tmp_path / "straight", out))
+    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
+        [{k: v for k, v in r.items() if k not in clock} for r in a]
+    assert _differences(tmp_path / "straight" / "policy.pt", out / "policy.pt") == []
 
 
 def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path, monkeypatch):

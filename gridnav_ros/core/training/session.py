@@ -28,13 +28,13 @@ skid-steer grid, Gymnasium environments, arenas), then owns the run folder:
   (the greedy policy in fresh environments, where no exact model scores it), the summary, the
   policy file and ``curves.png``.
 
-Checkpoints.  A run in one world whose generator can be saved (the grid worlds) resumes *exactly*:
-the checkpoint holds the learner's whole state and the generator state the next episode's reset
-draws from, so the resumed run repeats the uninterrupted one episode for episode.  Elsewhere
-(Gymnasium environments, arenas: their inner state is not saved) a resumed run is a *continuation*:
-the agent as it was, in environments seeded anew from the seed and the episodes done (arena ``k``:
-``[seed, done, k]``; Gymnasium environment ``k``: ``seed + 1000 · done + k``), the replay of the
-observation DQNs refilled.
+Checkpoints.  A run in one world whose generator can be saved (the grid worlds, a Gymnasium environment's
+``np_random``) resumes *exactly*: the checkpoint holds the learner's whole state and the generator state
+the next episode's reset draws from, so the resumed run repeats the uninterrupted one episode for
+episode.  With K > 1 environments (arenas, the policy agents' Gymnasium environments) the others are
+mid-episode at a checkpoint and their inner state is not saved: a resumed run is a *continuation*, the
+agent as it was in environments seeded anew from the seed and the episodes done (arena ``k``: ``[seed,
+done, k]``; Gymnasium environment ``k``: ``seed + 1000 · done + k``).
 """
 
 from __future__ import annotations
@@ -66,43 +66,33 @@ class _Checkpoints:
     def __init__(self, run_dir: Path | None, agent, pool) -> None:
         self.agent, self.pool = agent, pool
         self.path = None if run_dir is None or agent is None else run_dir / ckpt.checkpoint_name(agent)
-        # exact: a world's generator saved beside the learner (grid worlds); else a continuation
+        # exact: a world's generator saved beside the learner (grid worlds, Gymnasium environments); else a
+        # continuation
         self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and ckpt.resumable(agent))
 
     def save(self, done: int) -> None:
         """Write the checkpoint after ``done`` episodes (atomic: a failed write keeps the last one)."""
         try:
-            self._save(done)
+            ckpt.save_checkpoint(self.path, self.agent, self.pool.began[0] if self.exact else None, done)
         except OSError as exc:          # a full disk, a quota, an I/O error
             raise ConfigError(f"cannot write the checkpoint {str(self.path)!r}: {exc.strerror or exc} (one written "
                               "before is kept whole)") from None
-
-    def _save(self, done: int) -> None:
-        if self.exact:
-            ckpt.save_checkpoint(self.path, self.agent, self.pool.began[0], done)
-        elif hasattr(self.agent, "next_episode"):
-            self.agent.next_episode = done
-            self.agent.save(self.path)
-        else:
-            ckpt.save_checkpoint(self.path, self.agent, None, done)
 
     def load(self, seed: int) -> int:
         """Restore the agent (and the pool: exactly, or seeded anew); the episodes done."""
         if not self.path.is_file():
             raise ConfigError(f"--resume {str(self.path.parent)!r}: no {self.path.name} there (checkpoints are "
                               "written every --checkpoint-every episodes)")
-        if self.exact:
-            done, world_rng = ckpt.load_checkpoint(self.path, self.agent)
-            if world_rng is None:
-                raise ConfigError(f"checkpoint {str(self.path)!r} holds no world generator to resume exactly")
-            ckpt.set_generator_state(self.pool.worlds[0].np_random, world_rng)
+        done, world_rng = ckpt.load_checkpoint(self.path, self.agent)
+        if not self.exact:
+            self.pool.reseed(self.pool.resume_seed(seed, done))
             return done
-        if hasattr(self.agent, "next_episode"):
-            self.agent.load(self.path)
-            done = int(self.agent.next_episode)
-        else:
-            done, _ = ckpt.load_checkpoint(self.path, self.agent)
-        self.pool.reseed(self.pool.resume_seed(seed, done))
+        if world_rng is None:
+            raise ConfigError(f"checkpoint {str(self.path)!r} holds no world generator to resume exactly")
+        world = self.pool.worlds[0]
+        ckpt.set_generator_state(world.np_random, world_rng)
+        if hasattr(world, "reseed"):
+            world.reseed(None)                  # a Gymnasium environment: its next reset draws from that state
         return done
 
 

@@ -155,8 +155,15 @@ class GymWorld:
         act_space.seed(seed)
 
     def reseed(self, seed: int | None) -> None:
-        """The next reset seeds the environment with ``seed`` (as its first one did)."""
+        """The next reset seeds the environment with ``seed`` (as its first one did; None: it draws from
+        :attr:`np_random` as it is, a resumed run's restored generator).
+        """
         self._seed = seed
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The generator the environment's unseeded resets draw from (Gymnasium's ``np_random``)."""
+        return self.env.unwrapped.np_random
 
     @property
     def vector(self) -> bool:

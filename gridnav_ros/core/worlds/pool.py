@@ -94,8 +94,6 @@ class WorldPool:
         #: (None for worlds without one): a checkpoint between episodes saves these, and a resumed run
         #: restores them and resets, drawing the same starts as the uninterrupted run
         self.began: list[dict | None] = [None] * self.num_envs
-        self._rngs = [getattr(w, "np_random", None) for w in self.worlds]
-        self._rngs = [g if isinstance(g, np.random.Generator) else None for g in self._rngs]
 
     @property
     def world(self):
@@ -109,12 +107,17 @@ class WorldPool:
             return np.asarray(obs, dtype=np.int64)
         return np.stack(obs).astype(np.float32, copy=False)
 
+    def _generator(self, k: int) -> np.random.Generator | None:
+        """World ``k``'s generator, looked up each time (a Gymnasium environment's seeded reset replaces it)."""
+        g = getattr(self.worlds[k], "np_random", None)
+        return g if isinstance(g, np.random.Generator) else None
+
     @property
     def generators_saved(self) -> bool:
-        """Whether every world's generator can be saved and restored (:attr:`began`): grid worlds yes,
-        Gymnasium environments no (their generators live inside them).
+        """Whether every world's generator can be saved and restored (:attr:`began`): the grid worlds' and
+        the Gymnasium environments' (``np_random``).
         """
-        return all(g is not None for g in self._rngs)
+        return all(self._generator(k) is not None for k in range(self.num_envs))
 
     def resume_seed(self, seed: int, done: int) -> int:
         """The seed a resumed run's worlds start from when their generators were not saved."""
@@ -126,7 +129,7 @@ class WorldPool:
             w.reseed(int(seed) + k)
 
     def _mark(self, k: int) -> None:
-        g = self._rngs[k]
+        g = self._generator(k)
         if g is not None:
             self.began[k] = g.bit_generator.state
 
