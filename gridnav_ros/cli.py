@@ -211,7 +211,7 @@ def format_summary(s: dict[str, Any]) -> str:
 
 
 #: Settings that change only what a run writes, not what it learns: a resumed run may change them.
-_OUTPUT_ONLY = ("tensorboard", "plot")
+_OUTPUT_ONLY = ("tensorboard", "plot", "save_replay")
 
 
 def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):

@@ -184,6 +184,26 @@ def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path, settings):
         run_training(make_config(cfg, {"run_dir": str(tmp_path / "none"), "episodes": 2}), resume=True)
 
 
+def test_a_dqn_checkpoint_without_its_replay_resumes_and_says_it_refills(tmp_path, capsys):
+    from gridnav_ros.cli import main
+
+    out = tmp_path / "run"
+    args = ["--no-progress", "--no-plot", "--json", "--checkpoint-every", "4"]
+    assert main(["train", "--world", "grid4", "--algo", "dqn", "--episodes", "8", "--out", str(out),
+                 "--no-save-replay", "--dqn", "warmup=16", *args]) == 0
+    capsys.readouterr()
+    saved = _tensors(out / "checkpoint.pt")
+    assert not any(k.startswith("/replay") for k in saved) and saved["/episodes_done"] == 8
+    assert main(["train", "--resume", str(out), "--episodes", "12", *args]) == 0
+    captured = capsys.readouterr()
+    notes = [line for line in captured.err.splitlines() if "replay" in line]
+    assert notes == [f"gridnav: note: checkpoint {str(out / 'checkpoint.pt')!r} holds no replay buffer "
+                     "(save_replay false): the resumed run refills it"]
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert summary["resumed_from"] == 8 and summary["buffer"] == summary["env_steps"] - saved["/counters/env_steps"]
+    assert not any(k.startswith("/replay") for k in _tensors(out / "checkpoint.pt"))
+
+
 def test_gridnav_train_dqn_resumed_after_sigkill_is_the_uninterrupted_run(tmp_path):
     out = tmp_path / "run"
     settings = ["--world", "grid4", "--max-steps", "30", "--algo", "dqn", "--seed", "5", "--dqn", "warmup=16",

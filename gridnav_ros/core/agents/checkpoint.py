@@ -21,8 +21,9 @@ episodes done, and the states of the agent's and the world's generators (as
 JSON; the world's is the state the next episode's reset draws from).  A run resumed
 from it continues exactly as the uninterrupted run would have: same seed, same
 episode curve.  The other agents write their own (``save_run_checkpoint``): the same
-contents in their formats.  ``world_rng`` may be None (a world whose generator cannot
-be saved, such as a Gymnasium environment's): the run then resumes as a continuation.
+contents in their formats (a DQN's replay buffer included, unless its ``save_replay`` is off).
+``world_rng`` may be None (K > 1 environments, whose episodes a checkpoint cuts): the run then
+resumes as a continuation.
 """
 
 from __future__ import annotations

@@ -145,6 +145,8 @@ class TrainConfig:
                                   unset="a new one, <out>/<world>-<algo>-s<seed>-<time>")
     plot: bool = setting(True, "bool", "write curves.png (no: skips matplotlib, most of a short run's time)",
                          flag="--no-plot", group="output")
+    save_replay: bool = setting(True, "bool", "DQN checkpoints hold the replay buffer (no: smaller checkpoints; "
+                                "a resumed run refills its replay)", flag="--no-save-replay", group="output")
     tensorboard: str | None = setting(None, "str", "also write TensorBoard scalars (rollout/ep_rew_mean, "
                                       "train/loss, ...) to DIR/<run folder name> (docs/tensorboard.md)",
                                       unset="none", group="output", metavar="DIR")

@@ -29,12 +29,13 @@ skid-steer grid, Gymnasium environments, arenas), then owns the run folder:
   policy file and ``curves.png``.
 
 Checkpoints.  A run in one world whose generator can be saved (the grid worlds, a Gymnasium environment's
-``np_random``) resumes *exactly*: the checkpoint holds the learner's whole state and the generator state
-the next episode's reset draws from, so the resumed run repeats the uninterrupted one episode for
-episode.  With K > 1 environments (arenas, the policy agents' Gymnasium environments) the others are
-mid-episode at a checkpoint and their inner state is not saved: a resumed run is a *continuation*, the
-agent as it was in environments seeded anew from the seed and the episodes done (arena ``k``: ``[seed,
-done, k]``; Gymnasium environment ``k``: ``seed + 1000 · done + k``).
+``np_random``) resumes *exactly*: the checkpoint holds the learner's whole state (a DQN's replay buffer
+too, unless ``save_replay`` is off) and the generator state the next episode's reset draws from, so the
+resumed run repeats the uninterrupted one episode for episode.  With K > 1 environments (arenas, the
+policy agents' Gymnasium environments) the others are mid-episode at a checkpoint and their inner state
+is not saved: a resumed run is a *continuation*, the agent as it was (replay included) in environments
+seeded anew from the seed and the episodes done (arena ``k``: ``[seed, done, k]``; Gymnasium environment
+``k``: ``seed + 1000 · done + k``); steps the cut episodes left in n-step windows are stored as truncated.
 """
 
 from __future__ import annotations
@@ -63,12 +64,14 @@ CHECKPOINT_MIN_S = 5.0
 class _Checkpoints:
     """Writes and reads a run's checkpoint: exact (a world's generator saved with it) or a continuation."""
 
-    def __init__(self, run_dir: Path | None, agent, pool) -> None:
+    def __init__(self, run_dir: Path | None, agent, pool, replay: bool = True) -> None:
         self.agent, self.pool = agent, pool
         self.path = None if run_dir is None or agent is None else run_dir / ckpt.checkpoint_name(agent)
         # exact: a world's generator saved beside the learner (grid worlds, Gymnasium environments); else a
         # continuation
         self.exact = bool(pool.num_envs == 1 and getattr(pool, "generators_saved", False) and ckpt.resumable(agent))
+        if hasattr(agent, "save_replay"):
+            agent.save_replay = replay          # a DQN's checkpoints hold its replay buffer (save_replay)
 
     def save(self, done: int) -> None:
         """Write the checkpoint after ``done`` episodes (atomic: a failed write keeps the last one)."""
@@ -130,7 +133,7 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
             raise ConfigError(f"{cfg.algo} in {parts.name!r} draws uniform actions and keeps no state: nothing to "
                               "resume (run it again with the episodes you want)")
         run_dir = Path(cfg.run_dir)
-        checkpoints = _Checkpoints(run_dir, agent, pool)
+        checkpoints = _Checkpoints(run_dir, agent, pool, cfg.save_replay)
         done = checkpoints.load(cfg.seed)
         kept = functools.partial(kept_records, run_dir / "episodes.jsonl", done)    # streamed, for each use
         stats = RunSummary.of_records(kept(), cfg.window)
@@ -148,7 +151,7 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", parts.name, cfg.algo,
                                                                         cfg.seed)
         logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
-        checkpoints = _Checkpoints(run_dir, agent, pool)
+        checkpoints = _Checkpoints(run_dir, agent, pool, cfg.save_replay)
     else:
         checkpoints = _Checkpoints(None, agent, pool)
     optimal = scorer.optimal_steps if scorer else None

@@ -76,6 +76,7 @@ class DQNAgent:
         if world is not None and int(world.n_states) != self.n_states:
             raise ConfigError(f"the world has {world.n_states} states, the agent was asked for {n_states}")
         configure_torch(self.config.threads, self.config.deterministic)
+        self.save_replay = True     # run checkpoints hold the replay buffer (a run's save_replay setting)
         self._build()
 
     # ------------------------------------------------------------- building
@@ -309,11 +310,11 @@ class DQNAgent:
     CHECKPOINT = "checkpoint.pt"
 
     def save_run_checkpoint(self, path: str | Path, world_rng: dict | None, episodes_done: int) -> None:
-        """Write :meth:`checkpoint` with the replay (its n-step windows included), the last loss, the
-        episodes done and the world generator's state (atomic): a run resumed from it goes on exactly
-        as the uninterrupted one.
+        """Write :meth:`checkpoint` with the replay (its n-step windows included; not where
+        :attr:`save_replay` is off), the last loss, the episodes done and the world generator's state
+        (atomic): a run resumed from it goes on exactly as the uninterrupted one.
         """
-        state = self.checkpoint(include_replay=True)
+        state = self.checkpoint(include_replay=self.save_replay)
         state.update(episodes_done=int(episodes_done), last_loss=float(self.last_loss))
         if world_rng is not None:
             state["world_rng"] = json.dumps(world_rng)
@@ -321,11 +322,17 @@ class DQNAgent:
             torch.save(state, fh)
 
     def load_run_checkpoint(self, path: str | Path) -> tuple[int, dict | None]:
-        """Restore a :meth:`save_run_checkpoint` file; ``(episodes done, the world generator's state)``."""
+        """Restore a :meth:`save_run_checkpoint` file; ``(episodes done, the world generator's state)``.
+
+        One without a replay buffer leaves it empty (one line on stderr says so): the resumed run refills it.
+        """
         state = read_checkpoint(path)
-        if "episodes_done" not in state or "replay" not in state:
+        if "episodes_done" not in state:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
         self.load_state(state, source=str(path))
+        if "replay" not in state:
+            print(f"gridnav: note: checkpoint {str(path)!r} holds no replay buffer (save_replay false): the resumed "
+                  "run refills it", file=sys.stderr)
         self.last_loss = float(state.get("last_loss", float("nan")))
         world_rng = json.loads(state["world_rng"]) if "world_rng" in state else None
         return int(state["episodes_done"]), world_rng
