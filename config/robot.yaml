@@ -21,6 +21,10 @@
     heading_bins: 8
     control_period: 0.5      # seconds per cell / per heading bin: the nominal speeds
     stepping: realtime       # a robot moves by itself: no lock-step
+    # the cells the agent learns on and the trainer scores (a start or goal given here is one of them):
+    cell_size: 0.0           # agent cells in metres over /map (e.g. 0.25 over a 0.05 m SLAM map); 0: the map's
+    robot_radius: 0.0        # inflate obstacles by the robot's radius (metres)
+    unknown_blocked: true    # never drive into unknown (-1) cells
 
 agent_node:
   ros__parameters:
@@ -32,9 +36,6 @@ agent_node:
     pose_topic: odom         # with TF (a real ROS 2 install) /odom is transformed map <- odom;
     pose_type: auto          # without TF give a map-frame pose: pose_topic:=amcl_pose
     map_frame: map
-    cell_size: 0.0           # agent cells in metres over /map (e.g. 0.25 over a 0.05 m SLAM map); 0: the map's
-    robot_radius: 0.0        # inflate obstacles by the robot's radius (metres)
-    unknown_blocked: true    # never drive into unknown (-1) cells
     max_linear_speed: 0.22   # the base's limits (TurtleBot3 Burger): moves slow down to these
     max_angular_speed: 2.84
     max_linear_accel: 0.0    # 0: no acceleration limit

@@ -170,6 +170,9 @@ def test_cli_trains_the_skid_steer_world_from_a_ros_file(tmp_path, capsys):
     ("sim_node:\n  ros__parameters:\n    random_start: 5\n", "random_start=5 must be true or false"),
     ("agent_node:\n  ros__parameters:\n    seed: 2\nsim_node:\n  ros__parameters:\n    seed: 3\n",
      "disagree on seed"),
+    ("agent_node:\n  ros__parameters:\n    cell_size: 0.2\n",         # the trainer would score other cells
+     "agent_node has cell_size=0.2, trainer_node 0.0: the trainer scores the cells the agent learns on; set it "
+     "under /**"),
     ("agent_node:\n  ros__parameters: 5\n", "must hold only a ros__parameters mapping"),
     ("other_node:\n  ros__parameters:\n    a: 1\n", "unknown node 'other_node'"),
 ])

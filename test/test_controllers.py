@@ -326,10 +326,10 @@ def _trainer(tmp_path, port, now=0.0, **overrides):
     return TrainerController(p, trainer_setup(p), port, now)
 
 
-def _raw(episode, steps=6, success=True):
-    rec = EpisodeRecord(episode, steps, 1.0, success, 0, 0.5, 0.01, greedy_steps=6, greedy_optimal=True,
-                        end=EpisodeEnd.GOAL, sim_time_s=float(steps), start={"cell": [0, 0]}, time=1.0,
-                        extra={"algorithm": "q_learning", "world": "grid4", "seed": 1})
+def _raw(episode, steps=6, success=True, start=(0, 0), greedy=6, **extra):
+    rec = EpisodeRecord(episode, steps, 1.0, success, 0, 0.5, 0.01, greedy_steps=greedy, greedy_optimal=True,
+                        end=EpisodeEnd.GOAL, sim_time_s=float(steps), start={"cell": list(start)}, time=1.0,
+                        extra={"algorithm": "q_learning", "world": "grid4", "seed": 1, **extra})
     return json.dumps(rec.to_dict())
 
 
@@ -398,6 +398,47 @@ def test_trainer_copies_a_policy_saved_elsewhere(tmp_path):
     copied = tmp_path / "run" / "q_table.npz"
     assert copied.read_bytes() == b"policy"
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["policy"] == str(copied.resolve())
+
+
+#: A maze in agent cells; the map served is 0.04 m (5 x 5 map cells per agent cell of 0.2 m), with no start
+#: or goal of its own.  Agent-cell optima, counted by hand: (1, 1) -> (4, 4) 6 moves, (4, 4) -> (1, 4) 9.
+COARSE = ["######", "#....#", "#.##.#", "#...##", "##...#", "######"]
+
+
+def _fine_map(tmp_path):
+    cells = np.array([[0 if ch == "#" else 254 for ch in row] for row in COARSE], dtype=np.uint8)
+    fine = cells.repeat(5, axis=0).repeat(5, axis=1)
+    (tmp_path / "fine.pgm").write_bytes(f"P5\n{fine.shape[1]} {fine.shape[0]}\n255\n".encode() + fine.tobytes())
+    path = tmp_path / "fine.yaml"
+    path.write_text("image: fine.pgm\nresolution: 0.04\norigin: [-1.0, 0.5, 0.0]\n")
+    return path
+
+
+def test_trainer_scores_each_goal_driven_on_the_agents_coarse_cells(tmp_path):
+    """start/goal and cell_size as the agent reads them; records for two goals, and one from another grid."""
+    fine = str(_fine_map(tmp_path))
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, world=fine, cell_size=0.2, start=[1, 1], goal=[4, 4], episodes=5)
+    assert t.optimal_steps == 6                                        # not the 0.04 m map's optimum
+    for i, (start, goal) in enumerate([((1, 1), [4, 4]), ((4, 4), [1, 4]), ((1, 4), [4, 4]),
+                                       ((9, 9), [4, 4]), ((4, 4), [1, 4])]):
+        t.on_result(_raw(i + 1, start=start, goal=goal, optimal_steps=42, greedy=10), 1.0 + i)
+    assert [s["goal"] for s in port.stats] == [[4, 4], [1, 4], [4, 4], [4, 4], [1, 4]]
+    assert [s["optimal_steps"] for s in port.stats] == [6, 9, 9, 42, 9]     # (9, 9): not a cell here
+    assert len(port.said("cannot place episode 4's start", "warning")) == 1
+    t.on_finish_answer(True, "")
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert (summary["goal"], summary["optimal_steps"], summary["greedy_gap"]) == ([1, 4], 9, 1)
+    assert summary["goals"] == [{"goal": [4, 4], "episodes": 3}, {"goal": [1, 4], "episodes": 2}]
+    # the map names no start or goal, and neither does the trainer: each record's own are used
+    port = FakeTrainerPort()
+    t = _trainer(tmp_path, port, world=fine, cell_size=0.2, run_dir=str(tmp_path / "run2"))
+    assert t.optimal_steps is None
+    t.on_result(_raw(1, start=(4, 4), goal=[1, 4]), 1.0)
+    assert port.stats[0]["optimal_steps"] == 9 and not port.said("cannot place")
+    # start and goal read as cells of the 0.04 m map: refused, saying what the trainer needs
+    with pytest.raises(ConfigError, match=r"inside an obstacle: start and goal are cells .*cell_size, robot_radius"):
+        _trainer(tmp_path, FakeTrainerPort(), world=fine, start=[1, 1], goal=[4, 4], run_dir=str(tmp_path / "r3"))
 
 
 def test_trainer_setup_refuses_a_run_folder_that_cannot_be(tmp_path):

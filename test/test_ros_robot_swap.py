@@ -233,3 +233,70 @@ def test_drive_to_start_trains_unattended_on_coarse_cells_over_a_fine_map(tmp_pa
     assert "/map 25x25 at 0.04 m: agent grid 5x5 of 0.2 m cells" in agent.stderr
     assert recs[-1]["optimal_steps"] == 8 and sum(r["success"] for r in recs) >= 8
     assert np.load(tmp_path / "learned.npz", allow_pickle=False)["Q"].shape == (25, 4)
+
+
+def _goal(cell, rows):
+    goal = PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x = ORIGIN[0] + (cell[1] + 0.5) * RES
+    goal.pose.position.y = ORIGIN[1] + (rows - 1 - cell[0] + 0.5) * RES
+    goal.pose.orientation.w = 1.0
+    return goal
+
+
+@pytest.mark.slow
+def test_the_trainer_scores_alternating_goals_on_the_agents_coarse_cells(tmp_path):
+    """A 0.04 m map, agent cells of 0.2 m; cell_size, start and goal under /** (config/robot.yaml's layout);
+    a user sends goals A, B, A, B: every record and the summary carry the goal driven and its optimum in
+    agent cells, the trainer's own figure equal to the agent's.
+    """
+    from gridnav_ros.core.worlds.grid import GridMap, parse_map, save_map_server
+    from gridnav_ros.core.worlds.registry import make_world
+
+    rows = ["######", "#S...#", "#.##.#", "#...##", "##..G#", "######"]
+    map_file = tmp_path / "m6.txt"
+    map_file.write_text("\n".join(rows) + "\n")
+    fine = parse_map(rows).cells.repeat(5, axis=0).repeat(5, axis=1)     # what the stand-in serves on /map
+    save_map_server(GridMap(fine, (7, 7), (22, 22), resolution=RES / 5, origin=ORIGIN), tmp_path / "fine.yaml")
+    world, run, goals = str(tmp_path / "fine.yaml"), tmp_path / "run", [(4, 4), (1, 4), (4, 4), (1, 4)]
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": world, "cell_size": RES, "start": [1, 1], "goal": [4, 4], "episodes": len(goals),
+                "control_period": 0.25, "use_sim_time": True},
+        "agent_node": {"mode": "train", "algorithm": "dyna_q", "planning_steps": 30, "max_steps": 60,
+                       "policy_out": str(tmp_path / "learned.npz")},
+        "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        stats = probe.subscribe(String, "/episode_stats", qos.STATS)
+        goal_pub = probe.node.create_publisher(PoseStamped, "/goal_pose", qos.LATCHED)
+        robot = _standin(map_file, env, "--upsample", "5", "--no-goal")
+        nodes = [NodeProcess.node(n, env, REPO / "config" / "robot.yaml", ["--params-file", str(pfile)], cwd=REPO)
+                 for n in ("agent_node", "trainer_node")]
+        probe.watch += [robot, *nodes]
+        try:
+            probe.wait_for(lambda: probe.node.count_publishers("/cmd_vel") > 0
+                           and goal_pub.get_subscription_count() > 0, "agent_node's endpoints")
+            for i, cell in enumerate(goals):          # the next goal once the last one's episode is over
+                goal_pub.publish(_goal(cell, len(rows)))
+                probe.wait_for(lambda: len(stats) > i, f"episode {i + 1}", timeout=120)
+            probe.watch.remove(nodes[1])
+            probe.wait_for(lambda: not nodes[1].running(), "the trainer to finish")
+        finally:
+            codes = (nodes[0].stop(), robot.stop(), nodes[1].stop())
+            probe.close()
+    assert codes == (0, 0, 0), (nodes[1].stderr[-2000:], nodes[0].stderr[-3000:])
+    recs = [json.loads(m.data) for m in stats]
+    assert [tuple(r["goal"]) for r in recs] == goals
+    optima = []
+    for r in recs:
+        coarse = make_world(world, cell_size=RES, start=(1, 1), goal=tuple(r["goal"]))
+        optima.append(coarse.optimal_steps(coarse.state_of(tuple(r["start"]["cell"]))))
+    assert [r["optimal_steps"] for r in recs] == optima == [json.loads(m.data)["optimal_steps"] for m in results]
+    summary = json.loads((run / "summary.json").read_text())
+    assert (summary["goal"], summary["optimal_steps"]) == (list(goals[-1]), optima[-1])
+    greedy = recs[-1]["greedy_steps"]
+    assert summary["greedy_gap"] == (None if greedy is None else greedy - optima[-1])
+    assert summary["goals"] == [{"goal": [4, 4], "episodes": 2}, {"goal": [1, 4], "episodes": 2}]
+

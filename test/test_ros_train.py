@@ -70,7 +70,9 @@ def test_launcher_reproduces_headless_frozenlake(tmp_path):
     assert len(csv_rows) == 13 and csv_rows[0].startswith("episode,steps,return")
     summary = json.loads((run / "summary.json").read_text())
     assert summary["episodes"] == 12 and summary["transport"] == "ros"
-    assert summary["optimal_steps"] == 6
+    # the last episode's figures, both from its (random) start: a gap that compares like with like
+    last = lines[-1]
+    assert (summary["optimal_steps"], summary["greedy_steps"]) == (last["optimal_steps"], last["greedy_steps"])
     assert summary["policy"] == str((run / "q_table.npz").resolve()) and (run / "q_table.npz").is_file()
     assert (run / "config.json").is_file()
     assert (run / "curves.png").is_file() == HAS_MPL

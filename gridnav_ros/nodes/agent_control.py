@@ -391,6 +391,7 @@ class AgentController:
         rec = self.runner.result()
         start = self.runner.start_state
         rec.start = describe_state(self.world, start)
+        rec.extra["goal"] = [int(v) for v in self.world.grid.goal]      # the one driven (goals may alternate)
         last = self.episode + 1 >= self.p["episodes"]
         view_due = self.view.due(now, last)
         Q = self.agent.q_values() if self.scorer is not None or view_due else None

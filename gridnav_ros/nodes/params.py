@@ -124,6 +124,19 @@ def _world_specs() -> list[ParamSpec]:
     ]
 
 
+def _cell_specs() -> list[ParamSpec]:
+    """The agent's cells over /map: the world it learns on, which the trainer scores (both read them)."""
+    return [
+        _spec("cell_size", 0.0, "float", "metres per agent cell: /map downsampled to coarse cells "
+              "(a whole multiple of its resolution; realtime only); 0: the map's own cells",
+              minimum=0.0, train="cell_size"),
+        _spec("robot_radius", 0.0, "float", "metres: an agent cell is blocked when an obstacle lies "
+              "within this of its area (costmap-style inflation)", minimum=0.0, train="robot_radius"),
+        _spec("unknown_blocked", True, "bool", "unknown (-1) map cells are obstacles",
+              train="unknown_blocked"),
+    ]
+
+
 def _robot_specs() -> list[ParamSpec]:
     return [
         _spec("robot", "holonomic", "str", "robot model: holonomic (Twist linear.x/linear.y, one "
@@ -317,13 +330,7 @@ def agent_specs() -> list[ParamSpec]:
               "greedily without learning", choices=("train", "eval")),
         _spec("use_world", True, "bool", "take holes, cliffs, noise, reward and step limit from "
               "parameter world when its walls match /map (an OccupancyGrid cannot carry them)"),
-        _spec("cell_size", 0.0, "float", "metres per agent cell: /map downsampled to coarse cells "
-              "(a whole multiple of its resolution; realtime only); 0: the map's own cells",
-              minimum=0.0, train="cell_size"),
-        _spec("robot_radius", 0.0, "float", "metres: an agent cell is blocked when an obstacle lies "
-              "within this of its area (costmap-style inflation)", minimum=0.0, train="robot_radius"),
-        _spec("unknown_blocked", True, "bool", "unknown (-1) map cells are obstacles",
-              train="unknown_blocked"),
+    ] + _cell_specs() + [
         _spec("pose_topic", "odom", "str", "where the robot's pose comes from: nav_msgs/Odometry, "
               "geometry_msgs/PoseStamped or PoseWithCovarianceStamped (amcl_pose), the type its "
               "publishers have (pose_type auto)"),
@@ -389,7 +396,7 @@ def agent_specs() -> list[ParamSpec]:
 
 def trainer_specs() -> list[ParamSpec]:
     """Parameters of ``trainer_node``."""
-    return _world_specs() + [
+    return _world_specs() + _cell_specs() + [
         _spec("robot", "holonomic", "str", "robot model of the sim (for optimal_steps)",
               choices=ROBOTS, train="robot"),
         _spec("heading_bins", 8, "int", "ssmr: number of discrete headings", minimum=2,
@@ -568,6 +575,12 @@ def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str,
         except ConfigError as exc:
             raise ConfigError(f"{node}: {exc}") from None
         checked[node] = values
+    agent, trainer = checked["agent_node"], checked["trainer_node"]
+    scored = trainer["world"] and not is_arena_world(trainer["world"])      # on the trainer's copy of the world
+    for name in [s.name for s in _cell_specs()] if scored else []:
+        if agent[name] != trainer[name]:
+            raise ConfigError(f"agent_node has {name}={agent[name]!r}, trainer_node {trainer[name]!r}: the trainer "
+                              "scores the cells the agent learns on; set it under /**")
     return checked
 
 

@@ -37,6 +37,7 @@ Ending (``exit_code`` once ``done``):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -46,7 +47,8 @@ from typing import Any, Protocol
 
 from ..core.training.arena import SurvivalTally
 from ..core.base.files import atomic_copy
-from ..core.base.errors import ConfigError
+from ..core.base.errors import ConfigError, MissingEndpoint
+from ..core.training.config import TrainConfig
 from ..core.training.factory import build_world
 from ..core.records.metrics import EpisodeRecord, RunSummary
 from ..core.records.runlog import CSV_FIELDS, RunLogger, check_run_dir, default_run_dir, dumps, kept_records
@@ -83,14 +85,20 @@ class TrainerPort(Protocol):
 
 @dataclass(frozen=True)
 class TrainerSetup:
-    """What the trainer needs before it starts: its run folder (created) and its copy of the world."""
+    """What the trainer needs before it starts: its run folder (created) and its copy of the world.
+
+    ``config`` builds that world (:func:`~gridnav_ros.core.training.factory.build_world`, as the agent's
+    model does, coarse cells included); ``world`` is None where its map names no start or goal (built
+    from the first record's then) or where there is no world to copy (``config`` None).
+    """
 
     run_dir: Path
     world: Any = None
+    config: TrainConfig | None = None
 
     @property
     def optimal_steps(self) -> int | None:
-        """The optimum from the world's own start (the summary's figure)."""
+        """The optimum from the world's own start (the summary's figure before any record)."""
         return self.world.optimal_steps() if self.world is not None else None
 
 
@@ -98,8 +106,17 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
     from .params import is_arena_world, train_config
 
-    arena = is_arena_world(params["world"])
-    world = build_world(train_config(params)) if params["world"] and not arena else None
+    cfg = train_config(params) if params["world"] and not is_arena_world(params["world"]) else None
+    try:
+        world = build_world(cfg) if cfg is not None else None
+    except MissingEndpoint:
+        world = None            # each record names where it began and its goal
+    except ConfigError as exc:
+        if not (cfg.start or cfg.goal):
+            raise
+        raise ConfigError(f"{exc}: start and goal are cells of the grid the agent learns on (cell_size "
+                          f"{cfg.cell_size or 0:g}): give trainer_node the agent's cell_size, robot_radius and "
+                          "unknown_blocked (under /**)") from None
     run_dir = Path(params["run_dir"]) if params["run_dir"] else default_run_dir(
         params["out"], params["world"] or "map", params["algorithm"], params["seed"])
     if not (params["resume"] and params["run_dir"]):
@@ -113,7 +130,7 @@ def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
                           f"{exc.strerror or exc}") from None
     if not run_dir.is_dir():
         raise ConfigError(f"the run folder {str(run_dir)!r} is not a folder")
-    return TrainerSetup(run_dir, world)
+    return TrainerSetup(run_dir, world, cfg)
 
 
 class TrainerController:
@@ -124,9 +141,13 @@ class TrainerController:
         self.port = port
         self.context = {"algorithm": params["algorithm"], "world": params["world"] or "map",
                         "seed": params["seed"]}
-        self.world = setup.world
+        self.config = setup.config
         self.optimal_steps = setup.optimal_steps
-        self._optimal_from: dict[int, int | None] = {}
+        self._worlds: dict[tuple[int, int] | None, Any] = {None: setup.world}     # by goal (None: the world's own)
+        if setup.world is not None:
+            self._worlds[tuple(setup.world.grid.goal)] = setup.world
+        self._optimal: dict[tuple[Any, int], int | None] = {}      # (goal, start state) -> the optimum
+        self._misfit_said = False
         self.run_dir = setup.run_dir
         self._open_log(math.inf if params["resume"] else None)
         if self.last_episode:
@@ -205,13 +226,23 @@ class TrainerController:
         self.stats = RunSummary.of_records(kept(), self.p["window"])
         self.survival = SurvivalTally(self.p["window"])
         self.sim_time = 0.0
+        self.last_optimal = None        # the summary's optimum: the last episode's
+        self.last_goal: tuple[int, int] | None = None
+        self.goals: dict[tuple[int, int], int] = {}       # the goals driven: episodes each
         for r in kept():
             if "mean_steps_window" in r:         # an arena episode (stats_record below)
                 self.survival.add(int(r["steps"]))
             self.sim_time += float(r.get("sim_time_s") or 0.0)
+            self.last_optimal = r.get("optimal_steps")
+            self._count_goal(_cell(r.get("goal")))
         self.last_episode = self.stats.episodes
         self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS,
                                 keep=kept() if last is not None else None)
+
+    def _count_goal(self, goal: tuple[int, int] | None) -> None:
+        self.last_goal = goal
+        if goal is not None:
+            self.goals[goal] = self.goals.get(goal, 0) + 1
 
     def stats_record(self, rec: EpisodeRecord) -> dict[str, Any]:
         """The /episode_stats object of one record (schema: docs/ros.md)."""
@@ -221,11 +252,14 @@ class TrainerController:
         d = rec.to_dict()
         out = {k: d[k] for k in ("episode", "steps", "return", "success", "collisions", "epsilon",
                                  "wall_time_s", "sim_time_s", "end", "start")}
+        self._count_goal(_cell(rec.extra.get("goal")))
+        if self.last_goal is not None:       # the goal the agent drove to (the user may alternate them)
+            out["goal"] = list(self.last_goal)
         out.update(self.stats.add(rec))
         if "step_cap" in rec.extra:          # the arena: survival in steps is the headline
             out["mean_steps_window"] = self.survival.add(rec.steps)
             self.context.update(obs=rec.extra.get("obs"), step_cap=rec.extra["step_cap"])
-        out["optimal_steps"] = self.optimal_from(rec)
+        out["optimal_steps"] = self.last_optimal = self.optimal_from(rec)
         out["greedy_steps"], out["greedy_optimal"] = rec.greedy_steps, rec.greedy_optimal
         out.update({k: v for k, v in self.context.items() if k not in ("obs", "step_cap")})
         if rec.extra.get("resumed_from") is not None:
@@ -236,21 +270,50 @@ class TrainerController:
         return out
 
     def optimal_from(self, rec: EpisodeRecord) -> int | None:
-        """The optimum from where ``rec``'s episode began, in the trainer's copy of the world.
+        """The optimum from where ``rec``'s episode began to its goal, in the trainer's copy of the world.
 
-        The agent's own figure where the trainer has no world, or the start is unknown.
+        The agent's own figure where the trainer has no world, or the record's cells are not in it.
         """
-        start = rec.start or {}
-        if self.world is None or "cell" not in start:
+        start = rec.start if isinstance(rec.start, dict) else {}
+        cell = _cell(start.get("cell"))
+        world = self.world_for(_cell(rec.extra.get("goal")), cell)
+        if world is None or cell is None:
             return rec.extra.get("optimal_steps", self.optimal_steps)
+        rows, cols = world.grid.shape
         try:
-            cell = tuple(start["cell"])
-            s = self.world.state_of(cell, start["heading"]) if "heading" in start else self.world.state_of(cell)
-        except (TypeError, ValueError, IndexError, KeyError):
+            if not (0 <= cell[0] < rows and 0 <= cell[1] < cols):
+                raise IndexError(f"not a cell of its {rows}x{cols} grid")
+            s = world.state_of(cell, int(start["heading"])) if "heading" in start else world.state_of(cell)
+        except (TypeError, ValueError, IndexError) as exc:
+            self._misfit(f"episode {rec.episode}'s start {start} ({exc})")
             return rec.extra.get("optimal_steps", self.optimal_steps)
-        if s not in self._optimal_from:
-            self._optimal_from[s] = self.world.optimal_steps(s)
-        return self._optimal_from[s]
+        key = (tuple(world.grid.goal), s)
+        if key not in self._optimal:
+            self._optimal[key] = world.optimal_steps(s)
+        return self._optimal[key]
+
+    def world_for(self, goal: tuple[int, int] | None, start: tuple[int, int] | None):
+        """The trainer's copy of the world with ``goal`` (None: the world's own), built as the agent's model is."""
+        if goal in self._worlds:
+            return self._worlds[goal]
+        world, base = None, self._worlds[None]
+        if self.config is not None:
+            own = self.config.start or (base.grid.start if base is not None else None)
+            own = tuple(own) if own is not None and tuple(own) != goal else start      # the world's, else rec's
+            try:
+                world = build_world(dataclasses.replace(self.config, start=own, goal=goal))
+            except ConfigError as exc:
+                self._misfit(f"the goal {goal} ({exc})")
+        self._worlds[goal] = world
+        return world
+
+    def _misfit(self, what: str) -> None:
+        """A record the trainer's copy of the world cannot place: its figure is the agent's (said once)."""
+        if not self._misfit_said:
+            self._misfit_said = True
+            self.port.log("warning", f"the trainer's copy of world {self.context['world']} cannot place {what}: "
+                                     "such records keep the agent's optimal_steps (do agent_node and trainer_node "
+                                     "share world and cell_size?)")
 
     def on_policy(self, text: str) -> None:
         """The agent's agent/policy announcement ``{"path", "episode"}``."""
@@ -317,13 +380,15 @@ class TrainerController:
             return None
         self.done = True
         self.exit_code = code
-        last = self.stats.last
-        summary = self.stats.result(optimal_steps=self.optimal_steps,
+        last = self.stats.last          # its greedy_steps and optimum: from where it began, to its goal
+        summary = self.stats.result(optimal_steps=self.last_optimal if last else self.optimal_steps,
                                     final_greedy_steps=last.greedy_steps if last else None,
                                     world=self.context["world"], algo=self.context["algorithm"],
                                     seed=self.context["seed"])
-        if summary["optimal_steps"] is None and last is not None:
-            summary["optimal_steps"] = last.extra.get("optimal_steps")
+        if self.last_goal is not None:
+            summary["goal"] = list(self.last_goal)
+        if len(self.goals) > 1:
+            summary["goals"] = [{"goal": list(g), "episodes": n} for g, n in self.goals.items()]
         summary.update(transport="ros", sim_time_s=self.sim_time, run_dir=str(self.run_dir),
                        policy=self.policy_path, interrupted=interrupted)
         if self.restarts:
@@ -336,6 +401,13 @@ class TrainerController:
         self.logger.finish(summary, plot=plot)
         self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
         return summary
+
+
+def _cell(value) -> tuple[int, int] | None:
+    """``[row, col]`` of a record as a cell; None if it is not one."""
+    if isinstance(value, (list, tuple)) and len(value) == 2 and all(type(v) is int for v in value):
+        return int(value[0]), int(value[1])
+    return None
 
 
 def _has_matplotlib() -> bool:

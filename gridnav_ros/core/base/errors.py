@@ -24,6 +24,10 @@ class ConfigError(ValueError):
     """Bad user input: the message names the bad value in one line."""
 
 
+class MissingEndpoint(ConfigError):
+    """A map that names no start or no goal cell, and none was given."""
+
+
 def check_range(name: str, value: float, low: float, high: float,
                 low_open: bool = False) -> float:
     """Return ``value`` if it lies in [low, high] (or (low, high]), else raise.

@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from ..base.errors import ConfigError
+from ..base.errors import ConfigError, MissingEndpoint
 from .grid import CLIFF, FREE, HOLE, WALL, GridMap, blocked_cells, grid_values
 
 
@@ -121,8 +121,8 @@ def coarse_grid(values: np.ndarray, resolution: float, origin: tuple[float, floa
         elif fine is not None:
             ends[what] = coarse_cell(fine, rows, k)
         else:
-            raise ConfigError(f"map {name!r} has no {what}: give one (a cell of the {cells.shape[0]}x"
-                              f"{cells.shape[1]} agent grid at cell_size {cell_size:g} m)")
+            raise MissingEndpoint(f"map {name!r} has no {what}: give one (a cell of the {cells.shape[0]}x"
+                                  f"{cells.shape[1]} agent grid at cell_size {cell_size:g} m)")
         cell = ends[what]
         if not (0 <= cell[0] < cells.shape[0] and 0 <= cell[1] < cells.shape[1]):
             raise ConfigError(f"the {what} {cell} is outside the {cells.shape[0]}x{cells.shape[1]} agent grid")

@@ -44,7 +44,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..base.errors import ConfigError
+from ..base.errors import ConfigError, MissingEndpoint
 
 FREE, WALL, HOLE, CLIFF = 0, 1, 2, 3
 CHAR_CODE = {".": FREE, "S": FREE, "G": FREE, "#": WALL, "H": HOLE, "C": CLIFF}
@@ -163,9 +163,9 @@ def parse_map(rows: Sequence[str] | str, name: str = "map", **kwargs) -> GridMap
     start = kwargs.pop("start", None) or start
     goal = kwargs.pop("goal", None) or goal
     if start is None:
-        raise ConfigError(f"map {name!r} has no start (S)")
+        raise MissingEndpoint(f"map {name!r} has no start (S)")
     if goal is None:
-        raise ConfigError(f"map {name!r} has no goal (G)")
+        raise MissingEndpoint(f"map {name!r} has no goal (G)")
     return GridMap(cells, tuple(start), tuple(goal), name=name, **kwargs)
 
 
@@ -292,7 +292,7 @@ def _load_map_server(path: Path, start: Cell | None, goal: Cell | None, unknown_
     start = start or meta.get("start")
     goal = goal or meta.get("goal")
     if start is None or goal is None:
-        raise ConfigError(f"map {str(path)!r} needs a start and a goal (YAML keys 'start', 'goal' or parameters)")
+        raise MissingEndpoint(f"map {str(path)!r} needs a start and a goal (YAML keys 'start', 'goal' or parameters)")
     origin = meta["origin"]
     return GridMap(cells_from_values(values, unknown_blocked), tuple(start), tuple(goal),
                    resolution=float(meta["resolution"]),
