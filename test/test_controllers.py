@@ -647,6 +647,32 @@ def test_coarse_agent_cells_over_a_fine_map(tmp_path):
     assert ctrl.failed and "set stepping:=realtime" in ctrl.failed and "\n" not in ctrl.failed
 
 
+def test_a_pose_in_an_obstacle_or_off_the_map_starts_no_episode(tmp_path):
+    """An odometry frame taken as the map frame (no TF) can put the robot in a wall: it waits, saying so once."""
+    maze = tmp_path / "block.txt"
+    maze.write_text("S...\n.##.\n.##.\n...G\n")          # from (1, 1) every move but two meets a wall
+    world = make_world(str(maze))
+    for mode in ("wait_for_goal", "drive_to_start"):
+        port = FakeAgentPort(reset_ready=False)
+        ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", world=str(maze),
+                           reset_mode=mode, status_period=1.0)
+        frame = _observe_world(ctrl, world, 0.0)         # the world's own walls: its model is used
+        for t in (0.1, 0.2):
+            ctrl.on_pose(_pose(frame, (1, 1), t), t)
+            ctrl.on_tick(t)
+        ctrl.on_pose(ObservedPose(-5.0, 0.1, 0.0, None, 0.3), 0.3)
+        ctrl.on_tick(1.1)
+        assert ctrl.phase is not Phase.RUNNING and not port.results and not port.sent
+        assert len(port.said("is in cell (1, 1), an obstacle of the agent's grid: waiting for a pose on a "
+                             "free cell", "warning")) == 1
+        assert port.said("is off the map: waiting", "warning") and port.said("still waiting for a pose on a free "
+                                                                             "cell (off the map)")
+        ctrl.on_pose(_pose(frame, (0, 0), 1.2), 1.2)
+        ctrl.on_tick(1.2)
+        assert ctrl.phase in (Phase.RUNNING, Phase.RETURNING) and port.sent, (mode, port.logs[-3:])
+        assert port.said(f"world model from world {maze}")
+
+
 def test_a_pose_jump_of_more_than_one_move_is_logged(tmp_path):
     port, ctrl, world, frame = _driving(tmp_path)
     x, y = frame.centre(*world.grid.start)

@@ -300,3 +300,40 @@ def test_the_trainer_scores_alternating_goals_on_the_agents_coarse_cells(tmp_pat
     assert summary["greedy_gap"] == (None if greedy is None else greedy - optima[-1])
     assert summary["goals"] == [{"goal": [4, 4], "episodes": 2}, {"goal": [1, 4], "episodes": 2}]
 
+
+def test_an_odometry_pose_that_no_tf_places_in_a_wall_starts_no_episode(tmp_path):
+    """pose_topic odom, the robot's own odom frame (0, 0 at its start) and no TF: taken as a map pose, it is
+    in an obstacle; the agent says once what it waits for and never counts an episode.
+    """
+    from gridnav_ros.core.worlds.grid import GridMap, parse_map, save_map_server
+
+    map_file = tmp_path / "m5.txt"
+    map_file.write_text("\n".join(MAP) + "\n")
+    origin = (-0.3, -0.7)                               # the map point (0, 0) lies in cell (1, 1), a wall
+    grid = parse_map(MAP)
+    save_map_server(GridMap(grid.cells, grid.start, grid.goal, resolution=RES, origin=origin), tmp_path / "m5.yaml")
+    pfile = write_params(tmp_path / "agent.yaml", {"agent_node": {        # the map server's map: its model
+        "world": str(tmp_path / "m5.yaml"), "mode": "train", "use_sim_time": True, "status_period": 0.5,
+        "policy_out": str(tmp_path / "learned.npz")}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        robot = NodeProcess([sys.executable, str(REPO / "test" / "ros_standin_robot.py"), "--map", str(map_file),
+                             "--resolution", str(RES), "--origin", *map(str, origin), "--clock-speed", "5",
+                             "--rate", "20", "--odom-at-start"], env)
+        agent = NodeProcess.node("agent_node", env, REPO / "config" / "robot.yaml",
+                                 ["--params-file", str(pfile)], cwd=REPO)
+        probe.watch += [robot, agent]
+        try:
+            agent.wait_for_stderr("is in cell (1, 1), an obstacle of the agent's grid: waiting for a pose on a free "
+                                  "cell before an episode")
+            agent.wait_for_stderr("still waiting for a pose on a free cell (in cell (1, 1)")
+        finally:
+            codes = (agent.stop(), robot.stop())
+            probe.close()
+    assert codes == (0, 0), agent.stderr[-3000:]
+    assert not results and agent.stderr.count("waiting for a pose on a free cell before an episode") == 1
+    assert f"world model from world {tmp_path / 'm5.yaml'}" not in agent.stderr       # no learner: no episode
+    final = json.loads(robot.stdout.strip().splitlines()[-1])
+    assert final["cell"] == [0, 0] and final["wall_ticks"] == 0 and final["last_cmd"] in (None, [0.0, 0.0, 0.0])

@@ -52,6 +52,7 @@ from ..core.records.metrics import EpisodeRecord, PolicyScorer
 from ..core.records.tensorboard import has_loss, training_loss
 from ..core.training.config import TrainConfig
 from ..core.training.factory import build_agent, check_policy_file, preload
+from ..core.worlds.grid import WALL
 from ..core.worlds.pool import describe_state
 from .agent_motion import MoveDriver, ReturnToStart
 from .episode import (AgentPort, LockstepSender, ObservedEpisode, ObservedPose, Phase, ResetClient, result_line,
@@ -104,6 +105,7 @@ class AgentController:
         self.goal_seq = 0
         self.goal_used = 0
         self.pose: ObservedPose | None = None
+        self.unusable = ""      # why the pose cannot start an episode ('' : it can)
         self.odom_count = 0
         self.odom_at = -math.inf
         # learner
@@ -230,9 +232,11 @@ class AgentController:
             missing.append("/goal_pose")
         if self.pose is None:
             missing.append(f"a pose on {self.p['pose_topic']}")
+        elif self.unusable:
+            missing.append(f"a pose on a free cell ({self.unusable})")
         if not self.port.cmd_ready():
             missing.append("a /cmd_vel subscriber (the robot's base or a sim)")
-        if self.phase is Phase.DISCOVERING:
+        if self.phase is Phase.DISCOVERING and self.use_reset is None:
             missing.append(f"the reset service {self.p['reset_service']} and a simulator")
         elif self.phase is Phase.RESETTING:
             missing.append("the reset service's answer and the odometry after it")
@@ -279,10 +283,11 @@ class AgentController:
                 return
         if self.use_reset:
             self._request_reset(now)
-        elif self.pose is not None and self.drive_to_start:
-            self.returns.begin(now)         # no reset service: to the start cell first
-        elif self.pose is not None:
-            self.start_episode(now)
+        elif self.pose is not None and self.usable_cell() is not None:
+            if self.drive_to_start:
+                self.returns.begin(now)         # no reset service: to the start cell first
+            else:
+                self.start_episode(now)
 
     def _request_reset(self, now: float) -> None:
         self.phase = Phase.RESETTING
@@ -352,11 +357,8 @@ class AgentController:
     def start_episode(self, now: float) -> None:
         if not self.port.cmd_ready():
             return                  # waiting_for() says so; the next pose or tick tries again
-        cell = self.frame.cell(self.pose.x, self.pose.y)
-        if cell is None:
-            self.port.log("error", "the robot is off the map", 5.0)
-            return
-        if not self.ensure_learner(cell):
+        cell = self.usable_cell()
+        if cell is None or not self.ensure_learner(cell):
             return
         if self.returns.home is None:
             self.returns.home = cell    # drive_to_start returns here (the first episode's start)
@@ -370,6 +372,23 @@ class AgentController:
             self.sender.send(self.model.command(a), self.pose.stamp, now)
         else:
             self.driver.begin(s, a, now)
+
+    def usable_cell(self) -> tuple[int, int] | None:
+        """The robot's cell, where an episode (or the drive to its start) may begin; None (said once) if the
+        pose is off the map or in an obstacle: such a pose is not where the robot is, or not a place to start.
+        """
+        cell = self.frame.cell(self.pose.x, self.pose.y)
+        if cell is None:
+            where = "off the map"
+        else:
+            where = f"in cell {cell}, an obstacle of the agent's grid" if self.walls[cell] == WALL else ""
+        if where and where != self.unusable:
+            self.port.log("warning", f"the pose on {self.p['pose_topic']} ({self.pose.x:.3f}, {self.pose.y:.3f}) "
+                                     f"is {where}: waiting for a pose on a free cell before an episode (is it in "
+                                     f"the map frame? without the TF {self.p['map_frame']} -> odom give a "
+                                     "map-frame pose, e.g. pose_topic:=amcl_pose)")
+        self.unusable = where
+        return None if where else cell
 
     def arrived(self, state: int | None, now: float) -> int | None:
         """The robot's move ended in ``state`` (None: off the map): learn; the next action.

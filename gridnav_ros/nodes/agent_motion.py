@@ -269,10 +269,9 @@ class ReturnToStart:
     def begin(self, now: float) -> None:
         """Choose the next episode's start cell and drive there (or begin the episode, already there)."""
         c = self.ctrl
-        cell = c.frame.cell(c.pose.x, c.pose.y) if c.pose is not None else None
+        cell = c.usable_cell() if c.pose is not None else None
         if cell is None:
-            c.port.log("error", "the robot is off the map: cannot drive to a start cell", 5.0)
-            c.phase = Phase.WAIT_GOAL
+            c.phase = Phase.DISCOVERING         # until the pose is usable (said once)
             return
         if not c.ensure_learner(cell):
             c.phase = Phase.WAIT_GOAL
