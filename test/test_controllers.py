@@ -673,6 +673,27 @@ def test_a_pose_in_an_obstacle_or_off_the_map_starts_no_episode(tmp_path):
         assert port.said(f"world model from world {maze}")
 
 
+def test_a_map_of_another_grid_is_ignored_once_learning_has_begun(tmp_path):
+    from gridnav_ros.nodes.robots import MapFrame
+
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", world="")
+    ctrl.on_map(np.zeros((10, 10), dtype=np.int8), MapFrame(10, 10, 0.16), 0.0)
+    world = make_world("grid4")
+    frame = _observe_world(ctrl, world, 0.0)            # before the first episode: a new map is taken
+    assert ctrl.frame == frame
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)
+    assert ctrl.phase is Phase.RUNNING
+    ctrl.on_map(np.zeros((10, 10), dtype=np.int8), MapFrame(10, 10, 0.16), 1.0)
+    assert ctrl.frame == frame and ctrl.phase is Phase.RUNNING
+    assert port.said("ignoring a /map whose agent grid is 10x10 cells of 0.16 m from (0, 0): this run learns on "
+                     "4x4 cells", "warning")
+    walls = grid_values(world.grid)
+    walls[2, 2] = 100
+    ctrl.on_map(walls, frame, 2.0)                      # the same grid, a new obstacle: taken
+    assert ctrl.walls[2, 2] != 0 and ctrl.phase is Phase.RUNNING
+
+
 def test_a_pose_jump_of_more_than_one_move_is_logged(tmp_path):
     port, ctrl, world, frame = _driving(tmp_path)
     x, y = frame.centre(*world.grid.start)

@@ -193,3 +193,46 @@ def test_a_killed_agent_resumes_and_the_trainer_keeps_one_contiguous_log(tmp_pat
     # (how many of the killed agent's results reached the trainer before it died depends on the load)
     assert summary["episodes"] == episodes and [r["at_episode"] for r in summary["agent_restarts"]] == [resumed + 1]
     assert not (run / "checkpoint.npz").exists()                       # complete: nothing left to resume
+
+
+def test_a_map_of_another_size_mid_run_is_ignored_and_the_run_goes_on_as_before(tmp_path):
+    """A valid 10x10 /map published after the first episode of a 25x25 run: the agent says once that it
+    ignores it, every record is whole and the run is the headless one, episode for episode.
+    """
+    from nav_msgs.msg import OccupancyGrid
+
+    from gridnav_ros.core.training.config import load_config
+    from gridnav_ros.core.training.session import run_training
+
+    run, episodes = tmp_path / "run", 8
+    settings = {"world": "maze25", "seed": 2, "episodes": episodes, "algorithm": "q_learning"}
+    pfile = write_params(tmp_path / "p.yaml", {"/**": settings, "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        procs = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
+        probe.watch += procs
+        small = OccupancyGrid()
+        small.header.frame_id = "map"
+        small.info.resolution, small.info.width, small.info.height = 0.16, 10, 10
+        small.info.origin.orientation.w = 1.0
+        small.data = [0] * 100
+        pub = probe.node.create_publisher(OccupancyGrid, "/map", qos.LATCHED)
+        try:
+            probe.wait_for(lambda: results and pub.get_subscription_count() > 0, "the first episode")
+            pub.publish(small)
+            probe.watch.remove(procs[0])
+            probe.wait_for(lambda: not procs[0].running(), "the trainer to finish", timeout=180)
+        finally:
+            codes = [p.stop() for p in procs]
+            probe.close()
+    assert codes == [0, 0, 0], (procs[2].stderr[-3000:], procs[0].stderr[-2000:])
+    log = procs[2].stderr
+    assert log.count("ignoring a /map whose agent grid is 10x10 cells of 0.16 m") == 1
+    assert log.index("ignoring a /map") < log.index(f"finished {episodes} episodes")       # mid-run
+    records = [json.loads(x) for x in (run / "episodes.jsonl").read_text().splitlines()]
+    _, _, headless = run_training(load_config(None, settings), write=False)
+    assert [(r["episode"], r["steps"], r["return"]) for r in records] == \
+        [(r.episode, r.steps, r.return_) for r in headless]
+    assert json.loads((run / "summary.json").read_text())["episodes"] == episodes

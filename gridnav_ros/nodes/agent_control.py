@@ -67,6 +67,11 @@ LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts
 JUMP_CELLS = 1.5        # realtime: a pose change between two messages above this many cells is logged
 
 
+def _grid_words(frame: MapFrame) -> str:
+    return (f"{frame.rows}x{frame.cols} cells of {frame.resolution:g} m from ({frame.origin_x:g}, "
+            f"{frame.origin_y:g})")
+
+
 def agent_config(p: dict[str, Any]) -> TrainConfig:
     """The training config of agent_node's checked parameters (eval mode: greedy, a policy required)."""
     from .params import train_config
@@ -147,6 +152,11 @@ class AgentController:
             self._fail(f"cell_size={p['cell_size']:g} makes {cells.resolution:g} m agent cells over a "
                        f"{frame.resolution:g} m /map, but a lock-step simulator moves one map cell per "
                        "command: set stepping:=realtime (a robot) or cell_size:=0")
+            return
+        if self.agents and cells != self.frame:       # learning has begun on another grid: it stays
+            self.port.log("warning", f"ignoring a /map whose agent grid is {_grid_words(cells)}: this run learns "
+                                     f"on {_grid_words(self.frame)} (a Q-table does not carry over to other "
+                                     "cells); restart the run to learn on the new map", 30.0)
             return
         if self.walls is None and (cells.rows != frame.rows or p["robot_radius"]):    # the first map, once
             self.port.log("info", f"/map {frame.rows}x{frame.cols} at {frame.resolution:g} m: agent grid "
