@@ -233,3 +233,107 @@ def test_drive_to_start_trains_unattended_on_coarse_cells_over_a_fine_map(tmp_pa
     assert "/map 25x25 at 0.04 m: agent grid 5x5 of 0.2 m cells" in agent.stderr
     assert recs[-1]["optimal_steps"] == 8 and sum(r["success"] for r in recs) >= 8
     assert np.load(tmp_path / "learned.npz", allow_pickle=False)["Q"].shape == (25, 4)
+
+
+def _goal(cell, rows):
+    goal = PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x = ORIGIN[0] + (cell[1] + 0.5) * RES
+    goal.pose.position.y = ORIGIN[1] + (rows - 1 - cell[0] + 0.5) * RES
+    goal.pose.orientation.w = 1.0
+    return goal
+
+
+@pytest.mark.slow
+def test_the_trainer_scores_alternating_goals_on_the_agents_coarse_cells(tmp_path):
+    """A 0.04 m map, agent cells of 0.2 m; cell_size, start and goal under /** (config/robot.yaml's layout);
+    a user sends goals A, B, A, B: every record and the summary carry the goal driven and its optimum in
+    agent cells, the trainer's own figure equal to the agent's.
+    """
+    from gridnav_ros.core.worlds.grid import GridMap, parse_map, save_map_server
+    from gridnav_ros.core.worlds.registry import make_world
+
+    rows = ["######", "#S...#", "#.##.#", "#...##", "##..G#", "######"]
+    map_file = tmp_path / "m6.txt"
+    map_file.write_text("\n".join(rows) + "\n")
+    fine = parse_map(rows).cells.repeat(5, axis=0).repeat(5, axis=1)     # what the stand-in serves on /map
+    save_map_server(GridMap(fine, (7, 7), (22, 22), resolution=RES / 5, origin=ORIGIN), tmp_path / "fine.yaml")
+    world, run, goals = str(tmp_path / "fine.yaml"), tmp_path / "run", [(4, 4), (1, 4), (4, 4), (1, 4)]
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": world, "cell_size": RES, "start": [1, 1], "goal": [4, 4], "episodes": len(goals),
+                "control_period": 0.25, "use_sim_time": True},
+        "agent_node": {"mode": "train", "algorithm": "dyna_q", "planning_steps": 30, "max_steps": 60,
+                       "policy_out": str(tmp_path / "learned.npz")},
+        "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        stats = probe.subscribe(String, "/episode_stats", qos.STATS)
+        goal_pub = probe.node.create_publisher(PoseStamped, "/goal_pose", qos.LATCHED)
+        robot = _standin(map_file, env, "--upsample", "5", "--no-goal")
+        nodes = [NodeProcess.node(n, env, REPO / "config" / "robot.yaml", ["--params-file", str(pfile)], cwd=REPO)
+                 for n in ("agent_node", "trainer_node")]
+        probe.watch += [robot, *nodes]
+        try:
+            probe.wait_for(lambda: probe.node.count_publishers("/cmd_vel") > 0
+                           and goal_pub.get_subscription_count() > 0, "agent_node's endpoints")
+            for i, cell in enumerate(goals):          # the next goal once the last one's episode is over
+                goal_pub.publish(_goal(cell, len(rows)))
+                probe.wait_for(lambda: len(stats) > i, f"episode {i + 1}", timeout=120)
+            probe.watch.remove(nodes[1])
+            probe.wait_for(lambda: not nodes[1].running(), "the trainer to finish")
+        finally:
+            codes = (nodes[0].stop(), robot.stop(), nodes[1].stop())
+            probe.close()
+    assert codes == (0, 0, 0), (nodes[1].stderr[-2000:], nodes[0].stderr[-3000:])
+    recs = [json.loads(m.data) for m in stats]
+    assert [tuple(r["goal"]) for r in recs] == goals
+    optima = []
+    for r in recs:
+        coarse = make_world(world, cell_size=RES, start=(1, 1), goal=tuple(r["goal"]))
+        optima.append(coarse.optimal_steps(coarse.state_of(tuple(r["start"]["cell"]))))
+    assert [r["optimal_steps"] for r in recs] == optima == [json.loads(m.data)["optimal_steps"] for m in results]
+    summary = json.loads((run / "summary.json").read_text())
+    assert (summary["goal"], summary["optimal_steps"]) == (list(goals[-1]), optima[-1])
+    greedy = recs[-1]["greedy_steps"]
+    assert summary["greedy_gap"] == (None if greedy is None else greedy - optima[-1])
+    assert summary["goals"] == [{"goal": [4, 4], "episodes": 2}, {"goal": [1, 4], "episodes": 2}]
+
+
+def test_an_odometry_pose_that_no_tf_places_in_a_wall_starts_no_episode(tmp_path):
+    """pose_topic odom, the robot's own odom frame (0, 0 at its start) and no TF: taken as a map pose, it is
+    in an obstacle; the agent says once what it waits for and never counts an episode.
+    """
+    from gridnav_ros.core.worlds.grid import GridMap, parse_map, save_map_server
+
+    map_file = tmp_path / "m5.txt"
+    map_file.write_text("\n".join(MAP) + "\n")
+    origin = (-0.3, -0.7)                               # the map point (0, 0) lies in cell (1, 1), a wall
+    grid = parse_map(MAP)
+    save_map_server(GridMap(grid.cells, grid.start, grid.goal, resolution=RES, origin=origin), tmp_path / "m5.yaml")
+    pfile = write_params(tmp_path / "agent.yaml", {"agent_node": {        # the map server's map: its model
+        "world": str(tmp_path / "m5.yaml"), "mode": "train", "use_sim_time": True, "status_period": 0.5,
+        "policy_out": str(tmp_path / "learned.npz")}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+        robot = NodeProcess([sys.executable, str(REPO / "test" / "ros_standin_robot.py"), "--map", str(map_file),
+                             "--resolution", str(RES), "--origin", *map(str, origin), "--clock-speed", "5",
+                             "--rate", "20", "--odom-at-start"], env)
+        agent = NodeProcess.node("agent_node", env, REPO / "config" / "robot.yaml",
+                                 ["--params-file", str(pfile)], cwd=REPO)
+        probe.watch += [robot, agent]
+        try:
+            agent.wait_for_stderr("is in cell (1, 1), an obstacle of the agent's grid: waiting for a pose on a free "
+                                  "cell before an episode")
+            agent.wait_for_stderr("still waiting for a pose on a free cell (in cell (1, 1)")
+        finally:
+            codes = (agent.stop(), robot.stop())
+            probe.close()
+    assert codes == (0, 0), agent.stderr[-3000:]
+    assert not results and agent.stderr.count("waiting for a pose on a free cell before an episode") == 1
+    assert f"world model from world {tmp_path / 'm5.yaml'}" not in agent.stderr       # no learner: no episode
+    final = json.loads(robot.stdout.strip().splitlines()[-1])
+    assert final["cell"] == [0, 0] and final["wall_ticks"] == 0 and final["last_cmd"] in (None, [0.0, 0.0, 0.0])
