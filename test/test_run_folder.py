@@ -217,3 +217,37 @@ def test_the_curves_are_the_records_and_bin_statistics_past_the_bins(tmp_path):
         assert np.array_equal(low[k], np.nanmin(values, axis=1)) and np.array_equal(high[k], np.nanmax(values, axis=1))
     fig = plot_curves(curves, tmp_path / "binned.png")
     assert all(len(ax.collections) == 1 for ax in fig.axes)       # the min-max band of each bin
+
+
+def test_a_paced_cadence_spends_at_most_a_tenth_of_the_run_writing_checkpoints(tmp_path, monkeypatch):
+    """With ``checkpoint_min_s`` the checkpoints are also spaced by ten times the last write's time (a
+    DQN's replay can take seconds to write); a fixed ``checkpoint_every`` (min_s 0) stays exact.
+    """
+    from types import SimpleNamespace
+
+    from gridnav_ros.core.training import session
+    from gridnav_ros.core.training.config import make_config
+
+    clock = [0.0]
+    monkeypatch.setattr(session, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    saved: list[int] = []
+    save = session._Checkpoints.save
+
+    def slow_save(self, done):             # each write takes one (fake) second
+        save(self, done)
+        saved.append(done)
+        clock[0] += 1.0
+
+    def episode_takes_an_eighth(_record):  # of a (fake) second, after the checkpoint check
+        clock[0] += 0.125
+
+    monkeypatch.setattr(session._Checkpoints, "save", slow_save)
+    cfg = {"world": "grid4", "algo": "q_learning", "episodes": 300, "seed": 1, "plot": False}
+    session.run_training(make_config(cfg, {"run_dir": str(tmp_path / "paced")}), checkpoint_every=1,
+                         checkpoint_min_s=0.5, on_episode=episode_takes_an_eighth)
+    assert saved[0] == 5 and saved[-1] == 300                       # 0.5 s in; the last episode's
+    assert all(b - a == 80 for a, b in zip(saved, saved[1:-1]))     # then 10 s (80 episodes) apart
+    saved.clear()
+    session.run_training(make_config(cfg, {"run_dir": str(tmp_path / "exact")}), checkpoint_every=50,
+                         on_episode=episode_takes_an_eighth)
+    assert saved == list(range(50, 301, 50))

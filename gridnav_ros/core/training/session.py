@@ -23,7 +23,7 @@ skid-steer grid, Gymnasium environments, arenas), then owns the run folder:
 * the records: ``episodes.jsonl``/``.csv`` (with the moving-window figures and the agent's
   loss), TensorBoard scalars (``cfg.tensorboard``), the ``on_episode`` callback;
 * the checkpoint cadence: every ``checkpoint_every`` episodes, but with ``checkpoint_min_s``
-  at most once per that many seconds (and at the run's last episode);
+  at most once per that many seconds and ten times the last write's time (and at the run's last episode);
 * the training itself (:func:`~gridnav_ros.core.training.loop.run`), the evaluation after it
   (the greedy policy in fresh environments, where no exact model scores it), the summary, the
   policy file and ``curves.png``.
@@ -156,7 +156,7 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         checkpoints = _Checkpoints(None, agent, pool)
     optimal = scorer.optimal_steps if scorer else None
     every = checkpoint_every if logger is not None and checkpoints.path is not None else 0
-    last_checkpoint = [time.perf_counter()]
+    last_checkpoint, gap = [time.perf_counter()], [checkpoint_min_s]
     losses = agent is not None and has_loss(agent)
     records: list[EpisodeRecord] = []
 
@@ -173,9 +173,12 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         if logger is not None:
             logger.write(d)
             if every and rec.episode % every == 0 and (
-                    rec.episode == cfg.episodes or time.perf_counter() - last_checkpoint[0] >= checkpoint_min_s):
+                    rec.episode == cfg.episodes or time.perf_counter() - last_checkpoint[0] >= gap[0]):
+                began = time.perf_counter()
                 checkpoints.save(rec.episode)
                 last_checkpoint[0] = time.perf_counter()
+                if checkpoint_min_s > 0:    # a paced cadence: writing (a big replay) takes at most a tenth
+                    gap[0] = max(checkpoint_min_s, 10.0 * (last_checkpoint[0] - began))
         if on_episode is not None:
             on_episode(d)
 
