@@ -878,6 +878,8 @@ def test_every_substitution_is_in_its_command():
         CHECKS[key].smoke(key)
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(sum(CHECKS[k].timeout for k in RUN_KEYS) / WORKERS + 300)    # the fixture: each its own
 @pytest.mark.parametrize("key", RUN_KEYS, ids=_id)
 def test_documented_command(key, outcomes):
     o = outcomes[key]

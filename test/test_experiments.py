@@ -178,6 +178,7 @@ def at_most(x, high) -> bool:
 
 # ------------------------------------------------------------ seed 000
 
+@pytest.mark.slow
 def test_random_vs_q(smoke):
     h = figures(smoke, "s000_random_vs_q")
     assert (h.grid3.optimal_steps, h.grid3.optimal_return) == (4, 100 - 3)      # −1 per move, +100 entering G

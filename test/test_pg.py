@@ -277,6 +277,7 @@ def test_checkpoint_round_trip_continues_identically(tmp_path):
         b.load(tmp_path / "junk.pt")
 
 
+@pytest.mark.slow
 def test_cartpole_ppo_learns_at_smoke_size(tmp_path):
     pytest.importorskip("gymnasium")
     cfg = make_config({"env": "CartPole-v1", "algo": "ppo", "seed": 1, "episodes": 10_000, "eval_episodes": 8,

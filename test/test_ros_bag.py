@@ -69,6 +69,7 @@ while :; do sleep 0.1; done
 """
 
 
+@pytest.mark.slow
 def test_launcher_records_the_run(tmp_path):
     """--record and --rviz (an rviz2 on PATH that notes how it was started and stopped)."""
     bag, run = tmp_path / "bag", tmp_path / "run"

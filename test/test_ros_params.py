@@ -41,6 +41,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 def test_bad_parameters_exit_2_with_one_line(tmp_path):
     with lease_domain() as lease:
         env = node_env(lease)

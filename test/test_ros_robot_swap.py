@@ -121,6 +121,7 @@ def _is_zero(t) -> bool:
 # ---------------------------------------------------------------- the maze25 swap, as documented
 # (bench/robot_swap.py runs the whole campaign: 20 episodes per policy, noise and rate)
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind,rate,stamped", [("holonomic", 10.0, False), ("ssmr", 50.0, True)])
 def test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle(tmp_path, kind, rate, stamped):
     """Odometry from 0, 0 (the map pose on /amcl_pose), noise 0.2, its own rate, the base's /cmd_vel type."""
@@ -205,6 +206,7 @@ def test_a_move_into_a_wall_the_map_does_not_show_ends_the_episode_as_stuck(tmp_
     assert json.loads(robot.stdout.strip().splitlines()[-1])["last_cmd"] == [0.0, 0.0, 0.0]
 
 
+@pytest.mark.slow
 def test_drive_to_start_trains_unattended_on_coarse_cells_over_a_fine_map(tmp_path):
     """10 training episodes, no reset service and no one sending goals; /map at 0.04 m, agent cells 0.2 m."""
     map_file = tmp_path / "m5.txt"

@@ -189,6 +189,7 @@ space:
 """     # a random walk: every episode runs to its 500-step limit, about 5 s a trial on the Python path
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_sweep_and_keeps_the_finished_trials(tmp_path):
     space = _write(tmp_path, SLOW)
     out = tmp_path / "sweep"
