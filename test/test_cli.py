@@ -154,6 +154,18 @@ def test_bad_maps_exit_2(tmp_path, capsys, text, message):
     assert len(err) == 1 and message in err[0]
 
 
+@pytest.mark.parametrize("line", ["start: [0, 0, 0]", "start: [a, b]", "occupied_thresh: x"])
+def test_bad_map_server_yaml_exits_2(tmp_path, capsys, line):
+    key = line.split(":")[0]
+    path = tmp_path / "bad.yaml"
+    path.write_text(f"image: {REPO / 'maps' / 'maze25.pgm'}\nresolution: 0.16\norigin: [0.0, 0.0, 0.0]\n"
+                    + "".join(f"{k}\n" for k in ("start: [10, 20]", "goal: [1, 5]") if not k.startswith(key))
+                    + f"{line}\n")
+    assert main(["train", "--world", str(path), "--no-progress", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"map YAML {str(path)!r} {key}" in err[0], err
+
+
 def test_bad_config_file(tmp_path, capsys):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("wrld: grid3\n")

@@ -14,6 +14,7 @@
 
 """Maps: parsing, files, map_server maps, BFS and the seeded maze generator."""
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -95,6 +96,36 @@ def test_map_server_without_endpoints_needs_them(tmp_path):
     with pytest.raises(ConfigError, match="needs a start and a goal"):
         load_map(tmp_path / "m.yaml")
     assert load_map(tmp_path / "m.yaml", start=(0, 0), goal=(2, 2)).goal == (2, 2)
+
+
+def bad_map_server(tmp_path, line: str) -> Path:
+    """maze25's map_server YAML with ``line`` (``key: value``) in place of its own ``key``."""
+    key = line.split(":")[0]
+    keep = [k for k in (MAPS / "maze25.yaml").read_text().splitlines() if not k.startswith(f"{key}:")]
+    path = tmp_path / "bad.yaml"
+    path.write_text("\n".join(keep).replace("maze25.pgm", str(MAPS / "maze25.pgm")) + f"\n{line}\n")
+    return path
+
+
+@pytest.mark.parametrize("line, message", [
+    ("start: [0, 0, 0]", "start=[0, 0, 0] must be a cell [row, col]"),
+    ("start: [a, b]", "start=['a', 'b'] must be a cell"),
+    ("start: 5", "start=5 must be a cell"),
+    ("goal: [1.5, 2]", "goal=[1.5, 2] must be a cell"),
+    ("goal: [10, true]", "goal=[10, True] must be a cell"),
+    ("start: '10,20'", "start='10,20' must be a cell"),
+    ("occupied_thresh: x", "occupied_thresh must be a number, got 'x'"),
+    ("occupied_thresh: 1e400", "occupied_thresh='1e400' is outside [0.0, 1.0]"),
+    ("free_thresh: .nan", "free_thresh=nan is outside"),
+    ("free_thresh: -0.1", "free_thresh=-0.1 is outside"),
+    ("negate: x", "negate 'x': it must be 0 or 1"),
+])
+def test_bad_map_server_values_are_one_line_errors_naming_the_file(tmp_path, line, message):
+    path = bad_map_server(tmp_path, line)
+    for build in (lambda: load_map(path), lambda: world_grid(str(path), cell_size=0.32)):
+        with pytest.raises(ConfigError, match=re.escape(message)) as err:
+            build()
+        assert str(path) in str(err.value)
 
 
 def test_ascii_map_file(tmp_path):

@@ -44,7 +44,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..base.errors import ConfigError, MissingEndpoint
+from ..base.errors import ConfigError, MissingEndpoint, check_range
+from ..base.values import to_cell
 
 FREE, WALL, HOLE, CLIFF = 0, 1, 2, 3
 CHAR_CODE = {".": FREE, "S": FREE, "G": FREE, "#": WALL, "H": HOLE, "C": CLIFF}
@@ -266,14 +267,21 @@ def read_map_server(path: str | Path) -> tuple[np.ndarray, dict]:
     if not isinstance(origin, (list, tuple)) or len(origin) < 2 or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin):
         raise ConfigError(f"map YAML {str(path)!r} has origin {origin!r}: it must be [x, y, yaw] in metres")
+    where = f"map YAML {str(path)!r}"
+    for key in ("start", "goal"):                      # gridnav's keys: cells [row, col] of the image
+        if meta.get(key) is not None:
+            meta[key] = to_cell(meta[key], f"{where} {key}")
+    thresholds = {key: check_range(f"{where} {key}", meta.get(key, default), 0.0, 1.0)
+                  for key, default in (("occupied_thresh", 0.65), ("free_thresh", 0.196))}
+    if meta.get("negate", 0) not in (0, 1):
+        raise ConfigError(f"{where} has negate {meta['negate']!r}: it must be 0 or 1")
     image = (path.parent / str(meta["image"])).resolve()
     if not image.is_file():
         raise ConfigError(f"map image {str(image)!r} named in {str(path)!r} does not exist")
     pixels, maxval = _read_pgm(image)
     fraction = pixels / maxval
     occ = fraction if meta.get("negate", 0) else 1.0 - fraction
-    occ_t = float(meta.get("occupied_thresh", 0.65))
-    free_t = float(meta.get("free_thresh", 0.196))
+    occ_t, free_t = thresholds["occupied_thresh"], thresholds["free_thresh"]
     mode = meta.get("mode", "trinary")
     if mode == "trinary":
         values = np.where(occ > occ_t, 100, np.where(occ < free_t, 0, -1))
