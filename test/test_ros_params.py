@@ -21,7 +21,7 @@ import pytest
 pytest.importorskip("rclpy")
 
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
-from ros_harness import NodeProcess, node_env  # noqa: E402
+from ros_harness import REPO, NodeProcess, node_env  # noqa: E402
 
 CASES = [
     ("sim_node", ["-p", "control_period:=-1.0"], "parameter control_period=-1.0 must be > 0"),
@@ -38,11 +38,22 @@ CASES = [
     ("trainer_node", ["-p", "episodes:=0"], "parameter episodes=0 must be >= 1"),
     ("trainer_node", ["-p", "seed:=abc"], "parameter seed='abc' must be an integer"),
     ("trainer_node", ["-p", "plot:=3"], "parameter plot=3 must be true or false"),
+    # files of the run's folder (FILES): a map_server map with a bad value, a params file that is no mapping
+    ("sim_node", ["-p", "world:=bad_start.yaml"], "map YAML 'bad_start.yaml' start=[0, 0, 0] must be a cell"),
+    ("sim_node", ["-p", "world:=bad_thresh.yaml"], "map YAML 'bad_thresh.yaml' occupied_thresh must be a number"),
+    ("agent_node", ["--params-file", "list.yaml"], "config file 'list.yaml' must hold a mapping"),
+    ("agent_node", ["--params-file", "empty.yaml"], "config file 'empty.yaml' is empty"),
 ]
+_MAP = f"image: {REPO / 'maps' / 'maze25.pgm'}\nresolution: 0.16\norigin: [0.0, 0.0, 0.0]\ngoal: [1, 5]\n"
+FILES = {"bad_start.yaml": _MAP + "start: [0, 0, 0]\n",
+         "bad_thresh.yaml": _MAP + "start: [10, 20]\noccupied_thresh: x\n",
+         "list.yaml": "- agent_node\n- ros__parameters\n", "empty.yaml": ""}
 
 
 @pytest.mark.slow
 def test_bad_parameters_exit_2_with_one_line(tmp_path):
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
     with lease_domain() as lease:
         env = node_env(lease)
         procs = [(NodeProcess.node(node, env, None, args, cwd=tmp_path), node, text)
@@ -62,4 +73,5 @@ def test_unreadable_params_file_exits_2(tmp_path):
         proc = NodeProcess.node("sim_node", node_env(lease), bad, cwd=tmp_path)
         rc = proc.wait()
     assert rc == 2 and "Traceback" not in proc.stderr
-    assert proc.stderr.strip().splitlines()[-1].startswith("sim_node: error: cannot start ROS")
+    assert proc.stderr.strip().splitlines() == [f"sim_node: error: config file {str(bad)!r} is not valid YAML: "
+                                                "while parsing a flow sequence"]

@@ -42,7 +42,8 @@ from rclpy.node import Node
 from ..core.base.errors import ConfigError
 from . import compat
 from .distro import choose_stamped
-from .params import ALIASES, ROS_BUILTIN, ParamSpec, canonical_params, read_params_file, validate
+from .params import (ALIASES, ROS_BUILTIN, ParamSpec, canonical_params, params_file_mapping, read_params_file,
+                     validate)
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -166,10 +167,11 @@ def preflight_params(specs: Sequence[ParamSpec], node_name: str, argv: Sequence[
     name = _remapped_name(argv) or node_name
     given: dict[str, Any] = {}
     for path in params_files(argv):
+        params_file_mapping(path)       # not a mapping of sections: refused, as gridnav train refuses it
         try:
             sections = read_params_file(path, nodes=None)
         except ConfigError:
-            continue            # reported by the node (a warning): rcl has its own view of the file
+            continue            # a section rcl reads its own way (a namespace): the node warns of it
         given.update(sections.get("/**", {}))
         given.update(sections.get(name, {}))
     given.update(canonical_params(command_line_params(argv, name)))

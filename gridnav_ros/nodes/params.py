@@ -521,6 +521,16 @@ def _all_specs() -> list[ParamSpec]:
 
 # ------------------------------------------------------------ parameter files
 
+def params_file_mapping(path: str | Path) -> dict[str, Any]:
+    """The top-level mapping of a ROS parameters file; ConfigError if it is unreadable, not YAML, not a
+    mapping or empty (``gridnav train --config`` and every node refuse such a file alike).
+    """
+    data = read_yaml_mapping(path)
+    if not data:
+        raise ConfigError(f"config file {str(path)!r} is empty: not a ROS parameters file")
+    return data
+
+
 def read_params_file(path: str | Path, nodes: Iterable[str] | None = NODES) -> dict[str, dict[str, Any]]:
     """``{node or '/**': {param: value}}`` of a ROS parameters file.
 
@@ -530,9 +540,7 @@ def read_params_file(path: str | Path, nodes: Iterable[str] | None = NODES) -> d
     (a robot's shared file may configure other nodes too).  A node name may be
     written with or without its leading ``/``.
     """
-    data = read_yaml_mapping(path)
-    if not data:
-        raise ConfigError(f"config file {str(path)!r} is empty: not a ROS parameters file")
+    data = params_file_mapping(path)
     known = None if nodes is None else tuple(nodes)
     out: dict[str, dict[str, Any]] = {}
     for name, section in data.items():
