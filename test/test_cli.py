@@ -166,6 +166,22 @@ def test_bad_map_server_yaml_exits_2(tmp_path, capsys, line):
     assert len(err) == 1 and f"map YAML {str(path)!r} {key}" in err[0], err
 
 
+def test_a_structurally_wrong_policy_or_checkpoint_exits_2(tmp_path, capsys):
+    torch = pytest.importorskip("torch")
+    run = tmp_path / "run"
+    args = ["train", "--world", "grid3", "--algo", "dqn", "--no-progress", "--no-plot"]
+    assert main([*args, "--episodes", "2", "--checkpoint-every", "1", "--out", str(run)]) == 0
+    state = torch.load(run / "checkpoint.pt", weights_only=True)
+    del state["counters"]
+    torch.save(state, run / "checkpoint.pt")
+    capsys.readouterr()
+    for argv in ([*args, "--policy", str(run / "checkpoint.pt"), "--out", str(tmp_path / "r")],
+                 ["train", "--resume", str(run), "--episodes", "4", "--no-progress"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"gridnav: error: checkpoint {str(run / 'checkpoint.pt')!r} lacks 'counters'"], err
+
+
 def test_bad_config_file(tmp_path, capsys):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("wrld: grid3\n")

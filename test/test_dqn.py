@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -380,6 +381,52 @@ def test_load_rejects_foreign_files(tmp_path):
     small.save(tmp_path / "g3.pt")
     with pytest.raises(ConfigError, match="9 states"):
         agent.load(tmp_path / "g3.pt")
+
+
+def _shrink_first_weight(state):
+    state["online"][next(iter(state["online"]))] = torch.zeros(3, 3)
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda s: s.pop("counters"), "lacks 'counters'"),
+    (lambda s: s.__setitem__("config", [1, 2]), "config is list, not a mapping"),
+    (lambda s: s["config"].__setitem__("lr", "fast"), "DQN option lr='fast' must be a number"),
+    (lambda s: s["counters"].__setitem__("updates", "x"), "counters.updates is str, not an integer"),
+    (_shrink_first_weight, "does not fit this agent: size mismatch for"),
+    (lambda s: s["target"].update({k: v * float("nan") for k, v in s["target"].items()}),
+     "target holds NaN or infinite weights"),
+    (lambda s: s.__setitem__("optimizer", {"state": 1}), "does not fit this agent: no 'param_groups'"),
+    (lambda s: s["rng"].__setitem__("agent", {"bit_generator": "PCG64", "state": 5}), "not a PCG64 state"),
+    (lambda s: s.__setitem__("world_rng", "not json"), "not a generator state"),
+    (lambda s: s.__setitem__("episodes_done", -5), "says -5 episodes were done"),
+    (lambda s: s.__setitem__("version", "2"), "version is str, not an integer"),
+])
+def test_a_structurally_wrong_checkpoint_is_one_line_naming_the_file(tmp_path, damage, message):
+    from gridnav_ros.core.agents.checkpoint import load_checkpoint
+
+    world, agent, _ = _trained(episodes=2)
+    agent.save_run_checkpoint(tmp_path / "good.pt", world.np_random.bit_generator.state, 2)
+    state = torch.load(tmp_path / "good.pt", weights_only=True)
+    damage(state)
+    torch.save(state, tmp_path / "bad.pt")
+    fresh = DQNAgent(world.n_states, world.n_actions, FAST, world=world)
+    with pytest.raises(ConfigError, match=re.escape(message)) as err:
+        load_checkpoint(tmp_path / "bad.pt", fresh)
+    assert str(tmp_path / "bad.pt") in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_cut_or_random_checkpoint_is_one_line(tmp_path):
+    world, agent, _ = _trained(episodes=2)
+    agent.save(tmp_path / "good.pt")
+    data = (tmp_path / "good.pt").read_bytes()
+    (tmp_path / "cut.pt").write_bytes(data[: len(data) // 2])
+    (tmp_path / "random.pt").write_bytes(np.random.default_rng(0).bytes(4096))
+    (tmp_path / "empty.pt").write_bytes(b"")
+    (tmp_path / "folder.pt").mkdir()
+    for name in ("cut", "random", "empty", "folder"):
+        with pytest.raises(ConfigError, match="is not a gridnav DQN checkpoint") as err:
+            agent.load(tmp_path / f"{name}.pt")
+        assert "\n" not in str(err.value) and "weights_only" not in str(err.value), err.value
 
 
 def test_resume_from_a_checkpoint_continues_the_same_run(tmp_path):

@@ -277,6 +277,27 @@ def test_checkpoint_round_trip_continues_identically(tmp_path):
         b.load(tmp_path / "junk.pt")
 
 
+@pytest.mark.parametrize("damage, message", [
+    (lambda s: s.pop("network"), "lacks 'network'"),
+    (lambda s: s.__setitem__("config", "x"), "config is str, not a mapping"),
+    (lambda s: s["network"].__setitem__(next(iter(s["network"])), torch.zeros(3, 3)), "size mismatch for"),
+    (lambda s: s.__setitem__("rng", "{}"), "not a generator state"),
+    (lambda s: s.__setitem__("rollout", [[1, 2]]), "does not fit this agent"),
+    (lambda s: s.__setitem__("steps", "x"), "steps is str, not an integer"),
+])
+def test_a_structurally_wrong_policy_checkpoint_is_one_line(tmp_path, damage, message):
+    cfg = make_config({"world": "grid3", "algo": "ppo", "pg": {"n_steps": 8, "batch_size": 4}})
+    world = build_world(cfg)
+    agent = build_agent(cfg, world.n_states, world.n_actions, world)
+    agent.save(tmp_path / "p.pt")
+    state = torch.load(tmp_path / "p.pt", weights_only=True)
+    damage(state)
+    torch.save(state, tmp_path / "bad.pt")
+    with pytest.raises(ConfigError, match=message) as err:
+        build_agent(cfg, world.n_states, world.n_actions, world).load(tmp_path / "bad.pt")
+    assert str(tmp_path / "bad.pt") in str(err.value) and "\n" not in str(err.value)
+
+
 @pytest.mark.slow
 def test_cartpole_ppo_learns_at_smoke_size(tmp_path):
     pytest.importorskip("gymnasium")

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -85,6 +86,33 @@ def test_a_checkpoint_of_another_run_or_a_damaged_one_is_refused(tmp_path):
     with pytest.raises(ConfigError, match="cannot be read"):
         load_checkpoint(tmp_path / "cut.npz", agent)
     assert load_checkpoint(tmp_path / CHECKPOINT, agent) == (5, world.np_random.bit_generator.state)
+    (tmp_path / "random.npz").write_bytes(np.random.default_rng(0).bytes(3000))
+    with pytest.raises(ConfigError, match="cannot be read: not an .npz archive"):
+        load_checkpoint(tmp_path / "random.npz", agent)
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("episodes_done", np.zeros((2, 2)), "episodes_done is a 2-d float64 array, not a scalar"),
+    ("Q", np.array("x"), "Q is a 0-d <U1 array, not 2-d"),
+    ("Q", np.full((16, 4), np.nan), "Q holds NaN or infinite values"),
+    ("dyna_s2", np.array([99], dtype=np.int64), "differ in length"),
+    ("dyna_done", np.array(["x", "y"]), "dyna_done is a 1-d <U1 array"),
+    ("dyna_count_s2", np.full(2, 10**6, dtype=np.int64), "dyna_count_s2 names a state, pair or slot outside"),
+    ("agent_rng", np.array("x"), "not a generator state"),
+])
+def test_a_structurally_wrong_tabular_checkpoint_is_one_line(tmp_path, key, value, message):
+    cfg = make_config({"world": "grid4", "algo": "dyna_q", "planning_steps": 2})
+    world = build_world(cfg)
+    agent = build_agent(cfg, world.n_states, world.n_actions, world)
+    for s, a, s2 in ((0, 1, 1), (1, 1, 2)):
+        agent.model.feed(s, a, 0.0, s2, False)
+    save_checkpoint(tmp_path / CHECKPOINT, agent, world.np_random.bit_generator.state, 3)
+    arrays = dict(np.load(tmp_path / CHECKPOINT, allow_pickle=False))
+    arrays[key] = value
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(ConfigError, match=re.escape(message)) as err:
+        load_checkpoint(tmp_path / "bad.npz", build_agent(cfg, world.n_states, world.n_actions, world))
+    assert str(tmp_path / "bad.npz") in str(err.value)
 
 
 def test_gridnav_train_resume_after_sigkill(tmp_path):

@@ -39,6 +39,13 @@ from ..base.errors import ConfigError
 
 CHECKPOINT = "checkpoint.npz"
 FORMAT = 1
+#: The arrays of ``checkpoint.npz``: name → (dtype kinds, dimensions); ``?``: only in some (Dyna-Q's model,
+#: a world generator's state).  :func:`check_arrays` checks them before any is read.
+ARRAYS = {"format": ("iu", 0), "episodes_done": ("iu", 0), "n_states": ("iu", 0), "n_actions": ("iu", 0),
+          "algorithm": ("U", 0), "Q": ("f", 2), "agent_rng": ("U", 0), "world_rng?": ("U", 0),
+          "dyna_sa?": ("iu", 1), "dyna_s2?": ("iu", 1), "dyna_r?": ("f", 1), "dyna_done?": ("b", 1),
+          "dyna_count_slot?": ("iu", 1), "dyna_count_s2?": ("iu", 1), "dyna_count_r?": ("f", 1),
+          "dyna_count_done?": ("b", 1), "dyna_count_n?": ("iu", 1)}
 
 
 def _generator_state(rng: np.random.Generator) -> np.ndarray:
@@ -68,9 +75,12 @@ def state_of_text(text) -> dict:
 def set_generator_state(rng: np.random.Generator, state: dict) -> None:
     """Give ``rng`` a saved ``bit_generator.state`` (ConfigError if it is another kind of generator)."""
     kind = rng.bit_generator.__class__.__name__
-    if state.get("bit_generator") != kind:
+    if not isinstance(state, dict) or state.get("bit_generator") != kind:
         raise ConfigError(f"checkpoint generator {str(state)[:40]!r} is not a {kind} state")
-    rng.bit_generator.state = state
+    try:
+        rng.bit_generator.state = state
+    except (TypeError, ValueError, KeyError):
+        raise ConfigError(f"checkpoint generator {str(state)[:40]!r} is not a {kind} state") from None
 
 
 def resumable(agent) -> bool:
@@ -121,12 +131,17 @@ def load_checkpoint(path: str | Path, agent: TabularAgent) -> tuple[int, dict | 
     if not path.is_file():
         raise ConfigError(f"no checkpoint {str(path)!r} to resume from")
     if not isinstance(agent, TabularAgent) and hasattr(agent, "load_run_checkpoint"):
-        return agent.load_run_checkpoint(path)
+        done, world_rng = agent.load_run_checkpoint(path)
+        if done < 0:
+            raise ConfigError(f"checkpoint {str(path)!r} says {done} episodes were done")
+        return done, world_rng
     try:
         with np.load(path, allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ConfigError(f"checkpoint {str(path)!r} cannot be read: {exc}") from None
+        why = "not an .npz archive" if "pickle" in str(exc) else exc       # np.load's advice to unpickle: never
+        raise ConfigError(f"checkpoint {str(path)!r} cannot be read: {why}") from None
+    check_arrays(d, ARRAYS, f"checkpoint {str(path)!r}")
     try:
         if int(d["format"]) != FORMAT:
             raise ConfigError(f"checkpoint {str(path)!r} has format {int(d['format'])}, not {FORMAT}")
@@ -135,10 +150,13 @@ def load_checkpoint(path: str | Path, agent: TabularAgent) -> tuple[int, dict | 
             raise ConfigError(f"checkpoint {str(path)!r} is {d['algorithm']} over {shape[0]} x {shape[1]}, the run "
                               f"{agent.algorithm} over {agent.n_states} x {agent.n_actions}")
         agent.Q = np.array(d["Q"], dtype=np.float64).reshape(shape)
-        _set_generator_state(agent.rng, d["agent_rng"])
-        world_rng = state_of_text(d["world_rng"]) if "world_rng" in d else None
-        if agent.model is not None:
-            agent.model = _dyna_model(d, agent.n_states, agent.n_actions)
+        try:
+            _set_generator_state(agent.rng, d["agent_rng"])
+            world_rng = state_of_text(d["world_rng"]) if "world_rng" in d else None
+            if agent.model is not None:
+                agent.model = _dyna_model(d, agent.n_states, agent.n_actions)
+        except ConfigError as exc:
+            raise ConfigError(f"checkpoint {str(path)!r}: {exc}") from None
         done = int(d["episodes_done"])
     except KeyError as exc:
         raise ConfigError(f"checkpoint {str(path)!r} lacks {exc}") from None
@@ -147,12 +165,36 @@ def load_checkpoint(path: str | Path, agent: TabularAgent) -> tuple[int, dict | 
     return done, world_rng
 
 
+def check_arrays(d: dict[str, np.ndarray], arrays: dict[str, tuple[str, int]], where: str) -> None:
+    """Refuse ``d`` unless it holds each of ``arrays`` (name → dtype kinds and dimensions; a name ending in
+    ``?`` may be absent) and its numbers are finite: one line naming ``where`` and the array.
+    """
+    for key, (kinds, ndim) in arrays.items():
+        name = key.rstrip("?")
+        if name not in d:
+            if key.endswith("?"):
+                continue
+            raise ConfigError(f"{where} lacks {name!r}")
+        a = d[name]
+        if a.dtype.kind not in kinds or a.ndim != ndim:
+            raise ConfigError(f"{where}: {name} is a {a.ndim}-d {a.dtype} array, not "
+                              f"{'a scalar' if ndim == 0 else f'{ndim}-d'} of kind {kinds!r}")
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise ConfigError(f"{where}: {name} holds NaN or infinite values")
+
+
 def _dyna_model(d, n_states: int, n_actions: int) -> DynaModel:
     m = DynaModel(n_states, n_actions)
     sa = np.asarray(d["dyna_sa"], dtype=np.int64)
     n = len(sa)
-    if n and (sa.min() < 0 or sa.max() >= n_states * n_actions):
-        raise ConfigError("checkpoint's Dyna-Q model names a state-action pair outside the world")
+    slots = ("dyna_sa", "dyna_s2", "dyna_r", "dyna_done")
+    counts = ("dyna_count_slot", "dyna_count_s2", "dyna_count_r", "dyna_count_done", "dyna_count_n")
+    if len({len(d[k]) for k in slots}) > 1 or len({len(d[k]) for k in counts}) > 1:
+        raise ConfigError("its Dyna-Q model's arrays differ in length")
+    for name, high in (("dyna_sa", n_states * n_actions), ("dyna_s2", n_states), ("dyna_count_s2", n_states),
+                       ("dyna_count_slot", n)):
+        if len(d[name]) and (d[name].min() < 0 or d[name].max() >= high):
+            raise ConfigError(f"its Dyna-Q model's {name} names a state, pair or slot outside the world")
     size = max(64, 1 << max(0, (n - 1).bit_length()))
     m._sa, m._s2 = np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64)
     m._r, m._done = np.zeros(size), np.zeros(size, dtype=bool)

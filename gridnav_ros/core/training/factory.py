@@ -208,8 +208,9 @@ def check_policy_file(path: str) -> None:
         from ..agents.dqn import agent as dqn
         from ..agents.pg import agent as pg
 
-        dqn.read_torch_checkpoint(path, {dqn.CHECKPOINT_FORMAT: dqn.CHECKPOINT_VERSION,
-                                         pg.CHECKPOINT_FORMAT: pg.CHECKPOINT_VERSION}, "DQN or policy")
+        dqn.read_torch_checkpoint(path, {dqn.CHECKPOINT_FORMAT: (dqn.CHECKPOINT_VERSION, dqn.CHECKPOINT_FIELDS),
+                                         pg.CHECKPOINT_FORMAT: (pg.CHECKPOINT_VERSION, pg.CHECKPOINT_FIELDS)},
+                                  "DQN or policy")
         return
     from ..agents.tabular import load_q_table
 

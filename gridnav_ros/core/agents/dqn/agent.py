@@ -23,6 +23,7 @@ the checkpoint contents are written out in ``docs/dqn.md``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -34,6 +35,7 @@ import torch.nn.functional as F
 
 from ...base.files import atomic_open
 from ...base.errors import ConfigError
+from ..checkpoint import set_generator_state, state_of_text
 from .encodings import encoding_table
 from .network import QNetwork
 from .presets import DQNConfig, make_config
@@ -41,6 +43,14 @@ from .replay import Batch, ReplayBuffer
 
 CHECKPOINT_FORMAT = "gridnav_ros.dqn"
 CHECKPOINT_VERSION = 1
+#: What a DQN checkpoint holds, checked before any of it is loaded (:func:`read_torch_checkpoint`;
+#: ``?``: only in some, ``"weights"``: a network's finite tensors).
+CHECKPOINT_FIELDS = {
+    "config": dict, "seed?": int, "n_states": int, "n_actions": int, "table_shape": list, "table_sum": float,
+    "online": "weights", "target": "weights", "optimizer": dict, "rng": {"agent": dict, "replay": dict},
+    "counters": {"next_episode": int, "env_steps": int, "updates": int, "replays": int, "epsilon": float},
+    "counts": torch.Tensor, "replay?": dict, "episodes_done?": int, "last_loss?": float, "world_rng?": str,
+    "observation?": dict}
 
 
 def configure_torch(threads: int, deterministic: bool) -> None:
@@ -334,8 +344,7 @@ class DQNAgent:
             print(f"gridnav: note: checkpoint {str(path)!r} holds no replay buffer (save_replay false): the resumed "
                   "run refills it", file=sys.stderr)
         self.last_loss = float(state.get("last_loss", float("nan")))
-        world_rng = json.loads(state["world_rng"]) if "world_rng" in state else None
-        return int(state["episodes_done"]), world_rng
+        return int(state["episodes_done"]), world_state(state, str(path))
 
     def save(self, path: str | Path, include_replay: bool = True) -> None:
         """Write a checkpoint to ``path`` atomically (:func:`~gridnav_ros.core.base.files.atomic_open`)."""
@@ -355,7 +364,8 @@ class DQNAgent:
         if int(state["n_states"]) != self.n_states or int(state["n_actions"]) != self.n_actions:
             raise ConfigError(f"{source!r} is for {state['n_states']} states and {state['n_actions']} actions, "
                               f"this world has {self.n_states} and {self.n_actions}")
-        saved = make_config(state["config"])
+        with fitting(source):
+            saved = make_config(state["config"])
         rebuild = (saved.to_dict() != self.config.to_dict() or int(state.get("seed", self.seed)) != self.seed)
         if rebuild:
             self.config, self.seed = saved, int(state.get("seed", self.seed))
@@ -364,19 +374,20 @@ class DQNAgent:
                 float(self.table.sum(dtype=np.float64)), float(state["table_sum"]), rtol=1e-6, atol=1e-3):
             raise ConfigError(f"{source!r} was trained with a different {saved.encoding!r} encoding table "
                               f"(another map?)")
-        self.online.load_state_dict(state["online"])
-        self.target.load_state_dict(state["target"])
-        self.optimizer.load_state_dict(state["optimizer"])
+        with fitting(source):
+            self.online.load_state_dict(state["online"])
+            self.target.load_state_dict(state["target"])
+            self.optimizer.load_state_dict(state["optimizer"])
+            self.counts[:] = state["counts"].numpy()
+            if "replay" in state:
+                self.buffer.load_state_dict(_to_numpy(state["replay"]))
+            set_generator_state(self.rng, state["rng"]["agent"])
+            set_generator_state(self.buffer.rng, state["rng"]["replay"])
         counters = state["counters"]
         self.next_episode, self.env_steps = int(counters["next_episode"]), int(counters["env_steps"])
         self.updates, self.replays = int(counters["updates"]), int(counters["replays"])
         self.epsilon = float(counters["epsilon"])
-        self.rng.bit_generator.state = state["rng"]["agent"]
-        self.buffer.rng.bit_generator.state = state["rng"]["replay"]
-        self.counts[:] = state["counts"].numpy()
         self._weights[:] = np.power(np.float32(self.config.optimism_decay), self.counts)
-        if "replay" in state:
-            self.buffer.load_state_dict(_to_numpy(state["replay"]))
 
 
 def _adam(params, lr: float) -> torch.optim.Adam:
@@ -392,28 +403,86 @@ def _adam(params, lr: float) -> torch.optim.Adam:
 
 def read_checkpoint(path: str | Path) -> dict[str, Any]:
     """Read a DQN checkpoint safely (no arbitrary unpickling); ConfigError if it is not one."""
-    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: CHECKPOINT_VERSION}, "DQN")
+    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: (CHECKPOINT_VERSION, CHECKPOINT_FIELDS)}, "DQN")
 
 
-def read_torch_checkpoint(path: str | Path, formats: dict[str, int], what: str) -> dict[str, Any]:
-    """A gridnav torch checkpoint of one of ``formats`` (format → the newest version read), read with
-    ``weights_only`` (tensors and plain containers, never arbitrary objects); ConfigError naming the
-    file if it is missing, foreign, corrupt or too new.  ``what`` names the kind in the message.
+def read_torch_checkpoint(path: str | Path, formats: dict[str, tuple[int, dict]], what: str) -> dict[str, Any]:
+    """A gridnav torch checkpoint of one of ``formats`` (format → the newest version read and the fields it
+    holds, as :data:`CHECKPOINT_FIELDS`), read with ``weights_only`` (tensors and plain containers, never
+    arbitrary objects); ConfigError naming the file if it is missing, foreign, corrupt, too new or lacks
+    a field or holds one of the wrong kind.  ``what`` names the kind in the message.
     """
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise ConfigError(f"checkpoint {str(path)!r} does not exist") from None
     except Exception as exc:  # noqa: BLE001 - torch raises several types for foreign or corrupt files
+        text = str(exc).split("WeightsUnpickler error:")[-1].strip()        # what weights_only refused
         raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav {what} checkpoint: "
-                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+                          f"{text.splitlines()[0].split('. ')[0] if text else type(exc).__name__}") from None
     if not isinstance(state, dict) or state.get("format") not in formats:
         raise ConfigError(f"checkpoint {str(path)!r} is not a gridnav {what} checkpoint")
-    version = formats[state["format"]]
-    if int(state.get("version", 0)) > version:
+    version, fields = formats[state["format"]]
+    check_fields(state, {"version?": int, **fields}, f"checkpoint {str(path)!r}")
+    if state.get("version", 0) > version:
         raise ConfigError(f"checkpoint {str(path)!r} has version {state['version']}, "
                           f"this gridnav reads up to {version}")
     return state
+
+
+_KIND_NAMES = {int: "an integer", float: "a number", str: "a string", list: "a list", dict: "a mapping",
+               torch.Tensor: "a tensor", "weights": "a mapping of finite tensors"}
+
+
+def check_fields(state: dict, fields: dict, where: str, prefix: str = "") -> None:
+    """Refuse ``state`` unless it holds each of ``fields`` (name → kind, a nested dict of them for a mapping;
+    a name ending in ``?`` may be absent) of its kind: one line naming ``where`` and the field.
+    """
+    for key, kind in fields.items():
+        name = key.rstrip("?")
+        if name not in state:
+            if key.endswith("?"):
+                continue
+            raise ConfigError(f"{where} lacks {prefix + name!r}")
+        value = state[name]
+        if isinstance(kind, dict):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{where}: {prefix + name} is {type(value).__name__}, not a mapping")
+            check_fields(value, kind, where, f"{prefix}{name}.")
+            continue
+        if kind == "weights":
+            ok = isinstance(value, dict) and all(isinstance(t, torch.Tensor) for t in value.values())
+            if ok and not all(bool(torch.isfinite(t).all()) for t in value.values() if t.is_floating_point()):
+                raise ConfigError(f"{where}: {prefix + name} holds NaN or infinite weights")
+        elif kind is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+        if not ok:
+            raise ConfigError(f"{where}: {prefix + name} is {type(value).__name__}, not {_KIND_NAMES[kind]}")
+
+
+@contextlib.contextmanager
+def fitting(source: str):
+    """Loading a checkpoint's contents into an agent: an error from torch or numpy (a shape, a missing
+    key) or a ConfigError (its options, its generators) becomes one line naming the file.
+    """
+    try:
+        yield
+    except ConfigError as exc:
+        raise ConfigError(f"checkpoint {source!r}: {exc}") from None
+    except (RuntimeError, KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
+        lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+        text = lines[1] if len(lines) > 1 and lines[0].startswith("Error(s) in loading") else \
+            lines[0] if lines else type(exc).__name__
+        raise ConfigError(f"checkpoint {source!r} does not fit this agent: "
+                          f"{'no ' if isinstance(exc, KeyError) else ''}{text}") from None
+
+
+def world_state(state: dict, source: str) -> dict | None:
+    """The world generator's state the run checkpoint ``source`` holds (None where it has none)."""
+    with fitting(source):
+        return state_of_text(state["world_rng"]) if "world_rng" in state else None
 
 
 def _to_torch(value: Any) -> Any:

@@ -39,6 +39,7 @@ import torch
 
 from ...base.files import atomic_open
 from ...base.errors import ConfigError
+from ..checkpoint import set_generator_state, state_of_text
 from .advantages import gae
 from .distributions import (LOG_STD_MAX, LOG_STD_MIN, categorical_entropy, categorical_log_prob, gaussian_entropy,
                             gaussian_log_prob, sample_categorical, sample_gaussian, tanh_log_det)
@@ -49,6 +50,10 @@ from .presets import PGConfig
 
 CHECKPOINT_FORMAT = "gridnav_ros.pg"
 CHECKPOINT_VERSION = 1
+#: What a policy checkpoint holds (the kinds of :data:`~gridnav_ros.core.agents.dqn.agent.CHECKPOINT_FIELDS`).
+CHECKPOINT_FIELDS = {"config": dict, "n_in": int, "actions": dict, "network": "weights", "optimizer": dict,
+                     "steps?": int, "updates?": int, "next_episode?": int, "episodes_in_rollout?": int,
+                     "rollout?": list, "rng?": str, "episodes_done?": int, "world_rng?": str}
 
 
 @dataclass(frozen=True)
@@ -313,19 +318,18 @@ class PolicyAgent:
         if int(state.get("n_in", -1)) != self.n_in or state.get("actions", {}).get("n") != self.actions.n:
             raise ConfigError(f"checkpoint {str(path)!r} is for another world: {state.get('n_in')} inputs, "
                               f"{state.get('actions')}; this one has {self.n_in} inputs, {self.actions}")
-        try:
+        from ..dqn.agent import fitting
+
+        with fitting(str(path)):
             self.net.load_state_dict(state["network"])
             self.optimizer.load_state_dict(state["optimizer"])
-        except (RuntimeError, KeyError, ValueError) as exc:
-            raise ConfigError(f"checkpoint {str(path)!r} does not fit this network: "
-                              f"{str(exc).splitlines()[0]}") from None
+            self._rollout = [tuple(part.numpy() for part in step) for step in state.get("rollout", [])]
+            if "rng" in state:
+                set_generator_state(self.rng, state_of_text(state["rng"]))
         self.steps = int(state.get("steps", 0))
         self.updates = int(state.get("updates", 0))
         self.next_episode = int(state.get("next_episode", 0))
         self._episodes_in_rollout = int(state.get("episodes_in_rollout", 0))
-        self._rollout = [tuple(part.numpy() for part in step) for step in state.get("rollout", [])]
-        if "rng" in state:
-            self.rng.bit_generator.state = json.loads(state["rng"])
 
     # -- a run's checkpoint: the agent and the world's generator between two episodes
     CHECKPOINT = "checkpoint.pt"
@@ -344,13 +348,14 @@ class PolicyAgent:
         state = read_pg_checkpoint(path)
         if "episodes_done" not in state:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
+        from ..dqn.agent import world_state
+
         self._load_state(state, path)
-        world_rng = json.loads(state["world_rng"]) if "world_rng" in state else None
-        return int(state["episodes_done"]), world_rng
+        return int(state["episodes_done"]), world_state(state, str(path))
 
 
 def read_pg_checkpoint(path: str | Path) -> dict[str, Any]:
     """Read a policy-gradient checkpoint safely (``weights_only``); ConfigError if it is not one."""
     from ..dqn.agent import read_torch_checkpoint
 
-    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: CHECKPOINT_VERSION}, "policy")
+    return read_torch_checkpoint(path, {CHECKPOINT_FORMAT: (CHECKPOINT_VERSION, CHECKPOINT_FIELDS)}, "policy")

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..tabular import argmax_random, save_npz_atomic
-from ..checkpoint import _generator_state, _set_generator_state, state_of_text, state_text
+from ..checkpoint import _generator_state, _set_generator_state, check_arrays, state_of_text, state_text
 from ...base.errors import ConfigError, check_range
 
 
@@ -135,8 +135,13 @@ class TabularActorCritic:
         if not (np.all(np.isfinite(H)) and np.all(np.isfinite(V))):
             raise ConfigError(f"policy file {str(path)!r} contains NaN or infinite values")
         self.H, self.V = H, V
-        if "rng" in d:
-            _set_generator_state(self.rng, d["rng"])
+        check_arrays(d, {"rng?": ("U", 0), "episodes_done?": ("iu", 0), "world_rng?": ("U", 0)},
+                     f"policy file {str(path)!r}")
+        try:
+            if "rng" in d:
+                _set_generator_state(self.rng, d["rng"])
+        except ConfigError as exc:
+            raise ConfigError(f"policy file {str(path)!r}: {exc}") from None
         return d
 
     # -- a run's checkpoint: the tables and both generators between two episodes
@@ -152,4 +157,7 @@ class TabularActorCritic:
         d = self._read(path)
         if "episodes_done" not in d:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy file, not a run checkpoint")
-        return int(d["episodes_done"]), state_of_text(d["world_rng"]) if "world_rng" in d else None
+        try:
+            return int(d["episodes_done"]), state_of_text(d["world_rng"]) if "world_rng" in d else None
+        except ConfigError as exc:
+            raise ConfigError(f"checkpoint {str(path)!r}: {exc}") from None
