@@ -28,7 +28,7 @@ import pytest
 from gridnav_ros.cli import main
 from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.core.records.metrics import RESULT_FIELDS
-from gridnav_ros.runmany.sweep import draw_trials, load_sweep
+from gridnav_ros.runmany.sweep import checked_trials, draw_trials, load_sweep
 from sweep_trials import sweep_trials
 
 REPO = Path(__file__).resolve().parents[1]
@@ -148,6 +148,8 @@ BAD = [
     ("space:\n  dqn.lrr: {grid: [0.1]}\n", "trial 0 (dqn.lrr=0.1): unknown DQN option 'lrr' (did you mean 'lr'?)"),
     ("space:\n  world.size: {grid: [1]}\n", "'world.size': only the options of dqn, pg, arena"),
     ("space:\n  arena.radius: {grid: [3]}\n", "arena is a setting of the arena worlds"),
+    ("space:\n  alpha: {grid: [%s]}\n  seed: {grid: [%s]}\n" % (", ".join(["0.5"] * 1600), ", ".join(["1"] * 1600)),
+     "1600 x 1600 x 1 = 2,560,000 trials, more than 100,000 (the most a sweep runs)"),
 ]
 
 
@@ -159,6 +161,21 @@ def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, message
     assert err.count("\n") == 1 and err.startswith("gridnav: error: "), err
     assert message in err, err
     assert not (tmp_path / "out").exists()          # nothing ran
+
+
+def test_a_dry_run_prints_each_trial_as_it_is_checked(tmp_path, capsys):
+    assert main(["sweep", str(_write(tmp_path, SMALL)), "--dry-run"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "gridnav sweep: 4 trials\n" and [line.split()[0] for line in out.splitlines()] == \
+        ["trial_000", "trial_001", "trial_002", "trial_003"]
+    space = _write(tmp_path, "space:\n  alpha: {grid: [0.5, 1.5]}\n")
+    trials = checked_trials(load_sweep(space, check=False))
+    assert next(trials) == (0, {"alpha": 0.5})                 # the first is out before the second is checked
+    with pytest.raises(ConfigError, match=r"trial 1 \(alpha=1.5\): alpha=1.5 is outside"):
+        next(trials)
+    assert main(["sweep", str(space), "--dry-run"]) == 2
+    out, err = capsys.readouterr()
+    assert out.startswith("trial_000  alpha=0.5") and err.splitlines()[-1].startswith("gridnav: error: ")
 
 
 def test_a_bad_sweep_file_from_the_command_line(tmp_path):

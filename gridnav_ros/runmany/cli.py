@@ -159,13 +159,16 @@ def tune_settings(args: argparse.Namespace, sweep, out: Path) -> dict[str, Any] 
 def run_cli(args: argparse.Namespace) -> int:
     """Carry out ``gridnav sweep ...``; returns the exit status (130 after Ctrl-C, finished trials kept)."""
     from .engine import run_tasks
-    from .sweep import clear_unfinished, describe, finished_outcomes, load_sweep, tasks_of, write_report
+    from .sweep import (checked_trials, clear_unfinished, describe, finished_outcomes, load_sweep, tasks_of,
+                        trial_key, write_report)
 
-    sweep = load_sweep(args.space, samples=args.samples, metric=args.metric, mode=args.mode, seed=args.seed)
+    sweep = load_sweep(args.space, samples=args.samples, metric=args.metric, mode=args.mode, seed=args.seed,
+                       check=not args.dry_run)
     workers = check_engine(args.engine, args.workers, args.address)
-    if args.dry_run:
-        for i, values in enumerate(sweep.trials):
-            print(f"trial_{i:03d}  {describe({**sweep.base, **values})}")
+    if args.dry_run:                            # each trial printed as soon as it is checked
+        print(f"gridnav sweep: {len(sweep.trials)} trials", file=sys.stderr, flush=True)
+        for i, values in checked_trials(sweep):
+            print(f"{trial_key(i)}  {describe({**sweep.base, **values})}")
         return 0
     if args.asha and args.engine != "ray":
         raise ConfigError("--asha needs --engine ray (Tune's scheduler)")

@@ -38,7 +38,7 @@ import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from ..core.base.errors import ConfigError, unknown_key_hint
 from .task import Outcome, Task
@@ -60,6 +60,8 @@ METRIC_ALIASES = {"mean_return": "final_mean_return"}
 EPISODE_METRICS = {"final_mean_return": "mean_return", "success_rate": "success_rate",
                    "convergence_episode": "convergence_episode"}
 TRIALS = "trials"
+#: The most trials a sweep file may give (the grid's product times ``samples``): each one is a run.
+MAX_TRIALS = 100_000
 
 
 @dataclass(frozen=True)
@@ -188,8 +190,11 @@ def default_mode(metric: str) -> str:
 
 
 def load_sweep(path: str | Path, samples: int | None = None, metric: str | None = None,
-               mode: str | None = None, seed: int | None = None) -> Sweep:
-    """The sweep in the YAML file ``path`` (arguments given here win); ConfigError names a bad entry."""
+               mode: str | None = None, seed: int | None = None, check: bool = True) -> Sweep:
+    """The sweep in the YAML file ``path`` (arguments given here win); ConfigError names a bad entry.
+
+    ``check``: every trial's settings are checked here (else by :func:`checked_trials`, as it goes).
+    """
     import yaml
 
     where = str(path)
@@ -232,16 +237,28 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
     if samples > 1 and all(p.kind == "grid" for p in params):
         raise ConfigError(f"{where}: samples={samples} would repeat identical trials: the space has only grid "
                           "kinds (sweep seed with a grid instead)")
+    sizes = [len(p.values) for p in params if p.kind == "grid"] + [samples]
+    if math.prod(sizes) > MAX_TRIALS:
+        raise ConfigError(f"{where}: {' x '.join(map(str, sizes))} = {math.prod(sizes):,} trials, more than "
+                          f"{MAX_TRIALS:,} (the most a sweep runs): split the space, or draw fewer samples")
     sweep = Sweep(where, dict(base), tuple(params), samples, metric, mode, seed)
     sweep = dataclasses.replace(sweep, trials=draw_trials(sweep))
-    for i, values in enumerate(sweep.trials):      # every trial's settings are checked before any runs
-        label = f"{where}: trial {i} ({describe(values)})"
-        settings, config_file, _ = trial_settings(label, {**base, **values})
+    if check:
+        for _ in checked_trials(sweep):         # every trial's settings are checked before any runs
+            pass
+    return sweep
+
+
+def checked_trials(sweep: Sweep) -> Iterator[tuple[int, dict[str, Any]]]:
+    """``(index, swept values)`` of each trial, its settings checked first (ConfigError naming the trial)."""
+    for i, values in enumerate(sweep.trials):
+        label = f"{sweep.path}: trial {i} ({describe(values)})"
+        settings, config_file, _ = trial_settings(label, {**sweep.base, **values})
         try:
             make_trial_config(settings, config_file)
         except ConfigError as exc:
             raise ConfigError(f"{label}: {exc}") from None
-    return sweep
+        yield i, values
 
 
 def draw_trials(sweep: Sweep) -> tuple[dict[str, Any], ...]:
