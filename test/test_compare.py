@@ -22,6 +22,7 @@ seeded ``gridnav train`` runs is recomputed from the runs' own episodes.jsonl.
 import csv
 import itertools
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -330,6 +331,24 @@ def test_bad_input_is_one_line_and_exit_2(runs, tmp_path, capsys):
     assert "summary.json" in _bad(capsys, str(unfinished), *out)
     (tmp_path / "afile").write_text("")
     assert "afile" in _bad(capsys, run, "--out", str(tmp_path / "afile"))
+    copy = tmp_path / "copy"
+    records = (runs / "sarsa-s1" / "episodes.jsonl").read_bytes()
+    for name, data, message in [
+            ("episodes.jsonl", np.random.default_rng(0).bytes(4096) + b"\n" + records, "line 1 is not a JSON record"),
+            ("episodes.jsonl", records.replace(b"\n", b"\n{\"episo\n", 1), "line 2 is not a JSON record"),
+            ("episodes.jsonl", b"5\n" + records, "line 1 is not a JSON record"),
+            ("summary.json", np.random.default_rng(1).bytes(512), "summary.json' cannot be read as JSON"),
+            ("summary.json", b"[1, 2]", "summary.json' is not a JSON object"),
+            ("config.json", b"", "config.json' cannot be read as JSON"),
+            ("episodes.jsonl", records + b'{"epis', None)]:          # a torn last line (a crash): left out
+        shutil.rmtree(copy, ignore_errors=True)
+        shutil.copytree(runs / "sarsa-s1", copy)
+        (copy / name).write_bytes(data)
+        if message is None:
+            assert main(["compare", str(copy), "--out", str(tmp_path / "torn"), "--no-plot"]) == 0
+            continue
+        err = _bad(capsys, str(copy), *out)
+        assert str(copy / name) in err and message in err, err
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 

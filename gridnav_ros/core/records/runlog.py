@@ -216,17 +216,22 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
 
 
 def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
-    """The records of an ``episodes.jsonl``, one at a time (a line that is no JSON object, such as a
-    torn last line from a crash, is skipped).
+    """The records of an ``episodes.jsonl``, one at a time: a torn last line (from a crash) is skipped, any
+    other line that is no JSON object is a ConfigError naming the file and the line.
     """
-    with open(path, errors="replace") as fh:
-        for line in fh:
+    bad = None
+    with open(path, "rb") as fh:
+        for number, line in enumerate(fh, 1):
+            if bad is not None:
+                raise ConfigError(f"{str(path)!r} line {bad} is not a JSON record")
             try:
-                record = json.loads(line)
+                record = json.loads(line)           # bytes: a line that is not UTF-8 is a ValueError too
             except ValueError:
-                continue
+                record = None
             if isinstance(record, dict):
                 yield record
+            else:
+                bad = number
 
 
 def kept_records(path: str | Path, last: float = math.inf) -> Iterator[dict[str, Any]]:
