@@ -300,10 +300,31 @@ def test_the_slot_ring_never_overwrites_a_live_obstacle():
     ({"beams": 0}, "beams"), ({"start": [500, 10]}, "start"), ({"speed_jitter": 1.5}, "speed_jitter"),
     ({"action_noise": -0.1}, "action_noise"),
     ({"colour": 3}, "colour"), ({"radius": "big"}, "radius"),
+    # sizes: the options paid every step have a maximum; lengths, speeds, times and rewards a magnitude
+    ({"max_frames": 1e12}, "max_frames=1000000000000 must be at most 1e.09"),
+    ({"image_size": 100_000}, "image_size=100000 must be at most 1024"),
+    ({"beams": 10 ** 8}, "beams=100000000 must be at most 3600"),
+    ({"stack": 10 ** 8}, "stack=100000000 must be at most 64"),
+    ({"nearest": 10 ** 8}, "nearest=100000000 must be at most 1024"),
+    ({"frame_skip": 10 ** 9}, "frame_skip=1000000000 must be at most 1000"),
+    ({"max_range": 1e300}, "max_range=1e.300 must be a positive number, at most 1e.09"),
+    ({"survive_reward": 1e300}, "survive_reward=1e.300 must be at most 1e.09 in size"),
 ])
 def test_bad_arena_parameters_name_the_value(options, word):
     with pytest.raises(ConfigError, match=word):
         make_arena_config(options)
+
+
+@pytest.mark.parametrize("options, num_envs, word", [
+    ({"slow_speed": 1e-9}, 1, r"1 arena\(s\) \(mostly obstacle slots \(size, dt, slow_speed"),
+    ({"dt": 1e-300}, 1, "mostly obstacle slots"),
+    ({"max_frames": 10 ** 9, "spawn_every": 1}, 10 ** 6, "mostly max_frames=1000000000 / spawn_every=1 waves"),
+    ({"obs": "pixels", "image_size": 1024, "frame_skip": 1000}, 10 ** 6, "mostly frame_skip=1000 frames of image_size"),
+    ({}, 10 ** 12, "1000000000000 arena"),
+])
+def test_arenas_that_cannot_fit_in_memory_are_refused_before_allocating(options, num_envs, word):
+    with pytest.raises(ConfigError, match=word + ".* GiB, more than the .* GiB of memory this machine has"):
+        VecArena(make_arena_config(options), num_envs)
 
 
 def test_bad_arena_count_and_actions():

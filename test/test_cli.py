@@ -103,7 +103,13 @@ def test_bad_options_are_refused_before_the_run_folder_is_made(tmp_path, capsys)
                           (["--dqn-preset", "nope"], "unknown DQN preset 'nope'"),
                           (["--algo", "ppo", "--pg-preset", "atari"], "unknown pg preset 'atari'"),
                           (["--world", "arena", "--arena", "colour=3"], "unknown arena parameter 'colour'"),
-                          (["--arena", "radius=6"], "arena is a setting of the arena worlds")]:
+                          (["--arena", "radius=6"], "arena is a setting of the arena worlds"),
+                          (["--world", "arena", "--arena", "max_frames=1e12"], "max_frames=1000000000000 must be at"),
+                          (["--world", "arena", "--arena", "image_size=100000"], "image_size=100000 must be at most"),
+                          (["--world", "arena", "--arena", "beams=100000000"], "beams=100000000 must be at most 3600"),
+                          (["--robot", "ssmr", "--heading-bins", "1000000000"], "heading_bins=1000000000 must lie in"),
+                          (["--env", "CartPole-v1", "--algo", "ppo", "--eval-episodes", "100000"],
+                           "eval_episodes=100000 is more than 1024")]:
         assert main(["train", "--no-progress", "--out", str(tmp_path / "r"), *args]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and message in err[0], (args, err)

@@ -318,6 +318,19 @@ def test_bad_options_raise_config_error_naming_the_value(options, text):
         make_config(options)
 
 
+@pytest.mark.parametrize("options, text", [
+    ({"buffer_size": 10 ** 15}, "DQN buffer_size=1000000000000000, n_step=1 needs"),
+    ({"n_step": 10 ** 15}, "DQN buffer_size=5000, n_step=1000000000000000 needs"),
+    ({"hidden": [10 ** 6, 10 ** 6]}, r"DQN hidden=\[1000000, 1000000\] over 16 inputs, batch_size=32 needs"),
+    ({"batch_size": 10 ** 15}, r"DQN hidden=\[32\] over 16 inputs, batch_size=1000000000000000 needs"),
+    ({"encoding": "patch", "patch_radius": 10 ** 6}, r"DQN encoding=patch over 4x4 cells \(patch_radius=1000000\)"),
+])
+def test_sizes_beyond_the_machine_are_refused_before_allocating(options, text):
+    world = make_world("grid4")
+    with pytest.raises(ConfigError, match=text + ".* GiB, more than the .* GiB of memory this machine has"):
+        DQNAgent(world.n_states, world.n_actions, {**FAST, **options}, world=world)
+
+
 def test_presets_and_string_overrides():
     thesis = make_config({"preset": "thesis"})
     assert (thesis.hidden, thesis.activation, thesis.lr, thesis.batch_size, thesis.target_update) == (

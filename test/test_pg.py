@@ -184,10 +184,20 @@ def test_numpy_acting_forward_equals_torch():
     ({"network": "tabular"}, "network=tabular"),
     ({"lr_schedule": "linear"}, "needs total_steps"),
     ({"preset": "atari"}, "unknown pg preset 'atari'"),
+    ({"envs": 10 ** 9}, "envs=1000000000 is more than 1024"),
 ])
 def test_bad_options_name_the_value(options, fragment):
     with pytest.raises(ConfigError, match=fragment.replace("(", r"\(")):
         make_pg_config("ppo", options)
+
+
+@pytest.mark.parametrize("options, fragment", [
+    ({"n_steps": 10 ** 15}, "pg n_steps=1000000000000000 x 1 envs"),
+    ({"hidden": [10 ** 7, 10 ** 7]}, r"pg hidden=\[10000000, 10000000\] over 9 inputs"),
+])
+def test_sizes_beyond_the_machine_are_refused_before_allocating(options, fragment):
+    with pytest.raises(ConfigError, match=fragment + ".* GiB, more than the .* GiB of memory this machine has"):
+        PolicyAgent(9, ActionSpec(n=4), make_pg_config("ppo", options))
 
 
 @pytest.mark.parametrize("argv, fragment", [

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..base.algorithms import TABULAR_ALGORITHMS
 from ..base.files import atomic_open
-from ..base.errors import ConfigError, check_range
+from ..base.errors import ConfigError, check_memory, check_range
 
 # --------------------------------------------------------------- ε schedules
 
@@ -175,6 +175,8 @@ class TabularAgent:
             raise ConfigError(f"planning_steps={n_planning!r} must not be negative")
         if planning not in ("vectorized", "sequential"):
             raise ConfigError(f"unknown planning mode {planning!r} (choose from vectorized, sequential)")
+        check_memory(f"a Q-table of {int(n_states):,} states x {int(n_actions)} actions",
+                     (16 if algorithm == "dyna_q" and n_planning else 8) * int(n_states) * int(n_actions))
         self.algorithm = algorithm
         self.n_states, self.n_actions = int(n_states), int(n_actions)
         self.alpha, self.gamma = float(alpha), float(gamma)

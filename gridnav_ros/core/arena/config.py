@@ -37,6 +37,10 @@ ACTION_DIRECTIONS = np.array([(0, 0), (0, -1), (_DIAG, -_DIAG), (1, 0), (_DIAG, 
                               (-_DIAG, _DIAG), (-1, 0), (-_DIAG, -_DIAG)], dtype=np.float64)
 N_ACTIONS = len(ACTION_NAMES)
 WAVE = 16                      # obstacles per spawn: 8 directions x 2 speeds
+#: The largest value of the options whose cost is paid every step (the options' help says it too).
+MAXIMA = {"frame_skip": 1000, "image_size": 1024, "beams": 3600, "stack": 64, "nearest": 1024}
+#: The largest length, speed, time or reward an option may have (px, px/s, s, frames): squares stay finite.
+MAX_MAGNITUDE = 1e9
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class ArenaConfig:
     size: float = setting(400.0, "float", "side of the square area (px)")
     dt: float = setting(1.0 / 60.0, "float", "seconds of one frame")
     max_frames: int = setting(3600, "int", "frames before an episode is truncated (the seed's 3600 = 60 s)")
-    frame_skip: int = setting(3, "int", "frames of one step (the action repeats)")
+    frame_skip: int = setting(3, "int", "frames of one step (the action repeats; at most 1000)")
     spawn_every: int = setting(12, "int", "frames between waves of 16 obstacles")
     fast_speed: float = setting(90.0, "float", "speed of the fast obstacles (px/s)")
     slow_speed: float = setting(60.0, "float", "speed of the slow obstacles (px/s)")
@@ -62,11 +66,11 @@ class ArenaConfig:
     speed_jitter: float = setting(0.0, "float", "each obstacle's speed x U(1 - j, 1 + j), [0, 1)")
     action_noise: float = setting(0.0, "float", "probability that a step's action is replaced by a random one")
     obs: str = setting("scan", "str", "the agent's observation", choices=OBSERVATIONS, noun="arena observation")
-    image_size: int = setting(160, "int", "pixels: side of the frames")
-    beams: int = setting(32, "int", "scan: rays over 360 degrees")
+    image_size: int = setting(160, "int", "pixels: side of the frames (at most 1024)")
+    beams: int = setting(32, "int", "scan: rays over 360 degrees (at most 3600)")
     max_range: float = setting(200.0, "float", "scan: range clip (px)")
-    stack: int = setting(2, "int", "scan: the last N steps' scans in one observation")
-    nearest: int = setting(8, "int", "state: obstacles listed")
+    stack: int = setting(2, "int", "scan: the last N steps' scans in one observation (at most 64)")
+    nearest: int = setting(8, "int", "state: obstacles listed (at most 1024)")
     time_feature: bool = setting(False, "bool", "scan, state: end with the remaining time 1 - t / max_frames")
 
     def __post_init__(self) -> None:
@@ -76,12 +80,17 @@ class ArenaConfig:
         for name in ("size", "dt", "fast_speed", "slow_speed", "offset_period", "radius", "agent_speed",
                      "max_range"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigError(f"arena {name}={v!r} must be a positive number")
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v <= MAX_MAGNITUDE):
+                raise ConfigError(f"arena {name}={v!r} must be a positive number, at most {MAX_MAGNITUDE:g}")
+        for name in ("survive_reward", "collision_reward", "start_clearance"):
+            if not abs(getattr(self, name)) <= MAX_MAGNITUDE:
+                raise ConfigError(f"arena {name}={getattr(self, name)!r} must be at most {MAX_MAGNITUDE:g} in size")
         for name in ("max_frames", "frame_skip", "spawn_every", "image_size", "beams", "stack", "nearest"):
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
                 raise ConfigError(f"arena {name}={v!r} must be a whole number of at least 1")
+            if v > MAXIMA.get(name, MAX_MAGNITUDE):
+                raise ConfigError(f"arena {name}={v!r} must be at most {MAXIMA.get(name, MAX_MAGNITUDE):g}")
         if not 0.0 <= float(self.speed_jitter) < 1.0:
             raise ConfigError(f"arena speed_jitter={self.speed_jitter!r} must lie in [0, 1)")
         if not 0.0 <= float(self.action_noise) <= 1.0:

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
-from ..base.errors import ConfigError
+from ..base.errors import ConfigError, check_memory
 from .config import ACTION_DIRECTIONS, N_ACTIONS, WAVE, ArenaConfig, remaining_time, survival_reward
 
 BACKGROUND, OBSTACLE, AGENT = 128, 0, 255       # the pixel frames' grey levels (seed 004)
@@ -73,6 +73,23 @@ _KERNEL = Kernel(Path(__file__).with_name("arena_kernel.c"), "the compiled arena
 def kernel_available() -> bool:
     """Whether the compiled arena kernel can run here (built or loaded; not switched off)."""
     return _KERNEL.available()
+
+
+def check_arena_memory(config: ArenaConfig, num_envs: int) -> None:
+    """Refuse ``num_envs`` arenas of ``config`` whose arrays would not fit in this machine's memory (one line
+    naming the options of the largest of them), before any is allocated.
+    """
+    c = config
+    lifetime = c.size / 2.0 * math.sqrt(2.0) / (c.slow_speed * (1.0 - c.speed_jitter) * c.dt)   # as slots() counts
+    parts = {"obstacle slots (size, dt, slow_speed, spawn_every)": 65.0 * WAVE * (lifetime / c.spawn_every + 3),
+             f"max_frames={c.max_frames} / spawn_every={c.spawn_every} waves":
+                 8.0 * WAVE * (c.max_frames / c.spawn_every + 2),
+             f"max_frames={c.max_frames} noise draws": 16.0 * c.max_steps if c.action_noise > 0 else 0.0,
+             f"frame_skip={c.frame_skip} frames of image_size={c.image_size}":
+                 float(c.frame_skip * c.image_size ** 2) if c.obs == "pixels" else 0.0,
+             f"stack={c.stack} x beams={c.beams} scans": 4.0 * c.stack * c.beams if c.obs == "scan" else 0.0}
+    most = max(parts, key=parts.get)
+    check_memory(f"{num_envs} arena(s) (mostly {most})", num_envs * sum(parts.values()))
 
 
 class VecArena:
@@ -109,6 +126,7 @@ class VecArena:
             raise RuntimeError("the compiled arena kernel is not available (no C compiler, or GRIDNAV_KERNEL=python)")
         self._want_kernel = kernel
         c = self.config
+        check_arena_memory(c, int(num_envs))
         self.num_envs = K = int(num_envs)
         self.n_slots = S = c.slots()
         self.waves = S // WAVE

@@ -35,7 +35,7 @@ import multiprocessing as mp
 import numpy as np
 
 from .config import ArenaConfig, arena_seeds
-from .vec import VecArena
+from .vec import VecArena, check_arena_memory
 from ..base.errors import ConfigError
 
 
@@ -69,6 +69,7 @@ class WorkerArenas:
             raise ConfigError(f"workers={workers!r} must be a whole number of at least 1")
         if num_envs < workers:
             raise ConfigError(f"workers={workers} is more than the {num_envs} arenas to share out")
+        check_arena_memory(config, int(num_envs))          # before any worker starts
         self.config, self.num_envs = config, int(num_envs)
         self.t = np.zeros(self.num_envs, dtype=np.int64)
         shares = np.array_split(np.arange(self.num_envs), workers)

@@ -19,6 +19,10 @@ print its one-line message and exit with status 2, so a user never sees a
 traceback for a typo in a map, a flag or a YAML file.
 """
 
+import math
+import os
+from pathlib import Path
+
 
 class ConfigError(ValueError):
     """Bad user input: the message names the bad value in one line."""
@@ -44,6 +48,33 @@ def check_range(name: str, value: float, low: float, high: float,
         bracket = "(" if low_open else "["
         raise ConfigError(f"{name}={value!r} is outside {bracket}{low}, {high}]")
     return v
+
+
+def machine_memory() -> int:
+    """Bytes of memory this process may use: the machine's physical memory, or its cgroup's limit where lower
+    (0 where the system does not say).
+    """
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        total = 0
+    for limit in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            total = min(total or math.inf, int(Path(limit).read_text().strip()))
+        except (OSError, ValueError):
+            pass
+    return int(total)
+
+
+def check_memory(what: str, nbytes: float) -> None:
+    """Refuse ``what`` (words naming the options that size it) when its arrays would need more than
+    :func:`machine_memory`: checked before they are allocated, one line.
+    """
+    total = machine_memory()
+    if total and not nbytes <= total:
+        gib = nbytes / 2 ** 30
+        need = "unbounded memory" if not math.isfinite(gib) else f"{gib:,.1f} GiB" if gib < 1e6 else f"{gib:.1e} GiB"
+        raise ConfigError(f"{what} needs {need}, more than the {total / 2 ** 30:,.1f} GiB of memory this machine has")
 
 
 def unknown_key_hint(key: str, known) -> str:

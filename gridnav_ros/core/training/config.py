@@ -34,7 +34,7 @@ from typing import Any, Mapping
 from ..agents.dqn.presets import coerce_options as coerce_dqn_options
 from ..agents.dqn.presets import make_config as make_dqn_config
 from ..agents.exploration import EPSILON_DEFAULTS, EPSILON_FIELDS, EpsilonConfig, epsilon_defaults
-from ..agents.pg.presets import coerce_pg_options, make_pg_config
+from ..agents.pg.presets import MAX_ENVS, coerce_pg_options, make_pg_config
 from ..arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig, coerce_arena_options
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..base.errors import ConfigError, check_range
@@ -194,6 +194,9 @@ class TrainConfig:
             raise ConfigError(f"workers={self.workers!r} must lie in 0..num_envs ({self.num_envs})")
         if self.eval_episodes < 0:
             raise ConfigError(f"eval_episodes={self.eval_episodes!r} must not be negative")
+        if self.env is not None and self.eval_episodes > MAX_ENVS:
+            raise ConfigError(f"eval_episodes={self.eval_episodes!r} is more than {MAX_ENVS}: a Gymnasium run "
+                              "evaluates each episode in an environment of its own, all at once")
         if self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must not be negative")
 

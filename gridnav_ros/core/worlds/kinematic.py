@@ -35,7 +35,11 @@ from __future__ import annotations
 
 from .gridworld import GridWorld
 from .grid import WALL, Cell, GridMap
+from ..base.errors import ConfigError
 from ..robots.ssmr import DriveArea, KinematicModel, SSMRAction, SSMRParams
+
+#: The most headings a skid-steer robot's state tells apart.
+MAX_HEADING_BINS = 360
 
 
 class KinematicGridWorld(GridWorld):
@@ -44,6 +48,8 @@ class KinematicGridWorld(GridWorld):
     def __init__(self, grid: GridMap, reward="thesis", *, heading_bins: int = 8,
                  start_heading: int = 0, area_m: float = 4.0,
                  params: SSMRParams | None = None, **kwargs) -> None:
+        if not 2 <= int(heading_bins) <= MAX_HEADING_BINS:
+            raise ConfigError(f"heading_bins={heading_bins!r} must lie in 2..{MAX_HEADING_BINS} (1 degree apart)")
         self.heading_bins = int(heading_bins)
         self.start_heading = int(start_heading) % self.heading_bins
         self.area = DriveArea(area_m * grid.cols / max(grid.shape), area_m * grid.rows / max(grid.shape),

@@ -34,7 +34,7 @@ import torch
 import torch.nn.functional as F
 
 from ...base.files import atomic_open
-from ...base.errors import ConfigError
+from ...base.errors import ConfigError, check_memory
 from ..checkpoint import set_generator_state, state_of_text
 from .encodings import encoding_table
 from .network import QNetwork
@@ -98,6 +98,10 @@ class DQNAgent:
     def _build(self) -> None:
         c = self.config
         self.table = self._encoding_table()
+        sizes = [self.table.shape[1], *c.hidden, self.n_actions]
+        weights = sum(a * b for a, b in zip(sizes, sizes[1:]))      # online, target, gradients, Adam's two: 5 copies
+        check_memory(f"DQN hidden={list(c.hidden)} over {sizes[0]:,} inputs, batch_size={c.batch_size}",
+                     20 * weights + 8 * self.n_states * self.n_actions + 16 * c.batch_size * sum(sizes))
         gen = torch.Generator().manual_seed(self.seed)
         self.online = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
         self.target = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)

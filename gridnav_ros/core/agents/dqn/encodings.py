@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from ...base.errors import ConfigError
+from ...base.errors import ConfigError, check_memory
 from ...worlds.grid import CLIFF, HOLE, WALL
 
 ENCODINGS = ("onehot", "coords", "distance", "patch")
@@ -46,6 +46,9 @@ def encoding_table(world, name: str = "onehot", *, n_states: int | None = None,
             raise ConfigError(f"encoding {name!r} needs a grid world")
         return np.eye(n, dtype=np.float32)
     grid = world.grid
+    features = {"onehot": grid.rows * grid.cols, "patch": (2 * int(patch_radius) + 1) ** 2}.get(name, 0) + 8
+    check_memory(f"DQN encoding={name} over {grid.rows}x{grid.cols} cells"
+                 + (f" (patch_radius={patch_radius})" if name == "patch" else ""), 12 * world.n_states * features)
     per_cell = {"onehot": lambda: np.eye(grid.rows * grid.cols),
                 "coords": lambda: _coords(grid),
                 "distance": lambda: _distance(grid, _wraps(world)),

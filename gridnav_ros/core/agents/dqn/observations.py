@@ -30,7 +30,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from ...base.errors import ConfigError
+from ...base.errors import ConfigError, check_memory
 from .agent import DQNAgent, _adam
 from .network import ACTIVATIONS, QNetwork, _linear
 from .presets import DQNConfig, make_config
@@ -232,8 +232,11 @@ class ObservationDQNAgent(DQNAgent):
         rows = store_rows(c, self.actors, self._max_steps)
         if self.store is None or self.store.rows != rows:
             pixels = self.obs_dtype == np.uint8
-            self.store = ObservationStore(rows, self.obs_shape, self.obs_dtype,
-                                          packed=pixels and self.obs_shape[-1] % 4 == 0)
+            packed = pixels and self.obs_shape[-1] % 4 == 0
+            per_value = 0.25 if packed else 1 if pixels else 4                      # bytes: 2-bit, uint8, float32
+            check_memory(f"DQN buffer_size={c.buffer_size} with {self.actors} actors: a store of {rows:,} observations "
+                         f"of shape {self.obs_shape}", rows * math.prod(self.obs_shape) * per_value)
+            self.store = ObservationStore(rows, self.obs_shape, self.obs_dtype, packed=packed)
         self.n_states = rows
         super()._build()
         gen = torch.Generator().manual_seed(self.seed)

@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...base.errors import ConfigError, check_range
+from ...base.errors import ConfigError, check_memory, check_range
 from .sumtree import SumTree
 
 
@@ -63,6 +63,8 @@ class ReplayBuffer:
         check_range("per_alpha", alpha, 0.0, 1.0)
         if not float(priority_eps) > 0:
             raise ConfigError(f"per_eps={priority_eps!r} must be positive")
+        check_memory(f"DQN buffer_size={capacity!r}, n_step={n_step!r}",
+                     int(capacity) * (48 if prioritized else 32) + 16 * int(n_step))
         self.capacity = int(capacity)
         self.gamma = float(gamma)
         self.n_step = int(n_step)

@@ -38,7 +38,7 @@ import numpy as np
 import torch
 
 from ...base.files import atomic_open
-from ...base.errors import ConfigError
+from ...base.errors import ConfigError, check_memory
 from ..checkpoint import set_generator_state, state_of_text
 from .advantages import gae
 from .distributions import (LOG_STD_MAX, LOG_STD_MIN, categorical_entropy, categorical_log_prob, gaussian_entropy,
@@ -93,6 +93,12 @@ class PolicyAgent:
             torch.set_num_threads(int(c.threads))
         torch.manual_seed(int(seed))
         self.n_in = int(n_in)
+        sizes = [self.n_in, *c.hidden, 2 * actions.dim + 1]
+        check_memory(f"pg hidden={list(c.hidden)} over {self.n_in:,} inputs",      # two bodies, 5 copies of each
+                     40 * sum(a * b for a, b in zip(sizes, sizes[1:])))
+        if c.algo in ("a2c", "ppo"):
+            check_memory(f"pg n_steps={c.n_steps} x {self.K} envs (the rollout)",
+                         4 * c.n_steps * self.K * (self.n_in + 8))
         self.net = ActorCriticNet(self.n_in, actions.dim, continuous=self.continuous, hidden=list(c.hidden),
                                   activation=c.activation, shared=c.shared,
                                   state_dependent_std=c.state_dependent_std, log_std_init=c.log_std_init,

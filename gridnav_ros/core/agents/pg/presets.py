@@ -54,6 +54,9 @@ ACTIONS = ("auto", "discrete", "gaussian")
 SCHEDULES = ("constant", "linear")
 ENCODINGS = ("onehot", "coords", "distance", "patch")
 
+#: The most Gymnasium environments stepped at once (``envs``; a Gymnasium run's evaluation: one per episode).
+MAX_ENVS = 1024
+
 
 @dataclass(frozen=True)
 class PGConfig:
@@ -77,7 +80,7 @@ class PGConfig:
     optimizer: str = setting("adam", "str", "the optimizer", choices=("adam", "rmsprop"))
     gamma: float = setting(0.99, "float", "discount factor, [0, 1]")
     gae_lambda: float = setting(0.95, "float", "GAE λ, [0, 1] (1: Monte Carlo advantages)")
-    envs: int = setting(1, "int", "K synchronous environments (Gymnasium runs, the arena)")
+    envs: int = setting(1, "int", f"K synchronous environments (Gymnasium runs, the arena; at most {MAX_ENVS})")
     n_steps: int = setting(128, "int", "a2c, ppo: steps per environment per update")
     episodes_per_update: int = setting(1, "int", "reinforce: episodes per update")
     epochs: int = setting(10, "int", "ppo: passes over each rollout")
@@ -120,6 +123,8 @@ class PGConfig:
         for name in ("envs", "n_steps", "episodes_per_update", "epochs", "batch_size", "threads"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"pg option {name}={getattr(self, name)!r} must be at least 1")
+        if self.envs > MAX_ENVS:
+            raise ConfigError(f"pg option envs={self.envs!r} is more than {MAX_ENVS} (environments stepped in turn)")
         if not self.hidden or min(self.hidden) < 1:
             raise ConfigError(f"pg option hidden={list(self.hidden)!r}: every layer needs at least 1 unit")
         if self.total_steps is not None and int(self.total_steps) < 1:
