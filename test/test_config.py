@@ -181,6 +181,20 @@ def test_ros_params_file_rejects_what_it_would_drop(tmp_path, text, message):
         load_params_config(_ros(tmp_path, text))
 
 
+@pytest.mark.parametrize("text, message", [
+    ("- agent_node\n- ros__parameters\n", "must hold a mapping"), ("just words\n", "must hold a mapping"),
+    ("", "is empty: not a ROS parameters file"), ("{}\n", "is empty"), (None, "is a folder"),
+])
+def test_a_params_file_that_is_no_mapping_is_refused_by_the_nodes_and_the_cli_alike(tmp_path, text, message):
+    from gridnav_ros.nodes.params import params_file_mapping
+
+    path = tmp_path / "p.yaml"
+    path.mkdir() if text is None else path.write_text(text)
+    for read in (params_file_mapping, read_params_file):       # the nodes' pre-flight, gridnav train --config
+        with pytest.raises(ConfigError, match=re.escape(f"config file {str(path)!r} {message}")):
+            read(path)
+
+
 def test_flat_file_rejects_a_ros_file_and_unknown_keys(tmp_path):
     with pytest.raises(ConfigError, match="is a ROS parameters file"):
         load_config(_ros(tmp_path, "agent_node:\n  ros__parameters:\n    alpha: 0.5\n"))

@@ -134,3 +134,6 @@ def test_ascii_map_file(tmp_path):
     assert shortest_path_length(g) == 4
     with pytest.raises(ConfigError, match="does not exist"):
         load_map(tmp_path / "missing.txt")
+    (tmp_path / "folder.yaml").mkdir()
+    with pytest.raises(ConfigError, match="folder.yaml' is a folder"):
+        load_map(tmp_path / "folder.yaml")

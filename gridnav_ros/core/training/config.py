@@ -325,7 +325,7 @@ def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
 
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"config file {str(path)!r} does not exist")
+        raise ConfigError(f"config file {str(path)!r} {'is a folder' if p.is_dir() else 'does not exist'}")
     try:
         text = p.read_text()
     except (OSError, UnicodeDecodeError) as exc:

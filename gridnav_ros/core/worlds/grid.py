@@ -177,7 +177,7 @@ def load_map(path: str | Path, start: Cell | None = None, goal: Cell | None = No
     """
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"map file {str(path)!r} does not exist")
+        raise ConfigError(f"map file {str(path)!r} {'is a folder' if p.is_dir() else 'does not exist'}")
     if p.suffix in (".yaml", ".yml"):
         return _load_map_server(p, start, goal, unknown_blocked)
     try:
