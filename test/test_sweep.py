@@ -163,6 +163,13 @@ def test_a_bad_sweep_file_is_one_line_and_exit_2(tmp_path, capsys, text, message
     assert not (tmp_path / "out").exists()          # nothing ran
 
 
+def test_a_sweep_file_of_random_bytes_is_one_line(tmp_path, capsys):
+    space = tmp_path / "space.yaml"
+    space.write_bytes(bytes(range(128, 256)) * 8)
+    assert main(["sweep", str(space), "--dry-run"]) == 2
+    assert capsys.readouterr().err == f"gridnav: error: sweep file {str(space)!r} is not text (UTF-8)\n"
+
+
 def test_a_dry_run_prints_each_trial_as_it_is_checked(tmp_path, capsys):
     assert main(["sweep", str(_write(tmp_path, SMALL)), "--dry-run"]) == 0
     out, err = capsys.readouterr()

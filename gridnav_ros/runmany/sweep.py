@@ -202,6 +202,8 @@ def load_sweep(path: str | Path, samples: int | None = None, metric: str | None 
         data = yaml.safe_load(Path(path).read_text())
     except OSError as exc:
         raise ConfigError(f"sweep file {where!r} cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"sweep file {where!r} is not text (UTF-8)") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         at = f" (line {line + 1})" if line is not None else ""
