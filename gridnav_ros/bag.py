@@ -141,7 +141,7 @@ def _metadata(path: Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load((path / "metadata.yaml").read_text())
         info = data["rosbag2_bagfile_information"]
-    except (OSError, yaml.YAMLError, TypeError, KeyError) as exc:
+    except (OSError, ValueError, yaml.YAMLError, TypeError, KeyError) as exc:      # ValueError: not UTF-8
         raise ConfigError(f"bag {str(path)!r}: unreadable metadata.yaml ({type(exc).__name__})") from None
     if not isinstance(info, dict):
         raise ConfigError(f"bag {str(path)!r}: metadata.yaml holds no rosbag2_bagfile_information")

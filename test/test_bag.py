@@ -188,6 +188,7 @@ def _truncated_storage(p):
     (lambda p: p.mkdir(), "is not a rosbag2 bag"),
     (lambda p: (p.mkdir(), (p / "x.txt").write_text("x")), "is not a rosbag2 bag"),
     (_garbage_metadata, "unreadable metadata.yaml"),
+    (lambda p: (p.mkdir(), (p / "metadata.yaml").write_bytes(bytes(range(128, 256)))), "(UnicodeDecodeError)"),
     (_missing_storage, "cannot be read"),
     (_truncated_storage, "cannot be read"),
 ])
