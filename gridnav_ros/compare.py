@@ -256,6 +256,8 @@ def load_curve(run: Run, metric: str) -> np.ndarray:
                           f"(choose from {', '.join(numeric_fields(first))})")
     try:
         return np.fromiter((_number(r.get(metric)) for r in itertools.chain([first], records)), dtype=np.float64)
+    except ConfigError:
+        raise                           # a line of the file that is no record (iter_records names it)
     except (TypeError, ValueError):
         raise ConfigError(f"--metric {metric}: not a number in the episode records of {str(run.path)!r} "
                           f"(choose from {', '.join(numeric_fields(first))})") from None

@@ -50,7 +50,7 @@ CHECKPOINT_FIELDS = {
     "online": "weights", "target": "weights", "optimizer": dict, "rng": {"agent": dict, "replay": dict},
     "counters": {"next_episode": int, "env_steps": int, "updates": int, "replays": int, "epsilon": float},
     "counts": torch.Tensor, "replay?": dict, "episodes_done?": int, "last_loss?": float, "world_rng?": str,
-    "observation?": dict}
+    "observation?": dict, "store?": {"data": torch.Tensor, "next": int, "written": int}}
 
 
 def configure_torch(threads: int, deterministic: bool) -> None:
