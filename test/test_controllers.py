@@ -947,6 +947,42 @@ def test_the_arena_agent_resets_resends_and_saves_as_the_grid_agent(tmp_path):
     assert ctrl.finish() == (True, str(run / "policy.pt")) and port.saved == [(str((run / "policy.pt").resolve()), 0)]
 
 
+@pytest.mark.skipif(importlib.util.find_spec("torch") is None, reason="torch is not installed")
+def test_the_arena_agent_finds_a_restarted_simulator_as_the_grid_agent(tmp_path):
+    """The simulator killed mid-episode: the episode is recorded as stopped (the grid agent's rule) and a
+    reset starts the next on the new simulator, whose clock starts again (its stamps are older).
+    """
+    from gridnav_ros.nodes.arena_agent import ArenaAgentController, arena_agent_config
+
+    p = validate(agent_specs(), {"world": "arena", "algorithm": "dqn", "episodes": 3, "seed": 1, "odom_timeout": 0.5})
+    port = FakeAgentPort()
+    ctrl = ArenaAgentController(p, arena_agent_config(p), port)
+    scan = np.full(ctrl.config.beams, 1.0, dtype=np.float32)
+
+    def state(ns, now):
+        ctrl.on_odom(ns, 2.0, 1.0, f"stamp-{ns}", now)
+        ctrl.on_scan(ns, scan, now)
+        ctrl.on_bumper(ns, False, now)
+
+    ctrl.on_tick(0.0)
+    ctrl.on_reset_answer(True, "", 0.0)
+    for k in range(1, 4):
+        state(k * 50_000_000, 0.0)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 3 and port.resets == 1
+    port._reset_ready = False
+    ctrl.on_tick(1.5)                               # the simulator is gone: keep waiting
+    assert ctrl.phase is Phase.RUNNING and not port.results
+    port._reset_ready = True                        # a new simulator offers /reset_world
+    ctrl.on_tick(1.6)
+    assert ctrl.phase is Phase.RESETTING and port.resets == 2 and port.said("was the simulator restarted?")
+    assert [(r["episode"], r["end"], r["steps"]) for r in port.results] == [(1, "stopped", 2)]
+    ctrl.on_reset_answer(True, "", 1.7)
+    state(16_666_667, 1.7)                          # the new simulator's first state
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 4
+    state(66_666_667, 1.8)
+    assert len(port.sent) == 5 and ctrl.episode == 1    # the count goes on
+
+
 def test_an_episode_whose_start_waited_on_the_learner_is_not_a_lost_simulator(tmp_path):
     """The first episode builds the learner (a DQN: seconds on a busy machine) inside the odometry callback
     that starts it; the node says so (on_busy), and the next tick does not take the wait for a silent

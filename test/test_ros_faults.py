@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import time
 from dataclasses import dataclass
@@ -50,13 +51,15 @@ class KillRun:
         return log
 
 
-def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_params: dict, ready, what: str) -> KillRun:
-    """Train on maze25 (Q-learning: its first episodes are long, so the kill lands mid-run), SIGKILL
-    ``victim`` once ``ready(run, results)``, start it again, and wait for the trainer to finish.
+def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_params: dict, ready, what: str,
+                     world: dict | None = None) -> KillRun:
+    """Train on maze25 (Q-learning: its first episodes are long, so the kill lands mid-run; ``world``: other
+    shared parameters), SIGKILL ``victim`` once ``ready(run, results)``, start it again, and wait for the
+    trainer to finish.
     """
     run = tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "seed": seed, "episodes": episodes, "algorithm": "q_learning"},
+        "/**": {"world": "maze25", "seed": seed, "episodes": episodes, "algorithm": "q_learning", **(world or {})},
         "agent_node": agent_params,
         "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
@@ -97,6 +100,20 @@ def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))     # the count went on
     assert sum(r["end"] == "stopped" for r in records) <= 1                   # at most the one in flight
     assert json.loads((run / "summary.json").read_text())["episodes"] == episodes
+
+
+@pytest.mark.skipif(importlib.util.find_spec("torch") is None, reason="torch is not installed")
+def test_arena_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
+    """The arena agent finds a restarted sim_node as the grid agent does (it once waited forever)."""
+    episodes = 8
+    out = kill_and_restart(tmp_path, "sim_node", 3, episodes,
+                           {"odom_timeout": 0.5, "dqn_options": "{hidden: [32], warmup: 64}"},
+                           lambda run, results: len(results) >= 2, "two episodes",
+                           {"world": "arena", "algorithm": "dqn", "arena_max_frames": 600})
+    out.check_finished()
+    records = [json.loads(x) for x in (out.run / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in records] == list(range(1, episodes + 1))
+    assert sum(r["end"] == "stopped" for r in records) <= 1
 
 
 def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):

@@ -63,7 +63,6 @@ from .robots import ZERO, MapFrame, RobotKind, make_model
 from .worlds import OutcomeTable, agent_map, model_world
 
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
-LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts: stop the episode, reset
 JUMP_CELLS = 1.5        # realtime: a pose change between two messages above this many cells is logged
 
 
@@ -492,11 +491,8 @@ class AgentController:
             self.port.log("warning", f"no odometry for {self.p['odom_timeout']:g} s: robot stopped, "
                                      "waiting")
         if self.phase is Phase.RUNNING and self.lockstep and self.use_reset and \
-                now - self.odom_at > LOCKSTEP_LOST_FACTOR * self.p["odom_timeout"] and self.port.reset_ready():
-            # lock-step and nothing answers: the simulator was restarted (or lost the command);
+                self.sender.lost(now, self.p["odom_timeout"], self.episode + 1):
             # the episode in flight is recorded as stopped and a reset starts the next one
-            self.port.log("warning", f"lockstep: no odometry for {now - self.odom_at:.1f} s: episode "
-                                     f"{self.episode + 1} stopped, resetting (was the simulator restarted?)")
             self.runner.stop()
             self.end_episode(now)
         if self.phase is Phase.RUNNING:

@@ -49,6 +49,7 @@ from typing import Any
 import numpy as np
 
 from ..core.arena.config import ArenaConfig, remaining_time, step_outcome
+from ..core.records.metrics import EpisodeEnd
 from ..core.training.factory import arena_agent
 from ..core.training.learners import ObservationLearner
 from ..core.training.loop import EpisodeTally
@@ -260,11 +261,17 @@ class ArenaAgentController:
         if not (terminated or truncated):
             self._act(st, now)
             return
+        self._end_episode(event, terminated, contact if terminated else end, stamp_ns, now)
+
+    def _end_episode(self, event: int, terminated: bool, frames: int, stamp_ns: int, now: float,
+                     end: EpisodeEnd | None = None) -> None:
+        """Record the episode that ended (``end``: stopped early), then reset for the next or finish."""
         self.episode += 1
         rec = self.tally.record(0, self.episode, event, terminated, self.learner.epsilon(0),
-                                time.perf_counter() - self.episode_t0,
-                                extra={"arena": 0, "frames": contact if terminated else end},
+                                time.perf_counter() - self.episode_t0, extra={"arena": 0, "frames": frames},
                                 sim_time_s=(stamp_ns - self.episode_start_ns) / 1e9, time=time.time())
+        if end is not None:
+            rec.end, rec.success = end, False
         self.port.publish_result(self.result_json(rec))
         if self.episode >= self.p["episodes"]:
             self.learner.finish(self.episode)
@@ -282,6 +289,7 @@ class ArenaAgentController:
     # --------------------------------------------------------------- resets
     def _request_reset(self, now: float) -> None:
         self.phase = Phase.RESETTING
+        self.last_ns, self.states, self.bumpers = -1, {}, []    # (a restarted simulator's clock starts again)
         self.resets.call(now)
 
     def on_reset_answer(self, success: bool, message: str, now: float) -> None:
@@ -296,6 +304,10 @@ class ArenaAgentController:
             self._request_reset(now)
         elif self.phase is Phase.RESETTING and self.resets.due(now, waiting=True):
             self._request_reset(now)
+        elif self.phase is Phase.RUNNING and self.sender.lost(now, self.p["odom_timeout"], self.episode + 1):
+            self.agent.buffer.flush(0)          # the episode in flight is recorded as stopped, as the grid's
+            self._end_episode(Event.MOVE, False, self.steps * self.config.frame_skip, self.last_ns, now,
+                              EpisodeEnd.STOPPED)
         elif self.phase is Phase.RUNNING:
             self.sender.tick(now)
 

@@ -54,6 +54,7 @@ from .worlds import OutcomeTable
 RESET_RETRY_S = 0.2
 RESET_ANSWER_S = 2.0        # a reset call unanswered this long is made again
 LOCKSTEP_RESEND_S = 0.25    # lock-step, stamped: a command unanswered this long is sent again
+LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no state for this many odom_timeouts: the simulator is lost
 
 
 class Phase(enum.Enum):
@@ -184,18 +185,21 @@ class ResetClient:
 class LockstepSender:
     """A lock-step command, sent again while no state answers it -- stamped ones only: the simulator takes
     a move only when its stamp is the latest state's, so a command and its copy are one step, never two
-    (a flood on /cmd_vel can overflow the simulator's queue and drop the agent's command).
+    (a flood on /cmd_vel can overflow the simulator's queue and drop the agent's command).  A command
+    unanswered for long is a lost simulator (:meth:`lost`).
     """
 
     def __init__(self, port, state: str = "odometry") -> None:
         self.port, self.state = port, state
         self.pending: tuple | None = None   # (velocity, stamp, sent at) of the last command
+        self.since = 0.0                    # when the last command was first sent (or the agent last busy)
         self.resends = 0
 
     def send(self, velocity, stamp: Any, now: float) -> None:
         """Publish ``velocity`` answering the state stamped ``stamp``."""
         self.port.send(velocity, stamp)
         self.pending = (velocity, stamp, now)
+        self.since = now
 
     def answered(self) -> None:
         """A new state came: the last command is answered."""
@@ -205,16 +209,30 @@ class LockstepSender:
         """Count the unanswered command as sent at ``now`` (the agent itself was busy until then)."""
         if self.pending is not None:
             self.pending = (*self.pending[:2], now)
+            self.since = now
 
     def tick(self, now: float) -> None:
         """Send the last command again if no state answered it for ``LOCKSTEP_RESEND_S``."""
         if self.pending is None or not self.port.stamped_commands() or now - self.pending[2] <= LOCKSTEP_RESEND_S:
             return
-        self.send(*self.pending[:2], now)
+        self.port.send(*self.pending[:2])
+        self.pending = (*self.pending[:2], now)
         self.resends += 1
         if self.resends in (1, 10, 100, 1000):
             self.port.log("warning", f"lockstep: no {self.state} answered a command in {LOCKSTEP_RESEND_S:g} s: "
                                      f"sent again ({self.resends} so far)")
+
+    def lost(self, now: float, timeout: float, episode: int) -> bool:
+        """Whether the simulator is lost -- no state answered the command for ``LOCKSTEP_LOST_FACTOR`` x
+        ``timeout`` s and a reset service is there (a restarted simulator): then episode ``episode`` is to
+        be stopped and the world reset (said so).
+        """
+        if self.pending is None or now - self.since <= LOCKSTEP_LOST_FACTOR * timeout or not self.port.reset_ready():
+            return False
+        self.pending = None
+        self.port.log("warning", f"lockstep: no {self.state} for {now - self.since:.1f} s: episode {episode} "
+                                 "stopped, resetting (was the simulator restarted?)")
+        return True
 
 
 class ObservedEpisode:
