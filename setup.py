@@ -44,14 +44,15 @@ setup(
     license="Apache-2.0",
     # ray: gridnav sweep / gridnav experiment --engine ray (the pin of requirements-ray.txt)
     extras_require={"test": ["pytest"], "ray": ["ray[tune]==2.60.*"]},
+    # gridnav_ros/entry.py: each imports its command inside a Ctrl-C guard
     entry_points={
         "console_scripts": [
-            "gridnav = gridnav_ros.cli:main",
-            "gridnav_launch = gridnav_ros.launcher:main",
-            "sim_node = gridnav_ros.nodes.sim_node:main",
-            "agent_node = gridnav_ros.nodes.agent_node:main",
-            "trainer_node = gridnav_ros.nodes.trainer_node:main",
-            "recorder_node = gridnav_ros.nodes.recorder_node:main",
+            "gridnav = gridnav_ros.entry:gridnav",
+            "gridnav_launch = gridnav_ros.entry:gridnav_launch",
+            "sim_node = gridnav_ros.entry:sim_node",
+            "agent_node = gridnav_ros.entry:agent_node",
+            "trainer_node = gridnav_ros.entry:trainer_node",
+            "recorder_node = gridnav_ros.entry:recorder_node",
         ],
     },
 )

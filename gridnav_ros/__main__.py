@@ -13,6 +13,7 @@
 # limitations under the License.
 
 import sys
-from .cli import main
 
-sys.exit(main())
+from .entry import run
+
+sys.exit(run("gridnav"))

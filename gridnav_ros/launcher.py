@@ -266,7 +266,7 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
 # -------------------------------------------------------------- processes
 
 def _node_command(node: str, params_file: Path, quiet: bool) -> list[str]:
-    cmd = [sys.executable, "-m", f"gridnav_ros.nodes.{node}", "--ros-args", "--params-file", str(params_file)]
+    cmd = [sys.executable, "-m", "gridnav_ros.entry", node, "--ros-args", "--params-file", str(params_file)]
     if quiet:
         cmd += ["--log-level", "warn"]
     return cmd

@@ -66,12 +66,12 @@ class NodeProcess:
 
     live: list["NodeProcess"] = []      # every process started (conftest kills those a test left running)
 
-    def __init__(self, argv: list[str], env: dict[str, str], cwd: Path | None = None) -> None:
+    def __init__(self, argv: list[str], env: dict[str, str], cwd: Path | None = None, new_session=False) -> None:
         self.argv = argv
         env = dict(env)
         fds = (int(env.pop(LEASE_FD)),) if LEASE_FD in env else ()
-        self.proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True, pass_fds=fds)
+        self.proc = subprocess.Popen(argv, env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, pass_fds=fds, start_new_session=new_session)    # (a terminal's group)
         self._out: list[str] = []
         self._err: list[str] = []
         self._readers = [threading.Thread(target=self._read, args=(stream, into), daemon=True)
