@@ -15,11 +15,13 @@
 """The console scripts (setup.py's entry points), each importing its command inside a Ctrl-C guard.
 
 A command imports seconds of modules on a busy machine (rclpy, numpy, torch); an interrupt then
-ends it quietly with status 130, as a shell reports Ctrl-C.  Once running, a command handles SIGINT
-itself (a node stops cleanly and exits 0).  ``python -m gridnav_ros.entry NAME ARGS...`` runs the
-console script NAME (how ``gridnav_launch`` starts the nodes).
+ends it quietly with status 130, as a shell reports Ctrl-C, and a second one (``ros2 launch``
+forwards the terminal's) is ignored on the way out.  Once imported, a command handles SIGINT itself
+(a node stops cleanly and exits 0).  ``python -m gridnav_ros.entry NAME ARGS...`` runs the console
+script NAME (how ``gridnav_launch`` starts the nodes).
 """
 
+import signal
 import sys
 
 EXIT_INTERRUPTED = 130
@@ -28,13 +30,22 @@ COMMANDS = {"gridnav": "gridnav_ros.cli", "gridnav_launch": "gridnav_ros.launche
             "trainer_node": "gridnav_ros.nodes.trainer_node", "recorder_node": "gridnav_ros.nodes.recorder_node"}
 
 
+def _interrupted(_signum, _frame):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)       # one interrupt: the process is on its way out
+    raise KeyboardInterrupt
+
+
 def run(name: str) -> int:
     """Console script ``name``: its module's ``main()`` (on ``sys.argv``); 130 if interrupted before it runs."""
+    old = signal.signal(signal.SIGINT, _interrupted)
     try:
         from importlib import import_module
 
-        return import_module(COMMANDS[name]).main()
+        main = import_module(COMMANDS[name]).main
+        signal.signal(signal.SIGINT, old)
+        return main()
     except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         return EXIT_INTERRUPTED
 
 
