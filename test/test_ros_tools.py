@@ -21,6 +21,7 @@ SIGINT as ``ros2 launch`` sends it (twice), and a ROS run's summary equal to the
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import signal
 import sys
@@ -42,6 +43,9 @@ from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from ros_harness import TIMEOUT, NodeProcess, Probe, node_env, write_params  # noqa: E402
+
+
+LAUNCH_SIGTERM_TIMEOUT_S = 5.0     # ros2 launch: SIGINT, then SIGTERM after this (launch's sigterm_timeout)
 
 
 def _call(probe, srv_type, name, request):
@@ -172,11 +176,18 @@ def test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it
             assert agent.stop() == 0, agent.stderr[-2000:]
 
 
-def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
+@pytest.mark.parametrize("algorithm, policy", [
+    ("q_learning", "q_table.npz"),
+    pytest.param("dqn", "policy.pt", marks=pytest.mark.skipif(importlib.util.find_spec("torch") is None,
+                                                              reason="torch is not installed"))])
+def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path, algorithm, policy):
+    """Each node exits 0 with everything saved, and within ros2 launch's ``sigterm_timeout`` of the first
+    SIGINT (after which it sends SIGTERM): the DQN agent once took 5-7 s, freeing torch's objects.
+    """
     run = tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "episodes": 100000, "algorithm": "q_learning"},
-        "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
+        "/**": {"world": "maze25", "episodes": 100000, "algorithm": algorithm},
+        "trainer_node": {"run_dir": str(run), "print_stats": False}})
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
@@ -185,12 +196,13 @@ def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
         try:
             probe.wait_for(lambda: (run / "episodes.jsonl").is_file()
                            and len((run / "episodes.jsonl").read_text().splitlines()) >= 3, "three episodes")
+            deadline = time.monotonic() + LAUNCH_SIGTERM_TIMEOUT_S
             for p in nodes:                         # the terminal's Ctrl-C ...
                 p.proc.send_signal(signal.SIGINT)
             time.sleep(0.05)
             for p in nodes:                         # ... and the one ros2 launch forwards
                 p.proc.send_signal(signal.SIGINT)
-            codes = [p.wait(TIMEOUT) for p in nodes]
+            codes = [p.wait(max(0.0, deadline - time.monotonic())) for p in nodes]
         finally:
             for p in nodes:
                 p.stop()
@@ -198,8 +210,8 @@ def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path):
     assert codes == [0, 0, 0], [p.stderr[-1500:] for p in nodes]
     assert not any("Traceback" in p.stderr for p in nodes)
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["interrupted"] is True and summary["policy"] == str((run / "q_table.npz").resolve())
-    assert (run / "q_table.npz").is_file()
+    assert summary["interrupted"] is True and summary["policy"] == str((run / policy).resolve())
+    assert (run / policy).is_file() and (run / "curves.png").is_file()
     assert nodes[2].stderr.count("stopped by SIGINT") == 1
 
 

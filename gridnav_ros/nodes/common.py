@@ -29,6 +29,7 @@ exception would kill the process.
 from __future__ import annotations
 
 import functools
+import gc
 import math
 import sys
 import time
@@ -438,6 +439,7 @@ def run_node(cls, argv: Sequence[str] | None = None) -> int:
                 pass
         compat.shutdown(ctx)
         stop.restore(ignore=True)     # the process exits next: a late forwarded signal is moot
+        gc.freeze()     # ... and frees its objects: collecting them (torch's, the learner's) took seconds
 
 
 def _one_line(exc: BaseException) -> str:

@@ -34,6 +34,7 @@ from rclpy.clock import Clock, ClockType
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from ..core.records.runlog import preload_plot
 from . import qos
 from .common import GridnavNode, run_node
 from .params import trainer_specs
@@ -51,8 +52,11 @@ class TrainerNode(GridnavNode):
 
     @classmethod
     def configure(cls, params):
-        """The run folder (created) and the optimum, checked before ROS starts."""
-        return trainer_setup(params)
+        """The run folder (created) and the optimum, checked before ROS starts; the plot's modules loaded."""
+        setup = trainer_setup(params)
+        if params["plot"]:
+            preload_plot()
+        return setup
 
     def __init__(self, context, argv: Sequence[str] = (), preflight=None) -> None:
         super().__init__(context, argv, preflight)

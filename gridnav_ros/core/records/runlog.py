@@ -254,6 +254,17 @@ def write_json(path: str | Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps({k: _jsonable(v) for k, v in data.items()}, indent=2) + "\n")
 
 
+def preload_plot() -> None:
+    """Import what :func:`plot_curves` draws with, where matplotlib is installed (seconds on a busy
+    machine: a node does it at start, not in the stop that ``ros2 launch`` times).
+    """
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
+        from matplotlib.figure import Figure  # noqa: F401
+    except ImportError:
+        pass
+
+
 CURVES = ("steps", "return", "epsilon")
 """The record fields :func:`plot_curves` draws, one panel each."""
 
