@@ -323,7 +323,7 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
     reader.start()
     t_end = time.monotonic() + timeout if timeout > 0 else None
     status = None
-    rviz_done = False
+    gone: set[str] = set()          # the optional processes that exited (the training goes on)
     old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         while status is None:
@@ -337,16 +337,17 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
             if code is not None:
                 status = code
                 break
-            for node in ("sim_node", "agent_node", "recorder_node"):
+            for node in ("sim_node", "agent_node"):
                 code = procs[node].poll() if node in procs else None
                 if code is not None:
                     if code != EXIT_USAGE:      # a bad parameter: the node said so in one line
                         print(f"gridnav_launch: {node} exited with status {code}; stopping", file=sys.stderr)
                     status = code or 1
-            if "rviz2" in procs and not rviz_done and procs["rviz2"].poll() is not None:
-                rviz_done = True
-                print(f"gridnav_launch: rviz2 exited with status {procs['rviz2'].returncode}; training goes on",
-                      file=sys.stderr)
+            for name in ("recorder_node", "rviz2"):
+                if name in procs and name not in gone and procs[name].poll() is not None:
+                    gone.add(name)
+                    print(f"gridnav_launch: {name} exited with status {procs[name].returncode}; training goes on",
+                          file=sys.stderr)
             if t_end is not None and time.monotonic() > t_end and status is None:
                 print(f"gridnav_launch: error: no result after {timeout:g} s; stopping", file=sys.stderr)
                 status = 1

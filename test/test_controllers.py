@@ -739,6 +739,26 @@ def _lockstep_episodes(ctrl, port, world, frame, count, now=0.0):
     return now
 
 
+@pytest.mark.parametrize("broken", ["publish_view", "viz_watched"])
+def test_a_view_that_fails_is_switched_off_and_training_goes_on(tmp_path, broken):
+    """An exception in the RViz view (a message package that does not import, a publish that fails)
+    switches it off with one warning; every episode is still learned and reported.
+    """
+    port = FakeAgentPort()
+
+    def fails(*args):
+        raise ModuleNotFoundError("No module named 'visualization_msgs'")
+
+    setattr(port, broken, fails)
+    ctrl = _controller(tmp_path, port, episodes=5, viz_period=0.0)
+    world = make_world("grid4", seed=1)
+    frame = _observe_world(ctrl, world, 0.0)
+    _lockstep_episodes(ctrl, port, world, frame, 5)
+    assert [r["episode"] for r in port.results] == [1, 2, 3, 4, 5] and ctrl.phase is Phase.DONE
+    off = port.said("the RViz view is off (ModuleNotFoundError: No module named 'visualization_msgs')", "warning")
+    assert len(off) == 1 and not port.views and not port.said("dropped")
+
+
 def test_a_killed_agent_resumes_from_its_checkpoint_and_removes_it_when_done(tmp_path):
     settings = dict(episodes=6, checkpoint_every=2, algorithm="dyna_q", planning_steps=5)
     port = FakeAgentPort()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +31,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
-from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
+from ros_harness import TIMEOUT, NodeProcess, Probe, node_env, write_params  # noqa: E402
 
 
 @dataclass
@@ -114,6 +115,41 @@ def test_arena_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_
     records = [json.loads(x) for x in (out.run / "episodes.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))
     assert sum(r["end"] == "stopped" for r in records) <= 1
+
+
+@pytest.mark.parametrize("world, algorithm", [
+    ("grid4", "q_learning"),
+    pytest.param("arena", "dqn", marks=pytest.mark.skipif(importlib.util.find_spec("torch") is None,
+                                                          reason="torch is not installed"))])
+def test_training_goes_to_the_end_without_visualization_msgs(tmp_path, world, algorithm):
+    """The RViz markers' package does not import (a shim shadows it): the views that need it are left out,
+    once, and every episode is trained (the agent once dropped every tick after its first episode).
+    """
+    shim = tmp_path / "shim" / "visualization_msgs"
+    shim.mkdir(parents=True)
+    (shim / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'visualization_msgs'\", "
+                                      "name='visualization_msgs')\n")
+    episodes, run = 6, tmp_path / "run"
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": world, "seed": 1, "episodes": episodes, "algorithm": algorithm,
+                **({"arena_max_frames": 120} if world == "arena" else {})},
+        "agent_node": {"viz_period": 0.0},
+        "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        env["PYTHONPATH"] = f"{shim.parent}{os.pathsep}{env['PYTHONPATH']}"
+        procs = {n: NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")}
+        try:
+            code = procs["trainer_node"].wait(TIMEOUT)
+        finally:
+            codes = [p.stop() for p in procs.values()]
+    logs = procs["agent_node"].stderr + procs["sim_node"].stderr
+    assert code == 0 and codes == [0, 0, 0], logs[-3000:]
+    assert len((run / "episodes.jsonl").read_text().splitlines()) == episodes
+    assert "[ERROR]" not in logs and "Traceback" not in logs, logs[-3000:]
+    missing = "visualization_msgs is not installed: no /obstacles" if world == "arena" else \
+        "visualization_msgs is not installed: no /policy_markers"
+    assert logs.count(missing) == 1, logs[-3000:]
 
 
 def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):

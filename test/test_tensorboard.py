@@ -255,6 +255,26 @@ def test_the_trainer_logs_its_records_and_the_agents_loss(tmp_path):
     assert got["eval/optimality_gap"] == [(16, 2.0), (22, 0.0), (28, 0.0)]
 
 
+@pytest.mark.parametrize("broken", ["__init__", "write"])
+def test_a_writer_that_fails_is_switched_off_and_the_run_goes_on(tmp_path, capsys, monkeypatch, broken):
+    """A TensorBoard package that does not import, or a write that fails: one warning, every record kept."""
+    from gridnav_ros.core.records import tensorboard
+
+    def fails(*args, **kwargs):
+        raise (ImportError if broken == "__init__" else OSError)("the writer broke")
+
+    monkeypatch.setattr(tensorboard.TensorBoardLog, broken, fails)
+    run = tmp_path / "g4"
+    assert main(["train", "--world", "grid4", "--algo", "q_learning", "--episodes", "20", "--seed", "3",
+                 "--out", str(run), "--tensorboard", str(tmp_path / "tb"), "--no-progress", "--no-plot",
+                 "--json"]) == 0
+    assert [r["episode"] for r in read_records(run / "episodes.jsonl")] == list(range(1, 21))
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    kind = "ImportError" if broken == "__init__" else "OSError"
+    assert warnings == [f"gridnav: warning: TensorBoard logging is off ({kind}: the writer broke); training goes on "
+                        "without it"]
+
+
 def test_the_trainer_refuses_a_bad_tensorboard_folder_before_making_its_run_folder(tmp_path):
     from gridnav_ros.nodes.params import trainer_specs, validate
     from gridnav_ros.nodes.trainer_control import trainer_setup

@@ -33,7 +33,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid
 
 from ..core.base.errors import ConfigError
-from . import qos
+from . import compat, qos
 from .adapters import AgentAdapter
 from .agent_control import AgentController, agent_config
 from .common import names_arena, run_node
@@ -120,11 +120,13 @@ class AgentNode(AgentAdapter):
     def _viz(self):
         if self.viz_pubs is None:
             from nav_msgs.msg import Path as PathMsg
-            from visualization_msgs.msg import MarkerArray
 
+            markers = compat.optional_message("visualization_msgs", "MarkerArray")
+            if markers is None:
+                self.get_logger().info("visualization_msgs is not installed: no /policy_markers")
             self.viz_pubs = {name: self.create_publisher(kind, name, qos.LATCHED) for name, kind in (
-                ("policy_markers", MarkerArray), ("value_map", OccupancyGrid), ("greedy_path", PathMsg),
-                ("trajectory", PathMsg))}
+                ("policy_markers", markers), ("value_map", OccupancyGrid), ("greedy_path", PathMsg),
+                ("trajectory", PathMsg)) if kind is not None}
         return self.viz_pubs
 
     def publish_view(self, view, frame) -> None:
@@ -133,7 +135,8 @@ class AgentNode(AgentAdapter):
         pubs, now, fid = self._viz(), self.get_clock().now().to_msg(), self.params["map_frame"]
         if self._marker_frame != frame:
             self._marker_frame, self._markers = frame, {}        # a new map: new cells
-        pubs["policy_markers"].publish(viz.policy_markers(view, frame, fid, now, self._markers))
+        if "policy_markers" in pubs:
+            pubs["policy_markers"].publish(viz.policy_markers(view, frame, fid, now, self._markers))
         pubs["value_map"].publish(viz.value_map(view, frame, fid, now))
         pubs["greedy_path"].publish(viz.path_message(view.path, fid, now))
 
@@ -147,7 +150,8 @@ class AgentNode(AgentAdapter):
 
     def viz_watched(self) -> tuple[bool, bool]:
         pubs = self._viz()
-        return (any(pubs[t].get_subscription_count() > 0 for t in ("policy_markers", "value_map", "greedy_path")),
+        return (any(pubs[t].get_subscription_count() > 0 for t in ("policy_markers", "value_map", "greedy_path")
+                    if t in pubs),
                 pubs["trajectory"].get_subscription_count() > 0)
 
     def start_control_loop(self) -> None:

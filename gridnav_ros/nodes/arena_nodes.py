@@ -31,17 +31,13 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, LaserScan, Range
 
+from ..core.base.optional import OptionalPart
 from . import compat, qos
 from .adapters import AgentAdapter, SimAdapter
 from .arena_agent import ArenaAgentController, arena_agent_config
 from .arena_sim import ArenaSim, ArenaState, command_action
 from .convert import NS_PER_S
 from .params import train_config
-
-try:                                    # not in every install (the PyPI wheels: ros-visualization-msgs)
-    from visualization_msgs.msg import Marker, MarkerArray
-except ImportError:                     # pragma: no cover - depends on the install
-    Marker = MarkerArray = None
 
 LASER_FRAME = "laser"
 
@@ -73,10 +69,13 @@ class ArenaSimNode(SimAdapter):
         self.bumper_pub = self.create_publisher(Range, "bumper", qos.STATE)
         self.image_pub = self.create_publisher(Image, "camera/image_raw", qos.STATE) if self.sim.images else None
         self.markers_pub = None
-        if MarkerArray is not None:
-            self.markers_pub = self.create_publisher(MarkerArray, "obstacles", qos.STATE)
+        self.marker_type = compat.optional_message("visualization_msgs", "Marker")
+        if self.marker_type is not None:
+            self.markers_pub = self.create_publisher(compat.optional_message("visualization_msgs", "MarkerArray"),
+                                                     "obstacles", qos.STATE)
         else:
             self.get_logger().info("visualization_msgs is not installed: no /obstacles")
+        self.obstacles_view = OptionalPart("/obstacles", lambda text: self.log("warning", text))
 
     def static_transforms(self) -> list[tuple[str, str]]:
         return super().static_transforms() + [(self.params["base_frame"], LASER_FRAME)]
@@ -121,7 +120,7 @@ class ArenaSimNode(SimAdapter):
             scan.ranges = array("f", self.sim.scan_ranges().tobytes())
             self.scan_pub.publish(scan)
             if self.markers_pub is not None:
-                self.markers_pub.publish(self._markers(sec, nsec))
+                self.obstacles_view.call(self._publish_markers, sec, nsec)
             b = self._bumper
             if state.contact_ns is None:
                 b.header.stamp.sec, b.header.stamp.nanosec = sec, nsec
@@ -137,11 +136,12 @@ class ArenaSimNode(SimAdapter):
                 img.data = frame.tobytes()
                 self.image_pub.publish(img)
 
-    def _markers(self, sec: int, nsec: int):
+    def _publish_markers(self, sec: int, nsec: int) -> None:
+        Marker = self.marker_type
         clear = Marker(action=Marker.DELETEALL)
         clear.header.frame_id = self.params["odom_frame"]
         clear.header.stamp.sec, clear.header.stamp.nanosec = sec, nsec
-        out = MarkerArray(markers=[clear])
+        out = self.markers_pub.msg_type(markers=[clear])
         d = 2.0 * self.config.radius * self.params["arena_scale"]
         for i, (x, y) in enumerate(self.sim.obstacles()):
             m = Marker(header=clear.header, ns="obstacles", id=i, type=Marker.CYLINDER, action=Marker.ADD)
@@ -149,7 +149,7 @@ class ArenaSimNode(SimAdapter):
             m.scale.x = m.scale.y = m.scale.z = d
             m.color.r = m.color.a = 1.0
             out.markers.append(m)
-        return out
+        self.markers_pub.publish(out)
 
 
 def _ns(stamp) -> int:

@@ -21,7 +21,8 @@
 * The distribution is ``$ROS_DISTRO`` on a sourced install; PyPI wheels do not
   set it, so :func:`ros_distro` falls back to rclpy's version (7 → jazzy,
   9 → kilted, ≥ 10 → rolling).
-* ``tf2_msgs`` has no PyPI wheel: :func:`tf_message_type` returns None without it.
+* ``tf2_msgs`` has no PyPI wheel (nor has ``visualization_msgs`` everywhere): :func:`optional_message`
+  returns None without it.
 
 Signals: the nodes install their own SIGINT/SIGTERM handlers
 (:class:`StopRequest`) and tell rclpy not to, so that a node can still publish
@@ -30,6 +31,7 @@ Signals: the nodes install their own SIGINT/SIGTERM handlers
 
 from __future__ import annotations
 
+import importlib
 import signal
 import time
 from typing import Callable, Sequence
@@ -40,8 +42,8 @@ from rclpy.context import Context
 from .distro import DISTROS, default_stamped_cmd_vel, rclpy_version, ros_distro
 
 __all__ = ["DISTROS", "ExternalShutdownException", "SignalHandlerOptions", "StopRequest",
-           "default_stamped_cmd_vel", "init_context", "make_executor", "rclpy_version", "ros_distro",
-           "shutdown", "spin_until", "tf_message_type"]
+           "default_stamped_cmd_vel", "init_context", "make_executor", "optional_message", "rclpy_version",
+           "ros_distro", "shutdown", "spin_until", "tf_message_type"]
 
 try:  # rclpy >= 3 (Humble); defined here for anything older
     from rclpy.executors import ExternalShutdownException
@@ -75,13 +77,19 @@ def shutdown(ctx: Context | None) -> None:
         pass
 
 
+def optional_message(package: str, name: str):
+    """The message type ``package.msg.name``, or None where its package is not installed (or does not
+    import): the node leaves out what needs it and says so, once.
+    """
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), name)
+    except (ImportError, AttributeError, ValueError):
+        return None
+
+
 def tf_message_type():
     """``tf2_msgs.msg.TFMessage``, or None where tf2_msgs is not installed."""
-    try:
-        from tf2_msgs.msg import TFMessage
-    except ImportError:
-        return None
-    return TFMessage
+    return optional_message("tf2_msgs", "TFMessage")
 
 
 class StopRequest:

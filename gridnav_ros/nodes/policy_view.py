@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.base.optional import OptionalPart
 from ..core.worlds.grid import CLIFF, FREE, HOLE, WALL
 from .robots import MapFrame, Pose, RobotModel
 
@@ -136,13 +137,20 @@ class PolicyViewer:
 
 
 class AgentView:
-    """The policy view and the trajectory of the agent's episodes (see the module docstring)."""
+    """The policy view and the trajectory of the agent's episodes (see the module docstring); an optional
+    part (:class:`~gridnav_ros.core.base.optional.OptionalPart`): one that fails is switched off.
+    """
 
     def __init__(self, params: dict[str, Any], port) -> None:
         self.p, self.port = params, port
+        self.part = OptionalPart("the RViz view", lambda text: port.log("warning", text))
         self.viewer = None
         self.trajectory: list[tuple[float, float, float]] = []
         self.view_due = self.trajectory_due = -math.inf
+
+    @property
+    def on(self) -> bool:
+        return self.p["visualize"] and self.part.off is None
 
     def begin(self, pose: tuple[float, float, float]) -> None:
         """An episode begins at ``pose`` (x, y, yaw in the map frame)."""
@@ -152,7 +160,7 @@ class AgentView:
         """The robot is at ``pose``: a /trajectory point if it moved a twentieth of a cell or 0.1 rad
         (a robot's 50 Hz odometry of a standing robot adds nothing).
         """
-        if not self.p["visualize"]:
+        if not self.on:
             return
         last = self.trajectory[-1]
         if math.hypot(pose.x - last[0], pose.y - last[1]) > 0.05 * resolution \
@@ -161,17 +169,23 @@ class AgentView:
 
     def tick(self, now: float) -> None:
         """While an episode runs: the trajectory so far, live for a viewer (the episode's end publishes it anyway)."""
-        if self.p["visualize"] and now >= self.trajectory_due:
+        if self.on and now >= self.trajectory_due:
             self.trajectory_due = now + self.p["viz_period"]
-            if self.port.viz_watched()[1]:
-                self.port.publish_trajectory(self.trajectory)
+            self.part.call(self._live_trajectory)
+
+    def _live_trajectory(self) -> None:
+        if self.port.viz_watched()[1]:
+            self.port.publish_trajectory(self.trajectory)
 
     def due(self, now: float, last: bool) -> bool:
         """Whether the episode ending now gets a view (``last``: the run's last episode always does)."""
-        return self.p["visualize"] and (now >= self.view_due or last)
+        return self.on and (now >= self.view_due or last)
 
     def publish(self, ctrl, Q, start: int, now: float, last: bool) -> None:
         """The view of ``Q`` (greedy path from ``start``) of ``ctrl``'s learner, and the episode's trajectory."""
+        self.part.call(self._publish, ctrl, Q, start, now, last)
+
+    def _publish(self, ctrl, Q, start: int, now: float, last: bool) -> None:
         watched, _ = self.port.viz_watched()
         self.view_due = now + self.p["viz_period"] * (1 if watched else UNWATCHED_VIEW_FACTOR)
         self.port.publish_trajectory(self.trajectory)

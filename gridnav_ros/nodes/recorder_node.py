@@ -27,7 +27,6 @@ before ROS starts (one line, exit 2); ``ready_file`` tells ``gridnav_launch`` wh
 
 from __future__ import annotations
 
-import importlib
 import os
 import signal
 import sys
@@ -43,6 +42,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from ..bag import BAG_VERSION, DEFAULT_TOPICS, check_record_dir, parse_topics, typestore_for
 from ..core.base.errors import ConfigError
 from .common import EXIT_FAILURE, GridnavNode, run_node
+from .compat import optional_message
 from .distro import ros_distro
 from .params import ParamSpec
 
@@ -124,10 +124,7 @@ def matches(sub: QoSProfile, offered: Sequence[QoSProfile]) -> bool:
 def message_class(type_name: str):
     """The rclpy message class of ``pkg/msg/Name``; None if it is not installed."""
     pkg, _, name = type_name.partition("/msg/")
-    try:
-        return getattr(importlib.import_module(f"{pkg}.msg"), name)
-    except (ImportError, AttributeError, ValueError):
-        return None
+    return optional_message(pkg, name)
 
 
 # ------------------------------------------------------------------ node

@@ -31,7 +31,6 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
-from visualization_msgs.msg import Marker, MarkerArray
 
 from .convert import yaw_to_quaternion
 from .policy_view import MOVE, STAY, TURN, PolicyView
@@ -49,8 +48,8 @@ def _value_colour(value: float, v_min: float, v_max: float) -> tuple[float, floa
 
 
 def policy_markers(view: PolicyView, frame: MapFrame, frame_id: str, stamp,
-                   cache: dict | None = None) -> MarkerArray:
-    """The greedy action of every cell of ``view`` as markers in ``frame_id``.
+                   cache: dict | None = None):
+    """The greedy action of every cell of ``view`` as a MarkerArray in ``frame_id``.
 
     The cell markers are stamped 0 (RViz draws them with the latest transform, as
     static map-frame markers are); the DELETEALL in front carries ``stamp``.
@@ -61,6 +60,8 @@ def policy_markers(view: PolicyView, frame: MapFrame, frame_id: str, stamp,
     the value range).  A message is serialised when it is published, so the
     next call may change the markers.
     """
+    from visualization_msgs.msg import Marker, MarkerArray      # (not in every install: only this needs it)
+
     cache = {} if cache is None else cache
     out = MarkerArray()
     clear = Marker()

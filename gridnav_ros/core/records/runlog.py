@@ -31,6 +31,7 @@ import io
 import json
 import math
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any, Iterable, Iterator
@@ -39,6 +40,7 @@ import numpy as np
 
 from ..base.files import LineFile, atomic_open, atomic_write_text, check_folder_path
 from ..base.errors import ConfigError
+from ..base.optional import OptionalPart
 
 CSV_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
               "greedy_steps", "greedy_optimal")
@@ -77,6 +79,10 @@ def dumps(record: dict[str, Any]) -> str:
     return _compact(_clean(record))
 
 
+def _warn(text: str) -> None:
+    print(f"gridnav: warning: {text}", file=sys.stderr, flush=True)
+
+
 class RunLogger:
     """Writes a run folder; use as a context manager or call :meth:`finish`."""
 
@@ -95,6 +101,8 @@ class RunLogger:
         if tensorboard is None:
             tensorboard = (config or {}).get("tensorboard")
         self.tensorboard = None
+        # an optional part: a writer that fails is switched off, the run goes on
+        self.tensorboard_part = OptionalPart("TensorBoard logging", _warn)
         if tensorboard:
             from .tensorboard import check_tensorboard_dir
 
@@ -114,12 +122,14 @@ class RunLogger:
                 from .tensorboard import TensorBoardLog
 
                 algo = (config or {}).get("algo") or (config or {}).get("algorithm")
-                self.tensorboard = TensorBoardLog(tensorboard, self.dir.name, algo=algo, resume=keep is not None,
-                                                  overwrite=overwrite)
+                try:
+                    self.tensorboard = TensorBoardLog(tensorboard, self.dir.name, algo=algo,
+                                                      resume=keep is not None, overwrite=overwrite)
+                except ImportError as exc:      # the package is there but does not import
+                    self.tensorboard_part.switch_off(f"{type(exc).__name__}: {exc}")
             for record in keep or ():
                 self._write(record)
-                if self.tensorboard is not None:
-                    self.tensorboard.replay(record)
+                self._to_tensorboard("replay", record)
             self._jsonl.commit()
             self._csv_file.commit()
         except BaseException as exc:
@@ -148,8 +158,11 @@ class RunLogger:
         except OSError as exc:
             raise self._error(exc, f" (at the record of episode {record.get('episode')}: the {self.episodes} "
                                    "before it are whole)") from None
+        self._to_tensorboard("write", record)
+
+    def _to_tensorboard(self, method: str, *args: Any) -> None:
         if self.tensorboard is not None:
-            self.tensorboard.write(record)
+            self.tensorboard_part.call(getattr(self.tensorboard, method), *args)
 
     def _write(self, record: dict[str, Any]) -> None:
         clean = _clean(record)        # once, for both files
@@ -189,8 +202,7 @@ class RunLogger:
         for fh in (self._jsonl, self._csv_file):
             if fh is not None:
                 fh.close()
-        if self.tensorboard is not None:
-            self.tensorboard.close()
+        self._to_tensorboard("close")
 
     def __enter__(self) -> "RunLogger":
         return self
