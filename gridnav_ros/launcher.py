@@ -24,16 +24,17 @@ It checks the parameters file against every node's declared parameters (a bad
 value or an unknown key: one line, exit 2), writes the merged file to a
 temporary folder, leases a free ROS_DOMAIN_ID (``--domain-id`` to choose one)
 with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, starts the three nodes
-(``sys.executable -m gridnav_ros.nodes.<node>``), prints each /episode_stats
+(``sys.executable -m gridnav_ros.entry <node>``), prints each /episode_stats
 JSON line as the trainer reports it, and when the trainer exits stops the
 other two with SIGINT and exits with the trainer's status.  A node that dies
 first stops the run with that node's status.
 
 ``--record DIR`` also records a rosbag2 bag (MCAP) of the run into the new
 folder DIR with ``recorder_node`` (:mod:`gridnav_ros.nodes.recorder_node`):
-the recorder starts first, with sim and trainer, and the agent only once the
-recorder records their topics, so a lock-step run is in the bag from its first
-command; the recorder is stopped last, after the trainer, agent and sim.
+the recorder starts first, and the agent begins only once the recorder records
+the loop's topics (its ``recorder_wait``, as with ``record:=DIR`` of the launch
+files), so a lock-step run is in the bag from its first command; the recorder is
+stopped last, after the trainer, agent and sim, and one that fails stops nothing.
 ``--rviz [FILE]`` starts ``rviz2 -d FILE`` (default: the package's
 ``rviz/gridnav.rviz``) beside the nodes and stops it at the end.
 """
@@ -58,10 +59,10 @@ from .nodes.params import ALIASES, NODES, SHARED, check_params, read_params_file
 EXIT_USAGE = 2
 STOP_GRACE_S = 5.0
 RECORDER_GRACE_S = 15.0     # the recorder writes what still arrives (drain_timeout), then closes the bag
-READY_TIMEOUT_S = 60.0      # --record: start the agent anyway if the recorder is not ready by then
-#: --record: the topics the recorder must record before the agent starts (what sim and trainer offer)
-READY_TOPICS = ("/odom", "/cmd_vel", "/map", "/goal_pose", "/episode_stats")
-ARENA_READY_TOPICS = ("/odom", "/cmd_vel", "/episode_stats")
+RECORDER_WAIT_S = 60.0      # recording: the agent's recorder_wait (it starts anyway after that)
+#: recording: the topics the recorder must record before the agent starts -- the loop's volatile ones and
+#: the stats (the latched /map and /goal_pose come whenever it subscribes)
+READY_TOPICS = ("/odom", "/cmd_vel", "/episode_stats")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -144,7 +145,8 @@ def launch_extras(record: str, use_rviz, use_sim_time) -> list:
         from .bag import check_record_dir
 
         actions.append(Node(package="gridnav_ros", executable="recorder_node", name="recorder_node",
-                            output="screen", parameters=[{"bag": str(check_record_dir(record))}]))
+                            output="screen", parameters=[{"bag": str(check_record_dir(record)),
+                                                          "ready_topics": ",".join(READY_TOPICS)}]))
     if use_rviz:
         actions.append(Node(package="rviz2", executable="rviz2", name="rviz2", arguments=["-d", str(rviz_config())],
                             parameters=[{"use_sim_time": bool(use_sim_time)}]))
@@ -163,18 +165,23 @@ def rviz_command(config: str, use_sim_time: bool) -> list[str]:
     return [exe, "-d", str(path.absolute()), "--ros-args", "-p", f"use_sim_time:={str(use_sim_time).lower()}"]
 
 
-def recorder_command(bag: Path, folder: Path, ready_topics: Sequence[str], quiet: bool) -> tuple[list[str], Path]:
-    """The recorder_node command line for ``bag`` (its parameters written to ``folder``) and its ready file."""
+def recording_params(record) -> dict[str, Any]:
+    """agent_node's parameters when a recorder records the run (``record``: its folder, or '' / None: none):
+    the first episode waits for the recorder's recorder/ready, so that the bag holds the run from its start.
+    """
+    return {"recorder_wait": RECORDER_WAIT_S} if record else {}
+
+
+def recorder_command(bag: Path, folder: Path, quiet: bool) -> list[str]:
+    """The recorder_node command line for ``bag`` (its parameters written to ``folder``)."""
     import yaml
 
     from .bag import DEFAULT_TOPICS
 
-    ready = Path(folder) / "recorder.ready"
-    values = {"bag": str(bag), "topics": ",".join(DEFAULT_TOPICS), "ready_topics": ",".join(ready_topics),
-              "ready_file": str(ready)}
+    values = {"bag": str(bag), "topics": ",".join(DEFAULT_TOPICS), "ready_topics": ",".join(READY_TOPICS)}
     path = Path(folder) / "recorder.yaml"
     path.write_text(yaml.safe_dump({"recorder_node": {"ros__parameters": values}}, sort_keys=False))
-    return _node_command("recorder_node", path, quiet), ready
+    return _node_command("recorder_node", path, quiet)
 
 
 def set_param(params: dict[str, dict[str, Any]], key: str, value: Any, node: str = SHARED) -> None:
@@ -295,13 +302,13 @@ def stop_process(proc: subprocess.Popen, grace: float = STOP_GRACE_S) -> int:
 
 
 def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeout: float = 0.0,
-              out=None, recorder: tuple[list[str], Path] | None = None, rviz: list[str] | None = None,
+              out=None, recorder: list[str] | None = None, rviz: list[str] | None = None,
               pass_fds: tuple[int, ...] = ()) -> int:
     """Start the three nodes, stream the trainer's stdout to ``out``; the trainer's status.
 
-    ``recorder`` (a command and its ready file, :func:`recorder_command`) starts
-    first; the agent then waits for the ready file.  ``rviz`` (a command) runs
-    beside the nodes, its output on stderr; closing its window stops nothing.
+    ``recorder`` (a command, :func:`recorder_command`) starts first (the agent waits for it:
+    :func:`recording_params`); it and ``rviz`` (a command, its output on stderr) are optional:
+    one that exits stops nothing.
     """
     out = out or sys.stdout
     procs: dict[str, subprocess.Popen] = {}
@@ -311,14 +318,11 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
                                        pass_fds=pass_fds)
 
     if recorder is not None:
-        start("recorder_node", recorder[0])
+        start("recorder_node", recorder)
     if rviz is not None:
         start("rviz2", rviz, stdout=_stderr_fd())
     for node in NODES:
-        if node != "agent_node" or recorder is None:
-            start(node, _node_command(node, params_file, quiet),
-                  stdout=subprocess.PIPE if node == "trainer_node" else None)
-    agent_due = time.monotonic() + READY_TIMEOUT_S
+        start(node, _node_command(node, params_file, quiet), stdout=subprocess.PIPE if node == "trainer_node" else None)
     reader = threading.Thread(target=_stream, args=(procs["trainer_node"].stdout, out), daemon=True)
     reader.start()
     t_end = time.monotonic() + timeout if timeout > 0 else None
@@ -327,18 +331,12 @@ def run_stack(params_file: Path, env: dict[str, str], quiet: bool = False, timeo
     old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         while status is None:
-            if "agent_node" not in procs:
-                if recorder[1].is_file() or time.monotonic() > agent_due:
-                    if not recorder[1].is_file():
-                        print(f"gridnav_launch: recorder_node is not ready after {READY_TIMEOUT_S:g} s; "
-                              "starting agent_node anyway", file=sys.stderr)
-                    start("agent_node", _node_command("agent_node", params_file, quiet))
             code = procs["trainer_node"].poll()
             if code is not None:
                 status = code
                 break
             for node in ("sim_node", "agent_node"):
-                code = procs[node].poll() if node in procs else None
+                code = procs[node].poll()
                 if code is not None:
                     if code != EXIT_USAGE:      # a bad parameter: the node said so in one line
                         print(f"gridnav_launch: {node} exited with status {code}; stopping", file=sys.stderr)
@@ -422,6 +420,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .bag import check_record_dir
 
             bag = check_record_dir(args.record)
+            for key, value in recording_params(bag).items():
+                set_param(params, key, value, "agent_node")
         if args.rviz is not None:
             sim_time = params.get("agent_node", {}).get("use_sim_time", params.get(SHARED, {}).get("use_sim_time"))
             rviz = rviz_command(args.rviz, bool(sim_time))
@@ -441,10 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params_file = write_params_file(params, Path(tmp))
         recorder = None
         if bag is not None:
-            from .nodes.params import is_arena_world
-
-            ready = ARENA_READY_TOPICS if is_arena_world(checked["sim_node"]["world"]) else READY_TOPICS
-            recorder = recorder_command(bag, Path(tmp), ready, args.quiet)
+            recorder = recorder_command(bag, Path(tmp), args.quiet)
             print(f"gridnav_launch: recording a bag into {bag}", file=sys.stderr, flush=True)
         status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout, recorder=recorder, rviz=rviz,
                            pass_fds=lease.pass_fds)

@@ -37,7 +37,8 @@ and the agent has saved its policy, or Ctrl-C) the whole launch shuts down.
 
 ``record:=DIR`` also starts ``recorder_node``, which records a rosbag2 bag
 (MCAP) of /episode_stats, /odom, /cmd_vel, /map, /goal_pose and the
-visualisation topics into the new folder DIR (``gridnav bag summary DIR``);
+visualisation topics into the new folder DIR (``gridnav bag summary DIR``), the
+agent waiting for it (as with ``gridnav_launch --record``: the whole run is in the bag);
 ``use_rviz:=true`` starts RViz with the package's ``rviz/gridnav.rviz``.
 """
 
@@ -74,11 +75,13 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import launch_extras, merged_params_file
+    from gridnav_ros.launcher import launch_extras, merged_params_file, recording_params
 
     shared = {name: _value(context, name) for name, _ in SHARED_ARGS}
     shared = {k: v for k, v in shared.items() if v is not None}
-    per_node = {"agent_node": {"use_sim_time": _value(context, "use_sim_time")}, "trainer_node": {}}
+    record = LaunchConfiguration("record").perform(context)
+    per_node = {"agent_node": {"use_sim_time": _value(context, "use_sim_time"), **recording_params(record)},
+                "trainer_node": {}}
     run_dir = _value(context, "run_dir")
     if run_dir is not None:
         per_node["trainer_node"]["run_dir"] = str(run_dir)
@@ -94,8 +97,8 @@ def _nodes(context, *args, **kwargs):
                    parameters=[params])
     stop_all = RegisterEventHandler(OnProcessExit(
         target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="training finished"))]))
-    return [sim, agent, trainer, stop_all] + launch_extras(
-        LaunchConfiguration("record").perform(context), _value(context, "use_rviz"), _value(context, "use_sim_time"))
+    extras = launch_extras(record, _value(context, "use_rviz"), _value(context, "use_sim_time"))
+    return [sim, agent, trainer, stop_all] + extras
 
 
 def generate_launch_description():

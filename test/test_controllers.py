@@ -59,6 +59,7 @@ class FakeAgentPort:
         self.views: list = []
         self.trajectories: list[list[tuple]] = []
         self.watched = (True, True)
+        self.recorder = True
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -80,6 +81,9 @@ class FakeAgentPort:
 
     def peers_ready(self):
         return self._peers_ready
+
+    def recorder_ready(self):
+        return self.recorder
 
     def trainer_seen(self):
         return self.trainer

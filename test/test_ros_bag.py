@@ -18,6 +18,7 @@ whole, ``gridnav bag summary`` on it, and recorder_node on its own (QoS from the
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
@@ -37,8 +38,10 @@ from gridnav_ros.bag import typestore_for  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.distro import TWIST, TWIST_STAMPED, default_stamped_cmd_vel, ros_distro  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
+from gridnav_ros.core.records.runlog import read_records  # noqa: E402
+from gridnav_ros.launcher import recorder_command, recording_params, run_stack  # noqa: E402
 from gridnav_ros.nodes.recorder_node import adapted_qos, matches, rosbags_qos  # noqa: E402
-from ros_harness import REPO, NodeProcess, Probe, json_lines, node_env  # noqa: E402
+from ros_harness import REPO, TIMEOUT, NodeProcess, Probe, json_lines, node_env, write_params  # noqa: E402
 
 EPISODES = 4
 
@@ -134,7 +137,7 @@ def test_launcher_records_the_run(tmp_path):
 
 def test_recorder_node_qos_from_the_graph_and_sigint(tmp_path):
     """Latched messages sent before it starts, a best-effort topic, a topic nobody publishes; Ctrl-C closes."""
-    bag, ready = tmp_path / "bag", tmp_path / "ready"
+    bag = tmp_path / "bag"
     best_effort = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.VOLATILE)
     with lease_domain() as lease:
@@ -143,12 +146,13 @@ def test_recorder_node_qos_from_the_graph_and_sigint(tmp_path):
         noisy = probe.node.create_publisher(String, "/noisy", best_effort)
         for i in range(3):
             stats.publish(String(data=f'{{"episode": {i + 1}}}'))
+        ready = probe.subscribe(String, "/recorder/ready", qos.LATCHED)
         rec = NodeProcess.node("recorder_node", node_env(lease), extra=[
-            "-p", f"bag:={bag}", "-p", "topics:=/episode_stats,/noisy,/absent", "-p", f"ready_file:={ready}",
+            "-p", f"bag:={bag}", "-p", "topics:=/episode_stats,/noisy,/absent",
             "-p", "ready_topics:=/episode_stats,/noisy"], cwd=tmp_path)
         probe.watch.append(rec)
         try:
-            probe.wait_for(ready.is_file, "the recorder's ready file")
+            probe.wait_for(lambda: ready, "the recorder's recorder/ready")
             for i in range(3, 5):
                 stats.publish(String(data=f'{{"episode": {i + 1}}}'))
             seen = probe.node.get_subscriptions_info_by_topic("/noisy")
@@ -161,8 +165,8 @@ def test_recorder_node_qos_from_the_graph_and_sigint(tmp_path):
         finally:
             rec.stop()
             probe.close()
-    assert sorted(ready.read_text().split()) == sorted(["/episode_stats", "std_msgs/msg/String", "/noisy",
-                                                        "std_msgs/msg/String"])
+    recorded = ["/episode_stats", "std_msgs/msg/String", "/noisy", "std_msgs/msg/String"]
+    assert len(ready) == 1 and sorted(ready[0].data.split()) == sorted(recorded)
     topics = read_back(bag)
     assert "/absent" not in topics
     assert [m.data for _, m, _ in topics["/episode_stats"]] == [f'{{"episode": {i + 1}}}' for i in range(5)]
@@ -171,6 +175,47 @@ def test_recorder_node_qos_from_the_graph_and_sigint(tmp_path):
     assert meta["/noisy"]["topic_metadata"]["offered_qos_profiles"][0]["reliability"] == "best_effort"
     assert meta["/episode_stats"]["topic_metadata"]["offered_qos_profiles"][0]["durability"] == "transient_local"
     assert "closed: " in rec.stderr
+
+
+def test_a_recorder_started_last_still_records_the_run_from_its_start(tmp_path):
+    """The nodes as record:=DIR starts them (the agent waits for recorder/ready: recording_params), the
+    recorder last of all, as a slow start under ros2 launch has it: the bag holds every odometry of the run
+    (once it held none, and 218 of 328 commands).
+    """
+    bag, run = tmp_path / "bag", tmp_path / "run"
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": "grid4", "seed": 3, "episodes": EPISODES, "algorithm": "q_learning"},
+        "agent_node": {"status_period": 0.5, **recording_params(bag)},
+        "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        procs = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
+        try:
+            procs[2].wait_for_stderr("recorder_node (recorder/ready)")      # (its status line)
+            recorder = NodeProcess(recorder_command(bag, tmp_path, quiet=False), env, cwd=tmp_path)
+            assert procs[0].wait(TIMEOUT) == 0, procs[2].stderr[-3000:]
+        finally:
+            codes = [p.stop() for p in procs[1:]] + [recorder.stop()]
+    assert codes == [0, 0, 0], recorder.stderr[-3000:]
+    stats = read_records(run / "episodes.jsonl")
+    topics = read_back(bag)
+    assert len(topics["/odom"]) == sum(d["steps"] for d in stats) + EPISODES     # one per reset and per move
+    assert len(topics["/cmd_vel"]) >= sum(d["steps"] for d in stats)              # one per move, and the stops
+    assert len(topics["/episode_stats"]) == EPISODES and len(topics["/map"]) == 1
+
+
+def test_a_recorder_that_exits_stops_nothing(tmp_path, capfd):
+    run = tmp_path / "run"
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": "grid4", "seed": 3, "episodes": EPISODES, "algorithm": "q_learning"},
+        "trainer_node": {"run_dir": str(run), "plot": False}})
+    with lease_domain() as lease:
+        status = run_stack(pfile, node_env(lease), quiet=True, timeout=TIMEOUT, out=io.StringIO(),
+                           recorder=[sys.executable, "-c", "raise SystemExit(3)"])
+    err = capfd.readouterr().err
+    assert "gridnav_launch: recorder_node exited with status 3; training goes on" in err
+    assert len(read_records(run / "episodes.jsonl")) == EPISODES
+    assert status == 3 and "recorder_node exited with status 3: the bag may be incomplete" in err
 
 
 def test_recorder_node_refuses_a_used_folder(tmp_path):

@@ -231,6 +231,9 @@ class AgentAdapter(GridnavNode):
         self.make_inputs()
         self.run_dir_sub = self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir),
                                                     qos.LATCHED)
+        self._recorder_due = time.monotonic() + p["recorder_wait"] if p["recorder_wait"] else None
+        if self._recorder_due is not None:
+            self.create_subscription(String, "recorder/ready", self.guard(self._on_recorder_ready), qos.LATCHED)
         self.create_service(Trigger, "agent/finish", self._on_finish)
         service = p["reset_service"] or self.RESET_FALLBACK
         self.reset_client = self.create_client(Trigger, service) if service else None
@@ -246,6 +249,11 @@ class AgentAdapter(GridnavNode):
 
     def _on_run_dir(self, msg: String) -> None:
         self.controller.on_run_dir(msg.data)
+
+    def _on_recorder_ready(self, _msg: String) -> None:
+        if self._recorder_due is not None:
+            self._recorder_due = None
+            self.get_logger().info("recorder_node records the run: starting")
 
     def _on_tick(self) -> None:
         self.tell(self.controller.on_tick)
@@ -313,6 +321,13 @@ class AgentAdapter(GridnavNode):
 
     def reset_ready(self) -> bool:
         return self.reset_client is not None and self.reset_client.service_is_ready()
+
+    def recorder_ready(self) -> bool:
+        if self._recorder_due is not None and time.monotonic() > self._recorder_due:
+            self._recorder_due = None
+            self.get_logger().warning(f"no recorder/ready in recorder_wait={self.params['recorder_wait']:g} s: "
+                                      "starting without the recorder (its bag may miss the start)")
+        return self._recorder_due is None
 
     def peers_ready(self) -> bool:
         return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \

@@ -245,7 +245,9 @@ class AgentController:
             missing.append(f"a pose on a free cell ({self.unusable})")
         if not self.port.cmd_ready():
             missing.append("a /cmd_vel subscriber (the robot's base or a sim)")
-        if self.phase is Phase.DISCOVERING and self.use_reset is None:
+        if self.phase is Phase.DISCOVERING and not self.port.recorder_ready():
+            missing.append("recorder_node (recorder/ready)")
+        elif self.phase is Phase.DISCOVERING and self.use_reset is None:
             missing.append(f"the reset service {self.p['reset_service']} and a simulator")
         elif self.phase is Phase.RESETTING:
             missing.append("the reset service's answer and the odometry after it")
@@ -275,6 +277,9 @@ class AgentController:
         self.port.start_control_loop()
 
     def _discover(self, now: float) -> None:
+        if not self.port.recorder_ready():
+            self.discover_since = now           # (the simulator is looked for once the recorder records)
+            return
         if not self.store.decide_resume(now, self.discover_since):
             return
         if self.use_reset is None:

@@ -300,7 +300,8 @@ class ArenaAgentController:
         """The steady-clock timer: start, reset retries, resends, a deferred save."""
         if self.store.due(now):
             self.save()
-        if self.phase is Phase.WAITING and self.port.reset_ready() and self.port.peers_ready():
+        if self.phase is Phase.WAITING and self.port.recorder_ready() and self.port.reset_ready() and \
+                self.port.peers_ready():
             self._request_reset(now)
         elif self.phase is Phase.RESETTING and self.resets.due(now, waiting=True):
             self._request_reset(now)

@@ -94,6 +94,11 @@ class AgentPort(Protocol):
     def peers_ready(self) -> bool:
         """Whether something subscribes to /cmd_vel and something publishes odometry."""
 
+    def recorder_ready(self) -> bool:
+        """Whether the first episode may begin as far as a recorder goes: none is waited for (``recorder_wait``
+        0), its recorder/ready came, or the wait is over (said so).
+        """
+
     def trainer_seen(self) -> bool:
         """Whether something publishes on trainer/run_dir (its latched message may not have arrived yet)."""
 

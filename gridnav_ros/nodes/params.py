@@ -363,6 +363,9 @@ def agent_specs() -> list[ParamSpec]:
               "'': none (real robot: one episode per /goal_pose)"),
         _spec("reset_wait", 5.0, "float", "seconds to wait for the reset service before "
               "running one episode per goal", minimum=0.0),
+        _spec("recorder_wait", 0.0, "float", "before the first episode, wait at most this many seconds for "
+              "recorder_node's recorder/ready, so that its bag holds the run from the start (what gridnav_launch "
+              "--record and record:=DIR set); 0: do not wait", minimum=0.0),
         _spec("position_tolerance", 0.05, "float", "realtime: a move is done within this "
               "fraction of a cell of its target", minimum=0.0, exclusive_minimum=True, maximum=0.5),
         _spec("heading_tolerance", 0.05, "float", "realtime: a turn is done within this "

@@ -21,13 +21,12 @@ What ``ros2 bag record`` does, in a venv that has no rosbag2: types looked up fr
 serialized messages recorded unchanged (``raw=True``), the publishers' QoS (latched topics replay
 latched), message definitions from rosbags' typestore checked against the graph's type hashes, and on
 SIGINT/SIGTERM a drain, then the bag closed and exit 0.  A ``bag`` folder that is not empty is refused
-before ROS starts (one line, exit 2); ``ready_file`` tells ``gridnav_launch`` when every
-``ready_topics`` topic is recorded.  The details: ``docs/recording.md``.
+before ROS starts (one line, exit 2); ``recorder/ready`` (latched) tells an agent_node that waits for it
+(``recorder_wait``) when every ``ready_topics`` topic is recorded.  The details: ``docs/recording.md``.
 """
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 import time
@@ -38,9 +37,11 @@ from typing import Any, Sequence
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
+from std_msgs.msg import String
 
 from ..bag import BAG_VERSION, DEFAULT_TOPICS, check_record_dir, parse_topics, typestore_for
 from ..core.base.errors import ConfigError
+from . import qos
 from .common import EXIT_FAILURE, GridnavNode, run_node
 from .compat import optional_message
 from .distro import ros_distro
@@ -62,10 +63,9 @@ def recorder_specs() -> list[ParamSpec]:
                   "publishers of the topics", minimum=0.0, exclusive_minimum=True),
         ParamSpec("drain_timeout", 3.0, "float", "on stop: at most this many seconds writing what still "
                   "arrives before the bag is closed", minimum=0.0),
-        ParamSpec("ready_topics", "", "str", "with ready_file: the topics (comma-separated) that must be "
-                  "recorded before the file is written"),
-        ParamSpec("ready_file", "", "str", "write this file once every topic of ready_topics is "
-                  "subscribed (and matched to its publishers); '': none"),
+        ParamSpec("ready_topics", "", "str", "the topics (comma-separated) that must be recorded, matched to "
+                  "their publishers, before recorder/ready (latched) says so: an agent_node with recorder_wait "
+                  "starts then"),
         ParamSpec("executor", "events", "str", "events: rclpy's EventsExecutor, falls back to "
                   "single_threaded where missing", choices=("events", "single_threaded")),
     ]
@@ -175,7 +175,8 @@ class RecorderNode(GridnavNode):
         self.skipped: set[tuple[str, str]] = set()
         self.messages = 0
         self.last_message = time.monotonic()
-        self.ready_written = not self.params["ready_file"]
+        self.ready_sent = False
+        self.ready_pub = self.create_publisher(String, "recorder/ready", qos.LATCHED)
         self.distro = ros_distro()
         self.typestore = typestore_for(self.distro)
         self._open_bag()
@@ -318,17 +319,15 @@ class RecorderNode(GridnavNode):
         return self.guard(on_message)
 
     def _check_ready(self) -> None:
-        if self.ready_written:
+        """recorder/ready (latched), once every ready topic is recorded from its publishers, matched to them."""
+        if self.ready_sent:
             return
         for topic in self.ready_topics:
-            recs = [r for (t, _), r in self.recordings.items() if t == topic]
-            if not recs or any(r.from_publishers and r.subscription.get_publisher_count() == 0 for r in recs):
+            recs = [r for (t, _), r in self.recordings.items() if t == topic and r.from_publishers]
+            if not recs or any(r.subscription.get_publisher_count() == 0 for r in recs):
                 return
-        path = Path(self.params["ready_file"])
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text("\n".join(f"{r.topic} {r.type_name}" for r in self.recordings.values()) + "\n")
-        os.replace(tmp, path)
-        self.ready_written = True
+        self.ready_pub.publish(String(data="\n".join(f"{r.topic} {r.type_name}" for r in self.recordings.values())))
+        self.ready_sent = True
 
     # ------------------------------------------------------------- stopping
     def on_stop(self, signal_name: str | None) -> None:
