@@ -426,3 +426,34 @@ def test_poses_compose_and_pose_types_are_chosen_from_the_graph():
     assert choose_pose_type({"geometry_msgs/msg/PoseWithCovarianceStamped"}) == ("pose_with_covariance", False)
     assert choose_pose_type({"nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped"}) == ("odometry", True)
     assert choose_pose_type({"std_msgs/msg/String"}) == (None, False)
+
+
+def test_throttled_log_texts_are_forgotten_once_their_throttle_expired(monkeypatch):
+    """A stream of distinct bad messages (a line each, throttled per text) keeps a bounded memory of them:
+    over a long run the texts once piled up in the node for good.
+    """
+    rclpy = pytest.importorskip("rclpy")
+    from rclpy.context import Context
+
+    from gridnav_ros.nodes import common
+
+    clock = iter(range(10 ** 6))
+    monkeypatch.setattr(common.time, "monotonic", lambda: float(next(clock)))
+    with lease_domain() as lease:
+        ctx = Context()
+        rclpy.init(args=[], context=ctx, domain_id=lease.domain_id)
+        node = common.GridnavNode(ctx)
+
+        def bad_goal(i):
+            node.log("debug", f"ignoring a /goal_pose at ({i}, 0.0): off the map", throttle=5.0)
+
+        try:
+            for i in range(3 * common.LOG_TEXTS):
+                bad_goal(i)
+            assert len(node._log_until) <= common.LOG_TEXTS
+            kept = dict(node._log_until)
+            bad_goal(3 * common.LOG_TEXTS - 1)
+            assert node._log_until == kept                   # a repeat within its throttle: still silent
+        finally:
+            node.destroy_node()
+            ctx.try_shutdown()

@@ -52,6 +52,7 @@ EXIT_CONFIG = 2
 _ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
               "float": ParameterType.PARAMETER_DOUBLE, "str": ParameterType.PARAMETER_STRING}
 INT64_MAX = 2 ** 63 - 1
+LOG_TEXTS = 256         # throttled log texts kept; beyond, those whose throttle has expired are forgotten
 
 
 def descriptor(spec: ParamSpec) -> ParameterDescriptor:
@@ -208,7 +209,7 @@ class GridnavNode(Node):
         self.finished = False
         self.exit_code = EXIT_OK
         self._errors: dict[str, int] = {}
-        self._log_times: dict[tuple[str, int], float] = {}
+        self._log_until: dict[tuple[str, int, str], float] = {}    # a throttled text: silent until then
         self._stopped = False
         self.spin_executor = None       # set by run_node: the executor spinning this node
         self.params = declare_parameters(self, specs, argv)
@@ -230,10 +231,11 @@ class GridnavNode(Node):
             caller = sys._getframe(1)
             key = (caller.f_code.co_filename, caller.f_lineno, text)
             now = time.monotonic()
-            last = self._log_times.get(key)
-            if last is not None and now - last < throttle:
+            if now < self._log_until.get(key, -math.inf):
                 return
-            self._log_times[key] = now
+            if len(self._log_until) >= LOG_TEXTS:     # distinct texts (bad values, poses) must not pile up
+                self._log_until = {k: until for k, until in self._log_until.items() if until > now}
+            self._log_until[key] = now + throttle
         logger = self.get_logger()      # one line per severity: rclpy ties a call site to one
         if level == "debug":
             logger.debug(text)
