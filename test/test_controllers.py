@@ -59,6 +59,7 @@ class FakeAgentPort:
         self.views: list = []
         self.trajectories: list[list[tuple]] = []
         self.watched = (True, True)
+        self.recorder = True
 
     def send(self, velocity, stamp):
         self.sent.append(velocity)
@@ -80,6 +81,9 @@ class FakeAgentPort:
 
     def peers_ready(self):
         return self._peers_ready
+
+    def recorder_ready(self):
+        return self.recorder
 
     def trainer_seen(self):
         return self.trainer
@@ -739,6 +743,26 @@ def _lockstep_episodes(ctrl, port, world, frame, count, now=0.0):
     return now
 
 
+@pytest.mark.parametrize("broken", ["publish_view", "viz_watched"])
+def test_a_view_that_fails_is_switched_off_and_training_goes_on(tmp_path, broken):
+    """An exception in the RViz view (a message package that does not import, a publish that fails)
+    switches it off with one warning; every episode is still learned and reported.
+    """
+    port = FakeAgentPort()
+
+    def fails(*args):
+        raise ModuleNotFoundError("No module named 'visualization_msgs'")
+
+    setattr(port, broken, fails)
+    ctrl = _controller(tmp_path, port, episodes=5, viz_period=0.0)
+    world = make_world("grid4", seed=1)
+    frame = _observe_world(ctrl, world, 0.0)
+    _lockstep_episodes(ctrl, port, world, frame, 5)
+    assert [r["episode"] for r in port.results] == [1, 2, 3, 4, 5] and ctrl.phase is Phase.DONE
+    off = port.said("the RViz view is off (ModuleNotFoundError: No module named 'visualization_msgs')", "warning")
+    assert len(off) == 1 and not port.views and not port.said("dropped")
+
+
 def test_a_killed_agent_resumes_from_its_checkpoint_and_removes_it_when_done(tmp_path):
     settings = dict(episodes=6, checkpoint_every=2, algorithm="dyna_q", planning_steps=5)
     port = FakeAgentPort()
@@ -945,6 +969,42 @@ def test_the_arena_agent_resets_resends_and_saves_as_the_grid_agent(tmp_path):
     run = tmp_path / "run"
     ctrl.on_run_dir(str(run))
     assert ctrl.finish() == (True, str(run / "policy.pt")) and port.saved == [(str((run / "policy.pt").resolve()), 0)]
+
+
+@pytest.mark.skipif(importlib.util.find_spec("torch") is None, reason="torch is not installed")
+def test_the_arena_agent_finds_a_restarted_simulator_as_the_grid_agent(tmp_path):
+    """The simulator killed mid-episode: the episode is recorded as stopped (the grid agent's rule) and a
+    reset starts the next on the new simulator, whose clock starts again (its stamps are older).
+    """
+    from gridnav_ros.nodes.arena_agent import ArenaAgentController, arena_agent_config
+
+    p = validate(agent_specs(), {"world": "arena", "algorithm": "dqn", "episodes": 3, "seed": 1, "odom_timeout": 0.5})
+    port = FakeAgentPort()
+    ctrl = ArenaAgentController(p, arena_agent_config(p), port)
+    scan = np.full(ctrl.config.beams, 1.0, dtype=np.float32)
+
+    def state(ns, now):
+        ctrl.on_odom(ns, 2.0, 1.0, f"stamp-{ns}", now)
+        ctrl.on_scan(ns, scan, now)
+        ctrl.on_bumper(ns, False, now)
+
+    ctrl.on_tick(0.0)
+    ctrl.on_reset_answer(True, "", 0.0)
+    for k in range(1, 4):
+        state(k * 50_000_000, 0.0)
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 3 and port.resets == 1
+    port._reset_ready = False
+    ctrl.on_tick(1.5)                               # the simulator is gone: keep waiting
+    assert ctrl.phase is Phase.RUNNING and not port.results
+    port._reset_ready = True                        # a new simulator offers /reset_world
+    ctrl.on_tick(1.6)
+    assert ctrl.phase is Phase.RESETTING and port.resets == 2 and port.said("was the simulator restarted?")
+    assert [(r["episode"], r["end"], r["steps"]) for r in port.results] == [(1, "stopped", 2)]
+    ctrl.on_reset_answer(True, "", 1.7)
+    state(16_666_667, 1.7)                          # the new simulator's first state
+    assert ctrl.phase is Phase.RUNNING and len(port.sent) == 4
+    state(66_666_667, 1.8)
+    assert len(port.sent) == 5 and ctrl.episode == 1    # the count goes on
 
 
 def test_an_episode_whose_start_waited_on_the_learner_is_not_a_lost_simulator(tmp_path):

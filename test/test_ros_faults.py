@@ -16,7 +16,9 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +31,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
-from ros_harness import NodeProcess, Probe, node_env, write_params  # noqa: E402
+from ros_harness import TIMEOUT, NodeProcess, Probe, node_env, write_params  # noqa: E402
 
 
 @dataclass
@@ -50,13 +52,15 @@ class KillRun:
         return log
 
 
-def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_params: dict, ready, what: str) -> KillRun:
-    """Train on maze25 (Q-learning: its first episodes are long, so the kill lands mid-run), SIGKILL
-    ``victim`` once ``ready(run, results)``, start it again, and wait for the trainer to finish.
+def kill_and_restart(tmp_path, victim: str, seed: int, episodes: int, agent_params: dict, ready, what: str,
+                     world: dict | None = None) -> KillRun:
+    """Train on maze25 (Q-learning: its first episodes are long, so the kill lands mid-run; ``world``: other
+    shared parameters), SIGKILL ``victim`` once ``ready(run, results)``, start it again, and wait for the
+    trainer to finish.
     """
     run = tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "seed": seed, "episodes": episodes, "algorithm": "q_learning"},
+        "/**": {"world": "maze25", "seed": seed, "episodes": episodes, "algorithm": "q_learning", **(world or {})},
         "agent_node": agent_params,
         "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
@@ -97,6 +101,55 @@ def test_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
     assert [r["episode"] for r in records] == list(range(1, episodes + 1))     # the count went on
     assert sum(r["end"] == "stopped" for r in records) <= 1                   # at most the one in flight
     assert json.loads((run / "summary.json").read_text())["episodes"] == episodes
+
+
+@pytest.mark.skipif(importlib.util.find_spec("torch") is None, reason="torch is not installed")
+def test_arena_training_goes_on_after_the_simulator_is_killed_and_restarted(tmp_path):
+    """The arena agent finds a restarted sim_node as the grid agent does (it once waited forever)."""
+    episodes = 8
+    out = kill_and_restart(tmp_path, "sim_node", 3, episodes,
+                           {"odom_timeout": 0.5, "dqn_options": "{hidden: [32], warmup: 64}"},
+                           lambda run, results: len(results) >= 2, "two episodes",
+                           {"world": "arena", "algorithm": "dqn", "arena_max_frames": 600})
+    out.check_finished()
+    records = [json.loads(x) for x in (out.run / "episodes.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in records] == list(range(1, episodes + 1))
+    assert sum(r["end"] == "stopped" for r in records) <= 1
+
+
+@pytest.mark.parametrize("world, algorithm", [
+    ("grid4", "q_learning"),
+    pytest.param("arena", "dqn", marks=pytest.mark.skipif(importlib.util.find_spec("torch") is None,
+                                                          reason="torch is not installed"))])
+def test_training_goes_to_the_end_without_visualization_msgs(tmp_path, world, algorithm):
+    """The RViz markers' package does not import (a shim shadows it): the views that need it are left out,
+    once, and every episode is trained (the agent once dropped every tick after its first episode).
+    """
+    shim = tmp_path / "shim" / "visualization_msgs"
+    shim.mkdir(parents=True)
+    (shim / "__init__.py").write_text("raise ModuleNotFoundError(\"No module named 'visualization_msgs'\", "
+                                      "name='visualization_msgs')\n")
+    episodes, run = 6, tmp_path / "run"
+    pfile = write_params(tmp_path / "p.yaml", {
+        "/**": {"world": world, "seed": 1, "episodes": episodes, "algorithm": algorithm,
+                **({"arena_max_frames": 120} if world == "arena" else {})},
+        "agent_node": {"viz_period": 0.0},
+        "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
+    with lease_domain() as lease:
+        env = node_env(lease)
+        env["PYTHONPATH"] = f"{shim.parent}{os.pathsep}{env['PYTHONPATH']}"
+        procs = {n: NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")}
+        try:
+            code = procs["trainer_node"].wait(TIMEOUT)
+        finally:
+            codes = [p.stop() for p in procs.values()]
+    logs = procs["agent_node"].stderr + procs["sim_node"].stderr
+    assert code == 0 and codes == [0, 0, 0], logs[-3000:]
+    assert len((run / "episodes.jsonl").read_text().splitlines()) == episodes
+    assert "[ERROR]" not in logs and "Traceback" not in logs, logs[-3000:]
+    missing = "visualization_msgs is not installed: no /obstacles" if world == "arena" else \
+        "visualization_msgs is not installed: no /policy_markers"
+    assert logs.count(missing) == 1, logs[-3000:]
 
 
 def test_agent_node_survives_malformed_messages_on_every_input(tmp_path):

@@ -63,7 +63,6 @@ from .robots import ZERO, MapFrame, RobotKind, make_model
 from .worlds import OutcomeTable, agent_map, model_world
 
 STREAMING_ODOM = 3      # odometry messages before any command: not a lock-step sim
-LOCKSTEP_LOST_FACTOR = 2.0  # lock-step: no odometry for this many odom_timeouts: stop the episode, reset
 JUMP_CELLS = 1.5        # realtime: a pose change between two messages above this many cells is logged
 
 
@@ -246,7 +245,9 @@ class AgentController:
             missing.append(f"a pose on a free cell ({self.unusable})")
         if not self.port.cmd_ready():
             missing.append("a /cmd_vel subscriber (the robot's base or a sim)")
-        if self.phase is Phase.DISCOVERING and self.use_reset is None:
+        if self.phase is Phase.DISCOVERING and not self.port.recorder_ready():
+            missing.append("recorder_node (recorder/ready)")
+        elif self.phase is Phase.DISCOVERING and self.use_reset is None:
             missing.append(f"the reset service {self.p['reset_service']} and a simulator")
         elif self.phase is Phase.RESETTING:
             missing.append("the reset service's answer and the odometry after it")
@@ -276,6 +277,9 @@ class AgentController:
         self.port.start_control_loop()
 
     def _discover(self, now: float) -> None:
+        if not self.port.recorder_ready():
+            self.discover_since = now           # (the simulator is looked for once the recorder records)
+            return
         if not self.store.decide_resume(now, self.discover_since):
             return
         if self.use_reset is None:
@@ -492,11 +496,8 @@ class AgentController:
             self.port.log("warning", f"no odometry for {self.p['odom_timeout']:g} s: robot stopped, "
                                      "waiting")
         if self.phase is Phase.RUNNING and self.lockstep and self.use_reset and \
-                now - self.odom_at > LOCKSTEP_LOST_FACTOR * self.p["odom_timeout"] and self.port.reset_ready():
-            # lock-step and nothing answers: the simulator was restarted (or lost the command);
+                self.sender.lost(now, self.p["odom_timeout"], self.episode + 1):
             # the episode in flight is recorded as stopped and a reset starts the next one
-            self.port.log("warning", f"lockstep: no odometry for {now - self.odom_at:.1f} s: episode "
-                                     f"{self.episode + 1} stopped, resetting (was the simulator restarted?)")
             self.runner.stop()
             self.end_episode(now)
         if self.phase is Phase.RUNNING:
