@@ -257,7 +257,7 @@ def test_a_map_of_another_size_mid_run_is_ignored_and_the_run_goes_on_as_before(
     from gridnav_ros.core.training.config import load_config
     from gridnav_ros.core.training.session import run_training
 
-    run, episodes = tmp_path / "run", 8
+    run, episodes = tmp_path / "run", 40        # long enough that the map lands mid-run on an idle machine
     settings = {"world": "maze25", "seed": 2, "episodes": episodes, "algorithm": "q_learning"}
     pfile = write_params(tmp_path / "p.yaml", {"/**": settings, "trainer_node": {"run_dir": str(run), "plot": False}})
     with lease_domain() as lease:
@@ -271,8 +271,9 @@ def test_a_map_of_another_size_mid_run_is_ignored_and_the_run_goes_on_as_before(
         small.info.resolution, small.info.width, small.info.height = 0.16, 10, 10
         small.info.origin.orientation.w = 1.0
         small.data = [0] * 100
-        pub = probe.node.create_publisher(OccupancyGrid, "/map", qos.LATCHED)
+        pub = probe.node.create_publisher(OccupancyGrid, "/map", qos.LATCHED)   # matched before episode 1 ends
         try:
+            probe.wait_for(lambda: pub.get_subscription_count() > 0, "the nodes to subscribe to the probe's /map")
             probe.wait_for(lambda: results and pub.get_subscription_count() > 0, "the first episode")
             pub.publish(small)
             probe.watch.remove(procs[0])
