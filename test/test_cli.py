@@ -188,6 +188,27 @@ def test_a_structurally_wrong_policy_or_checkpoint_exits_2(tmp_path, capsys):
         assert err == [f"gridnav: error: checkpoint {str(run / 'checkpoint.pt')!r} lacks 'counters'"], err
 
 
+NO_TORCH = "import sys; sys.modules['torch'] = None; from gridnav_ros.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+@pytest.mark.parametrize("args", [["--algo", "dqn"], ["--algo", "ppo", "--env", "CartPole-v1"],
+                                  ["--world", "arena", "--algo", "a2c"]])
+def test_a_torch_agent_without_torch_is_one_line(tmp_path, args):
+    """Without PyTorch (a ROS install with only the tabular agents), a network agent is refused in one
+    line naming the install command, before the run folder is made; the tabular agents still run.
+    """
+    proc = subprocess.run([sys.executable, "-c", NO_TORCH, "train", "--no-progress", "--episodes", "2",
+                           "--out", str(tmp_path / "r"), *args], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "torch is not installed: pip install torch==" in lines[0], proc.stderr
+    assert not (tmp_path / "r").exists()
+    proc = subprocess.run([sys.executable, "-c", NO_TORCH, "train", "--no-progress", "--episodes", "2",
+                           "--algo", "actor_critic", "--pg", "network=tabular", "--out", str(tmp_path / "t")],
+                          capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+
+
 def test_bad_config_file(tmp_path, capsys):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("wrld: grid3\n")

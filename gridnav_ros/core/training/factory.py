@@ -86,6 +86,7 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
     """The agent of ``cfg`` for a world with these sizes."""
     if cfg.algo not in ALGORITHMS:
         raise ConfigError(f"unknown algorithm {cfg.algo!r} (choose from {', '.join(ALGORITHMS)})")
+    require_torch(cfg)
     if cfg.algo == "dqn":
         return make_dqn_agent(cfg, n_states, n_actions, world)      # imports torch only when asked for
     if cfg.algo in PG_ALGORITHMS:
@@ -169,10 +170,28 @@ def preload(cfg: TrainConfig) -> None:
     """Import what :func:`build_agent` will need for ``cfg`` (torch for DQN and the neural policy
     agents) now, so that a node does not stall for seconds when it first builds its agent.
     """
+    require_torch(cfg)
     if cfg.algo == "dqn":
         from ..agents.dqn import agent, observations  # noqa: F401 - the package itself loads without torch
     elif uses_torch(cfg.algo, cfg.pg):
         from ..agents.pg import agent  # noqa: F401
+
+
+def require_torch(cfg: TrainConfig) -> None:
+    """ConfigError naming the algorithm when its agent is a PyTorch network and torch is not installed
+    (the tabular agents and ``pg: {network: tabular}`` run without it).
+    """
+    if uses_torch(cfg.algo, cfg.pg) and not torch_installed():
+        raise ConfigError(f"algorithm {cfg.algo!r} trains a PyTorch network and torch is not installed: "
+                          "pip install torch==2.13.0 (the CPU build: requirements.txt), or choose "
+                          "q_learning, sarsa, dyna_q, or actor_critic with pg: {network: tabular}")
+
+
+def torch_installed() -> bool:
+    """Whether PyTorch can be imported here (found, not imported: that takes seconds)."""
+    import importlib.util
+
+    return importlib.util.find_spec("torch") is not None
 
 
 def uses_torch(algo: str, pg: dict | None = None) -> bool:
@@ -205,6 +224,9 @@ def check_policy_file(path: str) -> None:
     file is a ConfigError naming it.
     """
     if str(path).endswith(".pt"):
+        if not torch_installed():
+            raise ConfigError(f"policy file {str(path)!r} is a PyTorch checkpoint and torch is not installed: "
+                              "pip install torch==2.13.0 (the CPU build: requirements.txt)")
         from ..agents.dqn import agent as dqn
         from ..agents.pg import agent as pg
 
@@ -285,6 +307,7 @@ def build_run(cfg: TrainConfig) -> RunParts:
     from ..worlds.pool import WorldPool
 
     kind = run_kind(cfg)
+    require_torch(cfg)
     rng = agent_rng(cfg.seed)
     if kind == "arena":
         from .arena import ARENA_ALGOS
@@ -365,6 +388,7 @@ def arena_agent(cfg: TrainConfig, config):
     from ..arena.config import N_ACTIONS
     from ..base.algorithms import PG_ALGORITHMS
 
+    require_torch(cfg)
     if cfg.algo in PG_ALGORITHMS:
         if config.obs == "pixels":
             raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels "
