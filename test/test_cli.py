@@ -108,6 +108,10 @@ def test_bad_options_are_refused_before_the_run_folder_is_made(tmp_path, capsys)
                           (["--world", "arena", "--arena", "image_size=100000"], "image_size=100000 must be at most"),
                           (["--world", "arena", "--arena", "beams=100000000"], "beams=100000000 must be at most 3600"),
                           (["--robot", "ssmr", "--heading-bins", "1000000000"], "heading_bins=1000000000 must lie in"),
+                          (["--algo", "dqn", "--dqn", "gradient_steps=1e12"], "gradient_steps=1000000000000 must be"),
+                          (["--algo", "ppo", "--pg", "epochs=1e12"], "epochs=1000000000000 must be at most"),
+                          (["--algo", "dqn", "--dqn", "threads=100000"], "threads=100000 must be at most 1,024"),
+                          (["--algo", "ppo", "--pg", "threads=100000"], "threads=100000 must be at most 1,024"),
                           (["--env", "CartPole-v1", "--algo", "ppo", "--eval-episodes", "100000"],
                            "eval_episodes=100000 is more than 1024")]:
         assert main(["train", "--no-progress", "--out", str(tmp_path / "r"), *args]) == 2

@@ -77,6 +77,17 @@ def check_memory(what: str, nbytes: float) -> None:
         raise ConfigError(f"{what} needs {need}, more than the {total / 2 ** 30:,.1f} GiB of memory this machine has")
 
 
+#: The most torch threads an option may ask for (``torch.set_num_threads`` crashes the process at 100,000).
+MAX_THREADS = 1024
+
+
+def check_threads(label: str, value: int) -> None:
+    """Refuse a thread count above :data:`MAX_THREADS` (``label``: the option's name as the user wrote it)."""
+    if int(value) > MAX_THREADS:
+        raise ConfigError(f"{label}={value!r} must be at most {MAX_THREADS:,} (torch threads; this machine has "
+                          f"{os.cpu_count()} cores)")
+
+
 def unknown_key_hint(key: str, known) -> str:
     """`` (did you mean 'alpha'?)`` for a near miss of ``known``, else the list of them."""
     import difflib

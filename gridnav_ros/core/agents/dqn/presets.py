@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..exploration import EPSILON_DEFAULTS, EpsilonConfig
-from ...base.errors import ConfigError, check_range
+from ...base.errors import ConfigError, check_range, check_threads
 from ...base.schema import check_choice, setting, settings_of
 from ...base.schema import coerce_options as _coerce
 from .encodings import ENCODINGS
@@ -39,6 +39,9 @@ NETWORKS = ("mlp", "conv")
 DEVICES = ("auto", "cpu", "cuda")
 #: The hidden-layer activations (:data:`gridnav_ros.core.agents.dqn.network.ACTIVATIONS` holds their functions).
 ACTIVATIONS = ("tanh", "relu", "elu")
+#: The most gradient updates per learning phase: a bound on the compute of one step (rl-zoo's
+#: off-policy settings use at most a few hundred; 10,000 updates of a small network take seconds).
+MAX_GRADIENT_STEPS = 10_000
 _EPS = EPSILON_DEFAULTS["dqn"]
 _EPS_HELP = settings_of(EpsilonConfig)
 
@@ -135,9 +138,13 @@ class DQNConfig:
                      "per_beta_updates"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
+        if int(self.gradient_steps) > MAX_GRADIENT_STEPS:
+            raise ConfigError(f"gradient_steps={self.gradient_steps!r} must be at most {MAX_GRADIENT_STEPS:,} "
+                              "(updates per learning phase; train_freq spaces the phases)")
         for name in ("warmup", "train_freq", "patch_radius", "threads", "epsilon_decay_steps"):
             if int(getattr(self, name)) < 0:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must not be negative")
+        check_threads("threads", self.threads)
         if self.max_steps is not None and int(self.max_steps) < 1:
             raise ConfigError(f"max_steps={self.max_steps!r} must be at least 1")
         self.epsilon_schedule_obj()

@@ -46,12 +46,14 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...base.algorithms import PG_ALGORITHMS
-from ...base.errors import ConfigError, check_range
+from ...base.errors import ConfigError, check_range, check_threads
 from ...base.schema import check_choice, coerce_options, setting, settings_of
 
 NETWORKS = ("mlp", "tabular")
 ACTIONS = ("auto", "discrete", "gaussian")
 SCHEDULES = ("constant", "linear")
+#: The most PPO passes over one rollout: a bound on the compute of one update (SB3 and rl-zoo use 1-30).
+MAX_EPOCHS = 1_000
 ENCODINGS = ("onehot", "coords", "distance", "patch")
 
 #: The most Gymnasium environments stepped at once (``envs``; a Gymnasium run's evaluation: one per episode).
@@ -123,6 +125,9 @@ class PGConfig:
         for name in ("envs", "n_steps", "episodes_per_update", "epochs", "batch_size", "threads"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"pg option {name}={getattr(self, name)!r} must be at least 1")
+        check_threads("pg option threads", self.threads)
+        if self.epochs > MAX_EPOCHS:
+            raise ConfigError(f"pg option epochs={self.epochs!r} must be at most {MAX_EPOCHS:,} (passes over a rollout)")
         if self.envs > MAX_ENVS:
             raise ConfigError(f"pg option envs={self.envs!r} is more than {MAX_ENVS} (environments stepped in turn)")
         if not self.hidden or min(self.hidden) < 1:
