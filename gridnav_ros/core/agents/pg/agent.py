@@ -53,7 +53,8 @@ CHECKPOINT_VERSION = 1
 #: What a policy checkpoint holds (the kinds of :data:`~gridnav_ros.core.agents.dqn.agent.CHECKPOINT_FIELDS`).
 CHECKPOINT_FIELDS = {"config": dict, "n_in": int, "actions": dict, "network": "weights", "optimizer": dict,
                      "steps?": int, "updates?": int, "next_episode?": int, "episodes_in_rollout?": int,
-                     "rollout?": list, "rng?": str, "episodes_done?": int, "world_rng?": str}
+                     "rollout?": list, "rng?": str, "episodes_done?": int, "world_rng?": str,
+                     "last_stats?": dict}
 
 
 @dataclass(frozen=True)
@@ -309,7 +310,7 @@ class PolicyAgent:
                 "network": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),
                 "steps": self.steps, "updates": self.updates, "next_episode": self.next_episode,
                 "episodes_in_rollout": self._episodes_in_rollout, "rollout": rollout,
-                "rng": json.dumps(self.rng.bit_generator.state)}
+                "rng": json.dumps(self.rng.bit_generator.state), "last_stats": dict(self.last_stats)}
 
     def save(self, path: str | Path) -> None:
         """Write the weights, optimizer, counters, rollout and generator state (atomic; no pickled objects)."""
@@ -336,6 +337,8 @@ class PolicyAgent:
         self.updates = int(state.get("updates", 0))
         self.next_episode = int(state.get("next_episode", 0))
         self._episodes_in_rollout = int(state.get("episodes_in_rollout", 0))
+        self.last_stats = {str(k): float(v) for k, v in state.get("last_stats", {}).items()
+                           if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
     # -- a run's checkpoint: the agent and the world's generator between two episodes
     CHECKPOINT = "checkpoint.pt"
