@@ -131,6 +131,28 @@ def test_best_yaml_trains_the_best_trial_again(tmp_path, capsys):
     assert {k: again[k] for k in RESULT_FIELDS} == {k: best["summary"][k] for k in RESULT_FIELDS}
 
 
+def test_the_sweep_folder_replaces_links_and_never_writes_through_them(tmp_path, capsys):
+    """--overwrite of a sweep folder whose report files and ``trials`` are links to files and folders
+    outside it: each link is replaced by the sweep's own file, and nothing outside is touched.
+    """
+    space = _write(tmp_path, SMALL.replace("samples: 2", "samples: 1"))
+    outside, out = tmp_path / "outside", tmp_path / "s"
+    (outside / "trials").mkdir(parents=True)
+    out.mkdir()
+    names = ("results.csv", "results.md", "best.yaml", "best.json", "plot.png", "sweep.yaml")
+    for name in names:
+        (outside / name).write_text("keep me")
+        (out / name).symlink_to(outside / name)
+    (outside / "trials" / "mine.txt").write_text("keep me")
+    (out / "trials").symlink_to(outside / "trials")
+    assert main(["sweep", str(space), "--workers", "1", "--out", str(out), "--overwrite", "--no-progress"]) == 0
+    for name in names:
+        assert (out / name).is_file() and not (out / name).is_symlink(), name
+        assert (outside / name).read_text() == "keep me", name
+    assert (out / "trials").is_dir() and not (out / "trials").is_symlink()
+    assert sorted(p.name for p in (outside / "trials").iterdir()) == ["mine.txt"]
+
+
 BAD = [
     ("space:\n  alpah: {grid: [0.1]}\n", "unknown option 'alpah' (did you mean 'alpha'?)"),
     ("base: {wrld: grid4}\nspace:\n  alpha: {grid: [0.1]}\n", "unknown option 'wrld'"),

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from ..core.base.errors import ConfigError
+from ..core.base.files import atomic_write_text
 from .engine import ENGINES, check_engine
 from .task import Interrupted, Outcome
 
@@ -123,7 +124,11 @@ def _sweep_dir(args: argparse.Namespace) -> Path:
     if out.exists() and args.overwrite:
         import shutil
 
-        shutil.rmtree(out / "trials", ignore_errors=True)
+        trials = out / "trials"
+        if trials.is_symlink() or trials.exists() and not trials.is_dir():
+            trials.unlink()                     # a link is removed, never followed out of the sweep folder
+        else:
+            shutil.rmtree(trials, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
     return out
 
@@ -176,7 +181,7 @@ def run_cli(args: argparse.Namespace) -> int:
     tune = tune_settings(args, sweep, out)
     import yaml
 
-    (out / "sweep.yaml").write_text(yaml.safe_dump({
+    atomic_write_text(out / "sweep.yaml", yaml.safe_dump({
         "base": sweep.base, "space": {p.name: ({p.kind: list(p.values)} if p.values else {p.kind: [p.low, p.high]})
                                       for p in sweep.params},
         "samples": sweep.samples, "metric": sweep.metric, "mode": sweep.mode, "seed": sweep.seed}, sort_keys=False))

@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from ..core.base.errors import ConfigError, unknown_key_hint
+from ..core.base.files import atomic_open, atomic_write_text
 from .task import Outcome, Task
 
 KINDS = ("grid", "choice", "uniform", "loguniform")
@@ -410,7 +411,7 @@ def write_report(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome],
         rows.append([rank, o.key, o.status, *(values[n] for n in names), metric_of(o, sweep.metric),
                      *(summary.get(c) for c in SUMMARY_COLUMNS if c != sweep.metric),
                      str(Path(TRIALS) / o.key)])
-    with open(out / "results.csv", "w", newline="") as f:
+    with atomic_open(out / "results.csv", "w", newline="") as f:     # atomic: a link there is replaced
         w = csv.writer(f)
         w.writerow(columns)
         for row in rows:
@@ -432,12 +433,12 @@ def write_report(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome],
         config = json.loads((out / TRIALS / b.key / "config.json").read_text())
         config.pop("run_dir", None)
         config.pop("out", None)
-        (out / "best.yaml").write_text(f"# the best trial of {sweep.path} ({b.key}: {sweep.metric} "
-                                       f"{_cell(metric_of(b, sweep.metric))}); gridnav train --config best.yaml\n"
-                                       + yaml.safe_dump(config, sort_keys=False))
+        atomic_write_text(out / "best.yaml", f"# the best trial of {sweep.path} ({b.key}: {sweep.metric} "
+                          f"{_cell(metric_of(b, sweep.metric))}); gridnav train --config best.yaml\n"
+                          + yaml.safe_dump(config, sort_keys=False))
         best = {"trial": b.key, "metric": sweep.metric, "mode": sweep.mode, "value": metric_of(b, sweep.metric),
                 "params": sweep.trials[b.index], "run_dir": str(out / TRIALS / b.key), "summary": b.result}
-        (out / "best.json").write_text(json.dumps(best, indent=2, default=str) + "\n")
+        atomic_write_text(out / "best.json", json.dumps(best, indent=2, default=str) + "\n")
         lines += ["", f"Best: **{b.key}** ({describe(sweep.trials[b.index])}): {sweep.metric} = "
                       f"{_cell(metric_of(b, sweep.metric))}; its settings are in `best.yaml`."]
     elif done:
@@ -445,7 +446,7 @@ def write_report(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome],
     if plot and outcomes:
         plot_metric(sweep, outcomes, out / "plot.png")
         lines += ["", "![the metric against each swept option](plot.png)"]
-    (out / "results.md").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out / "results.md", "\n".join(lines) + "\n")
     return best or {}
 
 
@@ -480,7 +481,8 @@ def plot_metric(sweep: Sweep, outcomes: Sequence[Outcome], path: Path) -> None:
             ax.set_title(f"{len(missing)} trial(s) without a value", fontsize=8)
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=90)
     plt.close(fig)
 
 
