@@ -35,7 +35,7 @@ from gridnav_ros.core.training.config import make_config  # noqa: E402
 from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
 from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.core.records.runlog import read_records  # noqa: E402
-from gridnav_ros.core.records.tensorboard import TAGS  # noqa: E402
+from gridnav_ros.core.records.tensorboard import TAGS, TensorBoardLog  # noqa: E402
 
 ROLLOUT = ("rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/success_rate")
 #: What a tabular run on a grid writes: no loss.
@@ -156,6 +156,37 @@ def test_a_resumed_run_rewrites_its_scalars_from_the_kept_records(tmp_path):
     assert_matches(got, records)
     kept_steps = sum(r["steps"] for r in records[:10])
     assert [p for p in got["time/fps"] if p[0] <= kept_steps] == [p for p in first["time/fps"] if p[0] <= kept_steps]
+
+
+def test_a_resume_reads_the_earlier_events_without_holding_them(tmp_path):
+    """Resuming a logger replays the kept records beside the earlier event files, one event at a time:
+    the memory it takes does not grow with the run (it held every earlier point before).
+    """
+    import tracemalloc
+
+    def records(n):
+        return ({"episode": i + 1, "steps": 10 + i % 7, "return": float(i % 5), "success": i % 2 == 0,
+                 "epsilon": 0.1} for i in range(n))
+
+    def resume_peak(n):
+        folder = tmp_path / str(n)
+        log = TensorBoardLog(folder, "run", algo="q_learning")
+        for r in records(n):
+            log.write(r)
+        log.close()
+        tracemalloc.start()
+        log = TensorBoardLog(folder, "run", algo="q_learning", resume=True)
+        for r in records(n):
+            log.replay(r)
+        log.close()
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        got = scalars(folder / "run")
+        assert len(got["time/fps"]) == n and len(list((folder / "run").glob("events.out.tfevents.*"))) == 1
+        return peak
+
+    small, large = resume_peak(300), resume_peak(3000)
+    assert large - small < 2 ** 20, (small, large)
 
 
 def test_a_bad_tensorboard_folder_is_one_line_and_exit_2(tmp_path, capsys):

@@ -31,7 +31,7 @@ import math
 import time
 from collections import deque
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Iterator, Mapping
 
 from ..base.algorithms import uses_epsilon
 from ..base.errors import ConfigError
@@ -146,8 +146,9 @@ class TensorBoardLog:
     """Writes one run's scalars into ``root/<run_name>`` (see the module docstring).
 
     ``resume`` (the run goes on from records already logged: :meth:`replay` them
-    first) rewrites that subfolder: its old event files are read for their
-    ``time/fps`` points, then replaced.  A new run whose subfolder holds events
+    first) rewrites that subfolder: its old event files are read alongside the
+    kept records, one event at a time, for their ``time/fps`` points (memory does
+    not grow with the run), then replaced.  A new run whose subfolder holds events
     replaces them with ``overwrite``, else takes ``<run_name>-2``, ``-3``, ...
     """
 
@@ -159,10 +160,12 @@ class TensorBoardLog:
         self._event_pb2, self._summary_pb2 = event_pb2, summary_pb2
         root = Path(root)
         folder = root / run_name
-        self._earlier: dict[int, tuple[float, float]] = {}
+        self._old: list[Path] = []          # a resume's earlier event files, removed once replayed
+        self._earlier: Iterator[tuple[int, float, float]] = iter(())
+        self._point: tuple[int, float, float] | None = None
         if resume:
-            self._earlier = _read_scalar(folder, "time/fps")
-            _remove_events(folder)
+            self._old = sorted(folder.glob(EVENT_FILES)) if folder.is_dir() else []
+            self._earlier = _scalar_points(self._old, "time/fps")
         elif _has_events(folder):
             if overwrite:
                 _remove_events(folder)
@@ -187,12 +190,24 @@ class TensorBoardLog:
         self._start_step = self.stream.steps + int(record["steps"])
         step, scalars = self._scalars(record)
         wall = None
-        if step in self._earlier:
-            wall, scalars["time/fps"] = self._earlier[step]
+        while self._point is None or self._point[0] < step:     # the earlier points, in step order
+            self._point = next(self._earlier, None)
+            if self._point is None:
+                break
+        if self._point is not None and self._point[0] == step:
+            wall, scalars["time/fps"] = self._point[1], self._point[2]
         self._emit(step, scalars, wall)
+
+    def _drop_old(self) -> None:
+        """Remove a resume's earlier event files (their points are replayed into this logger's file)."""
+        if self._old:
+            self._earlier, self._point = iter(()), None
+            _remove_events(self._old)
+            self._old = []
 
     def write(self, record: Mapping[str, Any]) -> None:
         """Log the record of an episode that just ended."""
+        self._drop_old()
         step, scalars = self._scalars(record)
         elapsed = time.monotonic() - self._started
         if elapsed > 0 and step > self._start_step:
@@ -219,25 +234,37 @@ class TensorBoardLog:
         if not self.closed:
             self.closed = True
             self._writer.close()
+            self._drop_old()
 
 
 def _has_events(folder: Path) -> bool:
     return folder.is_dir() and any(folder.glob(EVENT_FILES))
 
 
-def _remove_events(folder: Path) -> None:
-    for path in folder.glob(EVENT_FILES) if folder.is_dir() else ():
+def _remove_events(folder: Path | list[Path]) -> None:
+    """Remove the event files of ``folder`` (or the files listed)."""
+    paths = folder if isinstance(folder, list) else sorted(folder.glob(EVENT_FILES)) if folder.is_dir() else []
+    for path in paths:
         try:
             path.unlink()
         except OSError as exc:
             raise ConfigError(f"cannot replace the event file {str(path)!r}: {exc.strerror or exc}") from None
 
 
-def _read_scalar(folder: Path, tag: str) -> dict[int, tuple[float, float]]:
-    """``{step: (wall_time, value)}`` of ``tag`` in ``folder``'s event files (empty where there are none)."""
-    if not _has_events(folder):
-        return {}
-    return {e.step: (e.wall_time, e.value) for e in read_scalars(folder).get(tag, [])}
+def _scalar_points(paths: list[Path], tag: str) -> Iterator[tuple[int, float, float]]:
+    """``(step, wall_time, value)`` of each ``tag`` point in the event files ``paths``, read one event at a
+    time (a damaged file's tail ends it).
+    """
+    from tensorboard.backend.event_processing.event_file_loader import LegacyEventFileLoader
+
+    for path in paths:
+        try:
+            for event in LegacyEventFileLoader(str(path)).Load():
+                for value in event.summary.value:
+                    if value.tag == tag:
+                        yield int(event.step), float(event.wall_time), float(value.simple_value)
+        except Exception:       # noqa: BLE001 - an unreadable earlier file: its points are not replayed
+            continue
 
 
 def read_scalars(folder: str | Path, tags: Iterable[str] | None = None) -> dict[str, list]:
