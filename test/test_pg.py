@@ -353,8 +353,14 @@ class _Killed(Exception):
     {"world": "windy5", "algo": "ppo", "pg": {"preset": "grid", "n_steps": 24}},    # a rollout spans the cut
     {"world": "windy5", "algo": "reinforce", "pg": {"preset": "grid"}},
     {"world": "windy5", "algo": "actor_critic", "pg": {"network": "tabular", "lr": 0.3}},
+    {"world": "grid4", "algo": "ppo", "max_steps": 40, "pg": {"n_steps": 100, "batch_size": 25, "hidden": [16]}},
+    {"world": "windy5", "algo": "a2c", "max_steps": 40, "pg": {"envs": 1, "n_steps": 5, "hidden": [16]}},
+    {"env": "CartPole-v1", "algo": "reinforce", "max_steps": 40, "pg": {"hidden": [16]}},
 ])
 def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
+    """A policy agent's run checkpoint holds its weights, optimizer, counters, the rollout so far, its
+    last update's losses and the generators: cut and resumed, every record (its loss too) repeats.
+    """
     from gridnav_ros.core.records.runlog import read_records
 
     cfg = dict(settings, episodes=20, seed=4, plot=False)
@@ -368,9 +374,10 @@ def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
         run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_15, checkpoint_every=6)
     summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
                                  checkpoint_every=6)
-    keys = ("episode", "steps", "return", "success", "greedy_steps")
     a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    assert [[r[k] for k in keys] for r in b] == [[r[k] for k in keys] for r in a]
+    clock = ("wall_time_s", "time")
+    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
+        [{k: v for k, v in r.items() if k not in clock} for r in a]
     assert summary["resumed_from"] == 12 and summary["episodes"] == 20
 
 

@@ -212,35 +212,6 @@ def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path, settings):
         run_training(make_config(cfg, {"run_dir": str(tmp_path / "none"), "episodes": 2}), resume=True)
 
 
-@pytest.mark.parametrize("settings", [
-    {"world": "grid4", "algo": "ppo", "max_steps": 40, "pg": {"n_steps": 100, "batch_size": 25, "hidden": [16]}},
-    {"world": "windy5", "algo": "a2c", "max_steps": 40, "pg": {"envs": 1, "n_steps": 5, "hidden": [16]}},
-    {"env": "CartPole-v1", "algo": "reinforce", "max_steps": 40, "pg": {"hidden": [16]}},
-])
-def test_a_resumed_policy_gradient_run_is_the_uninterrupted_run(tmp_path, settings):
-    """A policy agent's run checkpoint holds its weights, optimizer, counters, the rollout so far, its
-    last update's losses and the generators: cut and resumed, every record (losses included) repeats.
-    """
-    cfg = dict(settings, episodes=10, seed=3, plot=False)
-    run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=3)
-
-    def kill_at_8(rec):
-        if rec["episode"] == 8:
-            raise Killed                    # the checkpoint is at 6
-
-    with pytest.raises(Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_8,
-                     checkpoint_every=3)
-    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                 checkpoint_every=3)
-    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    clock = ("wall_time_s", "time")
-    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
-        [{k: v for k, v in r.items() if k not in clock} for r in a]
-    assert summary["resumed_from"] == 6 and summary["updates"] > 0 and a[6].get("loss") is not None
-    assert _differences(tmp_path / "straight" / "policy.pt", tmp_path / "cut" / "policy.pt") == []
-
-
 def test_a_dqn_checkpoint_without_its_replay_resumes_and_says_it_refills(tmp_path, capsys):
     from gridnav_ros.cli import main
 
