@@ -178,8 +178,8 @@ def preload(cfg: TrainConfig) -> None:
 
 
 def require_torch(cfg: TrainConfig) -> None:
-    """ConfigError naming the algorithm when its agent is a PyTorch network and torch is not installed
-    (the tabular agents and ``pg: {network: tabular}`` run without it).
+    """Refuse (ConfigError, naming the algorithm) an agent that is a PyTorch network where torch is not
+    installed (the tabular agents and ``pg: {network: tabular}`` run without it).
     """
     if uses_torch(cfg.algo, cfg.pg) and not torch_installed():
         raise ConfigError(f"algorithm {cfg.algo!r} trains a PyTorch network and torch is not installed: "

@@ -127,7 +127,8 @@ class PGConfig:
                 raise ConfigError(f"pg option {name}={getattr(self, name)!r} must be at least 1")
         check_threads("pg option threads", self.threads)
         if self.epochs > MAX_EPOCHS:
-            raise ConfigError(f"pg option epochs={self.epochs!r} must be at most {MAX_EPOCHS:,} (passes over a rollout)")
+            raise ConfigError(f"pg option epochs={self.epochs!r} must be at most {MAX_EPOCHS:,} "
+                              "(passes over a rollout)")
         if self.envs > MAX_ENVS:
             raise ConfigError(f"pg option envs={self.envs!r} is more than {MAX_ENVS} (environments stepped in turn)")
         if not self.hidden or min(self.hidden) < 1:
