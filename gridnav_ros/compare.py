@@ -68,10 +68,16 @@ COLUMNS = (
     ("greedy_steps", "greedy path length"),
     ("optimal_steps", "optimal path length"),
     ("greedy_optimal", "greedy optimal"),
+    ("eval_return", "greedy evaluation return [95 % CI]"),
+    ("eval_steps", "greedy evaluation steps [95 % CI]"),
     ("wall_time_s", "training time [s] [95 % CI]"),
 )
 #: The columns that are an estimate with its interval (compare.csv adds ``_low`` and ``_high``).
-ESTIMATES = ("convergence_episode", "final_mean_return", "success_rate", "greedy_steps", "wall_time_s")
+ESTIMATES = ("convergence_episode", "final_mean_return", "success_rate", "greedy_steps", "eval_return",
+             "eval_steps", "wall_time_s")
+#: The columns of runs that end with a greedy evaluation (``summary.json``'s ``eval``: Gymnasium ``--env``
+#: runs and the arena, where the steps are the survival time): left out of a table where no run has one.
+EVAL_COLUMNS = ("eval_return", "eval_steps")
 
 
 @dataclass
@@ -276,7 +282,7 @@ def group_figures(runs: Sequence[Run], confidence: float = DEFAULT_CONFIDENCE, r
     """The figures of a group's row (docs/compare.md defines each) from its runs' summaries."""
     def col(key):           # a figure that is not a number (an edited summary) counts as missing
         return [v if isinstance(v, (int, float)) and not isinstance(v, bool) else None
-                for v in (r.summary.get(key) for r in runs)]
+                for v in (_dig(r.summary, key)[1] for r in runs)]
 
     def est(key, statistic="mean"):
         return estimate(col(key), statistic, confidence, resamples, seed)
@@ -296,6 +302,8 @@ def group_figures(runs: Sequence[Run], confidence: float = DEFAULT_CONFIDENCE, r
         "optimal_steps": _span(col("optimal_steps")),
         "greedy_optimal": sum(g == 0 for g in gaps if g is not None),
         "optimum_known": sum(g is not None for g in gaps),
+        "eval_return": est("eval.mean_return"),
+        "eval_steps": est("eval.mean_steps"),
         "wall_time_s": est("wall_time_s"),
     }
 
@@ -329,6 +337,8 @@ def row_cells(f: dict[str, Any]) -> list[str]:
         greedy,
         fmt(f["optimal_steps"]),
         f"{f['greedy_optimal']}/{n}" if f["optimum_known"] else "—",
+        fmt_estimate(f["eval_return"]),
+        fmt_estimate(f["eval_steps"]),
         fmt_estimate(f["wall_time_s"]),
     ]
 
@@ -340,10 +350,13 @@ OPTIMUM_COLUMNS = ("converged", "convergence_episode", "greedy_steps", "optimal_
 
 def markdown_table(keys: Sequence[str], groups: Sequence[Group]) -> str:
     """The comparison table: a row per group, the columns of :data:`COLUMNS` (without
-    :data:`OPTIMUM_COLUMNS` where no run was scored against an optimum).
+    :data:`OPTIMUM_COLUMNS` where no run was scored against an optimum, and each of :data:`EVAL_COLUMNS`
+    only where a run has it).
     """
     scored = any(g.figures["optimum_known"] or g.figures["converged"] for g in groups)
-    keep = [i for i, (name, _) in enumerate(COLUMNS) if scored or name not in OPTIMUM_COLUMNS]
+    evaluated = {name for name in EVAL_COLUMNS if any(g.figures[name] is not None for g in groups)}
+    keep = [i for i, (name, _) in enumerate(COLUMNS) if (scored or name not in OPTIMUM_COLUMNS)
+            and (name in evaluated or name not in EVAL_COLUMNS)]
     headers = [", ".join(keys)] + [COLUMNS[i][1] for i in keep]
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
     for g in groups:

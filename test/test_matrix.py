@@ -17,6 +17,7 @@ DQN's with its replay, a resume that goes on from it) or is refused in one line 
 ``gridnav compare`` reads every run folder the matrix wrote.
 """
 
+import csv
 import json
 from pathlib import Path
 
@@ -101,3 +102,9 @@ def test_gridnav_compare_reads_the_run_folders_of_every_kind_of_world(tmp_path, 
     assert "dqn" in out.out and "ppo" in out.out
     assert (tmp_path / "cmp" / "compare.md").is_file() and (tmp_path / "cmp" / "compare.png").is_file()
     assert Path(tmp_path / "cmp" / "compare.csv").read_text().count("\n") >= 3
+    assert main(["compare", str(runs), "--by", "world", "--out", str(tmp_path / "by_world")]) == 0
+    with open(tmp_path / "by_world" / "compare.csv") as fh:
+        rows = {r["group"]: r for r in csv.DictReader(fh)}
+    evaluated = {g for g, r in rows.items() if r["eval_steps"]}        # runs that end with a greedy evaluation
+    assert evaluated == {"arena", "CartPole-v1", "FrozenLake-v1"}, rows.keys()      # not grid4
+    assert rows["CartPole-v1"]["eval_return"] and "greedy evaluation return" in capsys.readouterr().out

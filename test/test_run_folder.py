@@ -174,7 +174,8 @@ def _record(i: int) -> dict:
     return {"episode": i, "steps": 6 + i % 7, "return": 6.0 - i % 5, "success": True, "collisions": i % 3,
             "epsilon": 0.99 ** i if i % 11 else None, "wall_time_s": 1e-4, "greedy_steps": 6,
             "greedy_optimal": True, "end": "goal", "sim_time_s": None, "start": {"state": 0, "cell": [0, 0]},
-            "time": None, "optimal_steps": 6, "success_rate": 1.0, "mean_return": 5.5, "convergence_episode": 1}
+            "time": None, "optimal_steps": 6, "success_rate": 1.0, "mean_return": 5.5, "convergence_episode": 1,
+            "loss": 1.0 / i if i % 3 else None}
 
 
 def test_the_plot_of_a_run_takes_the_same_memory_at_any_length(tmp_path):
@@ -217,6 +218,14 @@ def test_the_curves_are_the_records_and_bin_statistics_past_the_bins(tmp_path):
         assert np.array_equal(low[k], np.nanmin(values, axis=1)) and np.array_equal(high[k], np.nanmax(values, axis=1))
     fig = plot_curves(curves, tmp_path / "binned.png")
     assert all(len(ax.collections) == 1 for ax in fig.axes)       # the min-max band of each bin
+    assert fig.axes[2].get_ylabel() == "ε"
+    policy = [dict(r, epsilon=0.0) for r in records]            # a policy agent: no ε, a loss
+    fig = plot_curves(iter(policy), tmp_path / "policy.png")
+    assert fig.axes[2].get_ylabel() == "loss (last update)"
+    assert np.array_equal(fig.axes[2].lines[0].get_ydata(), [np.nan if r["loss"] is None else r["loss"]
+                                                             for r in policy], equal_nan=True)
+    ticks = fig.axes[2].get_xticks()
+    assert np.array_equal(ticks, np.round(ticks))               # whole episodes on the axis
 
 
 def test_a_paced_cadence_spends_at_most_a_tenth_of_the_run_writing_checkpoints(tmp_path, monkeypatch):

@@ -153,6 +153,32 @@ def test_the_sweep_folder_replaces_links_and_never_writes_through_them(tmp_path,
     assert sorted(p.name for p in (outside / "trials").iterdir()) == ["mine.txt"]
 
 
+def test_a_metric_no_trial_reached_ranks_by_the_fallback_and_says_so(tmp_path, capsys):
+    """No trial converges in 3 episodes: the trials are ranked by the final mean return, the report,
+    best.json, the plot's title and the last line say so, and best.yaml trains the best again.
+    """
+    text = SMALL.replace("episodes: 30", "episodes: 3").replace("grid4", "grid20")
+    space = _write(tmp_path, text.replace("metric: mean_return", "metric: convergence_episode\nmode: min"))
+    assert main(["sweep", str(space), "--workers", "1", "--out", str(tmp_path / "s"), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "final_mean_return" in out and "(no trial has a value of convergence_episode)" in out
+    best = json.loads((tmp_path / "s" / "best.json").read_text())
+    assert best["metric"] == "final_mean_return" and best["no_value_of"] == "convergence_episode"
+    rows = [line.split(",") for line in (tmp_path / "s" / "results.csv").read_text().splitlines()[1:]]
+    returns = [float(r[6]) for r in rows]               # rank, trial, status, alpha, gamma, metric, return
+    assert returns == sorted(returns, reverse=True) and best["value"] == returns[0]
+    assert "ranked by final_mean_return (max) instead" in (tmp_path / "s" / "results.md").read_text()
+    assert (tmp_path / "s" / "best.yaml").is_file() and (tmp_path / "s" / "plot.png").is_file()
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (REPO / "config" / "sweeps").glob("*.yaml")))
+def test_every_example_sweep_gives_an_answer_in_its_own_metric(tmp_path, name):
+    assert main(["sweep", str(REPO / "config" / "sweeps" / name), "--workers", "2", "--out", str(tmp_path / "s"),
+                 "--no-progress"]) == 0
+    best = json.loads((tmp_path / "s" / "best.json").read_text())
+    assert best["metric"] == load_sweep(REPO / "config" / "sweeps" / name).metric and "no_value_of" not in best
+
+
 BAD = [
     ("space:\n  alpah: {grid: [0.1]}\n", "unknown option 'alpah' (did you mean 'alpha'?)"),
     ("base: {wrld: grid4}\nspace:\n  alpha: {grid: [0.1]}\n", "unknown option 'wrld'"),

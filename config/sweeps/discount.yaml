@@ -1,9 +1,10 @@
-# Seed 000's discount study as a sweep: Q-learning on the 20x20 grid, gamma from 0.1 to 0.99, three seeds each.
+# Seed 000's discount study as a sweep: Q-learning on the 20x20 grid, gamma from 0.1 to 0.99, three seeds each
+# (600 episodes: gamma 0.8 and above converge, 0.5 needs about 1500 episodes, 0.1 never finds the shortest path).
 #   gridnav sweep config/sweeps/discount.yaml --workers 2
 base:
   world: grid20
   algo: q_learning
-  episodes: 200
+  episodes: 600
   alpha: 0.5
   epsilon: 0.1
   epsilon_schedule: constant

@@ -89,7 +89,7 @@ class SweepProgress:
         self.t0 = time.perf_counter()
 
     def __call__(self, o: Outcome) -> None:
-        from .sweep import describe, metric_of, ranked
+        from .sweep import describe, metric_of, ranked, ranking_metric
 
         self.done.append(o)
         if not self.enabled:
@@ -100,10 +100,11 @@ class SweepProgress:
             f"{self.sweep.metric} {'-' if value is None else f'{value:.4g}'}"
         line = f"{o.key} {o.status:<7} {describe(self.sweep.trials[o.index])}  {what}  ({o.elapsed_s:.1f} s)"
         best = ranked(self.done, self.sweep.metric, self.sweep.mode)[0]
-        bv = metric_of(best, self.sweep.metric)
+        by = ranking_metric(self.done, self.sweep.metric)
+        bv = metric_of(best, by)
         frac = n / self.total
         bar = (f"[{'#' * int(24 * frac)}{'.' * (24 - int(24 * frac))}] {n}/{self.total} trials  "
-               f"{time.perf_counter() - self.t0:.1f} s  best {self.sweep.metric} "
+               f"{time.perf_counter() - self.t0:.1f} s  best {by} "
                f"{'-' if bv is None else f'{bv:.4g}'} ({best.key})")
         if self.tty:
             self.stream.write("\r\033[K" + line + "\n" + bar + ("\n" if n == self.total else ""))
@@ -204,7 +205,8 @@ def run_cli(args: argparse.Namespace) -> int:
     best = write_report(sweep, out, outcomes, engine=args.engine, wall_s=time.perf_counter() - t0)
     failed = [o for o in outcomes if o.status == "error"]
     if best:
-        print(f"best {best['trial']} ({describe(best['params'])}): {sweep.metric} {best['value']:.4g}; "
+        instead = f" (no trial has a value of {sweep.metric})" if best["metric"] != sweep.metric else ""
+        print(f"best {best['trial']} ({describe(best['params'])}): {best['metric']} {best['value']:.4g}{instead}; "
               f"results: {out}/results.md")
     else:
         print(f"no trial has a value of {sweep.metric}; results: {out}/results.md")

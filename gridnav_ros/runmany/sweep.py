@@ -370,16 +370,34 @@ def metric_of(outcome: Outcome, metric: str) -> float | None:
     return None if value is None else float(value)
 
 
+#: What ranks the trials that have no value of the sweep's metric (a run that never converged has no
+#: ``convergence_episode``): their final mean return, highest first.
+FALLBACK = ("final_mean_return", "max")
+
+
 def ranked(outcomes: Sequence[Outcome], metric: str, mode: str) -> list[Outcome]:
-    """Finished trials, best first (a trial without a value of the metric last)."""
+    """Finished trials, best first: by ``metric``; those without a value of it after them, by :data:`FALLBACK`."""
+    fallback, fallback_mode = FALLBACK
+
     def key(o):
-        v = metric_of(o, metric)
         done = o.status == "done"
-        if v is None:
-            return (1, not done, 0.0, o.index)
-        return (0, not done, v if mode == "min" else -v, o.index)
+        v = metric_of(o, metric)
+        if v is not None:
+            return (0, not done, v if mode == "min" else -v, o.index)
+        w = metric_of(o, fallback)
+        if w is None:
+            return (2, not done, 0.0, o.index)
+        return (1, not done, w if fallback_mode == "min" else -w, o.index)
 
     return sorted(outcomes, key=key)
+
+
+def ranking_metric(outcomes: Sequence[Outcome], metric: str) -> str:
+    """``metric``, or :data:`FALLBACK`'s where no finished trial has a value of ``metric``."""
+    done = [o for o in outcomes if o.status == "done"]
+    if any(metric_of(o, metric) is not None for o in done):
+        return metric
+    return FALLBACK[0] if any(metric_of(o, FALLBACK[0]) is not None for o in done) else metric
 
 
 SUMMARY_COLUMNS = ("convergence_episode", "final_mean_return", "success_rate", "greedy_gap", "max_return",
@@ -417,52 +435,63 @@ def write_report(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome],
         for row in rows:
             w.writerow(["" if v is None else v for v in row])
     done = [o for o in outcomes if o.status == "done"]
+    by = ranking_metric(outcomes, sweep.metric)
+    mode = sweep.mode if by == sweep.metric else FALLBACK[1]
     lines = [f"# Sweep `{Path(sweep.path).name}`", "",
              f"{len(outcomes)} of {len(sweep.trials)} trials finished"
              f"{' (interrupted)' if interrupted else ''} on engine `{engine}` in {wall_s:.1f} s; "
-             f"ranked by `{sweep.metric}` ({sweep.mode}); sampling seed {sweep.seed}.", "",
+             f"ranked by `{by}` ({mode}); sampling seed {sweep.seed}.", "",
              "| " + " | ".join(columns[:-1]) + " |", "|" + "---|" * (len(columns) - 1)]
     lines += ["| " + " | ".join(_cell(v) for v in row[:-1]) + " |" for row in rows]
     errors = [o for o in outcomes if o.status == "error"]
     for o in errors:
         lines += ["", f"{o.key} failed: `{o.error.splitlines()[0]}`"]
     best = None
-    ranked_done = [o for o in order if o.status == "done" and metric_of(o, sweep.metric) is not None]
+    ranked_done = [o for o in order if o.status == "done" and metric_of(o, by) is not None]
+    if done and by != sweep.metric:
+        lines += ["", f"No finished trial has a value of {sweep.metric}: they are ranked by {by} ({mode}) instead."]
     if ranked_done:
         b = ranked_done[0]
         config = json.loads((out / TRIALS / b.key / "config.json").read_text())
         config.pop("run_dir", None)
         config.pop("out", None)
-        atomic_write_text(out / "best.yaml", f"# the best trial of {sweep.path} ({b.key}: {sweep.metric} "
-                          f"{_cell(metric_of(b, sweep.metric))}); gridnav train --config best.yaml\n"
+        atomic_write_text(out / "best.yaml", f"# the best trial of {sweep.path} ({b.key}: {by} "
+                          f"{_cell(metric_of(b, by))}); gridnav train --config best.yaml\n"
                           + yaml.safe_dump(config, sort_keys=False))
-        best = {"trial": b.key, "metric": sweep.metric, "mode": sweep.mode, "value": metric_of(b, sweep.metric),
+        best = {"trial": b.key, "metric": by, "mode": mode, "value": metric_of(b, by),
                 "params": sweep.trials[b.index], "run_dir": str(out / TRIALS / b.key), "summary": b.result}
+        if by != sweep.metric:
+            best["no_value_of"] = sweep.metric
         atomic_write_text(out / "best.json", json.dumps(best, indent=2, default=str) + "\n")
-        lines += ["", f"Best: **{b.key}** ({describe(sweep.trials[b.index])}): {sweep.metric} = "
-                      f"{_cell(metric_of(b, sweep.metric))}; its settings are in `best.yaml`."]
+        lines += ["", f"Best: **{b.key}** ({describe(sweep.trials[b.index])}): {by} = "
+                      f"{_cell(metric_of(b, by))}; its settings are in `best.yaml`."]
     elif done:
-        lines += ["", f"No finished trial has a value of {sweep.metric}."]
+        lines += ["", f"No finished trial has a value of {sweep.metric} or {FALLBACK[0]}."]
     if plot and outcomes:
-        plot_metric(sweep, outcomes, out / "plot.png")
-        lines += ["", "![the metric against each swept option](plot.png)"]
+        plot_metric(sweep, outcomes, out / "plot.png", by)
+        lines += ["", f"![{by} against each swept option](plot.png)"]
     atomic_write_text(out / "results.md", "\n".join(lines) + "\n")
     return best or {}
 
 
-def plot_metric(sweep: Sweep, outcomes: Sequence[Outcome], path: Path) -> None:
-    """One panel per swept option: each finished trial's metric against that option's value."""
-    import matplotlib
+def plot_metric(sweep: Sweep, outcomes: Sequence[Outcome], path: Path, metric: str | None = None) -> None:
+    """One panel per swept option: each finished trial's ``metric`` (default the sweep's; :func:`ranking_metric`
+    when none has it) against that option's value; the title counts the trials without a value.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..core.records.axes import integer_ticks, plain_log_axis
 
+    metric = metric or sweep.metric
     n = len(sweep.params)
-    fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.2), squeeze=False)
+    fig = Figure(figsize=(4 * n, 3.2))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, n, squeeze=False)
     for ax, p in zip(axes[0], sweep.params):
         xs, ys, missing = [], [], []
         for o in outcomes:
-            v = metric_of(o, sweep.metric)
+            v = metric_of(o, metric)
             (missing if v is None else xs).append(sweep.trials[o.index][p.name])
             if v is not None:
                 ys.append(v)
@@ -471,19 +500,26 @@ def plot_metric(sweep: Sweep, outcomes: Sequence[Outcome], path: Path) -> None:
             ax.scatter(xs, ys, s=18, alpha=0.8)
             if p.kind == "loguniform":
                 ax.set_xscale("log")
+                plain_log_axis(ax.xaxis)
+            elif all(isinstance(x, int) for x in xs + missing):
+                integer_ticks(ax.xaxis)         # seeds, planning steps: whole numbers
         else:
             labels = sorted({str(x) for x in xs + missing})
             ax.scatter([labels.index(str(x)) for x in xs], ys, s=18, alpha=0.8)
             ax.set_xticks(range(len(labels)), labels)
         ax.set_xlabel(p.name)
-        ax.set_ylabel(sweep.metric)
-        if missing:
+        ax.set_ylabel(metric)
+        if metric != sweep.metric:
+            ax.set_title(f"no trial has a {sweep.metric}: {metric} shown", fontsize=8)
+        elif missing:
             ax.set_title(f"{len(missing)} trial(s) without a value", fontsize=8)
+        if not xs:
+            ax.text(0.5, 0.5, f"no trial has a value of {metric}", ha="center", va="center",
+                    transform=ax.transAxes)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_open(path, "wb") as fh:
         fig.savefig(fh, format="png", dpi=90)
-    plt.close(fig)
 
 
 def finished_outcomes(sweep: Sweep, out_dir: str | Path, outcomes: Sequence[Outcome]) -> list[Outcome]:

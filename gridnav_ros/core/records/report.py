@@ -130,6 +130,8 @@ def plot_curves(path: str | Path, curves: Mapping[str, np.ndarray], *, ylabel: s
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .axes import integer_ticks, plain_log_axis
+
     if bands is None:
         bands = curve_bands(curves, window, confidence, resamples, seed)
     fig = Figure(figsize=figsize)
@@ -147,8 +149,11 @@ def plot_curves(path: str | Path, curves: Mapping[str, np.ndarray], *, ylabel: s
                     va="bottom", fontsize=8)
     if logy:
         ax.set_yscale("log")
+        plain_log_axis(ax.yaxis)
     if ylim is not None:
         ax.set_ylim(*ylim)
+    if x is None or np.issubdtype(np.asarray(x).dtype, np.integer):
+        integer_ticks(ax.xaxis)             # episodes, steps: whole numbers
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel + (f" (moving average over {window})" if window > 1 else ""))
     ax.set_title(title)

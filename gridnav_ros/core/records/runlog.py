@@ -282,8 +282,8 @@ def preload_plot() -> None:
         pass
 
 
-CURVES = ("steps", "return", "epsilon")
-"""The record fields :func:`plot_curves` draws, one panel each."""
+CURVES = ("steps", "return", "epsilon", "loss")
+"""The record fields :func:`plot_curves` draws: steps, return, and ε (an ε-greedy agent) or else the loss."""
 
 
 class Curves:
@@ -346,7 +346,8 @@ class Curves:
 
 
 def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, title: str = ""):
-    """Steps, return and ε per episode, stacked, as a PNG (atomic); returns the figure.
+    """Steps, return and ε per episode, stacked, as a PNG (atomic); returns the figure.  An agent whose ε
+    is 0 throughout (the policy agents) gets its last update's loss in the third panel instead.
 
     ``records`` are streamed into a :class:`Curves` (or given as one): up to its number of bins
     each episode is drawn as it is; a longer run is drawn as the mean of each bin with its
@@ -358,16 +359,22 @@ def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, ti
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .axes import integer_ticks
+
     curves = records
     if not isinstance(curves, Curves):
         curves = Curves()
         for r in records:
             curves.add(r)
     ep, mean, low, high = curves.series()
+    panels = [(0, "steps per episode"), (1, "return"), (2, "ε")]
+    eps, loss = mean[2][np.isfinite(mean[2])], mean[3][np.isfinite(mean[3])]
+    if not np.any(eps) and loss.size:
+        panels[2] = (3, "loss (last update)")
     fig = Figure(figsize=(8, 7))
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 1, sharex=True)
-    for k, (ax, label) in enumerate(zip(axes, ("steps per episode", "return", "ε"))):
+    for ax, (k, label) in zip(axes, panels):
         ax.plot(ep, mean[k], lw=0.8)
         if curves.width > 1:
             ax.fill_between(ep, low[k], high[k], alpha=0.25, lw=0)
@@ -378,6 +385,7 @@ def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, ti
         axes[0].axhline(opt, color="tab:green", ls="--", lw=0.8, label=f"optimal ({opt})")
         axes[0].legend(loc="upper right")
     axes[-1].set_xlabel("episode")
+    integer_ticks(axes[-1].xaxis)
     if title:
         axes[0].set_title(title)
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95 if title else 0.98, hspace=0.08)
