@@ -540,12 +540,13 @@ CHECKS: dict[str, Check] = {
                                            "parameters is fed back too)"),
     "ros2 param dump /sim_node > sim.yaml": Covered(PARAM_TOOLS, f"{ROS_CLI}; the dump is written as ros2 param "
                                                                  "dump writes it and fed back with --params-file"),
-    'ros2 topic pub --once /cmd_vel geometry_msgs/msg/TwistStamped "{twist: {linear: {x: 0.16}}}"': Covered(
+    'ros2 topic pub --once /cmd_vel geometry_msgs/msg/TwistStamped "{twist: {linear: {x: -0.16}}}"': Covered(
         "test/test_ros_sim.py::test_realtime_held_command_then_timeout",
         f"{ROS_CLI}; a TwistStamped with a zero stamp, as ros2 topic pub sends it, moves the sim"),
-    'ros2 topic pub --once /cmd_vel geometry_msgs/msg/Twist "{linear: {x: 0.16}}"': Covered(
+    'ros2 topic pub --once /cmd_vel geometry_msgs/msg/Twist "{linear: {y: 0.16}}"': Covered(
         "test/test_ros_tools.py::test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it_"
-        "waits_for", f"{ROS_CLI}; a Twist of linear.x 0.16 to a stamped sim moves the robot one cell right"),
+        "waits_for", f"{ROS_CLI}; on maze25 (sim_node's default world) a Twist of linear.y 0.16 moves the robot "
+                     "one cell up and one of linear.x -0.16 one cell left"),
     "ros2 run gridnav_ros sim_node --ros-args -p world:=arena": Node(ready=r"\[sim_node\]: world arena "),
     "python -m gridnav_ros.launcher --config config/arena.yaml --episodes 50":
         Run(sub={"--episodes 50": E2}, needs=TORCH + RCLPY),

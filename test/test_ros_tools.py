@@ -146,23 +146,27 @@ def test_sim_takes_the_cmd_vel_type_its_publishers_use_and_an_agent_says_what_it
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
-        sim = NodeProcess.node("sim_node", env, None, ["-p", "world:=grid4", "-p", "enable_stamped_cmd_vel:=true"],
-                               cwd=tmp_path)
+        sim = NodeProcess.node("sim_node", env, None, ["-p", "enable_stamped_cmd_vel:=true"], cwd=tmp_path)
         probe.watch += [sim]
         try:
             odom = probe.subscribe(Odometry, "/odom", qos.STATE)
             pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)   # a Twist-only base driver
             probe.wait_for(lambda: pub.get_subscription_count() > 0, "the sim taking Twist on /cmd_vel")
             probe.wait_for(lambda: probe.node.count_publishers("/odom") > 0, "the sim's /odom")
-            while not probe.call(Trigger, "/reset_world").success:
-                probe.executor.spin_once(timeout_sec=0.1)
-            probe.wait_for(lambda: len(odom) >= 1, "odometry after the reset")
-            n = len(odom)
-            twist = Twist()
-            twist.linear.x = 0.16
-            pub.publish(twist)                      # one cell right, in the type the sim now takes
-            probe.wait_for(lambda: len(odom) > n, "odometry after a Twist")
-            assert odom[-1].pose.pose.position.x > odom[n - 1].pose.pose.position.x
+            for vx, vy in ((0.0, 0.16), (-0.16, 0.0)):     # docs/ros.md's, each from the start: up, left
+                n = len(odom)
+                while not probe.call(Trigger, "/reset_world").success:
+                    probe.executor.spin_once(timeout_sec=0.1)
+                probe.wait_for(lambda: len(odom) > n, "odometry after the reset")
+                n = len(odom)
+                twist = Twist()
+                twist.linear.x, twist.linear.y = vx, vy
+                pub.publish(twist)                  # in the type the sim now takes
+                before = odom[n - 1].pose.pose.position
+                probe.wait_for(lambda: len(odom) > n and (odom[-1].pose.pose.position.x, odom[-1].pose.pose.position.y)
+                               != (before.x, before.y), "the robot moving after a Twist")
+                after = odom[-1].pose.pose.position
+                assert (after.x - before.x) * vx >= 0 and (after.y - before.y) * vy >= 0, (vx, vy, before, after)
         finally:
             sim_rc = sim.stop()
             probe.close()
