@@ -259,7 +259,9 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
     """``config`` with ``shared`` (all nodes) and ``per_node`` settings that win, written to ``folder``.
 
     What the launch files pass to their nodes, so that every launch argument
-    reaches its node whatever the file says (see :func:`set_param`).
+    reaches its node whatever the file says (see :func:`set_param`).  The nodes' sections are checked
+    together first (:func:`check_params`: what no single node can see, such as an agent and a trainer
+    on different cells), so that ``ros2 launch`` stops with that one line before any node starts.
     """
     params = read_params_file(config, nodes=None)      # a robot's file may configure other nodes too
     for key, value in shared.items():
@@ -267,6 +269,7 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
     for node, values in per_node.items():
         for key, value in values.items():
             set_param(params, key, value, node)
+    check_params(params)
     return write_params_file(params, Path(folder))
 
 

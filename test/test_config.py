@@ -181,6 +181,19 @@ def test_ros_params_file_rejects_what_it_would_drop(tmp_path, text, message):
         load_params_config(_ros(tmp_path, text))
 
 
+def test_the_launch_files_params_are_checked_together_before_any_node_starts(tmp_path):
+    """robot.launch.py and train.launch.py merge their arguments with ``merged_params_file``: a file in which
+    the agent and the trainer would use different cells is refused there, as ``gridnav_launch`` refuses it.
+    """
+    from gridnav_ros.launcher import merged_params_file
+
+    config = _ros(tmp_path, "agent_node:\n  ros__parameters:\n    cell_size: 0.2\n")
+    with pytest.raises(ConfigError, match=re.escape("agent_node has cell_size=0.2, trainer_node 0.0")):
+        merged_params_file(config, {"use_sim_time": False}, {"agent_node": {"policy": "q.npz"}}, tmp_path)
+    good = merged_params_file(config, {"cell_size": 0.2}, {"agent_node": {"policy": "q.npz"}}, tmp_path)
+    assert "cell_size: 0.2" in good.read_text()
+
+
 @pytest.mark.parametrize("text, message", [
     ("- agent_node\n- ros__parameters\n", "must hold a mapping"), ("just words\n", "must hold a mapping"),
     ("", "is empty: not a ROS parameters file"), ("{}\n", "is empty"), (None, "is a folder"),
