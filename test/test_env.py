@@ -161,6 +161,20 @@ def test_policy_evaluation_matches_value_iteration_on_the_optimal_policy():
     assert 0.5 < V[0] < 0.8
 
 
+def test_the_goal_step_reward_gives_a_path_of_k_actions_one_minus_a_hundredth_of_k_minus_one():
+    """gym-pathfinding's reward (seed 003's returns): +1 at the goal, −0.01 for every other step and bump."""
+    w = make_world("maze25", reward="goal_step")
+    r = make_reward("goal_step")
+    assert (r(Event.MOVE, 3.0, 2.0), r(Event.COLLISION, 2.0, 2.0), r(Event.GOAL, 1.0, 0.0)) == (-0.01, -0.01, 1.0)
+    m = w.mdp()
+    _, _, pi = value_iteration(m, 0.99)
+    (s, _), ret, steps, done = w.reset(), 0.0, 0, False
+    while not done:
+        s, reward, done, truncated, _ = w.step(int(pi[s]))
+        ret, steps, done = ret + reward, steps + 1, done or truncated
+    assert steps == w.optimal_steps() == 28 and ret == pytest.approx(1 - 0.01 * (steps - 1))
+
+
 def test_bad_world_options():
     g = parse_map(["S.G"])
     with pytest.raises(ConfigError, match="unknown edge mode 'torus'"):

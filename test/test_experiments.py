@@ -363,6 +363,18 @@ def test_table43(smoke):
         assert d.optimal_runs == d.runs and d.greedy_steps == 28
 
 
+def test_the_thesis_returns_are_gym_pathfindings_reward_of_its_paths(smoke):
+    """Every return the thesis reports is 1 − 0.01·(actions − 1) (+1 at the goal, −0.01 a step: reward
+    goal_step) to its rounding; the learned 28-step path of maze25 earns 0.73 on it.
+    """
+    from gridnav_ros.experiments.seed003.robot import THESIS_48
+
+    quoted = [*table43.THESIS_43.values(), *maps.THESIS_MAPS.values(), THESIS_48]
+    assert all(abs(t.max_return - thesis.path_return(t.actions)) <= 0.0015 for t in quoted)
+    h = figures(smoke, "s003_table43")
+    assert h.fixed_dyna_q.path_return == thesis.path_return(28) == 0.73
+
+
 def _render(name, computed, tmp_path) -> str:
     rep = Report(tmp_path, "again")
     get_study(name).render(computed, rep)

@@ -17,18 +17,20 @@
 Every world step ends in one :class:`Event`; a reward maps the event and the
 distance to the goal before and after the step to a number.
 
-===========  =================================================================
-name         reward
-===========  =================================================================
-``thesis``   seed 003's potential shaping: −0.1 × Euclidean distance (in cells)
-             from the new cell to the goal each step, −10 for hitting an
-             obstacle or wall (or falling in a hole), +10 for reaching the goal
-``step``     seed 000's: −1 per step, +100 at the goal (``goal`` is a parameter:
-             the linear track uses +2)
-``closer``   seed 001's: +1 when the move ends closer to the goal (Euclidean),
-             −1 when it ends farther or at the same distance
-``sparse``   +1 at the goal, 0 otherwise (FrozenLake's)
-===========  =================================================================
+=============  =================================================================
+name           reward
+=============  =================================================================
+``thesis``     seed 003's potential shaping: −0.1 × Euclidean distance (in cells)
+               from the new cell to the goal each step, −10 for hitting an
+               obstacle or wall (or falling in a hole), +10 for reaching the goal
+``step``       seed 000's: −1 per step, +100 at the goal (``goal`` is a parameter:
+               the linear track uses +2)
+``closer``     seed 001's: +1 when the move ends closer to the goal (Euclidean),
+               −1 when it ends farther or at the same distance
+``sparse``     +1 at the goal, 0 otherwise (FrozenLake's)
+``goal_step``  gym-pathfinding's: +1 at the goal, −0.01 for every other step
+               (the reward behind seed 003's returns: 1 − 0.01·(actions − 1))
+=============  =================================================================
 
 Stepping on a cliff cell always gives the world's ``cliff_penalty`` (−100 by
 default), whatever the reward.
@@ -86,6 +88,7 @@ _REWARDS = {
     "step": dict(kind="constant", step=-1.0, goal=100.0, collision=None, hole=-1.0),
     "closer": dict(kind="closer", step=1.0, goal=1.0, collision=None, hole=-1.0),
     "sparse": dict(kind="constant", step=0.0, goal=1.0, collision=None, hole=0.0),
+    "goal_step": dict(kind="constant", step=-0.01, goal=1.0, collision=None, hole=-0.01),
 }
 
 REWARD_NAMES = tuple(_REWARDS)

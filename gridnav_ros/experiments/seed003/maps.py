@@ -26,8 +26,8 @@ from ...core.records.report import Report, fmt
 from ...core.worlds.registry import MAZE25_DENSITY
 from ..common import stack
 from ..study import StudyContext, find
-from .thesis import (CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, maze, thesis_agent,
-                     train_seeds)
+from .thesis import (CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, maze, path_return,
+                     thesis_agent, train_seeds)
 
 THESIS_MAPS = {"(a)": ThesisFigures(0.88, 29, 0.892, 13), "(b)": ThesisFigures(0.78, 23, 0.913, 23),
                "(c)": ThesisFigures(0.769, 24, 0.831, 24)}
@@ -79,8 +79,9 @@ def compute_map_invariance(ctx: StudyContext) -> MapInvarianceResult:
             if kind is None:
                 curves[f"env {label}"] = stack(runs, "steps", episodes) / scorer.optimal_steps
             th = THESIS_MAPS[label]
-            rows.append([label, PROTOCOLS[proto], m.max_return, m.conv, m.thesis_conv, m.success, m.greedy_steps,
-                         scorer.optimal_steps, f"{th.conv} ep., {th.success:.1%}, {th.actions} actions"])
+            rows.append([label, PROTOCOLS[proto], m.max_return, [path_return(g) for g in m.greedy_steps], m.conv,
+                         m.thesis_conv, m.success, m.greedy_steps, scorer.optimal_steps,
+                         f"{th.max_return}, {th.conv} ep., {th.success:.1%}, {th.actions} actions"])
             maps.append(MapFigures(label, mseed, proto, scorer.optimal_steps, m.figures(scorer.optimal_steps)))
     return MapInvarianceResult(MapInvarianceHeadline(tuple(maps)), ctx, episodes, grids, rows, curves)
 
@@ -96,8 +97,9 @@ def render_map_invariance(res: MapInvarianceResult, rep: Report) -> None:
         rep.text(f"Env {label} = maze seed {fixed.maze_seed}, start {start}, goal {goal}, "
                  f"optimum {fixed.optimal_steps} actions:")
         rep.code(text)
-    rep.table(["env", "step limit", "max return", "conv.", "thesis conv.", "success rate",
-               "learned actions", "optimal actions", "thesis (conv., success, actions)"], res.rows)
+    rep.table(["env", "step limit", "max return (shaping)", "path return (+1 goal, −0.01 a step)", "conv.",
+               "thesis conv.", "success rate", "learned actions", "optimal actions",
+               "thesis (return, conv., success, actions)"], res.rows)
     rep.plot_curves("maps_steps.png", res.curves, ylabel="steps / optimal steps", window=res.ctx.pick(5, 1),
                     logy=True, title="steps per episode on three other mazes (figs. 4.17, 4.20, 4.23)",
                     hlines={"optimal": 1.0})

@@ -93,7 +93,8 @@ def render_ssmr_robot(res: SsmrResult, rep: Report) -> None:
              f"Optimum: {h.optimal_steps} actions (BFS over the robot's state graph).")
     rep.table(*measure_table(res.tables, h.optimal_steps))
     rep.table(["measure", "thesis, table 4.8 (Dyna-Q robot)"],
-              [["maximum cumulative reward", f"{t.max_return}"], ["convergence speed", f"{t.conv} episodes"],
+              [["maximum cumulative reward", f"{t.max_return} (≈ 1 − 0.01·({t.actions} − 1))"],
+               ["convergence speed", f"{t.conv} episodes"],
                ["success rate", percent(t.success)], ["actions of the optimal policy", f"{t.actions}"]])
     rep.plot_curves("robot_return.png", res.curves, ylabel="cumulative reward", window=res.ctx.pick(20, 1),
                     title="SSMR robot: cumulative reward per episode (figs. 4.25, 4.26)")

@@ -29,7 +29,7 @@ from ...core.records.report import Report, fmt
 from ..common import Run, optimum, stack, train_run
 from ..study import StudyContext
 from .thesis import (CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, floor_episode,
-                     maze, measure_table, percent, thesis_agent, train_seeds)
+                     maze, measure_table, path_return, percent, thesis_agent, train_seeds)
 
 #: DQN on maze25: the core's defaults (one-hot input, Double DQN, 3-step returns, Huber loss)
 #: with an update every 4 steps, Adam lr 0.003 and ε ×0.97 per episode: it converges in ~150
@@ -113,7 +113,7 @@ def render_table43(res: Table43Result, rep: Report) -> None:
     rep.heading("The thesis's Table 4.3")
     columns = (q, d, dqn)
     rep.table(["measure", "Q-learning", "Dyna-Q", "DQN (table 4.4)"],
-              [["maximum cumulative reward"] + [f"{t.max_return}" for t in columns],
+              [["maximum cumulative reward"] + [f"{t.max_return} (≈ 1 − 0.01·({t.actions} − 1))" for t in columns],
                ["convergence speed"] + [f"{t.conv} episodes" for t in columns],
                ["success rate"] + [percent(t.success) for t in columns],
                ["actions of the optimal policy"] + [f"{t.actions}" for t in columns],
@@ -125,6 +125,10 @@ def render_table43(res: Table43Result, rep: Report) -> None:
                ("Dyna-Q succeeds more often", f"{percent(d.success)} vs {percent(q.success)}",
                 f"{fmt(td.success)} vs {fmt(tq.success)} (thesis limit); "
                 f"{fmt(fd.success)} vs {fmt(fq.success)} (fixed)", f"{fmt(h.optimal_success)} (Q*)"),
+               ("maximum cumulative reward (gym-pathfinding's +1 at the goal, −0.01 a step)",
+                f"{d.max_return} / {q.max_return} (Dyna-Q / Q-learning)",
+                f"{fmt(fd.path_return)} / {fmt(fq.path_return)} (learned paths, fixed limit)",
+                f"{path_return(h.optimal_steps)}"),
                ("both reach the same optimal path", f"{d.actions} = {q.actions} actions",
                 f"{fmt(fd.greedy_steps)} and {fmt(fq.greedy_steps)}", f"{h.optimal_steps}"),
                ("DQN", f"converges in {dqn.conv} episodes, {percent(dqn.success)} success, "

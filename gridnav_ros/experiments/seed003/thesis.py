@@ -31,9 +31,13 @@ reach the goal within that limit fails, which is why its success rates are
 Our maze is ``maze25`` (a seeded 25x25 maze of density 0.25, not the
 thesis's gym-path-finding map), so path lengths differ from the thesis's 21
 actions; every table gives the BFS optimum of our maze beside the learned
-path.  Our reward is the thesis's shaping (−0.1 × distance to the goal per
-step, −10 for a collision, +10 at the goal); the thesis's returns (0.799)
-are on a scale we could not reconstruct, so only their ordering compares.
+path.  Our reward is the thesis's stated shaping (−0.1 × distance to the goal
+per step, −10 for a collision, +10 at the goal).  The thesis's returns are
+not on that scale: each equals 1 − 0.01·(actions − 1) (21 actions → 0.80,
+13 → 0.88, 23 → 0.78, 24 → 0.77, 16 → 0.85, 6 → 0.95), gym-pathfinding's +1
+at the goal and −0.01 per step (reward ``goal_step``).  Each table gives the
+learned path's return on that reward (:func:`path_return`) beside the shaped
+maximum, and the exact optimum's.
 
 Convergence.  *conv.* is the first episode from which the greedy policy is
 optimal (shortest path) after every episode; *thesis conv.* is the thesis's
@@ -53,6 +57,7 @@ from typing import Any, Callable
 from ...core.agents.tabular import EpsilonSchedule, thesis_epsilon
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import mean_or_none
+from ...core.worlds.rewards import make_reward
 from ...core.worlds.grid import generate_maze
 from ...core.worlds.gridworld import GridWorld
 from ...core.worlds.registry import MAZE25_DENSITY, MAZE25_SEED, make_world
@@ -73,6 +78,18 @@ class ThesisFigures:
     actions: int                         # actions of the optimal (learned) policy
     time_min: float | None = None        # training time
     episodes: int | None = None          # episodes trained
+
+
+#: The reward of the thesis's returns: gym-pathfinding's +1 at the goal, −0.01 per other step.
+PATH_REWARD = make_reward("goal_step")
+
+
+def path_return(actions: int | None) -> float | None:
+    """The return of a path of ``actions`` moves to the goal on :data:`PATH_REWARD` (None: no path):
+    ``1 − 0.01·(actions − 1)``, the thesis's returns column (a greedy path that reaches the goal in a
+    deterministic maze never bumps a wall).
+    """
+    return None if actions is None else round(PATH_REWARD.goal + PATH_REWARD.step * (actions - 1), 6)
 
 
 def percent(x: float) -> str:
@@ -125,6 +142,7 @@ class AgentFigures:
     optimal_runs: int                    # runs whose greedy path is a shortest one
     runs: int
     time_s: float | None
+    path_return: float | None = None     # the learned path's return on PATH_REWARD (runs that have one)
 
 
 @dataclass
@@ -149,10 +167,13 @@ class Measures:
         return AgentFigures(mean_or_none(self.max_return), mean_or_none(self.conv), mean_or_none(self.thesis_conv),
                             mean_or_none(self.success), mean_or_none(self.greedy_steps),
                             sum(g is not None and g == optimal_steps for g in self.greedy_steps),
-                            len(self.success), mean_or_none(self.time))
+                            len(self.success), mean_or_none(self.time),
+                            mean_or_none([path_return(g) for g in self.greedy_steps]))
 
     def rows(self, optimal_steps: int | None) -> list[list]:
-        return [["maximum cumulative reward", self.max_return],
+        return [["maximum cumulative reward (the stated shaping)", self.max_return],
+                [f"return of the learned path, +1 at the goal −0.01 a step (optimal: "
+                 f"{path_return(optimal_steps)})", [path_return(g) for g in self.greedy_steps]],
                 ["convergence (conv.), episodes", self.conv],
                 ["convergence (thesis conv.), episodes", self.thesis_conv],
                 ["success rate", self.success],
