@@ -32,7 +32,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..core.agents.tabular import EpsilonSchedule, TabularAgent
+from ..core.agents.tabular import DEFAULT_PLANNING, EpsilonSchedule, TabularAgent
 from ..core.worlds.mdp import TabularMDP, value_iteration
 from ..core.records.metrics import EpisodeRecord, PolicyScorer, streak_start, summarize
 from ..core.training.loop import train
@@ -47,7 +47,7 @@ def agent_seed(seed: int, salt: int = 1) -> np.random.Generator:
 
 def tabular_agent(world, algo: str, *, seed: int, alpha: float, gamma: float,
                   epsilon: EpsilonSchedule | float = 0.0, n_planning: int = 0,
-                  q_init: float | tuple[float, float] = 0.0, planning: str = "vectorized",
+                  q_init: float | tuple[float, float] = 0.0, planning: str = DEFAULT_PLANNING,
                   check: bool = True) -> TabularAgent:
     """A :class:`TabularAgent` for ``world``; ``q_init=(low, high)`` draws Q uniformly (seed 000)."""
     if not isinstance(epsilon, EpsilonSchedule):

@@ -38,7 +38,7 @@ from ..core.arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
 from ..core.base.errors import ConfigError, unknown_key_hint
 from ..core.base.schema import settings_of
 from ..core.base.values import coerce, is_null
-from ..core.training.config import (MAX_PLANNING_STEPS, PLANNING, ROBOTS, SETTINGS, TrainConfig, make_config,
+from ..core.training.config import (MAX_PLANNING_STEPS, PLANNING_MODES, ROBOTS, SETTINGS, TrainConfig, make_config,
                                     read_yaml_mapping)
 from ..core.worlds.rewards import REWARD_NAMES
 
@@ -189,7 +189,7 @@ def _hyper_specs() -> list[ParamSpec]:
     return out + [
         _spec("planning_steps", d.planning_steps, "int", _meaning("planning_steps"), minimum=0,
               maximum=MAX_PLANNING_STEPS, train="planning_steps"),
-        _spec("planning", d.planning, "str", _meaning("planning"), choices=PLANNING, train="planning"),
+        _spec("planning", d.planning, "str", _meaning("planning"), choices=PLANNING_MODES, train="planning"),
         _spec("q_init", d.q_init, "float", _meaning("q_init"), train="q_init"),
         _spec("dqn_options", "", "str", "DQN options as a YAML/JSON mapping, e.g. "
               "'{double: true, lr: 5.0e-4}' (see core.agents.dqn.presets)", train="dqn"),

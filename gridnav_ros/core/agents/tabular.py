@@ -158,13 +158,21 @@ class DynaModel:
         return sa // self.n_actions, sa % self.n_actions, r, s2, done
 
 
+#: Dyna-Q's planning orders: ``sequential`` is Sutton & Barto's loop (each planning update sees the
+#: ones before it), ``vectorized`` one batch from the Q-table as it stood (docs/tabular.md).
+PLANNING_MODES = ("sequential", "vectorized")
+#: The default: the textbook order reaches the optimum on every seed measured where the batch can
+#: settle on a longer path (bench/bench_tabular.py), in the same time.
+DEFAULT_PLANNING = "sequential"
+
+
 class TabularAgent:
     """Q-learning (``n_planning=0``), Dyna-Q (``n_planning>0``) or SARSA over a Q-table."""
 
     def __init__(self, n_states: int, n_actions: int, *, algorithm: str = "dyna_q",
                  alpha: float = 0.8, gamma: float = 0.9, n_planning: int = 100,
                  epsilon: EpsilonSchedule | None = None, q_init: float = 0.0,
-                 planning: str = "vectorized", rng: np.random.Generator | None = None,
+                 planning: str = DEFAULT_PLANNING, rng: np.random.Generator | None = None,
                  check: bool = True) -> None:
         if algorithm not in TABULAR_ALGORITHMS:
             raise ConfigError(f"unknown algorithm {algorithm!r} (choose from {', '.join(TABULAR_ALGORITHMS)})")
@@ -173,8 +181,8 @@ class TabularAgent:
             check_range("gamma", gamma, 0.0, 1.0)
         if int(n_planning) < 0:
             raise ConfigError(f"planning_steps={n_planning!r} must not be negative")
-        if planning not in ("vectorized", "sequential"):
-            raise ConfigError(f"unknown planning mode {planning!r} (choose from vectorized, sequential)")
+        if planning not in PLANNING_MODES:
+            raise ConfigError(f"unknown planning mode {planning!r} (choose from {', '.join(PLANNING_MODES)})")
         check_memory(f"a Q-table of {int(n_states):,} states x {int(n_actions)} actions",
                      (16 if algorithm == "dyna_q" and n_planning else 8) * int(n_states) * int(n_actions))
         self.algorithm = algorithm

@@ -35,6 +35,7 @@ from ..agents.dqn.presets import coerce_options as coerce_dqn_options
 from ..agents.dqn.presets import make_config as make_dqn_config
 from ..agents.exploration import EPSILON_DEFAULTS, EPSILON_FIELDS, EpsilonConfig, epsilon_defaults
 from ..agents.pg.presets import MAX_ENVS, coerce_pg_options, make_pg_config
+from ..agents.tabular import DEFAULT_PLANNING, PLANNING_MODES
 from ..arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig, coerce_arena_options
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
 from ..base.errors import ConfigError, check_range
@@ -42,7 +43,6 @@ from ..base.schema import canonical_key, coerce_value, setting, settings_of
 from ..worlds.rewards import REWARD_NAMES
 
 ROBOTS = ("holonomic", "ssmr")
-PLANNING = ("vectorized", "sequential")
 #: The most Dyna-Q planning steps per real step (vectorised planning holds arrays of this length).
 MAX_PLANNING_STEPS = 1_000_000
 #: The tabular agents' discount when ``gamma`` is not set (the thesis's, seed 003 table 3.1).
@@ -130,7 +130,8 @@ class TrainConfig:
     epsilon_decay_episodes: int | None = _eps("epsilon_decay_episodes")
     planning_steps: int = setting(100, "int", "Dyna-Q planning steps n per real step", aliases=("n_planning",),
                                   group="agent")
-    planning: str = setting("vectorized", "str", "Dyna-Q planning order", choices=PLANNING, group="agent")
+    planning: str = setting(DEFAULT_PLANNING, "str", "Dyna-Q planning order (sequential: the textbook loop)",
+                            choices=PLANNING_MODES, group="agent")
     q_init: float = setting(0.0, "float", "initial Q value", group="agent")
     policy: str | None = setting(None, "str", "start from this Q-table (.npz) or DQN / policy checkpoint (.pt)",
                                  unset="none", group="agent")

@@ -60,7 +60,7 @@ class PlanningResult:
 
 def compute_planning_sweep(ctx: StudyContext) -> PlanningResult:
     """Planning steps n = 0, 5, 50, 100 (the thesis's figures 3.3 and 3.4)."""
-    episodes = ctx.pick(200, 10)
+    episodes = ctx.pick(200, 15)
     scorer = PolicyScorer(maze(0), GAMMA)
     rows, steps, rets, figures = [], {}, {}, []
     for n in PLANNING_STEPS:
