@@ -36,7 +36,7 @@ setup(
         (f"share/{PACKAGE}/maps", glob("maps/*")),
         (f"share/{PACKAGE}/rviz", glob("rviz/*.rviz")),
     ],
-    install_requires=["setuptools", "numpy", "pyyaml"],
+    install_requires=["setuptools", "numpy", "pyyaml", "gymnasium"],
     zip_safe=False,     # tabular_kernel.c is read from the installed package
     maintainer="gridnav_ros developers",
     maintainer_email="gridnav@example.org",

@@ -20,11 +20,13 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import gridnav_ros.gym  # noqa: F401  (registers the ids)
 from gridnav_ros.core.arena.config import ArenaConfig, make_arena_config, step_outcome
 from gridnav_ros.core.arena.vec import VecArena
 from gridnav_ros.core.base.errors import ConfigError
+from gridnav_ros.core.worlds.render import COLORS
 
 DT = 1.0 / 60.0
 
@@ -339,11 +341,31 @@ def test_bad_arena_count_and_actions():
 @pytest.mark.parametrize("env_id", ["gridnav/Arena-v0", "gridnav/ArenaScan-v0", "gridnav/ArenaState-v0"])
 def test_registered_envs_pass_check_env_and_render(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
-    check_env(env.unwrapped, skip_render_check=False)
+    check_env(env.unwrapped, skip_render_check=True)     # it would make every mode: human needs a display
+    env_render_passive_checker(env.unwrapped)
     env.reset(seed=3)
     frame = env.render()
     assert frame.shape == (400, 400, 3) and frame.dtype == np.uint8
     assert frame[300, 200].tolist() == [255, 255, 255]     # the agent at (200, 300)
+    assert env.spec.max_episode_steps == ArenaConfig().max_steps
+    for _ in range(10):
+        env.step(1)                                        # up: the trail runs from (200, 300) upwards
+    frame = env.render()
+    assert frame[295, 200].tolist() == list(COLORS["path"]) and frame[305, 200].tolist() == [128, 128, 128]
+
+
+def test_max_episode_steps_truncates_the_single_and_the_vector_env_alike():
+    single = gymnasium.make("gridnav/ArenaState-v0", max_episode_steps=5)
+    vec = gymnasium.make_vec("gridnav/ArenaState-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                             max_episode_steps=5)
+    single.reset(seed=0)
+    vec.reset(seed=0)
+    for t in range(1, 6):
+        *_, term, trunc, _ = single.step(0)
+        _, _, vterm, vtrunc, _ = vec.step(np.zeros(2, dtype=np.int64))
+        assert not term and not vterm.any() and trunc == (t == 5) and vtrunc.tolist() == [t == 5] * 2
+    _, _, _, vtrunc, info = vec.step(np.zeros(2, dtype=np.int64))      # next-step autoreset: a new episode
+    assert not vtrunc.any() and info["frame"].tolist() == [0, 0]
 
 
 def test_vector_env_equals_single_envs_with_the_same_seeds():

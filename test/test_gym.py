@@ -23,6 +23,7 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
+from gymnasium.utils.passive_env_checker import env_render_passive_checker  # noqa: E402
 
 import gridnav_ros.gym as gg  # noqa: E402
 from gridnav_ros.core.agents.tabular import EpsilonSchedule, TabularAgent  # noqa: E402
@@ -31,6 +32,7 @@ from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
 from gridnav_ros.core.worlds.rewards import Event  # noqa: E402
 from gridnav_ros.core.training.loop import train  # noqa: E402
 from gridnav_ros.core.worlds.registry import WORLD_NAMES  # noqa: E402
+from gridnav_ros.core.worlds.render import COLORS  # noqa: E402
 from gridnav_ros.core.worlds.gym_env import (GymWorld, SuccessRule, TabularGymWorld,  # noqa: E402
                                              make_gym_world, parse_success)
 
@@ -51,13 +53,18 @@ def test_every_issue_world_has_an_id_in_the_gridnav_namespace():
 
 @pytest.mark.parametrize("env_id", gg.ENV_IDS)
 def test_each_registered_env_passes_check_env_without_warnings(env_id):
-    env = gym.make(env_id, render_mode="ansi")
+    env = gym.make(env_id, render_mode="rgb_array")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(env.unwrapped)
+        check_env(env.unwrapped, skip_render_check=True)    # it would make every mode: human needs a display
+        for mode in ("ansi", "rgb_array"):
+            other = gym.make(env_id, render_mode=mode)
+            other.reset(seed=0)
+            env_render_passive_checker(other.unwrapped)
     world = env.unwrapped.world
     assert env.observation_space == gym.spaces.Discrete(world.n_states)
     assert env.action_space == gym.spaces.Discrete(world.n_actions)
+    assert env.spec.max_episode_steps == world.max_steps        # as toy_text's specs: the world's own limit
     env.close()
 
 
@@ -103,14 +110,73 @@ def test_truncation_comes_from_the_world_limit():
     assert results == [False, False, True]
 
 
+def test_a_gridnav_env_as_a_world_keeps_its_own_step_limit():
+    world = make_gym_world("gridnav/Grid4-v0", max_steps=150)     # above the spec's max_episode_steps (100)
+    world.reset()
+    truncated = [world.step(0)[3] for _ in range(150)]             # up: bump the top wall
+    assert truncated.index(True) == 149 and world.max_steps == 150
+
+
 def test_render_ansi_draws_the_robot():
     env = gym.make("gridnav/Maze25-v0", render_mode="ansi")
     env.reset(seed=0)
     text = env.render()
     assert isinstance(text, str) and text.count("@") == 1 and "G" in text and "#" in text
     assert gym.make("gridnav/Maze25-v0").unwrapped.render() is None
-    with pytest.raises(ConfigError, match="render_mode='human'"):
-        gg.GridNavEnv("grid3", render_mode="human")
+    with pytest.raises(ConfigError, match="render_mode='pixels' is not supported"):
+        gg.GridNavEnv("grid3", render_mode="pixels")
+
+
+def _at(frame, cell, px):
+    """The pixel at the centre of ``cell``."""
+    return tuple(int(v) for v in frame[int((cell[0] + 0.5) * px), int((cell[1] + 0.5) * px)])
+
+
+def test_rgb_array_draws_the_map_the_path_and_the_robot():
+    env = gym.make("gridnav/Grid4-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (256, 256, 3) and frame.dtype == np.uint8     # 4 x 4 cells of 64 px
+    assert _at(frame, (3, 3), 64) == COLORS["goal"] and _at(frame, (0, 0), 64) == COLORS["robot"]
+    for a in (1, 3, 1):                                       # down, right, down: (0, 0) -> (2, 1)
+        env.step(a)
+    frame = env.render()
+    assert _at(frame, (2, 1), 64) == COLORS["robot"]
+    assert _at(frame, (0, 0), 64) == _at(frame, (1, 0), 64) == _at(frame, (1, 1), 64) == COLORS["path"]
+    assert _at(frame, (0, 1), 64) == COLORS["free"]           # not driven
+    env.reset()
+    assert _at(env.render(), (1, 0), 64) == COLORS["free"]    # a new episode: a new path
+    maze = gym.make("gridnav/Maze25-v0", render_mode="rgb_array").unwrapped
+    maze.reset(seed=0)
+    frame, grid = maze.render(), maze.world.grid
+    wall = tuple(int(v) for v in np.argwhere(grid.cells == 1)[0])
+    assert frame.shape == (400, 400, 3) and _at(frame, wall, 16) == COLORS["wall"]
+
+
+def test_rgb_array_shows_the_skid_steer_robots_heading():
+    env = gg.GridNavEnv("ssmr_maze25", render_mode="rgb_array", seed=0)
+    env.reset()
+    (r, c), px = env.world.cell_of(env.world.state), 16
+    for turns in range(3):              # east, north-east, north: the heading line points that way
+        frame = env.render()
+        dx, dy = [(1, 0), (1, -1), (0, -1)][turns]
+        tip = frame[int((r + 0.5) * px + dy * 0.3 * px), int((c + 0.5) * px + dx * 0.3 * px)]
+        assert tuple(int(v) for v in tip) == COLORS["heading"]
+        env.step(2)                     # spin left: one bin (45 degrees)
+
+
+def test_human_render_without_a_display_is_one_line(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    for make in (lambda: gym.make("gridnav/Grid4-v0", render_mode="human"),
+                 lambda: gym.make("gridnav/ArenaScan-v0", render_mode="human")):
+        with pytest.raises(ConfigError, match="no display") as err:
+            make()
+        assert "\n" not in str(err.value)
+    monkeypatch.setenv("DISPLAY", ":99")        # a display, but a backend that opens no window (MPLBACKEND=Agg)
+    monkeypatch.setattr("matplotlib.pyplot.get_backend", lambda: "agg")
+    with pytest.raises(ConfigError, match="backend here is 'agg'"):
+        gg.GridNavEnv("grid4", render_mode="human")
 
 
 @pytest.mark.parametrize("world", ["frozenlake4", "windy5", "cliff", "ssmr_maze25"])

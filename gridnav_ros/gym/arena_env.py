@@ -15,7 +15,8 @@
 """Seed 004's arena as Gymnasium environments: one (:class:`ArenaEnv`) or K at once (:class:`ArenaVectorEnv`).
 
 The ids, spaces, episode ends and ``make_vec``'s autoreset are in docs/gymnasium.md; every keyword is
-:class:`~gridnav_ros.core.arena.config.ArenaConfig`'s.
+:class:`~gridnav_ros.core.arena.config.ArenaConfig`'s.  ``rgb_array`` frames show the agent's trail this
+episode; ``human`` shows them in a window (:class:`~gridnav_ros.core.worlds.render.LiveView`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..core.arena.config import N_ACTIONS, ArenaConfig, make_arena_config
 from ..core.arena.vec import VecArena
+from ..core.worlds.render import LiveView
 
 ARENA_IDS: dict[str, str] = {
     "gridnav/Arena-v0": "pixels",
@@ -53,13 +55,15 @@ def _info(arena: VecArena, k: int) -> dict[str, Any]:
 class ArenaEnv(gymnasium.Env):
     """One seed-004 arena (see the module docstring); keywords are ArenaConfig's."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
     def __init__(self, render_mode: str | None = None, **options: Any) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise gymnasium.error.Error(f"render_mode {render_mode!r} is not supported (rgb_array)")
+        if render_mode not in (None, "rgb_array", "human"):
+            raise gymnasium.error.Error(f"render_mode {render_mode!r} is not supported (rgb_array, human)")
         self.config = make_arena_config(options)
         self.render_mode = render_mode
+        self._trail: list[np.ndarray] | None = None if render_mode is None else []
+        self._view = LiveView("gridnav arena", self.metadata["render_fps"]) if render_mode == "human" else None
         self.arena = VecArena(self.config, 1)
         self.observation_space = _observation_space(self.config)
         self.action_space = spaces.Discrete(N_ACTIONS)
@@ -73,26 +77,51 @@ class ArenaEnv(gymnasium.Env):
             self.arena.seed([int(self.np_random.integers(2 ** 63))])
         self._seeded = True
         obs = self.arena.reset()
+        self._moved(restart=True)
         return obs[0], _info(self.arena, 0)
 
     def step(self, action):
         obs, r, term, trunc = self.arena.step(np.array([int(action)]))
+        self._moved()
         return obs[0], float(r[0]), bool(term[0]), bool(trunc[0]), _info(self.arena, 0)
 
+    def _moved(self, restart: bool = False) -> None:
+        """Extend the trail (a new one after a reset); in ``human`` mode, show the frame."""
+        if self._trail is None:
+            return
+        if restart:
+            self._trail = []
+        self._trail.append(self.arena.agent[0].copy())
+        if self._view is not None:
+            self.render()
+
     def render(self):
-        if self.render_mode != "rgb_array":
+        """``rgb_array``: the whole frame, the agent's trail this episode in blue; ``human``: shown (None)."""
+        if self._trail is None:
             return None
-        frame = self.arena.render(size=int(self.config.size))[0]
-        return np.repeat(frame[:, :, None], 3, axis=2)
+        frame = self.arena.render_rgb(0, self._trail, size=int(self.config.size))
+        if self._view is None:
+            return frame
+        self._view.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._view is not None:
+            self._view.close()
+            self._view = None
 
 
 class ArenaVectorEnv(VectorEnv):
-    """K seed-004 arenas in one :class:`~gridnav_ros.core.arena.vec.VecArena` (next-step autoreset)."""
+    """K seed-004 arenas in one :class:`~gridnav_ros.core.arena.vec.VecArena` (next-step autoreset);
+    ``max_episode_steps`` truncates episodes as Gymnasium's ``TimeLimit`` does (``make_vec`` passes the spec's).
+    """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, render_mode: str | None = None, **options: Any) -> None:
+    def __init__(self, num_envs: int = 1, render_mode: str | None = None, max_episode_steps: int | None = None,
+                 **options: Any) -> None:
         self.config = make_arena_config(options)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.arena = VecArena(self.config, num_envs)
         self.num_envs = self.arena.num_envs
         self.render_mode = render_mode
@@ -101,6 +130,7 @@ class ArenaVectorEnv(VectorEnv):
         self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
         self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self._pending = np.zeros(self.num_envs, dtype=bool)
+        self._steps = np.zeros(self.num_envs, dtype=np.int64)
 
     def _infos(self) -> dict[str, Any]:
         return {"frame": self.arena.t.copy(), "collided": self.arena.collided.copy()}
@@ -111,6 +141,7 @@ class ArenaVectorEnv(VectorEnv):
             seeds = list(seed) if isinstance(seed, (list, tuple)) else [int(seed) + k for k in range(self.num_envs)]
             self.arena.seed(seeds)
         self._pending[:] = False
+        self._steps[:] = 0
         return self.arena.reset(), self._infos()
 
     def step(self, actions):
@@ -123,6 +154,9 @@ class ArenaVectorEnv(VectorEnv):
             self.arena.reset_arenas(restart)
             obs = self.arena.observe()
             rewards[restart], term[restart], trunc[restart] = 0.0, False, False
+        self._steps = np.where(restart, 0, self._steps + 1)
+        if self.max_episode_steps is not None:
+            trunc |= running & (self._steps >= self.max_episode_steps)
         self._pending = term | trunc
         return obs, rewards, term, trunc, self._infos()
 
@@ -139,5 +173,6 @@ def register_arena_envs() -> tuple[str, ...]:
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(id=env_id, entry_point="gridnav_ros.gym.arena_env:ArenaEnv",
-                           vector_entry_point="gridnav_ros.gym.arena_env:ArenaVectorEnv", kwargs={"obs": obs})
+                           vector_entry_point="gridnav_ros.gym.arena_env:ArenaVectorEnv", kwargs={"obs": obs},
+                           max_episode_steps=ArenaConfig().max_steps)
     return tuple(ARENA_IDS)

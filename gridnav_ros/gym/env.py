@@ -18,7 +18,8 @@
 builds (a built-in name or a map file): observations ``Discrete(n_states)``, actions
 ``Discrete(n_actions)``, one generator shared with the world (``reset(seed=s)`` replays
 exactly), the world's own ``max_steps`` as truncation, ``info["event"]`` and ``info["cell"]``,
-and the exact model as data (:meth:`GridNavEnv.mdp`, :attr:`GridNavEnv.P`: the tables that
+``ansi``, ``rgb_array`` and ``human`` rendering (:mod:`~gridnav_ros.core.worlds.render`'s images), and the
+exact model as data (:meth:`GridNavEnv.mdp`, :attr:`GridNavEnv.P`: the tables that
 drive :meth:`step`).  Spaces, seeding and episode ends in full: docs/gymnasium.md.
 """
 
@@ -33,8 +34,9 @@ from gymnasium import spaces
 from ..core.base.errors import ConfigError
 from ..core.worlds.mdp import TabularMDP
 from ..core.worlds.registry import make_world
+from ..core.worlds.render import GridTrail, LiveView
 
-RENDER_MODES = ("ansi",)
+RENDER_MODES = ("ansi", "rgb_array", "human")
 
 
 class GridNavEnv(gymnasium.Env):
@@ -44,7 +46,8 @@ class GridNavEnv(gymnasium.Env):
     map file; every other keyword goes to
     :func:`~gridnav_ros.core.worlds.registry.make_world` (``reward``, ``max_steps``,
     ``slip``, ``random_start``, ``start``, ``goal``, ...).  ``seed`` seeds the
-    world before the first ``reset``.
+    world before the first ``reset``.  ``render_mode``: ``ansi`` (text), ``rgb_array`` (the map, the path
+    driven this episode and the robot), ``human`` (that image in a window; no display: a ConfigError).
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 4}
@@ -52,9 +55,12 @@ class GridNavEnv(gymnasium.Env):
     def __init__(self, world: str = "maze25", render_mode: str | None = None,
                  seed: int | None = None, **world_kwargs: Any) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ConfigError(f"render_mode={render_mode!r} is not supported (choose from ansi)")
+            raise ConfigError(f"render_mode={render_mode!r} is not supported (choose from {', '.join(RENDER_MODES)})")
         self.world = make_world(world, seed=seed, **world_kwargs)
         self.render_mode = render_mode
+        self._trail = GridTrail(self.world) if render_mode in ("rgb_array", "human") else None
+        self._view = LiveView(f"gridnav {self.world.name}", self.metadata["render_fps"]) \
+            if render_mode == "human" else None
         self.observation_space = spaces.Discrete(self.world.n_states)
         self.action_space = spaces.Discrete(self.world.n_actions)
         self._np_random = self.world.np_random      # one generator for env and world
@@ -66,6 +72,10 @@ class GridNavEnv(gymnasium.Env):
         super().reset(seed=seed)
         self.world.np_random = self._np_random
         state, info = self.world.reset(options=options)
+        if self._trail is not None:
+            self._trail.begin()
+        if self._view is not None:
+            self.render()
         return int(state), dict(info)
 
     def step(self, action):
@@ -74,13 +84,28 @@ class GridNavEnv(gymnasium.Env):
         if not 0 <= a < self.world.n_actions:
             raise ConfigError(f"action {action!r} is outside Discrete({self.world.n_actions})")
         s2, r, terminated, truncated, info = self.world.step(a)
+        if self._trail is not None:
+            self._trail.add()
+        if self._view is not None:
+            self.render()
         return int(s2), float(r), bool(terminated), bool(truncated), dict(info)
 
-    def render(self) -> str | None:
-        """The map as text with the robot as ``@`` (``render_mode="ansi"``), else None."""
+    def render(self) -> str | np.ndarray | None:
+        """``ansi``: the map as text, the robot as ``@``; ``rgb_array``: the image; ``human``: shown (None)."""
         if self.render_mode == "ansi":
             return self.world.render() + "\n"
+        if self._trail is None:
+            return None
+        frame = self._trail.image()
+        if self._view is None:
+            return frame
+        self._view.show(frame)
         return None
+
+    def close(self) -> None:
+        if self._view is not None:
+            self._view.close()
+            self._view = None
 
     # ------------------------------------------------------------ the model
     @property

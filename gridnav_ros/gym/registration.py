@@ -15,7 +15,8 @@
 """Gymnasium ids for the built-in worlds, under the ``gridnav/`` namespace (the table: docs/gymnasium.md).
 
 ``import gridnav_ros.gym`` registers them (idempotently); so does
-``gymnasium.make("gridnav_ros.gym:gridnav/Maze25-v0")``, which imports the module first.
+``gymnasium.make("gridnav_ros.gym:gridnav/Maze25-v0")``, which imports the module first.  Each spec's
+``max_episode_steps`` is its world's own step limit, as Gymnasium's toy_text ids have.
 """
 
 from __future__ import annotations
@@ -45,8 +46,11 @@ ENV_IDS: tuple[str, ...] = tuple(WORLD_IDS.values())
 
 def register_envs() -> tuple[str, ...]:
     """Register every gridnav world with Gymnasium (again is harmless); returns the ids."""
+    from ..core.worlds.registry import BUILTIN_WORLDS
+
     for world, env_id in WORLD_IDS.items():
         if env_id in gymnasium.registry:
             continue
-        gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs={"world": world})
+        gymnasium.register(id=env_id, entry_point=ENTRY_POINT, kwargs={"world": world},
+                           max_episode_steps=BUILTIN_WORLDS[world].options.get("max_steps"))
     return ENV_IDS

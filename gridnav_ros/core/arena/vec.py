@@ -40,6 +40,7 @@ import numpy as np
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
 from ..base.errors import ConfigError, check_memory
+from ..worlds.render import COLORS, draw_path
 from .config import ACTION_DIRECTIONS, N_ACTIONS, WAVE, ArenaConfig, remaining_time, survival_reward
 
 BACKGROUND, OBSTACLE, AGENT = 128, 0, 255       # the pixel frames' grey levels (seed 004)
@@ -682,6 +683,19 @@ class VecArena:
         img = np.full((n, size, size), BACKGROUND, dtype=np.uint8)
         if n:
             self._paint(img.reshape(-1), np.arange(n) * (size * size), idx, self.agent[idx].T, size)
+        return img
+
+    def render_rgb(self, k: int = 0, trail=(), size: int | None = None) -> np.ndarray:
+        """Arena ``k``'s frame :meth:`render` as RGB ``(size, size, 3)`` uint8, with ``trail`` (the agent's
+        positions so far, px) drawn in the background, under the obstacles and the agent.
+        """
+        frame = self.render([k], size)[0]
+        img = np.repeat(frame[:, :, None], 3, axis=2)
+        if len(trail) > 1:
+            scale = frame.shape[0] / self.config.size
+            on = np.zeros(frame.shape, dtype=bool)
+            draw_path(on, np.asarray(trail) * scale, True, width=max(1.0, 2.0 * scale))
+            img[on & (frame == BACKGROUND)] = COLORS["path"]
         return img
 
     def _render_frame(self, f: int, running: np.ndarray, agent: np.ndarray) -> None:

@@ -339,6 +339,7 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
     if rule.kind == "events":
         if max_steps is not None:
             kwargs["max_steps"] = int(max_steps)       # gridnav envs truncate themselves
+        kwargs["max_episode_steps"] = -1               # ... with no TimeLimit over them (their spec's is for others)
     elif limit is not None:
         kwargs["max_episode_steps"] = int(limit)
     env = make_env(env_id, kwargs)

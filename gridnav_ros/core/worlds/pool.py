@@ -67,15 +67,16 @@ class WorldPool:
 
     World ``k`` keeps its own seeded generator; a world's first ``reset`` is the one its
     constructor's seed fixes.  Observations are stacked: integer states as an ``int64`` array,
-    vectors as ``float32`` rows.
+    vectors as ``float32`` rows.  ``autoreset=False``: a world whose episode ended stays as it ended
+    until :meth:`reset_envs` (the evaluations).
     """
 
     survival = False
-    autoreset = True
 
-    def __init__(self, worlds: Sequence, name: str | None = None) -> None:
+    def __init__(self, worlds: Sequence, name: str | None = None, autoreset: bool = True) -> None:
         if not worlds:
             raise ConfigError("a pool needs at least one world")
+        self.autoreset = bool(autoreset)
         self.worlds = list(worlds)
         self.num_envs = len(self.worlds)
         first = self.worlds[0]
@@ -161,13 +162,20 @@ class WorldPool:
             final[k] = s2
             if te or tr:
                 self._mark(k)
-                if autoreset:
+                if autoreset and self.autoreset:
                     s2, reset = w.reset()[0], True
                     start[k] = describe_state(w, s2)
             self._states[k] = s2
         obs = self._stack(self._states)
         info = {"final_obs": self._stack(final) if reset else obs, "event": events.copy(), "start": start}
         return obs, rewards, term, trunc, info
+
+    def reset_envs(self, mask) -> np.ndarray:
+        """Without ``autoreset``: begin new episodes in the worlds where ``mask`` is true; every world's observation."""
+        for k in np.flatnonzero(mask):
+            self._mark(k)
+            self._states[k] = self.worlds[k].reset()[0]
+        return self._stack(self._states)
 
     def extra(self, k: int) -> dict[str, Any]:
         return {}
