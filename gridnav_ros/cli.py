@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import Any, Sequence
 
 from .core.base.errors import ConfigError
@@ -78,17 +77,18 @@ def _preset_help(mapping: str) -> str:
         (", pixels seed004)" if mapping == "dqn" else ")")
 
 
-def _train_args(p: argparse.ArgumentParser) -> None:
+def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
     """The flags of ``gridnav train``: one per TrainConfig setting (its help, choices and default from the schema),
-    the preset flags, and the run's own (--config, --resume, --checkpoint-every, ...).
+    the preset flags, and the run's own (--config, --resume, --checkpoint-every, ...).  ``run=False`` (``gridnav
+    play``): the world's and the agent's settings and --config only.
     """
     from .core.base.schema import describe
     from .core.training.config import SETTINGS, TrainConfig
 
-    groups = {key: p.add_argument_group(title) for key, title in GROUPS.items()}
+    groups = {key: p.add_argument_group(title) for key, title in GROUPS.items() if run or key != "output"}
     for name, info in SETTINGS.items():
         flags = _flag(name, info)
-        if not flags:
+        if not flags or info.group not in groups:
             continue
         g = groups[info.group]
         kw: dict[str, Any] = {"dest": name, "help": _help(describe(TrainConfig, name))}
@@ -106,8 +106,10 @@ def _train_args(p: argparse.ArgumentParser) -> None:
         for flag, mapping, option in PRESET_FLAGS:
             if mapping == name:
                 g.add_argument(flag, dest=f"{mapping}_{option}", help=_help(_preset_help(mapping)))
-    g = groups["output"]
+    g = groups.get("output", p)
     g.add_argument("--config", help="YAML file of settings (flat keys or a ROS params file)")
+    if not run:
+        return
     g.add_argument("--overwrite", action="store_true",
                    help="reuse a run folder that holds an earlier run (its records are replaced)")
     g.add_argument("--resume", metavar="RUN_DIR",
@@ -218,23 +220,17 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
     """The config of the run in ``run_dir`` (its config.json); only the episode count (and what the run writes,
     :data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
     """
-    import json
-
+    from .core.records.runlog import read_run_config
     from .core.training.config import make_config
 
-    path = Path(run_dir) / "config.json"
-    if not path.is_file():
-        raise ConfigError(f"--resume {run_dir}: no config.json there (not a gridnav run folder)")
     try:
-        saved = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"--resume {run_dir}: config.json cannot be read: {exc}") from None
+        saved = read_run_config(run_dir)
+    except ConfigError as exc:
+        raise ConfigError(f"--resume {exc}") from None
     changed = sorted(k for k in overrides if k not in ("episodes", "run_dir") + _OUTPUT_ONLY)
     if changed or args.config:
         what = ", ".join(changed + (["--config"] if args.config else []))
         raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
-    if not isinstance(saved, dict):
-        raise ConfigError(f"--resume {run_dir}: config.json is not a mapping")
     saved.update({k: v for k, v in overrides.items() if k in ("episodes",) + _OUTPUT_ONLY})
     saved["run_dir"] = str(run_dir)
     return make_config(saved)
@@ -307,6 +303,8 @@ _DELEGATED = (
     ("sweep", ".runmany.cli", "train over a YAML search space of train options (local pool or Ray Tune)"),
     ("compare", ".compare", "compare run folders: learning curves with bootstrap bands and a table"),
     ("bag", ".bag", "rosbag2 bags of runs (gridnav_launch --record): summary"),
+    ("play", ".play", "watch a trained policy: greedy episodes, their figures beside the optimum, a video"),
+    ("eval", ".play", "the same as play"),
 )
 
 

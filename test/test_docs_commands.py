@@ -366,6 +366,8 @@ RAY_TMP = {"RAY_TMPDIR": "{ray}"}              # Ray's session files: a short pa
 MAKE_TMP = "mkdir -p tmp"
 RVIZ_ERROR = ("gridnav_launch: error: --rviz: rviz2 is not on PATH (source a ROS 2 install that has RViz, "
               "or run ros2 launch gridnav_ros train.launch.py use_rviz:=true)")
+PLAY_HEADLESS = ("gridnav: error: render_mode 'human' (gridnav play --render) opens a window and this machine has no "
+                 "display (DISPLAY is not set): use rgb_array frames (gridnav play --video FILE.gif)")
 RESUME_DYNA = "runs/maze25-dyna_q-s1-20261217-120000"
 RESUME_PPO = "runs/grid4-ppo-s1-20261217-120000"
 ROS_CLI = "the ros2 CLI has no PyPI wheel"
@@ -412,6 +414,15 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/gridnav train --env CartPole-v1 --algo ppo --pg-preset cartpole --episodes 100000":
         Run(sub={"--episodes 100000": E10}, add=EVAL, needs=TORCH_GYM),
     ".venv/bin/gridnav worlds": Run(shows="ssmr_maze25"),
+    ".venv/bin/gridnav train --world maze25 --algo dyna_q --episodes 100 --seed 1 --out runs/maze25-dyna":
+        Run(group="play", creates=("runs/maze25-dyna/q_table.npz",)),
+    ".venv/bin/gridnav play runs/maze25-dyna --video maze25.gif": Run(
+        group="play", creates=("maze25.gif",), needs=("imageio",), shows="maze25 / dyna_q: 3 greedy episodes"),
+    ".venv/bin/gridnav play runs/maze25-dyna --episodes 10 --seed 5 --json": Run(group="play", shows='"seed":5'),
+    ".venv/bin/gridnav play runs/maze25-dyna/q_table.npz --world maze25 --algo dyna_q --random-start --video "
+    "maze25.mp4": Run(group="play", creates=("maze25.mp4",), needs=("imageio_ffmpeg",)),
+    ".venv/bin/gridnav play runs/maze25-dyna --render": Run(group="play", env={"DISPLAY": "", "WAYLAND_DISPLAY": ""},
+                                                            expect=(2, PLAY_HEADLESS)),
     ".venv/bin/gridnav train --world arena --obs scan --algo dqn --episodes 6000":
         Run(sub={"--episodes 6000": E2}, add=EVAL, needs=TORCH),
     ".venv/bin/gridnav train --world arena_random --obs state --algo dqn --envs 16":
@@ -457,6 +468,10 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/python bench/bench_pg.py": Run(
         add="--tasks cartpole-ppo --seeds 1 --cap 500", needs=TORCH,
         missing={"stable_baselines3": (2, "bench_pg: stable-baselines3 is not installed here "
+                                          "(pip install -r bench/requirements-bench.txt)")}),
+    ".venv/bin/python bench/sb3_make_vec_env.py": Run(
+        add="--steps 64 --eval-episodes 1 --envs gridnav/Grid4-v0 gridnav/ArenaScan-v0", needs=TORCH_GYM,
+        missing={"stable_baselines3": (2, "sb3_make_vec_env: stable-baselines3 is not installed here "
                                           "(pip install -r bench/requirements-bench.txt)")}),
     ".venv/bin/python bench/bench_actor_critic.py": Run(add="--seeds 1 --episodes 3"),
     ".venv/bin/python bench/bench_viz.py": Run(add="--episodes 2 --rounds 1", needs=RCLPY, timeout=180.0),

@@ -62,7 +62,7 @@ class ArenaEnv(gymnasium.Env):
             raise gymnasium.error.Error(f"render_mode {render_mode!r} is not supported (rgb_array, human)")
         self.config = make_arena_config(options)
         self.render_mode = render_mode
-        self._trail: list[np.ndarray] | None = None if render_mode is None else []
+        self._trail = None
         self._view = LiveView("gridnav arena", self.metadata["render_fps"]) if render_mode == "human" else None
         self.arena = VecArena(self.config, 1)
         self.observation_space = _observation_space(self.config)
@@ -87,11 +87,11 @@ class ArenaEnv(gymnasium.Env):
 
     def _moved(self, restart: bool = False) -> None:
         """Extend the trail (a new one after a reset); in ``human`` mode, show the frame."""
-        if self._trail is None:
+        if self.render_mode is None:
             return
         if restart:
-            self._trail = []
-        self._trail.append(self.arena.agent[0].copy())
+            self._trail = self.arena.trail(int(self.config.size))
+        self.arena.follow(self._trail)
         if self._view is not None:
             self.render()
 
@@ -99,7 +99,7 @@ class ArenaEnv(gymnasium.Env):
         """``rgb_array``: the whole frame, the agent's trail this episode in blue; ``human``: shown (None)."""
         if self._trail is None:
             return None
-        frame = self.arena.render_rgb(0, self._trail, size=int(self.config.size))
+        frame = self.arena.render_rgb(0, self._trail)
         if self._view is None:
             return frame
         self._view.show(frame)

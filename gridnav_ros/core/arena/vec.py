@@ -40,7 +40,7 @@ import numpy as np
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
 from ..base.errors import ConfigError, check_memory
-from ..worlds.render import COLORS, draw_path
+from ..worlds.render import COLORS, Trail
 from .config import ACTION_DIRECTIONS, N_ACTIONS, WAVE, ArenaConfig, remaining_time, survival_reward
 
 BACKGROUND, OBSTACLE, AGENT = 128, 0, 255       # the pixel frames' grey levels (seed 004)
@@ -685,17 +685,23 @@ class VecArena:
             self._paint(img.reshape(-1), np.arange(n) * (size * size), idx, self.agent[idx].T, size)
         return img
 
-    def render_rgb(self, k: int = 0, trail=(), size: int | None = None) -> np.ndarray:
-        """Arena ``k``'s frame :meth:`render` as RGB ``(size, size, 3)`` uint8, with ``trail`` (the agent's
-        positions so far, px) drawn in the background, under the obstacles and the agent.
+    def trail(self, size: int | None = None) -> Trail:
+        """A :class:`~gridnav_ros.core.worlds.render.Trail` for :meth:`render_rgb` frames of ``size`` pixels."""
+        size = self.config.image_size if size is None else int(size)
+        return Trail((size, size), width=max(1.0, 2.0 * size / self.config.size))
+
+    def follow(self, trail: Trail, k: int = 0) -> None:
+        """Extend ``trail`` to arena ``k``'s agent, where it stands now."""
+        trail.add(self.agent[k] * (trail.mask.shape[0] / self.config.size))
+
+    def render_rgb(self, k: int = 0, trail: Trail | None = None) -> np.ndarray:
+        """Arena ``k``'s frame (:meth:`render`) as RGB ``(size, size, 3)`` uint8, ``trail``'s size (default
+        image_size), the trail (:meth:`follow`) drawn on the background, under the obstacles and the agent.
         """
-        frame = self.render([k], size)[0]
+        frame = self.render([k], None if trail is None else trail.mask.shape[0])[0]
         img = np.repeat(frame[:, :, None], 3, axis=2)
-        if len(trail) > 1:
-            scale = frame.shape[0] / self.config.size
-            on = np.zeros(frame.shape, dtype=bool)
-            draw_path(on, np.asarray(trail) * scale, True, width=max(1.0, 2.0 * scale))
-            img[on & (frame == BACKGROUND)] = COLORS["path"]
+        if trail is not None:
+            img[trail.mask & (frame == BACKGROUND)] = COLORS["path"]
         return img
 
     def _render_frame(self, f: int, running: np.ndarray, agent: np.ndarray) -> None:

@@ -21,10 +21,10 @@ never a mix.  The temporary file is created with mode ``0o666`` filtered by
 the process umask, as ``open()`` would, so every run file -- summaries,
 Q-tables, checkpoints -- gets the same permissions (0644 under the usual
 umask 022).  Q-tables, DQN checkpoints, ``summary.json``/``config.json`` and
-copied policies all go through here.  A link at the target is replaced, never written through
-(nor one at the temporary name): a run folder never writes outside itself.  :class:`LineFile` is
-the file of records: each line written whole or not at all.  :func:`check_folder_path` refuses a
-folder path that a file stands in the way of.
+copied policies all go through here (videos through :func:`atomic_path`, for a writer that takes a name).
+A link at the target is replaced, never written through (nor one at the temporary name): a run
+folder never writes outside itself.  :class:`LineFile` is the file of records: each line written
+whole or not at all.  :func:`check_folder_path` refuses a folder path that a file stands in the way of.
 """
 
 from __future__ import annotations
@@ -61,10 +61,27 @@ def atomic_open(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
         raise
 
 
-def _new_temporary(path: Path, flags: int = 0) -> tuple[Path, int]:
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A new temporary file beside ``path``, with its suffix, for a writer that takes a file name (a video
+    encoder); on a clean exit it replaces ``path``, on an exception it is removed.
+    """
+    path = Path(path)
+    tmp, fd = _new_temporary(path, suffix=path.suffix)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _new_temporary(path: Path, flags: int = 0, suffix: str = "") -> tuple[Path, int]:
     """A new file beside ``path`` to rename over it: its name and an fd open for writing (never a link's)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp{suffix}")
     with contextlib.suppress(FileNotFoundError):
         os.unlink(tmp)          # a leftover of a killed process with this pid (or a link planted there)
     return tmp, os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | flags, 0o666)     # O_EXCL: no link followed

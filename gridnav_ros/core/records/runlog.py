@@ -227,6 +227,22 @@ def check_run_dir(path: str | Path, overwrite: bool = False) -> None:
                           "choose a new folder, or overwrite it (gridnav train --overwrite)")
 
 
+def read_run_config(run_dir: str | Path) -> dict[str, Any]:
+    """A run folder's ``config.json`` (the run's settings as given): ConfigError, one line naming the folder,
+    where there is none or it is not a JSON mapping.
+    """
+    path = Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise ConfigError(f"{run_dir}: no config.json there (not a gridnav run folder)")
+    try:
+        saved = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{run_dir}: config.json cannot be read: {exc}") from None
+    if not isinstance(saved, dict):
+        raise ConfigError(f"{run_dir}: config.json is not a mapping")
+    return saved
+
+
 def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
     """The records of an ``episodes.jsonl``, one at a time: a torn last line (from a crash) is skipped, any
     other line that is no JSON object is a ConfigError naming the file and the line.

@@ -59,6 +59,8 @@ from .loop import run
 #: 5 s (at 100 episodes/s of a compiled Dyna-Q run, checkpoints would cost more than learning).
 CHECKPOINT_EVERY = 10
 CHECKPOINT_MIN_S = 5.0
+#: The greedy evaluation after training is seeded the run's seed + this (``gridnav play``'s episodes too).
+EVAL_SEED = 10_000
 
 
 class _Checkpoints:
@@ -215,11 +217,11 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         summary["pg"] = dict(agent.config.to_dict(), envs=pool.num_envs)      # the environments it stepped
     if cfg.eval_episodes and agent is not None and hasattr(agent, "greedy_obs") and parts.kind != "grid":
         if parts.arena is not None:
-            ev = evaluate_arena(parts.arena, "greedy", cfg.eval_episodes, agent=agent, seed=10_000 + cfg.seed,
+            ev = evaluate_arena(parts.arena, "greedy", cfg.eval_episodes, agent=agent, seed=EVAL_SEED + cfg.seed,
                                 num_envs=cfg.num_envs)
             summary["eval"] = survival_table({"greedy": ev})[0]
         else:
-            summary["eval"] = parts.evaluate_greedy(agent, int(cfg.eval_episodes), 10_000 + cfg.seed)
+            summary["eval"] = parts.evaluate_greedy(agent, int(cfg.eval_episodes), EVAL_SEED + cfg.seed)
     if logger is not None and agent is not None:
         logger.finish_with_policy(summary, agent, policy_file_name(cfg.algo, cfg.pg), plot=cfg.plot)
     elif logger is not None:
@@ -228,4 +230,4 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     return summary, agent, records
 
 
-__all__ = ["CHECKPOINT_EVERY", "CHECKPOINT_MIN_S", "run_training"]
+__all__ = ["CHECKPOINT_EVERY", "CHECKPOINT_MIN_S", "EVAL_SEED", "run_training"]

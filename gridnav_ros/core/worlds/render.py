@@ -14,10 +14,10 @@
 
 """Images of the worlds (numpy only), and a live window for them (matplotlib).
 
-:func:`grid_image` draws a map as an ``(H, W, 3)`` uint8 image -- free cells, walls, holes, cliffs, the
-start and the goal -- with the path driven and the robot on its last cell (with its heading, for a
-skid-steer robot); :class:`GridTrail` keeps an episode's path.  They are the grid environments'
-``rgb_array`` frames and ``gridnav play``'s video frames; :func:`draw_path` also draws the arena's trail.
+:class:`GridTrail` draws an episode of a grid world as ``(H, W, 3)`` uint8 images -- free cells, walls,
+holes, cliffs, the start and the goal, the path driven so far and the robot (with its heading, for a
+skid-steer robot): the grid environments' ``rgb_array`` frames and ``gridnav play``'s video frames.  Its
+:class:`Trail` (a path drawn a segment at a time) also draws the arena agent's.
 :class:`LiveView` shows frames in a window as they come (``render_mode="human"``, ``gridnav play --render``).
 """
 
@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-from typing import Sequence
 
 import numpy as np
 
@@ -73,24 +72,26 @@ def _segment(img: np.ndarray, p, q, width: float, color) -> None:
     img[r0:r1, c0:c1][(xx + 0.5 - x0 - t * dx) ** 2 + (yy + 0.5 - y0 - t * dy) ** 2 <= r * r] = color
 
 
-def draw_path(img: np.ndarray, points: Sequence, color, width: float = 1.0, max_jump: float | None = None) -> None:
-    """Draw the polyline through ``points`` (``(x, y)`` pixels) into ``img``; a step longer than ``max_jump``
-    (a wrap across the map, a cliff's return to the start) is left out.
+class Trail:
+    """A path drawn as it grows: :attr:`mask` marks the pixels of its polyline (``width`` wide), one segment
+    for each point :meth:`add` gets (``(x, y)`` pixels); a step longer than ``max_jump`` (a wrap across the
+    map, a cliff's return to the start) is left out.
     """
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    for p, q in zip(pts[:-1], pts[1:]):
-        if max_jump is None or math.dist(p, q) <= max_jump:
-            _segment(img, p, q, width, color)
+
+    def __init__(self, shape: tuple[int, int], width: float = 1.0, max_jump: float | None = None) -> None:
+        self.mask = np.zeros(shape[:2], dtype=bool)
+        self.width, self.max_jump = float(width), max_jump
+        self.last: tuple[float, float] | None = None
+
+    def add(self, point) -> None:
+        point = (float(point[0]), float(point[1]))
+        if self.last is not None and (self.max_jump is None or math.dist(self.last, point) <= self.max_jump):
+            _segment(self.mask, self.last, point, self.width, True)
+        self.last = point
 
 
-def grid_image(grid: GridMap, path: Sequence[tuple[int, int]] = (), heading: float | None = None,
-               cell_px: int | None = None) -> np.ndarray:
-    """``grid`` as an ``(H, W, 3)`` uint8 image, ``cell_px`` pixels a cell (default :func:`cell_pixels`).
-
-    ``path``: the cells ``(row, col)`` driven, the robot on the last one; ``heading``: the robot's heading
-    (radians, counter-clockwise from east: the skid-steer robot's), drawn as a line from its centre.
-    """
-    px = int(cell_px or cell_pixels(grid.shape))
+def _map(grid: GridMap, px: int) -> np.ndarray:
+    """The map alone: cells by their kind, the start and the goal, grid lines between cells of 8 px or more."""
     cells = _CELLS[grid.cells]
     cells[grid.start] = COLORS["start"]
     cells[grid.goal] = COLORS["goal"]
@@ -98,41 +99,59 @@ def grid_image(grid: GridMap, path: Sequence[tuple[int, int]] = (), heading: flo
     if px >= 8:
         img[::px, :] = COLORS["lines"]
         img[:, ::px] = COLORS["lines"]
-    if not path:
-        return img
-    centres = [((c + 0.5) * px, (r + 0.5) * px) for r, c in path]
-    draw_path(img, centres, COLORS["path"], width=max(1.0, px / 6), max_jump=1.5 * px)
-    x, y = centres[-1]
+    return img
+
+
+def _centre(cell: tuple[int, int], px: int) -> tuple[float, float]:
+    return (cell[1] + 0.5) * px, (cell[0] + 0.5) * px
+
+
+def _path_trail(shape, px: int) -> Trail:
+    """The path through cell centres: a sixth of a cell wide, no line across a jump (a wrap, a cliff)."""
+    return Trail(shape, width=max(1.0, px / 6), max_jump=1.5 * px)
+
+
+def _robot(img: np.ndarray, cell: tuple[int, int], heading: float | None, px: int) -> None:
+    """The robot on ``cell`` (a disc), with a line towards ``heading`` (radians, counter-clockwise from east)."""
+    x, y = _centre(cell, px)
     _disc(img, x, y, max(0.5, 0.35 * px), COLORS["robot"])
     if heading is not None:
         tip = (x + 0.45 * px * math.cos(heading), y - 0.45 * px * math.sin(heading))
         _segment(img, (x, y), tip, max(1.0, px / 8), COLORS["heading"])
-    return img
 
 
 class GridTrail:
     """One episode of a grid ``world`` as images: :meth:`begin` after its reset, :meth:`add` after each step,
-    :meth:`image` the map with the path so far and the robot (and its heading, in a kinematic world).
+    :meth:`image` the map with the path so far and the robot (and its heading, in a kinematic world), at
+    :func:`cell_pixels` pixels a cell.
     """
 
     def __init__(self, world) -> None:
         self.world = world
+        self.px = cell_pixels(world.grid.shape)
+        self.map = _map(world.grid, self.px)
         self.path: list[tuple[int, int]] = []
+        self.trail = _path_trail(self.map.shape, self.px)
 
     def _cell(self) -> tuple[int, int]:
         r, c = self.world.cell_of(self.world.state)
         return int(r), int(c)
 
     def begin(self) -> None:
-        self.path = [self._cell()]
+        self.path, self.trail = [], _path_trail(self.map.shape, self.px)
+        self.add()
 
     def add(self) -> None:
         self.path.append(self._cell())
+        self.trail.add(_centre(self.path[-1], self.px))
 
     def image(self) -> np.ndarray:
         w = self.world
+        img = self.map.copy()
+        img[self.trail.mask] = COLORS["path"]
         heading = bin_heading(w.heading_of(w.state), w.heading_bins) if hasattr(w, "heading_of") else None
-        return grid_image(w.grid, self.path or [self._cell()], heading)
+        _robot(img, self.path[-1] if self.path else self._cell(), heading, self.px)
+        return img
 
 
 class LiveView:
@@ -144,16 +163,16 @@ class LiveView:
 
     def __init__(self, title: str = "gridnav", fps: float = 4.0) -> None:
         if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise ConfigError("render_mode 'human' opens a window and this machine has no display (DISPLAY is not "
-                              "set): use rgb_array frames (gridnav play --video FILE.gif)")
+            raise ConfigError("render_mode 'human' (gridnav play --render) opens a window and this machine has no "
+                              "display (DISPLAY is not set): use rgb_array frames (gridnav play --video FILE.gif)")
         import matplotlib.pyplot as plt
         from matplotlib.backends import BackendFilter, backend_registry
 
         backend = plt.get_backend()
         if backend.lower() in backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE):
-            raise ConfigError(f"render_mode 'human' opens a window and matplotlib's backend here is {backend!r}, "
-                              "which opens none (set MPLBACKEND=TkAgg or QtAgg), or use rgb_array frames "
-                              "(gridnav play --video FILE.gif)")
+            raise ConfigError(f"render_mode 'human' (gridnav play --render) opens a window and matplotlib's backend "
+                              f"here is {backend!r}, which opens none: set MPLBACKEND=TkAgg (or QtAgg), or use "
+                              "rgb_array frames (gridnav play --video FILE.gif)")
         self.plt, self.pause = plt, 1.0 / float(fps)
         self.fig, self.ax = plt.subplots(num=title)
         self.ax.set_axis_off()
@@ -170,4 +189,4 @@ class LiveView:
         self.plt.close(self.fig)
 
 
-__all__ = ["COLORS", "GridTrail", "LiveView", "cell_pixels", "draw_path", "grid_image"]
+__all__ = ["COLORS", "GridTrail", "LiveView", "Trail", "cell_pixels"]
