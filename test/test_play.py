@@ -48,8 +48,7 @@ def _files(folder):
 def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("runs")
     _train(root / "g4", "--world", "grid4", "--algo", "dyna_q", "--planning-steps", "10", "--episodes", "40")
-    _train(root / "ssmr", "--world", "grid4", "--robot", "ssmr", "--algo", "dyna_q", "--planning-steps", "10",
-           "--episodes", "30")
+    _train(root / "ssmr", "--world", "grid4", "--robot", "ssmr", "--algo", "q_learning", "--episodes", "100")
     return root
 
 
@@ -90,12 +89,12 @@ def test_the_gif_has_a_frame_after_each_reset_and_step_and_the_same_bytes_for_th
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "b.gif"]       # no temporary file left
 
 
-def test_a_skid_steer_run_plays_with_its_heading_and_an_mp4_has_every_frame(runs, capsys, tmp_path):
+def test_a_skid_steer_run_plays_its_greedy_path_and_an_mp4_has_every_frame(runs, capsys, tmp_path):
     iio2 = pytest.importorskip("imageio.v2")
     pytest.importorskip("imageio_ffmpeg")
     summary = _summary(runs / "ssmr")
     result = _play(capsys, runs / "ssmr", "--episodes", "1", "--video", tmp_path / "s.mp4")
-    assert result["episodes"][0]["steps"] == summary["greedy_steps"]
+    assert result["episodes"][0]["steps"] == summary["greedy_steps"] and result["success_rate"] == 1.0
     assert result["mean_optimal_steps"] == summary["optimal_steps"]
     reader = iio2.get_reader(tmp_path / "s.mp4")
     assert reader.count_frames() == result["episodes"][0]["steps"] + 1 == result["video"]["frames"]
