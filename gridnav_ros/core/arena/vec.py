@@ -40,6 +40,7 @@ import numpy as np
 from ..base.cbuild import Kernel
 from ..base.cbuild import address as _ptr
 from ..base.errors import ConfigError, check_memory
+from ..worlds.render import COLORS, Trail
 from .config import ACTION_DIRECTIONS, N_ACTIONS, WAVE, ArenaConfig, remaining_time, survival_reward
 
 BACKGROUND, OBSTACLE, AGENT = 128, 0, 255       # the pixel frames' grey levels (seed 004)
@@ -682,6 +683,25 @@ class VecArena:
         img = np.full((n, size, size), BACKGROUND, dtype=np.uint8)
         if n:
             self._paint(img.reshape(-1), np.arange(n) * (size * size), idx, self.agent[idx].T, size)
+        return img
+
+    def trail(self, size: int | None = None) -> Trail:
+        """A :class:`~gridnav_ros.core.worlds.render.Trail` for :meth:`render_rgb` frames of ``size`` pixels."""
+        size = self.config.image_size if size is None else int(size)
+        return Trail((size, size), width=max(1.0, 2.0 * size / self.config.size))
+
+    def follow(self, trail: Trail, k: int = 0) -> None:
+        """Extend ``trail`` to arena ``k``'s agent, where it stands now."""
+        trail.add(self.agent[k] * (trail.mask.shape[0] / self.config.size))
+
+    def render_rgb(self, k: int = 0, trail: Trail | None = None) -> np.ndarray:
+        """Arena ``k``'s frame (:meth:`render`) as RGB ``(size, size, 3)`` uint8, ``trail``'s size (default
+        image_size), the trail (:meth:`follow`) drawn on the background, under the obstacles and the agent.
+        """
+        frame = self.render([k], None if trail is None else trail.mask.shape[0])[0]
+        img = np.repeat(frame[:, :, None], 3, axis=2)
+        if trail is not None:
+            img[trail.mask & (frame == BACKGROUND)] = COLORS["path"]
         return img
 
     def _render_frame(self, f: int, running: np.ndarray, agent: np.ndarray) -> None:
