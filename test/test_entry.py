@@ -39,8 +39,11 @@ class HoldImport:
     def find_spec(self, name, path=None, target=None):
         if name == os.environ["GRIDNAV_TEST_HOLD"]:
             sys.meta_path.remove(self)
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})      # so that none is lost
             open(os.path.join(os.environ["GRIDNAV_TEST_HELD"], str(os.getpid())), "w").close()
-            signal.pause()              # until SIGINT: KeyboardInterrupt, inside this import
+            signal.sigwait({signal.SIGINT})     # the test's SIGINT, however soon it comes (pause() could miss it)
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+            signal.raise_signal(signal.SIGINT)  # Python's own handler: KeyboardInterrupt, inside this import
         return None
 
 sys.meta_path.insert(0, HoldImport())
