@@ -159,29 +159,42 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 class Progress:
-    """A one-line progress bar on stderr (a line every 10 % when stderr is not a terminal)."""
+    """A one-line progress bar on stderr (a line every 10 % when stderr is not a terminal); with a step budget
+    ``timesteps`` it runs to whichever bound is nearer (the records' ``timesteps``: the run's steps so far).
+    """
 
-    def __init__(self, total: int, enabled: bool = True, stream=sys.stderr) -> None:
-        self.total, self.enabled, self.stream = total, enabled, stream
+    def __init__(self, total: int, enabled: bool = True, stream=sys.stderr, timesteps: int | None = None) -> None:
+        self.total, self.enabled, self.stream, self.timesteps = total, enabled, stream, timesteps
         self.tty = stream.isatty()
         self.every = max(1, total // 10)
+        self.open = False           # a terminal's bar line not ended yet
 
     def __call__(self, rec: dict[str, Any]) -> None:
         if not self.enabled:
             return
         n = rec["episode"]
-        done = n / self.total
-        bar = "#" * int(24 * done) + "." * (24 - int(24 * done))
+        done, budget = n / self.total, ""
+        if self.timesteps:
+            done, budget = max(done, rec["timesteps"] / self.timesteps), f" ({rec['timesteps']}/{self.timesteps} " \
+                "timesteps)"
+        bar = "#" * int(24 * min(1.0, done)) + "." * (24 - int(24 * min(1.0, done)))
         conv = rec.get("convergence_episode")
-        line = (f"[{bar}] {n}/{self.total}  steps {rec['steps']:>4}  return {rec['return']:9.2f}  "
+        line = (f"[{bar}] {n}/{self.total}{budget}  steps {rec['steps']:>4}  return {rec['return']:9.2f}  "
                 f"ε {rec['epsilon']:.3f}  success {rec['success_rate']:.0%}  "
                 f"converged {'@' + str(conv) if conv else '-'}")
         if self.tty:
-            self.stream.write("\r" + line + ("\n" if n == self.total else ""))
+            self.open = n != self.total
+            self.stream.write("\r" + line + ("" if self.open else "\n"))
             self.stream.flush()
         elif n % self.every == 0 or n == self.total:
             self.stream.write(line + "\n")
             self.stream.flush()
+
+    def close(self) -> None:
+        """End the bar's line where the run stopped before its last episode (a step budget)."""
+        if self.open:
+            self.stream.write("\n")
+            self.open = False
 
 
 def format_summary(s: dict[str, Any]) -> str:
@@ -206,6 +219,8 @@ def format_summary(s: dict[str, Any]) -> str:
         ("training time [s]", fmt(s["wall_time_s"])),
         ("time to converge [s]", fmt(s["time_to_converge_s"])),
     ]
+    if s.get("stopped_by"):
+        rows.insert(2, ("ended by", f"{s['stopped_by']} ({s['total_steps']} steps)"))
     if s.get("run_dir"):
         rows.append(("run folder", s["run_dir"]))
     width = max(len(r[0]) for r in rows)
@@ -214,11 +229,13 @@ def format_summary(s: dict[str, Any]) -> str:
 
 #: Settings that change only what a run writes, not what it learns: a resumed run may change them.
 _OUTPUT_ONLY = ("tensorboard", "plot", "save_replay")
+#: Where a run ends: a resumed run may go further.
+_BOUNDS = ("episodes", "total_timesteps")
 
 
 def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):
-    """The config of the run in ``run_dir`` (its config.json); only the episode count (and what the run writes,
-    :data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
+    """The config of the run in ``run_dir`` (its config.json); only where it ends (:data:`_BOUNDS`) and what the
+    run writes (:data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
     """
     from .core.records.runlog import read_run_config
     from .core.training.config import make_config
@@ -227,11 +244,12 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
         saved = read_run_config(run_dir)
     except ConfigError as exc:
         raise ConfigError(f"--resume {exc}") from None
-    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir") + _OUTPUT_ONLY)
+    changed = sorted(k for k in overrides if k not in _BOUNDS + ("run_dir",) + _OUTPUT_ONLY)
     if changed or args.config:
         what = ", ".join(changed + (["--config"] if args.config else []))
-        raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
-    saved.update({k: v for k, v in overrides.items() if k in ("episodes",) + _OUTPUT_ONLY})
+        raise ConfigError("--resume continues the run as it was configured; only --episodes and --total-timesteps "
+                          f"may change (not {what})")
+    saved.update({k: v for k, v in overrides.items() if k in _BOUNDS + _OUTPUT_ONLY})
     saved["run_dir"] = str(run_dir)
     return make_config(saved)
 
@@ -256,14 +274,17 @@ def cmd_train(args: argparse.Namespace) -> int:
         from .core.records.tensorboard import check_tensorboard_dir
 
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
-    progress = Progress(cfg.episodes, enabled=not args.no_progress)
+    progress = Progress(cfg.episodes, enabled=not args.no_progress, timesteps=cfg.total_timesteps)
     from .core.training.arena import format_arena_summary, is_arena
     from .core.training.session import CHECKPOINT_EVERY, CHECKPOINT_MIN_S
 
     every = CHECKPOINT_EVERY if args.checkpoint_every is None else args.checkpoint_every
     min_s = CHECKPOINT_MIN_S if args.checkpoint_every is None else 0.0     # a given N: exactly every N
-    summary, _, _ = run_training(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
-                                 checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
+    try:
+        summary, _, _ = run_training(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
+                                     checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
+    finally:
+        progress.close()
     table = format_arena_summary if is_arena(cfg.world) else format_summary
     if args.json:
         from .core.records.runlog import dumps

@@ -143,7 +143,7 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     assert summary["resumed_from"] % 50 == 0 and before - 50 <= summary["resumed_from"] <= before
     bad = subprocess.run([sys.executable, "-m", "gridnav_ros", "train", "--resume", str(out), "--alpha", "0.5"],
                          capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and "only --episodes may change (not alpha)" in bad.stderr
+    assert bad.returncode == 2 and "only --episodes and --total-timesteps may change (not alpha)" in bad.stderr
 
 
 def _tensors(path):

@@ -160,6 +160,8 @@ def format_arena_summary(s: dict[str, Any]) -> str:
              f"{s['final_mean_steps'] if s['final_mean_steps'] is None else round(s['final_mean_steps'], 1)} / "
              f"{s['max_steps']} (cap {s['step_cap']})"),
             ("reached the cap", f"{s['success_rate']:.1%}")]
+    if s.get("stopped_by"):
+        rows.insert(2, ("ended by", f"{s['stopped_by']} ({s['total_steps']} steps)"))
     if ev:
         rows.append((f"greedy evaluation ({ev['episodes']} episodes)",
                      f"mean {ev['mean_steps']:.1f}, min {ev['min_steps']}, max {ev['max_steps']}"))

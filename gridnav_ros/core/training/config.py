@@ -119,6 +119,10 @@ class TrainConfig:
     algo: str = setting("dyna_q", "str", "the learning algorithm", choices=ALGORITHMS, aliases=("algorithm",),
                         noun="algorithm", group="agent")
     episodes: int = setting(1000, "int", "episodes to train", group="agent")
+    total_timesteps: int | None = setting(None, "int", "also stop after N env steps, of all the environments "
+                                          "together (SB3's total_timesteps), whichever comes first; a tabular agent "
+                                          "in one world ends the episode that crosses N", unset="no step budget",
+                                          group="agent", metavar="N")
     seed: int = setting(1, "int", "seed of the world and the agent", group="agent")
     alpha: float = setting(0.8, "float", "tabular learning rate, (0, 1]", group="agent")
     gamma: float | None = setting(None, "float", "discount factor, [0, 1]", group="agent",
@@ -173,6 +177,8 @@ class TrainConfig:
         for name in ("episodes", "window"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name}={getattr(self, name)!r} must be at least 1")
+        if self.total_timesteps is not None and self.total_timesteps < 1:
+            raise ConfigError(f"total_timesteps={self.total_timesteps!r} must be at least 1")
         if self.planning_steps < 0:
             raise ConfigError(f"planning_steps={self.planning_steps!r} must not be negative")
         if self.planning_steps > MAX_PLANNING_STEPS:

@@ -25,8 +25,10 @@ stages::
     learner.restart(ended, episode numbers)                 # their next episodes begin
 
 Episodes are numbered in the order they end.  The run stops when ``episodes`` have ended (the
-episodes still running then are dropped), after ``steps`` environment steps, or when ``stop()``
-says so after a step.  In a pool of one, the run's last episode is not followed by a reset (as
+episodes still running then are dropped), after ``steps`` environment steps (of the K together), or
+when ``stop()`` says so after a step.  A tabular agent in one world (the compiled path plays whole
+episodes; its Python path does the same, so the result does not depend on a compiler) ends the episode
+that crosses ``steps``.  In a pool of one, the run's last episode is not followed by a reset (as
 the compiled path, and a run resumed from its checkpoint, expect: its next episode has not begun).
 An episode's ``wall_time_s`` is the time since the previous episode ended (evaluation excluded),
 so the records' times add up to the run's training time whatever K is.
@@ -124,7 +126,7 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
     if kernel:
         compiled = _compiled(pool, learner)
         if compiled is not None and episodes is not None:
-            return _run_compiled(compiled, pool, learner, episodes, stop, callback, start_episode, scorer)
+            return _run_compiled(compiled, pool, learner, episodes, steps, stop, callback, start_episode, scorer)
     K = pool.num_envs
     tally = EpisodeTally(K, pool.survival)
     obs, info = pool.reset()
@@ -135,10 +137,11 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
     done = taken = 0
     last = time.perf_counter()
     upcoming = np.zeros(K, dtype=np.int64)
-    last_one = K == 1 and episodes is not None     # one env: its episode that ends the run is not followed
+    whole = steps is not None and _whole_episodes(pool, learner)
+    last_one = K == 1 and (episodes is not None or whole)   # one env: its episode that ends the run is not followed
     while True:
         actions = learner.act()
-        final_step = last_one and done + 1 >= episodes
+        final_step = last_one and (episodes is not None and done + 1 >= episodes or whole and taken + 1 >= steps)
         obs, rewards, terminated, truncated, info = pool.step(actions, autoreset=not final_step)
         learner.feedback(obs, info["final_obs"], rewards, terminated, truncated)
         tally.add(rewards, info["event"])
@@ -156,37 +159,40 @@ def run(pool, learner, *, episodes: int | None = None, steps: int | None = None,
                 if callback is not None:
                     callback(rec)
                 now = last = time.perf_counter()
-                if episodes is not None and done >= episodes:
+                if episodes is not None and done >= episodes or final_step:
                     learner.finish(start_episode + done)
                     return done
                 tally.begin(k, info["start"][k])
                 upcoming[k] = begun
                 begun += 1
             learner.restart(terminated | truncated, upcoming)
-        if steps is not None and taken >= steps or stop is not None and stop():
+        if steps is not None and taken >= steps and not whole or stop is not None and stop():
             learner.finish(start_episode + done)
             return done
 
 
+def _whole_episodes(pool, learner) -> bool:
+    """Whether a step budget ends at the end of the episode that crosses it: a tabular agent in one world."""
+    return isinstance(pool, WorldPool) and pool.num_envs == 1 and type(getattr(learner, "agent", None)) is TabularAgent
+
+
 def _compiled(pool, learner):
     """The compiled episode runner for this pool and learner, or None where only the Python path runs."""
-    agent = getattr(learner, "agent", None)
-    if not isinstance(pool, WorldPool) or pool.num_envs != 1 or type(agent) is not TabularAgent \
-            or not getattr(learner, "learn", False):
+    if not _whole_episodes(pool, learner) or not getattr(learner, "learn", False):
         return None
     from ..agents import tabular_kernel as tk
 
-    world = pool.world
+    world, agent = pool.world, learner.agent
     if not tk.supports(world, agent):
         return None
     return tk.CompiledEpisodes(world, agent)
 
 
-def _run_compiled(runner, pool, learner, episodes, stop, callback, start_episode, scorer) -> int:
+def _run_compiled(runner, pool, learner, episodes, steps, stop, callback, start_episode, scorer) -> int:
     from ..agents import tabular_kernel as tk
 
     world, agent = runner.world, runner.agent
-    score = None
+    score, taken = None, 0
     if scorer is not None:
         score = tk.KernelScorer(scorer).score if tk.KernelScorer.usable(scorer) else scorer.score
     for done in range(1, episodes + 1):
@@ -196,7 +202,8 @@ def _run_compiled(runner, pool, learner, episodes, stop, callback, start_episode
             _score(rec, scorer, agent, score)
         if callback is not None:
             callback(rec)
-        if stop is not None and stop():
+        taken += rec.steps
+        if stop is not None and stop() or steps is not None and taken >= steps:
             return done
     return episodes
 

@@ -112,8 +112,9 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     ``actor_critic.npz`` or ``policy.pt``) and the checkpoints; an existing run there is refused
     unless ``overwrite``.  ``on_episode`` gets each record as a dict (with the moving-window
     figures).  ``resume`` continues the run in ``cfg.run_dir`` from its checkpoint (``--episodes``
-    may have grown); the summary says ``resumed_from``.  ``keep_records=False`` returns no records
-    (memory stays flat over any number of episodes).
+    may have grown); the summary says ``resumed_from``.  With ``cfg.total_timesteps`` its ``stopped_by``
+    says which bound ended the run.  ``keep_records=False`` returns no records (memory stays flat over any
+    number of episodes).
     """
     from .arena import SurvivalTally, evaluate_arena, survival_table
 
@@ -145,6 +146,9 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         if done >= cfg.episodes:
             raise ConfigError(f"the run in {str(run_dir)!r} has done {done} of {cfg.episodes} episodes already: "
                               "nothing to resume (give more --episodes)")
+        if cfg.total_timesteps is not None and stats.total_steps >= cfg.total_timesteps:
+            raise ConfigError(f"the run in {str(run_dir)!r} has taken {stats.total_steps} of {cfg.total_timesteps} "
+                              "steps already: nothing to resume (give more --total-timesteps)")
         if survival is not None:
             for r in kept():
                 survival.add(int(r["steps"]))
@@ -182,12 +186,16 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
                 if checkpoint_min_s > 0:    # a paced cadence: writing (a big replay) takes at most a tenth
                     gap[0] = max(checkpoint_min_s, 10.0 * (last_checkpoint[0] - began))
         if on_episode is not None:
-            on_episode(d)
+            on_episode(d if cfg.total_timesteps is None else {**d, "timesteps": stats.total_steps})
 
-    steps = None
+    steps = limit = None
     total = getattr(getattr(agent, "config", None), "total_steps", None)
     if total is not None and hasattr(agent, "observe_batch"):
-        steps = max(0, int(total) - int(agent.steps))
+        steps, limit = max(0, int(total) - int(agent.steps)), "pg total_steps"
+    if cfg.total_timesteps is not None:         # the steps of the episodes kept count (a resumed run's)
+        budget = cfg.total_timesteps - stats.total_steps
+        if steps is None or budget <= steps:
+            steps, limit = budget, "total_timesteps"
     t0 = time.perf_counter()
     try:
         if steps != 0:
@@ -211,6 +219,8 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         summary["arena"] = parts.arena.to_dict()
     if resume:
         summary["resumed_from"] = done
+    if cfg.total_timesteps is not None:
+        summary["stopped_by"] = "episodes" if stats.episodes >= cfg.episodes else limit
     if agent is not None and hasattr(agent, "stats"):
         summary.update(agent.stats())
     if agent is not None and hasattr(agent, "observe_batch"):
