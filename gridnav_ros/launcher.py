@@ -22,8 +22,9 @@ The stand-in for ``ros2 launch gridnav_ros train.launch.py`` where the
 
 It checks the parameters file against every node's declared parameters (a bad
 value or an unknown key: one line, exit 2), writes the merged file to a
-temporary folder, leases a free ROS_DOMAIN_ID (``--domain-id`` to choose one)
-with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, starts the three nodes
+temporary folder, leases a ROS_DOMAIN_ID (``--domain-id``, else an exported
+``ROS_DOMAIN_ID`` unless another gridnav run holds it, else a free one) with
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, starts the three nodes
 (``sys.executable -m gridnav_ros.entry <node>``), prints each /episode_stats
 JSON line as the trainer reports it, and when the trainer exits stops the
 other two with SIGINT and exits with the trainer's status.  A node that dies
@@ -88,7 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--use-sim-time", choices=("true", "false"),
                    help="agent_node follows sim_node's /clock (default: the file's, else true, "
                         "as in train.launch.py)")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: a free one)")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default: the exported ROS_DOMAIN_ID, refused "
+                                                 "while another gridnav run holds it; else a free one)")
     p.add_argument("--quiet", action="store_true", help="nodes log warnings and errors only")
     p.add_argument("--timeout", type=float, default=0.0,
                    help="stop everything and exit 1 after this many seconds (default: no limit)")
@@ -430,12 +432,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             rviz = rviz_command(args.rviz, bool(sim_time))
         from .nodes.domain import lease_domain
 
-        lease = lease_domain(args.domain_id)
+        lease = lease_domain(args.domain_id, exported=os.environ.get("ROS_DOMAIN_ID", "").strip())
     except ConfigError as exc:
         print(f"gridnav_launch: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    print(f"gridnav_launch: {config} -> run folder {run_dir} (ROS_DOMAIN_ID={lease.domain_id})",
-          file=sys.stderr, flush=True)
+    domain = f"ROS_DOMAIN_ID={lease.domain_id}"
+    print(f"gridnav_launch: {config} -> run folder {run_dir} ({domain}; listen in from another shell: {domain} "
+          "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ros2 topic echo /episode_stats)", file=sys.stderr, flush=True)
     env = lease.env()
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
@@ -448,7 +451,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"gridnav_launch: recording a bag into {bag}", file=sys.stderr, flush=True)
         status = run_stack(params_file, env, quiet=args.quiet, timeout=args.timeout, recorder=recorder, rviz=rviz,
                            pass_fds=lease.pass_fds)
-    print(f"gridnav_launch: finished with status {status}; run folder {run_dir}", file=sys.stderr, flush=True)
+    print(f"gridnav_launch: finished with status {status}; run folder {run_dir}; {domain}", file=sys.stderr,
+          flush=True)
     if bag is not None:
         from .bag import is_bag
 

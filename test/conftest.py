@@ -14,6 +14,10 @@
 
 """Shared test set-up: DDS traffic stays on loopback, each pytest run gets its own domain.
 
+The domain is leased (:func:`gridnav_ros.nodes.domain.lease_domain`) and held while pytest runs, so
+no other run is given it; a ``gridnav_launch`` a test starts without ``--domain-id`` uses it (the
+lease is its ancestor's), and tests that need a domain of their own lease one.
+
 No node process outlives its test: one left running (a test that failed before
 stopping it) would hold a domain the next test leases, and talk to it.
 """
@@ -29,7 +33,11 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+if not os.environ.get("ROS_DOMAIN_ID", "").strip():
+    from gridnav_ros.nodes.domain import lease_domain
+
+    _DOMAIN = lease_domain()            # held until pytest exits
+    os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN.domain_id)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 

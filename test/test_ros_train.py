@@ -79,6 +79,28 @@ def test_launcher_reproduces_headless_frozenlake(tmp_path):
     assert not (tmp_path / "runs").exists()          # the launcher gives the agent the run folder
 
 
+def test_gridnav_launch_runs_in_the_exported_domain(tmp_path):
+    """Without --domain-id the run is in the exported ROS_DOMAIN_ID (as ros2 launch's would be; leased here by
+    this test, its parent), so a listener there hears /episode_stats; the id and how to listen in are printed.
+    """
+    with lease_domain() as lease:
+        probe = Probe(lease.domain_id)
+        stats = probe.subscribe(String, "/episode_stats", qos.STATS)
+        proc = NodeProcess([sys.executable, "-m", "gridnav_ros.launcher", "--world", "grid4", "--episodes", "5",
+                            "--out", str(tmp_path / "run"), "--set", "trainer_node.plot=false", "--quiet",
+                            "--timeout", "120"], node_env(lease), cwd=tmp_path)
+        try:
+            probe.wait_for(lambda: len(stats) >= 5, "five /episode_stats messages in the exported domain", 180)
+            assert proc.wait(180) == 0, proc.stderr[-3000:]
+        finally:
+            proc.stop()
+            probe.close()
+    domain = f"ROS_DOMAIN_ID={lease.domain_id}"
+    assert f"({domain}; listen in from another shell: {domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ros2 topic " \
+           "echo /episode_stats)" in proc.stderr
+    assert f"finished with status 0; run folder {tmp_path / 'run'}; {domain}\n" in proc.stderr
+
+
 def test_stats_topic_and_trainer_files(tmp_path):
     """Nodes started by hand: /episode_stats on the wire, the policy ending up in the trainer's run folder."""
     run = tmp_path / "run"

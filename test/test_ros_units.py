@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -322,6 +323,48 @@ def test_a_process_left_running_keeps_its_domain_leased():
     fd = _try_lock(lease.domain_id)                         # free once the child is gone
     assert fd is not None
     os.close(fd)
+
+
+HOLDER = ("import sys; from gridnav_ros.nodes.domain import lease_domain; lease = lease_domain(); "
+          "print(lease.domain_id, flush=True); sys.stdin.read()")
+
+
+def test_an_exported_domain_id_is_used_unless_another_run_holds_it(monkeypatch, capsys):
+    """As ros2 launch would: the exported ROS_DOMAIN_ID, refused in one line while another gridnav run holds it;
+    --domain-id wins over it; a lease an ancestor holds (a test harness's) is held for its child.
+    """
+    import subprocess
+    import sys
+
+    from gridnav_ros import launcher
+    from gridnav_ros.nodes.domain import _try_lock
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    with lease_domain() as mine:
+        free = mine.domain_id
+    with lease_domain(exported=str(free)) as lease:
+        assert lease.domain_id == free and _try_lock(free) is None         # held by this process now
+        child = subprocess.run([sys.executable, "-c", "from gridnav_ros.nodes.domain import lease_domain; "
+                                "print(lease_domain(exported='%d').domain_id)" % free], capture_output=True,
+                               text=True, timeout=60, env=env)
+        assert child.returncode == 0 and child.stdout.split() == [str(free)]      # its parent's lease
+        assert lease_domain(7, exported=str(free)).domain_id == 7
+    other = subprocess.Popen([sys.executable, "-c", HOLDER], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                             env=env)
+    try:
+        busy = int(other.stdout.readline())
+        with pytest.raises(ConfigError, match=f"exported ROS_DOMAIN_ID={busy} is in use by another gridnav run"):
+            lease_domain(exported=str(busy))
+        monkeypatch.setenv("ROS_DOMAIN_ID", str(busy))
+        assert launcher.main(["--world", "grid4"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"gridnav_launch: error: the exported ROS_DOMAIN_ID={busy} is in use by another gridnav run "
+                       "(unset it for a free one, or give --domain-id)"]
+    finally:
+        other.communicate(timeout=60)
+    for text, message in (("x", "ROS_DOMAIN_ID='x' is not a number"), ("300", "ROS_DOMAIN_ID=300 is outside 0..232")):
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            lease_domain(exported=text)
 
 
 @pytest.mark.parametrize("text, argv, message", [

@@ -16,7 +16,8 @@
 
 DDS has no registry of domains in use, so runs on one host coordinate through
 lock files: :func:`lease_domain` takes an exclusive ``flock`` on
-``<tmp>/gridnav_ros_domains/<id>.lock`` for the first free id, starting at an
+``<tmp>/gridnav_ros_domains/<id>.lock`` (and writes its process id there) for the
+id asked for, an exported ``ROS_DOMAIN_ID``, or the first free id, starting at an
 offset derived from the process id, and holds it until the lease is released
 (or the process exits).  The launcher, the tests and the benchmark all lease
 their domains this way, and always set ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
@@ -85,11 +86,48 @@ def _try_lock(domain_id: int) -> int | None:
     except OSError:
         os.close(fd)
         return None
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())        # the holder: see _held_for_us
     return fd
 
 
-def lease_domain(preferred: int | None = None, low: int = DOMAIN_MIN, high: int = DOMAIN_MAX) -> DomainLease:
-    """Lease ``preferred`` (if given: taken even when locked, since the user asked) or a free id."""
+def _held_for_us(domain_id: int) -> bool:
+    """Whether the lease on ``domain_id`` is held by an ancestor of this process (a test harness that leased
+    the id it exported to us), read from /proc (elsewhere: the parent only).
+    """
+    try:
+        holder = int((_lock_dir() / f"{domain_id}.lock").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return False
+    pid, seen = os.getppid(), set()
+    while pid > 1 and pid not in seen:
+        if pid == holder:
+            return True
+        seen.add(pid)
+        try:
+            pid = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            return False
+    return False
+
+
+def lease_domain(preferred: int | None = None, low: int = DOMAIN_MIN, high: int = DOMAIN_MAX,
+                 exported: str | None = None) -> DomainLease:
+    """Lease ``preferred`` (if given: taken even when locked, since the user asked), else the ``exported``
+    ROS_DOMAIN_ID (as ``ros2 launch`` would use it; refused while another gridnav run holds it), else a free id.
+    """
+    if preferred is None and exported:
+        try:
+            domain_id = int(exported)
+        except ValueError:
+            raise ConfigError(f"the exported ROS_DOMAIN_ID={exported!r} is not a number") from None
+        if not 0 <= domain_id <= 232:
+            raise ConfigError(f"the exported ROS_DOMAIN_ID={domain_id} is outside 0..232")
+        fd = _try_lock(domain_id)
+        if fd is None and not _held_for_us(domain_id):
+            raise ConfigError(f"the exported ROS_DOMAIN_ID={domain_id} is in use by another gridnav run (unset it "
+                              "for a free one, or give --domain-id)")
+        return DomainLease(domain_id, fd)
     if preferred is not None:
         if not 0 <= preferred <= 232:
             raise ConfigError(f"ROS domain id {preferred} is outside 0..232")
