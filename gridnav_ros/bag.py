@@ -45,6 +45,10 @@ DEFAULT_TOPICS = ("/episode_stats", "/odom", "/cmd_vel", "/map", "/goal_pose",
 STATS_TOPIC = "/episode_stats"
 BAG_VERSION = 9         # rosbag2's format of Jazzy and Kilted (QoS profiles as YAML lists)
 CURVE_FILE = "curves.png"
+#: The --help epilog (test/test_cli.py runs or parses each).
+EXAMPLES = ("gridnav_launch --world grid4 --episodes 20 --algo q_learning --record runs/g4-bag",
+            "gridnav bag summary runs/g4-bag",
+            "gridnav bag summary runs/g4-bag --out g4.png")
 
 
 def parse_topics(text: str) -> tuple[str, ...]:

@@ -52,6 +52,14 @@ GROUPS = {"world": "world", "arena": "arena (--world arena | arena_random: seed 
           "agent": "agent", "output": "output"}
 #: Flags that set one option of an option mapping: (flag, mapping, option).
 PRESET_FLAGS = (("--dqn-preset", "dqn", "preset"), ("--pg-preset", "pg", "preset"))
+#: The --help epilog of train and worlds (a delegated subcommand's module has its own EXAMPLES): commands that
+#: work as shown (test/test_cli.py runs them at smoke size).
+EXAMPLES = {
+    "train": ("gridnav train --world maze25 --algo dyna_q --planning-steps 100 --episodes 300 --seed 1",
+              "gridnav train --env CartPole-v1 --algo ppo --pg-preset cartpole --total-timesteps 100000",
+              "gridnav train --config config/train.yaml --episodes 200 --no-plot"),
+    "worlds": ("gridnav worlds", "gridnav train --world windy5 --algo sarsa --episodes 200"),
+}
 
 
 def _flag(name: str, info) -> list[str]:
@@ -70,11 +78,20 @@ def _preset_help(mapping: str) -> str:
     from .core.agents.dqn.presets import DQNConfig
     from .core.agents.pg.presets import PGOptions
     from .core.base.schema import settings_of
+    from .core.training.config import DEFAULT_PRESETS
 
     info = settings_of(DQNConfig if mapping == "dqn" else PGOptions)["preset"]
     what = "DQN" if mapping == "dqn" else "policy-gradient"
-    return f"{what} preset: {' | '.join(info.allowed())} (default: default; the arena worlds: arena" + \
-        (", pixels seed004)" if mapping == "dqn" else ")")
+    outside, inside, pixels = DEFAULT_PRESETS[mapping]
+    return f"{what} preset: {' | '.join(info.allowed())} (default: {outside}; the arena worlds: {inside}" + \
+        (f", pixels {pixels})" if pixels != inside else ")")
+
+
+def with_examples(p: argparse.ArgumentParser, commands: Sequence[str]) -> argparse.ArgumentParser:
+    """``p`` with ``commands`` as its --help epilog (shown as written)."""
+    p.epilog = "examples:\n" + "\n".join(f"  {c}" for c in commands)
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    return p
 
 
 def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
@@ -339,19 +356,20 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
     command = words[0] if words else None
     known = {"train", "worlds", "experiment"} | {name for name, _, _ in _DELEGATED}
-    p = sub.add_parser("train", help="train an agent headless and write a run folder")
+    p = with_examples(sub.add_parser("train", help="train an agent headless and write a run folder"),
+                      EXAMPLES["train"])
     if command not in known or command == "train":
         _train_args(p)              # the config schema is imported for train (and for help and errors)
     p.set_defaults(func=cmd_train)
-    p = sub.add_parser("worlds", help="list the built-in worlds")
+    p = with_examples(sub.add_parser("worlds", help="list the built-in worlds"), EXAMPLES["worlds"])
     p.set_defaults(func=cmd_worlds)
     try:
-        from .experiments.cli import add_arguments
+        from .experiments import cli as experiments
     except ImportError:
-        add_arguments = None
-    if add_arguments is not None:
+        experiments = None
+    if experiments is not None:
         p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
-        add_arguments(p)
+        experiments.add_arguments(with_examples(p, experiments.EXAMPLES))
         p.set_defaults(func=cmd_experiment)
     import importlib
 
@@ -360,7 +378,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         if command in known and command != name:
             continue        # not this run's subcommand: listed, not imported
         mod = importlib.import_module(module, __package__)
-        mod.add_arguments(p)
+        mod.add_arguments(with_examples(p, mod.EXAMPLES))
         p.set_defaults(func=mod.run_cli)
     return parser
 

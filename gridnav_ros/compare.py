@@ -50,6 +50,9 @@ from .core.base.errors import ConfigError
 from .core.records.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, Estimate, estimate, is_exact
 
 DEFAULT_BY = "algo"
+#: The --help epilog (test/test_cli.py runs or parses each).
+EXAMPLES = ("gridnav compare runs/sweeps/planning --by planning_steps --metric steps",
+            "gridnav compare runs/ --by algo,seed --window 20 --out runs/compare")
 DEFAULT_METRIC = "return"
 DEFAULT_WINDOW = 10
 DEFAULT_OUT = "."

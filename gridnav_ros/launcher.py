@@ -74,14 +74,18 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .core.base.algorithms import ALGORITHMS
+    from .nodes.params import sim_specs
+
+    choices = {s.name: " | ".join(s.choices) for s in sim_specs()}
     p = _Parser(prog="gridnav_launch", description=__doc__.split("\n")[0])
     p.add_argument("--config", help="ROS parameters file (default: the package's config/train.yaml)")
     p.add_argument("--world", help="built-in world or map file (all nodes)")
     p.add_argument("--episodes", type=int, help="episodes to train (agent and trainer)")
-    p.add_argument("--algo", help="q_learning | sarsa | dyna_q | dqn | random | reinforce | actor_critic | a2c | ppo")
+    p.add_argument("--algo", help=" | ".join(ALGORITHMS))
     p.add_argument("--seed", type=int)
-    p.add_argument("--robot", help="holonomic | ssmr")
-    p.add_argument("--stepping", help="lockstep | realtime")
+    p.add_argument("--robot", help=choices["robot"])
+    p.add_argument("--stepping", help=choices["stepping"])
     p.add_argument("--out", help="run folder (default: runs/<world>-<algo>-s<seed>-<time>)")
     p.add_argument("--set", action="append", default=[], metavar="[NODE.]KEY=VALUE",
                    help="one more parameter, YAML-typed; without NODE it goes to every node "

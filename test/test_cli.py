@@ -231,3 +231,48 @@ def test_worlds_lists_every_builtin(capsys):
     for name in WORLD_NAMES:
         assert name in out
     assert "\narena " in out and "\narena_random " in out        # seed 004's arenas
+
+
+def _epilogs() -> dict[str, list[str]]:
+    """Each gridnav subcommand's --help examples (its epilog's lines)."""
+    from gridnav_ros.cli import build_parser
+
+    sub = next(a for a in build_parser([])._actions if a.choices and hasattr(a, "add_parser"))
+    return {name: [line.strip() for line in (p.epilog or "").splitlines()[1:]] for name, p in sub.choices.items()}
+
+
+def _fast(words: list[str]) -> bool:
+    """Whether an example runs in seconds here (the others are parsed only: long runs, or inputs they assume)."""
+    if words[:2] == ["gridnav", "train"]:
+        import importlib.util
+
+        return "--env" not in words or all(importlib.util.find_spec(m) for m in ("torch", "gymnasium"))
+    return words[1:] in (["worlds"], ["experiment", "list"]) or words[1] == "sweep" and "--dry-run" in words
+
+
+def test_every_subcommand_ends_its_help_with_examples_that_work(tmp_path, monkeypatch, capsys):
+    """Two or three examples per subcommand; each parses with its program's parser, and the quick ones run
+    (train at smoke size) from the repository's root, as written.
+    """
+    import shlex
+
+    from gridnav_ros import launcher
+    from gridnav_ros.cli import build_parser
+
+    examples = _epilogs()
+    assert set(examples) >= {"train", "worlds", "experiment", "sweep", "compare", "bag"}
+    monkeypatch.chdir(REPO)
+    for name, lines in examples.items():
+        assert 2 <= len(lines) <= 3 and any(line.split()[1:2] == [name] for line in lines), (name, lines)
+        for n, line in enumerate(lines):
+            words = shlex.split(line)
+            if words[0] == "gridnav_launch":
+                launcher.build_parser().parse_args(words[1:])
+                continue
+            assert words[0] == "gridnav", line
+            build_parser(words[1:]).parse_args(words[1:])
+            if _fast(words):
+                smoke = ["--episodes", "3", "--total-timesteps", "300", "--eval-episodes", "2", "--no-progress",
+                         "--out", str(tmp_path / f"{name}{n}")] if words[1] == "train" else []
+                assert main(words[1:] + smoke) == 0, line
+    capsys.readouterr()

@@ -34,6 +34,10 @@ import argparse
 import time
 
 DEFAULT_OUT = "runs/experiments"
+#: The --help epilog (test/test_cli.py runs or parses each).
+EXAMPLES = ("gridnav experiment list",
+            "gridnav experiment run s003_table43 --smoke --out runs/smoke",
+            "gridnav experiment run all --exclude s004_avoidance --workers 2")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -41,6 +41,10 @@ from .engine import ENGINES, check_engine
 from .task import Interrupted, Outcome
 
 DEFAULT_OUT = "runs/sweeps"
+#: The --help epilog (test/test_cli.py runs or parses each).
+EXAMPLES = ("gridnav sweep config/sweeps/learning_rate.yaml --dry-run",
+            "gridnav sweep config/sweeps/planning_steps.yaml --workers 2 --out runs/sweeps/planning",
+            "gridnav sweep config/sweeps/random_search.yaml --engine ray --asha --grace-period 20")
 
 
 def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,10 +61,13 @@ def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the sweep's arguments to the ``sweep`` parser."""
+    from .sweep import HIGHER_IS_BETTER, LOWER_IS_BETTER, METRIC_ALIASES, Sweep
+
     parser.add_argument("space", help="the sweep file (YAML: base, space, samples, metric, mode, seed)")
     parser.add_argument("--samples", type=int, metavar="N", help="draws of the random kinds per grid point")
-    parser.add_argument("--metric", help="summary figure to rank by: convergence_episode (default), "
-                                         "mean_return, success_rate, greedy_gap, max_return, ...")
+    parser.add_argument("--metric", help=f"summary figure to rank by: {' | '.join(LOWER_IS_BETTER + HIGHER_IS_BETTER)}"
+                                         f" ({', '.join(f'{a}: {m}' for a, m in METRIC_ALIASES.items())}; default: "
+                                         f"the file's, else {Sweep.metric})")
     parser.add_argument("--mode", choices=("min", "max"), help="better is smaller or larger (default: by metric)")
     parser.add_argument("--seed", type=int, help="seed of the random draws (default: the file's, or 0)")
     parser.add_argument("--out", help=f"the sweep folder (default {DEFAULT_OUT}/<file>-<time>)")

@@ -49,6 +49,9 @@ MAX_PLANNING_STEPS = 1_000_000
 TABULAR_GAMMA = 0.9
 #: The option mappings: each is the options of a sub-config, merged key by key over the layers.
 OPTION_MAPPINGS = ("dqn", "pg", "arena")
+#: The preset a DQN or policy-gradient run starts from where none is given: outside the arena worlds, in them,
+#: and in them on pixels.
+DEFAULT_PRESETS = {"dqn": ("default", "arena", "seed004"), "pg": ("default", "arena", "arena")}
 
 
 def _world_names() -> tuple[str, ...]:
@@ -219,14 +222,15 @@ class TrainConfig:
             eps = None                  # DQN's ε is in its options; the policy agents have none
         arena = self._arena_config() if self.world in ARENA_WORLDS else None
         dqn = pg = None
+        outside, inside, pixels = DEFAULT_PRESETS["dqn" if self.algo == "dqn" else "pg"]
+        preset = outside if arena is None else pixels if arena.obs == "pixels" else inside
         if self.algo == "dqn":
-            preset = "default" if arena is None else "seed004" if arena.obs == "pixels" else "arena"
             dqn = make_dqn_config({"preset": preset, **given, **self.dqn})
         elif self.dqn:
             make_dqn_config(self.dqn)
         if self.algo in PG_ALGORITHMS:
             shared = {"gamma": given["gamma"]} if "gamma" in given else {}
-            pg = make_pg_config(self.algo, {"preset": "default" if arena is None else "arena", **shared, **self.pg})
+            pg = make_pg_config(self.algo, {"preset": preset, **shared, **self.pg})
         for name, value in (("_epsilon", eps), ("_arena", arena), ("_dqn", dqn), ("_pg", pg)):
             object.__setattr__(self, name, value)
 
