@@ -580,6 +580,30 @@ def test_cli_lists_and_runs(tmp_path, capsys):
         run_cli(_parse(["run"]))
 
 
+def test_run_name_reports_each_training_run_and_a_bar(tmp_path, capsys):
+    """One line per finished run on stderr; the bar's total is the runs of the study's last run into --out."""
+    argv = ["run", "s000_discount", "--smoke", "--out", str(tmp_path)]
+    assert run_cli(_parse(argv)) == 0
+    first = capsys.readouterr().err.splitlines()
+    runs = json.loads((tmp_path / "s000_discount" / "results.json").read_text())["runs"]
+    assert runs >= 2 and first == [line for line in first if line.startswith("s000_discount run ")]
+    assert len(first) == runs and "episodes, success " in first[0]       # no total known yet: no bar
+    assert run_cli(_parse(argv)) == 0
+    second = capsys.readouterr().err.splitlines()
+    assert [line.split(":")[0] for line in second if " run " in line] == [line.split(":")[0] for line in first]
+    assert second[-1].startswith(f"[{'#' * 24}] {runs}/{runs} runs  ")
+    assert run_cli(_parse(argv + ["--no-progress"])) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_every_study_reports_its_runs(smoke):
+    """Each study trains through train_run or report_run, so `gridnav experiment run NAME` shows its progress."""
+    out, results = smoke
+    for name, res in results.items():
+        if not res.skipped:
+            assert json.loads((out / name / "results.json").read_text())["runs"] >= 1, name
+
+
 # ------------------------------------------------------------ helpers, known answers
 
 def _run(flags, episodes=None) -> Run:

@@ -49,6 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
                         help="seeds to average over (default: each study's own)")
     parser.add_argument("--exclude", nargs="+", default=[], metavar="NAME", help="studies run all leaves out")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="run NAME: no line per finished training run on stderr, no progress bar (its total: "
+                             "the runs of the study's last run into --out)")
     from ..runmany.cli import add_engine_arguments
 
     add_engine_arguments(parser)
@@ -91,5 +94,15 @@ def run_cli(args: argparse.Namespace) -> int:
         run_all(args.out, smoke=args.smoke, seeds=args.seeds, on_result=show, engine="ray",
                 workers=args.workers, address=args.address, names=names)
         return 0
-    show(run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds))
+    from ..runmany.cli import RunsProgress
+    from .runner import expected_runs
+
+    progress = RunsProgress(expected_runs(names[0], args.out, args.smoke, args.seeds), "runs",
+                            enabled=not args.no_progress)
+    try:
+        res = run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds,
+                        on_run=lambda line: progress.show(f"{names[0]} run {progress.n + 1}: {line}"))
+    finally:
+        progress.close()
+    show(res)
     return 0

@@ -16,7 +16,8 @@
 
 A study trains one :class:`Run` per (setting, seed) with :func:`train_run`
 and turns the runs into curves (``(seeds, episodes)`` arrays) and table
-cells.  The optimum always comes from the exact model: the world's
+cells; each run that ends is told to :func:`runs_reported_to`'s listener (``gridnav experiment
+run``'s progress) by :func:`report_run`.  The optimum always comes from the exact model: the world's
 ``optimal_steps()`` (BFS over the model, :func:`~gridnav_ros.core.worlds.mdp.optimal_steps`), value iteration
 (:func:`~gridnav_ros.core.worlds.mdp.value_iteration`) and the greedy rollout of
 Q* (:func:`rollout`).
@@ -27,8 +28,9 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -62,6 +64,26 @@ def tabular_agent(world, algo: str, *, seed: int, alpha: float, gamma: float,
 
 
 # ------------------------------------------------------------------ training
+
+_listeners: list[Callable[[str], None]] = []
+
+
+@contextmanager
+def runs_reported_to(listener: Callable[[str], None]) -> Iterator[None]:
+    """While the block runs, ``listener(line)`` hears of each training run that ends (:func:`report_run`)."""
+    _listeners.append(listener)
+    try:
+        yield
+    finally:
+        _listeners.remove(listener)
+
+
+def report_run(what: str, episodes: int, elapsed_s: float, figure: str = "") -> None:
+    """One run ended: ``what`` it was (algorithm, world), its episodes, its time and a ``figure`` (success, ...)."""
+    line = f"{what}: {episodes} episodes{', ' + figure if figure else ''}  ({elapsed_s:.1f} s)"
+    for listener in list(_listeners):
+        listener(line)
+
 
 class ThesisCap:
     """Seed 003's shrinking step limit, applied between episodes.
@@ -146,6 +168,10 @@ def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None
             run.diverged_at = start_episode + len(records) + 1
     run.elapsed_s = time.perf_counter() - t0
     run.starts = [rec.start["state"] for rec in records]
+    algo = getattr(agent, "algorithm", None) or getattr(getattr(agent, "config", None), "algo", None) or \
+        type(agent).__name__.replace("Agent", "")
+    report_run(f"{algo} on {getattr(world, 'name', type(world).__name__)}", len(records), run.elapsed_s,
+               f"success {success_rate(run):.0%}" + (f", diverged at {run.diverged_at}" if run.diverged_at else ""))
     return run
 
 

@@ -23,6 +23,7 @@ from typing import Any, Callable, Sequence
 
 from ..core.base.errors import ConfigError
 from ..core.records.report import Report, fmt
+from .common import runs_reported_to
 from .study import Study, StudyContext, available, headline_of
 
 
@@ -81,9 +82,12 @@ def _context(study: Study, smoke: bool, seeds: Sequence[int] | None) -> StudyCon
     return StudyContext(bool(smoke), seeds)
 
 
-def run_study(name: str, out_dir: str | Path, smoke: bool = False,
-              seeds: Sequence[int] | None = None) -> StudyResult:
-    """Run study ``name`` (compute, then render); writes ``out_dir/name/{report.md, results.json, *.png}``."""
+def run_study(name: str, out_dir: str | Path, smoke: bool = False, seeds: Sequence[int] | None = None,
+              on_run: Callable[[str], None] | None = None) -> StudyResult:
+    """Run study ``name`` (compute, then render); writes ``out_dir/name/{report.md, results.json, *.png}``.
+
+    ``on_run(line)`` hears of each of its training runs as it ends; results.json counts them (``runs``).
+    """
     study = get_study(name)
     ctx = _context(study, smoke, seeds)
     folder = Path(out_dir) / study.name
@@ -97,15 +101,40 @@ def run_study(name: str, out_dir: str | Path, smoke: bool = False,
                 f"Regenerate with `gridnav experiment run {study.name}"
                 f"{' --smoke' if smoke else ''}`.")
     t0 = time.perf_counter()
-    computed = study.compute(ctx)
+    runs: list[str] = []
+
+    def ended(line: str) -> None:
+        runs.append(line)
+        if on_run is not None:
+            on_run(line)
+
+    with runs_reported_to(ended):
+        computed = study.compute(ctx)
     study.render(computed, report)
     elapsed = time.perf_counter() - t0
     report.text(f"Wall time: {elapsed:.1f} s.")
     headline = headline_of(computed)
     path = report.write({"study": study.name, "seed": study.seed_doc, "size": "smoke" if smoke else "full",
-                         "seeds": list(ctx.seeds), "elapsed_s": elapsed, "headline": headline})
+                         "seeds": list(ctx.seeds), "elapsed_s": elapsed, "runs": len(runs), "headline": headline})
     return StudyResult(study.name, folder, path, headline, elapsed, plots=list(report.plots),
                        computed=computed)
+
+
+def expected_runs(name: str, out_dir: str | Path, smoke: bool = False,
+                  seeds: Sequence[int] | None = None) -> int | None:
+    """How many training runs study ``name`` made the last time it ran into ``out_dir`` at this size and with these
+    seeds (its results.json), or None.
+    """
+    import json
+
+    study = get_study(name)
+    seeds = list(_context(study, smoke, seeds).seeds)
+    try:
+        data = json.loads((Path(out_dir) / study.name / "results.json").read_text())
+        same = data["size"] == ("smoke" if smoke else "full") and data["seeds"] == seeds
+        return int(data["runs"]) if same else None
+    except (OSError, ValueError, TypeError, KeyError):
+        return None
 
 
 def study_task(name: str, out_dir: str, smoke: bool = False, seeds: list[int] | None = None,

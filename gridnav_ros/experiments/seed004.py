@@ -40,6 +40,7 @@ import numpy as np
 from ..core.arena.config import ARENA_WORLDS, ArenaConfig
 from ..core.records.report import Report, fmt
 from ..core.training.arena import evaluate_arena, train_arena
+from .common import report_run
 from .study import StudyContext
 
 #: seed 004's Table 4-2 as printed (rows in its order: "trained", then "untrained")
@@ -102,7 +103,9 @@ def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, option
     agent = arena_agent(cfg, config)
     t0 = time.perf_counter()
     records = train_arena(config, agent, episodes, num_envs=num_envs, seed=seed)
-    return config, agent, np.array([r.steps for r in records]), time.perf_counter() - t0
+    steps, elapsed = np.array([r.steps for r in records]), time.perf_counter() - t0
+    report_run(f"DQN on {world}, seed {seed}", len(steps), elapsed, f"mean survival {steps.mean():.1f} steps")
+    return config, agent, steps, elapsed
 
 
 def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[str, Any]):
@@ -122,7 +125,9 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
     t0 = time.perf_counter()
     train_arena(noisy, agent, num_envs=num_envs, seed=seed, steps=transitions, keep=False,
                 callback=lambda rec: steps.append(rec.steps))
-    return config, agent, np.array(steps), time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    report_run(f"PPO on {world}, seed {seed}", len(steps), elapsed, f"mean survival {np.mean(steps):.1f} steps")
+    return config, agent, np.array(steps), elapsed
 
 
 def _track(config: ArenaConfig, agent, seed: int) -> dict[str, Any]:

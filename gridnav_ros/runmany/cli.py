@@ -84,42 +84,64 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="report to Tune every this many episodes (default 1)")
 
 
-class SweepProgress:
-    """One line per finished trial and a bar for the whole sweep, on stderr."""
+class RunsProgress:
+    """One line per finished run and a bar for all of them, on stderr (where stderr is no terminal, the bar
+    every tenth of the runs); with ``total`` None a terminal shows the count, without a bar.
+    """
+
+    def __init__(self, total: int | None, noun: str, enabled: bool = True, stream=None) -> None:
+        self.total, self.noun, self.enabled, self.stream = total, noun, enabled, stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.every = max(1, (total or 10) // 10)
+        self.n = 0
+        self.t0 = time.perf_counter()
+
+    def show(self, line: str, note: str = "") -> None:
+        """One more run finished: its ``line``, then the bar (``note`` after it)."""
+        self.n += 1
+        if not self.enabled:
+            return
+        n, total = self.n, self.total
+        frac = min(1.0, n / total) if total else 0.0
+        bar = (f"[{'#' * int(24 * frac)}{'.' * (24 - int(24 * frac))}] {n}/{total} " if total else f"{n} ") + \
+            f"{self.noun}  {time.perf_counter() - self.t0:.1f} s" + (f"  {note}" if note else "")
+        if self.tty:
+            self.stream.write("\r\033[K" + line + "\n" + bar + ("\n" if n == total else ""))
+        else:
+            self.stream.write(line + "\n")
+            if total and (n % self.every == 0 or n == total):
+                self.stream.write(bar + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End a terminal's bar line where fewer runs than ``total`` finished (or no total was known)."""
+        if self.enabled and self.tty and self.n and self.n != self.total:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class SweepProgress(RunsProgress):
+    """A sweep's :class:`RunsProgress`: its trials, each line with its values and metric, the bar with the best."""
 
     def __init__(self, sweep, total: int, enabled: bool = True, stream=None) -> None:
-        stream = stream or sys.stderr
-        self.sweep, self.total, self.enabled, self.stream = sweep, total, enabled, stream
-        self.tty = stream.isatty()
-        self.every = max(1, total // 10)
+        super().__init__(total, "trials", enabled, stream)
+        self.sweep = sweep
         self.done: list[Outcome] = []
-        self.t0 = time.perf_counter()
 
     def __call__(self, o: Outcome) -> None:
         from .sweep import describe, metric_of, ranked, ranking_metric
 
         self.done.append(o)
         if not self.enabled:
-            return
-        n = len(self.done)
+            return self.show("")                # counted
         value = metric_of(o, self.sweep.metric)
         what = o.error.splitlines()[0] if o.status == "error" else \
             f"{self.sweep.metric} {'-' if value is None else f'{value:.4g}'}"
-        line = f"{o.key} {o.status:<7} {describe(self.sweep.trials[o.index])}  {what}  ({o.elapsed_s:.1f} s)"
         best = ranked(self.done, self.sweep.metric, self.sweep.mode)[0]
         by = ranking_metric(self.done, self.sweep.metric)
         bv = metric_of(best, by)
-        frac = n / self.total
-        bar = (f"[{'#' * int(24 * frac)}{'.' * (24 - int(24 * frac))}] {n}/{self.total} trials  "
-               f"{time.perf_counter() - self.t0:.1f} s  best {by} "
-               f"{'-' if bv is None else f'{bv:.4g}'} ({best.key})")
-        if self.tty:
-            self.stream.write("\r\033[K" + line + "\n" + bar + ("\n" if n == self.total else ""))
-        else:
-            self.stream.write(line + "\n")
-            if n % self.every == 0 or n == self.total:
-                self.stream.write(bar + "\n")
-        self.stream.flush()
+        self.show(f"{o.key} {o.status:<7} {describe(self.sweep.trials[o.index])}  {what}  ({o.elapsed_s:.1f} s)",
+                  f"best {by} {'-' if bv is None else f'{bv:.4g}'} ({best.key})")
 
 
 def _sweep_dir(args: argparse.Namespace) -> Path:

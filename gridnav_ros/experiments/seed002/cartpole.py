@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...core.records.report import Report, fmt, mean_or_none
-from ..common import window_mean
+from ..common import report_run, window_mean
 from ..study import StudyContext
 
 SEED_DQN = dict(hidden=[32, 32], activation="elu", lr=1e-3, gamma=0.95, loss="mse", grad_clip=0.0,
@@ -67,7 +67,9 @@ def dqn_returns(options: dict, episodes: int, seed: int, max_steps: int):
     agent = vector_dqn_agent(make_config(options), world, seed=seed)
     t0 = time.perf_counter()
     returns = [rec.return_ for rec in train(world, agent, episodes)]
-    return np.array(returns), time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    report_run(f"DQN on CartPole-v1, seed {seed}", len(returns), elapsed, f"mean return {np.mean(returns):.1f}")
+    return np.array(returns), elapsed
 
 
 SEED_BASIC = dict(mean=41.718, std=8.858, min=24, max=68, episodes=500)

@@ -25,7 +25,7 @@ import numpy as np
 
 from ...core.records.report import Report, fmt, mean_or_none
 from ...core.training.config import make_config
-from ..common import window_mean
+from ..common import report_run, window_mean
 from ..study import StudyContext
 from .cartpole import SEED_DQN, basic_policy_returns, dqn_returns
 
@@ -73,7 +73,9 @@ def _pg_cartpole(algo: str, options: dict, episodes: int, seed: int, max_steps: 
     returns: list[float] = []
     run(pool, make_learner(agent, pool.num_envs), episodes=episodes, callback=lambda r: returns.append(r.return_))
     pool.close()
-    return np.array(returns), agent.steps, time.perf_counter() - t0
+    elapsed = time.perf_counter() - t0
+    report_run(f"{algo} on CartPole-v1, seed {seed}", len(returns), elapsed, f"mean return {np.mean(returns):.1f}")
+    return np.array(returns), agent.steps, elapsed
 
 
 def compute_policy_gradient(ctx: StudyContext) -> PolicyGradientResult:
