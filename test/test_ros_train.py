@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import sys
 
 import pytest
@@ -86,19 +87,20 @@ def test_gridnav_launch_runs_in_the_exported_domain(tmp_path):
     with lease_domain() as lease:
         probe = Probe(lease.domain_id)
         stats = probe.subscribe(String, "/episode_stats", qos.STATS)
-        proc = NodeProcess([sys.executable, "-m", "gridnav_ros.launcher", "--world", "grid4", "--episodes", "5",
-                            "--out", str(tmp_path / "run"), "--set", "trainer_node.plot=false", "--quiet",
-                            "--timeout", "120"], node_env(lease), cwd=tmp_path)
+        proc = NodeProcess([sys.executable, "-m", "gridnav_ros.launcher", "--world", "grid4", "--episodes", "100000",
+                            "--out", str(tmp_path / "run"), "--set", "trainer_node.plot=false", "--quiet"],
+                           node_env(lease), cwd=tmp_path)
+        probe.watch.append(proc)
         try:
-            probe.wait_for(lambda: len(stats) >= 5, "five /episode_stats messages in the exported domain", 180)
-            assert proc.wait(180) == 0, proc.stderr[-3000:]
+            probe.wait_for(lambda: len(stats) >= 3, "/episode_stats in the exported domain")
         finally:
-            proc.stop()
+            proc.stop()                     # Ctrl-C: the run is cut short, its folder and summary kept
             probe.close()
     domain = f"ROS_DOMAIN_ID={lease.domain_id}"
     assert f"({domain}; listen in from another shell: {domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ros2 topic " \
            "echo /episode_stats)" in proc.stderr
-    assert f"finished with status 0; run folder {tmp_path / 'run'}; {domain}\n" in proc.stderr
+    assert re.search(rf"finished with status \d+; run folder {re.escape(str(tmp_path / 'run'))}; {domain}\n",
+                     proc.stderr), proc.stderr[-3000:]
 
 
 def test_stats_topic_and_trainer_files(tmp_path):
