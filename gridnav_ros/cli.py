@@ -97,7 +97,7 @@ def with_examples(p: argparse.ArgumentParser, commands: Sequence[str]) -> argpar
 def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
     """The flags of ``gridnav train``: one per TrainConfig setting (its help, choices and default from the schema),
     the preset flags, and the run's own (--config, --resume, --checkpoint-every, ...).  ``run=False`` (``gridnav
-    play``): the world's and the agent's settings and --config only.
+    play``): the world's and the agent's settings (no step budget) and --config only.
     """
     from .core.base.schema import describe
     from .core.training.config import SETTINGS, TrainConfig
@@ -105,7 +105,7 @@ def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
     groups = {key: p.add_argument_group(title) for key, title in GROUPS.items() if run or key != "output"}
     for name, info in SETTINGS.items():
         flags = _flag(name, info)
-        if not flags or info.group not in groups:
+        if not flags or info.group not in groups or not run and name == "total_timesteps":
             continue
         g = groups[info.group]
         kw: dict[str, Any] = {"dest": name, "help": _help(describe(TrainConfig, name))}

@@ -36,6 +36,10 @@ import numpy as np
 from .core.base.errors import ConfigError
 
 EPISODES = 3
+#: The --help epilog (test/test_cli.py parses each).
+EXAMPLES = ("gridnav train --world maze25 --algo dyna_q --episodes 300 --out runs/maze25-dyna",
+            "gridnav play runs/maze25-dyna --video maze25.gif",
+            "gridnav play runs/maze25-dyna/q_table.npz --world maze25 --algo dyna_q --random-start --episodes 10")
 VIDEO_SUFFIXES = (".gif", ".mp4")
 WRITER_INSTALL = "pip install imageio==2.38.1 imageio-ffmpeg==0.8.1 (requirements.txt)"
 

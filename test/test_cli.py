@@ -260,10 +260,11 @@ def test_every_subcommand_ends_its_help_with_examples_that_work(tmp_path, monkey
     from gridnav_ros.cli import build_parser
 
     examples = _epilogs()
-    assert set(examples) >= {"train", "worlds", "experiment", "sweep", "compare", "bag"}
+    assert set(examples) >= {"train", "worlds", "experiment", "sweep", "compare", "bag", "play"}
     monkeypatch.chdir(REPO)
     for name, lines in examples.items():
-        assert 2 <= len(lines) <= 3 and any(line.split()[1:2] == [name] for line in lines), (name, lines)
+        named = {line.split()[1] for line in lines}     # an alias (eval) shows the examples of its command (play)
+        assert 2 <= len(lines) <= 3 and (name in named or any(examples[n] == lines for n in named)), (name, lines)
         for n, line in enumerate(lines):
             words = shlex.split(line)
             if words[0] == "gridnav_launch":
