@@ -52,6 +52,14 @@ GROUPS = {"world": "world", "arena": "arena (--world arena | arena_random: seed 
           "agent": "agent", "output": "output"}
 #: Flags that set one option of an option mapping: (flag, mapping, option).
 PRESET_FLAGS = (("--dqn-preset", "dqn", "preset"), ("--pg-preset", "pg", "preset"))
+#: The --help epilog of train and worlds (a delegated subcommand's module has its own EXAMPLES): commands that
+#: work as shown (test/test_cli.py runs them at smoke size).
+EXAMPLES = {
+    "train": ("gridnav train --world maze25 --algo dyna_q --planning-steps 100 --episodes 300 --seed 1",
+              "gridnav train --env CartPole-v1 --algo ppo --pg-preset cartpole --total-timesteps 100000",
+              "gridnav train --config config/train.yaml --episodes 200 --no-plot"),
+    "worlds": ("gridnav worlds", "gridnav train --world windy5 --algo sarsa --episodes 200"),
+}
 
 
 def _flag(name: str, info) -> list[str]:
@@ -70,17 +78,26 @@ def _preset_help(mapping: str) -> str:
     from .core.agents.dqn.presets import DQNConfig
     from .core.agents.pg.presets import PGOptions
     from .core.base.schema import settings_of
+    from .core.training.config import DEFAULT_PRESETS
 
     info = settings_of(DQNConfig if mapping == "dqn" else PGOptions)["preset"]
     what = "DQN" if mapping == "dqn" else "policy-gradient"
-    return f"{what} preset: {' | '.join(info.allowed())} (default: default; the arena worlds: arena" + \
-        (", pixels seed004)" if mapping == "dqn" else ")")
+    outside, inside, pixels = DEFAULT_PRESETS[mapping]
+    return f"{what} preset: {' | '.join(info.allowed())} (default: {outside}; the arena worlds: {inside}" + \
+        (f", pixels {pixels})" if pixels != inside else ")")
+
+
+def with_examples(p: argparse.ArgumentParser, commands: Sequence[str]) -> argparse.ArgumentParser:
+    """``p`` with ``commands`` as its --help epilog (shown as written)."""
+    p.epilog = "examples:\n" + "\n".join(f"  {c}" for c in commands)
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    return p
 
 
 def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
     """The flags of ``gridnav train``: one per TrainConfig setting (its help, choices and default from the schema),
     the preset flags, and the run's own (--config, --resume, --checkpoint-every, ...).  ``run=False`` (``gridnav
-    play``): the world's and the agent's settings and --config only.
+    play``): the world's and the agent's settings (no step budget) and --config only.
     """
     from .core.base.schema import describe
     from .core.training.config import SETTINGS, TrainConfig
@@ -88,7 +105,7 @@ def _train_args(p: argparse.ArgumentParser, run: bool = True) -> None:
     groups = {key: p.add_argument_group(title) for key, title in GROUPS.items() if run or key != "output"}
     for name, info in SETTINGS.items():
         flags = _flag(name, info)
-        if not flags or info.group not in groups:
+        if not flags or info.group not in groups or not run and name == "total_timesteps":
             continue
         g = groups[info.group]
         kw: dict[str, Any] = {"dest": name, "help": _help(describe(TrainConfig, name))}
@@ -159,29 +176,42 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 class Progress:
-    """A one-line progress bar on stderr (a line every 10 % when stderr is not a terminal)."""
+    """A one-line progress bar on stderr (a line every 10 % when stderr is not a terminal); with a step budget
+    ``timesteps`` it runs to whichever bound is nearer (the records' ``timesteps``: the run's steps so far).
+    """
 
-    def __init__(self, total: int, enabled: bool = True, stream=sys.stderr) -> None:
-        self.total, self.enabled, self.stream = total, enabled, stream
+    def __init__(self, total: int, enabled: bool = True, stream=sys.stderr, timesteps: int | None = None) -> None:
+        self.total, self.enabled, self.stream, self.timesteps = total, enabled, stream, timesteps
         self.tty = stream.isatty()
         self.every = max(1, total // 10)
+        self.open = False           # a terminal's bar line not ended yet
 
     def __call__(self, rec: dict[str, Any]) -> None:
         if not self.enabled:
             return
         n = rec["episode"]
-        done = n / self.total
-        bar = "#" * int(24 * done) + "." * (24 - int(24 * done))
+        done, budget = n / self.total, ""
+        if self.timesteps:
+            done, budget = max(done, rec["timesteps"] / self.timesteps), f" ({rec['timesteps']}/{self.timesteps} " \
+                "timesteps)"
+        bar = "#" * int(24 * min(1.0, done)) + "." * (24 - int(24 * min(1.0, done)))
         conv = rec.get("convergence_episode")
-        line = (f"[{bar}] {n}/{self.total}  steps {rec['steps']:>4}  return {rec['return']:9.2f}  "
+        line = (f"[{bar}] {n}/{self.total}{budget}  steps {rec['steps']:>4}  return {rec['return']:9.2f}  "
                 f"ε {rec['epsilon']:.3f}  success {rec['success_rate']:.0%}  "
                 f"converged {'@' + str(conv) if conv else '-'}")
         if self.tty:
-            self.stream.write("\r" + line + ("\n" if n == self.total else ""))
+            self.open = n != self.total
+            self.stream.write("\r" + line + ("" if self.open else "\n"))
             self.stream.flush()
         elif n % self.every == 0 or n == self.total:
             self.stream.write(line + "\n")
             self.stream.flush()
+
+    def close(self) -> None:
+        """End the bar's line where the run stopped before its last episode (a step budget)."""
+        if self.open:
+            self.stream.write("\n")
+            self.open = False
 
 
 def format_summary(s: dict[str, Any]) -> str:
@@ -206,6 +236,8 @@ def format_summary(s: dict[str, Any]) -> str:
         ("training time [s]", fmt(s["wall_time_s"])),
         ("time to converge [s]", fmt(s["time_to_converge_s"])),
     ]
+    if s.get("stopped_by"):
+        rows.insert(2, ("ended by", f"{s['stopped_by']} ({s['total_steps']} steps)"))
     if s.get("run_dir"):
         rows.append(("run folder", s["run_dir"]))
     width = max(len(r[0]) for r in rows)
@@ -214,11 +246,13 @@ def format_summary(s: dict[str, Any]) -> str:
 
 #: Settings that change only what a run writes, not what it learns: a resumed run may change them.
 _OUTPUT_ONLY = ("tensorboard", "plot", "save_replay")
+#: Where a run ends: a resumed run may go further.
+_BOUNDS = ("episodes", "total_timesteps")
 
 
 def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Namespace):
-    """The config of the run in ``run_dir`` (its config.json); only the episode count (and what the run writes,
-    :data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
+    """The config of the run in ``run_dir`` (its config.json); only where it ends (:data:`_BOUNDS`) and what the
+    run writes (:data:`_OUTPUT_ONLY`, which does not change what is learned) may change.
     """
     from .core.records.runlog import read_run_config
     from .core.training.config import make_config
@@ -227,11 +261,12 @@ def _resume_config(run_dir: str, overrides: dict[str, Any], args: argparse.Names
         saved = read_run_config(run_dir)
     except ConfigError as exc:
         raise ConfigError(f"--resume {exc}") from None
-    changed = sorted(k for k in overrides if k not in ("episodes", "run_dir") + _OUTPUT_ONLY)
+    changed = sorted(k for k in overrides if k not in _BOUNDS + ("run_dir",) + _OUTPUT_ONLY)
     if changed or args.config:
         what = ", ".join(changed + (["--config"] if args.config else []))
-        raise ConfigError(f"--resume continues the run as it was configured; only --episodes may change (not {what})")
-    saved.update({k: v for k, v in overrides.items() if k in ("episodes",) + _OUTPUT_ONLY})
+        raise ConfigError("--resume continues the run as it was configured; only --episodes and --total-timesteps "
+                          f"may change (not {what})")
+    saved.update({k: v for k, v in overrides.items() if k in _BOUNDS + _OUTPUT_ONLY})
     saved["run_dir"] = str(run_dir)
     return make_config(saved)
 
@@ -256,14 +291,17 @@ def cmd_train(args: argparse.Namespace) -> int:
         from .core.records.tensorboard import check_tensorboard_dir
 
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
-    progress = Progress(cfg.episodes, enabled=not args.no_progress)
+    progress = Progress(cfg.episodes, enabled=not args.no_progress, timesteps=cfg.total_timesteps)
     from .core.training.arena import format_arena_summary, is_arena
     from .core.training.session import CHECKPOINT_EVERY, CHECKPOINT_MIN_S
 
     every = CHECKPOINT_EVERY if args.checkpoint_every is None else args.checkpoint_every
     min_s = CHECKPOINT_MIN_S if args.checkpoint_every is None else 0.0     # a given N: exactly every N
-    summary, _, _ = run_training(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
-                                 checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
+    try:
+        summary, _, _ = run_training(cfg, on_episode=progress, overwrite=args.overwrite, resume=bool(args.resume),
+                                     checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
+    finally:
+        progress.close()
     table = format_arena_summary if is_arena(cfg.world) else format_summary
     if args.json:
         from .core.records.runlog import dumps
@@ -318,19 +356,20 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
     command = words[0] if words else None
     known = {"train", "worlds", "experiment"} | {name for name, _, _ in _DELEGATED}
-    p = sub.add_parser("train", help="train an agent headless and write a run folder")
+    p = with_examples(sub.add_parser("train", help="train an agent headless and write a run folder"),
+                      EXAMPLES["train"])
     if command not in known or command == "train":
         _train_args(p)              # the config schema is imported for train (and for help and errors)
     p.set_defaults(func=cmd_train)
-    p = sub.add_parser("worlds", help="list the built-in worlds")
+    p = with_examples(sub.add_parser("worlds", help="list the built-in worlds"), EXAMPLES["worlds"])
     p.set_defaults(func=cmd_worlds)
     try:
-        from .experiments.cli import add_arguments
+        from .experiments import cli as experiments
     except ImportError:
-        add_arguments = None
-    if add_arguments is not None:
+        experiments = None
+    if experiments is not None:
         p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
-        add_arguments(p)
+        experiments.add_arguments(with_examples(p, experiments.EXAMPLES))
         p.set_defaults(func=cmd_experiment)
     import importlib
 
@@ -339,7 +378,7 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         if command in known and command != name:
             continue        # not this run's subcommand: listed, not imported
         mod = importlib.import_module(module, __package__)
-        mod.add_arguments(p)
+        mod.add_arguments(with_examples(p, mod.EXAMPLES))
         p.set_defaults(func=mod.run_cli)
     return parser
 
