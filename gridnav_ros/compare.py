@@ -48,6 +48,7 @@ import numpy as np
 
 from .core.base.errors import ConfigError
 from .core.records.stats import DEFAULT_CONFIDENCE, DEFAULT_RESAMPLES, DEFAULT_SEED, Estimate, estimate, is_exact
+from .core.records.runlog import read_json_object
 
 DEFAULT_BY = "algo"
 #: The --help epilog (test/test_cli.py runs or parses each).
@@ -138,16 +139,6 @@ def _dig(source: dict[str, Any], key: str) -> tuple[bool, Any]:
     return False, None
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"{str(path)!r} cannot be read as JSON: {exc}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{str(path)!r} is not a JSON object")
-    return data
-
-
 def is_run_dir(path: Path) -> bool:
     """Whether ``path`` is a finished run folder (``episodes.jsonl`` and ``summary.json``)."""
     return (path / "episodes.jsonl").is_file() and (path / "summary.json").is_file()
@@ -155,8 +146,8 @@ def is_run_dir(path: Path) -> bool:
 
 def load_run(path: Path) -> Run:
     """The run in ``path`` (its summary.json and config.json)."""
-    config = _read_json(path / "config.json") if (path / "config.json").is_file() else {}
-    return Run(path, _read_json(path / "summary.json"), config)
+    config = read_json_object(path / "config.json") if (path / "config.json").is_file() else {}
+    return Run(path, read_json_object(path / "summary.json"), config)
 
 
 def find_runs(paths: Sequence[str | Path], notes: list[str] | None = None) -> list[Run]:

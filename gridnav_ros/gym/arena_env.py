@@ -31,6 +31,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from ..core.arena.config import N_ACTIONS, ArenaConfig, make_arena_config
 from ..core.arena.vec import VecArena
 from ..core.worlds.render import LiveView
+from .env import ImageRendering
 
 ARENA_IDS: dict[str, str] = {
     "gridnav/Arena-v0": "pixels",
@@ -52,7 +53,7 @@ def _info(arena: VecArena, k: int) -> dict[str, Any]:
     return {"frame": int(arena.t[k]), "collided": bool(arena.collided[k])}
 
 
-class ArenaEnv(gymnasium.Env):
+class ArenaEnv(ImageRendering, gymnasium.Env):
     """One seed-004 arena (see the module docstring); keywords are ArenaConfig's."""
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
@@ -97,18 +98,7 @@ class ArenaEnv(gymnasium.Env):
 
     def render(self):
         """``rgb_array``: the whole frame, the agent's trail this episode in blue; ``human``: shown (None)."""
-        if self._trail is None:
-            return None
-        frame = self.arena.render_rgb(0, self._trail)
-        if self._view is None:
-            return frame
-        self._view.show(frame)
-        return None
-
-    def close(self) -> None:
-        if self._view is not None:
-            self._view.close()
-            self._view = None
+        return None if self._trail is None else self._present(self.arena.render_rgb(0, self._trail))
 
 
 class ArenaVectorEnv(VectorEnv):

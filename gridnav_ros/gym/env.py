@@ -39,7 +39,26 @@ from ..core.worlds.render import GridTrail, LiveView
 RENDER_MODES = ("ansi", "rgb_array", "human")
 
 
-class GridNavEnv(gymnasium.Env):
+class ImageRendering:
+    """``rgb_array`` and ``human`` of an env that draws its frames: ``self._view`` is its window (``human``)
+    or None (``rgb_array``: the frame is returned).
+    """
+
+    _view: LiveView | None = None
+
+    def _present(self, frame: np.ndarray) -> np.ndarray | None:
+        if self._view is None:
+            return frame
+        self._view.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._view is not None:
+            self._view.close()
+            self._view = None
+
+
+class GridNavEnv(ImageRendering, gymnasium.Env):
     """A gridnav world behind Gymnasium's API.
 
     ``world`` is a built-in world name (``gridnav worlds`` lists them) or a
@@ -94,18 +113,7 @@ class GridNavEnv(gymnasium.Env):
         """``ansi``: the map as text, the robot as ``@``; ``rgb_array``: the image; ``human``: shown (None)."""
         if self.render_mode == "ansi":
             return self.world.render() + "\n"
-        if self._trail is None:
-            return None
-        frame = self._trail.image()
-        if self._view is None:
-            return frame
-        self._view.show(frame)
-        return None
-
-    def close(self) -> None:
-        if self._view is not None:
-            self._view.close()
-            self._view = None
+        return None if self._trail is None else self._present(self._trail.image())
 
     # ------------------------------------------------------------ the model
     @property

@@ -234,13 +234,20 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     path = Path(run_dir) / "config.json"
     if not path.is_file():
         raise ConfigError(f"{run_dir}: no config.json there (not a gridnav run folder)")
+    return read_json_object(path)
+
+
+def read_json_object(path: str | Path) -> dict[str, Any]:
+    """A JSON file that holds an object (a run's ``config.json`` or ``summary.json``): ConfigError, one
+    line naming the file, where it cannot be read, is not JSON or holds something else.
+    """
     try:
-        saved = json.loads(path.read_text())
+        data = json.loads(Path(path).read_text())
     except (OSError, ValueError) as exc:
-        raise ConfigError(f"{run_dir}: config.json cannot be read: {exc}") from None
-    if not isinstance(saved, dict):
-        raise ConfigError(f"{run_dir}: config.json is not a mapping")
-    return saved
+        raise ConfigError(f"{str(path)!r} cannot be read as JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{str(path)!r} is not a JSON object")
+    return data
 
 
 def iter_records(path: str | Path) -> Iterator[dict[str, Any]]:
