@@ -324,6 +324,8 @@ def test_grid4(smoke):
     assert at_most(h.max_q_start, h.v_star_start)       # Q₀ = 0 ≤ V*: a learned max never exceeds V*
     assert at_most(h.final_return, 6) and rate(h.success_rate) and rate(h.policy_match)
     assert h.greedy_optimal_runs == h.runs and h.greedy_steps == 6 and h.greedy_return == 6     # learned
+    assert h.seed_q_error < 5e-4            # the seed's printed Q-table is V* of a 5x5 grid, to its rounding
+    assert 0 <= h.q5_error < 5.695
 
 
 def test_frozenlake(smoke):

@@ -19,6 +19,11 @@ decaying ε and shows ε and the total reward per episode (its figure 6) and
 the learned Q-table (figure 4).  It does not give α, γ or the decay rate;
 we use α = 0.1, γ = 0.9 and ε = max(0.01, 0.995^episode), which decays over
 most of the 1000 episodes as its figure 6 does.
+
+Its printed Q-table is not a 4x4 grid's: its values 5.695, 5.217, ..., 1.0 are
+exactly (1 − 0.9^k)/0.1 for k = 8 ... 1 moves to the goal, V* of a 5x5 grid
+(whose far corner is 8 moves away; the 4x4's is 6) with γ = 0.9.  The study
+trains the same agent on a 5x5 grid too and sets its values beside the seed's.
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.agents.tabular import EpsilonSchedule
+from ..core.worlds.grid import parse_map
+from ..core.worlds.gridworld import GridWorld
 from ..core.worlds.registry import make_world
 from ..core.records.report import Report, fmt, mean_or_none
 from .common import optimum, rollout, run_seeds, stack, success_rate, tabular_agent, window_mean
@@ -37,6 +44,14 @@ ALPHA, GAMMA = 0.1, 0.9
 SCHEDULE = EpsilonSchedule("exponential", 1.0, 0.01, 0.995)
 SEED_EPISODES = 1000                      # the paper's training length
 ARROWS = {"up": "↑", "down": "↓", "left": "←", "right": "→"}
+#: The values the seed's figure 4 prints, from the start outwards: max_a Q at 8, 7, ..., 1 moves from the goal.
+SEED_Q = (5.695, 5.217, 4.686, 4.095, 3.439, 2.71, 1.9, 1.0)
+
+
+def grid5(seed: int) -> GridWorld:
+    """A 5x5 grid with grid4's reward and step limit: the grid of the seed's printed Q-table."""
+    return GridWorld(parse_map(["S...."] + ["....."] * 3 + ["....G"], name="grid5"), "closer", max_steps=100,
+                     seed=seed)
 
 
 def _optimal_actions(q_star_row: np.ndarray) -> np.ndarray:
@@ -67,6 +82,8 @@ class Grid4Headline:
     optimal_return: float | None
     optimal_success: bool | None         # Q*'s greedy path reaches the goal within the step limit
     v_star_start: float
+    seed_q_error: float                  # max |seed's figure 4 - V* of the 5x5 grid| along its start's path
+    q5_error: float | None               # max |learned max_a Q - V*| on the 5x5 grid, those cells (mean of runs)
 
 
 @dataclass
@@ -79,6 +96,7 @@ class Grid4Result:
     goal: tuple[int, int]
     rows: list[list]                     # learned beside the optimum
     q_rows: list[list]                   # the first seed's Q-table beside Q*
+    q5_rows: list[list]                  # the seed's figure 4 beside the 5x5 grid's V* and learned values
     action_names: tuple[str, ...]
     returns: np.ndarray                  # (seeds, episodes)
     epsilons: np.ndarray
@@ -101,9 +119,11 @@ def compute_grid4(ctx: StudyContext) -> Grid4Result:
     steps, returns = [p.goal_steps for p in paths], [p.goal_return for p in paths]
     start_q = [float(r.agent.Q[world.start_state].max()) for r in runs]
     match = [_optimal_fraction(r.agent.Q, q_star, world) for r in runs]
+    q5_rows, seed_q_error, q5_error = _seed_q_table(ctx, episodes)
     headline = Grid4Headline(mean_or_none(final), mean_or_none(succ), mean_or_none(steps), mean_or_none(returns),
                              sum(s is not None and s == opt.steps for s in steps), len(runs), mean_or_none(match),
-                             mean_or_none(start_q), opt.steps, opt.return_, opt.success, opt.value)
+                             mean_or_none(start_q), opt.steps, opt.return_, opt.success, opt.value, seed_q_error,
+                             q5_error)
     rows = [[f"return per episode, last {tail}", final, opt.return_],
             ["success rate (all episodes; optimum: Q*'s path)", succ, float(opt.success)],
             ["greedy path steps", steps, opt.steps],
@@ -116,8 +136,28 @@ def compute_grid4(ctx: StudyContext) -> Grid4Result:
     q_rows = [[f"{world.cell_of(s)}"] + list(q[s]) + [ARROWS[names[int(np.argmax(q[s]))]],
                                                       _optimal_arrows(q_star[s], names), q_star[s].max()]
               for s in range(world.n_states)]
-    return Grid4Result(headline, ctx, episodes, tail, world.max_steps, world.grid.goal, rows, q_rows, names,
-                       ret, stack(runs, "epsilon", episodes))
+    return Grid4Result(headline, ctx, episodes, tail, world.max_steps, world.grid.goal, rows, q_rows, q5_rows,
+                       names, ret, stack(runs, "epsilon", episodes))
+
+
+def _seed_q_table(ctx: StudyContext, episodes: int) -> tuple[list[list], float, float | None]:
+    """The seed's figure 4 beside (1 − γ^k)/(1 − γ), V* of the 5x5 grid and the learned max_a Q, at the cells
+    from its start along the top row and down the right column (k moves from the goal).
+    """
+    world = grid5(0)
+    v_star = optimum(world, GAMMA).Q.max(axis=1)
+    runs = run_seeds(ctx.seeds, grid5, lambda w, s: tabular_agent(w, "q_learning", seed=s, alpha=ALPHA,
+                                                                   gamma=GAMMA, epsilon=SCHEDULE), episodes)
+    cells = [(0, c) for c in range(5)] + [(r, 4) for r in range(1, 4)]          # 8 ... 1 moves from (4, 4)
+    rows, seed_err, learned_err = [], 0.0, []
+    for value, cell in zip(SEED_Q, cells):
+        s = world.state_of(cell)
+        k = abs(4 - cell[0]) + abs(4 - cell[1])
+        learned = [float(r.agent.Q[s].max()) for r in runs]
+        seed_err = max(seed_err, abs(value - float(v_star[s])))
+        learned_err.append(max(abs(q - float(v_star[s])) for q in learned))
+        rows.append([f"{cell}", k, value, (1 - GAMMA ** k) / (1 - GAMMA), float(v_star[s]), learned])
+    return rows, seed_err, mean_or_none(learned_err)
 
 
 def render_grid4(res: Grid4Result, rep: Report) -> None:
@@ -136,6 +176,13 @@ def render_grid4(res: Grid4Result, rep: Report) -> None:
     rep.heading(f"Learned Q-table (seed {res.ctx.seeds[0]}) beside Q*", 3)
     rep.table(["cell"] + [f"Q(·, {n})" for n in res.action_names] + ["greedy", "optimal (all)", "V*"],
               res.q_rows, caption=f"the goal {res.goal} is terminal: its row is never updated")
+    rep.heading("The seed's Q-table (its figure 4) is a 5x5 grid's", 3)
+    rep.text(f"Its values are (1 − γ^k)/(1 − γ) with γ = {GAMMA}: V* of a cell k moves from the goal, on a 5x5 "
+             f"grid (the 4x4 grid has no cell 7 or 8 moves away).  The seed's table differs from the 5x5 grid's "
+             f"V* by at most {h.seed_q_error:.4f} (its rounding); Q-learning as above on the 5x5 grid "
+             f"({res.episodes} episodes) learns them to within {fmt(h.q5_error)}.")
+    rep.table(["cell (5x5)", "moves to the goal k", "seed's figure 4", "(1 − γ^k)/(1 − γ)", "V* (5x5)",
+               "learned max_a Q (mean ± std)"], res.q5_rows)
     rep.claim([(f"the agent learns the 4x4 grid in {SEED_EPISODES} episodes", "yes (figures 5, 6)",
                 f"greedy path {fmt(h.greedy_steps)} steps, return {fmt(h.greedy_return)}; "
                 f"last-{res.tail} episode return {fmt(h.final_return)}",
