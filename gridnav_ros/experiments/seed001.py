@@ -146,8 +146,10 @@ def _seed_q_table(ctx: StudyContext, episodes: int) -> tuple[list[list], float, 
     """
     world = grid5(0)
     v_star = optimum(world, GAMMA).Q.max(axis=1)
-    runs = run_seeds(ctx.seeds, grid5, lambda w, s: tabular_agent(w, "q_learning", seed=s, alpha=ALPHA,
-                                                                   gamma=GAMMA, epsilon=SCHEDULE), episodes)
+    def agent(w, s):
+        return tabular_agent(w, "q_learning", seed=s, alpha=ALPHA, gamma=GAMMA, epsilon=SCHEDULE)
+
+    runs = run_seeds(ctx.seeds, grid5, agent, episodes)
     cells = [(0, c) for c in range(5)] + [(r, 4) for r in range(1, 4)]          # 8 ... 1 moves from (4, 4)
     rows, seed_err, learned_err = [], 0.0, []
     for value, cell in zip(SEED_Q, cells):
