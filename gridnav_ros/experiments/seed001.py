@@ -146,6 +146,7 @@ def _seed_q_table(ctx: StudyContext, episodes: int) -> tuple[list[list], float, 
     """
     world = grid5(0)
     v_star = optimum(world, GAMMA).Q.max(axis=1)
+
     def agent(w, s):
         return tabular_agent(w, "q_learning", seed=s, alpha=ALPHA, gamma=GAMMA, epsilon=SCHEDULE)
 
