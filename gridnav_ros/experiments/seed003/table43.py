@@ -28,7 +28,7 @@ from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt
 from ..common import Run, optimum, stack, train_run
 from ..study import StudyContext
-from .thesis import (CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, floor_episode,
+from .thesis import (ALPHA, CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, floor_episode,
                      maze, measure_table, path_return, percent, thesis_agent, train_seeds)
 
 #: DQN on maze25: the core's defaults (one-hot input, Double DQN, 3-step returns, Huber loss)
@@ -111,6 +111,9 @@ def render_table43(res: Table43Result, rep: Report) -> None:
                         hlines={"optimal": h.optimal_steps})
     q, d = THESIS_43["q_learning"], THESIS_43["dyna_q"]
     rep.heading("The thesis's Table 4.3")
+    rep.text(f"The thesis differs from itself here: its Table 4.2 gives Dyna-Q's success rate as 86.4 %, its "
+             f"Table 4.3 {percent(d.success)} (quoted below); its text gives α = γ = 0.9, its Table 3.1 "
+             f"α = 0.8, γ = 0.9 (used here, α = {ALPHA}).")
     columns = (q, d, dqn)
     rep.table(["measure", "Q-learning", "Dyna-Q", "DQN (table 4.4)"],
               [["maximum cumulative reward"] + [f"{t.max_return} (≈ 1 − 0.01·({t.actions} − 1))" for t in columns],
