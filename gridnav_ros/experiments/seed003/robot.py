@@ -104,4 +104,8 @@ def render_ssmr_robot(res: SsmrResult, rep: Report) -> None:
                 f"thesis conv. {fmt(dt.thesis_conv)}, success {fmt(dt.success)}, {fmt(dt.greedy_steps)} actions",
                 f"{h.optimal_steps} actions"),
                ("Dyna-Q robot settles in about half the episodes of the Q-learning robot", "yes (figs. 4.25, 4.26)",
-                f"conv. {fmt(df.conv)} (fixed limit) / {fmt(dt.conv)} vs {fmt(qt.conv)} (thesis limit)", "—")])
+                f"conv. {fmt(df.conv)} (fixed limit) / {fmt(dt.conv)} vs {fmt(qt.conv)} (thesis limit)"
+                + ("" if qt.conv is not None else
+                   f": the Q-learning robot succeeds in {fmt(qt.success)} of its episodes under the thesis's "
+                   "limit, which shrinks to the mean of the shortest and the latest successful episode faster "
+                   "than Q-learning finds the path, so it has no convergence episode to compare"), "—")])
