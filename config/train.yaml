@@ -42,7 +42,7 @@ agent_node:
     # gamma 0.9, epsilon 0.7 -> 0.01 by x0.9; DQN and PG their preset's).  A value set here applies
     # to every algorithm, e.g. gamma: 0.95
     planning_steps: 100
-    planning: sequential     # Dyna-Q planning order: sequential (the textbook loop) or vectorized
+    planning: vectorized     # Dyna-Q planning order: vectorized (one batch) or sequential (the textbook loop)
     q_init: 0.0
     dqn_options: ""          # DQN only, a YAML mapping, e.g. "{double: true}"
     pg_options: ""           # reinforce | actor_critic | a2c | ppo only, e.g. "{preset: grid}"

@@ -158,12 +158,12 @@ class DynaModel:
         return sa // self.n_actions, sa % self.n_actions, r, s2, done
 
 
-#: Dyna-Q's planning orders: ``sequential`` is Sutton & Barto's loop (each planning update sees the
-#: ones before it), ``vectorized`` one batch from the Q-table as it stood (docs/tabular.md).
-PLANNING_MODES = ("sequential", "vectorized")
-#: The default: the textbook order reaches the optimum on every seed measured where the batch can
-#: settle on a longer path (bench/bench_tabular.py), in the same time.
-DEFAULT_PLANNING = "sequential"
+#: Dyna-Q's planning orders: ``vectorized`` one batch from the Q-table as it stood, ``sequential``
+#: Sutton & Barto's loop (each planning update sees the ones before it); docs/tabular.md compares them.
+PLANNING_MODES = ("vectorized", "sequential")
+#: The default: neither order reaches the optimum on every seed, and the batch does on more of the
+#: skid-steer robot's runs (docs/tabular.md).
+DEFAULT_PLANNING = "vectorized"
 
 
 class TabularAgent:

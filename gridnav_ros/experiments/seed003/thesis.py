@@ -45,8 +45,8 @@ own measure (its appendix code): the first episode whose length equals the
 shortest successful episode of the run.  A run can settle on a longer path
 for good: ε is down to 0.01 by episode ~40, and near the goal Q* is
 positive, above Q₀ = 0, so an action never tried there never looks
-attractive (Q-learning's runs; Dyna-Q's batched ``planning: vectorized`` kept a
-32-step path on table 4.3's seed 3, its default textbook order does not).
+attractive (e.g. table 4.3's Dyna-Q seed 3 keeps a 32-step path; the textbook
+planning order, ``planning: sequential``, finds the optimum there).
 """
 
 from __future__ import annotations
