@@ -23,6 +23,7 @@ stopping it) would hold a domain the next test leases, and talk to it.
 """
 
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -39,6 +40,11 @@ if not os.environ.get("ROS_DOMAIN_ID", "").strip():
     _DOMAIN = lease_domain()            # held until pytest exits
     os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN.domain_id)
 os.environ.setdefault("MPLBACKEND", "Agg")
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    # A suite started as a background job (`cmd &` in a script) gets SIGINT ignored, and every process it
+    # starts would inherit that (Python then installs no Ctrl-C handler): the tests that send SIGINT, as a
+    # terminal's Ctrl-C does, need the terminal's disposition.  A handler is reset to the default at exec.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def pytest_collection_modifyitems(items):

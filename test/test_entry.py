@@ -46,9 +46,6 @@ class HoldImport:
             signal.raise_signal(signal.SIGINT)  # Python's own handler: KeyboardInterrupt, inside this import
         return None
 
-# Python's own Ctrl-C handler, as under a terminal: a suite started as a background job (`cmd &` in a
-# script) hands its processes SIGINT ignored, and Python then installs no handler at all.
-signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.meta_path.insert(0, HoldImport())
 '''
 ARGS = {"gridnav": ["worlds"]}
