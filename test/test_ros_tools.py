@@ -49,11 +49,25 @@ LAUNCH_SIGTERM_TIMEOUT_S = 5.0     # ros2 launch: SIGINT, then SIGTERM after thi
 
 
 def _call(probe, srv_type, name, request):
+    """One service call, as ros2 param's.  A request sent the moment the service is seen can be lost (the
+    server's reply writer has not yet matched this client's reader, a DDS race), so an unanswered request
+    is sent again, every 5 s, until the probe's timeout.
+    """
     client = probe.node.create_client(srv_type, name)
     probe.wait_for(client.service_is_ready, f"service {name}")
-    future = client.call_async(request)
-    probe.wait_for(future.done, f"response of {name}")
-    return future.result()
+    futures = [client.call_async(request)]
+    sent = [time.monotonic()]
+
+    def answered():
+        if any(f.done() for f in futures):
+            return True
+        if time.monotonic() - sent[0] > 5.0:
+            futures.append(client.call_async(request))
+            sent[0] = time.monotonic()
+        return False
+
+    probe.wait_for(answered, f"response of {name}")
+    return next(f for f in futures if f.done()).result()
 
 
 def _dump(probe, node):
