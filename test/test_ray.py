@@ -17,11 +17,11 @@
 
 Skipped where Ray Tune is not installed (``pip install -r requirements-ray.txt``;
 ``scripts/test.sh`` installs it and runs this file).  The cluster is a head and
-one worker node (``ray.cluster_utils.Cluster``) on loopback, one CPU each; a
-watchdog ends the test process if the cluster hangs.
+one worker node (``ray.cluster_utils.Cluster``) on loopback, one CPU each, their workers at the suite's own priority (Ray starts them at nice 15:
+beside two busy processes a trial then gets 3 % of a core and the sweep seems to hang); a per-test timeout
+prints every thread's stack and ends the test process if the cluster hangs.
 """
 
-import faulthandler
 import json
 import os
 
@@ -35,6 +35,9 @@ from sweep_trials import sweep_trials  # noqa: E402
 
 LIMIT_S = 240
 LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"     # "0": nodes use the loopback address, as on macOS
+NICENESS = "RAY_worker_niceness"                    # Ray's own setting, read by each node's raylet
+
+pytestmark = pytest.mark.timeout(LIMIT_S, method="thread")
 
 SWEEP = """\
 base: {world: grid4, algo: q_learning, episodes: 30, epsilon: 0.3, epsilon_schedule: constant}
@@ -48,10 +51,10 @@ space:
 def cluster():
     from ray.cluster_utils import Cluster
 
-    faulthandler.dump_traceback_later(LIMIT_S, exit=True)
     from ray._private import ray_constants
 
-    before = os.environ.get(LOOPBACK)
+    before = {k: os.environ.get(k) for k in (LOOPBACK, NICENESS)}
+    os.environ[NICENESS] = "0"
     os.environ[LOOPBACK] = "0"          # Ray's own switch: the nodes it starts bind 127.0.0.1 ...
     ray_constants.ENABLE_RAY_CLUSTER = False      # ... and so does this driver (read when ray was imported)
     c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False,
@@ -61,12 +64,12 @@ def cluster():
     yield c
     ray.shutdown()
     c.shutdown()
-    faulthandler.cancel_dump_traceback_later()
     ray_constants.ENABLE_RAY_CLUSTER = True
-    if before is None:
-        os.environ.pop(LOOPBACK)
-    else:
-        os.environ[LOOPBACK] = before
+    for key, value in before.items():
+        if value is None:
+            os.environ.pop(key)
+        else:
+            os.environ[key] = value
 
 
 def test_a_sweep_on_a_two_node_cluster_gives_the_local_results(cluster, tmp_path):
