@@ -17,9 +17,10 @@
 
 Skipped where Ray Tune is not installed (``pip install -r requirements-ray.txt``;
 ``scripts/test.sh`` installs it and runs this file).  The cluster is a head and
-one worker node (``ray.cluster_utils.Cluster``) on loopback, one CPU each, their workers at the suite's own priority (Ray starts them at nice 15:
-beside two busy processes a trial then gets 3 % of a core and the sweep seems to hang); a per-test timeout
-prints every thread's stack and ends the test process if the cluster hangs.
+one worker node (``ray.cluster_utils.Cluster``) on loopback, one CPU each, their
+workers at the suite's own priority (Ray starts them at nice 15: beside two busy
+processes a trial then gets 3 % of a core and the sweep seems to hang); a per-test
+timeout prints every thread's stack and ends the test process if the cluster hangs.
 """
 
 import json
