@@ -36,9 +36,10 @@ episodes (their rate is then over those).  Each compiled row counts its fastest 
 runs over ``--rounds`` interleaved rounds (a shared machine's load spreads over all rows).
 
 Last, whole processes: ``gridnav train --world maze25 --algo dyna_q --planning-steps N
---episodes E --no-plot`` and the same for 1 episode, ``--processes`` times each (the fastest
-counts): the process's wall time, the training time it prints, and the difference (the
-overhead: interpreter, imports, world, run folder, per-episode records), beside a bare
+--episodes E --no-plot``, the same drawing ``curves.png`` (the default) and 1 episode,
+``--processes`` times each (the one with the least overhead counts): the process's wall time,
+the training time it prints, and the difference (the overhead: interpreter, imports, world,
+run folder, per-episode records, the plot), beside a bare
 ``python -c pass`` and ``python -c "import numpy"``.  The textbook row needs numba
 (``bench/requirements-bench.txt``).  Prints figures; asserts nothing.
 """
@@ -183,8 +184,12 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=3, help="runs of each compiled row; the fastest counts (default 3)")
     p.add_argument("--rounds", type=int, default=2, help="rounds of the compiled rows, interleaved (default 2)")
     p.add_argument("--processes", type=int, default=5, help="runs of each whole process; the fastest counts")
+    p.add_argument("--processes-only", action="store_true", help="only the whole-process rows")
     args = p.parse_args(argv)
     E, n, seed = args.episodes, args.planning_steps, args.seed
+    if args.processes_only:
+        processes(E, n, seed, args.processes)
+        return 0
     pe = args.python_episodes or E
     from gridnav_ros.core.agents import tabular_kernel as tk
 
@@ -270,18 +275,18 @@ def processes(episodes: int, n: int, seed: int, repeat: int) -> None:
         wall = min(_wall([py, "-c", code], env)[0] for _ in range(repeat))
         print(f"{label:<46}{wall:>9.3f}")
     with tempfile.TemporaryDirectory() as tmp:
-        for eps in (episodes, 1):
+        for eps, plot in ((episodes, False), (episodes, True), (1, False)):
             runs = []
             for i in range(repeat):
                 cmd = [py, "-m", "gridnav_ros", "train", "--world", "maze25", "--algo", "dyna_q", "--planning-steps",
-                       str(n), "--episodes", str(eps), "--seed", str(seed), "--no-plot", "--no-progress",
-                       "--out", os.path.join(tmp, f"run-{eps}-{i}")]
+                       str(n), "--episodes", str(eps), "--seed", str(seed), "--no-progress",
+                       "--out", os.path.join(tmp, f"run-{eps}-{plot}-{i}")] + ([] if plot else ["--no-plot"])
                 wall, out = _wall(cmd, env)
                 train_s = float(re.search(r"training time \[s\]\s+([0-9.]+)", out).group(1))
-                runs.append((wall, train_s))
-            wall, train_s = min(runs)
-            print(f"{'gridnav train maze25 dyna_q(' + str(n) + ') ' + str(eps) + ' ep.':<46}{wall:>9.3f}"
-                  f"{train_s:>12.3f}{wall - train_s:>12.3f}")
+                runs.append((wall - train_s, wall, train_s))
+            over, wall, train_s = min(runs)
+            label = f"gridnav train maze25 dyna_q({n}) {eps} ep." + (" + curves.png" if plot else "")
+            print(f"{label:<46}{wall:>9.3f}{train_s:>12.3f}{over:>12.3f}")
 
 
 if __name__ == "__main__":

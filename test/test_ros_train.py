@@ -34,7 +34,7 @@ from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 from gridnav_ros.nodes.trainer_node import STATS_FIELDS  # noqa: E402
 from ros_harness import REPO, NodeProcess, Probe, json_lines, node_env, write_params  # noqa: E402
 
-HAS_MPL = importlib.util.find_spec("matplotlib") is not None
+HAS_PIL = importlib.util.find_spec("PIL") is not None
 
 
 def headless(**settings):
@@ -76,7 +76,7 @@ def test_launcher_reproduces_headless_frozenlake(tmp_path):
     assert (summary["optimal_steps"], summary["greedy_steps"]) == (last["optimal_steps"], last["greedy_steps"])
     assert summary["policy"] == str((run / "q_table.npz").resolve()) and (run / "q_table.npz").is_file()
     assert (run / "config.json").is_file()
-    assert (run / "curves.png").is_file() == HAS_MPL
+    assert (run / "curves.png").is_file() == HAS_PIL
     assert not (tmp_path / "runs").exists()          # the launcher gives the agent the run folder
 
 

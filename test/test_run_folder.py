@@ -199,14 +199,13 @@ def test_the_plot_of_a_run_takes_the_same_memory_at_any_length(tmp_path):
 
 def test_the_curves_are_the_records_and_bin_statistics_past_the_bins(tmp_path):
     records = [_record(i) for i in range(1, 301)]
-    fig = plot_curves(iter(records), tmp_path / "c.png", title="t")
-    for ax, key in zip(fig.axes, CURVES):
-        (line, *_) = ax.lines
-        assert np.array_equal(line.get_xdata(), [r["episode"] for r in records])
+    chart = plot_curves(iter(records), tmp_path / "c.png", title="t")
+    for panel, key in zip(chart.panels, CURVES):
+        assert np.array_equal(chart.x, [r["episode"] for r in records])
         values = np.array([np.nan if r[key] is None else r[key] for r in records])
-        assert np.array_equal(line.get_ydata(), values, equal_nan=True), key
-        assert not ax.collections                       # one episode a bin: no band
-    assert fig.axes[0].get_legend().get_texts()[0].get_text() == "optimal (6)"
+        assert np.array_equal(panel.y, values, equal_nan=True), key
+        assert panel.low is None and panel.high is None     # one episode a bin: no band
+    assert chart.panels[0].hline == 6 and chart.panels[0].hline_label == "optimal (6)"
     curves = Curves(bins=8)                             # 40 records: merged to 5 bins of 8
     for r in records[:40]:
         curves.add(r)
@@ -216,16 +215,50 @@ def test_the_curves_are_the_records_and_bin_statistics_past_the_bins(tmp_path):
         values = np.array([np.nan if r[key] is None else r[key] for r in records[:40]]).reshape(5, 8)
         assert np.allclose(mean[k], np.nanmean(values, axis=1), rtol=1e-12)
         assert np.array_equal(low[k], np.nanmin(values, axis=1)) and np.array_equal(high[k], np.nanmax(values, axis=1))
-    fig = plot_curves(curves, tmp_path / "binned.png")
-    assert all(len(ax.collections) == 1 for ax in fig.axes)       # the min-max band of each bin
-    assert fig.axes[2].get_ylabel() == "ε"
+    chart = plot_curves(curves, tmp_path / "binned.png")
+    assert all(p.low is not None and p.high is not None for p in chart.panels)     # the min-max band of each bin
+    assert chart.panels[2].label == "ε"
     policy = [dict(r, epsilon=0.0) for r in records]            # a policy agent: no ε, a loss
-    fig = plot_curves(iter(policy), tmp_path / "policy.png")
-    assert fig.axes[2].get_ylabel() == "loss (last update)"
-    assert np.array_equal(fig.axes[2].lines[0].get_ydata(), [np.nan if r["loss"] is None else r["loss"]
-                                                             for r in policy], equal_nan=True)
-    ticks = fig.axes[2].get_xticks()
-    assert np.array_equal(ticks, np.round(ticks))               # whole episodes on the axis
+    chart = plot_curves(iter(policy), tmp_path / "policy.png")
+    assert chart.panels[2].label == "loss (last update)"
+    assert np.array_equal(chart.panels[2].y, [np.nan if r["loss"] is None else r["loss"] for r in policy],
+                          equal_nan=True)
+    assert chart.xticks and all(t == round(t) and 0 <= t <= 300 for t in chart.xticks)   # whole episodes
+    for panel in chart.panels:            # round ticks inside the data's range
+        finite = panel.y[np.isfinite(panel.y)]
+        assert len(panel.yticks) >= 2 and panel.yticks[0] <= finite.max() and panel.yticks[-1] >= finite.min()
+
+
+def test_the_curves_png_shows_the_lines_the_band_and_the_optimum(tmp_path):
+    from PIL import Image
+
+    from gridnav_ros.core.records.chart import BLUE, GREEN
+
+    curves = Curves(bins=8)
+    for i in range(1, 41):
+        curves.add(_record(i))
+    plot_curves(curves, tmp_path / "c.png", title="t")
+    img = np.asarray(Image.open(tmp_path / "c.png").convert("RGB")).astype(int)
+    assert img.shape == (700, 800, 3)
+
+    def share(color, tol=40):
+        return np.mean(np.abs(img - color).sum(axis=2) < tol)
+
+    assert share(BLUE) > 1e-3 and share(GREEN) > 1e-4          # the lines, the optimum's dashes
+    tinted = (np.abs(img - (200, 221, 236)).sum(axis=2) < 40)     # the band: blue over white at 1/4
+    assert tinted.mean() > 1e-3
+
+
+@pytest.mark.parametrize(("lo", "hi", "integer", "ticks"), [
+    (0.0, 1.0, False, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]), (-1.9, 0.1, False, [-1.5, -1.0, -0.5, 0.0]),
+    (1.0, 300.0, True, [50.0, 100.0, 150.0, 200.0, 250.0, 300.0]), (0.9, 3.1, True, [1.0, 2.0, 3.0]),
+    (5.0, 5.0, False, [5.0])])
+def test_nice_ticks_are_round_and_inside(lo, hi, integer, ticks):
+    from gridnav_ros.core.records.chart import nice_ticks, tick_label
+
+    assert nice_ticks(lo, hi, 5, integer) == pytest.approx(ticks)
+    assert [tick_label(t, 0.5) for t in (-1.5, 0.0, 2.0)] == ["\u22121.5", "0.0", "2.0"]
+    assert tick_label(-0.0, 1.0) == "0" and tick_label(250000.0, 50000.0) == "2.5e+05"
 
 
 def test_a_paced_cadence_spends_at_most_a_tenth_of_the_run_writing_checkpoints(tmp_path, monkeypatch):

@@ -395,9 +395,9 @@ class TrainerController:
             summary["agent_restarts"] = self.restarts
         if self.survival.episodes:
             summary.update(obs=self.context.get("obs"), **self.survival.figures(self.context.get("step_cap")))
-        plot = self.p["plot"] and _has_matplotlib()
+        plot = self.p["plot"] and _has_pillow()
         if self.p["plot"] and not plot:
-            self.port.log("info", "matplotlib is not installed: no curves.png")
+            self.port.log("info", "Pillow is not installed: no curves.png")
         self.logger.finish(summary, plot=plot)
         self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
         return summary
@@ -410,7 +410,7 @@ def _cell(value) -> tuple[int, int] | None:
     return None
 
 
-def _has_matplotlib() -> bool:
+def _has_pillow() -> bool:
     import importlib.util
 
-    return importlib.util.find_spec("matplotlib") is not None
+    return importlib.util.find_spec("PIL") is not None

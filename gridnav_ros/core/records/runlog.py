@@ -38,7 +38,7 @@ from typing import Any, Iterable, Iterator
 
 import numpy as np
 
-from ..base.files import LineFile, atomic_open, atomic_write_text, check_folder_path
+from ..base.files import LineFile, atomic_write_text, check_folder_path
 from ..base.errors import ConfigError
 from ..base.optional import OptionalPart
 
@@ -295,12 +295,11 @@ def write_json(path: str | Path, data: dict[str, Any]) -> None:
 
 
 def preload_plot() -> None:
-    """Import what :func:`plot_curves` draws with, where matplotlib is installed (seconds on a busy
-    machine: a node does it at start, not in the stop that ``ros2 launch`` times).
+    """Import what :func:`plot_curves` draws with, where Pillow is installed (a node does it at start,
+    not in the stop that ``ros2 launch`` times).
     """
     try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
-        from matplotlib.figure import Figure  # noqa: F401
+        from PIL import Image, ImageDraw, ImageFont  # noqa: F401
     except ImportError:
         pass
 
@@ -369,20 +368,16 @@ class Curves:
 
 
 def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, title: str = ""):
-    """Steps, return and ε per episode, stacked, as a PNG (atomic); returns the figure.  An agent whose ε
-    is 0 throughout (the policy agents) gets its last update's loss in the third panel instead.
+    """Steps, return and ε per episode, stacked, as a PNG (atomic); returns the drawn
+    :class:`~gridnav_ros.core.records.chart.Chart`.  An agent whose ε is 0 throughout (the policy
+    agents) gets its last update's loss in the third panel instead.
 
     ``records`` are streamed into a :class:`Curves` (or given as one): up to its number of bins
     each episode is drawn as it is; a longer run is drawn as the mean of each bin with its
-    min-max band.  matplotlib is imported here, only when a plot is written (its import is most
-    of a short run's time: ``plot: false`` / ``gridnav train --no-plot`` skips it).  The figure
-    is drawn without pyplot (no global figure state), with fixed margins (no layout pass) and a
-    fast PNG compression.
+    min-max band.  Drawn with Pillow (:mod:`~gridnav_ros.core.records.chart`): milliseconds, where
+    matplotlib's import alone was most of a short run's time.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from .axes import integer_ticks
+    from .chart import Chart, Panel, draw
 
     curves = records
     if not isinstance(curves, Curves):
@@ -394,24 +389,9 @@ def plot_curves(records: Iterable[dict[str, Any]] | Curves, path: str | Path, ti
     eps, loss = mean[2][np.isfinite(mean[2])], mean[3][np.isfinite(mean[3])]
     if not np.any(eps) and loss.size:
         panels[2] = (3, "loss (last update)")
-    fig = Figure(figsize=(8, 7))
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(3, 1, sharex=True)
-    for ax, (k, label) in zip(axes, panels):
-        ax.plot(ep, mean[k], lw=0.8)
-        if curves.width > 1:
-            ax.fill_between(ep, low[k], high[k], alpha=0.25, lw=0)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    opt = curves.optimal
-    if opt:
-        axes[0].axhline(opt, color="tab:green", ls="--", lw=0.8, label=f"optimal ({opt})")
-        axes[0].legend(loc="upper right")
-    axes[-1].set_xlabel("episode")
-    integer_ticks(axes[-1].xaxis)
-    if title:
-        axes[0].set_title(title)
-    fig.subplots_adjust(left=0.11, right=0.97, bottom=0.07, top=0.95 if title else 0.98, hspace=0.08)
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=100, pil_kwargs={"compress_level": 1})
-    return fig
+    banded = curves.width > 1
+    chart = Chart(ep, [Panel(label, mean[k], low[k] if banded else None, high[k] if banded else None)
+                       for k, label in panels], title=title, xlabel="episode")
+    if curves.optimal:
+        chart.panels[0].hline, chart.panels[0].hline_label = curves.optimal, f"optimal ({curves.optimal})"
+    return draw(chart, path)
