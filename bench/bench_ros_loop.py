@@ -20,8 +20,9 @@
 In one run, on one leased ROS_DOMAIN_ID (localhost discovery):
 
 1. raw: ``bench/ros_roundtrip.py``'s Twist -> Odometry round trips per second
-   between two rclpy processes (its default SingleThreadedExecutor), measured
-   before and after the ROS runs and averaged;
+   between two rclpy processes, on the EventsExecutor the nodes spin by default
+   and on the SingleThreadedExecutor, each measured before and after the ROS
+   runs and averaged;
 2. lock-step training rate of sim_node + agent_node (+ trainer_node) on
    maze25 with Q-learning (the cheapest learner, so the number is the
    transport's), over episodes 2..N (the first includes warm-up): env steps
@@ -30,7 +31,7 @@ In one run, on one leased ROS_DOMAIN_ID (localhost discovery):
    scoring and logging included), with the nodes' default
    EventsExecutor, with ``executor: single_threaded``, and with agent and
    trainer on sim time (``use_sim_time`` true: each also takes /clock) and on
-   wall time; and the ratio to raw;
+   wall time; and the ratio to the raw rate on the same executor (like for like);
 3. Dyna-Q(100) on maze25 over ROS next to headless ``gridnav train``:
    episodes to converge, wall time, and whether the curves are identical.
 """
@@ -54,14 +55,17 @@ from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
 
 
-def raw_rate(n: int, domain_id: int) -> float:
-    """Round trips/s of bench/ros_roundtrip.py (None if that file is missing)."""
+EXECUTORS = ("events", "single_threaded")
+
+
+def raw_rate(n: int, domain_id: int, executor: str) -> float:
+    """Round trips/s of bench/ros_roundtrip.py on ``executor`` (NaN if that file is missing)."""
     try:
         from ros_roundtrip import measure_raw_roundtrip
     except ImportError:
         return float("nan")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    return measure_raw_roundtrip(n, domain_id)
+    return measure_raw_roundtrip(n, domain_id, executor_kind=executor)
 
 
 def ros_run(domain_id: int, out: Path, world: str, algo: str, episodes: int, *sets: str) -> dict:
@@ -104,7 +108,7 @@ def main(argv=None) -> int:
           f"{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}")
     with lease_domain() as lease, tempfile.TemporaryDirectory(prefix="bench_ros_") as tmp:
         d = lease.domain_id
-        raws = [raw_rate(args.raw_n, d)]
+        raws = {e: [raw_rate(args.raw_n, d, e)] for e in EXECUTORS}
         q_events = ros_run(d, Path(tmp) / "q_events", "maze25", "q_learning", args.episodes)
         q_single = ros_run(d, Path(tmp) / "q_single", "maze25", "q_learning", args.episodes,
                            "executor=single_threaded")
@@ -112,17 +116,22 @@ def main(argv=None) -> int:
                             "agent_node.use_sim_time=true", "trainer_node.use_sim_time=true")
         q_wall = ros_run(d, Path(tmp) / "q_wall", "maze25", "q_learning", args.episodes,
                          "agent_node.use_sim_time=false", "trainer_node.use_sim_time=false")
-        raws.append(raw_rate(args.raw_n, d))
+        for e in EXECUTORS:
+            raws[e].append(raw_rate(args.raw_n, d, e))
         dyna = ros_run(d, Path(tmp) / "dyna", "maze25", "dyna_q", args.dyna_episodes, "planning_steps=100")
-    raw = sum(raws) / len(raws)
-    print(f"\nraw rclpy Twist->Odometry round trip : {raw:8.0f} /s   (runs: {', '.join(f'{r:.0f}' for r in raws)})")
-    print(f"{'lock-step training, maze25':<38}{'in-episode':>12}{'end-to-end':>12}{'ratio to raw':>15}")
-    for label, s in (("  q_learning, EventsExecutor", q_events), ("  q_learning, SingleThreadedExecutor", q_single),
-                     ("  q_learning, use_sim_time true", q_simtime),
-                     ("  q_learning, use_sim_time false", q_wall),
-                     ("  dyna_q(100), EventsExecutor", dyna)):
+    raw = {e: sum(r) / len(r) for e, r in raws.items()}
+    print()
+    for e in EXECUTORS:
+        print(f"raw rclpy Twist->Odometry round trip, {e:<16}: {raw[e]:8.0f} /s   "
+              f"(runs: {', '.join(f'{r:.0f}' for r in raws[e])})")
+    print(f"{'lock-step training, maze25':<38}{'in-episode':>12}{'end-to-end':>12}{'ratio to raw (same executor)':>30}")
+    for label, s, e in (("  q_learning, EventsExecutor", q_events, "events"),
+                        ("  q_learning, SingleThreadedExecutor", q_single, "single_threaded"),
+                        ("  q_learning, use_sim_time true", q_simtime, "events"),
+                        ("  q_learning, use_sim_time false", q_wall, "events"),
+                        ("  dyna_q(100), EventsExecutor", dyna, "events")):
         print(f"{label:<38}{s['in_episode_rate']:>10.0f}/s{s['end_to_end_rate']:>10.0f}/s"
-              f"{s['in_episode_rate'] / raw:>10.0%} /{s['end_to_end_rate'] / raw:>4.0%}")
+              f"{s['in_episode_rate'] / raw[e]:>18.0%} /{s['end_to_end_rate'] / raw[e]:>4.0%}")
 
     cfg = load_config(None, {"world": "maze25", "algo": "dyna_q", "planning_steps": 100,
                              "episodes": args.dyna_episodes, "seed": 1})

@@ -84,6 +84,9 @@ RESEND_AFTER_S = 0.25
 # The echo side, run as ``python -c ECHO_SCRIPT DEPTH RELIABLE``.  It is kept
 # self-contained (no import of this file) so it works from any working
 # directory and whether or not ``bench`` is importable as a package.
+EXECUTORS = ("single_threaded", "events")
+"""The executors both processes can spin: rclpy's SingleThreadedExecutor and its EventsExecutor."""
+
 ECHO_SCRIPT = r'''
 import os, signal, sys
 # A parent started in the background may hand us SIGINT ignored; undo that.
@@ -95,7 +98,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 
-depth, reliable = int(sys.argv[1]), sys.argv[2] == "1"
+depth, reliable, events = int(sys.argv[1]), sys.argv[2] == "1", sys.argv[3] == "events"
 qos = QoSProfile(
     depth=depth, history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
@@ -125,8 +128,15 @@ def watchdog():
         raise SystemExit(0)
 
 node.create_timer(0.05, watchdog)
+if events:
+    from rclpy.experimental import EventsExecutor as Executor
+else:
+    from rclpy.executors import SingleThreadedExecutor as Executor
+executor = Executor()
+executor.add_node(node)
 try:
-    rclpy.spin(node)
+    while rclpy.ok():           # spin_once, as the gridnav nodes spin (EventsExecutor.spin() never ran the timer here)
+        executor.spin_once(timeout_sec=0.1)
 except (KeyboardInterrupt, ExternalShutdownException, SystemExit):
     pass
 finally:
@@ -193,6 +203,7 @@ def measure_raw_roundtrip(
     warmup: int = 200,
     depth: int = 10,
     reliable: bool = True,
+    executor_kind: str = "single_threaded",
 ) -> float:
     """Return the sustained Twist->Odometry round-trip rate, in round trips/s.
 
@@ -202,6 +213,8 @@ def measure_raw_roundtrip(
     :param warmup: untimed round trips done first.
     :param depth: KEEP_LAST history depth of all four endpoints.
     :param reliable: RELIABLE (default) or BEST_EFFORT QoS.
+    :param executor_kind: ``single_threaded`` (rclpy's SingleThreadedExecutor) or ``events``
+        (rclpy.experimental.EventsExecutor, what the gridnav nodes spin by default), on both sides.
     :raises RuntimeError: if the echo process fails, the endpoints do not match
         within ``MATCH_TIMEOUT_S`` or replies stop for ``STALL_TIMEOUT_S``.
     """
@@ -209,6 +222,8 @@ def measure_raw_roundtrip(
         raise ValueError("n must be >= 1")
     if not 0 <= domain_id <= 232:
         raise ValueError("domain_id must be in 0..232")
+    if executor_kind not in EXECUTORS:
+        raise ValueError(f"executor_kind must be one of {EXECUTORS}, not {executor_kind!r}")
 
     import rclpy
     from rclpy.context import Context
@@ -226,7 +241,7 @@ def measure_raw_roundtrip(
 
     stderr_file = tempfile.TemporaryFile()
     child = subprocess.Popen(
-        [sys.executable, "-c", ECHO_SCRIPT, str(depth), "1" if reliable else "0"],
+        [sys.executable, "-c", ECHO_SCRIPT, str(depth), "1" if reliable else "0", executor_kind],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE,
         stderr=stderr_file,
@@ -242,7 +257,12 @@ def measure_raw_roundtrip(
             rclpy.init(args=[], context=context, domain_id=domain_id)
         node = Node("roundtrip_driver", context=context,
                     start_parameter_services=False, enable_rosout=False)
-        executor = SingleThreadedExecutor(context=context)
+        if executor_kind == "events":
+            from rclpy.experimental import EventsExecutor
+
+            executor = EventsExecutor(context=context)
+        else:
+            executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
 
         cmd = Twist()
@@ -336,13 +356,15 @@ def main(argv: Optional[list] = None) -> int:
                         help="untimed round trips (default 200)")
     parser.add_argument("--depth", type=int, default=10, help="QoS KEEP_LAST depth (default 10)")
     parser.add_argument("--best-effort", action="store_true", help="use BEST_EFFORT QoS")
+    parser.add_argument("--executor", choices=EXECUTORS, default="single_threaded",
+                        help="the executor both processes spin (default single_threaded)")
     args = parser.parse_args(argv)
     try:
-        rate = measure_raw_roundtrip(args.n, args.domain_id, warmup=args.warmup,
-                                     depth=args.depth, reliable=not args.best_effort)
+        rate = measure_raw_roundtrip(args.n, args.domain_id, warmup=args.warmup, depth=args.depth,
+                                     reliable=not args.best_effort, executor_kind=args.executor)
     except KeyboardInterrupt:
         return 130  # the echo process has already been stopped
-    print(f"{rate:.1f} round trips/s ({1e6 / rate:.0f} us per round trip, n={args.n})")
+    print(f"{rate:.1f} round trips/s ({1e6 / rate:.0f} us per round trip, n={args.n}, {args.executor})")
     return 0
 
 
