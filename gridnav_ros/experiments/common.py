@@ -30,7 +30,7 @@ import time
 from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -189,6 +189,20 @@ def stack(runs: Sequence[Run], name: str, episodes: int | None = None) -> np.nda
 
 
 # ------------------------------------------------------------------ scoring
+
+BFS_PATH = "BFS optimum"
+
+
+def greedy_paths(scorer: PolicyScorer, runs: Mapping[str, Run]) -> dict[str, tuple[list[int], bool]]:
+    """What :meth:`~gridnav_ros.core.records.report.Report.plot_paths` draws: each run's final greedy path from
+    the scorer's start and, last, :data:`BFS_PATH`, a shortest path over the exact model.
+    """
+    paths = {label: scorer.greedy_path(run.agent.q_values()) for label, run in runs.items()}
+    bfs = scorer.optimal_path()
+    if bfs is not None:
+        paths[BFS_PATH] = (bfs, True)
+    return paths
+
 
 @dataclass(frozen=True)
 class Rollout:

@@ -32,7 +32,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..worlds.mdp import greedy_path, greedy_path_length, policy_evaluation, value_iteration
+from ..worlds.mdp import greedy_path, greedy_path_length, mdp_shortest_path, policy_evaluation, value_iteration
 
 
 class EpisodeEnd(str, enum.Enum):
@@ -150,6 +150,10 @@ class PolicyScorer:
         """
         s = self.start if start is None else int(start)
         return greedy_path(self.mdp, Q, s, self.is_goal, self.max_steps)
+
+    def optimal_path(self) -> list[int] | None:
+        """The states of a shortest path from the start (BFS over the exact model; ``optimal_steps`` moves)."""
+        return mdp_shortest_path(self.mdp, self.start, self.is_goal)
 
     def score(self, Q: np.ndarray, start: int | None = None) -> tuple[int | None, bool]:
         """``(greedy_steps, greedy_optimal)`` of ``Q``'s greedy policy from ``start``."""

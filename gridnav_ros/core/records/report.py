@@ -19,7 +19,7 @@
 matplotlib's Agg backend (no display needed).  Learning curves are
 :func:`plot_curves`: the mean over seeds and its 95 % bootstrap band
 (:mod:`.stats`), the figure ``gridnav compare`` draws too; :func:`fmt` writes
-the table cells of both.
+the table cells of both.  Paths over a grid map are :meth:`Report.plot_paths`.
 """
 
 from __future__ import annotations
@@ -209,8 +209,40 @@ class Report:
         """:func:`plot_curves` into ``out_dir/filename``, shown in the report (with ``caption``)."""
         path = plot_curves(self.out_dir / filename, curves, ylabel=ylabel, title=title, xlabel=xlabel,
                            window=window, x=x, hlines=hlines, logy=logy, ylim=ylim)
+        return self._shown(path, title, caption)
+
+    def plot_paths(self, filename: str, world, paths: Mapping[str, tuple[Sequence[int], bool]], *, title: str,
+                   caption: str) -> Path:
+        """Paths over grid ``world``'s map side by side, each ``label: (states, reaches the goal)`` a panel
+        (:class:`~gridnav_ros.core.worlds.render.GridTrail`'s image), into ``out_dir/filename``; the caption
+        ends with each path's length.
+        """
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        from ..worlds.render import GridTrail
+
+        lengths = {label: f"{len(states) - 1} actions" if reached else "does not reach the goal"
+                   for label, (states, reached) in paths.items()}
+        fig = Figure(figsize=(3.2 * len(paths), 3.8), layout="constrained")
+        FigureCanvasAgg(fig)
+        for i, (label, (states, _)) in enumerate(paths.items()):
+            trail = GridTrail(world)
+            for s in states:
+                trail.add(s)
+            ax = fig.add_subplot(1, len(paths), i + 1)
+            ax.imshow(trail.image(states[-1]))
+            ax.set_title(f"{label}\n{lengths[label]}", fontsize=9)
+            ax.set_axis_off()
+        fig.suptitle(title, fontsize=10)
+        fig.savefig(self.out_dir / filename, dpi=90)
+        return self._shown(self.out_dir / filename, title,
+                           f"{caption}  Lengths: " + "; ".join(f"{k}: {v}" for k, v in lengths.items()) + ".")
+
+    def _shown(self, path: Path, title: str, caption: str | None) -> Path:
+        """The figure at ``path`` shown in the report, with ``caption``."""
         self.plots.append(path)
-        self._parts.append(f"![{title}]({filename})\n" + (f"\n*{caption}*\n" if caption else ""))
+        self._parts.append(f"![{title}]({path.name})\n" + (f"\n*{caption}*\n" if caption else ""))
         return path
 
     def write(self, results: Mapping[str, Any] | None = None, name: str = "report") -> Path:

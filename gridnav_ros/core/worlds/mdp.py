@@ -219,10 +219,12 @@ def greedy_path_length(mdp: TabularMDP, Q: np.ndarray, start: int, success,
     return len(path) - 1 if reached else None
 
 
-def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:
-    """Fewest transitions from ``start`` to a terminal success, over outcomes with p > 0."""
+def mdp_shortest_path(mdp: TabularMDP, start: int, success) -> list[int] | None:
+    """The states of a shortest path (fewest transitions, breadth first over outcomes with p > 0) from
+    ``start`` to a terminal success, both included; None if there is none.
+    """
     S, A, K = mdp.prob.shape
-    dist = {int(start): 0}
+    parent = {int(start): -1}
     frontier = [int(start)]
     while frontier:
         nxt_frontier = []
@@ -234,10 +236,14 @@ def mdp_shortest_steps(mdp: TabularMDP, start: int, success) -> int | None:
                     s2 = int(mdp.next_state[s, a, k])
                     if mdp.terminal[s, a, k]:
                         if success(s2):
-                            return dist[s] + 1
+                            path = [s2]
+                            while s >= 0:
+                                path.append(s)
+                                s = parent[s]
+                            return path[::-1]
                         continue
-                    if s2 not in dist:
-                        dist[s2] = dist[s] + 1
+                    if s2 not in parent:
+                        parent[s2] = s
                         nxt_frontier.append(s2)
         frontier = nxt_frontier
     return None
@@ -279,10 +285,10 @@ def shortest_route(start: int, targets, n_actions: int, successor) -> list[int] 
 def optimal_steps(world, start: int | None = None) -> int | None:
     """The one definition of a world's ``optimal_steps``: the fewest steps from ``start``
     (default ``world.start_state``) to the goal over ``world.mdp()``'s transitions of
-    positive probability (:func:`mdp_shortest_steps`), or None if the goal is unreachable.
+    positive probability (:func:`mdp_shortest_path`), or None if the goal is unreachable.
 
     ``world`` is anything with ``mdp()``, ``start_state`` and ``is_goal(s)``: a core
     world, or a Gymnasium world that exposes its model.
     """
-    return mdp_shortest_steps(world.mdp(), world.start_state if start is None else int(start),
-                              world.is_goal)
+    path = mdp_shortest_path(world.mdp(), world.start_state if start is None else int(start), world.is_goal)
+    return None if path is None else len(path) - 1

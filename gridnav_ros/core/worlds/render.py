@@ -123,7 +123,8 @@ def _robot(img: np.ndarray, cell: tuple[int, int], heading: float | None, px: in
 class GridTrail:
     """One episode of a grid ``world`` as images: :meth:`begin` after its reset, :meth:`add` after each step,
     :meth:`image` the map with the path so far and the robot (and its heading, in a kinematic world), at
-    :func:`cell_pixels` pixels a cell.
+    :func:`cell_pixels` pixels a cell.  ``add(state)`` and ``image(state)`` draw a path of given states instead
+    of the world's own.
     """
 
     def __init__(self, world) -> None:
@@ -133,24 +134,25 @@ class GridTrail:
         self.path: list[tuple[int, int]] = []
         self.trail = _path_trail(self.map.shape, self.px)
 
-    def _cell(self) -> tuple[int, int]:
-        r, c = self.world.cell_of(self.world.state)
+    def _cell(self, state: int | None = None) -> tuple[int, int]:
+        r, c = self.world.cell_of(self.world.state if state is None else state)
         return int(r), int(c)
 
     def begin(self) -> None:
         self.path, self.trail = [], _path_trail(self.map.shape, self.px)
         self.add()
 
-    def add(self) -> None:
-        self.path.append(self._cell())
+    def add(self, state: int | None = None) -> None:
+        self.path.append(self._cell(state))
         self.trail.add(_centre(self.path[-1], self.px))
 
-    def image(self) -> np.ndarray:
+    def image(self, state: int | None = None) -> np.ndarray:
         w = self.world
+        s = w.state if state is None else state
         img = self.map.copy()
         img[self.trail.mask] = COLORS["path"]
-        heading = bin_heading(w.heading_of(w.state), w.heading_bins) if hasattr(w, "heading_of") else None
-        _robot(img, self.path[-1] if self.path else self._cell(), heading, self.px)
+        heading = bin_heading(w.heading_of(s), w.heading_bins) if hasattr(w, "heading_of") else None
+        _robot(img, self.path[-1] if self.path else self._cell(s), heading, self.px)
         return img
 
 
