@@ -30,6 +30,7 @@ import importlib
 import json
 import math
 import pkgutil
+import re
 from collections import deque
 from dataclasses import fields, replace
 
@@ -44,7 +45,7 @@ from gridnav_ros.core.worlds.registry import MAZE25_DENSITY, make_world
 from gridnav_ros.experiments import get_study, list_studies, run_all, run_study
 from gridnav_ros.experiments import common, dyna_maze
 from gridnav_ros.experiments.cli import add_arguments, run_cli
-from gridnav_ros.experiments.common import (Run, ThesisCap, convergence_episode, goal_distances,
+from gridnav_ros.experiments.common import (BFS_PATH, Run, ThesisCap, convergence_episode, goal_distances,
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
 from gridnav_ros.core.records.report import Report, fmt, mean_std, smooth
 from gridnav_ros.experiments.study import available
@@ -353,6 +354,39 @@ def test_cartpole(smoke):
 
 # ------------------------------------------------------------ seed 003
 
+def shown_pngs(smoke, name, pngs) -> str:
+    """Study ``name`` wrote each of ``pngs`` (a PNG file, not empty) and its report shows it; the report."""
+    folder = smoke[0] / name
+    report = (folder / "report.md").read_text()
+    for png in pngs:
+        data = (folder / png).read_bytes()
+        assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 1000, png
+        assert f"]({png})" in report, png
+    return report
+
+
+def check_paths(report, png, world, paths, optimal, greedy=None, robot=False):
+    """Figure ``png`` of ``report`` draws ``paths``: each from S through free cells one move apart (a blocked
+    move stays put; a robot's may also spin in place or move diagonally), and one that reaches G at least
+    ``optimal`` moves long (the BFS of this file); the BFS one, last, reaches G in ``optimal`` moves, as its
+    caption says; each greedy one as long as the headline's ``greedy[label]`` says (None: no path to G).
+    """
+    rows = world.grid.to_strings()
+    assert list(paths)[-1] == BFS_PATH and paths[BFS_PATH][1] and len(paths[BFS_PATH][0]) - 1 == optimal
+    for label, (states, reached) in paths.items():
+        cells = [tuple(int(x) for x in world.cell_of(s)) for s in states]
+        assert cells[0] == world.grid.start and (not reached or cells[-1] == world.grid.goal)
+        assert not reached or len(states) - 1 >= optimal
+        for (r, c), (r2, c2) in zip(cells, cells[1:]):
+            assert rows[r2][c2] != "#"
+            assert (max if robot else sum)((abs(r2 - r), abs(c2 - c))) <= 1
+    if greedy is not None:
+        assert list(paths)[:-1] == list(greedy)
+        assert all((len(paths[k][0]) - 1 if paths[k][1] else None) == steps for k, steps in greedy.items())
+    caption = report[report.index(f"]({png})"):].split("\n\n")[1]
+    assert re.search(f"{re.escape(BFS_PATH)}: (\\d+) actions", caption).group(1) == str(optimal)
+
+
 def test_table43(smoke):
     h = figures(smoke, "s003_table43")
     assert h.optimal_steps == 28 and h.optimal_success == 1.0
@@ -363,6 +397,25 @@ def test_table43(smoke):
     for q, d in ((h.fixed_q_learning, h.fixed_dyna_q), (h.thesis_q_learning, h.thesis_dyna_q)):
         assert d.conv is not None and (q.conv is None or q.conv > d.conv)
         assert d.optimal_runs == d.runs and d.greedy_steps == 28
+
+
+def test_table43_draws_its_curves_and_paths(smoke):
+    """Steps and cumulative reward per episode of each agent (DQN's too), and seed 1's greedy paths beside BFS's."""
+    res = smoke[1]["s003_table43"].computed
+    h = res.headline
+    dqn = ("dqn",) if h.fixed_dqn else ()
+    pngs = [f"{kind}_{proto}.png" for kind in ("steps", "return", "paths") for proto in ("fixed", "thesis")]
+    report = shown_pngs(smoke, "s003_table43", pngs)
+    assert tuple(res.returns["fixed"]) == tuple(res.curves["fixed"]) == ("q_learning", "dyna_q") + dqn
+    assert res.curves["fixed"]["q_learning"].shape == res.returns["thesis"]["dyna_q"].shape == (1, res.episodes)
+    if dqn:
+        assert res.curves["fixed"]["dqn"].shape == res.returns["fixed"]["dqn"].shape == (1, res.dqn_episodes)
+    for proto in ("fixed", "thesis"):
+        greedy = {"Q-learning": getattr(h, f"{proto}_q_learning").greedy_steps,
+                  "Dyna-Q (n=100)": getattr(h, f"{proto}_dyna_q").greedy_steps}
+        if proto == "fixed" and dqn:
+            greedy["DQN"] = h.fixed_dqn.greedy_steps
+        check_paths(report, f"paths_{proto}.png", res.world, res.paths[proto], grid_steps(maze_rows()), greedy)
 
 
 def test_the_thesis_returns_are_gym_pathfindings_reward_of_its_paths(smoke):
@@ -421,6 +474,10 @@ def test_s003_random_start(smoke):
     assert 0.9 < h.q_star_all_starts < 1.0   # the thesis's shaping is not potential-based: not always shortest
     assert at_least(h.q_star_excess, 0) and at_least(h.excess_after, 0)
     assert rate(h.success_rate) and rate(h.success_after) and rate(h.all_starts_optimal_end)
+    res = smoke[1]["s003_random_start"].computed
+    report = shown_pngs(smoke, "s003_random_start", ["paths_random_start.png"])
+    assert list(res.paths) == ["Dyna-Q", BFS_PATH]
+    check_paths(report, "paths_random_start.png", res.world, res.paths, grid_steps(maze_rows()))
 
 
 def test_maps(smoke):
@@ -430,6 +487,13 @@ def test_maps(smoke):
         assert m.optimal_steps == grid_steps(maze_rows(m.maze_seed))
         assert rate(m.dyna_q.success) and at_least(m.dyna_q.greedy_steps, m.optimal_steps)
         assert m.dyna_q.optimal_runs <= m.dyna_q.runs
+    res = smoke[1]["s003_maps"].computed
+    report = shown_pngs(smoke, "s003_maps", ["maps_steps.png", "maps_reward.png", "paths_a.png", "paths_b.png",
+                                             "paths_c.png"])
+    assert set(res.returns) == set(res.curves) == {f"env {e}" for e in maps.THESIS_MAPS}
+    for env, (world, paths) in res.paths.items():
+        greedy = {f"Dyna-Q, {thesis.PROTOCOLS[p]}": h.at(env, p).dyna_q.greedy_steps for p in ("fixed", "thesis")}
+        check_paths(report, f"paths_{env.strip('()')}.png", world, paths, grid_steps(world.grid.to_strings()), greedy)
 
 
 def test_ssmr(smoke):
@@ -438,6 +502,12 @@ def test_ssmr(smoke):
     assert h.optimal_steps == robot_steps(make_world("maze25").grid.to_strings())
     for a in (h.dyna_q_thesis, h.q_learning_thesis, h.dyna_q_fixed):
         assert rate(a.success) and at_least(a.greedy_steps, h.optimal_steps)
+    res = smoke[1]["s003_ssmr"].computed
+    report = shown_pngs(smoke, "s003_ssmr", ["robot_return.png", "robot_steps.png", "robot_paths.png"])
+    assert list(res.steps) == list(res.curves) and all(v.shape == (1, res.episodes) for v in res.steps.values())
+    greedy = dict(zip(res.tables, (a.greedy_steps for a in (h.dyna_q_thesis, h.q_learning_thesis, h.dyna_q_fixed))))
+    check_paths(report, "robot_paths.png", res.world, res.paths, robot_steps(res.world.grid.to_strings()), greedy,
+                robot=True)
 
 
 def test_dyna_maze(smoke):

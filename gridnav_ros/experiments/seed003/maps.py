@@ -24,7 +24,7 @@ import numpy as np
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt
 from ...core.worlds.registry import MAZE25_DENSITY
-from ..common import stack
+from ..common import greedy_paths, stack
 from ..study import StudyContext, find
 from .thesis import (CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, maze, path_return,
                      thesis_agent, train_seeds)
@@ -62,28 +62,34 @@ class MapInvarianceResult:
     grids: dict[str, tuple[Any, Any, str]]       # env -> (start, goal, the map as text)
     rows: list[list]
     curves: dict[str, np.ndarray]                # env -> steps / optimal steps, fixed limit
+    returns: dict[str, np.ndarray]               # env -> return per episode, fixed limit
+    paths: dict[str, tuple[Any, dict]]           # env -> (its world, seed 0's greedy paths and BFS's)
 
 
 def compute_map_invariance(ctx: StudyContext) -> MapInvarianceResult:
     """Dyna-Q(100) on three other seeded 25x25 mazes (thesis tables 4.5-4.7)."""
     episodes = ctx.pick(1000, 6)
-    rows, maps, curves, grids = [], [], {}, {}
+    rows, maps, curves, returns, grids, paths = [], [], {}, {}, {}, {}
     for label, mseed in zip(THESIS_MAPS, MAP_SEEDS):
         world = maze(0, maze_seed=mseed)
         scorer = PolicyScorer(world, GAMMA)
         grids[label] = (world.grid.start, world.grid.goal, str(world.grid))
+        first = {}
         for proto, kind in CAPS.items():
             runs = train_seeds(ctx.seeds, lambda s: maze(s, maze_seed=mseed), lambda w, s: thesis_agent(w, s),
                                episodes, kind, scorer)
             m = Measures.of(runs, scorer)
+            first[f"Dyna-Q, {PROTOCOLS[proto]}"] = runs[0]
             if kind is None:
                 curves[f"env {label}"] = stack(runs, "steps", episodes) / scorer.optimal_steps
+                returns[f"env {label}"] = stack(runs, "return", episodes)
             th = THESIS_MAPS[label]
             rows.append([label, PROTOCOLS[proto], m.max_return, [path_return(g) for g in m.greedy_steps], m.conv,
                          m.thesis_conv, m.success, m.greedy_steps, scorer.optimal_steps,
                          f"{th.max_return}, {th.conv} ep., {th.success:.1%}, {th.actions} actions"])
             maps.append(MapFigures(label, mseed, proto, scorer.optimal_steps, m.figures(scorer.optimal_steps)))
-    return MapInvarianceResult(MapInvarianceHeadline(tuple(maps)), ctx, episodes, grids, rows, curves)
+        paths[label] = (world, greedy_paths(scorer, first))
+    return MapInvarianceResult(MapInvarianceHeadline(tuple(maps)), ctx, episodes, grids, rows, curves, returns, paths)
 
 
 def render_map_invariance(res: MapInvarianceResult, rep: Report) -> None:
@@ -103,6 +109,13 @@ def render_map_invariance(res: MapInvarianceResult, rep: Report) -> None:
     rep.plot_curves("maps_steps.png", res.curves, ylabel="steps / optimal steps", window=res.ctx.pick(5, 1),
                     logy=True, title="steps per episode on three other mazes (figs. 4.17, 4.20, 4.23)",
                     hlines={"optimal": 1.0})
+    rep.plot_curves("maps_reward.png", res.returns, ylabel="cumulative reward (stated shaping)",
+                    window=res.ctx.pick(5, 1), title="cumulative reward per episode (figs. 4.18, 4.21, 4.24)")
+    for label, (world, paths) in res.paths.items():
+        figure = {"(a)": " (fig. 4.19)", "(b)": " (fig. 4.22)"}.get(label, "")     # the thesis draws no path in (c)
+        rep.plot_paths(f"paths_{label.strip('()')}.png", world, paths, title=f"env {label}: greedy paths{figure}",
+                       caption=f"The greedy path of Dyna-Q trained with seed {res.ctx.seeds[0]} after its last "
+                               f"episode, under each step limit, beside a BFS shortest path over the exact model.")
     envs = list(res.grids)
     convs, succs = [t.conv for t in THESIS_MAPS.values()], [t.success for t in THESIS_MAPS.values()]
     rep.claim([("Dyna-Q is map invariant: fast convergence, high success on every map",

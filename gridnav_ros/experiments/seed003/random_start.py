@@ -17,11 +17,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt, mean_or_none
-from ..common import all_starts, stack, success_rate, train_run, window_mean
+from ..common import all_starts, greedy_paths, stack, success_rate, train_run, window_mean
 from ..study import StudyContext
 from .thesis import GAMMA, MAX_STEPS, N_PLANNING, maze, thesis_agent
 
@@ -49,6 +51,8 @@ class MazeRandomStartResult:
     evals: np.ndarray                    # (seeds, evaluations): all-starts optimal
     eval_episodes: np.ndarray
     rows: list[list]
+    world: Any                           # maze25 (random start), for the paths
+    paths: dict[str, tuple[list[int], bool]]   # seed 0's greedy path and BFS's, from the maze's start cell
 
 
 def compute_random_start(ctx: StudyContext) -> MazeRandomStartResult:
@@ -79,7 +83,8 @@ def compute_random_start(ctx: StudyContext) -> MazeRandomStartResult:
             [f"success rate after episode {after}", succ_after, q_success],
             [f"mean excess steps after episode {after}", excess_after, q_excess],
             ["all-starts optimal at the end", evals[:, -1], starts.q_star_fraction]]
-    return MazeRandomStartResult(headline, ctx, episodes, every, succ, evals, np.array(sorted(runs[0].evals)), rows)
+    return MazeRandomStartResult(headline, ctx, episodes, every, succ, evals, np.array(sorted(runs[0].evals)), rows,
+                                 world, greedy_paths(PolicyScorer(world, GAMMA), {"Dyna-Q": runs[0]}))
 
 
 def render_random_start(res: MazeRandomStartResult, rep: Report) -> None:
@@ -99,6 +104,10 @@ def render_random_start(res: MazeRandomStartResult, rep: Report) -> None:
     rep.plot_curves("all_starts_optimal.png", {"all-starts optimal": res.evals}, x=res.eval_episodes,
                     ylabel="fraction", title="start cells with a shortest greedy path",
                     hlines={"Q*": h.q_star_all_starts})
+    rep.plot_paths("paths_random_start.png", res.world, res.paths, title="random start: greedy path from S",
+                   caption=f"The greedy path of Dyna-Q trained with seed {res.ctx.seeds[0]} (random starts) after "
+                           f"its last episode, from the maze's start cell, beside a BFS shortest path over the "
+                           f"exact model.")
     rep.claim([("reaches the goal in almost all episodes; short paths after ~100 episodes", "yes (fig. 4.12)",
                 f"success after episode {h.after}: {fmt(h.success_after)}; excess steps "
                 f"{fmt(h.excess_after)}; all-starts optimal {fmt(h.all_starts_optimal_end)}",

@@ -19,6 +19,7 @@ Dyna-Q and Q-learning on maze25 (the thesis's table 4.8).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ from ...core.agents.tabular import EpsilonSchedule
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt
 from ...core.worlds.registry import make_world
-from ..common import stack
+from ..common import greedy_paths, stack
 from ..study import StudyContext
 from .thesis import (ALPHA, GAMMA, N_PLANNING, AgentFigures, Measures, ThesisFigures, measure_table, percent,
                      thesis_agent, train_seeds)
@@ -57,6 +58,9 @@ class SsmrResult:
     max_steps: int
     tables: dict[str, Measures]          # label -> measures
     curves: dict[str, np.ndarray]        # label -> returns
+    steps: dict[str, np.ndarray]         # label -> steps per episode
+    world: Any                           # ssmr_maze25, for the paths
+    paths: dict[str, tuple[list[int], bool]]   # seed 0's greedy paths and BFS's
 
 
 def compute_ssmr_robot(ctx: StudyContext) -> SsmrResult:
@@ -66,7 +70,7 @@ def compute_ssmr_robot(ctx: StudyContext) -> SsmrResult:
     world = make_world("ssmr_maze25", seed=0)
     scorer = PolicyScorer(world, GAMMA)
     opt = scorer.optimal_steps
-    tables, curves, figures = {}, {}, {}
+    tables, curves, steps, first, figures = {}, {}, {}, {}, {}
     for key, label, algo, n, kind in (
             ("dyna_q_thesis", "Dyna-Q robot, thesis limit", "dyna_q", N_PLANNING, "average"),
             ("q_learning_thesis", "Q-learning robot, thesis limit", "q_learning", 0, "average"),
@@ -75,10 +79,12 @@ def compute_ssmr_robot(ctx: StudyContext) -> SsmrResult:
                            lambda w, s: thesis_agent(w, s, algo, n, epsilon=ROBOT_SCHEDULE), episodes, kind,
                            scorer)
         tables[label] = m = Measures.of(runs, scorer)
-        curves[label] = stack(runs, "return", episodes)
+        curves[label], steps[label] = stack(runs, "return", episodes), stack(runs, "steps", episodes)
+        first[label] = runs[0]
         figures[key] = m.figures(opt)
     headline = SsmrHeadline(opt, world.n_states, world.heading_bins, **figures)
-    return SsmrResult(headline, ctx, episodes, seeds, world.max_steps, tables, curves)
+    return SsmrResult(headline, ctx, episodes, seeds, world.max_steps, tables, curves, steps, world,
+                      greedy_paths(scorer, first))
 
 
 def render_ssmr_robot(res: SsmrResult, rep: Report) -> None:
@@ -98,6 +104,11 @@ def render_ssmr_robot(res: SsmrResult, rep: Report) -> None:
                ["success rate", percent(t.success)], ["actions of the optimal policy", f"{t.actions}"]])
     rep.plot_curves("robot_return.png", res.curves, ylabel="cumulative reward", window=res.ctx.pick(20, 1),
                     title="SSMR robot: cumulative reward per episode (figs. 4.25, 4.26)")
+    rep.plot_curves("robot_steps.png", res.steps, ylabel="steps", window=res.ctx.pick(20, 1), logy=True,
+                    title="SSMR robot: steps per episode (figs. 4.27, 4.28)", hlines={"optimal": h.optimal_steps})
+    rep.plot_paths("robot_paths.png", res.world, res.paths, title="SSMR robot: greedy paths (fig. 4.29)",
+                   caption=f"The greedy path of each robot trained with seed {res.seeds[0]} after its last episode, "
+                           f"beside a BFS shortest path over its exact model (a spin stays in its cell).")
     dt, qt, df = h.dyna_q_thesis, h.q_learning_thesis, h.dyna_q_fixed
     rep.claim([("Dyna-Q robot converges (table 4.8)",
                 f"{t.conv} episodes, {percent(t.success)} success, {t.actions} actions",

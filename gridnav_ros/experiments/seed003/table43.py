@@ -26,7 +26,7 @@ import numpy as np
 from ...core.agents.tabular import thesis_epsilon
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt
-from ..common import Run, optimum, stack, train_run
+from ..common import Run, greedy_paths, optimum, stack, train_run
 from ..study import StudyContext
 from .thesis import (ALPHA, CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, floor_episode,
                      maze, measure_table, path_return, percent, thesis_agent, train_seeds)
@@ -64,6 +64,9 @@ class Table43Result:
     epsilon_floor_episode: int
     tables: dict[str, dict[str, Measures]]        # protocol -> agent label -> measures
     curves: dict[str, dict[str, np.ndarray]]      # protocol -> agent -> steps per episode
+    returns: dict[str, dict[str, np.ndarray]]     # protocol -> agent -> return per episode
+    world: Any                                    # maze25, for the paths
+    paths: dict[str, dict[str, tuple[list[int], bool]]]   # protocol -> seed 0's greedy paths and BFS's
 
 
 def compute_table43(ctx: StudyContext) -> Table43Result:
@@ -73,21 +76,25 @@ def compute_table43(ctx: StudyContext) -> Table43Result:
     scorer = PolicyScorer(maze(0), GAMMA)
     best = optimum(maze(0), GAMMA)
     opt = best.steps
-    tables, curves, figures = {}, {}, {}
+    tables, curves, returns, first, figures = {}, {}, {}, {}, {}
     for proto, kind in CAPS.items():
-        tables[proto], curves[proto] = {}, {}
+        tables[proto], curves[proto], returns[proto], first[proto] = {}, {}, {}, {}
         for algo, label, n in (("q_learning", "Q-learning", 0), ("dyna_q", "Dyna-Q (n=100)", N_PLANNING)):
             runs = train_seeds(ctx.seeds, maze, lambda w, s: thesis_agent(w, s, algo, n), episodes, kind, scorer)
             tables[proto][label] = m = Measures.of(runs, scorer)
-            curves[proto][algo] = stack(runs, "steps", episodes)
+            curves[proto][algo], returns[proto][algo] = stack(runs, "steps", episodes), stack(runs, "return", episodes)
+            first[proto][label] = runs[0]
             figures[f"{proto}_{algo}"] = m.figures(opt)
     dqn_runs = _dqn_runs(ctx.seeds[:1], dqn_episodes, scorer)
     figures["fixed_dqn"] = None
     if dqn_runs is not None:
         tables["fixed"]["DQN"] = m = Measures.of(dqn_runs, scorer)
+        curves["fixed"]["dqn"], returns["fixed"]["dqn"] = stack(dqn_runs, "steps"), stack(dqn_runs, "return")
+        first["fixed"]["DQN"] = dqn_runs[0]
         figures["fixed_dqn"] = m.figures(opt)
     return Table43Result(Table43Headline(opt, float(best.success), **figures), ctx, episodes, dqn_episodes,
-                         floor_episode(thesis_epsilon()), tables, curves)
+                         floor_episode(thesis_epsilon()), tables, curves, returns, scorer.world,
+                         {proto: greedy_paths(scorer, runs) for proto, runs in first.items()})
 
 
 def render_table43(res: Table43Result, rep: Report) -> None:
@@ -106,9 +113,19 @@ def render_table43(res: Table43Result, rep: Report) -> None:
     for proto, tables in res.tables.items():
         rep.heading(f"Table 4.3, {PROTOCOLS[proto]}")
         rep.table(*measure_table(tables, h.optimal_steps))
+        agents = len(res.curves[proto])        # Q-learning, Dyna-Q, DQN: the thesis's figs. 4.3-4.5, 4.6-4.8, 4.9-4.11
+        figs = [", ".join(f"4.{3 * i + k}" for i in range(1, agents + 1)) for k in range(3)]   # steps, return, path
+        dqn_note = f"DQN: {res.dqn_episodes} episodes, seed {res.ctx.seeds[0]} only." if agents > 2 else None
         rep.plot_curves(f"steps_{proto}.png", res.curves[proto], ylabel="steps", window=res.ctx.pick(10, 1),
-                        title=f"maze25, {PROTOCOLS[proto]}: steps per episode", logy=True,
-                        hlines={"optimal": h.optimal_steps})
+                        title=f"{PROTOCOLS[proto]}: steps per episode (figs. {figs[0]})", logy=True,
+                        hlines={"optimal": h.optimal_steps}, caption=dqn_note)
+        rep.plot_curves(f"return_{proto}.png", res.returns[proto], ylabel="cumulative reward (stated shaping)",
+                        window=res.ctx.pick(10, 1), caption=dqn_note,
+                        title=f"{PROTOCOLS[proto]}: cumulative reward per episode (figs. {figs[1]})")
+        rep.plot_paths(f"paths_{proto}.png", res.world, res.paths[proto],
+                       title=f"maze25, {PROTOCOLS[proto]}: greedy paths (figs. {figs[2]})",
+                       caption=f"The greedy path of each agent trained with seed {res.ctx.seeds[0]} after its last "
+                               f"episode, beside a BFS shortest path over the exact model.")
     q, d = THESIS_43["q_learning"], THESIS_43["dyna_q"]
     rep.heading("The thesis's Table 4.3")
     rep.text(f"The thesis differs from itself here: its Table 4.2 gives Dyna-Q's success rate as 86.4 %, its "
