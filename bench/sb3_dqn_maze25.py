@@ -1,0 +1,149 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Side by side: gridnav's default DQN against Stable-Baselines3 2.9's DQN on maze25, seed by seed.
+
+Not a test: it prints a table.  Per seed, interleaved (ours, then SB3's), one torch thread each,
+both on maze25 (SB3 on ``gymnasium.make("gridnav/Maze25-v0")``: its Discrete observation is one-hot
+encoded by SB3, as ours is): after every episode the greedy policy of the Q-network over every state
+is scored against the BFS optimum (:class:`~gridnav_ros.core.records.metrics.PolicyScorer`), and
+each side reports the episode and the environment steps of its first optimal greedy path, whether
+its last ``--hold`` episodes all were, and its wall seconds (scoring excluded on both sides).
+
+SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
+step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
+SB3 has no Double DQN and no count-based optimism, and its ε is linear over
+``--sb3-exploration-fraction`` of the run where ours decays per episode.  Then min / median / max
+over the seeds and the ratio ours / SB3 of the median env steps to the first optimum.
+
+Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
+
+    python bench/sb3_dqn_maze25.py --seeds 1 2 3 --episodes 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from gridnav_ros.core.agents.dqn import DQNAgent, make_config  # noqa: E402
+from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
+from gridnav_ros.core.training.loop import train  # noqa: E402
+from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
+
+
+def ours(seed: int, episodes: int) -> dict:
+    cfg = make_config({})
+    world = make_world("maze25", seed=seed)
+    agent = DQNAgent(world.n_states, world.n_actions, cfg, world=world, seed=seed)
+    scorer = PolicyScorer(world, agent.gamma)
+    optimal, steps, wall = [], [], []
+
+    def after(rec) -> None:
+        optimal.append(scorer.score(agent.q_values())[1])
+        steps.append(rec.steps)
+        wall.append(rec.wall_time_s)
+
+    train(world, agent, episodes, callback=after, keep=False)
+    return _figures(optimal, steps, sum(wall))
+
+
+def sb3(seed: int, episodes: int, fraction: float) -> dict:
+    import gymnasium
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import gridnav_ros.gym  # noqa: F401  (registers gridnav/*)
+
+    world = make_world("maze25", seed=seed)
+    scorer = PolicyScorer(world, 0.95)
+    states = torch.arange(world.n_states)           # SB3 one-hot encodes Discrete observations itself
+    optimal, steps, scoring = [], [], [0.0]
+
+    class Score(BaseCallback):
+        def _on_step(self) -> bool:
+            for done, info in zip(self.locals["dones"], self.locals["infos"]):
+                if done:
+                    t0 = time.perf_counter()
+                    with torch.no_grad():
+                        q = self.model.q_net(states).numpy()
+                    optimal.append(scorer.score(q)[1])
+                    steps.append(info["episode"]["l"])
+                    scoring[0] += time.perf_counter() - t0
+            return len(optimal) < episodes
+
+    env = gymnasium.wrappers.RecordEpisodeStatistics(gymnasium.make("gridnav/Maze25-v0"))
+    budget = episodes * (world.max_steps or 500)
+    model = DQN("MlpPolicy", env, learning_rate=3e-3, gamma=0.95, batch_size=64, buffer_size=50_000,
+                learning_starts=500, train_freq=1, gradient_steps=1, target_update_interval=100, tau=1.0,
+                exploration_initial_eps=1.0, exploration_final_eps=0.02, exploration_fraction=fraction,
+                max_grad_norm=10.0, policy_kwargs={"net_arch": [64]}, seed=seed, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=budget, callback=Score())
+    return _figures(optimal, steps, time.perf_counter() - t0 - scoring[0])
+
+
+def _figures(optimal: list[bool], steps: list[int], wall: float, hold: int = 20) -> dict:
+    first = next((i for i, ok in enumerate(optimal) if ok), None)
+    return {"first": None if first is None else first + 1,
+            "first_steps": None if first is None else int(np.sum(steps[:first + 1])),
+            "held": bool(optimal[-hold:]) and all(optimal[-hold:]), "episodes": len(optimal), "wall": wall}
+
+
+def _spread(values) -> str:
+    got = [v for v in values if v is not None]
+    if not got:
+        return "-"
+    missing = f" ({len(got)}/{len(values)})" if len(got) < len(values) else ""
+    return f"{min(got)} / {statistics.median(got):g} / {max(got)}{missing}"
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 11)))
+    p.add_argument("--episodes", type=int, default=300)
+    p.add_argument("--sb3-exploration-fraction", type=float, default=0.1)
+    args = p.parse_args(argv)
+    torch.set_num_threads(1)
+    rows = {"gridnav": [], "sb3": []}
+    print(f"{'seed':>4}  {'side':8}{'first ep':>9}{'env steps':>11}{'held':>6}{'wall s':>9}")
+    for seed in args.seeds:
+        for side, fn in (("gridnav", lambda: ours(seed, args.episodes)),
+                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction))):
+            r = fn()
+            rows[side].append(r)
+            print(f"{seed:>4}  {side:8}{r['first'] or '-':>9}{r['first_steps'] or '-':>11}{str(r['held']):>6}"
+                  f"{r['wall']:>9.1f}", flush=True)
+    print(f"\nmin / median / max over seeds {args.seeds} ({args.episodes} episodes each)")
+    for side, rs in rows.items():
+        print(f"  {side:8} first optimal episode {_spread([r['first'] for r in rs])};  env steps "
+              f"{_spread([r['first_steps'] for r in rs])};  held to the end {sum(r['held'] for r in rs)}/{len(rs)};"
+              f"  wall {_spread([round(r['wall'], 1) for r in rs])} s")
+    med = {side: [r["first_steps"] for r in rs if r["first_steps"] is not None] for side, rs in rows.items()}
+    if med["gridnav"] and med["sb3"]:
+        print(f"  ratio gridnav / SB3, median env steps to the first optimum: "
+              f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
