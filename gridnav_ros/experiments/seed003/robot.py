@@ -23,20 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from ...core.agents.tabular import EpsilonSchedule
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt
-from ...core.worlds.registry import make_world
 from ..common import greedy_paths, stack
 from ..study import StudyContext
-from .thesis import (ALPHA, GAMMA, N_PLANNING, AgentFigures, Measures, ThesisFigures, measure_table, percent,
-                     thesis_agent, train_seeds)
+from .thesis import (ALPHA, GAMMA, N_PLANNING, ROBOT_CAPS, ROBOT_SCHEDULE, AgentFigures, Measures, ThesisFigures,
+                     maze, measure_table, percent, thesis_agent, train_seeds)
 
 THESIS_48 = ThesisFigures(0.85, 440, 0.88, 16)
 """Table 4.8: the Dyna-Q robot."""
-
-
-ROBOT_SCHEDULE = EpsilonSchedule("exponential", 0.7, 1e-5, 0.99)
 
 
 @dataclass(frozen=True)
@@ -67,15 +62,15 @@ def compute_ssmr_robot(ctx: StudyContext) -> SsmrResult:
     """The skid-steer robot (state = cell × heading) with Dyna-Q and Q-learning (table 4.8)."""
     episodes = ctx.pick(2500, 6)
     seeds = ctx.seeds[:ctx.pick(3, 1)]
-    world = make_world("ssmr_maze25", seed=0)
+    world = maze(0, robot=True)
     scorer = PolicyScorer(world, GAMMA)
     opt = scorer.optimal_steps
     tables, curves, steps, first, figures = {}, {}, {}, {}, {}
     for key, label, algo, n, kind in (
-            ("dyna_q_thesis", "Dyna-Q robot, thesis limit", "dyna_q", N_PLANNING, "average"),
-            ("q_learning_thesis", "Q-learning robot, thesis limit", "q_learning", 0, "average"),
+            ("dyna_q_thesis", "Dyna-Q robot, thesis limit", "dyna_q", N_PLANNING, ROBOT_CAPS["thesis"]),
+            ("q_learning_thesis", "Q-learning robot, thesis limit", "q_learning", 0, ROBOT_CAPS["thesis"]),
             ("dyna_q_fixed", f"Dyna-Q robot, fixed {world.max_steps}", "dyna_q", N_PLANNING, None)):
-        runs = train_seeds(seeds, lambda s: make_world("ssmr_maze25", seed=s),
+        runs = train_seeds(seeds, lambda s: maze(s, robot=True),
                            lambda w, s: thesis_agent(w, s, algo, n, epsilon=ROBOT_SCHEDULE), episodes, kind,
                            scorer)
         tables[label] = m = Measures.of(runs, scorer)

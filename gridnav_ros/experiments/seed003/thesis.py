@@ -17,7 +17,8 @@
 Parameters are the thesis's table 3.1 (tabular agents): α = 0.8, γ = 0.9,
 ε from 0.7 by ×0.9 per episode down to 0.01, n = 100 planning steps,
 episodes of at most 500 steps, 1000 episodes; table 3.3 for the robot
-(ε decay 0.99, floor 0.001 %, 2500 episodes).
+(ε decay 0.99, floor 0.001 %, 4000 episodes; table 4.8's text: 2500; the
+robot's random start: at most 800 steps, the step limit of every robot run here).
 
 Step limit.  The thesis lowers the step limit while training: "initially
 set to 500 steps per episode and reassigned to the length of the shortest
@@ -61,12 +62,16 @@ from ...core.records.report import mean_or_none
 from ...core.worlds.rewards import make_reward
 from ...core.worlds.grid import generate_maze
 from ...core.worlds.gridworld import GridWorld
-from ...core.worlds.registry import MAZE25_DENSITY, MAZE25_SEED, make_world
+from ...core.worlds.kinematic import KinematicGridWorld
+from ...core.worlds.registry import BUILTIN_WORLDS, MAZE25_DENSITY, MAZE25_SEED, make_world
 from ..common import Run, ThesisCap, convergence_episodes, tabular_agent, train_run
 
 ALPHA, GAMMA, N_PLANNING, MAX_STEPS = 0.8, 0.9, 100, 500
 PROTOCOLS = {"fixed": "fixed 500-step limit", "thesis": "thesis's shrinking limit"}
 CAPS = {"fixed": None, "thesis": "shortest"}
+ROBOT_CAPS = {"fixed": None, "thesis": "average"}
+#: Table 3.3's ε for the robot: from 0.7 by ×0.99 per episode down to 0.001 %.
+ROBOT_SCHEDULE = EpsilonSchedule("exponential", 0.7, 1e-5, 0.99)
 
 
 @dataclass(frozen=True)
@@ -99,13 +104,18 @@ def percent(x: float) -> str:
 
 
 def maze(seed: int | None, *, maze_seed: int = MAZE25_SEED, random_start: bool = False,
-         max_steps: int = MAX_STEPS) -> GridWorld:
-    """maze25, or another seeded 25x25 maze of the same density, with the thesis's reward."""
+         max_steps: int | None = None, robot: bool = False) -> GridWorld:
+    """maze25, or another seeded 25x25 maze of the same density, with the thesis's reward; ``robot``: driven
+    by the skid-steer robot (``ssmr_maze25``'s world, state = cell × heading, its step limit).
+    """
+    name = "ssmr_maze25" if robot else "maze25"
+    max_steps = max_steps or (BUILTIN_WORLDS[name].options["max_steps"] if robot else MAX_STEPS)
     if maze_seed == MAZE25_SEED:
-        return make_world("maze25", seed=seed, random_start=random_start, max_steps=max_steps)
+        return make_world(name, seed=seed, random_start=random_start, max_steps=max_steps)
     grid = generate_maze(25, MAZE25_DENSITY, maze_seed, name=f"maze25-s{maze_seed}")
-    return GridWorld(grid, "thesis", random_start=random_start, max_steps=max_steps, seed=seed,
-                     name=grid.name)
+    return (KinematicGridWorld if robot else GridWorld)(grid, "thesis", random_start=random_start,
+                                                        max_steps=max_steps, seed=seed,
+                                                        name=("ssmr_" if robot else "") + grid.name)
 
 
 def thesis_agent(world, seed: int, algo: str = "dyna_q", n: int = N_PLANNING,
