@@ -424,7 +424,7 @@ def test_the_thesis_returns_are_gym_pathfindings_reward_of_its_paths(smoke):
     """
     from gridnav_ros.experiments.seed003.robot import THESIS_48
 
-    quoted = [*table43.THESIS_43.values(), *maps.THESIS_MAPS.values(), THESIS_48]
+    quoted = [*table43.THESIS_43.values(), *maps.THESIS_MAPS.values(), THESIS_48, *maps.THESIS_ROBOT_MAPS.values()]
     assert all(abs(t.max_return - thesis.path_return(t.actions)) <= 0.0015 for t in quoted)
     h = figures(smoke, "s003_table43")
     assert h.fixed_dyna_q.path_return == thesis.path_return(28) == 0.73
@@ -472,28 +472,43 @@ def test_s003_random_start(smoke):
     assert h.n_starts == reachable_cells(maze_rows()) - 1                  # every cell that can reach G, less G
     assert h.q_star_success == 1.0           # every step costs, the goal pays: Q* reaches it from every start
     assert 0.9 < h.q_star_all_starts < 1.0   # the thesis's shaping is not potential-based: not always shortest
-    assert at_least(h.q_star_excess, 0) and at_least(h.excess_after, 0)
-    assert rate(h.success_rate) and rate(h.success_after) and rate(h.all_starts_optimal_end)
+    r = h.robot                              # the skid-steer robot: every heading of those cells
+    assert r.n_starts == 8 * h.n_starts
+    # a spin on the spot costs −0.1 × distance like any move: from some states Q* spins for ever
+    assert 0.5 < r.q_star_success < 1.0 and 0.5 < r.q_star_all_starts < h.q_star_all_starts
+    for f in (h, r):
+        assert at_least(f.q_star_excess, 0) and at_least(f.excess_after, 0)
+        assert rate(f.success_rate) and rate(f.success_after) and rate(f.all_starts_optimal_end)
     res = smoke[1]["s003_random_start"].computed
-    report = shown_pngs(smoke, "s003_random_start", ["paths_random_start.png"])
+    report = shown_pngs(smoke, "s003_random_start", ["paths_random_start.png", "robot_random_start_steps.png",
+                                                     "robot_random_start_reward.png"])
     assert list(res.paths) == ["Dyna-Q", BFS_PATH]
     check_paths(report, "paths_random_start.png", res.world, res.paths, grid_steps(maze_rows()))
+    assert res.robot.steps.shape == res.robot.returns.shape == (1, res.robot.episodes)
 
 
 def test_maps(smoke):
     h = figures(smoke, "s003_maps")
     assert {(m.env, m.protocol) for m in h.maps} == {(e, p) for e in maps.THESIS_MAPS for p in ("fixed", "thesis")}
-    for m in h.maps:
-        assert m.optimal_steps == grid_steps(maze_rows(m.maze_seed))
+    assert {(m.env, m.protocol, m.maze_seed) for m in h.robot_maps} == {
+        (e, p, m.maze_seed) for e in maps.THESIS_ROBOT_MAPS for p in ("fixed", "thesis") for m in [h.at(e, p)]}
+    for m, bfs_steps in [(m, grid_steps) for m in h.maps] + [(m, robot_steps) for m in h.robot_maps]:
+        assert m.optimal_steps == bfs_steps(maze_rows(m.maze_seed))
         assert rate(m.dyna_q.success) and at_least(m.dyna_q.greedy_steps, m.optimal_steps)
+        assert at_most(m.dyna_q.path_return, thesis.path_return(m.optimal_steps))
         assert m.dyna_q.optimal_runs <= m.dyna_q.runs
+    assert all(m.dyna_q.greedy_steps is not None for m in h.robot_maps)     # the robot finds the goal on each
     res = smoke[1]["s003_maps"].computed
     report = shown_pngs(smoke, "s003_maps", ["maps_steps.png", "maps_reward.png", "paths_a.png", "paths_b.png",
-                                             "paths_c.png"])
-    assert set(res.returns) == set(res.curves) == {f"env {e}" for e in maps.THESIS_MAPS}
-    for env, (world, paths) in res.paths.items():
-        greedy = {f"Dyna-Q, {thesis.PROTOCOLS[p]}": h.at(env, p).dyna_q.greedy_steps for p in ("fixed", "thesis")}
-        check_paths(report, f"paths_{env.strip('()')}.png", world, paths, grid_steps(world.grid.to_strings()), greedy)
+                                             "paths_c.png", "robot_maps_steps.png", "robot_maps_reward.png",
+                                             "robot_paths_a.png", "robot_paths_b.png"])
+    for runs, envs, robot in ((res.grid, maps.THESIS_MAPS, False), (res.robot, maps.THESIS_ROBOT_MAPS, True)):
+        assert set(runs.returns) == set(runs.curves) == {f"env {e}" for e in envs}
+        for env, (world, paths) in runs.paths.items():
+            labels = {"fixed": f"fixed {world.max_steps}-step limit", "thesis": thesis.PROTOCOLS["thesis"]}
+            greedy = {f"Dyna-Q, {labels[p]}": h.at(env, p, robot).dyna_q.greedy_steps for p in ("fixed", "thesis")}
+            check_paths(report, f"{'robot_' if robot else ''}paths_{env.strip('()')}.png", world, paths,
+                        (robot_steps if robot else grid_steps)(world.grid.to_strings()), greedy, robot=robot)
 
 
 def test_ssmr(smoke):

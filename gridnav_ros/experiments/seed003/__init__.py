@@ -19,11 +19,13 @@ protocols, the maze, the agent and table 4.3's measures); one module per study b
 
 * :mod:`.table43` -- ``s003_table43``: Q-learning vs Dyna-Q vs DQN on maze25 (tables 4.3, 4.4)
 * :mod:`.planning` -- ``s003_planning``: planning steps n = 0, 5, 50, 100 (figures 3.3, 3.4)
-* :mod:`.random_start` -- ``s003_random_start``: Dyna-Q with a random start (section 4.2.1)
-* :mod:`.maps` -- ``s003_maps``: three other seeded mazes (tables 4.5-4.7)
+* :mod:`.random_start` -- ``s003_random_start``: Dyna-Q with a random start (section 4.2.1), the robot's
+  too (figures 4.30, 4.31)
+* :mod:`.maps` -- ``s003_maps``: three other seeded mazes (tables 4.5-4.7), the robot on two (4.9, 4.10)
 * :mod:`.robot` -- ``s003_ssmr``: the skid-steer robot with Dyna-Q (table 4.8)
 
 Each study is ``compute_NAME(ctx)`` (trains; the result's ``headline`` dataclass
 holds the figures) and ``render_NAME(result, report)``; the thesis's own figures
-come from one place each (``table43.THESIS_43``, ``maps.THESIS_MAPS``, ``robot.THESIS_48``).
+come from one place each (``table43.THESIS_43``, ``maps.THESIS_MAPS``, ``maps.THESIS_ROBOT_MAPS``,
+``random_start.THESIS_ROBOT_SUCCESS``, ``robot.THESIS_48``).
 """
