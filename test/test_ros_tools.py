@@ -204,9 +204,9 @@ def test_sigint_twice_as_ros2_launch_sends_it_exits_0_with_the_policy(tmp_path, 
     """
     run = tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
-        "/**": {"world": "maze25", "episodes": 100000, "algorithm": algorithm},
-        "trainer_node": {"run_dir": str(run), "print_stats": False}})
-    with lease_domain() as lease:
+        "/**": {"world": "maze25", "episodes": 100000, "algorithm": algorithm, "max_steps": 60},
+        "trainer_node": {"run_dir": str(run), "print_stats": False}})     # short episodes: DQN on a loaded
+    with lease_domain() as lease:                                           # machine took 60 s for three of 500
         env = node_env(lease)
         probe = Probe(lease.domain_id)
         nodes = [NodeProcess.node(n, env, pfile, cwd=tmp_path) for n in ("trainer_node", "sim_node", "agent_node")]
