@@ -48,7 +48,7 @@ def cell_pixels(shape: tuple[int, int]) -> int:
     return 16 * max(1, 256 // (16 * n)) if n <= 64 else max(1, 1024 // n)
 
 
-def _disc(img: np.ndarray, x: float, y: float, r: float, color) -> None:
+def fill_disc(img: np.ndarray, x: float, y: float, r: float, color) -> None:
     """Fill the pixels whose centres lie within ``r`` of ``(x, y)`` (x: column, y: row, in pixels)."""
     h, w = img.shape[:2]
     r0, r1, c0, c1 = max(0, int(y - r)), min(h, int(y + r) + 1), max(0, int(x - r)), min(w, int(x + r) + 1)
@@ -58,7 +58,7 @@ def _disc(img: np.ndarray, x: float, y: float, r: float, color) -> None:
     img[r0:r1, c0:c1][(xx + 0.5 - x) ** 2 + (yy + 0.5 - y) ** 2 <= r * r] = color
 
 
-def _segment(img: np.ndarray, p, q, width: float, color) -> None:
+def fill_segment(img: np.ndarray, p, q, width: float, color) -> None:
     """Fill the pixels whose centres lie within ``width / 2`` of the segment ``p``-``q`` (``(x, y)`` pixels)."""
     (x0, y0), (x1, y1), r = p, q, width / 2.0
     h, w = img.shape[:2]
@@ -86,7 +86,7 @@ class Trail:
     def add(self, point) -> None:
         point = (float(point[0]), float(point[1]))
         if self.last is not None and (self.max_jump is None or math.dist(self.last, point) <= self.max_jump):
-            _segment(self.mask, self.last, point, self.width, True)
+            fill_segment(self.mask, self.last, point, self.width, True)
         self.last = point
 
 
@@ -114,10 +114,10 @@ def _path_trail(shape, px: int) -> Trail:
 def _robot(img: np.ndarray, cell: tuple[int, int], heading: float | None, px: int) -> None:
     """The robot on ``cell`` (a disc), with a line towards ``heading`` (radians, counter-clockwise from east)."""
     x, y = _centre(cell, px)
-    _disc(img, x, y, max(0.5, 0.35 * px), COLORS["robot"])
+    fill_disc(img, x, y, max(0.5, 0.35 * px), COLORS["robot"])
     if heading is not None:
         tip = (x + 0.45 * px * math.cos(heading), y - 0.45 * px * math.sin(heading))
-        _segment(img, (x, y), tip, max(1.0, px / 8), COLORS["heading"])
+        fill_segment(img, (x, y), tip, max(1.0, px / 8), COLORS["heading"])
 
 
 class GridTrail:
@@ -191,4 +191,4 @@ class LiveView:
         self.plt.close(self.fig)
 
 
-__all__ = ["COLORS", "GridTrail", "LiveView", "Trail", "cell_pixels"]
+__all__ = ["COLORS", "GridTrail", "LiveView", "Trail", "cell_pixels", "fill_disc", "fill_segment"]
