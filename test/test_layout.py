@@ -17,7 +17,7 @@
 Every import in ``gridnav_ros`` counts, the ones inside functions included (a lazy import is still a
 dependency).  The layers, lowest first; a module may import its own layer and the ones below it:
 
-* the core's subpackages, in this order: base, robots, worlds, arena, records, agents, training;
+* the core's subpackages, in this order: base, robots, worlds, arena, nav, records, agents, training;
 * then the adapters over the core (gym, compare, bag), the ROS nodes, the run-many layer, the studies,
   the command line and the launcher.
 """
@@ -33,6 +33,7 @@ LAYERS = (
     ("core.robots",),
     ("core.worlds",),
     ("core.arena",),
+    ("core.nav",),
     ("core.records",),
     ("core.agents",),
     ("core.training",),
