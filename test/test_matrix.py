@@ -34,16 +34,17 @@ WORLDS = {
     "ssmr": ["--world", "grid4", "--robot", "ssmr", "--max-steps", "60"],
     "discrete_env": ["--env", "FrozenLake-v1"],
     "box_env": ["--env", "CartPole-v1", "--max-steps", "60"],
+    "nav_env": ["--env", "gridnav/NavStage1-v0", "--max-steps", "25"],
     "arena": ["--world", "arena", "--envs", "2", "--max-steps", "25", "--eval-episodes", "2"],
 }
 #: small rollouts, so that the policy agents update within a smoke run
 PG_SMOKE = ["--pg", "n_steps=16", "--pg", "batch_size=16", "--pg", "envs=2"]
 #: what each refusal names (the algorithm and why)
 REFUSED = {(algo, world): "learns a table over integer states" for algo in TABULAR_ALGORITHMS if algo != "random"
-           for world in ("box_env",)}
+           for world in ("box_env", "nav_env")}
 REFUSED.update({(algo, "arena"): "does not run in the arena" for algo in TABULAR_ALGORITHMS if algo != "random"})
 #: the runs with nothing to resume: uniform random actions over vector observations keep no state
-STATELESS = {("random", "box_env"), ("random", "arena")}
+STATELESS = {("random", "box_env"), ("random", "nav_env"), ("random", "arena")}
 
 
 def _train(args, capsys) -> tuple[int, str, str]:
@@ -80,7 +81,7 @@ def test_every_algorithm_in_every_world_runs_checkpoints_and_resumes_or_is_refus
     assert len(checkpoints) == 1, checkpoints
     if algo == "dqn":           # every DQN's checkpoint holds its replay buffer (the stored observations too)
         saved = torch.load(run / checkpoints[0], weights_only=True)
-        assert saved["replay"]["count"] > 0 and ("store" in saved) == (world in ("box_env", "arena")), world
+        assert saved["replay"]["count"] > 0 and ("store" in saved) == (world in ("box_env", "nav_env", "arena")), world
     rc, out, err = _train(["--resume", str(run), "--episodes", "6"], capsys)
     assert rc == 0, err[-2000:]
     resumed = json.loads(out)
@@ -106,5 +107,5 @@ def test_gridnav_compare_reads_the_run_folders_of_every_kind_of_world(tmp_path, 
     with open(tmp_path / "by_world" / "compare.csv") as fh:
         rows = {r["group"]: r for r in csv.DictReader(fh)}
     evaluated = {g for g, r in rows.items() if r["eval_steps"]}        # runs that end with a greedy evaluation
-    assert evaluated == {"arena", "CartPole-v1", "FrozenLake-v1"}, rows.keys()      # not grid4
+    assert evaluated == {"arena", "CartPole-v1", "FrozenLake-v1", "gridnav/NavStage1-v0"}, rows.keys()   # not grid4
     assert rows["CartPole-v1"]["eval_return"] and "greedy evaluation return" in capsys.readouterr().out

@@ -16,17 +16,20 @@
 
 ``import gridnav_ros.gym`` registers the ``gridnav/`` ids
 (:mod:`gridnav_ros.gym.registration`); :class:`GridNavEnv` is the grid
-worlds' environment class, :class:`ArenaEnv` the arena's.  The other way round,
+worlds' environment class, :class:`ArenaEnv` the arena's, :class:`NavEnv` the laser navigation
+world's.  The other way round,
 any Gymnasium environment as a gridnav world (and K of them as a pool) is
 :mod:`gridnav_ros.core.worlds.gym_env`.
 """
 
 from .arena_env import ARENA_IDS, ArenaEnv, ArenaVectorEnv, register_arena_envs
 from .env import GridNavEnv
+from .nav_env import NAV_IDS, NavEnv, register_nav_envs
 from .registration import ENV_IDS, WORLD_IDS, register_envs
 
 register_envs()
 register_arena_envs()
+register_nav_envs()
 
-__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "ENV_IDS", "GridNavEnv", "WORLD_IDS", "register_arena_envs",
-           "register_envs"]
+__all__ = ["ARENA_IDS", "ArenaEnv", "ArenaVectorEnv", "ENV_IDS", "GridNavEnv", "NAV_IDS", "NavEnv", "WORLD_IDS",
+           "register_arena_envs", "register_envs", "register_nav_envs"]

@@ -344,8 +344,9 @@ def make_gym_world(env_id: str, seed: int | None = None, max_steps: int | None =
         kwargs["max_episode_steps"] = int(limit)
     env = make_env(env_id, kwargs)
     if rule.kind == "events":
-        world = TabularGymWorld(env, name=env_id, seed=seed, success=rule)
-        world.max_steps = env.unwrapped.world.max_steps
+        tabular = hasattr(env.unwrapped, "P")       # the grid worlds; the laser navigation worlds have no model
+        world = (TabularGymWorld if tabular else GymWorld)(env, name=env_id, seed=seed, success=rule)
+        world.max_steps = env.unwrapped.world.max_steps if tabular else env.unwrapped.max_steps
         return world
     if hasattr(env.unwrapped, "P") and isinstance(env.observation_space, spaces.Discrete) \
             and isinstance(env.action_space, spaces.Discrete):
