@@ -506,6 +506,12 @@ CHECKS: dict[str, Check] = {
         group="compare", prep=(SmokeSweep("learning_rate"),
                                "gridnav sweep smoke/learning_rate.yaml --out runs/sweeps/alpha --no-progress")),
     "gridnav compare runs/ --by algo,planning_steps --no-plot": Run(group="compare"),
+    # ---------------------------------------------------------------- docs/nav.md
+    ".venv/bin/gridnav train --env gridnav/NavStage1-v0 --algo dqn --episodes 400 --out runs/nav1": Run(
+        group="nav", sub={"--episodes 400": E2}, add=EVAL, needs=TORCH_GYM, creates=("runs/nav1/policy.pt",)),
+    ".venv/bin/gridnav play runs/nav1 --episodes 100 --json": Run(
+        group="nav", sub={"--episodes 100": "--episodes 2"}, needs=TORCH_GYM, shows='"success_rate"'),
+    next(c for c in DOCUMENTED if c.startswith("from gridnav_ros.core.nav.config import")): Snippet(needs=GYM),
     # ---------------------------------------------------------------- docs/policy_gradient.md
     ".venv/bin/gridnav train --world maze25 --algo actor_critic --pg network=tabular --pg lr=0.1": Run(add=E10),
     f".venv/bin/gridnav train --resume {RESUME_PPO}": Run(
