@@ -413,7 +413,7 @@ def trainer_specs() -> list[ParamSpec]:
         _spec("out", "runs", "str", "base folder of run folders", train="out"),
         _spec("run_dir", "", "str", "run folder; '': <out>/<world>-<algorithm>-s<seed>-<UTC time>",
               train="run_dir"),
-        _spec("plot", True, "bool", "write curves.png at the end (needs matplotlib)", train="plot",
+        _spec("plot", True, "bool", "write curves.png at the end (needs Pillow)", train="plot",
               dynamic=True),
         _spec("tensorboard", "", "str", "folder of TensorBoard runs: the records also go, as scalars "
               "(docs/tensorboard.md), to <tensorboard>/<run folder name>; '': none", train="tensorboard"),
