@@ -151,7 +151,7 @@ class TrainConfig:
     out: str | None = setting(None, "str", "base folder of run folders", unset="runs", flag="", group="output")
     run_dir: str | None = setting(None, "str", "the run folder", flag="--out", group="output",
                                   unset="a new one, <out>/<world>-<algo>-s<seed>-<time>")
-    plot: bool = setting(True, "bool", "write curves.png (no: skips matplotlib, most of a short run's time)",
+    plot: bool = setting(True, "bool", "write curves.png (drawn with Pillow; no: none)",
                          flag="--no-plot", group="output")
     save_replay: bool = setting(True, "bool", "DQN checkpoints hold the replay buffer (no: smaller checkpoints; "
                                 "a resumed run refills its replay)", flag="--no-save-replay", group="output")
