@@ -17,7 +17,7 @@
     python bench/bench_tabular.py [--seeds 5] [--episodes 1000]
 
 Runs each algorithm over several seeds (thesis settings: α 0.8, γ 0.9,
-ε 0.7 → 0.01 ×0.9 per episode, 500 steps per episode, 1000 episodes) and
+ε 0.7 → 0.01 ×0.9 per episode, Q from 0, 500 steps per episode, 1000 episodes) and
 prints the median convergence episode, success rate, greedy path length vs
 the BFS optimum and wall time, beside the thesis's figures (seed 003, tables
 4.1-4.3).  It also times Dyna-Q's sequential (textbook) planning loop
@@ -50,7 +50,7 @@ def bench(algo: str, seeds: list[int], episodes: int, planning: str = "vectorize
     rows = []
     for seed in seeds:
         cfg = TrainConfig(world="maze25", algo=algo, episodes=episodes, seed=seed,
-                          planning_steps=100 if algo == "dyna_q" else 0, planning=planning)
+                          planning_steps=100 if algo == "dyna_q" else 0, planning=planning, q_init=0.0)
         t0 = time.perf_counter()
         summary, _, _ = run_training(cfg, write=False)
         summary["bench_wall_s"] = time.perf_counter() - t0

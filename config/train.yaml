@@ -38,12 +38,12 @@ agent_node:
     max_steps: 0             # 0: the world's own (maze25: 500)
     reward: ""               # "": the world's own
     alpha: 0.8
-    # gamma and the epsilon settings are left unset: each algorithm family's own applies (tabular
-    # gamma 0.9, epsilon 0.7 -> 0.01 by x0.9; DQN and PG their preset's).  A value set here applies
+    # gamma, the epsilon settings and q_init are left unset: each algorithm family's own applies (tabular
+    # gamma 0.9, epsilon 0.7 -> 0.01 by x0.9; Dyna-Q's Q-table starts optimistic, at the largest return the
+    # world allows, the others' at 0: docs/tabular.md; DQN and PG their preset's).  A value set here applies
     # to every algorithm, e.g. gamma: 0.95
     planning_steps: 100
     planning: vectorized     # Dyna-Q planning order: vectorized (one batch) or sequential (the textbook loop)
-    q_init: 0.0
     dqn_options: ""          # DQN only, a YAML mapping, e.g. "{double: true}"
     pg_options: ""           # reinforce | actor_critic | a2c | ppo only, e.g. "{preset: grid}"
     policy: ""               # start from this policy file

@@ -160,3 +160,42 @@ def test_factory_builds_what_the_config_says():
     w = build_world(cfg)
     a = build_agent(cfg, w.n_states, w.n_actions, w)
     assert a.algorithm == "sarsa" and a.alpha == 0.3 and a.n_planning == 0
+
+
+def test_return_bound_is_above_every_value_and_tight_at_the_goal():
+    from gridnav_ros.core.worlds.mdp import return_bound, value_iteration
+
+    for name, bound in (("maze25", 10.0), ("grid20", 100.0), ("dyna_maze", 1.0)):
+        mdp = make_world(name).mdp()
+        assert return_bound(mdp, 0.9) == bound          # the goal's reward: every other step costs
+        assert value_iteration(mdp, 0.9)[1].max() <= bound
+    closer = make_world("grid4").mdp()                  # +1 for a step closer: 1 / (1 - γ) if it could go on
+    assert return_bound(closer, 0.5) == 2.0 and return_bound(closer, 1.0) == float("inf")
+
+
+def test_default_q_init_is_each_algorithms_own():
+    """Unset, Dyna-Q (with planning) starts at the world's return bound, the others at 0; a value set applies."""
+    def agent(**settings):
+        cfg = TrainConfig(world="maze25", **settings)
+        w = build_world(cfg)
+        return build_agent(cfg, w.n_states, w.n_actions, w)
+
+    dyna = agent(algo="dyna_q")
+    assert (dyna.Q.min(), dyna.Q.max(), dyna.alpha, dyna.schedule.end) == (10.0, 10.0, 0.8, 0.01)
+    assert not agent(algo="sarsa").Q.any() and not agent(algo="q_learning").Q.any()
+    assert not agent(algo="dyna_q", planning_steps=0).Q.any()
+    assert agent(algo="dyna_q", q_init=-1.0).Q.max() == -1.0
+    with pytest.raises(ConfigError, match="gamma=1: no finite optimistic q_init"):
+        cfg = TrainConfig(world="grid4", algo="dyna_q", gamma=1.0)
+        w = build_world(cfg)
+        build_agent(cfg, w.n_states, w.n_actions, w)
+
+
+def test_default_dyna_q_does_not_stick_on_the_seed_that_did():
+    """maze25 seed 3: with Q at 0 the move beside the goal that the 28-step path needs was never tried (values
+    there are positive, so an untried 0 looked worse) and the greedy path kept 32 steps for 1000 episodes.
+    """
+    from gridnav_ros.core.training.session import run_training
+
+    summary, _, _ = run_training(TrainConfig(world="maze25", algo="dyna_q", episodes=40, seed=3), write=False)
+    assert summary["greedy_steps"] == summary["optimal_steps"] == 28

@@ -450,6 +450,9 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/gridnav experiment run s003_table43": Run(**STUDY),
     ".venv/bin/gridnav experiment run all --workers 2": Run(**STUDY),
     ".venv/bin/python bench/bench_tabular.py --seeds 5": Run(sub={"--seeds 5": "--seeds 1"}, add="--episodes 3"),
+    ".venv/bin/python bench/tabular_seeds.py --peer q_init=0": Run(add="--seeds 1 --set episodes=2 --peer episodes=2"),
+    ".venv/bin/python bench/tabular_seeds.py --set planning=sequential --peer planning=sequential --peer q_init=0":
+        Run(add="--seeds 1 --set episodes=2 --peer episodes=2 --worlds maze25"),
     ".venv/bin/python bench/bench_ros_loop.py": Run(add="--episodes 2 --dyna-episodes 2 --raw-n 100", needs=RCLPY,
                                                     timeout=240.0),
     ".venv/bin/python bench/bench_dqn.py --quick": Run(   # the smallest world: 2 episodes per preset

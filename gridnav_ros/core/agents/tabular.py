@@ -161,8 +161,8 @@ class DynaModel:
 #: Dyna-Q's planning orders: ``vectorized`` one batch from the Q-table as it stood, ``sequential``
 #: Sutton & Barto's loop (each planning update sees the ones before it); docs/tabular.md compares them.
 PLANNING_MODES = ("vectorized", "sequential")
-#: The default: neither order reaches the optimum on every seed, and the batch does on more of the
-#: skid-steer robot's runs (docs/tabular.md).
+#: The default: with gridnav train's defaults both orders reach the optimum on every seed measured, the batch
+#: a few episodes sooner on the mazes, in the same time (docs/tabular.md).
 DEFAULT_PLANNING = "vectorized"
 
 

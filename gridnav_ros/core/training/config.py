@@ -139,7 +139,9 @@ class TrainConfig:
                                   group="agent")
     planning: str = setting(DEFAULT_PLANNING, "str", "Dyna-Q planning order (sequential: the textbook loop)",
                             choices=PLANNING_MODES, group="agent")
-    q_init: float = setting(0.0, "float", "initial Q value", group="agent")
+    q_init: float | None = setting(None, "float", "initial Q value", group="agent",
+                                   unset="dyna_q with planning steps: optimistic, the largest return the world "
+                                   "allows (maze25: 10); the others 0")
     policy: str | None = setting(None, "str", "start from this Q-table (.npz) or DQN / policy checkpoint (.pt)",
                                  unset="none", group="agent")
     dqn: dict[str, Any] = setting(None, "mapping", "DQN options (core.agents.dqn.presets), e.g. --dqn double=true "

@@ -23,6 +23,7 @@ follows), so it can be scored against the exact optimum.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -32,6 +33,7 @@ from ..agents.tabular import TabularAgent
 from .config import TrainConfig
 from ..base.errors import ConfigError
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
+from ..worlds.mdp import return_bound
 from ..worlds.registry import make_world
 
 
@@ -93,11 +95,28 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
         return make_pg_agent(cfg, n_states, n_actions, world)       # imports torch only when asked for
     agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
                          gamma=cfg.discount, n_planning=cfg.planning_steps,
-                         epsilon=cfg.epsilon_schedule_obj(), q_init=cfg.q_init,
+                         epsilon=cfg.epsilon_schedule_obj(), q_init=tabular_q_init(cfg, world),
                          planning=cfg.planning, rng=agent_rng(cfg.seed))
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
+
+
+def tabular_q_init(cfg: TrainConfig, world=None) -> float:
+    """``cfg.q_init``, or where unset the algorithm's own: Dyna-Q (with planning) starts optimistic, at the
+    largest return ``world`` allows (:func:`~gridnav_ros.core.worlds.mdp.return_bound`: every pair not yet
+    tried looks at least as good as any route known, so none that could be shorter stays untried; 0 in a
+    world without a model); the others at 0 (docs/tabular.md).
+    """
+    if cfg.q_init is not None:
+        return cfg.q_init
+    if cfg.algo != "dyna_q" or not cfg.planning_steps or not hasattr(world, "mdp"):
+        return 0.0
+    bound = return_bound(world.mdp(), cfg.discount)
+    if not math.isfinite(bound):
+        raise ConfigError(f"gamma={cfg.discount:g}: no finite optimistic q_init in a world whose steps can pay "
+                          "(set q_init or a gamma below 1)")
+    return bound
 
 
 def make_dqn_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):

@@ -182,6 +182,21 @@ def policy_evaluation(mdp: TabularMDP, policy: np.ndarray, gamma: float, tol: fl
                        "with gamma 1 a policy that never ends has no finite value")
 
 
+def return_bound(mdp: TabularMDP, gamma: float) -> float:
+    """The largest discounted return an episode can collect from any state: an optimistic Q value.
+
+    A return mixes ``r``, the best reward of a step that goes on, repeated (at most ``r / (1 − γ)``), and
+    ``g``, the best reward of a step that ends the episode, so it is at most ``max(g, r / (1 − γ))``
+    (maze25: the goal's 10).  Infinite when γ is 1 and a step that goes on can pay.
+    """
+    live = mdp.prob > 0
+    g = float(mdp.reward[live & mdp.terminal].max(initial=-math.inf))
+    r = float(mdp.reward[live & ~mdp.terminal].max(initial=-math.inf))
+    if gamma < 1:
+        return max(g, r / (1.0 - gamma))
+    return math.inf if r > 0 else max(g, r)
+
+
 def greedy_path(mdp: TabularMDP, Q: np.ndarray, start: int, success,
                 max_steps: int = 10_000) -> tuple[list[int], bool]:
     """The states the greedy policy of ``Q`` visits from ``start``, and whether it ends in a success.
