@@ -166,7 +166,7 @@ def run_textbook(fn, episodes: int, n: int, seed: int) -> dict:
     term = np.array([[outs[0][2] for _, outs in row] for row in fast], dtype=np.bool_)
     assert s2.shape == (S, A) and not world.stochastic
     eps = cfg.epsilon_config
-    args = (s2, r, term, world.start_state, world.max_steps, episodes, cfg.alpha, cfg.discount, eps.epsilon,
+    args = (s2, r, term, world.start_state, world.max_steps, episodes, cfg.step_size, cfg.discount, eps.epsilon,
             eps.epsilon_min, eps.epsilon_decay, n, seed)
     t0 = time.perf_counter()
     _, steps = fn(*args)

@@ -37,11 +37,10 @@ agent_node:
     use_world: true          # holes/cliffs/noise/reward from `world` when its walls match /map
     max_steps: 0             # 0: the world's own (maze25: 500)
     reward: ""               # "": the world's own
-    alpha: 0.8
-    # gamma, the epsilon settings and q_init are left unset: each algorithm family's own applies (tabular
-    # gamma 0.9, epsilon 0.7 -> 0.01 by x0.9; Dyna-Q's Q-table starts optimistic, at the largest return the
-    # world allows, the others' at 0: docs/tabular.md; DQN and PG their preset's).  A value set here applies
-    # to every algorithm, e.g. gamma: 0.95
+    # alpha, gamma, the epsilon settings and q_init are left unset: each algorithm's own applies (tabular
+    # alpha 0.8, gamma 0.9, epsilon 0.7 -> 0.01 by x0.9, the thesis's; SARSA alpha 0.3 and epsilon down to 0;
+    # Dyna-Q's and SARSA's Q-tables start optimistic, at the largest return the world allows; DQN and PG
+    # their preset's: docs/tabular.md).  A value set here applies to every algorithm, e.g. gamma: 0.95
     planning_steps: 100
     planning: vectorized     # Dyna-Q planning order: vectorized (one batch) or sequential (the textbook loop)
     dqn_options: ""          # DQN only, a YAML mapping, e.g. "{double: true}"

@@ -173,18 +173,21 @@ def test_return_bound_is_above_every_value_and_tight_at_the_goal():
     assert return_bound(closer, 0.5) == 2.0 and return_bound(closer, 1.0) == float("inf")
 
 
-def test_default_q_init_is_each_algorithms_own():
-    """Unset, Dyna-Q (with planning) starts at the world's return bound, the others at 0; a value set applies."""
+def test_default_q_init_and_step_size_are_each_algorithms_own():
+    """Unset, Dyna-Q (with planning) and SARSA start at the world's return bound, SARSA with its own α and ε
+    down to 0; Q-learning at 0; a value set applies to every algorithm.
+    """
     def agent(**settings):
         cfg = TrainConfig(world="maze25", **settings)
         w = build_world(cfg)
         return build_agent(cfg, w.n_states, w.n_actions, w)
 
-    dyna = agent(algo="dyna_q")
+    dyna, sarsa, q = agent(algo="dyna_q"), agent(algo="sarsa"), agent(algo="q_learning")
     assert (dyna.Q.min(), dyna.Q.max(), dyna.alpha, dyna.schedule.end) == (10.0, 10.0, 0.8, 0.01)
-    assert not agent(algo="sarsa").Q.any() and not agent(algo="q_learning").Q.any()
+    assert (sarsa.Q.min(), sarsa.Q.max(), sarsa.alpha, sarsa.schedule.end) == (10.0, 10.0, 0.3, 0.0)
+    assert (q.Q.max(), q.alpha, q.schedule.end) == (0.0, 0.8, 0.01)
     assert not agent(algo="dyna_q", planning_steps=0).Q.any()
-    assert agent(algo="dyna_q", q_init=-1.0).Q.max() == -1.0
+    assert agent(algo="sarsa", q_init=-1.0, alpha=0.8).Q.max() == -1.0
     with pytest.raises(ConfigError, match="gamma=1: no finite optimistic q_init"):
         cfg = TrainConfig(world="grid4", algo="dyna_q", gamma=1.0)
         w = build_world(cfg)

@@ -146,7 +146,8 @@ def test_train_help_lists_what_the_code_defines(capsys):
     text = " ".join(capsys.readouterr().out.split())
     for names in (DQN_PRESETS, PG_PRESETS, ALGORITHMS, REWARD_NAMES, WORLD_NAMES):
         assert " | ".join(names) in text, names
-    assert "--algo ALGO, --algorithm ALGO" in text and "(default: dyna_q)" in text and "(default: 0.8)" in text
+    assert "--algo ALGO, --algorithm ALGO" in text and "(default: dyna_q)" in text
+    assert "(default: the algorithm's own: 0.8, sarsa 0.3)" in text
 
 
 @pytest.mark.parametrize("text, message", [

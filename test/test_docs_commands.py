@@ -453,6 +453,8 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/python bench/tabular_seeds.py --peer q_init=0": Run(add="--seeds 1 --set episodes=2 --peer episodes=2"),
     ".venv/bin/python bench/tabular_seeds.py --set planning=sequential --peer planning=sequential --peer q_init=0":
         Run(add="--seeds 1 --set episodes=2 --peer episodes=2 --worlds maze25"),
+    ".venv/bin/python bench/tabular_seeds.py --algo sarsa --peer alpha=0.8 --peer epsilon_min=0.01 --peer q_init=0":
+        Run(add="--seeds 1 --set episodes=2 --peer episodes=2 --worlds maze25"),
     ".venv/bin/python bench/bench_ros_loop.py": Run(add="--episodes 2 --dyna-episodes 2 --raw-n 100", needs=RCLPY,
                                                     timeout=240.0),
     ".venv/bin/python bench/bench_dqn.py --quick": Run(   # the smallest world: 2 episodes per preset

@@ -20,8 +20,9 @@ to DQN: ε of episode ``k`` is :class:`~gridnav_ros.core.agents.tabular.EpsilonS
 Which defaults apply when a user sets none is decided here, once
 (:data:`EPSILON_DEFAULTS`, :func:`epsilon_defaults`):
 
-* the tabular agents (``random``, ``q_learning``, ``sarsa``, ``dyna_q``): the thesis's
-  0.7 → 0.01 by ×0.9 per episode (seed 003, table 3.1);
+* the tabular agents (``random``, ``q_learning``, ``dyna_q``): the thesis's
+  0.7 → 0.01 by ×0.9 per episode (seed 003, table 3.1); ``sarsa`` the same down to 0 (on-policy,
+  it learns the values of the ε-greedy policy it follows: docs/tabular.md);
 * ``dqn``: 1.0 → 0.02 by ×0.9 (a network needs more exploration at first); a DQN
   preset may set its own (``thesis``: down to 0.001, ``arena``: a linear schedule over
   transitions), and settings a user gives win over the preset's;
@@ -66,6 +67,7 @@ class EpsilonConfig:
 #: The ε settings each family of algorithms gets when a user sets none.
 EPSILON_DEFAULTS = {
     "tabular": EpsilonConfig(),
+    "sarsa": EpsilonConfig(epsilon_min=0.0),
     "dqn": EpsilonConfig(epsilon=1.0, epsilon_min=0.02),
 }
 #: The names of the ε settings (the same in TrainConfig, DQNConfig, the command line and the ROS parameters).
@@ -76,7 +78,7 @@ def epsilon_defaults(algo: str) -> EpsilonConfig | None:
     """The ε defaults of ``algo``'s family (None: a policy-based agent, which has no ε)."""
     if algo in PG_ALGORITHMS:
         return None
-    return EPSILON_DEFAULTS["dqn" if algo == "dqn" else "tabular"]
+    return EPSILON_DEFAULTS[algo if algo in ("dqn", "sarsa") else "tabular"]
 
 
 __all__ = ["EPSILON_DEFAULTS", "EPSILON_FIELDS", "EpsilonConfig", "SCHEDULES", "epsilon_defaults"]

@@ -47,6 +47,9 @@ ROBOTS = ("holonomic", "ssmr")
 MAX_PLANNING_STEPS = 1_000_000
 #: The tabular agents' discount when ``gamma`` is not set (the thesis's, seed 003 table 3.1).
 TABULAR_GAMMA = 0.9
+#: The tabular step size when ``alpha`` is not set: the thesis's, and SARSA's own (its target samples the next
+#: action: at 0.8 each sample overwrites the estimate; docs/tabular.md).
+TABULAR_ALPHA, SARSA_ALPHA = 0.8, 0.3
 #: The option mappings: each is the options of a sub-config, merged key by key over the layers.
 OPTION_MAPPINGS = ("dqn", "pg", "arena")
 #: The preset a DQN or policy-gradient run starts from where none is given: outside the arena worlds, in them,
@@ -61,14 +64,14 @@ def _world_names() -> tuple[str, ...]:
 
 
 _EPS = settings_of(EpsilonConfig)
-_EPS_UNSET = "the algorithm family's: tabular {t}, dqn {d}"
+_EPS_UNSET = "the algorithm family's: tabular {t}{s}, dqn {d}"
 
 
 def _eps(name: str) -> Any:
     info = _EPS[name]
-    tabular, dqn = (getattr(epsilon_defaults(a), name) for a in ("q_learning", "dqn"))
+    tabular, sarsa, dqn = (getattr(epsilon_defaults(a), name) for a in ("q_learning", "sarsa", "dqn"))
     return setting(None, info.kind, info.help, choices=info.choices, noun=info.noun, group="agent",
-                   unset=_EPS_UNSET.format(t=tabular, d=dqn))
+                   unset=_EPS_UNSET.format(t=tabular, s="" if sarsa == tabular else f" (sarsa {sarsa})", d=dqn))
 
 
 @dataclass(frozen=True)
@@ -77,7 +80,7 @@ class TrainConfig:
 
     Made through :func:`make_config` (or directly, with values of the right kinds), it is
     validated when made; the resolved options of its agent and arena are
-    :attr:`epsilon_config`, :attr:`discount`, :attr:`dqn_config`, :attr:`pg_config` and
+    :attr:`epsilon_config`, :attr:`step_size`, :attr:`discount`, :attr:`dqn_config`, :attr:`pg_config` and
     :attr:`arena_config` (see the module docstring).
     """
 
@@ -127,7 +130,8 @@ class TrainConfig:
                                           "in one world ends the episode that crosses N", unset="no step budget",
                                           group="agent", metavar="N")
     seed: int = setting(1, "int", "seed of the world and the agent", group="agent")
-    alpha: float = setting(0.8, "float", "tabular learning rate, (0, 1]", group="agent")
+    alpha: float | None = setting(None, "float", "tabular learning rate, (0, 1]", group="agent",
+                                  unset=f"the algorithm's own: {TABULAR_ALPHA}, sarsa {SARSA_ALPHA}")
     gamma: float | None = setting(None, "float", "discount factor, [0, 1]", group="agent",
                                   unset=f"the agent's own: tabular {TABULAR_GAMMA}, DQN and PG their preset's")
     epsilon: float | None = _eps("epsilon")
@@ -140,8 +144,8 @@ class TrainConfig:
     planning: str = setting(DEFAULT_PLANNING, "str", "Dyna-Q planning order (sequential: the textbook loop)",
                             choices=PLANNING_MODES, group="agent")
     q_init: float | None = setting(None, "float", "initial Q value", group="agent",
-                                   unset="dyna_q with planning steps: optimistic, the largest return the world "
-                                   "allows (maze25: 10); the others 0")
+                                   unset="dyna_q (with planning steps) and sarsa: optimistic, the largest return "
+                                   "the world allows (maze25: 10); q_learning 0")
     policy: str | None = setting(None, "str", "start from this Q-table (.npz) or DQN / policy checkpoint (.pt)",
                                  unset="none", group="agent")
     dqn: dict[str, Any] = setting(None, "mapping", "DQN options (core.agents.dqn.presets), e.g. --dqn double=true "
@@ -176,7 +180,8 @@ class TrainConfig:
     def _check(self) -> None:
         if self.heading_bins < 2:
             raise ConfigError(f"heading_bins={self.heading_bins!r} must be at least 2")
-        check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
+        if self.alpha is not None:
+            check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
         if self.gamma is not None:
             check_range("gamma", self.gamma, 0.0, 1.0)
         for name in ("episodes", "window"):
@@ -254,6 +259,13 @@ class TrainConfig:
     def epsilon_schedule_obj(self):
         """The tabular agent's ε schedule (:attr:`epsilon_config`)."""
         return self._epsilon.schedule()
+
+    @property
+    def step_size(self) -> float:
+        """The tabular agent's α: ``alpha`` where set, else its own (:data:`TABULAR_ALPHA`, :data:`SARSA_ALPHA`)."""
+        if self.alpha is not None:
+            return self.alpha
+        return SARSA_ALPHA if self.algo == "sarsa" else TABULAR_ALPHA
 
     @property
     def discount(self) -> float:

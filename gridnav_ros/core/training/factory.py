@@ -93,7 +93,7 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
         return make_dqn_agent(cfg, n_states, n_actions, world)      # imports torch only when asked for
     if cfg.algo in PG_ALGORITHMS:
         return make_pg_agent(cfg, n_states, n_actions, world)       # imports torch only when asked for
-    agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.alpha,
+    agent = TabularAgent(n_states, n_actions, algorithm=cfg.algo, alpha=cfg.step_size,
                          gamma=cfg.discount, n_planning=cfg.planning_steps,
                          epsilon=cfg.epsilon_schedule_obj(), q_init=tabular_q_init(cfg, world),
                          planning=cfg.planning, rng=agent_rng(cfg.seed))
@@ -103,14 +103,15 @@ def build_agent(cfg: TrainConfig, n_states: int, n_actions: int, world=None):
 
 
 def tabular_q_init(cfg: TrainConfig, world=None) -> float:
-    """``cfg.q_init``, or where unset the algorithm's own: Dyna-Q (with planning) starts optimistic, at the
-    largest return ``world`` allows (:func:`~gridnav_ros.core.worlds.mdp.return_bound`: every pair not yet
+    """``cfg.q_init``, or where unset the algorithm's own: Dyna-Q (with planning) and SARSA start optimistic, at
+    the largest return ``world`` allows (:func:`~gridnav_ros.core.worlds.mdp.return_bound`: every pair not yet
     tried looks at least as good as any route known, so none that could be shorter stays untried; 0 in a
-    world without a model); the others at 0 (docs/tabular.md).
+    world without a model); Q-learning at 0 (docs/tabular.md).
     """
     if cfg.q_init is not None:
         return cfg.q_init
-    if cfg.algo != "dyna_q" or not cfg.planning_steps or not hasattr(world, "mdp"):
+    optimistic = cfg.algo == "sarsa" or (cfg.algo == "dyna_q" and cfg.planning_steps > 0)
+    if not optimistic or not hasattr(world, "mdp"):
         return 0.0
     bound = return_bound(world.mdp(), cfg.discount)
     if not math.isfinite(bound):
