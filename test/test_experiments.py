@@ -49,9 +49,9 @@ from gridnav_ros.experiments.common import (BFS_PATH, Run, ThesisCap, convergenc
                                             greedy_optimal_fraction, optimum, rollout, tabular_agent, train_run)
 from gridnav_ros.core.records.report import Report, fmt, mean_std, smooth
 from gridnav_ros.experiments.study import available
-from gridnav_ros.experiments.seed000 import lecture, parameters, random_start
+from gridnav_ros.experiments.seed000 import actor_critic, lecture, parameters, random_start
 from gridnav_ros.experiments.seed002 import cartpole
-from gridnav_ros.experiments.seed002.frozenlake import success_probability
+from gridnav_ros.experiments.common import success_probability
 from gridnav_ros.experiments.seed003 import maps, planning, table43, thesis
 
 NAMES = tuple(s.name for s in list_studies())
@@ -86,6 +86,28 @@ def bfs(start, is_goal, neighbours) -> int | None:
                 dist[n] = dist[s] + 1
                 frontier.append(n)
     return None
+
+
+def walk_hits(rows: int, cols: int, horizon: int) -> float:
+    """P(a uniform random walk from (0, 0) on a bounded grid -- a move off the edge stays put -- enters the
+    far corner within ``horizon`` moves): the walk's distribution stepped by hand.
+    """
+    p, hit = np.zeros((rows, cols)), 0.0
+    p[0, 0] = 1.0
+    for _ in range(horizon):
+        moved = np.zeros_like(p)
+        moved[1:] += p[:-1]                  # down
+        moved[:-1] += p[1:]                  # up
+        moved[:, 1:] += p[:, :-1]            # right
+        moved[:, :-1] += p[:, 1:]            # left
+        moved[-1] += p[-1]                   # the moves off an edge stay put
+        moved[0] += p[0]
+        moved[:, -1] += p[:, -1]
+        moved[:, 0] += p[:, 0]
+        p = moved / 4
+        hit += p[-1, -1]
+        p[-1, -1] = 0.0
+    return hit
 
 
 def _cells(rows: list[str], char: str) -> tuple[int, int]:
@@ -189,6 +211,9 @@ def test_random_vs_q(smoke):
         assert at_most(g.q_final_return, g.optimal_return) and at_most(g.random_final_return, g.optimal_return)
     assert h.grid3.q_converged_runs == h.grid3.runs and h.grid3.q_greedy_steps == 4   # settles on a shortest path
     assert h.grid3.q_final_return > h.grid3.random_final_return
+    # the seed: "not able ... anymore" in 1000 steps; a uniform random walk gets there in 22 % of its episodes
+    assert h.grid20.random_success_exact == pytest.approx(walk_hits(20, 20, 1000), abs=1e-9)
+    assert h.grid3.random_success_exact == pytest.approx(1.0)
 
 
 def test_random_start(smoke):
@@ -727,6 +752,11 @@ def test_success_probability_known_answers():
     assert success_probability(mdp, always_left)[0] < best[0]
     assert success_probability(mdp, None, horizon=6)[0] < success_probability(mdp, None, horizon=100)[0]
     assert success_probability(mdp, None)[15] == 0.0          # the goal is terminal: nothing more to earn
+    grid3 = make_world("grid3")
+    uniform = np.full((grid3.n_states, grid3.n_actions), 0.25)
+    walk = common.success_probability(common.goal_reward(grid3), uniform, horizon=4)
+    assert walk[grid3.start_state] == pytest.approx(6 / 4 ** 4)      # the 6 shortest paths of 4 moves, (1/4)^4 each
+    assert walk[grid3.start_state] == pytest.approx(walk_hits(3, 3, 4))
 
 
 def test_rollout_and_optimum_on_the_cliff():

@@ -29,7 +29,7 @@ import math
 import time
 from collections import deque
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -262,6 +262,36 @@ def optimum(world, gamma: float) -> Optimum:
         ret = r.return_ if r.success else None
         success = r.success and r.steps <= (world.max_steps or r.steps)
     return Optimum(world.optimal_steps(), ret, success, float(V[world.start_state]), Q)
+
+
+def success_probability(mdp: TabularMDP, policy: np.ndarray | None, horizon: int | None = None,
+                        tol: float = 1e-12, max_iter: int = 200_000) -> np.ndarray:
+    """P(reach a +1 terminal) from every state: of ``policy`` (``policy[s]`` an action, or ``policy[s, a]``
+    a probability), or the best one if None.
+
+    Sparse-reward worlds pay 1 exactly on entering the goal, so the
+    undiscounted value is the success probability (:func:`goal_reward` makes
+    such a model of any world).  ``horizon`` limits the episode to that many
+    steps (the 100-step limit); otherwise iterate to convergence.
+    """
+    V = np.zeros(mdp.n_states)
+    for i in range(horizon or max_iter):
+        Q = mdp.backup(V, 1.0)
+        if policy is None:
+            V_new = Q.max(axis=1)
+        else:
+            V_new = Q[np.arange(mdp.n_states), policy] if policy.ndim == 1 else (policy * Q).sum(axis=1)
+        if horizon is None and np.max(np.abs(V_new - V)) < tol:
+            return V_new
+        V = V_new
+    return V
+
+
+def goal_reward(world) -> TabularMDP:
+    """``world``'s model paying 1 for entering the goal and 0 otherwise (for :func:`success_probability`)."""
+    mdp = world.mdp()
+    hit = mdp.terminal & np.vectorize(world.is_goal, otypes=[bool])(mdp.next_state)
+    return replace(mdp, reward=hit.astype(np.float64))
 
 
 def goal_distances(mdp: TabularMDP, is_goal) -> np.ndarray:

@@ -34,31 +34,12 @@ from ...core.training.loop import evaluate
 from ...core.worlds.mdp import TabularMDP
 from ...core.worlds.pool import WorldPool
 from ...core.worlds.registry import make_world
-from ..common import run_seeds, stack, success_rate, tabular_agent
+from ..common import run_seeds, stack, success_probability, success_rate, tabular_agent
 from ..study import StudyContext, available
 
 # gridnav's actions are (up, down, left, right); FrozenLake's are (left, down, right, up)
 GYM_ACTION_OF = (3, 1, 0, 2)
 HORIZON = 100
-
-
-def success_probability(mdp: TabularMDP, policy: np.ndarray | None, horizon: int | None = None,
-                        tol: float = 1e-12, max_iter: int = 200_000) -> np.ndarray:
-    """P(reach a +1 terminal) from every state: of ``policy``, or the best one if None.
-
-    Sparse-reward worlds pay 1 exactly on entering the goal, so the
-    undiscounted value is the success probability.  ``horizon`` limits the
-    episode to that many steps (the 100-step limit); otherwise iterate to
-    convergence.
-    """
-    V = np.zeros(mdp.n_states)
-    for i in range(horizon or max_iter):
-        Q = mdp.backup(V, 1.0)
-        V_new = Q.max(axis=1) if policy is None else Q[np.arange(mdp.n_states), policy]
-        if horizon is None and np.max(np.abs(V_new - V)) < tol:
-            return V_new
-        V = V_new
-    return V
 
 
 def _greedy_episodes(world, Q: np.ndarray, episodes: int, seed: int) -> float:
