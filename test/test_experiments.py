@@ -285,6 +285,17 @@ def test_cliff_sarsa_is_safer_than_q_learning(smoke):
         assert at_most(f.path_return, -12) and f.paths_reaching_goal <= f.runs
 
 
+def test_sarsa_vs_q(smoke):
+    h = figures(smoke, "s000_sarsa_vs_q")
+    wrap, static = (h.wrap_sarsa, h.wrap_q_learning), (h.static_sarsa, h.static_q_learning)
+    assert all((f.optimal_steps, f.optimal_return) == (2, 99) for f in wrap)       # two wrapping moves
+    assert all((f.optimal_steps, f.optimal_return) == (8, 93) for f in static)
+    for f in wrap + static:
+        assert at_least(f.final_greedy_steps, f.optimal_steps) and at_most(f.final_return, f.optimal_return)
+        assert f.optimal_paths <= f.runs and f.converged_runs <= f.runs
+    assert all(f.converged_runs == f.runs and f.optimal_paths == f.runs for f in static)    # both find the path
+
+
 def test_goal_centre_q(smoke):
     h = figures(smoke, "s000_goal_centre_q")
     assert (h.corner.optimal_steps, h.corner.optimal_return) == (2, 99)
@@ -587,9 +598,9 @@ def test_avoidance(smoke):
 # ------------------------------------------------------------ the protocol
 
 def test_the_registry_covers_every_seed():
-    assert len(set(NAMES)) == len(NAMES) == 23
+    assert len(set(NAMES)) == len(NAMES) == 24
     assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "004", "S&B"}
-    for needed in ("s000_cliff", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
+    for needed in ("s000_cliff", "s000_sarsa_vs_q", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
                    "s003_table43", "s003_planning", "s003_ssmr", "s004_avoidance", "sb_dyna_maze"):
         assert needed in NAMES
     for s in list_studies():

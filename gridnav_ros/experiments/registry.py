@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from . import dyna_maze, seed001, seed004
 from .seed000 import (actor_critic, cliff, dqn_encoding, families, goal_centre, parameters, random_start,
-                      random_vs_q, transfer)
+                      random_vs_q, sarsa_vs_q, transfer)
 from .seed002 import cartpole, frozenlake, policy_gradient
 from .seed003 import maps, planning, random_start as maze_random_start, robot, table43
 from .study import Study
@@ -40,6 +40,8 @@ STUDIES: tuple[Study, ...] = (
           transfer.compute_transfer, transfer.render_transfer),
     Study("s000_cliff", "000", "SARSA vs Q-learning on the cliff",
           cliff.compute_cliff, cliff.render_cliff, seeds=_TEN, smoke_seeds=(1, 2, 3)),
+    Study("s000_sarsa_vs_q", "000", "SARSA vs Q-learning on the wrapping and static 5x5 grids",
+          sarsa_vs_q.compute_sarsa_vs_q, sarsa_vs_q.render_sarsa_vs_q, seeds=_TEN),
     Study("s000_goal_centre_q", "000", "Wrapping 5x5 grid, the lecture's Q agent: goal in the corner vs the centre",
           goal_centre.compute_wrap_goal_centre, goal_centre.render_wrap_goal_centre, seeds=_TEN),
     Study("s000_actor_critic", "000", "Actor-critic on the 20x20 grid: learning rate ×0.1 … ×100, γ 0.5",

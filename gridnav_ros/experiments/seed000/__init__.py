@@ -22,6 +22,7 @@ lecture's agent and grid):
 * :mod:`.parameters` -- ``s000_learning_rate``, ``s000_discount``, ``s000_epsilon``: the parameter sweeps
 * :mod:`.transfer` -- ``s000_transfer``: a trained agent moved between the static and the wrapping grid
 * :mod:`.cliff` -- ``s000_cliff``: SARSA vs Q-learning on the cliff
+* :mod:`.sarsa_vs_q` -- ``s000_sarsa_vs_q``: SARSA vs Q-learning on the wrapping and the static grid
 * :mod:`.goal_centre` -- ``s000_goal_centre_q``: the goal in the corner vs the centre
 * :mod:`.actor_critic` -- ``s000_actor_critic``, ``s000_goal_centre``: the tabular actor-critic
 * :mod:`.families` -- ``s000_compare``: every agent family on one grid
