@@ -322,6 +322,31 @@ def test_actor_critic_learning_rates(smoke):
                      "×100": (base * 100, 0.95), "base, γ 0.5": (base, 0.5)}
     for f in (h.low, h.base, h.high, h.very_high, h.gamma_half):
         assert rate(f.success_rate) and f.converged_runs <= f.runs and at_least(f.final_greedy_steps, 38)
+        assert f.episodes_run == 15 and 0 <= f.entropy <= math.log(4) + 1e-9
+
+
+def test_actor_critic_network_learning_rates(smoke):
+    """The seed's own actor-critic: a network on the wrapping 20x20 grid, the goal in the last cell."""
+    h = figures(smoke, "s000_actor_critic_net")
+    rows = ["S" + "." * 19] + ["." * 20] * 18 + ["." * 19 + "G"]
+    assert (h.optimal_steps, h.optimal_return) == (grid_steps(rows, wrap=True), 99) == (2, 99)   # up, left
+    ladder = (h.low, h.base, h.high, h.very_high, h.gamma_half)
+    assert [f.lr for f in ladder] == pytest.approx([1e-4, 1e-3, 1e-2, 1e-1, 1e-3])     # the grid preset's 1e-3
+    assert [f.gamma for f in ladder] == [0.95] * 4 + [0.5]
+    for f in ladder:
+        assert rate(f.success_rate) and f.converged_runs <= f.runs and at_least(f.final_greedy_steps, 2)
+        assert 1 <= f.episodes_run <= 5 and 0 <= f.entropy <= math.log(4) + 1e-9
+    assert h.very_high.entropy < 0.1 < h.base.entropy        # one-step Adam steps of 0.1 collapse the softmax
+
+
+def test_policy_entropy_and_step_budget():
+    assert actor_critic.policy_entropy(np.zeros((3, 4))) == pytest.approx(math.log(4))
+    assert actor_critic.policy_entropy(np.array([[0.0, 0.0, -1e9, -1e9]])) == pytest.approx(math.log(2))
+    world = make_world("grid20", seed=1)
+    for agent in (lecture.lecture_agent(world, 1, algo="random"), actor_critic.actor_critic(world, 1, 0.01)):
+        run = train_run(world, agent, 50, step_budget=1500)               # whole episodes compiled; step by step
+        steps = [rec.steps for rec in run.records]
+        assert len(steps) < 50 and sum(steps[:-1]) < 1500 <= sum(steps)   # ends with the episode crossing it
 
 
 def test_compare_every_family(smoke):
@@ -598,10 +623,11 @@ def test_avoidance(smoke):
 # ------------------------------------------------------------ the protocol
 
 def test_the_registry_covers_every_seed():
-    assert len(set(NAMES)) == len(NAMES) == 24
+    assert len(set(NAMES)) == len(NAMES) == 25
     assert {s.seed_doc for s in list_studies()} == {"000", "001", "002", "003", "004", "S&B"}
-    for needed in ("s000_cliff", "s000_sarsa_vs_q", "s000_learning_rate", "s002_frozenlake", "s002_cartpole",
-                   "s003_table43", "s003_planning", "s003_ssmr", "s004_avoidance", "sb_dyna_maze"):
+    for needed in ("s000_cliff", "s000_sarsa_vs_q", "s000_actor_critic_net", "s000_learning_rate",
+                   "s002_frozenlake", "s002_cartpole", "s003_table43", "s003_planning", "s003_ssmr",
+                   "s004_avoidance", "sb_dyna_maze"):
         assert needed in NAMES
     for s in list_studies():
         assert s.compute.__doc__ and s.render.__doc__ and s.seeds and s.smoke_seeds

@@ -134,20 +134,24 @@ class Run:
 
 def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None,
               score_every: int = 1, cap: ThesisCap | None = None, start_episode: int = 0,
-              evaluate: Callable[[Any], float] | None = None, eval_every: int = 10) -> Run:
+              evaluate: Callable[[Any], float] | None = None, eval_every: int = 10,
+              step_budget: int | None = None) -> Run:
     """Train ``agent`` in ``world`` for ``episodes`` episodes (:func:`~gridnav_ros.core.training.loop.train`).
 
     ``scorer`` scores the greedy policy every ``score_every`` episodes (and
     after the last); ``evaluate(agent)`` is called every ``eval_every``.  A
     Q-table that turns NaN/inf (α > 1) stops the run: ``diverged_at``.
+    ``step_budget`` ends the run with the episode that brings its steps to it.
     """
     records: list[EpisodeRecord] = []
     run = Run(records, agent, 0.0)
     last = start_episode + episodes - 1
+    taken = [0]
 
     def after(rec: EpisodeRecord) -> None:
         ep = rec.episode - 1
         records.append(rec)
+        taken[0] += rec.steps
         q = agent.q_values() if hasattr(agent, "q_values") else None
         if q is not None and hasattr(q, "dtype") and not np.all(np.isfinite(q)):
             run.diverged_at = ep + 1
@@ -163,7 +167,7 @@ def train_run(world, agent, episodes: int, *, scorer: PolicyScorer | None = None
     with np.errstate(over="ignore", invalid="ignore"):
         try:
             train(world, agent, episodes, callback=after, start_episode=start_episode, keep=False,
-                  stop=lambda: run.diverged_at is not None)
+                  stop=lambda: run.diverged_at is not None or step_budget is not None and taken[0] >= step_budget)
         except (ValueError, IndexError):      # argmax over a NaN row
             run.diverged_at = start_episode + len(records) + 1
     run.elapsed_s = time.perf_counter() - t0

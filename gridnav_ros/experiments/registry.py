@@ -46,6 +46,9 @@ STUDIES: tuple[Study, ...] = (
           goal_centre.compute_wrap_goal_centre, goal_centre.render_wrap_goal_centre, seeds=_TEN),
     Study("s000_actor_critic", "000", "Actor-critic on the 20x20 grid: learning rate ×0.1 … ×100, γ 0.5",
           actor_critic.compute_actor_critic, actor_critic.render_actor_critic, seeds=(1, 2, 3), smoke_seeds=(1,)),
+    Study("s000_actor_critic_net", "000", "The seed's actor-critic network on the wrapping 20x20 grid: learning rate "
+          "×0.1 … ×100, γ 0.5", actor_critic.compute_actor_critic_net, actor_critic.render_actor_critic_net,
+          seeds=(1,), smoke_seeds=(1,), needs=("torch",)),
     Study("s000_goal_centre", "000", "Actor-critic on the wrapping 20x20 grid: goal in the corner vs the centre",
           actor_critic.compute_goal_centre, actor_critic.render_goal_centre, seeds=(1, 2, 3), smoke_seeds=(1,)),
     Study("s000_compare", "000", "Q-learning vs DQN vs REINFORCE vs actor-critic vs A2C vs PPO on one grid",

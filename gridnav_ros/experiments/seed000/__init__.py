@@ -24,7 +24,8 @@ lecture's agent and grid):
 * :mod:`.cliff` -- ``s000_cliff``: SARSA vs Q-learning on the cliff
 * :mod:`.sarsa_vs_q` -- ``s000_sarsa_vs_q``: SARSA vs Q-learning on the wrapping and the static grid
 * :mod:`.goal_centre` -- ``s000_goal_centre_q``: the goal in the corner vs the centre
-* :mod:`.actor_critic` -- ``s000_actor_critic``, ``s000_goal_centre``: the tabular actor-critic
+* :mod:`.actor_critic` -- ``s000_actor_critic``, ``s000_actor_critic_net``, ``s000_goal_centre``: the tabular
+  and the neural actor-critic
 * :mod:`.families` -- ``s000_compare``: every agent family on one grid
 * :mod:`.dqn_encoding` -- ``s000_dqn_encoding``: DQN on one-hot vs coordinate input
 

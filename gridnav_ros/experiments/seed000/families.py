@@ -24,10 +24,9 @@ import numpy as np
 
 from ...core.records.metrics import PolicyScorer
 from ...core.records.report import Report, fmt, mean_or_none
-from ...core.training.config import make_config
 from ..common import convergence_episodes, final_greedy_steps, optimum, stack, success_rate, train_run, window_mean
 from ..study import StudyContext
-from .lecture import final_window, lecture_agent, static5
+from .lecture import final_window, gridnav_agent, static5
 
 
 @dataclass(frozen=True)
@@ -72,16 +71,6 @@ COMPARE_AGENTS = (
 )
 
 
-def _compare_agent(world, seed: int, algo: str, options: dict):
-    from ...core.training.factory import build_agent
-
-    if algo == "q_learning":
-        return lecture_agent(world, seed)
-    key = "dqn" if algo == "dqn" else "pg"
-    cfg = make_config({"world": "grid4", "algo": algo, "seed": seed, "gamma": 0.95, key: dict(options)})
-    return build_agent(cfg, world.n_states, world.n_actions, world)
-
-
 def compute_compare(ctx: StudyContext) -> CompareResult:
     """Q-learning vs DQN vs the policy-based agents on the lecture's 5x5 grid."""
     episodes = ctx.pick(300, 10)
@@ -94,7 +83,7 @@ def compute_compare(ctx: StudyContext) -> CompareResult:
         runs = []
         for s in ctx.seeds:
             w = static5(seed=s, max_steps=COMPARE_MAX_STEPS)
-            runs.append(train_run(w, _compare_agent(w, s, algo, options), episodes, scorer=scorer))
+            runs.append(train_run(w, gridnav_agent(w, s, algo, options), episodes, scorer=scorer))
         conv = convergence_episodes(runs)
         greedy = [final_greedy_steps(r) for r in runs]
         ret = window_mean(stack(runs, "return", episodes), -tail)

@@ -38,6 +38,20 @@ def lecture_agent(world, seed: int, *, algo: str = "q_learning", alpha: float = 
                          q_init=Q_INIT, check=check)
 
 
+def gridnav_agent(world, seed: int, algo: str, options: dict, gamma: float = GAMMA):
+    """``algo`` as ``gridnav train`` builds it for ``world`` (``options``: its ``dqn`` or ``pg`` mapping);
+    ``q_learning`` is the lecture's agent.
+    """
+    from ...core.training.config import make_config
+    from ...core.training.factory import build_agent
+
+    if algo == "q_learning":
+        return lecture_agent(world, seed, gamma=gamma)
+    key = "dqn" if algo == "dqn" else "pg"
+    cfg = make_config({"world": "grid4", "algo": algo, "seed": seed, "gamma": gamma, key: dict(options)})
+    return build_agent(cfg, world.n_states, world.n_actions, world)
+
+
 def static5(seed: int | None = None, **kwargs):
     """The lecture's 5x5 "static" grid: wrap5's map with bounded edges (same state indices)."""
     return make_world("wrap5", edges="bounded", seed=seed, **kwargs)
