@@ -371,9 +371,14 @@ def test_dqn_encoding(smoke):
     assert (h.optimal_steps, h.optimal_return) == (8, 93)
     assert (h.onehot.inputs, h.coords.inputs) == (25, 2)                    # a cell each; (row, col)
     assert h.q_star_all_starts == 1.0 and h.n_starts == 24
-    for f in (h.onehot, h.coords):
-        assert at_most(f.final_return, 93) and rate(f.success_rate) and rate(f.all_starts_optimal)
-        assert at_least(f.greedy_steps, 8)
+    assert (h.coords_100_50.inputs, h.coords_random_start.inputs) == (2, 2)
+    # run (c) starts in any of the 24 cells; from (r, c) the goal (4, 4) is 8 − r − c moves, worth 101 − moves
+    assert h.random_start_optimal_return == pytest.approx(101 - sum(8 - r - c for r in range(5) for c in range(5)) / 24)
+    for f in (h.onehot, h.coords, h.coords_100_50, h.coords_random_start):
+        assert rate(f.success_rate) and rate(f.all_starts_optimal) and at_least(f.greedy_steps, 8)
+    for f in (h.onehot, h.coords, h.coords_100_50):
+        assert at_most(f.final_return, 93)
+    assert at_most(h.coords_random_start.final_return, 99)                   # one move from the goal at best
 
 
 # ------------------------------------------------------------ seeds 001, 002
