@@ -293,3 +293,11 @@ def test_a_paced_cadence_spends_at_most_a_tenth_of_the_run_writing_checkpoints(t
     session.run_training(make_config(cfg, {"run_dir": str(tmp_path / "exact")}), checkpoint_every=50,
                          on_episode=episode_takes_an_eighth)
     assert saved == list(range(50, 301, 50))
+
+
+def test_a_diverged_value_is_drawn_at_the_edge_of_the_axis(tmp_path):
+    """A loss of 1e308 once overflowed the tick arithmetic; it is drawn at ±1e150, a NaN stays a gap."""
+    records = [dict(_record(i), loss=[1.0, 1e308, -1e308, None][i % 4], epsilon=0.0) for i in range(1, 41)]
+    chart = plot_curves(iter(records), tmp_path / "c.png")
+    assert chart.panels[2].label == "loss (last update)" and (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    assert -1e150 <= chart.panels[2].yticks[0] and chart.panels[2].yticks[-1] <= 1e150

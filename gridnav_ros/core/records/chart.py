@@ -33,6 +33,7 @@ from ..base.files import atomic_open
 BLUE, GREEN, GRID, INK = (31, 119, 180), (44, 160, 44), (224, 224, 224), (0, 0, 0)
 SCALE = 2                          # drawn at this multiple, then scaled down: antialiased lines and text
 FONT_PX = 12
+SHOWN = 1e150                      # values beyond are drawn at it
 
 
 @dataclass
@@ -116,6 +117,11 @@ def _limits(values: list[np.ndarray], pad: float) -> tuple[float, float]:
     return lo - pad * (hi - lo), hi + pad * (hi - lo)
 
 
+def _shown(values) -> np.ndarray:
+    """``values`` as floats within ±1e150 (a diverged loss of 1e308 would overflow the axis; NaN stays a gap)."""
+    return np.clip(np.asarray(values, dtype=float), -SHOWN, SHOWN)
+
+
 def _runs(ok: np.ndarray) -> list[tuple[int, int]]:
     """``[start, stop)`` of each run of True in ``ok``."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
@@ -148,7 +154,7 @@ def draw(chart: Chart, path: str | Path, size: tuple[int, int] = (800, 700)) -> 
     for k, panel in enumerate(chart.panels):
         ptop = top + k * (panel_h + gap)
         pbot = ptop + panel_h
-        series = [np.asarray(panel.y, float)] + [np.asarray(a, float) for a in (panel.low, panel.high) if a is not None]
+        series = [_shown(panel.y)] + [_shown(a) for a in (panel.low, panel.high) if a is not None]
         if panel.hline is not None:
             series.append(np.array([panel.hline], float))
         y0, y1 = _limits(series, 0.05)
@@ -168,7 +174,7 @@ def draw(chart: Chart, path: str | Path, size: tuple[int, int] = (800, 700)) -> 
             pen.line([(left - 4 * s, py(t)), (left, py(t))], fill=INK, width=s)
             pen.text((left - 6 * s, py(t)), tick_label(t, ystep), fill=INK, font=font, anchor="rm")
         if panel.low is not None and panel.high is not None:
-            low, high = np.asarray(panel.low, float), np.asarray(panel.high, float)
+            low, high = _shown(panel.low), _shown(panel.high)
             for a, b in _runs(np.isfinite(low) & np.isfinite(high)):
                 outline = list(zip(px(x[a:b]), py(high[a:b]))) + list(zip(px(x[a:b][::-1]), py(low[a:b][::-1])))
                 if len(outline) > 2:
