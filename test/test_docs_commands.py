@@ -362,6 +362,8 @@ TORCH, GYM, RCLPY, RAY = ("torch",), ("gymnasium",), ("rclpy",), ("ray",)
 TORCH_GYM = ("torch", "gymnasium")
 STUDY = dict(add="--smoke", timeout=300.0)     # a study without torch leaves its torch parts out
 BENCH_TMP = {"TMPDIR": "{folder}/tmp"}         # a bench's temporary folder, in its own folder
+#: the bench's "all" is three studies here: `gridnav experiment run all --workers 2` runs every study (smoke size)
+BENCH_FEW = {"--studies all": "--studies s000_cliff s001_grid4 s003_maps"}
 RAY_TMP = {"RAY_TMPDIR": "{ray}"}              # Ray's session files: a short path (for its sockets), removed after
 MAKE_TMP = "mkdir -p tmp"
 RVIZ_ERROR = ("gridnav_launch: error: --rviz: rviz2 is not on PATH (source a ROS 2 install that has RViz, "
@@ -630,19 +632,19 @@ CHECKS: dict[str, Check] = {
                                        "the same local pool, at its default --workers (the core count)"),
     "gridnav experiment run all --workers 1": Same(
         ".venv/bin/python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2",
-        "its serial phase is this run (run_all in this process) but for s004_avoidance, which "
-        "`gridnav experiment run s004_avoidance` runs in this process"),
+        "its serial phase is this run's (run_all in this process, checked here on three studies: every study "
+        "runs in `gridnav experiment run all --workers 2`, s004_avoidance also in `... run s004_avoidance`)"),
     "gridnav experiment run all --exclude s004_avoidance --workers 2": Same(
         ".venv/bin/python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2",
-        "its pooled phase is this run: run_all of the same studies on a local pool of 2 workers"),
+        "its pooled phase is this run's: run_all on a local pool of 2 workers (checked here on three studies)"),
     "gridnav experiment run s000_cliff s003_maps --workers 2": Run(add="--smoke", timeout=300.0),
     "gridnav experiment run all --engine ray --address auto": Covered(
         RAY_CLUSTER, "needs a Ray cluster; the engine runs tasks there by its --address (a sweep's trials)"),
     ".venv/bin/python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2":
-        Run(add="--smoke", group="bench-sweep", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
+        Run(sub=BENCH_FEW, add="--smoke", group="bench-sweep", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
     ".venv/bin/python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2 "
     "--serial-from /tmp/bench-sweep-XXXX --longest-first":       # the folder the command before printed
-        Run(sub={"/tmp/bench-sweep-XXXX": "$(ls -d tmp/bench-sweep-*)"}, add="--smoke", group="bench-sweep",
+        Run(sub={**BENCH_FEW, "/tmp/bench-sweep-XXXX": "$(ls -d tmp/bench-sweep-*)"}, add="--smoke", group="bench-sweep",
             env=BENCH_TMP, timeout=300.0),
     ".venv/bin/python bench/bench_sweep.py --studies s000_learning_rate s000_discount s000_random_vs_q s003_planning "
     "s003_random_start s000_cliff --workers 2": Run(add="--smoke", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
