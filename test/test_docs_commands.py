@@ -644,7 +644,8 @@ CHECKS: dict[str, Check] = {
         Run(sub=BENCH_FEW, add="--smoke", group="bench-sweep", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
     ".venv/bin/python bench/bench_sweep.py --studies all --exclude s004_avoidance --workers 2 "
     "--serial-from /tmp/bench-sweep-XXXX --longest-first":       # the folder the command before printed
-        Run(sub={**BENCH_FEW, "/tmp/bench-sweep-XXXX": "$(ls -d tmp/bench-sweep-*)"}, add="--smoke", group="bench-sweep",
+        Run(sub={**BENCH_FEW, "/tmp/bench-sweep-XXXX": "$(ls -d tmp/bench-sweep-*)"}, add="--smoke",
+            group="bench-sweep",
             env=BENCH_TMP, timeout=300.0),
     ".venv/bin/python bench/bench_sweep.py --studies s000_learning_rate s000_discount s000_random_vs_q s003_planning "
     "s003_random_start s000_cliff --workers 2": Run(add="--smoke", prep=(MAKE_TMP,), env=BENCH_TMP, timeout=300.0),
