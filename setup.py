@@ -27,7 +27,7 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
     # the C kernels of the core, compiled at first use (gridnav_ros/core/base/cbuild.py)
-    package_data={f"{PACKAGE}.core.agents": ["*.c"], f"{PACKAGE}.core.arena": ["*.c"]},
+    package_data={f"{PACKAGE}.core.agents": ["*.c"], f"{PACKAGE}.core.arena": ["*.c"], f"{PACKAGE}.core.nav": ["*.c"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

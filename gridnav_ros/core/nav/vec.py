@@ -12,28 +12,50 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Laser goal navigation, K worlds at once (numpy): TurtleBot3's four stages, or any map with random goals.
+"""Laser goal navigation, K worlds at once (numpy, or a compiled kernel): TurtleBot3's four stages, or any map.
 
 A robot (a disc of ``robot_radius``, diff-drive or seed 003's skid-steer kinematics) drives among walls and
 cylinders, some of them moving, to a goal drawn each episode; it sees a 2-D laser of ``beams`` beams, the goal's
 distance and angle in its own frame and its last command.  A step holds a command for ``dt`` seconds; the
 episode ends at the goal (terminated, the success), in a collision (terminated) or after ``max_steps`` steps
 (truncated).  The stages, the observations, the rewards and the goal rules, with TB3's numbers and where we
-differ: docs/nav.md.
+differ: docs/nav.md.  Where a C compiler is found, the robots move, cast their laser and test for collisions in
+``nav_kernel.c`` (beside this file; built at first use by :mod:`~gridnav_ros.core.base.cbuild`), with the numpy
+path's results bit for bit.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
+from pathlib import Path
 
 import numpy as np
 
+from ..base.cbuild import Kernel
+from ..base.cbuild import address as _ptr
 from ..base.errors import ConfigError, check_memory
 from ..robots.ssmr import SSMRParams, arc_step, body_velocity, wheel_speeds, wrap_angle
 from ..worlds.render import COLORS, Trail, fill_disc, fill_segment
 from .config import NavConfig, tb3_shaping, wrap
 from .geometry import cast, circle_distance2, segment_distance2
 from .stages import Stage, make_stage
+
+
+def _declare(lib: ctypes.CDLL) -> None:
+    p, i64, f64 = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+    lib.gridnav_nav_drive.restype = lib.gridnav_nav_cast.restype = None
+    lib.gridnav_nav_drive.argtypes = [i64, p, p, p, p, f64, i64, f64, f64, f64]
+    lib.gridnav_nav_cast.argtypes = [i64, p, i64, i64, i64, p, p, p, p, f64, p, p, f64, f64]
+
+
+_KERNEL = Kernel(Path(__file__).with_name("nav_kernel.c"), "the compiled nav kernel",
+                 "VecNav takes its numpy path (the same results, slower)", _declare)
+
+
+def kernel_available() -> bool:
+    """Whether the compiled nav kernel can run here (built or loaded; not switched off)."""
+    return _KERNEL.available()
 
 
 class VecNav:
@@ -53,12 +75,21 @@ class VecNav:
     stage's rule: ``tb3_grid`` (stages 1-3, ``respawnGoal.py``) uniform over the candidates not within a 1 m
     box of the world's previous goal, ``tb3_list`` (stage 4) any of the thirteen but the previous one, ``free``
     (a map) any reachable cell centre; never within ``2 goal_radius`` of the start.
+
+    ``kernel``: None (the default) runs in the compiled kernel where it is available, else in numpy; False always
+    in numpy; True requires the kernel (RuntimeError where it is not).  Both give the same results;
+    ``uses_kernel`` says which one runs.
     """
 
-    def __init__(self, config: NavConfig | None = None, num_envs: int = 1, seed=None) -> None:
+    def __init__(self, config: NavConfig | None = None, num_envs: int = 1, seed=None,
+                 kernel: bool | None = None) -> None:
         self.config = c = config if config is not None else NavConfig()
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ConfigError(f"num_envs={num_envs!r} must be a whole number of at least 1 (K nav worlds)")
+        self._want_kernel = kernel
+        self._lib = None if kernel is False else _KERNEL.load()
+        if kernel is True and self._lib is None:
+            raise RuntimeError("the compiled nav kernel is not available (no C compiler, or GRIDNAV_KERNEL=python)")
         self.stage: Stage = make_stage(c.stage, c.robot_radius, c.start)
         s = self.stage
         self.num_envs = K = int(num_envs)
@@ -81,6 +112,8 @@ class VecNav:
         self._beams = 2.0 * math.pi * np.arange(B) / B
         self._yaw_rates = c.yaw_rates()
         self._ssmr = SSMRParams() if c.robot == "ssmr" else None
+        self._segments = np.ascontiguousarray(s.segments, dtype=np.float64)
+        self._hit = np.zeros(K, dtype=np.uint8)
         self._goal_rewards = c.rewards(s)
         self._rngs = [np.random.default_rng(None if seed is None else [int(seed), k]) for k in range(K)]
         self._first_last = self._last.copy()
@@ -91,6 +124,18 @@ class VecNav:
     @property
     def continuous(self) -> bool:
         return self.config.continuous
+
+    @property
+    def uses_kernel(self) -> bool:
+        """Whether these worlds run in the compiled kernel (else in numpy)."""
+        return self._lib is not None
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_lib": None}         # a loaded library does not pickle: loaded again
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._lib = None if self._want_kernel is False else _KERNEL.load()
 
     # ----------------------------------------------------------------- reset
     def seed(self, seeds) -> None:
@@ -161,22 +206,30 @@ class VecNav:
         running = ~self.done
         idx = np.flatnonzero(running)
         v, w = self._commands(actions)
-        for k in idx:
-            vel = (v[k], 0.0, w[k]) if self._ssmr is None else body_velocity(*wheel_speeds(v[k], w[k], self._ssmr),
-                                                                             self._ssmr)
-            x, y, theta = arc_step(tuple(self.pose[k]), vel, c.dt)
-            self.pose[k] = (x, y, wrap_angle(theta))
+        if self._lib is not None:
+            p = self._ssmr or SSMRParams()
+            self._lib.gridnav_nav_drive(len(idx), _ptr(idx), _ptr(self.pose), _ptr(v), _ptr(w), c.dt,
+                                        self._ssmr is not None, p.r, p.c, p.x_icr)
+        else:
+            for k in idx:
+                vel = (v[k], 0.0, w[k]) if self._ssmr is None else \
+                    body_velocity(*wheel_speeds(v[k], w[k], self._ssmr), self._ssmr)
+                x, y, theta = arc_step(tuple(self.pose[k]), vel, c.dt)
+                self.pose[k] = (x, y, wrap_angle(theta))
         self.command[idx, 0], self.command[idx, 1] = v[idx], w[idx]
         self.t[idx] += 1
         self._move_circles(idx)
         self._scan(idx)
         before = self.distance.copy()
         self.distance[idx] = np.hypot(*(self.goal[idx] - self.pose[idx, :2]).T)
-        p = self.pose[idx, :2]
-        hit = (segment_distance2(p, self.stage.segments).min(axis=1, initial=np.inf) < c.robot_radius ** 2)
-        if self.circles.shape[1]:
-            reach = (self.circles[idx, :, 2] + c.robot_radius) ** 2
-            hit |= (circle_distance2(p, self.circles[idx]) < reach).any(axis=1)
+        if self._lib is not None:
+            hit = self._hit[idx] != 0                 # the kernel's, from its cast
+        else:
+            p = self.pose[idx, :2]
+            hit = (segment_distance2(p, self.stage.segments).min(axis=1, initial=np.inf) < c.robot_radius ** 2)
+            if self.circles.shape[1]:
+                reach = (self.circles[idx, :, 2] + c.robot_radius) ** 2
+                hit |= (circle_distance2(p, self.circles[idx]) < reach).any(axis=1)
         goal = self.distance[idx] < c.goal_radius
         rewards = np.zeros(K)
         if c.reward == "tb3":
@@ -224,11 +277,19 @@ class VecNav:
             j += 1
 
     def _scan(self, idx: np.ndarray) -> None:
-        """The laser of worlds ``idx`` from where they stand (``ranges``; noise from their generators)."""
+        """The laser of worlds ``idx`` from where they stand (``ranges``; noise from their generators); the kernel
+        also tests them for collisions (``_hit``).
+        """
         c = self.config
         a = self.pose[idx, 2:3] + self._beams
         dirs = np.stack([np.cos(a), np.sin(a)], axis=2)
-        self.ranges[idx] = cast(self.pose[idx, :2], dirs, self.stage.segments, self.circles[idx], c.max_range)
+        if self._lib is not None:
+            self._lib.gridnav_nav_cast(len(idx), _ptr(idx), len(self._beams), len(self._segments),
+                                       self.circles.shape[1], _ptr(self.pose), _ptr(dirs), _ptr(self._segments),
+                                       _ptr(self.circles), c.max_range, _ptr(self.ranges), _ptr(self._hit),
+                                       c.robot_radius, c.robot_radius ** 2)
+        else:
+            self.ranges[idx] = cast(self.pose[idx, :2], dirs, self.stage.segments, self.circles[idx], c.max_range)
         if c.laser_noise > 0:
             for k in idx:
                 noisy = self.ranges[k] + self._rngs[k].normal(0.0, c.laser_noise, len(self._beams))
