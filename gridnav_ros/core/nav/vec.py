@@ -114,6 +114,7 @@ class VecNav:
         self._ssmr = SSMRParams() if c.robot == "ssmr" else None
         self._segments = np.ascontiguousarray(s.segments, dtype=np.float64)
         self._hit = np.zeros(K, dtype=np.uint8)
+        self._c_args = self._kernel_args()
         self._goal_rewards = c.rewards(s)
         self._rngs = [np.random.default_rng(None if seed is None else [int(seed), k]) for k in range(K)]
         self._first_last = self._last.copy()
@@ -130,12 +131,19 @@ class VecNav:
         """Whether these worlds run in the compiled kernel (else in numpy)."""
         return self._lib is not None
 
+    def _kernel_args(self) -> tuple:
+        """The kernel's constant arguments: the drive's (skid-steer, r, c, x_icr), the arrays' addresses."""
+        p = self._ssmr or SSMRParams()
+        return ((self._ssmr is not None, p.r, p.c, p.x_icr),
+                tuple(_ptr(a) for a in (self.pose, self._segments, self.circles, self.ranges, self._hit)))
+
     def __getstate__(self) -> dict:
-        return {**self.__dict__, "_lib": None}         # a loaded library does not pickle: loaded again
+        return {**self.__dict__, "_lib": None, "_c_args": None}     # a library and addresses do not pickle
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._lib = None if self._want_kernel is False else _KERNEL.load()
+        self._c_args = self._kernel_args()
 
     # ----------------------------------------------------------------- reset
     def seed(self, seeds) -> None:
@@ -207,9 +215,8 @@ class VecNav:
         idx = np.flatnonzero(running)
         v, w = self._commands(actions)
         if self._lib is not None:
-            p = self._ssmr or SSMRParams()
-            self._lib.gridnav_nav_drive(len(idx), _ptr(idx), _ptr(self.pose), _ptr(v), _ptr(w), c.dt,
-                                        self._ssmr is not None, p.r, p.c, p.x_icr)
+            drive, (pose, *_) = self._c_args
+            self._lib.gridnav_nav_drive(len(idx), _ptr(idx), pose, _ptr(v), _ptr(w), c.dt, *drive)
         else:
             for k in idx:
                 vel = (v[k], 0.0, w[k]) if self._ssmr is None else \
@@ -284,10 +291,10 @@ class VecNav:
         a = self.pose[idx, 2:3] + self._beams
         dirs = np.stack([np.cos(a), np.sin(a)], axis=2)
         if self._lib is not None:
+            pose, segments, circles, ranges, hit = self._c_args[1]
             self._lib.gridnav_nav_cast(len(idx), _ptr(idx), len(self._beams), len(self._segments),
-                                       self.circles.shape[1], _ptr(self.pose), _ptr(dirs), _ptr(self._segments),
-                                       _ptr(self.circles), c.max_range, _ptr(self.ranges), _ptr(self._hit),
-                                       c.robot_radius, c.robot_radius ** 2)
+                                       self.circles.shape[1], pose, _ptr(dirs), segments, circles, c.max_range,
+                                       ranges, hit, c.robot_radius, c.robot_radius ** 2)
         else:
             self.ranges[idx] = cast(self.pose[idx, :2], dirs, self.stage.segments, self.circles[idx], c.max_range)
         if c.laser_noise > 0:
