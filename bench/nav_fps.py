@@ -148,8 +148,9 @@ class Reference:
         distance = math.dist(self.goal, (self.x, self.y))
         win, lose, near_distance, near_penalty = self.rewards
         yaw = 1 - 2 * abs((self.heading() - math.pi / 8 * self.w / 0.75 + math.pi) % (2 * math.pi) - math.pi) / math.pi
-        reward = 5 * yaw * 2 ** (distance / self.start_distance) + (near_penalty if min(self.ranges) < near_distance
-                                                                     else 0.0)
+        reward = 5 * yaw * 2 ** (distance / self.start_distance)
+        if min(self.ranges) < near_distance:
+            reward += near_penalty
         goal = distance < GOAL_RADIUS
         reward = win if goal else lose if hit else reward
         return obs, reward, goal or hit, not (goal or hit) and self.t >= STEPS
@@ -207,7 +208,7 @@ def main(argv=None) -> None:
         for c in cases if r % 2 == 0 else cases[::-1]:
             rates[id(c)].append(c.run(args.seconds))
     ref = {c.stage: statistics.median(rates[id(c)]) for c in cases if c.name == "reference"}
-    print(f"\n| stage | case | K | steps/s min | median | max | x ref | x real time |\n|---|---|---|---|---|---|---|---|")
+    print("\n| stage | case | K | steps/s min | median | max | x ref | x real time |\n" + "|---" * 8 + "|")
     for c in sorted(cases, key=lambda c: (c.stage, c.name != "reference", c.name, c.k)):
         v = rates[id(c)]
         med = statistics.median(v)
