@@ -128,6 +128,14 @@ def run_sb3(task: str, seed: int, steps: int, target: float | None) -> tuple[int
     return win.hit_steps, time.perf_counter() - t0, win.mean
 
 
+def _spread(values) -> str:
+    """``min / median / max`` of ``values`` ('-' when there are none)."""
+    if not values:
+        return "-"
+    spread = (min(values), statistics.median(values), max(values))
+    return " / ".join(f"{v:.0f}" if v >= 100 else f"{v:.1f}" for v in spread)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[2])
     ap.add_argument("--tasks", nargs="+", default=list(ZOO), choices=list(ZOO))
@@ -162,8 +170,16 @@ def main(argv=None) -> int:
             hit_txt = ", ".join(str(h) if h else "-" for h in hits)
             print(f"  {who:<8} steps {hit_txt:<28} wall {', '.join(f'{w:.1f}' for w in walls):<24} "
                   f"mean {np.mean(means):8.1f}")
-        wr = np.mean([w for _, w, _ in rows["gridnav"]]) / np.mean([w for _, w, _ in rows["sb3"]])
-        print(f"  wall ratio gridnav/sb3 (mean over seeds): {wr:.2f}\n", flush=True)
+        print(f"  {'min / median / max':<38}{'gridnav':>26}{'sb3':>26}{'ratio of medians':>18}")
+        columns = (("steps to 475", 0), ("wall s", 1)) if cartpole else (("last-20 mean", 2), ("wall s", 1))
+        for label, i in columns:
+            got = {who: [r[i] for r in rows[who] if r[i] is not None] for who in rows}
+            reached = {who: f"{len(got[who])}/{len(rows[who])} " if i == 0 else "" for who in rows}
+            ratio = statistics.median(got["gridnav"]) / statistics.median(got["sb3"]) \
+                if got["gridnav"] and got["sb3"] else float("nan")
+            print(f"  {label:<38}" + "".join(f"{reached[who] + _spread(got[who]):>26}" for who in rows)
+                  + f"{ratio:>18.2f}", flush=True)
+        print()
     return 0
 
 
