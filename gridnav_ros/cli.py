@@ -292,7 +292,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
         check_tensorboard_dir(cfg.tensorboard)      # before any world or agent is built
     progress = Progress(cfg.episodes, enabled=not args.no_progress, timesteps=cfg.total_timesteps)
-    from .core.training.arena import format_arena_summary, is_arena
+    from .core.arena.config import is_arena_world
     from .core.training.session import CHECKPOINT_EVERY, CHECKPOINT_MIN_S
 
     every = CHECKPOINT_EVERY if args.checkpoint_every is None else args.checkpoint_every
@@ -302,7 +302,10 @@ def cmd_train(args: argparse.Namespace) -> int:
                                      checkpoint_every=every, keep_records=False, checkpoint_min_s=min_s)
     finally:
         progress.close()
-    table = format_arena_summary if is_arena(cfg.world) else format_summary
+    if is_arena_world(cfg.world):
+        from .core.training.arena import format_arena_summary as table
+    else:
+        table = format_summary
     if args.json:
         from .core.records.runlog import dumps
 
@@ -369,7 +372,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
         experiments = None
     if experiments is not None:
         p = sub.add_parser("experiment", help="regenerate the seeds' studies (list | run NAME | run all)")
-        experiments.add_arguments(with_examples(p, experiments.EXAMPLES))
+        if command not in known or command == "experiment":
+            experiments.add_arguments(with_examples(p, experiments.EXAMPLES))
         p.set_defaults(func=cmd_experiment)
     import importlib
 

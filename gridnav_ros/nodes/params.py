@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from ..core.agents.exploration import EPSILON_FIELDS
-from ..core.arena.config import ARENA_WORLDS, OBSERVATIONS, ArenaConfig
+from ..core.arena.config import OBSERVATIONS, ArenaConfig, is_arena_world
 from ..core.base.errors import ConfigError, unknown_key_hint
 from ..core.base.schema import settings_of
 from ..core.base.values import coerce, is_null
@@ -267,10 +267,6 @@ def _arena_specs() -> list[ParamSpec]:
         out.append(_spec(ARENA_PREFIX + name, None, kind, f"arena worlds: {text}; unset: the world's own "
                          f"(arena: {shown})", train="arena." + name, **kw))
     return out
-
-
-def is_arena_world(world: Any) -> bool:
-    return world in ARENA_WORLDS
 
 
 def arena_options(p: Mapping[str, Any]) -> dict[str, Any]:

@@ -155,6 +155,11 @@ ARENA_WORLDS: dict[str, dict[str, Any]] = {
 }
 
 
+def is_arena_world(world: Any) -> bool:
+    """Whether ``world`` names an arena world."""
+    return world in ARENA_WORLDS
+
+
 def coerce_arena_options(options: dict[str, Any] | None) -> dict[str, Any]:
     """Arena options (YAML, ``--arena KEY=VALUE``, the ROS ``arena_*`` parameters) as ArenaConfig values:
     an unknown key or a bad value is a ConfigError naming it (the one coercer).
@@ -201,5 +206,5 @@ def arena_seeds(seed, num_envs: int) -> list[list[int]]:
 
 
 __all__ = ["ACTION_DIRECTIONS", "ACTION_NAMES", "ARENA_OPTIONS", "ARENA_WORLDS", "ArenaConfig", "N_ACTIONS",
-           "OBSERVATIONS", "arena_seeds", "coerce_arena_options", "make_arena_config", "remaining_time",
-           "step_outcome", "survival_reward"]
+           "OBSERVATIONS", "arena_seeds", "coerce_arena_options", "is_arena_world", "make_arena_config",
+           "remaining_time", "step_outcome", "survival_reward"]

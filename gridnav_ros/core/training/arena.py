@@ -14,9 +14,9 @@
 
 """Seed 004's arena as training sees it: its worlds, its evaluations and its survival figures.
 
-The arena worlds (:data:`ARENA_WORLDS`: ``arena`` and the randomised ``arena_random``) train in the
-one loop over an :class:`~gridnav_ros.core.arena.pool.ArenaPool` like every other world.  An
-episode's ``steps`` is the survival time in steps (the headline figure, 1200 at the frame cap),
+The arena worlds (:data:`~gridnav_ros.core.arena.config.ARENA_WORLDS`: ``arena`` and the randomised
+``arena_random``) train in the one loop over an :class:`~gridnav_ros.core.arena.pool.ArenaPool` like every
+other world.  An episode's ``steps`` is the survival time in steps (the headline figure, 1200 at the frame cap),
 ``success`` that it reached the cap, ``end`` ``collision`` or ``truncated``.
 
 :func:`evaluate_arena` runs a policy -- the agent's greedy one, ``random`` or the hand-written
@@ -34,7 +34,7 @@ import numpy as np
 
 from ..arena.heuristic import heuristic_actions
 from ..arena.pool import ArenaPool
-from ..arena.config import ARENA_WORLDS, N_ACTIONS, ArenaConfig
+from ..arena.config import N_ACTIONS, ArenaConfig
 from ..base.algorithms import PG_ALGORITHMS
 from ..base.errors import ConfigError
 from ..records.metrics import EpisodeRecord
@@ -43,10 +43,6 @@ from .loop import evaluate, run
 
 POLICIES = ("greedy", "random", "heuristic")
 ARENA_ALGOS = ("dqn", "random") + PG_ALGORITHMS
-
-
-def is_arena(world: str | None) -> bool:
-    return world in ARENA_WORLDS
 
 
 def train_arena(config: ArenaConfig, agent, episodes: int | None = None, *, num_envs: int = 16, seed=0,
@@ -174,4 +170,4 @@ def format_arena_summary(s: dict[str, Any]) -> str:
 
 
 __all__ = ["ARENA_ALGOS", "POLICIES", "SurvivalTally", "evaluate_arena",
-           "format_arena_summary", "is_arena", "survival_table", "train_arena"]
+           "format_arena_summary", "survival_table", "train_arena"]

@@ -30,6 +30,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..agents.tabular import TabularAgent
+from ..arena.config import is_arena_world
 from .config import TrainConfig
 from ..base.errors import ConfigError
 from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
@@ -295,9 +296,7 @@ class RunParts:
 
 def run_kind(cfg: TrainConfig) -> str:
     """``arena``, ``env`` (``cfg.env``: a Gymnasium id) or ``grid``."""
-    from .arena import is_arena
-
-    return "arena" if is_arena(cfg.world) else "env" if cfg.env else "grid"
+    return "arena" if is_arena_world(cfg.world) else "env" if cfg.env else "grid"
 
 
 def _refuse(cfg: TrainConfig, pool, name: str) -> None:

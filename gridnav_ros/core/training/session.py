@@ -116,8 +116,6 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     says which bound ended the run.  ``keep_records=False`` returns no records (memory stays flat over any
     number of episodes).
     """
-    from .arena import SurvivalTally, evaluate_arena, survival_table
-
     parts = build_run(cfg)
     pool, agent = parts.pool, parts.agent
     learner = make_learner(agent, pool.num_envs, rng=parts.rng, n_actions=pool.n_actions)
@@ -127,7 +125,11 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
     run_dir: Path | None = None
     logger = None
     stats = RunSummary(cfg.window)
-    survival = SurvivalTally(cfg.window) if pool.survival else None
+    survival = None
+    if pool.survival:
+        from .arena import SurvivalTally        # (the arena's modules only where a run needs them)
+
+        survival = SurvivalTally(cfg.window)
     done = 0
     if resume:
         if not (write and cfg.run_dir):
@@ -227,6 +229,8 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         summary["pg"] = dict(agent.config.to_dict(), envs=pool.num_envs)      # the environments it stepped
     if cfg.eval_episodes and agent is not None and hasattr(agent, "greedy_obs") and parts.kind != "grid":
         if parts.arena is not None:
+            from .arena import evaluate_arena, survival_table
+
             ev = evaluate_arena(parts.arena, "greedy", cfg.eval_episodes, agent=agent, seed=EVAL_SEED + cfg.seed,
                                 num_envs=cfg.num_envs)
             summary["eval"] = survival_table({"greedy": ev})[0]
