@@ -170,14 +170,14 @@ def main(argv=None) -> int:
             hit_txt = ", ".join(str(h) if h else "-" for h in hits)
             print(f"  {who:<8} steps {hit_txt:<28} wall {', '.join(f'{w:.1f}' for w in walls):<24} "
                   f"mean {np.mean(means):8.1f}")
-        print(f"  {'min / median / max':<38}{'gridnav':>26}{'sb3':>26}{'ratio of medians':>18}")
+        print(f"  {'min / median / max':<38}{'gridnav':>30}{'sb3':>30}{'ratio of medians':>18}")
         columns = (("steps to 475", 0), ("wall s", 1)) if cartpole else (("last-20 mean", 2), ("wall s", 1))
         for label, i in columns:
             got = {who: [r[i] for r in rows[who] if r[i] is not None] for who in rows}
             reached = {who: f"{len(got[who])}/{len(rows[who])} " if i == 0 else "" for who in rows}
             ratio = statistics.median(got["gridnav"]) / statistics.median(got["sb3"]) \
                 if got["gridnav"] and got["sb3"] else float("nan")
-            print(f"  {label:<38}" + "".join(f"{reached[who] + _spread(got[who]):>26}" for who in rows)
+            print(f"  {label:<38}" + "".join(f"{reached[who] + _spread(got[who]):>30}" for who in rows)
                   + f"{ratio:>18.2f}", flush=True)
         print()
     return 0
