@@ -170,4 +170,17 @@ def tb3_shaping(config: NavConfig, stage: Stage, heading: np.ndarray, omega: np.
     return reward
 
 
-__all__ = ["ACTIONS", "NavConfig", "REWARDS", "ROBOTS", "make_nav_config", "tb3_shaping", "wrap"]
+def step_rewards(config: NavConfig, stage: Stage, goal: np.ndarray, hit: np.ndarray, heading, omega: np.ndarray,
+                 distance: np.ndarray, before: np.ndarray, start_distance: np.ndarray, nearest) -> np.ndarray:
+    """The rewards of steps that reached the ``goal``, collided (``hit``; the goal wins) or neither (``reward``'s
+    shaping: :func:`tb3_shaping`, or ``progress_gain`` per metre from ``before`` to ``distance``).
+    """
+    if config.reward == "tb3":
+        reward = tb3_shaping(config, stage, heading, omega, distance, start_distance, nearest)
+    else:
+        reward = config.progress_gain * (before - distance)
+    win, lose = config.rewards(stage)
+    return np.where(goal, win, np.where(hit, lose, reward))
+
+
+__all__ = ["ACTIONS", "NavConfig", "REWARDS", "ROBOTS", "make_nav_config", "step_rewards", "tb3_shaping", "wrap"]

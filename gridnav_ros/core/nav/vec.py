@@ -37,7 +37,7 @@ from ..base.cbuild import address as _ptr
 from ..base.errors import ConfigError, check_memory
 from ..robots.ssmr import SSMRParams, arc_step, body_velocity, wheel_speeds, wrap_angle
 from ..worlds.render import COLORS, Trail, fill_disc, fill_segment
-from .config import NavConfig, tb3_shaping, wrap
+from .config import NavConfig, step_rewards, wrap
 from .geometry import cast, circle_distance2, segment_distance2
 from .stages import Stage, make_stage
 
@@ -115,7 +115,6 @@ class VecNav:
         self._segments = np.ascontiguousarray(s.segments, dtype=np.float64)
         self._hit = np.zeros(K, dtype=np.uint8)
         self._c_args = self._kernel_args()
-        self._goal_rewards = c.rewards(s)
         self._rngs = [np.random.default_rng(None if seed is None else [int(seed), k]) for k in range(K)]
         self._first_last = self._last.copy()
         self._all = np.ones(K, dtype=bool)
@@ -239,14 +238,10 @@ class VecNav:
                 hit |= (circle_distance2(p, self.circles[idx]) < reach).any(axis=1)
         goal = self.distance[idx] < c.goal_radius
         rewards = np.zeros(K)
-        if c.reward == "tb3":
-            heading = self.heading()[idx]
-            rewards[idx] = tb3_shaping(c, self.stage, heading, w[idx], self.distance[idx], self.start_distance[idx],
-                                       self.ranges[idx].min(axis=1))
-        else:
-            rewards[idx] = c.progress_gain * (before[idx] - self.distance[idx])
-        win, lose = self._goal_rewards
-        rewards[idx] = np.where(goal, win, np.where(hit, lose, rewards[idx]))       # the goal wins (TB3's order)
+        tb3 = c.reward == "tb3"
+        rewards[idx] = step_rewards(c, self.stage, goal, hit, self.heading()[idx] if tb3 else None, w[idx],
+                                    self.distance[idx], before[idx], self.start_distance[idx],
+                                    self.ranges[idx].min(axis=1) if tb3 else None)
         terminated, truncated = np.zeros(K, dtype=bool), np.zeros(K, dtype=bool)
         self.success[idx], self.collided[idx] = goal, hit & ~goal
         terminated[idx] = goal | hit
@@ -338,22 +333,29 @@ class VecNav:
         scale = self.config.image_size / max(x1 - x0, y1 - y0)
         return scale, x0, y1, max(1, round((y1 - y0) * scale)), max(1, round((x1 - x0) * scale))
 
+    def walls_in(self, x0: float, y1: float, scale: float, rows: int, cols: int) -> np.ndarray:
+        """Whether the centre of each cell ``(rows, cols)``, ``scale`` cells a metre, lies in a wall (row 0 at the
+        top, ``y1``; column 0 at the left, ``x0``): the images' floor and ROS's /map.
+        """
+        yy, xx = np.mgrid[0:rows, 0:cols]
+        x, y = x0 + (xx + 0.5) / scale, y1 - (yy + 0.5) / scale
+        wall = np.zeros((rows, cols), dtype=bool)
+        for cx, cy, length, thick, yaw in self.stage.boxes:
+            u = (x - cx) * math.cos(yaw) + (y - cy) * math.sin(yaw)
+            v = (y - cy) * math.cos(yaw) - (x - cx) * math.sin(yaw)
+            wall |= (np.abs(u) <= length / 2) & (np.abs(v) <= thick / 2)
+        if self.stage.blocked is not None:
+            b, (bx0, _, bx1, by1) = self.stage.blocked, self.stage.bounds
+            res = (bx1 - bx0) / b.shape[1]
+            r = np.clip(((by1 - y) / res).astype(np.int64), 0, b.shape[0] - 1)
+            wall |= b[r, np.clip(((x - bx0) / res).astype(np.int64), 0, b.shape[1] - 1)]
+        return wall
+
     def _background(self) -> np.ndarray:
         """The walls on the floor, drawn once."""
         if getattr(self, "_floor", None) is None:
             scale, x0, y1, h, w = self._pixels()
-            yy, xx = np.mgrid[0:h, 0:w]
-            x, y = x0 + (xx + 0.5) / scale, y1 - (yy + 0.5) / scale
-            wall = np.zeros((h, w), dtype=bool)
-            for cx, cy, length, thick, yaw in self.stage.boxes:
-                u = (x - cx) * math.cos(yaw) + (y - cy) * math.sin(yaw)
-                v = (y - cy) * math.cos(yaw) - (x - cx) * math.sin(yaw)
-                wall |= (np.abs(u) <= length / 2) & (np.abs(v) <= thick / 2)
-            if self.stage.blocked is not None:
-                b, (bx0, _, bx1, by1) = self.stage.blocked, self.stage.bounds
-                res = (bx1 - bx0) / b.shape[1]
-                rows = np.clip(((by1 - y) / res).astype(np.int64), 0, b.shape[0] - 1)
-                wall |= b[rows, np.clip(((x - bx0) / res).astype(np.int64), 0, b.shape[1] - 1)]
+            wall = self.walls_in(x0, y1, scale, h, w)
             self._floor = np.where(wall[:, :, None], np.array(COLORS["wall"], dtype=np.uint8),
                                    np.array(COLORS["free"], dtype=np.uint8))
         return self._floor
