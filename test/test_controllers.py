@@ -959,7 +959,7 @@ def test_the_arena_agent_resets_resends_and_saves_as_the_grid_agent(tmp_path):
     ctrl.on_tick(0.4 + RESET_ANSWER_S + 0.05)                     # answered, but no state came
     assert port.resets == 3 and port.said("reset_world succeeded but no state followed", "warning")
     ctrl.on_reset_answer(True, "robot at x=2.000 y=1.000", 2.5)
-    ctrl.on_odom(1_000, 2.0, 1.0, "stamp-1", 2.6)
+    ctrl.on_odom(1_000, (2.0, 1.0), "stamp-1", 2.6)
     ctrl.on_scan(1_000, np.full(ctrl.config.beams, 1.0, dtype=np.float32), 2.6)
     ctrl.on_bumper(1_000, False, 2.6)
     assert ctrl.phase is Phase.RUNNING and len(port.sent) == 1     # the start state: the first command
@@ -984,7 +984,7 @@ def test_the_arena_agent_finds_a_restarted_simulator_as_the_grid_agent(tmp_path)
     scan = np.full(ctrl.config.beams, 1.0, dtype=np.float32)
 
     def state(ns, now):
-        ctrl.on_odom(ns, 2.0, 1.0, f"stamp-{ns}", now)
+        ctrl.on_odom(ns, (2.0, 1.0), f"stamp-{ns}", now)
         ctrl.on_scan(ns, scan, now)
         ctrl.on_bumper(ns, False, now)
 

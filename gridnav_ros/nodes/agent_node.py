@@ -36,7 +36,7 @@ from ..core.base.errors import ConfigError
 from . import compat, qos
 from .adapters import AgentAdapter
 from .agent_control import AgentController, agent_config
-from .common import names_arena, run_node
+from .common import run_node, world_family
 from .convert import occupancy_from_message, stamp_seconds
 from .episode import ObservedPose
 from .pose_source import FrameResolver, PoseSource
@@ -164,11 +164,18 @@ class AgentNode(AgentAdapter):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :class:`~.arena_nodes.ArenaAgentNode`)."""
-    if names_arena(argv, AgentNode):
+    """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :class:`~.arena_nodes.ArenaAgentNode`;
+    ``nav_stage1`` .. ``nav_stage4``: :class:`~.nav_nodes.NavAgentNode`).
+    """
+    family = world_family(argv, AgentNode)
+    if family == "arena":
         from .arena_nodes import ArenaAgentNode
 
         return run_node(ArenaAgentNode, argv)
+    if family == "nav":
+        from .nav_nodes import NavAgentNode
+
+        return run_node(NavAgentNode, argv)
     return run_node(AgentNode, argv)
 
 

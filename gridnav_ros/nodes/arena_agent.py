@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +56,7 @@ from ..core.worlds.rewards import Event
 from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
-from .episode import LockstepSender, Phase, ResetClient, result_line, session_id
+from .episode import LockstepStates, Phase, StateMsgs, result_line
 from .persistence import PolicyStore
 
 
@@ -113,26 +112,15 @@ class ArenaObservation:
         return np.concatenate(parts)
 
 
-@dataclass
-class StateMsgs:
-    """The messages of one stamp."""
-
-    odom: tuple[float, float] | None = None
-    stamp: Any = None                   # the odometry's header stamp (copied into TwistStamped commands)
-    scan: Any = None
-    frames: list = dataclasses.field(default_factory=list)
-
-
-class ArenaAgentController:
+class ArenaAgentController(LockstepStates):
     """The arena learner and its episode loop (see the module docstring); ``port``: an
     :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING (for the reset service and
     the simulator), RESETTING (the start state after the reset begins the episode), RUNNING, DONE.
     """
 
     def __init__(self, params: dict[str, Any], cfg: TrainConfig, port) -> None:
-        self.p = params
+        super().__init__(params, port)
         self.cfg = cfg
-        self.port = port
         self.config = cfg.arena_config
         self.scale = params["arena_scale"]
         self.agent = arena_agent(cfg, self.config)
@@ -140,91 +128,24 @@ class ArenaAgentController:
         self.tally = EpisodeTally(1, survival=True)
         self.episode_t0 = time.perf_counter()
         self.obs = ArenaObservation(self.config, self.scale)
-        self.phase = Phase.WAITING
-        self.episode = 0
         self.started = False
-        self.states: dict[int, StateMsgs] = {}
-        self.bumpers: list[tuple[int, bool]] = []
-        self.last_ns = -1                    # the stamp of the last state used
         self.episode_start_ns = 0
         self.steps = 0
-        self.resets = ResetClient(port, params["reset_service"] or "reset_world", state="state")
-        self.sender = LockstepSender(port, state="state")
         self.store = PolicyStore(params, cfg, port)
-        self.session = session_id()
-        self.failed: str | None = None
 
     # ----------------------------------------------------------- messages
-    def _state(self, stamp_ns: int) -> StateMsgs:
-        return self.states.setdefault(stamp_ns, StateMsgs())
-
-    def on_odom(self, stamp_ns: int, x: float, y: float, stamp, now: float) -> None:
-        if stamp_ns > self.last_ns:
-            st = self._state(stamp_ns)
-            st.odom, st.stamp = (x, y), stamp
-            self._check(now)
-
-    def on_scan(self, stamp_ns: int, ranges, now: float) -> None:
-        if stamp_ns > self.last_ns:
-            self._state(stamp_ns).scan = ranges
-            self._check(now)
-
     def on_image(self, stamp_ns: int, frame: np.ndarray, now: float) -> None:
         if stamp_ns > self.last_ns:
             self._state(stamp_ns).frames.append(frame)
             self._check(now)
 
-    def on_bumper(self, stamp_ns: int, contact: bool, now: float) -> None:
-        if stamp_ns > self.last_ns:
-            self.bumpers.append((stamp_ns, contact))
-            self._check(now)
-
     def on_run_dir(self, path: str) -> None:
         self.store.on_run_dir(path)
 
-    def on_busy(self, now: float) -> None:
-        """A call kept the node busy until ``now`` (a learning step): the resend counts from ``now``."""
-        self.sender.restart(now)
-
-    def _complete(self, stamp_ns: int, st: StateMsgs):
-        """The bumper reading of the state at ``stamp_ns`` when all its messages are in, else False."""
-        if st.odom is None:
-            return False
+    def _sensed(self, stamp_ns: int, st: StateMsgs) -> bool:
         if self.config.obs == "pixels":
-            if len(st.frames) < self.config.frame_skip:
-                return False
-        elif st.scan is None:
-            return False
-        for ns, contact in self.bumpers:
-            if self.last_ns < ns <= stamp_ns:
-                return (ns, contact)
-        return False
-
-    def _check(self, now: float) -> None:
-        if self.phase is Phase.RESETTING and not self.resets.ok:
-            return
-        if self.phase not in (Phase.RESETTING, Phase.RUNNING):
-            return
-        for stamp_ns in sorted(self.states):
-            bumper = self._complete(stamp_ns, self.states[stamp_ns])
-            if bumper is False:
-                continue
-            st = self.states[stamp_ns]
-            if self.phase is Phase.RESETTING and any(s > stamp_ns and self.states[s].odom is not None
-                                                     for s in self.states):
-                continue            # an older state: the reset's is the newest
-            self._consume(stamp_ns)
-            if self.phase is Phase.RESETTING:
-                self._begin(stamp_ns, st, now)
-            else:
-                self._stepped(stamp_ns, st, bumper, now)
-            return
-
-    def _consume(self, stamp_ns: int) -> None:
-        self.last_ns = stamp_ns
-        self.states = {s: v for s, v in self.states.items() if s > stamp_ns}
-        self.bumpers = [b for b in self.bumpers if b[0] > stamp_ns]
-        self.sender.answered()
+            return len(st.frames) >= self.config.frame_skip
+        return st.scan is not None
 
     # ------------------------------------------------------------ episodes
     def _observation(self, st: StateMsgs, reset: bool, t: int) -> np.ndarray:
@@ -287,30 +208,16 @@ class ArenaAgentController:
                            step_cap=self.config.max_steps, session=self.session)
 
     # --------------------------------------------------------------- resets
-    def _request_reset(self, now: float) -> None:
-        self.phase = Phase.RESETTING
-        self.last_ns, self.states, self.bumpers = -1, {}, []    # (a restarted simulator's clock starts again)
-        self.resets.call(now)
-
-    def on_reset_answer(self, success: bool, message: str, now: float) -> None:
-        if self.resets.answered(success, message, now, self.phase is Phase.RESETTING):
-            self._check(now)
-
     def on_tick(self, now: float) -> None:
-        """The steady-clock timer: start, reset retries, resends, a deferred save."""
+        """The steady-clock timer: a deferred save, then :meth:`LockstepStates.on_tick`."""
         if self.store.due(now):
             self.save()
-        if self.phase is Phase.WAITING and self.port.recorder_ready() and self.port.reset_ready() and \
-                self.port.peers_ready():
-            self._request_reset(now)
-        elif self.phase is Phase.RESETTING and self.resets.due(now, waiting=True):
-            self._request_reset(now)
-        elif self.phase is Phase.RUNNING and self.sender.lost(now, self.p["odom_timeout"], self.episode + 1):
-            self.agent.buffer.flush(0)          # the episode in flight is recorded as stopped, as the grid's
-            self._end_episode(Event.MOVE, False, self.steps * self.config.frame_skip, self.last_ns, now,
-                              EpisodeEnd.STOPPED)
-        elif self.phase is Phase.RUNNING:
-            self.sender.tick(now)
+        super().on_tick(now)
+
+    def _lost(self, now: float) -> None:
+        self.agent.buffer.flush(0)          # the episode in flight is recorded as stopped, as the grid's
+        self._end_episode(Event.MOVE, False, self.steps * self.config.frame_skip, self.last_ns, now,
+                          EpisodeEnd.STOPPED)
 
     # ------------------------------------------------------------ finishing
     def save(self) -> Path | None:

@@ -42,7 +42,57 @@ from .params import train_config
 LASER_FRAME = "laser"
 
 
-class ArenaSimNode(SimAdapter):
+class LaserTopics:
+    """A laser world's sim_node topics (the arena's, the nav world's): /scan (``self._scan``: a LaserScan to
+    fill), /bumper (``self._bumper``: a Range, -inf at a contact stamped at the contact, else +inf) and
+    /obstacles (cylinder markers in the odom frame, where visualization_msgs exists).
+    """
+
+    def make_laser_topics(self) -> None:
+        self.scan_pub = self.create_publisher(LaserScan, "scan", qos.STATE)
+        self.bumper_pub = self.create_publisher(Range, "bumper", qos.STATE)
+        self.markers_pub = None
+        self.marker_type = compat.optional_message("visualization_msgs", "Marker")
+        if self.marker_type is not None:
+            self.markers_pub = self.create_publisher(compat.optional_message("visualization_msgs", "MarkerArray"),
+                                                     "obstacles", qos.STATE)
+        else:
+            self.get_logger().info("visualization_msgs is not installed: no /obstacles")
+        self.obstacles_view = OptionalPart("/obstacles", lambda text: self.log("warning", text))
+
+    def publish_laser(self, sec: int, nsec: int, ranges: np.ndarray, contact_ns: int | None, cylinders) -> None:
+        """/scan of ``ranges`` (m), /obstacles of ``cylinders`` (x, y, diameter), /bumper, stamped (sec, nsec)."""
+        scan = self._scan
+        scan.header.stamp.sec, scan.header.stamp.nanosec = sec, nsec
+        scan.ranges = array("f", np.asarray(ranges, dtype=np.float32).tobytes())
+        self.scan_pub.publish(scan)
+        if self.markers_pub is not None:
+            self.obstacles_view.call(self._publish_markers, sec, nsec, cylinders)
+        b = self._bumper
+        if contact_ns is None:
+            b.header.stamp.sec, b.header.stamp.nanosec = sec, nsec
+            b.range = math.inf
+        else:
+            b.header.stamp.sec, b.header.stamp.nanosec = divmod(contact_ns, NS_PER_S)
+            b.range = -math.inf
+        self.bumper_pub.publish(b)
+
+    def _publish_markers(self, sec: int, nsec: int, cylinders) -> None:
+        Marker = self.marker_type
+        clear = Marker(action=Marker.DELETEALL)
+        clear.header.frame_id = self.params["odom_frame"]
+        clear.header.stamp.sec, clear.header.stamp.nanosec = sec, nsec
+        out = self.markers_pub.msg_type(markers=[clear])
+        for i, (x, y, d) in enumerate(cylinders):
+            m = Marker(header=clear.header, ns="obstacles", id=i, type=Marker.CYLINDER, action=Marker.ADD)
+            m.pose.position.x, m.pose.position.y, m.pose.orientation.w = float(x), float(y), 1.0
+            m.scale.x = m.scale.y = m.scale.z = float(d)
+            m.color.r = m.color.a = 1.0
+            out.markers.append(m)
+        self.markers_pub.publish(out)
+
+
+class ArenaSimNode(LaserTopics, SimAdapter):
     """The arena simulator (see :mod:`gridnav_ros.nodes.arena_sim`)."""
 
     @classmethod
@@ -65,17 +115,8 @@ class ArenaSimNode(SimAdapter):
         self._image.header.frame_id = "camera"
 
     def make_topics(self) -> None:
-        self.scan_pub = self.create_publisher(LaserScan, "scan", qos.STATE)
-        self.bumper_pub = self.create_publisher(Range, "bumper", qos.STATE)
+        self.make_laser_topics()
         self.image_pub = self.create_publisher(Image, "camera/image_raw", qos.STATE) if self.sim.images else None
-        self.markers_pub = None
-        self.marker_type = compat.optional_message("visualization_msgs", "Marker")
-        if self.marker_type is not None:
-            self.markers_pub = self.create_publisher(compat.optional_message("visualization_msgs", "MarkerArray"),
-                                                     "obstacles", qos.STATE)
-        else:
-            self.get_logger().info("visualization_msgs is not installed: no /obstacles")
-        self.obstacles_view = OptionalPart("/obstacles", lambda text: self.log("warning", text))
 
     def static_transforms(self) -> list[tuple[str, str]]:
         return super().static_transforms() + [(self.params["base_frame"], LASER_FRAME)]
@@ -115,41 +156,15 @@ class ArenaSimNode(SimAdapter):
         """/clock, /odom (/tf), then (a full state) /scan, /obstacles, /bumper; the frames."""
         sec, nsec = self.publish_state(state.stamp_ns, state.x, state.y, 0.0, 1.0, (*state.velocity, 0.0))
         if state.full:
-            scan = self._scan
-            scan.header.stamp.sec, scan.header.stamp.nanosec = sec, nsec
-            scan.ranges = array("f", self.sim.scan_ranges().tobytes())
-            self.scan_pub.publish(scan)
-            if self.markers_pub is not None:
-                self.obstacles_view.call(self._publish_markers, sec, nsec)
-            b = self._bumper
-            if state.contact_ns is None:
-                b.header.stamp.sec, b.header.stamp.nanosec = sec, nsec
-                b.range = math.inf
-            else:
-                b.header.stamp.sec, b.header.stamp.nanosec = divmod(state.contact_ns, NS_PER_S)
-                b.range = -math.inf
-            self.bumper_pub.publish(b)
+            d = 2.0 * self.config.radius * self.params["arena_scale"]
+            self.publish_laser(sec, nsec, self.sim.scan_ranges(), state.contact_ns,
+                               [(x, y, d) for x, y in self.sim.obstacles()])
         if self.image_pub is not None:
             img = self._image
             img.header.stamp.sec, img.header.stamp.nanosec = sec, nsec
             for frame in state.frames:
                 img.data = frame.tobytes()
                 self.image_pub.publish(img)
-
-    def _publish_markers(self, sec: int, nsec: int) -> None:
-        Marker = self.marker_type
-        clear = Marker(action=Marker.DELETEALL)
-        clear.header.frame_id = self.params["odom_frame"]
-        clear.header.stamp.sec, clear.header.stamp.nanosec = sec, nsec
-        out = self.markers_pub.msg_type(markers=[clear])
-        d = 2.0 * self.config.radius * self.params["arena_scale"]
-        for i, (x, y) in enumerate(self.sim.obstacles()):
-            m = Marker(header=clear.header, ns="obstacles", id=i, type=Marker.CYLINDER, action=Marker.ADD)
-            m.pose.position.x, m.pose.position.y, m.pose.orientation.w = float(x), float(y), 1.0
-            m.scale.x = m.scale.y = m.scale.z = d
-            m.color.r = m.color.a = 1.0
-            out.markers.append(m)
-        self.markers_pub.publish(out)
 
 
 def _ns(stamp) -> int:
@@ -188,7 +203,7 @@ class ArenaAgentNode(AgentAdapter):
     # ------------------------------------------------------------ callbacks
     def _on_odom(self, msg: Odometry) -> None:
         pos = msg.pose.pose.position
-        self.tell(self.controller.on_odom, _ns(msg.header.stamp), pos.x, pos.y, msg.header.stamp)
+        self.tell(self.controller.on_odom, _ns(msg.header.stamp), (pos.x, pos.y), msg.header.stamp)
 
     def _on_scan(self, msg: LaserScan) -> None:
         self.tell(self.controller.on_scan, _ns(msg.header.stamp), np.asarray(msg.ranges, dtype=np.float32))

@@ -370,17 +370,18 @@ class CmdVelMatcher:
         return self.stamped
 
 
-def names_arena(argv: Sequence[str] | None, cls) -> bool:
-    """Whether the parameters of ``argv`` for node ``cls`` name an arena world (``main`` then runs the
-    arena's node).  A parameter that does not check: False, the grid node's start-up reports it.
+def world_family(argv: Sequence[str] | None, cls) -> str:
+    """``arena``, ``nav`` or ``grid``: the family of the world the parameters of ``argv`` name for node ``cls``
+    (``main`` then runs that family's node).  A parameter that does not check: ``grid``, whose start-up reports it.
     """
+    from .nav import is_nav_world
     from .params import is_arena_world
 
     try:
         params = preflight_params(cls.SPECS(), cls.NAME, list(sys.argv if argv is None else argv))
     except ConfigError:
-        return False
-    return is_arena_world(params["world"])
+        return "grid"
+    return "arena" if is_arena_world(params["world"]) else "nav" if is_nav_world(params["world"]) else "grid"
 
 
 def run_node(cls, argv: Sequence[str] | None = None) -> int:

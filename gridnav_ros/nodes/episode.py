@@ -36,6 +36,7 @@ world's rule: not terminated and ``steps >= max_steps``.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import json
 import os
@@ -238,6 +239,118 @@ class LockstepSender:
         self.port.log("warning", f"lockstep: no {self.state} for {now - self.since:.1f} s: episode {episode} "
                                  "stopped, resetting (was the simulator restarted?)")
         return True
+
+
+@dataclass
+class StateMsgs:
+    """The messages of one stamp (a lock-step state of the arena or nav worlds)."""
+
+    odom: tuple | None = None           # (x, y) or (x, y, yaw), odom frame
+    stamp: Any = None                   # the odometry's header stamp (copied into TwistStamped commands)
+    scan: Any = None
+    frames: list = dataclasses.field(default_factory=list)
+
+
+class LockstepStates:
+    """A lock-step agent's states assembled from their messages by stamp (the arena's and the nav world's):
+    one is complete when its odometry, what :meth:`_sensed` needs and a bumper reading stamped after the last
+    state and no later than it are in.  In RESETTING (the reset answered) the newest complete state begins
+    an episode (``_begin``), in RUNNING the next one answers the last command (``_stepped``).
+    """
+
+    def __init__(self, params: Mapping[str, Any], port) -> None:
+        self.p, self.port = params, port
+        self.phase = Phase.WAITING
+        self.episode = 0
+        self.states: dict[int, StateMsgs] = {}
+        self.bumpers: list[tuple[int, bool]] = []
+        self.last_ns = -1                    # the stamp of the last state used
+        self.resets = ResetClient(port, params["reset_service"] or "reset_world", state="state")
+        self.sender = LockstepSender(port, state="state")
+        self.session = session_id()
+        self.failed: str | None = None
+
+    def _state(self, stamp_ns: int) -> StateMsgs:
+        return self.states.setdefault(stamp_ns, StateMsgs())
+
+    def on_odom(self, stamp_ns: int, pose: tuple, stamp, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            st = self._state(stamp_ns)
+            st.odom, st.stamp = pose, stamp
+            self._check(now)
+
+    def on_scan(self, stamp_ns: int, ranges, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            self._state(stamp_ns).scan = ranges
+            self._check(now)
+
+    def on_bumper(self, stamp_ns: int, contact: bool, now: float) -> None:
+        if stamp_ns > self.last_ns:
+            self.bumpers.append((stamp_ns, contact))
+            self._check(now)
+
+    def on_busy(self, now: float) -> None:
+        """A call kept the node busy until ``now`` (a learning step): the resend counts from ``now``."""
+        self.sender.restart(now)
+
+    def _sensed(self, stamp_ns: int, st: StateMsgs) -> bool:
+        return st.scan is not None
+
+    def _complete(self, stamp_ns: int, st: StateMsgs):
+        """The bumper reading of the state at ``stamp_ns`` when all its messages are in, else False."""
+        if st.odom is None or not self._sensed(stamp_ns, st):
+            return False
+        for ns, contact in self.bumpers:
+            if self.last_ns < ns <= stamp_ns:
+                return (ns, contact)
+        return False
+
+    def _check(self, now: float) -> None:
+        if self.phase is Phase.RESETTING and not self.resets.ok:
+            return
+        if self.phase not in (Phase.RESETTING, Phase.RUNNING):
+            return
+        for stamp_ns in sorted(self.states):
+            bumper = self._complete(stamp_ns, self.states[stamp_ns])
+            if bumper is False:
+                continue
+            st = self.states[stamp_ns]
+            if self.phase is Phase.RESETTING and any(s > stamp_ns and self.states[s].odom is not None
+                                                     for s in self.states):
+                continue            # an older state: the reset's is the newest
+            self._consume(stamp_ns)
+            if self.phase is Phase.RESETTING:
+                self._begin(stamp_ns, st, now)
+            else:
+                self._stepped(stamp_ns, st, bumper, now)
+            return
+
+    def _consume(self, stamp_ns: int) -> None:
+        self.last_ns = stamp_ns
+        self.states = {s: v for s, v in self.states.items() if s > stamp_ns}
+        self.bumpers = [b for b in self.bumpers if b[0] > stamp_ns]
+        self.sender.answered()
+
+    def _request_reset(self, now: float) -> None:
+        self.phase = Phase.RESETTING
+        self.last_ns, self.states, self.bumpers = -1, {}, []    # (a restarted simulator's clock starts again)
+        self.resets.call(now)
+
+    def on_reset_answer(self, success: bool, message: str, now: float) -> None:
+        if self.resets.answered(success, message, now, self.phase is Phase.RESETTING):
+            self._check(now)
+
+    def on_tick(self, now: float) -> None:
+        """The steady-clock timer: the start, reset retries, resends, a lost simulator (``_lost``)."""
+        if self.phase is Phase.WAITING and self.port.recorder_ready() and self.port.reset_ready() and \
+                self.port.peers_ready():
+            self._request_reset(now)
+        elif self.phase is Phase.RESETTING and self.resets.due(now, waiting=True):
+            self._request_reset(now)
+        elif self.phase is Phase.RUNNING and self.sender.lost(now, self.p["odom_timeout"], self.episode + 1):
+            self._lost(now)             # the episode in flight is recorded as stopped
+        elif self.phase is Phase.RUNNING:
+            self.sender.tick(now)
 
 
 class ObservedEpisode:

@@ -1,0 +1,275 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The nav worlds (``world: nav_stage1`` .. ``nav_stage4``, docs/nav.md) behind ROS, as pure controllers
+(no rclpy): what ``sim_node`` and ``agent_node`` run there (their nodes: :mod:`.nav_nodes`).
+
+:class:`NavSim` owns a :class:`~gridnav_ros.core.nav.vec.VecNav` of one world stepped by continuous commands,
+its episode ``i`` (the ``i``-th ``/reset_world``, from 0) seeded ``seed + i`` as ``gridnav play --seed`` seeds
+its ``i``-th, so a lock-step run repeats the headless greedy evaluation episode for episode.  Sim time counts
+steps of ``dt``; the world never truncates (the agent counts its steps).  :class:`NavAgentController` drives a
+policy trained headless (``gridnav train --env gridnav/NavStageN-v0``) from /scan, /odom, /bumper and
+/goal_pose, rebuilding the observation as ``VecNav.observe`` builds it.  Topics: docs/ros.md, "The nav worlds".
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..core.base.errors import ConfigError
+from ..core.nav.config import make_nav_config, step_rewards, wrap
+from ..core.nav.stages import STAGES, make_stage
+from ..core.nav.vec import VecNav
+from ..core.records.metrics import EpisodeEnd
+from ..core.training.loop import EpisodeTally
+from ..core.worlds.grid import WALL, GridMap
+from ..core.worlds.rewards import Event
+from .arena_sim import HUGE_FACTOR, frames_ns
+from .episode import LockstepStates, Phase, StateMsgs, result_line
+
+#: /map's cell side (m)
+MAP_RESOLUTION = 0.05
+#: the sim's world never truncates an episode: the agent does, at its max_steps
+NEVER = 10 ** 9
+
+
+def is_nav_world(world: Any) -> bool:
+    return world in STAGES
+
+
+def nav_env_id(world: str) -> str:
+    """The Gymnasium id (discrete actions) of nav world ``world``."""
+    return f"gridnav/NavStage{STAGES[world]}-v0"
+
+
+class NavSim:
+    """One nav world, its clock and its episodes (see the module docstring)."""
+
+    def __init__(self, world: str, seed: int) -> None:
+        self.config = make_nav_config({"stage": world, "actions": "continuous", "max_steps": NEVER})
+        self.nav = VecNav(self.config, 1)
+        self.seed = int(seed)
+        self.episodes = 0               # resets so far
+        self.clock = 0                  # steps of sim time since start
+        self.started = False
+
+    @property
+    def stamp_ns(self) -> int:
+        return frames_ns(self.clock, self.config.dt)
+
+    @property
+    def ended(self) -> bool:
+        return bool(self.nav.done[0])
+
+    def reset(self) -> None:
+        """A new episode, seeded ``seed + episodes`` (one step of sim time)."""
+        self.clock += 1
+        self.nav.reset([self.seed + self.episodes])
+        self.episodes += 1
+        self.started = True
+
+    def command(self, vx: float, vy: float, wz: float) -> tuple[tuple[float, float] | None, bool]:
+        """``((v, ω), limited)`` of a /cmd_vel within the robot's limits (linear.y dropped: a diff-drive or
+        skid-steer base); ``(None, False)``: NaN, infinite or over ``HUGE_FACTOR`` times a limit.
+        """
+        c = self.config
+        if not all(math.isfinite(u) for u in (vx, vy, wz)) or \
+                max(abs(vx), abs(vy)) > HUGE_FACTOR * c.max_speed or abs(wz) > HUGE_FACTOR * c.max_yaw_rate:
+            return None, False
+        v, w = min(max(vx, c.min_speed), c.max_speed), min(max(wz, -c.max_yaw_rate), c.max_yaw_rate)
+        return (v, w), (v, w) != (vx, wz) or vy != 0.0
+
+    def step(self, v: float, w: float) -> None:
+        """Lock-step: the command held for one ``dt``."""
+        self.nav.step(np.array([[v, w]]))
+        self.clock += 1
+
+    def where(self) -> str:
+        (x, y, yaw), (gx, gy) = self.nav.pose[0], self.nav.goal[0]
+        return f"robot at x={x:.3f} y={y:.3f} yaw={yaw:.3f}, goal x={gx:.3f} y={gy:.3f} (frame odom = map)"
+
+    def walls(self) -> GridMap:
+        """The stage's walls as a map of ``MAP_RESOLUTION`` cells over their extent (for /map)."""
+        x0, y0, x1, y1 = self.nav.extent()
+        rows, cols = (max(1, round(d / MAP_RESOLUTION)) for d in (y1 - y0, x1 - x0))
+        cells = np.where(self.nav.walls_in(x0, y0 + rows * MAP_RESOLUTION, 1.0 / MAP_RESOLUTION, rows, cols),
+                         WALL, 0).astype(np.uint8)
+        free = tuple(int(v) for v in np.argwhere(cells != WALL)[0])    # (a map's start and goal: unused here)
+        return GridMap(cells, free, free, resolution=MAP_RESOLUTION, origin=(x0, y0), name=self.config.stage)
+
+
+def nav_agent_config(p: Mapping[str, Any]):
+    """``(TrainConfig, NavConfig)`` of agent_node's policy in a nav world (checked before ROS starts): the run
+    folder's config.json (``policy``: the folder or a policy file in it), else the node's parameters.
+    """
+    import importlib.util
+
+    from ..core.records.runlog import read_run_config
+    from ..core.training.config import make_config
+    from ..core.training.factory import check_policy_file, policy_file_name, require_torch
+    from .params import _options_parsed
+
+    if p["mode"] != "eval":
+        raise ConfigError(f"parameter mode={p['mode']!r}: the nav worlds drive a policy trained headless (mode: "
+                          "eval, policy: a gridnav train --env gridnav/NavStage1-v0 run folder); training over ROS "
+                          "is not built yet")
+    if p["stepping"] != "lockstep":
+        raise ConfigError("parameter stepping=realtime: the nav worlds run in lockstep only")
+    if not p["policy"]:
+        raise ConfigError("parameter policy must name a run folder of gridnav train --env gridnav/NavStageN-v0 "
+                          "(or its policy file) in mode eval")
+    target = Path(p["policy"])
+    if not target.exists():
+        raise ConfigError(f"parameter policy={str(target)!r}: no such run folder or policy file")
+    if importlib.util.find_spec("gymnasium") is None:
+        raise ConfigError("agent_node in the nav worlds drives a policy of a Gymnasium id and gymnasium is not "
+                          "installed: pip install -r requirements.txt")
+    from ..gym.nav_env import NAV_IDS
+
+    folder = target if target.is_dir() else target.parent
+    if (folder / "config.json").is_file() or target.is_dir():
+        settings = read_run_config(folder)
+    else:
+        settings = _options_parsed({"env": nav_env_id(p["world"]), "algo": p["algorithm"],
+                                    **{k: p[f"{k}_options"] for k in ("dqn", "pg") if p[f"{k}_options"]}})
+    env = settings.get("env")
+    if NAV_IDS.get(env, {}).get("stage") != p["world"]:
+        raise ConfigError(f"parameter policy={str(target)!r} was trained on {env or settings.get('world')!r}, "
+                          f"not on world {p['world']} ({nav_env_id(p['world'])} or its Continuous id)")
+    settings = dict(settings, workers=0, eval_episodes=0)
+    run = make_config(settings)
+    require_torch(run)
+    policy = target if target.is_file() else folder / policy_file_name(run.algo, run.pg)
+    if not policy.is_file():
+        raise ConfigError(f"parameter policy={str(target)!r}: no {policy.name} there (a run writes it when it ends)")
+    check_policy_file(str(policy))
+    cfg = make_config(dict(settings, policy=str(policy)))
+    steps = p["max_steps"] or cfg.max_steps
+    return cfg, make_nav_config(dict(NAV_IDS[env], **({"max_steps": steps} if steps else {})))
+
+
+class NavAgentController(LockstepStates):
+    """A trained policy's greedy episodes in a nav world (see the module docstring); ``port``: an
+    :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING, RESETTING (the start state and its
+    goal), RUNNING, DONE.
+    """
+
+    def __init__(self, params: Mapping[str, Any], setup, port) -> None:
+        from ..core.training.factory import build_run
+
+        super().__init__(params, port)
+        self.cfg, self.config = setup
+        parts = build_run(self.cfg)
+        parts.pool.close()
+        self.agent = parts.agent
+        self.stage = make_stage(self.config.stage, self.config.robot_radius, self.config.start)
+        self.tally = EpisodeTally(1)
+        self.goal: tuple[int, float, float] | None = None      # the latest /goal_pose: (stamp, x, y)
+        self.target = np.zeros(2)           # this episode's goal
+        self.command = np.zeros(2)          # the last (v, ω) sent
+        self.distance = self.start_distance = np.zeros(1)
+        self.steps, self.episode_start_ns, self.episode_t0 = 0, 0, time.perf_counter()
+
+    # ----------------------------------------------------------- messages
+    def on_goal(self, stamp_ns: int, x: float, y: float, now: float) -> None:
+        self.goal = (stamp_ns, float(x), float(y))
+        self._check(now)
+
+    def on_run_dir(self, path: str) -> None:
+        """(An evaluation writes no policy: a trainer's run folder is not used.)"""
+
+    def _sensed(self, stamp_ns: int, st: StateMsgs) -> bool:
+        """The scan; a start state also a /goal_pose stamped no earlier (the episode's goal)."""
+        return st.scan is not None and (self.phase is Phase.RUNNING or
+                                        (self.goal is not None and self.goal[0] >= stamp_ns))
+
+    # ------------------------------------------------------------ episodes
+    def observe(self, st: StateMsgs) -> tuple[np.ndarray, np.ndarray]:
+        """``(obs, heading)`` of a state, as ``VecNav.observe`` builds them; sets ``distance``."""
+        c = self.config
+        x, y, yaw = st.odom
+        d = self.target[None] - np.array([[x, y]])
+        self.distance = np.hypot(*d.T)
+        heading = wrap(np.arctan2(d[:, 1], d[:, 0]) - yaw)
+        obs = np.concatenate([np.asarray(st.scan, dtype=np.float64)[None] / c.max_range,
+                              (self.distance / c.max_range)[:, None], (heading / math.pi)[:, None],
+                              self.command[None] / [c.max_speed, c.max_yaw_rate]], axis=1).astype(np.float32)
+        return obs, heading
+
+    def _begin(self, stamp_ns: int, st: StateMsgs, now: float) -> None:
+        self.target = np.array(self.goal[1:])
+        self.command = np.zeros(2)
+        obs, _ = self.observe(st)
+        self.start_distance = self.distance
+        self.tally.begin(0, {"x": st.odom[0], "y": st.odom[1], "goal": list(self.goal[1:])})
+        self.episode_t0, self.episode_start_ns, self.steps = time.perf_counter(), stamp_ns, 0
+        self.phase = Phase.RUNNING
+        self._act(obs, st, now)
+
+    def _act(self, obs: np.ndarray, st: StateMsgs, now: float) -> None:
+        c = self.config
+        a = self.agent.greedy_obs(obs)[0]
+        self.command = c.unit_command(np.asarray(a, dtype=np.float32))[0] if c.continuous else \
+            np.array([c.forward_speed, c.yaw_rates()[int(a)]])
+        self.sender.send((float(self.command[0]), 0.0, float(self.command[1])), st.stamp, now)
+
+    def _stepped(self, stamp_ns: int, st: StateMsgs, bumper, now: float) -> None:
+        c = self.config
+        before = self.distance
+        obs, heading = self.observe(st)
+        goal, hit = self.distance < c.goal_radius, np.array([bool(bumper[1])])
+        reward = step_rewards(c, self.stage, goal, hit, heading, self.command[1:], self.distance, before,
+                              self.start_distance, np.array([np.min(st.scan)]))
+        event = Event.GOAL if goal[0] else Event.COLLISION if hit[0] else Event.MOVE
+        self.tally.add(reward, [event])
+        self.steps += 1
+        terminated = bool(goal[0] or hit[0])
+        if terminated or self.steps >= c.max_steps:
+            self._end_episode(event, terminated, stamp_ns, now)
+        else:
+            self._act(obs, st, now)
+
+    def _end_episode(self, event: int, terminated: bool, stamp_ns: int, now: float,
+                     end: EpisodeEnd | None = None) -> None:
+        self.episode += 1
+        rec = self.tally.record(0, self.episode, event, terminated, 0.0, time.perf_counter() - self.episode_t0,
+                                sim_time_s=(stamp_ns - self.episode_start_ns) / 1e9, time=time.time())
+        if end is not None:
+            rec.end, rec.success = end, False
+        self.port.publish_result(result_line(rec, self.p, stepping="lockstep", step_cap=self.config.max_steps,
+                                             session=self.session, env=self.cfg.env))
+        if self.episode >= self.p["episodes"]:
+            self.phase = Phase.DONE
+            self.port.log("info", f"finished {self.episode} episodes")
+        else:
+            self._request_reset(now)
+
+    def _lost(self, now: float) -> None:
+        self._end_episode(Event.MOVE, False, self.last_ns, now, EpisodeEnd.STOPPED)
+
+    # ------------------------------------------------------------ finishing
+    def finish(self) -> tuple[bool, str]:
+        self.phase = Phase.DONE
+        return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
+
+    def stop(self, signal_name: str | None) -> None:
+        self.phase = Phase.DONE
+
+
+__all__ = ["NavAgentController", "NavSim", "is_nav_world", "nav_agent_config", "nav_env_id"]

@@ -1,0 +1,153 @@
+# Copyright 2026 gridnav_ros developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The nav worlds over ROS 2 (issue 27): a policy trained headless, driven lock-step over sim_node's /scan, /odom,
+/bumper and /goal_pose, repeats ``gridnav play``'s greedy episodes; bad input is one line.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped  # noqa: E402
+from nav_msgs.msg import OccupancyGrid, Odometry  # noqa: E402
+from sensor_msgs.msg import LaserScan  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from gridnav_ros.nodes import qos  # noqa: E402
+from gridnav_ros.nodes.distro import default_stamped_cmd_vel  # noqa: E402
+from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
+from ros_harness import NodeProcess, Probe, node_env  # noqa: E402
+
+HAS_TORCH = importlib.util.find_spec("torch") is not None
+EPISODES, SEED = 3, 10002
+
+
+def _gridnav(*args: str, cwd) -> str:
+    out = subprocess.run([sys.executable, "-m", "gridnav_ros", *args], cwd=cwd, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out.stdout
+
+
+@pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
+def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path):
+    _gridnav("train", "--env", "gridnav/NavStage1-v0", "--algo", "dqn", "--episodes", "40", "--max-steps", "80",
+             "--seed", "2", "--out", "run", "--no-plot", cwd=tmp_path)
+    headless = json.loads(_gridnav("play", "run", "--episodes", str(EPISODES), "--seed", str(SEED), "--json",
+                                   cwd=tmp_path).splitlines()[-1])["episodes"]
+    with lease_domain() as lease:
+        env = node_env(lease)
+        sim = NodeProcess.node("sim_node", env, extra=["-p", "world:=nav_stage1", "-p", f"seed:={SEED}"], cwd=tmp_path)
+        agent = NodeProcess.node("agent_node", env, extra=[
+            "-p", "world:=nav_stage1", "-p", "mode:=eval", "-p", f"policy:={tmp_path / 'run'}",
+            "-p", f"episodes:={EPISODES}"], cwd=tmp_path)
+        probe = Probe(lease.domain_id)
+        probe.watch += [sim, agent]
+        try:
+            results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+            seen = {name: probe.subscribe(kind, f"/{name}", qos.LATCHED if name in ("map", "goal_pose") else qos.STATE)
+                    for name, kind in (("map", OccupancyGrid), ("goal_pose", PoseStamped), ("scan", LaserScan),
+                                       ("odom", Odometry))}
+            stamped = default_stamped_cmd_vel()
+            cmd = probe.node.create_publisher(TwistStamped if stamped else Twist, "/cmd_vel", qos.COMMAND)
+            scan = probe.node.create_publisher(LaserScan, "/scan", qos.STATE)
+            probe.wait_for(lambda: cmd.get_subscription_count() > 0 and scan.get_subscription_count() > 0,
+                           "sim_node's /cmd_vel and agent_node's /scan")
+            bad = TwistStamped() if stamped else Twist()
+            (bad.twist if stamped else bad).linear.x = math.nan
+            # NaN commands and short scans, sent until their nodes match the probe: ignored, one line each
+            probe.wait_for(lambda: cmd.publish(bad) or "ignoring a /cmd_vel with NaN" in sim.stderr, "sim's line")
+            probe.wait_for(lambda: scan.publish(LaserScan(ranges=[1.0] * 5)) or "ignoring a /scan of 5" in agent.stderr,
+                           "agent's line")
+            probe.wait_for(lambda: len(results) >= EPISODES, f"{EPISODES} episode results", timeout=240)
+        finally:
+            probe.close()
+            codes = [p.stop() for p in (agent, sim)]
+    assert codes == [0, 0], agent.stderr[-3000:] + sim.stderr[-3000:]
+    ros = [json.loads(m.data) for m in results]
+    assert [(r["steps"], r["success"]) for r in ros] == [(e["steps"], e["success"]) for e in headless]
+    assert [r["return"] for r in ros] == pytest.approx([e["return"] for e in headless], rel=1e-6)
+    assert sim.stderr.count("ignoring a /cmd_vel with NaN") == 1, sim.stderr[-3000:]
+    assert agent.stderr.count("ignoring a /scan of 5 ranges") == 1, agent.stderr[-3000:]
+    s, grid, goal = seen["scan"][-1], seen["map"][-1], seen["goal_pose"][-1]
+    assert (s.header.frame_id, len(s.ranges), s.range_max, s.angle_min) == ("base_scan", 24, 3.5, 0.0)
+    assert s.angle_increment == pytest.approx(2 * math.pi / 24)
+    assert (seen["odom"][-1].header.frame_id, seen["odom"][-1].child_frame_id) == ("odom", "base_link")
+    assert goal.header.frame_id == "map" and grid.header.frame_id == "map" and grid.info.resolution == pytest.approx(0.05)
+    cells = np.asarray(grid.data).reshape(grid.info.height, grid.info.width)
+    assert cells[0].min() == 100 and cells[grid.info.height // 2, grid.info.width // 2] == 0   # walls round a room
+
+
+def test_sim_lockstep_against_vecnav(tmp_path):
+    """sim_node's /odom, /scan and /bumper after a reset and each command are VecNav's (seeded seed + episode)."""
+    from std_srvs.srv import Trigger
+
+    from gridnav_ros.core.nav.config import make_nav_config
+    from gridnav_ros.core.nav.vec import VecNav
+    from gridnav_ros.nodes.convert import pose_of
+    from gridnav_ros.nodes.domain import lease_domain
+
+    ref = VecNav(make_nav_config({"stage": "nav_stage2", "actions": "continuous"}), 1)
+    with lease_domain() as lease:
+        sim = NodeProcess.node("sim_node", node_env(lease), extra=["-p", "world:=nav_stage2", "-p", "seed:=7",
+                                                                   "-p", "enable_stamped_cmd_vel:=false"], cwd=tmp_path)
+        probe = Probe(lease.domain_id)
+        probe.watch.append(sim)
+        try:
+            odom, scans = probe.subscribe(Odometry, "/odom", qos.STATE), probe.subscribe(LaserScan, "/scan", qos.STATE)
+            pub = probe.node.create_publisher(Twist, "/cmd_vel", qos.COMMAND)
+            probe.wait_for(lambda: pub.get_subscription_count() > 0 and probe.node.count_publishers("/scan") > 0,
+                           "sim_node's topics")
+            probe.wait_for(lambda: probe.call(Trigger, "/reset_world").success, "a reset")
+            ref.reset([7])
+            for v, w in [(None, None), (0.2, 1.0), (0.5, -9.0), (0.1, 0.0)]:     # (0.5, -9): limited
+                if v is not None:
+                    n = len(odom)
+                    t = Twist()
+                    t.linear.x, t.angular.z = v, w
+                    pub.publish(t)
+                    ref.step(np.array([[v, w]]))
+                    probe.wait_for(lambda: len(odom) > n and len(scans) > n, "the step's state")
+                probe.wait_for(lambda: odom and scans and odom[-1].header.stamp == scans[-1].header.stamp, "a state")
+                x, y, yaw = pose_of(odom[-1].pose.pose)
+                assert (x, y) == tuple(ref.pose[0, :2]) and yaw == pytest.approx(ref.pose[0, 2], abs=1e-12)
+                np.testing.assert_array_equal(np.asarray(scans[-1].ranges, dtype=np.float32),
+                                              ref.ranges[0].astype(np.float32))
+        finally:
+            probe.close()
+            assert sim.stop() == 0, sim.stderr[-3000:]
+    assert sim.stderr.count("/cmd_vel limited to the robot's") == 1, sim.stderr[-3000:]
+
+
+@pytest.mark.parametrize("node, bad, text", [
+    ("agent_node", "mode:=train", "parameter mode='train'"),
+    ("agent_node", "policy:=nowhere", "parameter policy='nowhere'"),
+    ("sim_node", "stepping:=realtime", "parameter stepping=realtime")])
+def test_bad_nav_parameter(tmp_path, node, bad, text):
+    with lease_domain() as lease:
+        extra = ["-p", "world:=nav_stage2", "-p", bad] + (["-p", "mode:=eval"] if "policy" in bad else [])
+        proc = NodeProcess.node(node, node_env(lease), extra=extra, cwd=tmp_path)
+        rc = proc.wait(30)
+    lines = proc.stderr.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith(f"{node}: error: {text}"), proc.stderr
