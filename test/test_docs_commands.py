@@ -578,6 +578,11 @@ CHECKS: dict[str, Check] = {
         "waits_for", f"{ROS_CLI}; on maze25 (sim_node's default world) a Twist of linear.y 0.16 moves the robot "
                      "one cell up and one of linear.x -0.16 one cell left"),
     "ros2 run gridnav_ros sim_node --ros-args -p world:=arena": Node(ready=r"\[sim_node\]: world arena "),
+    "ros2 run gridnav_ros sim_node --ros-args -p world:=nav_stage1 -p seed:=10001":
+        Node(ready=r"\[sim_node\]: world nav_stage1 "),
+    "ros2 run gridnav_ros agent_node --ros-args -p world:=nav_stage1 -p mode:=eval -p policy:=runs/nav1 -p "
+    "episodes:=100": Covered("test/test_ros_nav.py::test_lockstep_nav_eval_is_the_headless_evaluation",
+                             "it needs a trained run folder: a smoke-size one is trained there and driven over ROS"),
     "python -m gridnav_ros.launcher --config config/arena.yaml --episodes 50":
         Run(sub={"--episodes 50": E2}, needs=TORCH + RCLPY),
     "gridnav train --config config/robot.yaml --episodes 300 --out runs/robot":

@@ -94,7 +94,7 @@ def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path):
     assert (s.header.frame_id, len(s.ranges), s.range_max, s.angle_min) == ("base_scan", 24, 3.5, 0.0)
     assert s.angle_increment == pytest.approx(2 * math.pi / 24)
     assert (seen["odom"][-1].header.frame_id, seen["odom"][-1].child_frame_id) == ("odom", "base_link")
-    assert goal.header.frame_id == "map" and grid.header.frame_id == "map" and grid.info.resolution == pytest.approx(0.05)
+    assert goal.header.frame_id == grid.header.frame_id == "map" and grid.info.resolution == pytest.approx(0.05)
     cells = np.asarray(grid.data).reshape(grid.info.height, grid.info.width)
     assert cells[0].min() == 100 and cells[grid.info.height // 2, grid.info.width // 2] == 0   # walls round a room
 

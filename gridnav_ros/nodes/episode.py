@@ -13,7 +13,7 @@
 # limitations under the License.
 
 
-"""An agent node's episodes, for the grid and the arena agents (no rclpy).
+"""An agent node's episodes, for the grid, arena and nav agents (no rclpy).
 
 Their :class:`Phase` (the controllers' state machine), what a controller asks of its node
 (:class:`AgentPort`), the :class:`ObservedPose` it is given, how an episode starts -- the
