@@ -374,8 +374,8 @@ def world_family(argv: Sequence[str] | None, cls) -> str:
     """``arena``, ``nav`` or ``grid``: the family of the world the parameters of ``argv`` name for node ``cls``
     (``main`` then runs that family's node).  A parameter that does not check: ``grid``, whose start-up reports it.
     """
+    from ..core.arena.config import is_arena_world
     from .nav import is_nav_world
-    from .params import is_arena_world
 
     try:
         params = preflight_params(cls.SPECS(), cls.NAME, list(sys.argv if argv is None else argv))
