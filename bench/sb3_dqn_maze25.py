@@ -23,13 +23,16 @@ its last ``--hold`` episodes all were, and its wall seconds (scoring excluded on
 
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
-SB3 has no Double DQN and no count-based optimism, and its ε is linear over
-``--sb3-exploration-fraction`` of the run where ours decays per episode.  Then min / median / max
-over the seeds and the ratio ours / SB3 of the median env steps to the first optimum.
+SB3 has no Double DQN and no count-based optimism (ours: off by default), and its ε is linear over
+``--sb3-exploration-fraction`` of the run's step budget (300 episodes: 15 000 steps, our default
+``epsilon_decay_steps``).  Then min / median / max over the seeds, the seeds whose first optimum came
+within ``--within`` episodes and held to the end, and the ratios ours / SB3 of the median env steps to
+the first optimum and of the median wall.  ``--dqn KEY=VALUE`` sets our options (the default before
+issue 24: ``--dqn optimism=0.0 --dqn epsilon_decay_steps=0``).
 
 Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
 
-    python bench/sb3_dqn_maze25.py --seeds 1 2 3 --episodes 300
+    python bench/sb3_dqn_maze25.py --episodes 300          # seeds 1-10
 """
 
 from __future__ import annotations
@@ -45,14 +48,15 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from gridnav_ros.cli import _key_values  # noqa: E402
 from gridnav_ros.core.agents.dqn import DQNAgent, make_config  # noqa: E402
 from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
 from gridnav_ros.core.training.loop import train  # noqa: E402
 from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 
-def ours(seed: int, episodes: int) -> dict:
-    cfg = make_config({})
+def ours(seed: int, episodes: int, options: dict) -> dict:
+    cfg = make_config(options)
     world = make_world("maze25", seed=seed)
     agent = DQNAgent(world.n_states, world.n_actions, cfg, world=world, seed=seed)
     scorer = PolicyScorer(world, agent.gamma)
@@ -117,31 +121,40 @@ def _spread(values) -> str:
     return f"{min(got)} / {statistics.median(got):g} / {max(got)}{missing}"
 
 
+def _median_wall(rs) -> float:
+    return statistics.median(r["wall"] for r in rs)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 11)))
     p.add_argument("--episodes", type=int, default=300)
     p.add_argument("--sb3-exploration-fraction", type=float, default=0.1)
+    p.add_argument("--within", type=int, default=50, help="episodes the first optimum must come in")
+    p.add_argument("--dqn", action="append", metavar="KEY=VALUE", help="one of our DQN options")
     args = p.parse_args(argv)
+    options = _key_values(args.dqn or [], "--dqn")
     torch.set_num_threads(1)
     rows = {"gridnav": [], "sb3": []}
     print(f"{'seed':>4}  {'side':8}{'first ep':>9}{'env steps':>11}{'held':>6}{'wall s':>9}")
     for seed in args.seeds:
-        for side, fn in (("gridnav", lambda: ours(seed, args.episodes)),
+        for side, fn in (("gridnav", lambda: ours(seed, args.episodes, options)),
                          ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction))):
             r = fn()
             rows[side].append(r)
             print(f"{seed:>4}  {side:8}{r['first'] or '-':>9}{r['first_steps'] or '-':>11}{str(r['held']):>6}"
                   f"{r['wall']:>9.1f}", flush=True)
-    print(f"\nmin / median / max over seeds {args.seeds} ({args.episodes} episodes each)")
+    print(f"\nmin / median / max over seeds {args.seeds} ({args.episodes} episodes each; ours {options or 'default'})")
     for side, rs in rows.items():
         print(f"  {side:8} first optimal episode {_spread([r['first'] for r in rs])};  env steps "
               f"{_spread([r['first_steps'] for r in rs])};  held to the end {sum(r['held'] for r in rs)}/{len(rs)};"
+              f"  within {args.within} and held {sum(r['held'] and (r['first'] or 1e9) <= args.within for r in rs)};"
               f"  wall {_spread([round(r['wall'], 1) for r in rs])} s")
     med = {side: [r["first_steps"] for r in rs if r["first_steps"] is not None] for side, rs in rows.items()}
     if med["gridnav"] and med["sb3"]:
         print(f"  ratio gridnav / SB3, median env steps to the first optimum: "
-              f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f}")
+              f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f};  median wall: "
+              f"{_median_wall(rows['gridnav']) / _median_wall(rows['sb3']):.2f}")
     return 0
 
 

@@ -262,6 +262,31 @@ def test_update_moves_q_towards_the_target_and_returns_td_errors():
     assert agent.updates == 1
 
 
+def test_default_epsilon_falls_per_transition_and_an_episode_schedule_given_is_used():
+    world = make_world("grid4")
+    agent = DQNAgent(16, 4, {"warmup": 10_000, "epsilon_decay_steps": 100}, world=world, seed=0)
+    agent.begin_episode(0)
+    for _ in range(50):
+        agent.observe(0, agent.act(0), -1.0, 1, False)
+    agent.act(0)
+    assert agent.epsilon == pytest.approx(1.0 - 0.98 * 0.5)
+    assert make_config({}).epsilon_decay_steps == 15_000
+    assert make_config({"epsilon_decay": 0.8}).epsilon_decay_steps == 0          # the episode schedule asked for
+    assert make_config({"preset": "arena", "epsilon_decay": 0.8}).epsilon_decay_steps == 300_000
+    old = make_config({"preset": "optimistic"})
+    assert (old.optimism, old.double, old.init, old.epsilon_decay_steps) == (0.0, True, "glorot", 0)
+
+
+def test_torch_init_draws_weights_and_biases_within_one_over_root_fan_in():
+    gen = torch.Generator().manual_seed(0)
+    net = QNetwork(np.eye(25, dtype=np.float32), 4, hidden=[16], generator=gen, init="torch")
+    glorot = QNetwork(np.eye(25, dtype=np.float32), 4, hidden=[16], generator=gen, init="glorot")
+    with torch.no_grad():
+        assert float(net.input.weight.abs().max()) <= 0.2 and float(net.input.bias.abs().min()) > 0
+        assert float(net.head.weight.abs().max()) <= 0.25 and float(net.head.bias.abs().min()) > 0
+        assert float(glorot.input.bias.abs().max()) == 0.0 and float(glorot.input.weight.abs().max()) > 0.2
+
+
 def test_optimism_replaces_untried_values_and_fades_with_tries():
     q = np.array([[-4.0, -8.0], [-2.0, 6.0]])
     agent = _table_agent(q, q, double=False, optimism=0.0, optimism_decay=0.5)

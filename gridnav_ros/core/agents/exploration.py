@@ -23,8 +23,9 @@ Which defaults apply when a user sets none is decided here, once
 * the tabular agents (``random``, ``q_learning``, ``dyna_q``): the thesis's
   0.7 → 0.01 by ×0.9 per episode (seed 003, table 3.1); ``sarsa`` the same down to 0 (on-policy,
   it learns the values of the ε-greedy policy it follows: docs/tabular.md);
-* ``dqn``: 1.0 → 0.02 by ×0.9 (a network needs more exploration at first); a DQN
-  preset may set its own (``thesis``: down to 0.001, ``arena``: a linear schedule over
+* ``dqn``: 1.0 → 0.02 by ×0.9 (a network needs more exploration at first), which DQN's
+  ``epsilon_decay_steps`` replaces by default (1.0 → 0.02 linear over 15 000 transitions); a DQN
+  preset may set its own (``thesis``: down to 0.001 per episode, ``arena``: over 300 000
   transitions), and settings a user gives win over the preset's;
 * the policy-based agents explore by sampling their policy: no ε.
 """

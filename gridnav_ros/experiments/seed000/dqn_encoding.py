@@ -29,10 +29,11 @@ from ..common import all_starts, convergence_episodes, optimum, rollout, stack, 
 from ..study import StudyContext
 from .lecture import GAMMA, final_window, static5
 
-DQN_LECTURE = dict(hidden=[50, 10], lr=0.002, gamma=0.99, epsilon=1.0, epsilon_min=0.05,
+DQN_LECTURE = dict(preset="optimistic", hidden=[50, 10], lr=0.002, gamma=0.99, epsilon=1.0, epsilon_min=0.05,
                    epsilon_decay=0.97, epsilon_schedule="exponential")
 """The lecture's "coordinate representation" runs: Env(5,5), learning rate 0.002, discount
-0.99, hidden layers 50 and 10, ε down to 0.05 (the rest: the core's DQN defaults)."""
+0.99, hidden layers 50 and 10, ε down to 0.05 (the rest: the ``optimistic`` preset's, the DQN default until
+issue 24)."""
 
 DQN_MAX_STEPS = 300
 SEED_EPISODES = 2000

@@ -31,10 +31,10 @@ from ..study import StudyContext
 from .thesis import (ALPHA, CAPS, GAMMA, N_PLANNING, PROTOCOLS, AgentFigures, Measures, ThesisFigures, floor_episode,
                      maze, measure_table, path_return, percent, thesis_agent, train_seeds)
 
-#: DQN on maze25: the core's defaults (one-hot input, Double DQN, 3-step returns, Huber loss)
+#: DQN on maze25: the ``optimistic`` preset (the DQN default until issue 24: one-hot input, Double DQN, Huber)
 #: with an update every 4 steps, Adam lr 0.003 and ε ×0.97 per episode: it converges in ~150
 #: episodes (~30 s); the thesis's own recipe (``preset: thesis``) needs hours.
-DQN_OPTIONS: dict[str, Any] = {"preset": "default", "train_freq": 4, "lr": 0.003, "epsilon": 1.0,
+DQN_OPTIONS: dict[str, Any] = {"preset": "optimistic", "train_freq": 4, "lr": 0.003, "epsilon": 1.0,
                                "epsilon_decay": 0.97, "epsilon_min": 0.02}
 
 

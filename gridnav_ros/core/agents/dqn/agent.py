@@ -103,8 +103,8 @@ class DQNAgent:
         check_memory(f"DQN hidden={list(c.hidden)} over {sizes[0]:,} inputs, batch_size={c.batch_size}",
                      20 * weights + 8 * self.n_states * self.n_actions + 16 * c.batch_size * sum(sizes))
         gen = torch.Generator().manual_seed(self.seed)
-        self.online = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
-        self.target = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
+        self.online = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias, c.init)
+        self.target = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias, c.init)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.optimizer = _adam(self.online.parameters(), c.lr)
@@ -139,7 +139,7 @@ class DQNAgent:
         Steps an unfinished previous episode of that actor left in the n-step
         window are stored as truncated there.
         """
-        self.epsilon = self.schedule(episode)
+        self.epsilon = self.schedule(episode) if self.config.epsilon_decay_steps <= 0 else self.step_epsilon()
         self.next_episode = max(self.next_episode, int(episode) + 1)
         self.buffer.flush(actor)
 
@@ -150,10 +150,24 @@ class DQNAgent:
             return int(self.optimistic(self.online(self._one), self._one).argmax())
 
     def act(self, s: int) -> int:
-        """ε-greedy: a uniformly random action with probability ε, else :meth:`greedy`."""
+        """ε-greedy: a uniformly random action with probability ε (:meth:`step_epsilon` where ε falls per
+        transition), else :meth:`greedy`.
+        """
+        if self.config.epsilon_decay_steps > 0:
+            self.epsilon = self.step_epsilon()
         if self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
         return self.greedy(s)
+
+    def step_epsilon(self) -> float:
+        """ε after ``env_steps`` transitions: linear from ``epsilon`` to ``epsilon_min`` over
+        ``epsilon_decay_steps``; the episode schedule's when that is 0.
+        """
+        c = self.config
+        if c.epsilon_decay_steps <= 0:
+            return self.epsilon
+        frac = min(1.0, self.env_steps / c.epsilon_decay_steps)
+        return c.epsilon + frac * (c.epsilon_min - c.epsilon)
 
     def optimistic(self, q: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
         """``Q⁺ = Q + κ^N(s,a) · (q_opt − Q)``: the value ``optimism`` (q_opt) for pairs never

@@ -16,8 +16,8 @@
 
 :class:`QNetwork` takes a LongTensor of integer world states and looks their features up in the
 encoding table it holds (:mod:`.encodings`); a plain or dueling head (``Q = V + A − mean A``); a
-sparse first layer where the table rows have few non-zeros; Keras-like initialisation from the
-``torch.Generator`` given.  The layers and the speed-up: docs/dqn.md.
+sparse first layer where the table rows have few non-zeros; Keras's or torch's initialisation
+(the ``init`` option) from the ``torch.Generator`` given.  The layers and the speed-up: docs/dqn.md.
 """
 
 from __future__ import annotations
@@ -35,19 +35,22 @@ from .encodings import sparse_rows
 ACTIVATIONS = {"tanh": torch.tanh, "relu": torch.relu, "elu": F.elu}
 
 
-def _glorot(weight: torch.Tensor, generator: torch.Generator) -> None:
-    fan_a, fan_b = weight.shape
-    bound = (6.0 / (fan_a + fan_b)) ** 0.5
+def _init(weight: torch.Tensor, bias: torch.Tensor | None, fan_in: int, generator: torch.Generator,
+          init: str = "glorot") -> None:
+    """``init`` (:data:`~gridnav_ros.core.agents.dqn.presets.INITS`): glorot (Keras's: Glorot-uniform, zero biases)
+    or torch (``nn.Linear``'s: weights and biases U(±1/√fan_in)).
+    """
+    bound = (6.0 / sum(weight.shape)) ** 0.5 if init == "glorot" else fan_in ** -0.5
     with torch.no_grad():
         weight.uniform_(-bound, bound, generator=generator)
+        if bias is not None:
+            bias.zero_() if init == "glorot" else bias.uniform_(-bound, bound, generator=generator)
 
 
-def _linear(n_in: int, n_out: int, generator: torch.Generator, bias: bool = True) -> nn.Linear:
+def _linear(n_in: int, n_out: int, generator: torch.Generator, bias: bool = True,
+            init: str = "glorot") -> nn.Linear:
     layer = nn.utils.skip_init(nn.Linear, n_in, n_out, bias=bias)
-    _glorot(layer.weight, generator)
-    if bias:
-        with torch.no_grad():
-            layer.bias.zero_()
+    _init(layer.weight, layer.bias, n_in, generator, init)
     return layer
 
 
@@ -60,14 +63,14 @@ class StateInput(nn.Module):
     """
 
     def __init__(self, table: np.ndarray, n_out: int, generator: torch.Generator,
-                 bias: bool = True) -> None:
+                 bias: bool = True, init: str = "glorot") -> None:
         super().__init__()
         table = np.ascontiguousarray(table, dtype=np.float32)
         self.n_states, self.n_features = table.shape
         self.register_buffer("table", torch.from_numpy(table.copy()), persistent=False)
         self.weight = nn.Parameter(torch.empty(self.n_features, n_out))
         self.bias = nn.Parameter(torch.zeros(n_out)) if bias else None
-        _glorot(self.weight, generator)
+        _init(self.weight, self.bias, self.n_features, generator, init)
         sparse = sparse_rows(table)
         self.sparse = sparse is not None
         self.unit = self.single = False
@@ -100,10 +103,11 @@ class StateInput(nn.Module):
 class DuelingHead(nn.Module):
     """``Q = V + A − mean(A)`` over the last hidden layer."""
 
-    def __init__(self, n_in: int, n_actions: int, generator: torch.Generator, bias: bool = True) -> None:
+    def __init__(self, n_in: int, n_actions: int, generator: torch.Generator, bias: bool = True,
+                 init: str = "glorot") -> None:
         super().__init__()
-        self.value = _linear(n_in, 1, generator, bias)
-        self.advantage = _linear(n_in, n_actions, generator, bias)
+        self.value = _linear(n_in, 1, generator, bias, init)
+        self.advantage = _linear(n_in, n_actions, generator, bias, init)
 
     def streams(self, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``(V, A)``: shapes ``(B, 1)`` and ``(B, n_actions)``."""
@@ -119,7 +123,7 @@ class QNetwork(nn.Module):
 
     def __init__(self, table: np.ndarray, n_actions: int, hidden: Sequence[int] = (64,),
                  activation: str = "relu", dueling: bool = False,
-                 generator: torch.Generator | None = None, bias: bool = True) -> None:
+                 generator: torch.Generator | None = None, bias: bool = True, init: str = "glorot") -> None:
         super().__init__()
         if activation not in ACTIVATIONS:
             raise ConfigError(f"unknown activation {activation!r} (choose from {', '.join(ACTIVATIONS)})")
@@ -132,10 +136,10 @@ class QNetwork(nn.Module):
         self.activation = activation
         self._act = ACTIVATIONS[activation]
         self.n_actions = int(n_actions)
-        self.input = StateInput(table, hidden[0], gen, bias)
-        self.body = nn.ModuleList(_linear(a, b, gen, bias) for a, b in zip(hidden[:-1], hidden[1:]))
-        self.head = DuelingHead(hidden[-1], self.n_actions, gen, bias) if dueling else _linear(
-            hidden[-1], self.n_actions, gen, bias)
+        self.input = StateInput(table, hidden[0], gen, bias, init)
+        self.body = nn.ModuleList(_linear(a, b, gen, bias, init) for a, b in zip(hidden[:-1], hidden[1:]))
+        self.head = DuelingHead(hidden[-1], self.n_actions, gen, bias, init) if dueling else _linear(
+            hidden[-1], self.n_actions, gen, bias, init)
         self.dueling = bool(dueling)
 
     @property

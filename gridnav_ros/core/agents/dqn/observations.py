@@ -245,7 +245,7 @@ class ObservationDQNAgent(DQNAgent):
             if c.network == "conv":
                 nets.append(StoreNetwork(ConvQNetwork(self.obs_shape, self.n_actions, gen), self.store, False))
             else:
-                core = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias)
+                core = QNetwork(self.table, self.n_actions, c.hidden, c.activation, c.dueling, gen, c.bias, c.init)
                 nets.append(StoreNetwork(core, self.store, True))
         self.device = pick_device(c.device)
         self.online, self.target = (net.to(self.device) for net in nets)
@@ -260,16 +260,6 @@ class ObservationDQNAgent(DQNAgent):
 
     def _count(self, s: int, a: int) -> None:
         """Rows are not states: nothing to count (the ``optimism`` option is off)."""
-
-    def step_epsilon(self) -> float:
-        """ε after ``env_steps`` transitions: linear from ``epsilon`` to ``epsilon_min`` over
-        ``epsilon_decay_steps`` (seed 004's schedule); the episode schedule when that is 0.
-        """
-        c = self.config
-        if c.epsilon_decay_steps <= 0:
-            return self.epsilon
-        frac = min(1.0, self.env_steps / c.epsilon_decay_steps)
-        return c.epsilon + frac * (c.epsilon_min - c.epsilon)
 
     def q_obs(self, obs: np.ndarray) -> np.ndarray:
         """Q-values ``(B, n_actions)`` of observations given directly (not stored)."""

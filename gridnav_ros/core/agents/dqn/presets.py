@@ -14,11 +14,11 @@
 
 """DQN options (:class:`DQNConfig`, each field documented where it is declared) and the named presets.
 
-Presets: ``default`` (ours, tuned on maze25), ``thesis`` and ``thesis_literal`` (seed 003's network and
-schedule), ``seed004`` (seed 004's convolutional dueling DQN for the arena's pixels) and ``arena`` (ours, for
-its scan and state vectors).  What each preset takes from its seed, what it changes and why, and the options
-that need more than their line (``n_step``, ``sequential_fit``, ``optimism``, ε, ``threads``) are in
-``docs/dqn.md``.
+Presets: ``default`` (SB3's DQN where it has the option), ``optimistic`` (the default until issue 24),
+``thesis`` and ``thesis_literal`` (seed 003's network and schedule), ``seed004`` (seed 004's convolutional
+dueling DQN for the arena's pixels) and ``arena`` (ours, for its scan and state vectors).  What each preset
+takes from its seed, what it changes and why, and the options that need more than their line (``n_step``,
+``sequential_fit``, ``optimism``, ε, ``threads``) are in ``docs/dqn.md``.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ from ...base.schema import check_choice, setting, settings_of
 from ...base.schema import coerce_options as _coerce
 from .encodings import ENCODINGS
 
+#: The weight initialisations (:func:`gridnav_ros.core.agents.dqn.network._init` applies them).
+INITS = ("glorot", "torch")
 LOSSES = ("mse", "huber")
 NETWORKS = ("mlp", "conv")
 DEVICES = ("auto", "cpu", "cuda")
@@ -67,6 +69,8 @@ class DQNConfig:
     activation: str = setting("relu", "str", "hidden-layer activation", choices=ACTIVATIONS)
     dueling: bool = setting(False, "bool", "dueling head Q = V + A − mean(A)")
     bias: bool = setting(True, "bool", "give every layer a bias")
+    init: str = setting("torch", "str", "weights: glorot (Keras: Glorot-uniform, zero biases) or torch (nn.Linear's, "
+                                        "SB3's: weights and biases U(±1/√fan_in))", choices=INITS)
     network: str = setting("mlp", "str", "mlp, or conv: seed 004's convolutional network (pixel observations only)",
                            choices=NETWORKS)
     # learning
@@ -75,8 +79,8 @@ class DQNConfig:
     loss: str = setting("huber", "str", "the TD loss", choices=LOSSES)
     huber_delta: float = setting(1.0, "float", "the Huber loss's δ")
     grad_clip: float = setting(10.0, "float", "max gradient L2 norm; 0 = no clipping")
-    double: bool = setting(True, "bool", "Double DQN target: the online network picks a', the target network "
-                                         "evaluates it")
+    double: bool = setting(False, "bool", "Double DQN target: the online network picks a', the target network "
+                                          "evaluates it")
     n_step: int = setting(1, "int", "n-step returns, cut at episode ends")
     # replay
     buffer_size: int = setting(50_000, "int", "replay ring capacity, in transitions")
@@ -85,7 +89,7 @@ class DQNConfig:
     train_freq: int = setting(1, "int", "env steps per learning phase; 0 = one phase at the end of every episode")
     gradient_steps: int = setting(1, "int", "gradient updates per learning phase")
     sequential_fit: bool = setting(False, "bool", "apply a sampled batch as one-transition updates in a row")
-    optimism: float | None = setting(0.0, "float", "count-based optimistic value q_opt",
+    optimism: float | None = setting(None, "float", "count-based optimistic value q_opt",
                                      unset="off: plain ε-greedy")
     optimism_decay: float = setting(0.5, "float", "κ of the optimism, [0, 1]")
     prioritized: bool = setting(False, "bool", "prioritized replay (sum tree)")
@@ -102,8 +106,8 @@ class DQNConfig:
     epsilon_decay: float = _eps("epsilon_decay")
     epsilon_schedule: str = _eps("epsilon_schedule")
     epsilon_decay_episodes: int = _eps("epsilon_decay_episodes")
-    epsilon_decay_steps: int = setting(0, "int", "observation agents: ε linear from epsilon to epsilon_min over "
-                                                 "this many transitions; 0 = per episode")
+    epsilon_decay_steps: int = setting(15_000, "int", "ε linear from epsilon to epsilon_min over this many "
+                                                      "transitions; 0 = the episode schedule")
     # episodes and runtime
     max_steps: int | None = setting(None, "int", "episode step limit the preset wants (the run's own wins)",
                                     unset="the world's own")
@@ -118,6 +122,7 @@ class DQNConfig:
         check_choice("encoding", self.encoding, ENCODINGS)
         check_choice("activation", self.activation, ACTIVATIONS)
         check_choice("loss", self.loss, LOSSES)
+        check_choice("init", self.init, INITS)
         check_choice("network", self.network, NETWORKS)
         check_choice("device", self.device, DEVICES)
         if not self.hidden or min(self.hidden) < 1:
@@ -170,13 +175,15 @@ class DQNConfig:
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
     "thesis": dict(
-        encoding="onehot", hidden=[625, 32], activation="tanh", dueling=False, bias=True,
+        encoding="onehot", hidden=[625, 32], activation="tanh", dueling=False, bias=True, init="glorot",
         lr=0.001, gamma=0.98, loss="mse", grad_clip=0.0, double=False, n_step=1,
         buffer_size=20_000, batch_size=128, warmup=128, train_freq=1, gradient_steps=1,
         sequential_fit=False, prioritized=False, target_update=10, tau=0.0,
-        epsilon=1.0, epsilon_min=0.001, epsilon_decay=0.9, epsilon_schedule="exponential",
+        epsilon=1.0, epsilon_min=0.001, epsilon_decay=0.9, epsilon_schedule="exponential", epsilon_decay_steps=0,
         optimism=0.0, max_steps=2000),
 }
+#: The default until issue 24 (count-based optimism, Double targets, Glorot weights, ε per episode).
+PRESETS["optimistic"] = dict(optimism=0.0, double=True, init="glorot", epsilon_decay_steps=0)
 PRESETS["thesis_literal"] = dict(PRESETS["thesis"], buffer_size=2000, train_freq=0,
                                  sequential_fit=True, optimism=None)
 PRESETS["seed004"] = dict(
@@ -185,12 +192,15 @@ PRESETS["seed004"] = dict(
     gradient_steps=1, tau=0.001, epsilon=1.0, epsilon_min=0.1, epsilon_decay_steps=6_000_000,
     optimism=None)
 PRESETS["arena"] = dict(
-    network="mlp", hidden=[256, 256], activation="relu", dueling=True, loss="huber", grad_clip=10.0,
+    network="mlp", hidden=[256, 256], activation="relu", dueling=True, loss="huber", grad_clip=10.0, init="glorot",
     lr=5e-4, gamma=0.99, n_step=3, double=True, prioritized=False, batch_size=512, buffer_size=300_000,
     warmup=5_000, train_freq=16, gradient_steps=1, tau=0.005, epsilon=1.0, epsilon_min=0.02,
     epsilon_decay_steps=300_000, optimism=None)
 
 OPTION_NAMES = tuple(settings_of(DQNConfig))
+#: The settings of the episode schedule: given without ``epsilon_decay_steps`` (where the preset sets none),
+#: they select it (``epsilon_decay_steps`` 0).
+_EPISODE_SCHEDULE = {"epsilon_decay", "epsilon_schedule", "epsilon_decay_episodes"}
 
 
 def coerce_options(options: dict[str, Any] | None) -> dict[str, Any]:
@@ -205,11 +215,15 @@ def coerce_options(options: dict[str, Any] | None) -> dict[str, Any]:
 
 def make_config(options: dict[str, Any] | None = None) -> DQNConfig:
     """A :class:`DQNConfig` from a preset (``options["preset"]``, default ``default``)
-    overridden by the other keys of ``options``.  Unknown keys raise ConfigError.
+    overridden by the other keys of ``options``.  Unknown keys raise ConfigError.  An episode-schedule
+    setting given where neither ``options`` nor the preset sets ``epsilon_decay_steps`` makes that 0.
     """
     values = coerce_options(options)
     preset = values.get("preset", "default")
-    return DQNConfig(**{**coerce_options(PRESETS[preset]), **values, "preset": preset})
+    chosen = coerce_options(PRESETS[preset])
+    if "epsilon_decay_steps" not in {**chosen, **values} and _EPISODE_SCHEDULE & set(values):
+        values["epsilon_decay_steps"] = 0           # an episode schedule asked for is the one used
+    return DQNConfig(**{**chosen, **values, "preset": preset})
 
 
 __all__ = ["ACTIVATIONS", "DQNConfig", "LOSSES", "OPTION_NAMES", "PRESETS", "coerce_options", "make_config"]
