@@ -31,7 +31,7 @@ from ..study import StudyContext
 SEED_DQN = dict(hidden=[32, 32], activation="elu", lr=1e-3, gamma=0.95, loss="mse", grad_clip=0.0,
                 double=False, n_step=1, buffer_size=2000, batch_size=32, warmup=1000, train_freq=0,
                 gradient_steps=1, target_update=1, epsilon=1.0, epsilon_min=0.01,
-                epsilon_schedule="linear", epsilon_decay_episodes=500, deterministic=True)
+                epsilon_schedule="linear", epsilon_decay_episodes=500, deterministic=True, init="glorot")
 """Seed 002's DQN: 32-32 ELU MLP, Adam 1e-3, MSE, γ 0.95, a 2000-step deque, batches of 32,
 ε = max(1 − episode/500, 0.01), one gradient step per episode once ~50 episodes (≈ 1000 steps)
 are stored, targets from the same network (target copied every update)."""
@@ -39,7 +39,7 @@ are stored, targets from the same network (target copied every update)."""
 PER_STEP_DQN = dict(hidden=[64, 64], activation="relu", lr=1e-3, gamma=0.99, loss="huber",
                     grad_clip=10.0, double=True, n_step=3, buffer_size=50_000, batch_size=64,
                     warmup=500, train_freq=1, gradient_steps=1, target_update=100, epsilon=1.0,
-                    epsilon_min=0.01, epsilon_schedule="linear", epsilon_decay_episodes=150)
+                    epsilon_min=0.01, epsilon_schedule="linear", epsilon_decay_episodes=150, init="glorot")
 """A per-step DQN recipe for CartPole (one update per step, Double DQN, 3-step returns, a target network
 copied every 100 updates) on the same network input."""
 
