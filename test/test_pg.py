@@ -435,3 +435,33 @@ def test_a_continuous_velocity_command_in_the_arena(tmp_path):
                        "plot": False})
     summary, agent, _ = run_training(cfg)
     assert agent.continuous and agent.actions.dim == 2 and summary["eval"]["episodes"] == 3
+
+
+def _openblas_threads():
+    """The thread count of the OpenBLAS numpy loaded, and a setter for it (None, None where there is none)."""
+    import ctypes
+
+    with open("/proc/self/maps") as fh:
+        paths = {line.split(None, 5)[-1].strip() for line in fh if "openblas" in line.lower()}
+    for path in paths:
+        lib = ctypes.CDLL(path)
+        for get, put in (("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+                         ("openblas_get_num_threads", "openblas_set_num_threads")):
+            if hasattr(lib, get):
+                return getattr(lib, get), getattr(lib, put)
+    return None, None
+
+
+def test_the_threads_option_holds_numpys_blas_too():
+    # numpy's OpenBLAS at a thread per core made the acting forward pass of seed 004's PPO 25x dearer on a busy machine
+    get, put = _openblas_threads()
+    if get is None:
+        pytest.skip("numpy has no OpenBLAS here")
+    put(2)
+    if get() != 2:
+        pytest.skip("this OpenBLAS runs one thread")
+    try:
+        PolicyAgent(9, ActionSpec(n=4), make_pg_config("ppo", {"threads": 1}))
+        assert get() == 1
+    finally:
+        put(1)

@@ -147,4 +147,29 @@ def address(a: np.ndarray) -> int:
     return a.ctypes.data
 
 
-__all__ = ["CACHE_ENV", "CFLAGS", "ENV_SWITCH", "Kernel", "address", "build", "cache_dirs", "switched_off"]
+_BLAS_SETTERS = ("scipy_openblas_set_num_threads64_", "openblas_set_num_threads64_", "openblas_set_num_threads")
+
+
+def limit_blas_threads(threads: int) -> None:
+    """Hold the OpenBLAS numpy loaded (Linux: found in ``/proc/self/maps``) to ``threads`` threads.
+
+    Its default, a thread per core, makes a small matrix product (a policy's forward pass) up to 25x
+    dearer on a busy machine; its matrix products split rows and columns, never a sum, so they do not change.
+    """
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = {line.split(None, 5)[-1].strip() for line in fh if "openblas" in line.lower()}
+    except OSError:
+        return
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        setter = next((getattr(lib, n) for n in _BLAS_SETTERS if hasattr(lib, n)), None)
+        if setter is not None:
+            setter(ctypes.c_int(int(threads)))
+
+
+__all__ = ["CACHE_ENV", "CFLAGS", "ENV_SWITCH", "Kernel", "address", "build", "cache_dirs", "limit_blas_threads",
+           "switched_off"]

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ...base.cbuild import limit_blas_threads
 from ...base.files import atomic_open
 from ...base.errors import ConfigError, check_memory
 from ..checkpoint import set_generator_state, state_of_text
@@ -54,9 +55,13 @@ CHECKPOINT_FIELDS = {
 
 
 def configure_torch(threads: int, deterministic: bool) -> None:
-    """Apply the process-wide torch settings (``threads`` 0 and ``deterministic`` False leave them)."""
-    if threads > 0 and torch.get_num_threads() != threads:
-        torch.set_num_threads(threads)
+    """Apply the process-wide torch settings (``threads`` 0 and ``deterministic`` False leave them); ``threads``
+    holds numpy's BLAS too.
+    """
+    if threads > 0:
+        limit_blas_threads(threads)
+        if torch.get_num_threads() != threads:
+            torch.set_num_threads(threads)
     if deterministic and not (torch.are_deterministic_algorithms_enabled()
                               and torch.is_deterministic_algorithms_warn_only_enabled()):
         # torch.use_deterministic_algorithms also sets torch._inductor's flag, and importing torch._inductor

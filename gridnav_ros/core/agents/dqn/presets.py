@@ -111,7 +111,7 @@ class DQNConfig:
     # episodes and runtime
     max_steps: int | None = setting(None, "int", "episode step limit the preset wants (the run's own wins)",
                                     unset="the world's own")
-    threads: int = setting(1, "int", "torch.set_num_threads (process-wide); 0 = leave as is")
+    threads: int = setting(1, "int", "torch and numpy BLAS threads (process-wide); 0 = leave as is")
     deterministic: bool = setting(True, "bool", "torch.use_deterministic_algorithms (process-wide)")
     device: str = setting("auto", "str", "observation agents: where the networks run (auto: cuda when torch "
                                          "sees a GPU)", choices=DEVICES)

@@ -40,6 +40,7 @@ import torch
 from ...base.files import atomic_open
 from ...base.errors import ConfigError, check_memory
 from ..checkpoint import set_generator_state, state_of_text
+from ..dqn.agent import configure_torch
 from .advantages import gae
 from .distributions import (LOG_STD_MAX, LOG_STD_MIN, categorical_entropy, categorical_log_prob, gaussian_entropy,
                             gaussian_log_prob, sample_categorical, sample_gaussian, tanh_log_det)
@@ -90,8 +91,7 @@ class PolicyAgent:
         self.continuous = actions.continuous
         self.gamma = float(c.gamma)
         self.K = int(num_envs)
-        if torch.get_num_threads() != c.threads:
-            torch.set_num_threads(int(c.threads))
+        configure_torch(int(c.threads), deterministic=False)
         torch.manual_seed(int(seed))
         self.n_in = int(n_in)
         sizes = [self.n_in, *c.hidden, 2 * actions.dim + 1]

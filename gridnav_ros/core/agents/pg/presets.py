@@ -96,7 +96,7 @@ class PGConfig:
     max_grad_norm: float | None = setting(0.5, "float", "gradient norm clip, > 0", unset="no clipping")
     total_steps: int | None = setting(None, "int", "env steps the schedules run over (and a run's step budget)",
                                       unset="none")
-    threads: int = setting(1, "int", "torch threads")
+    threads: int = setting(1, "int", "torch and numpy BLAS threads (process-wide)")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
