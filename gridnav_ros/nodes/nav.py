@@ -20,7 +20,9 @@ its episode ``i`` (the ``i``-th ``/reset_world``, from 0) seeded ``seed + i`` as
 its ``i``-th, so a lock-step run repeats the headless greedy evaluation episode for episode.  Sim time counts
 steps of ``dt``; the world never truncates (the agent counts its steps).  :class:`NavAgentController` drives a
 policy trained headless (``gridnav train --env gridnav/NavStageN-v0``) from /scan, /odom, /bumper and
-/goal_pose, rebuilding the observation as ``VecNav.observe`` builds it.  Topics: docs/ros.md, "The nav worlds".
+/goal_pose, rebuilding the observation as ``VecNav.observe`` builds it: lock-step against sim_node, or
+``realtime`` on a robot (every ``dt`` it acts on the newest messages; each new /goal_pose is an episode).
+Topics: docs/ros.md, "The nav worlds".
 """
 
 from __future__ import annotations
@@ -129,8 +131,9 @@ def nav_agent_config(p: Mapping[str, Any]):
         raise ConfigError(f"parameter mode={p['mode']!r}: the nav worlds drive a policy trained headless (mode: "
                           "eval, policy: a gridnav train --env gridnav/NavStage1-v0 run folder); training over ROS "
                           "is not built yet")
-    if p["stepping"] != "lockstep":
-        raise ConfigError("parameter stepping=realtime: the nav worlds run in lockstep only")
+    if p["stepping"] == "realtime" and p["reset_service"]:
+        raise ConfigError(f"parameter reset_service={p['reset_service']!r} with stepping=realtime: a robot's "
+                          "episodes start on each new /goal_pose (set reset_service:='')")
     if not p["policy"]:
         raise ConfigError("parameter policy must name a run folder of gridnav train --env gridnav/NavStageN-v0 "
                           "(or its policy file) in mode eval")
@@ -164,10 +167,22 @@ def nav_agent_config(p: Mapping[str, Any]):
     return cfg, make_nav_config(dict(NAV_IDS[env], **({"max_steps": steps} if steps else {})))
 
 
+def beam_indices(angle_min: float, increment: float, count: int, beams: int) -> np.ndarray | None:
+    """Which of a LaserScan's ``count`` ranges (``angle_min + j * increment``) lies at each of the policy's
+    ``beams`` angles (``2 pi k / beams`` from straight ahead, the nearest within half an increment); None if one
+    has no range there.
+    """
+    if count < 1 or not increment > 0.0:
+        return None
+    off = wrap(angle_min + increment * np.arange(count)[None, :] - 2.0 * math.pi * np.arange(beams)[:, None] / beams)
+    idx = np.argmin(np.abs(off), axis=1)
+    return idx if np.all(np.abs(off[np.arange(beams), idx]) <= 0.5 * increment + 1e-9) else None
+
+
 class NavAgentController(LockstepStates):
     """A trained policy's greedy episodes in a nav world (see the module docstring); ``port``: an
     :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING, RESETTING (the start state and its
-    goal), RUNNING, DONE.
+    goal), RUNNING, DONE; realtime: WAITING / WAIT_GOAL (for a /goal_pose not yet driven to), RUNNING, DONE.
     """
 
     def __init__(self, params: Mapping[str, Any], setup, port) -> None:
@@ -185,11 +200,37 @@ class NavAgentController(LockstepStates):
         self.command = np.zeros(2)          # the last (v, ω) sent
         self.distance = self.start_distance = np.zeros(1)
         self.steps, self.episode_start_ns, self.episode_t0 = 0, 0, time.perf_counter()
+        self.realtime = params["stepping"] == "realtime"
+        self.live = StateMsgs()             # realtime: the newest /odom and /scan, and when each came
+        self.odom_ns, self.odom_at, self.scan_at, self.goal_at = -1, -math.inf, -math.inf, math.inf
+        self.goals = self.goal_used = 0     # realtime: /goal_pose messages so far, the last one driven to
+        self.contact: bool | None = None    # realtime: the last /bumper (None: no bumper, the laser decides)
+        self.stale = False
 
     # ----------------------------------------------------------- messages
     def on_goal(self, stamp_ns: int, x: float, y: float, now: float) -> None:
         self.goal = (stamp_ns, float(x), float(y))
-        self._check(now)
+        self.goals, self.goal_at = self.goals + 1, now
+        if not self.realtime:
+            self._check(now)
+
+    def on_odom(self, stamp_ns: int, pose: tuple, stamp, now: float) -> None:
+        if not self.realtime:
+            return super().on_odom(stamp_ns, pose, stamp, now)
+        self.live.odom, self.live.stamp, self.odom_ns, self.odom_at = pose, stamp, stamp_ns, now
+        self._arrived(now)
+
+    def on_scan(self, stamp_ns: int, ranges, now: float) -> None:
+        if not self.realtime:
+            return super().on_scan(stamp_ns, ranges, now)
+        self.live.scan, self.scan_at = ranges, now
+        self._arrived(now)
+
+    def on_bumper(self, stamp_ns: int, contact: bool, now: float) -> None:
+        if not self.realtime:
+            return super().on_bumper(stamp_ns, contact, now)
+        self.contact = contact
+        self._arrived(now)
 
     def on_run_dir(self, path: str) -> None:
         """(An evaluation writes no policy: a trainer's run folder is not used.)"""
@@ -213,7 +254,7 @@ class NavAgentController(LockstepStates):
         return obs, heading
 
     def _begin(self, stamp_ns: int, st: StateMsgs, now: float) -> None:
-        self.target = np.array(self.goal[1:])
+        self.target, self.goal_used = np.array(self.goal[1:]), self.goals
         self.command = np.zeros(2)
         obs, _ = self.observe(st)
         self.start_distance = self.distance
@@ -227,7 +268,8 @@ class NavAgentController(LockstepStates):
         a = self.agent.greedy_obs(obs)[0]
         self.command = c.unit_command(np.asarray(a, dtype=np.float32))[0] if c.continuous else \
             np.array([c.forward_speed, c.yaw_rates()[int(a)]])
-        self.sender.send((float(self.command[0]), 0.0, float(self.command[1])), st.stamp, now)
+        self.sender.send((float(self.command[0]), 0.0, float(self.command[1])), None if self.realtime else st.stamp,
+                         now)
 
     def _stepped(self, stamp_ns: int, st: StateMsgs, bumper, now: float) -> None:
         c = self.config
@@ -252,24 +294,63 @@ class NavAgentController(LockstepStates):
                                 sim_time_s=(stamp_ns - self.episode_start_ns) / 1e9, time=time.time())
         if end is not None:
             rec.end, rec.success = end, False
-        self.port.publish_result(result_line(rec, self.p, stepping="lockstep", step_cap=self.config.max_steps,
+        if self.realtime:
+            self.port.send((0.0, 0.0, 0.0), None)
+        self.port.publish_result(result_line(rec, self.p, stepping=self.p["stepping"], step_cap=self.config.max_steps,
                                              session=self.session, env=self.cfg.env))
         if self.episode >= self.p["episodes"]:
             self.phase = Phase.DONE
             self.port.log("info", f"finished {self.episode} episodes")
+        elif self.realtime:
+            self.phase = Phase.WAIT_GOAL
         else:
             self._request_reset(now)
+
+    # ------------------------------------------------------------ realtime
+    def _hit(self) -> bool:
+        """A collision: the last /bumper where one came, else the laser's minimum under the robot's radius."""
+        return self.contact if self.contact is not None else bool(np.min(self.live.scan) < self.config.robot_radius)
+
+    def _arrived(self, now: float) -> None:
+        """A new pose or reading in an episode: it ends there at the goal or in a collision, between two steps."""
+        if self.phase is Phase.RUNNING and (self._hit() or
+                                            np.hypot(*(self.target - self.live.odom[:2])) < self.config.goal_radius):
+            self._stepped(self.odom_ns, self.live, (self.odom_ns, self._hit()), now)
+
+    def on_control(self, now: float) -> None:
+        """Realtime, every ``dt``: begin an episode for a new /goal_pose (on /odom and /scan that came after it),
+        or step the running one on the newest /odom and /scan; stale ones (``odom_timeout``) stop the robot.
+        """
+        fresh = now - max(self.odom_at, self.scan_at) <= self.p["odom_timeout"] and \
+            now - min(self.odom_at, self.scan_at) <= self.p["odom_timeout"]
+        if self.phase is Phase.RUNNING and not fresh:
+            if not self.stale:
+                self.port.send((0.0, 0.0, 0.0), None)
+                self.port.log("warning", f"no /odom or /scan for {self.p['odom_timeout']:g} s: robot stopped, waiting")
+            self.stale = True
+        elif self.phase is Phase.RUNNING:
+            self.stale = False
+            self._stepped(self.odom_ns, self.live, (self.odom_ns, self._hit()), now)
+        elif self.phase in (Phase.WAITING, Phase.WAIT_GOAL) and self.goals > self.goal_used and fresh and \
+                min(self.odom_at, self.scan_at) > self.goal_at and self.port.peers_ready():
+            self._begin(self.odom_ns, self.live, now)
+
+    def on_tick(self, now: float) -> None:
+        if not self.realtime:
+            super().on_tick(now)
 
     def _lost(self, now: float) -> None:
         self._end_episode(Event.MOVE, False, self.last_ns, now, EpisodeEnd.STOPPED)
 
     # ------------------------------------------------------------ finishing
     def finish(self) -> tuple[bool, str]:
-        self.phase = Phase.DONE
+        self.stop(None)
         return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
 
     def stop(self, signal_name: str | None) -> None:
         self.phase = Phase.DONE
+        if self.realtime:
+            self.port.send((0.0, 0.0, 0.0), None)
 
 
-__all__ = ["NavAgentController", "NavSim", "is_nav_world", "nav_agent_config", "nav_env_id"]
+__all__ = ["NavAgentController", "NavSim", "beam_indices", "is_nav_world", "nav_agent_config", "nav_env_id"]

@@ -17,7 +17,8 @@ adapters (:mod:`.adapters`) with :mod:`.nav`'s controllers; their ``main`` picks
 
 :class:`NavSimNode` publishes /odom (+ /tf), /scan (frame ``base_scan``), /bumper, /obstacles, /goal_pose and
 /map (latched, frame ``map_frame``) and /clock, and steps on /cmd_vel; :class:`NavAgentNode` drives a trained
-policy from /odom, /scan, /bumper and /goal_pose.  Topics and commands: docs/ros.md, "The nav worlds".
+policy from /odom, /scan (any angles that hold the policy's beams), /bumper and /goal_pose, lock-step or
+(``realtime``, a robot) on a ``dt`` timer.  Topics and commands: docs/ros.md, "The nav worlds".
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import math
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
+from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import LaserScan, Range
 
 from ..core.base.errors import ConfigError
@@ -34,7 +36,7 @@ from . import compat, qos
 from .adapters import AgentAdapter, SimAdapter
 from .arena_nodes import LaserTopics, _ns
 from .convert import occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
-from .nav import NavAgentController, NavSim, nav_agent_config
+from .nav import NavAgentController, NavSim, beam_indices, nav_agent_config
 
 LASER_FRAME = "base_scan"       # TB3's (REP-103: x ahead, angles counter-clockwise)
 
@@ -129,6 +131,10 @@ class NavAgentNode(AgentAdapter):
         return NavAgentController(self.params, self.setup, self)
 
     def make_inputs(self) -> None:
+        self._beams: dict[tuple, np.ndarray | None] = {}
+        if self.controller.realtime:
+            self.create_timer(self.controller.config.dt, self.guard(lambda: self.tell(self.controller.on_control)),
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.odom_sub = self.create_subscription(Odometry, "odom", self.guard(self._on_odom), qos.STATE)
         self.create_subscription(LaserScan, "scan", self.guard(self._on_scan), qos.STATE)
         self.create_subscription(Range, "bumper", self.guard(self._on_bumper), qos.STATE)
@@ -139,7 +145,9 @@ class NavAgentNode(AgentAdapter):
 
     def start_line(self) -> str:
         cfg, c = self.setup
-        return (f"{cfg.algo} (eval) of {cfg.policy} in {self.params['world']} ({cfg.env}), lockstep, "
+        realtime = f", realtime: an episode per new /goal_pose, a step every {c.dt:g} s" if self.controller.realtime \
+            else ", lockstep"
+        return (f"{cfg.algo} (eval) of {cfg.policy} in {self.params['world']} ({cfg.env}){realtime}, "
                 f"{self.params['episodes']} episodes of at most {c.max_steps} steps")
 
     # ------------------------------------------------------------ callbacks
@@ -147,11 +155,19 @@ class NavAgentNode(AgentAdapter):
         self.tell(self.controller.on_odom, _ns(msg.header.stamp), pose_of(msg.pose.pose), msg.header.stamp)
 
     def _on_scan(self, msg: LaserScan) -> None:
-        beams = self.controller.config.beams
-        if len(msg.ranges) != beams:
-            self.log("warning", f"ignoring a /scan of {len(msg.ranges)} ranges (the policy sees {beams} beams)", 5.0)
+        c = self.controller.config
+        key = (msg.angle_min, msg.angle_increment, len(msg.ranges))
+        if key not in self._beams:
+            self._beams[key] = beam_indices(*key, c.beams)
+        idx = self._beams[key]
+        if idx is None:
+            self.log("warning", f"ignoring a /scan of {len(msg.ranges)} ranges from {msg.angle_min:g} rad "
+                                f"{msg.angle_increment:g} apart (the policy sees {c.beams} beams 2π/{c.beams} apart "
+                                "from straight ahead)", 5.0)
             return
-        self.tell(self.controller.on_scan, _ns(msg.header.stamp), np.asarray(msg.ranges, dtype=np.float32))
+        ranges = np.nan_to_num(np.asarray(msg.ranges, dtype=np.float32)[idx], nan=c.max_range, posinf=c.max_range,
+                               neginf=0.0)     # REP-117: NaN no return, +inf out of range, -inf too close
+        self.tell(self.controller.on_scan, _ns(msg.header.stamp), np.minimum(ranges, np.float32(c.max_range)))
 
     def _on_bumper(self, msg: Range) -> None:
         self.tell(self.controller.on_bumper, _ns(msg.header.stamp), msg.range == -math.inf)
