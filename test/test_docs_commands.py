@@ -375,6 +375,7 @@ RESUME_PPO = "runs/grid4-ppo-s1-20261217-120000"
 ROS_CLI = "the ros2 CLI has no PyPI wheel"
 PARAM_TOOLS = "test/test_ros_tools.py::test_descriptors_changes_and_a_dump_that_round_trips"
 RAY_CLUSTER = "test/test_ray.py::test_a_sweep_on_a_two_node_cluster_gives_the_local_results"
+NAV_ROBOT = "test/test_ros_nav_robot.py::test_a_headless_dqn_drives_a_standin_burger_to_its_goals"
 ROBOT_SWAP = "test/test_ros_robot_swap.py::test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle"
 BAG_READ = "test/test_ros_bag.py::test_launcher_records_the_run"
 COLCON = "test/test_ros_install.py::test_colcon_layout"
@@ -583,6 +584,12 @@ CHECKS: dict[str, Check] = {
     "ros2 run gridnav_ros agent_node --ros-args -p world:=nav_stage1 -p mode:=eval -p policy:=runs/nav1 -p "
     "episodes:=100": Covered("test/test_ros_nav.py::test_lockstep_nav_eval_is_the_headless_evaluation",
                              "it needs a trained run folder: a smoke-size one is trained there and driven over ROS"),
+    "ros2 run gridnav_ros agent_node --ros-args -p world:=nav_stage1 -p mode:=eval -p policy:=runs/nav1 -p "
+    "stepping:=realtime -p reset_service:=\"''\" -p map_frame:=wheel_odom -p episodes:=20": Covered(
+        NAV_ROBOT, "it drives a robot: test/ros_nav_campaign.py starts agent_node with these parameters (a smoke-size "
+        "run folder, 3 goals) on the stand-in burger"),
+    ".venv/bin/python bench/nav_robot.py --goals 20": Covered(
+        NAV_ROBOT, "20 goals in real time (minutes): the test drives 3 with its code (test/ros_nav_campaign.py)"),
     "python -m gridnav_ros.launcher --config config/arena.yaml --episodes 50":
         Run(sub={"--episodes 50": E2}, needs=TORCH + RCLPY),
     "gridnav train --config config/robot.yaml --episodes 300 --out runs/robot":

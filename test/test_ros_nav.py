@@ -143,10 +143,12 @@ def test_sim_lockstep_against_vecnav(tmp_path):
 @pytest.mark.parametrize("node, bad, text", [
     ("agent_node", "mode:=train", "parameter mode='train'"),
     ("agent_node", "policy:=nowhere", "parameter policy='nowhere'"),
+    ("agent_node", "stepping:=realtime", "parameter reset_service='reset_world' with stepping=realtime"),
     ("sim_node", "stepping:=realtime", "parameter stepping=realtime")])
 def test_bad_nav_parameter(tmp_path, node, bad, text):
     with lease_domain() as lease:
-        extra = ["-p", "world:=nav_stage2", "-p", bad] + (["-p", "mode:=eval"] if "policy" in bad else [])
+        extra = ["-p", "world:=nav_stage2", "-p", bad] + (["-p", "mode:=eval"] if node == "agent_node" and
+                                                          "mode" not in bad else [])
         proc = NodeProcess.node(node, node_env(lease), extra=extra, cwd=tmp_path)
         rc = proc.wait(30)
     lines = proc.stderr.strip().splitlines()
