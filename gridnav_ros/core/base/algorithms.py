@@ -18,8 +18,10 @@ from __future__ import annotations
 
 #: Q-tables: a random walk, Q-learning, SARSA and Dyna-Q (:mod:`gridnav_ros.core.agents.tabular`).
 TABULAR_ALGORITHMS = ("random", "q_learning", "sarsa", "dyna_q")
-#: The policy-based agents (:mod:`gridnav_ros.core.agents.pg`).
-PG_ALGORITHMS = ("reinforce", "actor_critic", "a2c", "ppo")
+#: The off-policy continuous-action agents (:mod:`gridnav_ros.core.agents.pg.offpolicy`).
+OFF_POLICY_ALGORITHMS = ("td3", "sac")
+#: The policy-based agents (:mod:`gridnav_ros.core.agents.pg`), the off-policy ones included.
+PG_ALGORITHMS = ("reinforce", "actor_critic", "a2c", "ppo") + OFF_POLICY_ALGORITHMS
 #: Every algorithm, in the order the help lists them.
 ALGORITHMS = TABULAR_ALGORITHMS + ("dqn",) + PG_ALGORITHMS
 

@@ -33,7 +33,7 @@ from ..agents.tabular import TabularAgent
 from ..arena.config import is_arena_world
 from .config import TrainConfig
 from ..base.errors import ConfigError
-from ..base.algorithms import ALGORITHMS, PG_ALGORITHMS
+from ..base.algorithms import ALGORITHMS, OFF_POLICY_ALGORITHMS, PG_ALGORITHMS
 from ..worlds.mdp import return_bound
 from ..worlds.registry import make_world
 
@@ -181,7 +181,12 @@ def make_pg_agent(cfg: TrainConfig, n_states: int | None, n_actions: int | None,
             actions = ActionSpec(low=tuple(world.action_low), high=tuple(world.action_high))
         else:
             actions = ActionSpec(n=int(n_actions))
-        agent = PolicyAgent(n_in, actions, c, table=table, seed=cfg.seed, num_envs=num_envs)
+        if c.algo in OFF_POLICY_ALGORITHMS:
+            from ..agents.pg.offpolicy import OffPolicyAgent
+
+            agent = OffPolicyAgent(n_in, actions, c, seed=cfg.seed, num_envs=num_envs)
+        else:
+            agent = PolicyAgent(n_in, actions, c, table=table, seed=cfg.seed, num_envs=num_envs)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
@@ -419,7 +424,12 @@ def arena_agent(cfg: TrainConfig, config):
             raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
         actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" \
             else ActionSpec(n=N_ACTIONS)
-        agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
+        if c.algo in OFF_POLICY_ALGORITHMS:
+            from ..agents.pg.offpolicy import OffPolicyAgent
+
+            agent = OffPolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
+        else:
+            agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
     else:
         from ..agents.dqn.observations import ObservationDQNAgent
 

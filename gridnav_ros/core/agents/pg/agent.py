@@ -55,7 +55,7 @@ CHECKPOINT_VERSION = 1
 CHECKPOINT_FIELDS = {"config": dict, "n_in": int, "actions": dict, "network": "weights", "optimizer": dict,
                      "steps?": int, "updates?": int, "next_episode?": int, "episodes_in_rollout?": int,
                      "rollout?": list, "rng?": str, "episodes_done?": int, "world_rng?": str,
-                     "last_stats?": dict}
+                     "last_stats?": dict, "replay?": dict, "stores?": dict}
 
 
 @dataclass(frozen=True)

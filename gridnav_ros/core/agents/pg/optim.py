@@ -40,6 +40,26 @@ import torch
 from torch import nn
 
 
+def flatten_parameters(module: nn.Module, grad: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Move the trainable parameters of ``module`` into one flat tensor (they become views of it) and, with
+    ``grad``, point their ``.grad`` at views of one flat gradient tensor; returns both (the soft targets of
+    :mod:`.offpolicy` are flat too: a target update is one operation).
+    """
+    params = [p for p in module.parameters() if p.requires_grad]
+    n = sum(p.numel() for p in params)
+    flat = torch.zeros(n)
+    flat_grad = torch.zeros(n) if grad else None
+    offset = 0
+    for p in params:
+        k = p.numel()
+        flat[offset:offset + k].copy_(p.detach().reshape(-1))
+        p.data = flat[offset:offset + k].view_as(p)
+        if flat_grad is not None:
+            p.grad = flat_grad[offset:offset + k].view_as(p)
+        offset += k
+    return flat, flat_grad
+
+
 class FlatOptimizer:
     """Adam or RMSprop over all parameters of ``module`` (see the module docstring)."""
 
@@ -52,17 +72,8 @@ class FlatOptimizer:
         self.eps = float(eps)
         self.betas = (float(betas[0]), float(betas[1]))
         self.alpha = float(alpha)
-        params = [p for p in module.parameters() if p.requires_grad]
-        n = sum(p.numel() for p in params)
-        self.flat = torch.zeros(n)
-        self.grad = torch.zeros(n)
-        offset = 0
-        for p in params:
-            k = p.numel()
-            self.flat[offset:offset + k].copy_(p.detach().reshape(-1))
-            p.data = self.flat[offset:offset + k].view_as(p)
-            p.grad = self.grad[offset:offset + k].view_as(p)
-            offset += k
+        self.flat, self.grad = flatten_parameters(module)
+        n = self.flat.numel()
         self.exp_avg = torch.zeros(n)           # Adam's m
         self.exp_avg_sq = torch.zeros(n)        # Adam's v, RMSprop's square average
         self.t = 0

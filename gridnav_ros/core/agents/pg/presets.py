@@ -28,7 +28,11 @@ update and in the policy loss:
   the A3C paper and SB3);
 * ``ppo`` -- the clipped surrogate objective, GAE(λ), ``epochs`` passes over the
   rollout in minibatches of ``batch_size``, advantage normalisation, optional value
-  clipping (``clip_range_vf``), the recipe of SB3 and CleanRL.
+  clipping (``clip_range_vf``), the recipe of SB3 and CleanRL;
+* ``td3``, ``sac`` -- off-policy, continuous actions only (:mod:`.offpolicy`): twin critics learnt
+  from a replay ring (``buffer_size``, ``batch_size``, ``gradient_steps`` per step after
+  ``learning_starts``), soft target updates ``tau``; TD3's ``policy_delay``, ``target_noise``,
+  ``noise_clip``, ``action_noise``; SAC's temperature ``ent_coef`` (its start with ``ent_auto``).
 
 Each algorithm's defaults are its preset ``default``; ``grid`` is tuned for the grid
 worlds, ``arena`` for seed 004's arena (the arena's default); ``cartpole`` and
@@ -56,6 +60,8 @@ SCHEDULES = ("constant", "linear")
 MAX_EPOCHS = 1_000
 ENCODINGS = ("onehot", "coords", "distance", "patch")
 
+#: The largest replay ring of td3/sac (``buffer_size``; its memory is also checked when it is built).
+MAX_BUFFER = 100_000_000
 #: The most Gymnasium environments stepped at once (``envs``; a Gymnasium run's evaluation: one per episode).
 MAX_ENVS = 1024
 
@@ -97,6 +103,15 @@ class PGConfig:
     total_steps: int | None = setting(None, "int", "env steps the schedules run over (and a run's step budget)",
                                       unset="none")
     threads: int = setting(1, "int", "torch and numpy BLAS threads (process-wide)")
+    buffer_size: int = setting(1_000_000, "int", f"td3, sac: the replay ring's transitions (at most {MAX_BUFFER:,})")
+    learning_starts: int = setting(100, "int", "td3, sac: uniform random actions for the first steps, then learning")
+    tau: float = setting(0.005, "float", "td3, sac: soft target update rate, (0, 1]")
+    gradient_steps: int = setting(1, "int", "td3, sac: gradient steps per (batched) environment step")
+    policy_delay: int = setting(2, "int", "td3: critic updates per actor and target update")
+    target_noise: float = setting(0.2, "float", "td3: target policy smoothing noise σ (actions in [-1, 1])")
+    noise_clip: float = setting(0.5, "float", "td3: the smoothing noise's clip, >= 0")
+    action_noise: float = setting(0.1, "float", "td3: Gaussian exploration noise σ (actions in [-1, 1])")
+    ent_auto: bool = setting(True, "bool", "sac: learn ent_coef toward the target entropy -dim(actions)")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -119,10 +134,18 @@ class PGConfig:
             raise ConfigError(f"pg option clip_range_vf={self.clip_range_vf!r} must be a number > 0 (or null)")
         for name in ("ent_coef", "vf_coef"):
             check_range(name, getattr(self, name), 0.0, math.inf)
+        if self.algo == "sac":
+            check_range("ent_coef", self.ent_coef, 0.0, math.inf, low_open=True)
         if self.max_grad_norm is not None:
             check_range("max_grad_norm", self.max_grad_norm, 0.0, math.inf, low_open=True)
         check_range("log_std_init", self.log_std_init, -20.0, 2.0)
-        for name in ("envs", "n_steps", "episodes_per_update", "epochs", "batch_size", "threads"):
+        check_range("tau", self.tau, 0.0, 1.0, low_open=True)
+        for name in ("target_noise", "noise_clip", "action_noise"):
+            check_range(name, getattr(self, name), 0.0, 10.0)
+        check_range("learning_starts", self.learning_starts, 0, MAX_BUFFER)
+        check_range("buffer_size", self.buffer_size, 1, MAX_BUFFER)
+        for name in ("envs", "n_steps", "episodes_per_update", "epochs", "batch_size", "threads", "gradient_steps",
+                     "policy_delay"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"pg option {name}={getattr(self, name)!r} must be at least 1")
         check_threads("pg option threads", self.threads)
@@ -157,6 +180,9 @@ ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
     "a2c": {"lr": 7e-4, "optimizer": "rmsprop", "n_steps": 5, "gae_lambda": 1.0, "normalize_advantage": False,
             "ent_coef": 0.0, "epochs": 1, "envs": 8},
     "ppo": {"envs": 8},
+    # SB3's TD3 and SAC defaults (stable_baselines3/td3/td3.py, sac/sac.py; TD3 with rl-zoo's action noise)
+    "td3": {"lr": 1e-3, "hidden": [400, 300], "activation": "relu", "batch_size": 256},
+    "sac": {"lr": 3e-4, "hidden": [256, 256], "activation": "relu", "batch_size": 256, "ent_coef": 1.0},
 }
 
 #: Named presets: per algorithm, the options over the algorithm's defaults.
@@ -168,6 +194,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "a2c": {"lr": 3e-3, "envs": 1, "n_steps": 8, "ent_coef": 0.01},
         "reinforce": {"lr": 3e-3},
         "actor_critic": {"lr": 1e-3},     # one update per step: larger steps diverge
+        "td3": {}, "sac": {},             # continuous actions only: the grid worlds refuse them
     },
     # rl-baselines3-zoo (hyperparams/ppo.yml, a2c.yml) for CartPole-v1
     "cartpole": {
@@ -177,6 +204,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "a2c": {"envs": 8, "ent_coef": 0.0, "total_steps": 500_000},
         "reinforce": {"lr": 1e-3, "gamma": 0.99},
         "actor_critic": {"lr": 1e-3, "gamma": 0.99},
+        "td3": {}, "sac": {},             # CartPole's actions are discrete: refused
     },
     # rl-baselines3-zoo for Pendulum-v1 (without gSDE, which gridnav does not implement)
     "pendulum": {
@@ -187,6 +215,8 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
                 "ortho_init": False, "total_steps": 1_000_000},
         "reinforce": {"gamma": 0.9},
         "actor_critic": {"gamma": 0.9},
+        "td3": {"gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000, "total_steps": 20_000},
+        "sac": {"lr": 1e-3, "total_steps": 20_000},
     },
     # seed 004's arena (scan or state vectors, 9 actions; bench/arena_learning.py): a wider body, long
     # rollouts of many arenas, few large minibatches (a CPU update costs about the same at 64 and 1024)
@@ -196,6 +226,7 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "a2c": {"hidden": [256, 256], "ent_coef": 0.01},
         "reinforce": {"hidden": [256, 256]},
         "actor_critic": {"hidden": [256, 256]},
+        "td3": {"hidden": [256, 256]}, "sac": {"hidden": [256, 256]},
     },
 }
 
