@@ -443,6 +443,12 @@ CHECKS: dict[str, Check] = {
         Run(sub={"total_steps=200000": "total_steps=500"}, add=f"{E10} {EVAL}", needs=TORCH_GYM),
     ".venv/bin/gridnav train --env Pendulum-v1 --algo ppo --pg-preset pendulum --pg total_steps=200000":
         Run(sub={"total_steps=200000": "total_steps=400"}, add=f"{E10} {EVAL}", needs=TORCH_GYM),
+    ".venv/bin/gridnav train --env Pendulum-v1 --algo td3 --pg-preset pendulum --pg total_steps=20000":
+        Run(sub={"total_steps=20000": "total_steps=400 --pg learning_starts=100 --pg hidden=[16]"},
+            add=f"{E10} {EVAL}", needs=TORCH_GYM),
+    ".venv/bin/gridnav train --env gridnav/NavStage1Continuous-v0 --algo sac --pg total_steps=50000":
+        Run(sub={"total_steps=50000": "total_steps=300 --pg learning_starts=100 --pg hidden=[16]"},
+            add=f"{E10} {EVAL}", needs=TORCH_GYM),
     ".venv/bin/gridnav train --world arena_random --obs scan --algo ppo --envs 16 --episodes 3000":
         Run(sub={"--envs 16 --episodes 3000": "--envs 2 --episodes 2"}, add=EVAL, needs=TORCH),
     ".venv/bin/gridnav train --world arena --obs state --algo ppo --pg action=gaussian":

@@ -27,7 +27,8 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("gymnasium")
 
 from gridnav_ros.cli import main  # noqa: E402
-from gridnav_ros.core.base.algorithms import ALGORITHMS, PG_ALGORITHMS, TABULAR_ALGORITHMS  # noqa: E402
+from gridnav_ros.core.base.algorithms import (ALGORITHMS, OFF_POLICY_ALGORITHMS, PG_ALGORITHMS,  # noqa: E402
+                                              TABULAR_ALGORITHMS)
 
 WORLDS = {
     "grid": ["--world", "grid4"],
@@ -35,14 +36,21 @@ WORLDS = {
     "discrete_env": ["--env", "FrozenLake-v1"],
     "box_env": ["--env", "CartPole-v1", "--max-steps", "60"],
     "nav_env": ["--env", "gridnav/NavStage1-v0", "--max-steps", "25"],
+    "continuous_env": ["--env", "gridnav/NavStage1Continuous-v0", "--max-steps", "25"],
     "arena": ["--world", "arena", "--envs", "2", "--max-steps", "25", "--eval-episodes", "2"],
 }
 #: small rollouts, so that the policy agents update within a smoke run
-PG_SMOKE = ["--pg", "n_steps=16", "--pg", "batch_size=16", "--pg", "envs=2"]
+PG_SMOKE = ["--pg", "n_steps=16", "--pg", "batch_size=16", "--pg", "envs=2", "--pg", "learning_starts=20",
+            "--pg", "buffer_size=1000", "--pg", "hidden=[16]"]
 #: what each refusal names (the algorithm and why)
 REFUSED = {(algo, world): "learns a table over integer states" for algo in TABULAR_ALGORITHMS if algo != "random"
            for world in ("box_env", "nav_env")}
 REFUSED.update({(algo, "arena"): "does not run in the arena" for algo in TABULAR_ALGORITHMS if algo != "random"})
+REFUSED.update({(algo, "continuous_env"): "learns a table over integer states" for algo in TABULAR_ALGORITHMS
+                if algo != "random"})
+REFUSED.update({(algo, "continuous_env"): "chooses among discrete actions" for algo in ("dqn", "random")})
+REFUSED.update({(algo, world): "learns continuous actions" for algo in OFF_POLICY_ALGORITHMS
+                for world in WORLDS if world != "continuous_env"})
 #: the runs with nothing to resume: uniform random actions over vector observations keep no state
 STATELESS = {("random", "box_env"), ("random", "nav_env"), ("random", "arena")}
 

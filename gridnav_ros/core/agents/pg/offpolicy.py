@@ -234,7 +234,8 @@ class OffPolicyAgent(PolicyAgent):
 
     def state_dict(self) -> dict[str, Any]:
         stores = {name: {"data": torch.from_numpy(st.data[:min(st.written, st.rows)].copy()), "next": st._next,
-                         "written": st.written} for name, st in (("obs", self.obs_store), ("action", self.action_store))}
+                         "written": st.written}
+                  for name, st in (("obs", self.obs_store), ("action", self.action_store))}
         return {"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, "config": self.config.to_dict(),
                 "n_in": self.n_in, "actions": {"n": self.actions.n, "low": self.actions.low,
                                                "high": self.actions.high},
