@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Side by side: gridnav's PPO / A2C against Stable-Baselines3 2.9 on CartPole-v1 and Pendulum-v1.
+"""Side by side: gridnav's PPO / A2C / TD3 / SAC against Stable-Baselines3 2.9 on CartPole-v1 and Pendulum-v1.
 
 Not a test: it prints tables.  Each task runs ours and SB3's interleaved (seed 1 ours,
 seed 1 SB3, seed 2 ours, ...), one torch thread each, both on ``gymnasium.make``
@@ -25,7 +25,8 @@ state-independent Gaussian).
 * ``cartpole-ppo`` / ``cartpole-a2c``: environment steps and wall seconds until the mean
   return of the last 20 finished episodes is >= 475 (capped at ``--cap`` steps);
 * ``pendulum-ppo``: the mean return of the last 20 episodes after ``--pendulum-steps``
-  (200k) steps, and the wall seconds.
+  (200k) steps, and the wall seconds;
+* ``pendulum-td3`` / ``pendulum-sac``: the same after the zoo's 20k steps (``--offpolicy-steps``).
 
 Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
 
@@ -50,9 +51,15 @@ ZOO = {   # rl-baselines3-zoo hyperparams (ppo.yml, a2c.yml)
     "cartpole-a2c": dict(n_envs=8, ent_coef=0.0, total=500_000),
     "pendulum-ppo": dict(n_envs=4, n_steps=1024, gae_lambda=0.95, gamma=0.9, n_epochs=10, ent_coef=0.0,
                          learning_rate=1e-3, clip_range=0.2, use_sde=True, sde_sample_freq=4, total=100_000),
+    # td3.yml, sac.yml (TD3: NormalActionNoise σ 0.1; SB3's TD3 default net_arch is [400, 300])
+    "pendulum-td3": dict(n_envs=1, gamma=0.98, buffer_size=200_000, learning_starts=10_000, action_noise=0.1,
+                         gradient_steps=1, train_freq=1, learning_rate=1e-3, total=20_000),
+    "pendulum-sac": dict(n_envs=1, learning_rate=1e-3, total=20_000),
 }
-ENV = {"cartpole-ppo": "CartPole-v1", "cartpole-a2c": "CartPole-v1", "pendulum-ppo": "Pendulum-v1"}
-OURS = {"cartpole-ppo": ("ppo", "cartpole"), "cartpole-a2c": ("a2c", "cartpole"), "pendulum-ppo": ("ppo", "pendulum")}
+ENV = {"cartpole-ppo": "CartPole-v1", "cartpole-a2c": "CartPole-v1", "pendulum-ppo": "Pendulum-v1",
+       "pendulum-td3": "Pendulum-v1", "pendulum-sac": "Pendulum-v1"}
+OURS = {"cartpole-ppo": ("ppo", "cartpole"), "cartpole-a2c": ("a2c", "cartpole"), "pendulum-ppo": ("ppo", "pendulum"),
+        "pendulum-td3": ("td3", "pendulum"), "pendulum-sac": ("sac", "pendulum")}
 
 
 class Window:
@@ -103,7 +110,8 @@ def _sb3_schedule(value):
 
 
 def run_sb3(task: str, seed: int, steps: int, target: float | None) -> tuple[int | None, float, float]:
-    from stable_baselines3 import A2C, PPO
+    from stable_baselines3 import A2C, PPO, SAC, TD3
+    from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -123,7 +131,10 @@ def run_sb3(task: str, seed: int, steps: int, target: float | None) -> tuple[int
     t0 = time.perf_counter()
     env = make_vec_env(ENV[task], n_envs=n_envs, seed=seed)
     kwargs = {k: _sb3_schedule(v) for k, v in z.items()}
-    model = (PPO if task.endswith("ppo") else A2C)("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs)
+    if "action_noise" in kwargs:
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(1), kwargs["action_noise"] * np.ones(1))
+    algo = {"ppo": PPO, "a2c": A2C, "td3": TD3, "sac": SAC}[task.rsplit("-", 1)[1]]
+    model = algo("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs)
     model.learn(total_timesteps=steps, callback=Stop())
     return win.hit_steps, time.perf_counter() - t0, win.mean
 
@@ -142,6 +153,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", nargs="+", type=int, default=[1, 2, 3])
     ap.add_argument("--cap", type=int, default=None, help="CartPole step cap (default: the zoo budget)")
     ap.add_argument("--pendulum-steps", type=int, default=200_000)
+    ap.add_argument("--offpolicy-steps", type=int, default=20_000, help="pendulum-td3/sac steps (the zoo's)")
     args = ap.parse_args(argv)
     try:
         import stable_baselines3
@@ -152,7 +164,8 @@ def main(argv=None) -> int:
     print(f"torch {torch.__version__}, stable-baselines3 {stable_baselines3.__version__}, 1 thread each")
     for task in args.tasks:
         cartpole = task.startswith("cartpole")
-        steps = (args.cap or ZOO[task]["total"]) if cartpole else args.pendulum_steps
+        steps = (args.cap or ZOO[task]["total"]) if cartpole else args.pendulum_steps if task == "pendulum-ppo" \
+            else args.offpolicy_steps
         target = 475.0 if cartpole else None
         rows = {"gridnav": [], "sb3": []}
         for seed in args.seeds:

@@ -102,6 +102,8 @@ def test_gridnav_compare_reads_the_run_folders_of_every_kind_of_world(tmp_path, 
     runs = tmp_path / "runs"
     for world in WORLDS:
         for algo in ("dqn", "ppo"):
+            if (algo, world) in REFUSED:
+                continue
             out = str(runs / f"{world}-{algo}")
             args = [*WORLDS[world], "--algo", algo, "--seed", "1", "--episodes", "3", "--out", out]
             assert _train(args + (PG_SMOKE if algo == "ppo" else []), capsys)[0] == 0
@@ -115,5 +117,6 @@ def test_gridnav_compare_reads_the_run_folders_of_every_kind_of_world(tmp_path, 
     with open(tmp_path / "by_world" / "compare.csv") as fh:
         rows = {r["group"]: r for r in csv.DictReader(fh)}
     evaluated = {g for g, r in rows.items() if r["eval_steps"]}        # runs that end with a greedy evaluation
-    assert evaluated == {"arena", "CartPole-v1", "FrozenLake-v1", "gridnav/NavStage1-v0"}, rows.keys()   # not grid4
+    assert evaluated == {"arena", "CartPole-v1", "FrozenLake-v1", "gridnav/NavStage1-v0",
+                         "gridnav/NavStage1Continuous-v0"}, rows.keys()      # not grid4
     assert rows["CartPole-v1"]["eval_return"] and "greedy evaluation return" in capsys.readouterr().out
