@@ -77,7 +77,7 @@ class OffPolicyAgent(PolicyAgent):
         c = config
         if not actions.continuous:
             raise ConfigError(f"algorithm {c.algo!r} learns continuous actions: this environment's {actions.n} "
-                              "actions are discrete (use dqn or ppo)")
+                              "actions are discrete (use dqn or ppo; in the arena, pg action=gaussian)")
         low, high = np.asarray(actions.low, dtype=np.float64), np.asarray(actions.high, dtype=np.float64)
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise ConfigError(f"algorithm {c.algo!r} needs finite action bounds, not {low} .. {high}")
