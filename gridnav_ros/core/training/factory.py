@@ -165,7 +165,7 @@ def make_pg_agent(cfg: TrainConfig, n_states: int | None, n_actions: int | None,
         agent = TabularActorCritic(n_states, n_actions, lr=c.lr, critic_lr=c.critic_lr, gamma=c.gamma,
                                    rng=agent_rng(cfg.seed))
     else:
-        from ..agents.pg.agent import ActionSpec, PolicyAgent
+        from ..agents.pg.agent import ActionSpec
 
         if vector:
             n_in, table = int(world.obs_dim), None
@@ -181,15 +181,23 @@ def make_pg_agent(cfg: TrainConfig, n_states: int | None, n_actions: int | None,
             actions = ActionSpec(low=tuple(world.action_low), high=tuple(world.action_high))
         else:
             actions = ActionSpec(n=int(n_actions))
-        if c.algo in OFF_POLICY_ALGORITHMS:
-            from ..agents.pg.offpolicy import OffPolicyAgent
-
-            agent = OffPolicyAgent(n_in, actions, c, seed=cfg.seed, num_envs=num_envs)
-        else:
-            agent = PolicyAgent(n_in, actions, c, table=table, seed=cfg.seed, num_envs=num_envs)
+        agent = policy_agent(n_in, actions, c, table=table, seed=cfg.seed, num_envs=num_envs)
     if cfg.policy:
         agent.load(cfg.policy)
     return agent
+
+
+def policy_agent(n_in: int, actions, c, *, table=None, seed: int = 0, num_envs: int = 1):
+    """The neural policy agent of options ``c``: :class:`~gridnav_ros.core.agents.pg.agent.PolicyAgent`, or
+    for td3 and sac :class:`~gridnav_ros.core.agents.pg.offpolicy.OffPolicyAgent` (vector inputs only).
+    """
+    if c.algo in OFF_POLICY_ALGORITHMS:
+        from ..agents.pg.offpolicy import OffPolicyAgent
+
+        return OffPolicyAgent(n_in, actions, c, seed=seed, num_envs=num_envs)
+    from ..agents.pg.agent import PolicyAgent
+
+    return PolicyAgent(n_in, actions, c, table=table, seed=seed, num_envs=num_envs)
 
 
 def preload(cfg: TrainConfig) -> None:
@@ -417,19 +425,14 @@ def arena_agent(cfg: TrainConfig, config):
         if config.obs == "pixels":
             raise ConfigError(f"{cfg.algo} takes the arena's vector observations (obs scan or state); pixels "
                               "need a convolutional network: use algo dqn")
-        from ..agents.pg.agent import ActionSpec, PolicyAgent
+        from ..agents.pg.agent import ActionSpec
 
         c = cfg.pg_config
         if c.network == "tabular":
             raise ConfigError("network=tabular needs integer states; the arena's observations are vectors")
         actions = ActionSpec(low=(-1.0, -1.0), high=(1.0, 1.0)) if c.action == "gaussian" \
             else ActionSpec(n=N_ACTIONS)
-        if c.algo in OFF_POLICY_ALGORITHMS:
-            from ..agents.pg.offpolicy import OffPolicyAgent
-
-            agent = OffPolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
-        else:
-            agent = PolicyAgent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
+        agent = policy_agent(int(np.prod(config.obs_shape)), actions, c, seed=cfg.seed, num_envs=cfg.num_envs)
     else:
         from ..agents.dqn.observations import ObservationDQNAgent
 

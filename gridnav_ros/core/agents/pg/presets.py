@@ -180,7 +180,7 @@ ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
     "a2c": {"lr": 7e-4, "optimizer": "rmsprop", "n_steps": 5, "gae_lambda": 1.0, "normalize_advantage": False,
             "ent_coef": 0.0, "epochs": 1, "envs": 8},
     "ppo": {"envs": 8},
-    # SB3's TD3 and SAC defaults (stable_baselines3/td3/td3.py, sac/sac.py; TD3 with rl-zoo's action noise)
+    # SB3's TD3 and SAC defaults (stable_baselines3/td3/td3.py, sac/sac.py); TD3's action_noise 0.1 is rl-zoo's
     "td3": {"lr": 1e-3, "hidden": [400, 300], "activation": "relu", "batch_size": 256},
     "sac": {"lr": 3e-4, "hidden": [256, 256], "activation": "relu", "batch_size": 256, "ent_coef": 1.0},
 }
