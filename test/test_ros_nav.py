@@ -52,11 +52,12 @@ def _gridnav(*args: str, cwd) -> str:
 
 @pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
 @pytest.mark.parametrize("env, train", [
-    ("gridnav/NavStage1-v0", ["--algo", "dqn"]),
-    ("gridnav/NavStage1Continuous-v0", ["--algo", "sac", "--pg", "hidden=[32]", "--pg", "learning_starts=200"]),
+    ("gridnav/NavStage1-v0", ["--algo", "dqn", "--episodes", "40"]),
+    ("gridnav/NavStage1Continuous-v0", ["--algo", "sac", "--pg", "hidden=[32]", "--pg", "learning_starts=200",
+                                        "--episodes", "10"]),     # any policy: the episodes are compared
 ])
 def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path, env, train):
-    _gridnav("train", "--env", env, *train, "--episodes", "40", "--max-steps", "80",
+    _gridnav("train", "--env", env, *train, "--max-steps", "80",
              "--seed", "2", "--out", "run", "--no-plot", cwd=tmp_path)
     headless = json.loads(_gridnav("play", "run", "--episodes", str(EPISODES), "--seed", str(SEED), "--json",
                                    cwd=tmp_path).splitlines()[-1])["episodes"]
