@@ -20,8 +20,8 @@ profile                reliable   durability       depth  topics
 ``LATCHED``            yes        transient local  1      /map, /goal_pose, /tf_static, trainer/run_dir
                                                             /policy_markers, /value_map, /greedy_path,
                                                             /trajectory
-``COMMAND``            yes        volatile         10     /cmd_vel
-``STATE``              yes        volatile         10     /odom, /tf; agent_node's pose_topic
+``COMMAND``            yes        volatile         100    /cmd_vel
+``STATE``              yes        volatile         100    /odom, /tf, /scan, /bumper; agent_node's pose_topic
 ``STATE_BEST_EFFORT``  no         volatile         10     agent_node's pose_topic when its publishers
                                                             are best effort (some robot drivers)
 ``CLOCK``              yes        volatile         1      /clock (best-effort readers match too)
@@ -31,7 +31,9 @@ profile                reliable   durability       depth  topics
 =====================  =========  ===============  =====  ==========================================
 
 Lock-step training needs every command and every odometry message delivered,
-so nothing on the control loop is best-effort.
+so nothing on the control loop is best-effort.  A reliable keep-last writer drops for a reader
+what it holds no more: the control loop's writers keep 100 messages, so that a recorder starved
+for a moment on a busy machine (lock-step runs at ~1000 steps/s) still gets every one.
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ def _profile(depth: int, durability: DurabilityPolicy = DurabilityPolicy.VOLATIL
 
 
 LATCHED = _profile(1, DurabilityPolicy.TRANSIENT_LOCAL)
-COMMAND = _profile(10)
-STATE = _profile(10)
+COMMAND = _profile(100)
+STATE = _profile(100)
 STATE_BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                                reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 CLOCK = _profile(1)
