@@ -23,12 +23,12 @@ its last ``--hold`` episodes all were, and its wall seconds (scoring excluded on
 
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
-SB3 has no Double DQN and no count-based optimism (ours: off by default), and its ε is linear over
-``--sb3-exploration-fraction`` of the run's step budget (300 episodes: 15 000 steps, our default
-``epsilon_decay_steps``).  Then min / median / max over the seeds, the seeds whose first optimum came
+SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: off by default), and its
+ε is linear over ``--sb3-exploration-fraction`` of the run's step budget (300 episodes: 15 000 steps,
+our default ``epsilon_decay_steps``).  Then min / median / max over the seeds, the seeds whose first optimum came
 within ``--within`` episodes and held to the end, and the ratios ours / SB3 of the median env steps to
-the first optimum and of the median wall.  ``--dqn KEY=VALUE`` sets our options (the default before
-issue 24: ``--dqn optimism=0.0 --dqn epsilon_decay_steps=0``).
+the first optimum and of the median wall.  ``--dqn KEY=VALUE`` sets our options (SB3's plain targets:
+``--dqn double=false``; the default before issue 24: ``--dqn preset=optimistic``).
 
 Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
 

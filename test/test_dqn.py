@@ -271,6 +271,7 @@ def test_default_epsilon_falls_per_transition_and_an_episode_schedule_given_is_u
     agent.act(0)
     assert agent.epsilon == pytest.approx(1.0 - 0.98 * 0.5)
     assert make_config({}).epsilon_decay_steps == 15_000
+    assert make_config({}).double           # SB3's plain targets never reach maze25's goal on seeds 3 and 7
     assert make_config({"epsilon_decay": 0.8}).epsilon_decay_steps == 0          # the episode schedule asked for
     assert make_config({"preset": "arena", "epsilon_decay": 0.8}).epsilon_decay_steps == 300_000
     old = make_config({"preset": "optimistic"})

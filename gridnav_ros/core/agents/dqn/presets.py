@@ -79,8 +79,8 @@ class DQNConfig:
     loss: str = setting("huber", "str", "the TD loss", choices=LOSSES)
     huber_delta: float = setting(1.0, "float", "the Huber loss's δ")
     grad_clip: float = setting(10.0, "float", "max gradient L2 norm; 0 = no clipping")
-    double: bool = setting(False, "bool", "Double DQN target: the online network picks a', the target network "
-                                          "evaluates it")
+    double: bool = setting(True, "bool", "Double DQN target: the online network picks a', the target network "
+                                         "evaluates it")
     n_step: int = setting(1, "int", "n-step returns, cut at episode ends")
     # replay
     buffer_size: int = setting(50_000, "int", "replay ring capacity, in transitions")
