@@ -23,10 +23,10 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from ros_harness import REPO, NodeProcess, Probe, node_env
+from ros_robot_campaign import Outcome, campaign
 
 ODOM_FRAME = "wheel_odom"       # the stand-in's odometry frame: its goals are in it
 
@@ -53,19 +53,6 @@ def headless_successes(run: Path, episodes: int, seed: int) -> list[bool]:
     return [bool(e["success"]) for e in json.loads(last)["episodes"]]
 
 
-@dataclass
-class Outcome:
-    results: list[dict] = field(default_factory=list)
-    robot: dict = field(default_factory=dict)
-    agent_log: str = ""
-    codes: tuple = ()
-    error: str = ""
-
-    @property
-    def successes(self) -> int:
-        return sum(bool(r["success"]) for r in self.results)
-
-
 def agent_command(run: Path, goals: int) -> list[str]:
     """docs/ros.md's ``ros2 run gridnav_ros agent_node --ros-args ...`` arguments for a robot."""
     return ["-p", "world:=nav_stage1", "-p", "mode:=eval", "-p", f"policy:={run}", "-p", "stepping:=realtime",
@@ -86,17 +73,4 @@ def drive(lease, run: Path, goals: int, *, seed: int, stamped: bool = False, tim
             ODOM_FRAME, *robot_args] + (["--stamped"] if stamped else [])
     robot = NodeProcess(argv, env)
     agent = NodeProcess.node("agent_node", env, extra=agent_command(run, goals), cwd=REPO)
-    probe.watch += [robot, agent]
-    out = Outcome()
-    try:
-        probe.wait_for(lambda: len(results) >= goals, f"{goals} episode results", timeout=timeout)
-    except AssertionError as exc:           # a timeout or a node that died: what came so far, and why
-        out.error = str(exc).splitlines()[0]
-    finally:
-        out.codes = (agent.stop(), robot.stop())
-        probe.close()
-        out.results = [json.loads(m.data) for m in results]
-        out.agent_log = agent.stderr
-        lines = robot.stdout.strip().splitlines()
-        out.robot = json.loads(lines[-1]) if lines else {}
-    return out
+    return campaign(probe, results, robot, agent, goals, timeout)

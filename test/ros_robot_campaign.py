@@ -93,6 +93,11 @@ def run_condition(lease, policy: Path, kind: str, *, noise: float, rate: float, 
     if kind == "ssmr":
         params += ["-p", "robot:=ssmr"]
     agent = NodeProcess.node("agent_node", env, REPO / "config" / "robot.yaml", params + list(extra), cwd=REPO)
+    return campaign(probe, results, robot, agent, episodes, timeout)
+
+
+def campaign(probe, results, robot, agent, episodes: int, timeout: float) -> Outcome:
+    """Wait for ``episodes`` results of ``agent`` driving ``robot`` (both stopped after); what came of them."""
     probe.watch += [robot, agent]
     out = Outcome()
     try:
