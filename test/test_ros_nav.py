@@ -95,7 +95,8 @@ def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path, env, train):
     assert [r["return"] for r in ros] == pytest.approx([e["return"] for e in headless], rel=1e-6)
     assert sim.stderr.count("ignoring a /cmd_vel with NaN") == 1, sim.stderr[-3000:]
     assert agent.stderr.count("ignoring a /scan of 5 ranges") == 1, agent.stderr[-3000:]
-    s, grid, goal = seen["scan"][-1], seen["map"][-1], seen["goal_pose"][-1]
+    sims = [m for m in seen["scan"] if len(m.ranges) != 5]      # (the probe hears its own 5-range scans too)
+    s, grid, goal = sims[-1], seen["map"][-1], seen["goal_pose"][-1]
     assert (s.header.frame_id, len(s.ranges), s.range_max, s.angle_min) == ("base_scan", 24, 3.5, 0.0)
     assert s.angle_increment == pytest.approx(2 * math.pi / 24)
     assert (seen["odom"][-1].header.frame_id, seen["odom"][-1].child_frame_id) == ("odom", "base_link")
