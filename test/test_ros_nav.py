@@ -64,16 +64,22 @@ def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path, env, train):
     with lease_domain() as lease:
         env = node_env(lease)
         sim = NodeProcess.node("sim_node", env, extra=["-p", "world:=nav_stage1", "-p", f"seed:={SEED}"], cwd=tmp_path)
-        agent = NodeProcess.node("agent_node", env, extra=[
-            "-p", "world:=nav_stage1", "-p", "mode:=eval", "-p", f"policy:={tmp_path / 'run'}",
-            "-p", f"episodes:={EPISODES}"], cwd=tmp_path)
         probe = Probe(lease.domain_id)
-        probe.watch += [sim, agent]
+        probe.watch.append(sim)
+        agent = None
         try:
             results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
             seen = {name: probe.subscribe(kind, f"/{name}", qos.LATCHED if name in ("map", "goal_pose") else qos.STATE)
                     for name, kind in (("map", OccupancyGrid), ("goal_pose", PoseStamped), ("scan", LaserScan),
                                        ("odom", Odometry))}
+            # the agent starts once the probe hears the sim: a short policy's episodes, over before the probe had
+            # matched sim_node's volatile /scan, left it no scan to check (a fresh-clone CI failure)
+            probe.wait_for(lambda: seen["map"] and probe.node.count_publishers("/scan") > 0
+                           and probe.node.count_publishers("/odom") > 0, "sim_node's /map, /scan and /odom")
+            agent = NodeProcess.node("agent_node", env, extra=[
+                "-p", "world:=nav_stage1", "-p", "mode:=eval", "-p", f"policy:={tmp_path / 'run'}",
+                "-p", f"episodes:={EPISODES}"], cwd=tmp_path)
+            probe.watch.append(agent)
             stamped = default_stamped_cmd_vel()
             cmd = probe.node.create_publisher(TwistStamped if stamped else Twist, "/cmd_vel", qos.COMMAND)
             scan = probe.node.create_publisher(LaserScan, "/scan", qos.STATE)
@@ -88,7 +94,7 @@ def test_lockstep_nav_eval_is_the_headless_evaluation(tmp_path, env, train):
             probe.wait_for(lambda: len(results) >= EPISODES, f"{EPISODES} episode results", timeout=240)
         finally:
             probe.close()
-            codes = [p.stop() for p in (agent, sim)]
+            codes = [p.stop() for p in (agent, sim) if p is not None]
     assert codes == [0, 0], agent.stderr[-3000:] + sim.stderr[-3000:]
     ros = [json.loads(m.data) for m in results]
     assert [(r["steps"], r["success"]) for r in ros] == [(e["steps"], e["success"]) for e in headless]
