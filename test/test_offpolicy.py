@@ -29,6 +29,7 @@ from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
 from gridnav_ros.core.records.runlog import read_records  # noqa: E402
 from gridnav_ros.core.training.config import make_config  # noqa: E402
 from gridnav_ros.core.training.session import run_training  # noqa: E402
+from resume_harness import cut_and_resume, records  # noqa: E402
 
 #: small networks and minibatches: a Pendulum run of a few thousand steps takes seconds
 SMOKE = {"hidden": [64, 64], "batch_size": 64, "lr": 1e-3, "learning_starts": 200, "gamma": 0.98, "buffer_size": 20_000}
@@ -97,10 +98,6 @@ def test_same_seed_same_curve_and_learns_pendulum_a_bit(tmp_path, algo, episodes
     assert curves[1] == curves[0][:4]
 
 
-class _Killed(Exception):
-    pass
-
-
 @pytest.mark.parametrize("algo", ["td3", "sac"])
 def test_a_resumed_run_is_the_uninterrupted_run(tmp_path, algo):
     """The run checkpoint holds the weights, targets, optimizers, the replay ring and its stores, the counters
@@ -110,18 +107,8 @@ def test_a_resumed_run_is_the_uninterrupted_run(tmp_path, algo):
                pg={"hidden": [16], "batch_size": 16, "learning_starts": 40, "buffer_size": 100})
     _, straight, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=3)
 
-    def kill_at_5(rec):
-        if rec["episode"] == 5:
-            raise _Killed                   # the checkpoint is at 3
-
-    with pytest.raises(_Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_5, checkpoint_every=3)
-    summary, resumed, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                       checkpoint_every=3)
-    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    clock = ("wall_time_s", "time")
-    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
-        [{k: v for k, v in r.items() if k not in clock} for r in a]
+    summary, resumed, _ = cut_and_resume(cfg, tmp_path / "cut", at=5, every=3)      # the checkpoint is at 3
+    assert records(tmp_path / "cut") == records(tmp_path / "straight")
     assert summary["resumed_from"] == 3 and summary["episodes"] == 8
     assert len(straight.buffer) == 100 and straight.updates > 100         # the ring wrapped before the end
     for key, value in straight.net.state_dict().items():

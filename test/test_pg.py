@@ -37,6 +37,7 @@ from gridnav_ros.core.agents.pg.losses import clipped_surrogate, value_loss  # n
 from gridnav_ros.core.agents.pg.network import ActorCriticNet  # noqa: E402
 from gridnav_ros.core.agents.pg.optim import FlatOptimizer  # noqa: E402
 from gridnav_ros.core.training.session import run_training  # noqa: E402
+from resume_harness import cut_and_resume, records  # noqa: E402
 
 # ------------------------------------------------------------------ returns and advantages
 
@@ -345,10 +346,6 @@ def test_policy_agent_refuses_wrong_action_kind():
         PolicyAgent(3, ActionSpec(n=2), make_pg_config("ppo", {"action": "gaussian"}))
 
 
-class _Killed(Exception):
-    pass
-
-
 @pytest.mark.parametrize("settings", [
     {"world": "windy5", "algo": "ppo", "pg": {"preset": "grid", "n_steps": 24}},    # a rollout spans the cut
     {"world": "windy5", "algo": "reinforce", "pg": {"preset": "grid"}},
@@ -361,23 +358,10 @@ def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
     """A policy agent's run checkpoint holds its weights, optimizer, counters, the rollout so far, its
     last update's losses and the generators: cut and resumed, every record (its loss too) repeats.
     """
-    from gridnav_ros.core.records.runlog import read_records
-
     cfg = dict(settings, episodes=20, seed=4, plot=False)
     run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=6)
-
-    def kill_at_15(rec):
-        if rec["episode"] == 15:
-            raise _Killed                   # the checkpoint is at 12
-
-    with pytest.raises(_Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_15, checkpoint_every=6)
-    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                 checkpoint_every=6)
-    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    clock = ("wall_time_s", "time")
-    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
-        [{k: v for k, v in r.items() if k not in clock} for r in a]
+    summary, _, _ = cut_and_resume(cfg, tmp_path / "cut", at=15, every=6)       # the checkpoint is at 12
+    assert records(tmp_path / "cut") == records(tmp_path / "straight")
     assert summary["resumed_from"] == 12 and summary["episodes"] == 20
 
 

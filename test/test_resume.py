@@ -32,13 +32,10 @@ from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.core.training.factory import build_agent, build_world
 from gridnav_ros.core.training.session import run_training
 from gridnav_ros.core.records.runlog import read_records
+from resume_harness import cut_and_resume, records
 
 FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "greedy_optimal",
            "success_rate", "convergence_episode")
-
-
-class Killed(Exception):
-    pass
 
 
 @pytest.mark.parametrize("settings", [
@@ -51,15 +48,11 @@ def test_a_resumed_run_is_the_uninterrupted_run(tmp_path, settings):
     cfg = dict(settings, episodes=30, seed=3, plot=False)
     run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=7)
 
-    def kill_at_17(rec):
-        if rec["episode"] == 17:
-            raise Killed                    # after episode 17 was logged; the checkpoint is at 14
+    def seventeen_kept(folder):
+        assert len(read_records(folder / "episodes.jsonl")) == 17
 
-    with pytest.raises(Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_17, checkpoint_every=7)
-    assert len(read_records(tmp_path / "cut" / "episodes.jsonl")) == 17
-    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                 checkpoint_every=7)
+    summary, _, _ = cut_and_resume(cfg, tmp_path / "cut", at=17, every=7,      # the checkpoint is at 14
+                                   between=seventeen_kept)
     a = read_records(tmp_path / "straight" / "episodes.jsonl")
     b = read_records(tmp_path / "cut" / "episodes.jsonl")
     assert [[r[k] for k in FIGURES] for r in b] == [[r[k] for k in FIGURES] for r in a]
@@ -190,21 +183,12 @@ def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path, settings):
     cfg = dict(settings, algo="dqn", episodes=10, seed=3, plot=False)
     run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=3)
 
-    def kill_at_8(rec):
-        if rec["episode"] == 8:
-            raise Killed                    # the checkpoint is at 6
+    def replay_saved(folder):
+        saved = _tensors(folder / "checkpoint.pt")
+        assert any(k.startswith("/replay/") for k in saved) and ("/store/data" in saved) == ("env" in settings)
 
-    with pytest.raises(Killed):
-        run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), on_episode=kill_at_8,
-                     checkpoint_every=3)
-    saved = _tensors(tmp_path / "cut" / "checkpoint.pt")
-    assert any(k.startswith("/replay/") for k in saved) and ("/store/data" in saved) == ("env" in settings)
-    summary, _, _ = run_training(make_config(cfg, {"run_dir": str(tmp_path / "cut")}), resume=True,
-                                 checkpoint_every=3)
-    a, b = (read_records(tmp_path / name / "episodes.jsonl") for name in ("straight", "cut"))
-    clock = ("wall_time_s", "time")
-    assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
-        [{k: v for k, v in r.items() if k not in clock} for r in a]
+    summary, _, _ = cut_and_resume(cfg, tmp_path / "cut", at=8, every=3, between=replay_saved)  # checkpoint at 6
+    assert records(tmp_path / "cut") == records(tmp_path / "straight")
     assert summary["resumed_from"] == 6 and summary["episodes"] == 10 and summary["updates"] > 0
     for name in ("policy.pt", "checkpoint.pt"):         # weights, optimizer, replay, generators
         assert _differences(tmp_path / "straight" / name, tmp_path / "cut" / name) == [], name

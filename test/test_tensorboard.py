@@ -31,11 +31,10 @@ pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator, SCALARS  # noqa: E402
 
 from gridnav_ros.cli import main  # noqa: E402
-from gridnav_ros.core.training.config import make_config  # noqa: E402
 from gridnav_ros.core.base.errors import ConfigError  # noqa: E402
-from gridnav_ros.core.training.session import run_training  # noqa: E402
 from gridnav_ros.core.records.runlog import read_records  # noqa: E402
 from gridnav_ros.core.records.tensorboard import TAGS, TensorBoardLog  # noqa: E402
+from resume_harness import cut_and_resume  # noqa: E402
 
 ROLLOUT = ("rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/success_rate")
 #: What a tabular run on a grid writes: no loss.
@@ -130,24 +129,19 @@ def test_one_subfolder_per_run_and_an_overwritten_run_replaces_its_own(tmp_path,
     assert len(scalars(tb / "b")["rollout/ep_rew_mean"]) == 7            # the overwriting run's episodes only
 
 
-class _Killed(Exception):
-    pass
-
-
 def test_a_resumed_run_rewrites_its_scalars_from_the_kept_records(tmp_path):
     tb = tmp_path / "tb"
     cfg = {"world": "grid4", "algo": "q_learning", "episodes": 20, "seed": 5, "random_start": True, "plot": False,
            "run_dir": str(tmp_path / "cut"), "tensorboard": str(tb)}
 
-    def kill_at_13(rec):
-        if rec["episode"] == 13:
-            raise _Killed                   # the checkpoint is at 10
+    first = {}
 
-    with pytest.raises(_Killed):
-        run_training(make_config(cfg), on_episode=kill_at_13, checkpoint_every=5)
-    first = scalars(tb / "cut")
-    assert len(first["rollout/ep_rew_mean"]) == 13                      # logged before the kill
-    summary, _, _ = run_training(make_config(cfg), resume=True, checkpoint_every=5)
+    def logged_before_the_kill(folder):
+        first.update(scalars(tb / "cut"))
+        assert len(first["rollout/ep_rew_mean"]) == 13
+
+    summary, _, _ = cut_and_resume(cfg, tmp_path / "cut", at=13, every=5,      # the checkpoint is at 10
+                                   between=logged_before_the_kill)
     assert summary["resumed_from"] == 10
     records = read_records(tmp_path / "cut" / "episodes.jsonl")
     assert [r["episode"] for r in records] == list(range(1, 21))

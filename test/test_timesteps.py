@@ -30,6 +30,7 @@ from gridnav_ros.core.training.learners import make_learner
 from gridnav_ros.core.training.loop import run
 from gridnav_ros.core.training.session import run_training
 from gridnav_ros.core.worlds.pool import WorldPool
+from resume_harness import cut_and_resume
 
 FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "success_rate")
 
@@ -119,18 +120,7 @@ def test_a_resumed_budgeted_run_is_the_uninterrupted_one(tmp_path):
     straight, _, _ = run_training(make_config(cfg, {"total_timesteps": large, "run_dir": str(tmp_path / "a")}))
     assert straight["episodes"] == 35 and straight["stopped_by"] == "total_timesteps"
 
-    class Killed(Exception):
-        pass
-
-    def kill_at_30(rec):
-        if rec["episode"] == 30:
-            raise Killed
-
-    with pytest.raises(Killed):
-        run_training(make_config(cfg, {"total_timesteps": large, "run_dir": str(tmp_path / "b")}),
-                     on_episode=kill_at_30, checkpoint_every=7)
-    resumed, _, _ = run_training(make_config(cfg, {"total_timesteps": large, "run_dir": str(tmp_path / "b")}),
-                                 resume=True, checkpoint_every=7)
+    resumed, _, _ = cut_and_resume(dict(cfg, total_timesteps=large), tmp_path / "b", at=30, every=7)
     assert resumed["resumed_from"] == 28 and resumed["stopped_by"] == "total_timesteps"
     assert _figures(tmp_path / "b") == _figures(tmp_path / "a")
     assert np.array_equal(np.load(tmp_path / "a" / "q_table.npz")["Q"], np.load(tmp_path / "b" / "q_table.npz")["Q"])
