@@ -3,7 +3,8 @@
 # then set up .venv-jazzy (ROS 2 Jazzy wheels) and run the ROS tests there too.
 # .venv also gets Ray Tune (requirements-ray.txt): test/test_ray.py runs on its own after the
 # suite (a two-node Ray cluster on loopback); GRIDNAV_TEST_RAY=0 leaves Ray out (test_ray.py then skips).
-# Extra arguments go to pytest (one run of what they select, then the Jazzy step).
+# Extra arguments go to pytest (one run of what they select, then the Jazzy step). The full run lists its
+# 25 slowest tests (--durations=25): where the suite spends its time on a busy machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -15,7 +16,7 @@ else
 fi
 echo "== tests on ROS 2 ${ROS_DISTRO:-kilted} ($venv)"
 if [ $# -eq 0 ]; then
-  "$venv/bin/python" -m pytest -q --ignore=test/test_ray.py
+  "$venv/bin/python" -m pytest -q --durations=25 --ignore=test/test_ray.py
   echo "== Ray engine tests ($venv)"
   "$venv/bin/python" -m pytest -q test/test_ray.py
 else

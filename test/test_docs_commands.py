@@ -1021,7 +1021,7 @@ def test_ci_runs_the_documented_test_commands():
              if line.strip() and not line.startswith("#")]
     assert lines[-1] == "bash scripts/test.sh"
     script = (REPO / "scripts" / "test.sh").read_text()
-    assert '"$venv/bin/python" -m pytest -q --ignore=test/test_ray.py\n' in script
+    assert '"$venv/bin/python" -m pytest -q --durations=25 --ignore=test/test_ray.py\n' in script
     assert '"$venv/bin/python" -m pytest -q test/test_ray.py\n' in script
     assert '"$venvj/bin/python" -m pytest -q test/test_ros_*.py "$@"\n' in script
 
