@@ -237,6 +237,7 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Every node's checked parameters, and the world the sim will build; ConfigError on the first problem."""
     from .core.training.factory import build_world
 
+    from .nodes.nav import is_nav_world, nav_agent_config
     from .nodes.params import is_arena_world
 
     checked = check_params(params)
@@ -244,11 +245,25 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
         from .nodes.arena_agent import arena_agent_config
 
         arena_agent_config(checked["agent_node"])       # a DQN in lock-step, an arena that checks
+    elif is_nav_world(checked["sim_node"]["world"]):
+        nav_agent_config(checked["agent_node"])         # a DQN in lock-step, or a policy trained on the stage
     else:
         build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints
     if checked["agent_node"]["mode"] == "eval" and not checked["agent_node"]["policy"]:
         raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
     return checked
+
+
+def match_episode_seeds(params: dict[str, dict[str, Any]]) -> None:
+    """A nav world's sim_node seeds its episodes for the agent's mode, unless given: train as ``gridnav train``
+    (a lock-step run repeats the headless training), eval as ``gridnav play`` (seed + i).
+    """
+    from .nodes.nav import is_nav_world
+    from .nodes.params import effective
+
+    sim, agent = effective(params, "sim_node"), effective(params, "agent_node")
+    if is_nav_world(sim.get("world")) and "episode_seeds" not in sim:
+        set_param(params, "episode_seeds", "train" if agent.get("mode", "train") == "train" else "play", "sim_node")
 
 
 def write_params_file(params: dict[str, dict[str, Any]], folder: Path) -> Path:
@@ -275,6 +290,7 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
     for node, values in per_node.items():
         for key, value in values.items():
             set_param(params, key, value, node)
+    match_episode_seeds(params)
     check_params(params)
     return write_params_file(params, Path(folder))
 
@@ -410,6 +426,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = Path(args.config) if args.config else default_config()
         params = read_params_file(config)
         apply_overrides(params, args)
+        match_episode_seeds(params)
         checked = check_run(params)
         t, a = checked["trainer_node"], checked["agent_node"]
         run_dir = t["run_dir"]

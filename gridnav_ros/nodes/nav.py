@@ -39,11 +39,13 @@ from ..core.nav.config import make_nav_config, step_rewards, wrap
 from ..core.nav.stages import STAGES, make_stage
 from ..core.nav.vec import VecNav
 from ..core.records.metrics import EpisodeEnd
+from ..core.training.learners import make_learner
 from ..core.training.loop import EpisodeTally
 from ..core.worlds.grid import WALL, GridMap
 from ..core.worlds.rewards import Event
 from .arena_sim import HUGE_FACTOR, frames_ns
 from .episode import LockstepStates, Phase, StateMsgs, result_line
+from .persistence import PolicyStore
 
 #: /map's cell side (m)
 MAP_RESOLUTION = 0.05
@@ -55,6 +57,14 @@ def is_nav_world(world: Any) -> bool:
     return world in STAGES
 
 
+def nav_world(stage) -> str:
+    """The world of TB3 stage ``stage`` (1 .. 4: ``nav_stage1`` ..); a ConfigError names another."""
+    world = f"nav_stage{stage}"
+    if world not in STAGES or isinstance(stage, bool):
+        raise ConfigError(f"stage {stage!r} is not a nav stage (1 .. {len(STAGES)})")
+    return world
+
+
 def nav_env_id(world: str) -> str:
     """The Gymnasium id (discrete actions) of nav world ``world``."""
     return f"gridnav/NavStage{STAGES[world]}-v0"
@@ -63,10 +73,13 @@ def nav_env_id(world: str) -> str:
 class NavSim:
     """One nav world, its clock and its episodes (see the module docstring)."""
 
-    def __init__(self, world: str, seed: int) -> None:
+    def __init__(self, world: str, seed: int, episode_seeds: str = "play") -> None:
         self.config = make_nav_config({"stage": world, "actions": "continuous", "max_steps": NEVER})
         self.nav = VecNav(self.config, 1)
         self.seed = int(seed)
+        self.sequence = episode_seeds == "train"     # one generator seeded ``seed``, as NavEnv.reset(seed=seed)
+        if self.sequence:
+            self.nav.seed([self.seed])
         self.episodes = 0               # resets so far
         self.clock = 0                  # steps of sim time since start
         self.started = False
@@ -80,9 +93,11 @@ class NavSim:
         return bool(self.nav.done[0])
 
     def reset(self) -> None:
-        """A new episode, seeded ``seed + episodes`` (one step of sim time)."""
+        """A new episode, seeded ``seed + episodes`` (``episode_seeds: train``: the next of one sequence; one step
+        of sim time).
+        """
         self.clock += 1
-        self.nav.reset([self.seed + self.episodes])
+        self.nav.reset(None if self.sequence else [self.seed + self.episodes])
         self.episodes += 1
         self.started = True
 
@@ -117,34 +132,42 @@ class NavSim:
 
 
 def nav_agent_config(p: Mapping[str, Any]):
-    """``(TrainConfig, NavConfig)`` of agent_node's policy in a nav world (checked before ROS starts): the run
-    folder's config.json (``policy``: the folder or a policy file in it), else the node's parameters.
+    """``(TrainConfig, NavConfig)`` of agent_node's policy in a nav world (checked before ROS starts): in mode eval
+    the run folder's config.json (``policy``: the folder or a policy file in it), else the node's parameters; in
+    mode train ``gridnav train --env gridnav/NavStageN-v0``'s settings (a DQN, lock-step).
     """
     import importlib.util
 
     from ..core.records.runlog import read_run_config
     from ..core.training.config import make_config
     from ..core.training.factory import check_policy_file, policy_file_name, require_torch
-    from .params import _options_parsed
+    from .params import _options_parsed, train_config
 
-    if p["mode"] != "eval":
-        raise ConfigError(f"parameter mode={p['mode']!r}: the nav worlds drive a policy trained headless (mode: "
-                          "eval, policy: a gridnav train --env gridnav/NavStage1-v0 run folder); training over ROS "
-                          "is not built yet")
     if p["stepping"] == "realtime" and p["reset_service"]:
         raise ConfigError(f"parameter reset_service={p['reset_service']!r} with stepping=realtime: a robot's "
                           "episodes start on each new /goal_pose (set reset_service:='')")
+    if importlib.util.find_spec("gymnasium") is None:
+        raise ConfigError("agent_node in the nav worlds drives a policy of a Gymnasium id and gymnasium is not "
+                          "installed: pip install -r requirements.txt")
+    from ..gym.nav_env import NAV_IDS
+
+    if p["mode"] == "train":
+        if p["algorithm"] != "dqn":
+            raise ConfigError(f"parameter algorithm={p['algorithm']!r}: the nav worlds train a DQN over ROS "
+                              "(algorithm: dqn); train the others headless (gridnav train --env ...)")
+        if p["stepping"] != "lockstep":
+            raise ConfigError("parameter stepping=realtime: the nav worlds train in lockstep (mode eval drives "
+                              "a robot)")
+        cfg = make_config(train_config(p).to_dict(), {"env": nav_env_id(p["world"]), "num_envs": 1,
+                                                      "workers": 0, "eval_episodes": 0})
+        require_torch(cfg)
+        return cfg, make_nav_config(dict(NAV_IDS[cfg.env], **({"max_steps": cfg.max_steps} if cfg.max_steps else {})))
     if not p["policy"]:
         raise ConfigError("parameter policy must name a run folder of gridnav train --env gridnav/NavStageN-v0 "
                           "(or its policy file) in mode eval")
     target = Path(p["policy"])
     if not target.exists():
         raise ConfigError(f"parameter policy={str(target)!r}: no such run folder or policy file")
-    if importlib.util.find_spec("gymnasium") is None:
-        raise ConfigError("agent_node in the nav worlds drives a policy of a Gymnasium id and gymnasium is not "
-                          "installed: pip install -r requirements.txt")
-    from ..gym.nav_env import NAV_IDS
-
     folder = target if target.is_dir() else target.parent
     if (folder / "config.json").is_file() or target.is_dir():
         settings = read_run_config(folder)
@@ -193,6 +216,10 @@ class NavAgentController(LockstepStates):
         parts = build_run(self.cfg)
         parts.pool.close()
         self.agent = parts.agent
+        self.learn = params["mode"] == "train"      # the headless learner, as gridnav train's loop calls it
+        self.learner = make_learner(self.agent, 1) if self.learn else None
+        self.store = PolicyStore(params, self.cfg, port) if self.learn else None
+        self.started = False                # training: an episode has begun (there is something to save)
         self.stage = make_stage(self.config.stage, self.config.robot_radius, self.config.start)
         self.tally = EpisodeTally(1)
         self.goal: tuple[int, float, float] | None = None      # the latest /goal_pose: (stamp, x, y)
@@ -233,7 +260,9 @@ class NavAgentController(LockstepStates):
         self._arrived(now)
 
     def on_run_dir(self, path: str) -> None:
-        """(An evaluation writes no policy: a trainer's run folder is not used.)"""
+        """Training: the policy goes into the trainer's run folder (an evaluation writes none)."""
+        if self.store is not None:
+            self.store.on_run_dir(path)
 
     def _sensed(self, stamp_ns: int, st: StateMsgs) -> bool:
         """The scan; a start state also a /goal_pose stamped no earlier (the episode's goal)."""
@@ -258,6 +287,9 @@ class NavAgentController(LockstepStates):
         self.command = np.zeros(2)
         obs, _ = self.observe(st)
         self.start_distance = self.distance
+        if self.learn:
+            self.learner.start(obs, np.array([self.episode]))
+            self.started = True
         self.tally.begin(0, {"x": st.odom[0], "y": st.odom[1], "goal": list(self.goal[1:])})
         self.episode_t0, self.episode_start_ns, self.steps = time.perf_counter(), stamp_ns, 0
         self.phase = Phase.RUNNING
@@ -265,7 +297,7 @@ class NavAgentController(LockstepStates):
 
     def _act(self, obs: np.ndarray, st: StateMsgs, now: float) -> None:
         c = self.config
-        a = self.agent.greedy_obs(obs)[0]
+        a = self.learner.act()[0] if self.learn else self.agent.greedy_obs(obs)[0]
         self.command = c.unit_command(np.asarray(a, dtype=np.float32))[0] if c.continuous else \
             np.array([c.forward_speed, c.yaw_rates()[int(a)]])
         self.sender.send((float(self.command[0]), 0.0, float(self.command[1])), None if self.realtime else st.stamp,
@@ -279,9 +311,11 @@ class NavAgentController(LockstepStates):
         reward = step_rewards(c, self.stage, goal, hit, heading, self.command[1:], self.distance, before,
                               self.start_distance, np.array([np.min(st.scan)]))
         event = Event.GOAL if goal[0] else Event.COLLISION if hit[0] else Event.MOVE
+        terminated = bool(goal[0] or hit[0])
+        if self.learn:
+            self.learner.feedback(obs, obs, reward, [terminated], [self.steps + 1 >= c.max_steps])   # (TimeLimit's)
         self.tally.add(reward, [event])
         self.steps += 1
-        terminated = bool(goal[0] or hit[0])
         if terminated or self.steps >= c.max_steps:
             self._end_episode(event, terminated, stamp_ns, now)
         else:
@@ -290,7 +324,8 @@ class NavAgentController(LockstepStates):
     def _end_episode(self, event: int, terminated: bool, stamp_ns: int, now: float,
                      end: EpisodeEnd | None = None) -> None:
         self.episode += 1
-        rec = self.tally.record(0, self.episode, event, terminated, 0.0, time.perf_counter() - self.episode_t0,
+        rec = self.tally.record(0, self.episode, event, terminated, self.learner.epsilon(0) if self.learn else 0.0,
+                                time.perf_counter() - self.episode_t0,
                                 sim_time_s=(stamp_ns - self.episode_start_ns) / 1e9, time=time.time())
         if end is not None:
             rec.end, rec.success = end, False
@@ -301,6 +336,10 @@ class NavAgentController(LockstepStates):
         if self.episode >= self.p["episodes"]:
             self.phase = Phase.DONE
             self.port.log("info", f"finished {self.episode} episodes")
+            if self.learn:
+                self.learner.finish(self.episode)
+                if not self.store.defer(now):      # (deferred: a trainer may not have announced its run folder)
+                    self.save()
         elif self.realtime:
             self.phase = Phase.WAIT_GOAL
         else:
@@ -336,21 +375,43 @@ class NavAgentController(LockstepStates):
             self._begin(self.odom_ns, self.live, now)
 
     def on_tick(self, now: float) -> None:
+        if self.store is not None and self.store.due(now):
+            self.save()
         if not self.realtime:
             super().on_tick(now)
 
     def _lost(self, now: float) -> None:
+        if self.learn:
+            self.agent.buffer.flush(0)      # the episode in flight is recorded as stopped, as the arena's
         self._end_episode(Event.MOVE, False, self.last_ns, now, EpisodeEnd.STOPPED)
 
     # ------------------------------------------------------------ finishing
-    def finish(self) -> tuple[bool, str]:
-        self.stop(None)
-        return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
+    def save(self) -> Path | None:
+        return self.store.save(self.agent if self.started else None, self.episode, self.phase is Phase.DONE)
 
-    def stop(self, signal_name: str | None) -> None:
+    def finish(self) -> tuple[bool, str]:
+        """The trainer's agent/finish: stop (training: and save); ``(success, message)``."""
+        if not self.learn:
+            self.stop(None)
+            return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
+        if self.phase is not Phase.DONE:
+            self.learner.finish(self.episode)
+        self.phase = Phase.DONE
+        path = self.save()
+        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
+
+    def stop(self, signal_name: str | None) -> Path | None:
+        """Shutting down (training, on a signal: the policy saved)."""
+        saved = None
+        if self.learn and signal_name and self.phase is not Phase.DONE and self.started:
+            self.learner.finish(self.episode)
+            self.phase = Phase.DONE
+            saved = self.save()
         self.phase = Phase.DONE
         if self.realtime:
             self.port.send((0.0, 0.0, 0.0), None)
+        return saved
 
 
-__all__ = ["NavAgentController", "NavSim", "beam_indices", "is_nav_world", "nav_agent_config", "nav_env_id"]
+__all__ = ["NavAgentController", "NavSim", "beam_indices", "is_nav_world", "nav_agent_config", "nav_env_id",
+           "nav_world"]

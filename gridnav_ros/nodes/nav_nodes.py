@@ -49,7 +49,7 @@ class NavSimNode(LaserTopics, SimAdapter):
         """The world (a bad parameter: one line before ROS starts)."""
         if params["stepping"] != "lockstep":
             raise ConfigError("parameter stepping=realtime: the nav worlds run in lockstep only")
-        return NavSim(params["world"], params["seed"])
+        return NavSim(params["world"], params["seed"], params["episode_seeds"])
 
     def make_world(self) -> None:
         self.sim = self.setup
@@ -74,8 +74,9 @@ class NavSimNode(LaserTopics, SimAdapter):
 
     def start_line(self) -> str:
         p, c = self.params, self.config
+        seeds = "one sequence, as gridnav train" if self.sim.sequence else "episode i: seed + i"
         return (f"world {p['world']} ({c.beams} beams to {c.max_range:g} m, dt {c.dt:g} s), lockstep, seed "
-                f"{p['seed']} (episode i: seed + i), /cmd_vel {'TwistStamped' if self.stamped else 'Twist'} "
+                f"{p['seed']} ({seeds}), /cmd_vel {'TwistStamped' if self.stamped else 'Twist'} "
                 f"(distro {compat.ros_distro()}); waiting for /reset_world")
 
     # ------------------------------------------------------------- commands
@@ -147,7 +148,8 @@ class NavAgentNode(AgentAdapter):
         cfg, c = self.setup
         realtime = f", realtime: an episode per new /goal_pose, a step every {c.dt:g} s" if self.controller.realtime \
             else ", lockstep"
-        return (f"{cfg.algo} (eval) of {cfg.policy} in {self.params['world']} ({cfg.env}){realtime}, "
+        what = f"(train, seed {cfg.seed})" if self.controller.learn else f"(eval) of {cfg.policy}"
+        return (f"{cfg.algo} {what} in {self.params['world']} ({cfg.env}){realtime}, "
                 f"{self.params['episodes']} episodes of at most {c.max_steps} steps")
 
     # ------------------------------------------------------------ callbacks

@@ -312,6 +312,8 @@ def sim_specs() -> list[ParamSpec]:
         _spec("publish_clock", True, "bool", "publish /clock (sim time) so nodes can use_sim_time"),
         _spec("publish_image", False, "bool", "arena worlds: publish every frame as a mono8 "
               "sensor_msgs/Image on /camera/image_raw"),
+        _spec("episode_seeds", "play", "str", "nav worlds: play: episode i seeded seed + i (gridnav play's "
+              "episodes); train: one sequence seeded seed (gridnav train's)", choices=("play", "train")),
         _executor_spec(),
     ] + _arena_specs()
 

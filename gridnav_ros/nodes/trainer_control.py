@@ -104,9 +104,11 @@ class TrainerSetup:
 
 def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
+    from .nav import is_nav_world
     from .params import is_arena_world, train_config
 
-    cfg = train_config(params) if params["world"] and not is_arena_world(params["world"]) else None
+    world = params["world"]
+    cfg = train_config(params) if world and not (is_arena_world(world) or is_nav_world(world)) else None
     try:
         world = build_world(cfg) if cfg is not None else None
     except MissingEndpoint:
@@ -236,7 +238,7 @@ class TrainerController:
             self.last_optimal = r.get("optimal_steps")
             self._count_goal(_cell(r.get("goal")))
         self.last_episode = self.stats.episodes
-        self.logger = RunLogger(self.run_dir, config=dict(self.p), csv_fields=CSV_COLUMNS,
+        self.logger = RunLogger(self.run_dir, config=run_config(self.p), csv_fields=CSV_COLUMNS,
                                 keep=kept() if last is not None else None)
 
     def _count_goal(self, goal: tuple[int, int] | None) -> None:
@@ -401,6 +403,20 @@ class TrainerController:
         self.logger.finish(summary, plot=plot)
         self.port.log("info", f"{self.stats.episodes} episodes; summary in {self.run_dir / 'summary.json'}")
         return summary
+
+
+def run_config(p: dict[str, Any]) -> dict[str, Any]:
+    """The run folder's config.json: the trainer's parameters; in a nav world the settings of the headless run
+    it stands for (its Gymnasium id), so that ``gridnav play RUN`` plays the policy.
+    """
+    from .nav import is_nav_world, nav_env_id
+
+    if not is_nav_world(p["world"]):
+        return dict(p)
+    from ..core.training.config import make_config
+    from .params import train_config
+
+    return make_config(train_config(p).to_dict(), {"env": nav_env_id(p["world"])}).to_dict()
 
 
 def _cell(value) -> tuple[int, int] | None:
