@@ -273,6 +273,10 @@ ROBOT_LAUNCH_FLAGS = {"config": "--config", "episodes": "--episodes", "robot": "
                       "use_rviz": "--rviz", "use_sim_time": "--use-sim-time", "policy": "agent_node.policy",
                       "mode": "agent_node.mode", "pose_topic": "agent_node.pose_topic",
                       "reset_mode": "agent_node.reset_mode"}
+#: nav.launch.py's arguments (stage:=N is --world nav_stageN)
+NAV_LAUNCH_FLAGS = {"config": "--config", "stage": "--world", "policy": "agent_node.policy", "mode": "agent_node.mode",
+                    "episodes": "--episodes", "seed": "--seed", "run_dir": "--out", "use_sim_time": "--use-sim-time",
+                    "record": "--record", "use_rviz": "--rviz"}
 
 
 def launcher_words(command: str) -> list[str]:
@@ -594,6 +598,18 @@ CHECKS: dict[str, Check] = {
     "stepping:=realtime -p reset_service:=\"''\" -p map_frame:=wheel_odom -p episodes:=20": Covered(
         NAV_ROBOT, "it drives a robot: test/ros_nav_campaign.py starts agent_node with these parameters (a smoke-size "
         "run folder, 3 goals) on the stand-in burger"),
+    "ros2 launch gridnav_ros nav.launch.py stage:=4": Covered(
+        "test/test_ros_nav.py::test_lockstep_nav_training_is_the_headless_training",
+        f"{ROS_CLI}: gridnav_launch --config config/nav.yaml runs the same nodes and parameter merge there (smoke "
+        "size); test_launch_files_take_the_launchers_arguments checks the launch arguments"),
+    "ros2 launch gridnav_ros nav.launch.py stage:=1 policy:=runs/nav1 episodes:=100 seed:=10001": Covered(
+        "test/test_ros_nav.py::test_lockstep_nav_eval_is_the_headless_evaluation",
+        f"{ROS_CLI}: the same nodes evaluate a smoke-size run folder there"),
+    ".venv/bin/gridnav_launch --config config/nav.yaml --world nav_stage1 --episodes 400 --out runs/nav1-ros": Run(
+        group="navros", sub={"--episodes 400": E2}, add="--set agent_node.max_steps=20", needs=TORCH_GYM + RCLPY,
+        creates=("runs/nav1-ros/policy.pt",)),
+    ".venv/bin/gridnav play runs/nav1-ros --episodes 100 --json": Run(
+        group="navros", sub={"--episodes 100": "--episodes 2"}, needs=TORCH_GYM, shows='"success_rate"'),
     ".venv/bin/python bench/nav_robot.py --goals 20": Covered(
         NAV_ROBOT, "20 goals in real time (minutes): the test drives 3 with its code (test/ros_nav_campaign.py)"),
     "python -m gridnav_ros.launcher --config config/arena.yaml --episodes 50":
@@ -983,7 +999,8 @@ def test_launch_files_take_the_launchers_arguments():
 
     flags = {opt for action in build_parser()._actions for opt in action.option_strings}
     agent = {s.name for s in agent_specs()}
-    for name, table in (("train.launch.py", TRAIN_LAUNCH_FLAGS), ("robot.launch.py", ROBOT_LAUNCH_FLAGS)):
+    for name, table in (("train.launch.py", TRAIN_LAUNCH_FLAGS), ("robot.launch.py", ROBOT_LAUNCH_FLAGS),
+                        ("nav.launch.py", NAV_LAUNCH_FLAGS)):
         assert _declared_arguments(REPO / "launch" / name) == set(table), name
         for arg, flag in table.items():
             assert flag in flags or flag.partition(".")[2] in agent, (name, arg, flag)

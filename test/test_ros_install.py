@@ -55,7 +55,8 @@ def test_colcon_layout(install):
     share = install / "share" / "gridnav_ros"
     assert (share / "package.xml").is_file()
     assert (share / "config" / "train.yaml").is_file()
-    assert (share / "launch" / "train.launch.py").is_file()
+    assert all((share / "launch" / f"{name}.launch.py").is_file() for name in ("train", "robot", "nav"))
+    assert all((share / "config" / f"{name}.yaml").is_file() for name in ("train", "arena", "robot", "nav"))
     assert (share / "maps" / "maze25.yaml").is_file() and (share / "maps" / "maze25.pgm").is_file()
     assert (share / "rviz" / "gridnav.rviz").is_file()
     exe = install / "lib" / "gridnav_ros" / "recorder_node"

@@ -13,7 +13,8 @@
 # limitations under the License.
 
 """The nav worlds over ROS 2 (issue 27): a policy trained headless, driven lock-step over sim_node's /scan, /odom,
-/bumper and /goal_pose, repeats ``gridnav play``'s greedy episodes; bad input is one line.
+/bumper and /goal_pose, repeats ``gridnav play``'s greedy episodes; a DQN trained over ROS in lock-step repeats
+``gridnav train``'s episodes and plays as its policy does; bad input is one line.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -41,6 +43,7 @@ from ros_harness import NodeProcess, Probe, node_env  # noqa: E402
 
 HAS_TORCH = importlib.util.find_spec("torch") is not None
 EPISODES, SEED = 3, 10002
+REPO = Path(__file__).resolve().parents[1]
 
 
 def _gridnav(*args: str, cwd) -> str:
@@ -152,15 +155,49 @@ def test_sim_lockstep_against_vecnav(tmp_path):
     assert sim.stderr.count("/cmd_vel limited to the robot's") == 1, sim.stderr[-3000:]
 
 
+@pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
+def test_lockstep_nav_training_is_the_headless_training(tmp_path):
+    """gridnav_launch with config/nav.yaml (nav.launch.py's nodes and merge; sim_node's episode_seeds follows the
+    agent's mode) trains a DQN in lock-step episode for episode as ``gridnav train --env`` does, and the run folder
+    plays (``gridnav play RUN``) the headless policy's greedy episodes.
+    """
+    episodes, seed, steps = 6, 3, 120
+    dqn = ("hidden=[32]", "warmup=64", "epsilon=0.0", "epsilon_min=0.0")      # greedy: the network decides
+    _gridnav("train", "--env", "gridnav/NavStage2-v0", "--algo", "dqn", "--episodes", str(episodes), "--seed",
+             str(seed), "--max-steps", str(steps), *[w for o in dqn for w in ("--dqn", o)],
+             "--eval-episodes", "0", "--out", "headless", "--no-plot", cwd=tmp_path)
+    options = "'{%s}'" % ", ".join(o.replace("=", ": ") for o in dqn)       # the same, as a YAML mapping
+    out = subprocess.run([sys.executable, "-m", "gridnav_ros.launcher", "--config", str(REPO / "config" / "nav.yaml"),
+                          "--world", "nav_stage2", "--episodes", str(episodes), "--seed", str(seed), "--out", "ros",
+                          "--set", f"agent_node.max_steps={steps}", "--set", f"agent_node.dqn_options={options}",
+                          "--set", "trainer_node.plot=false", "--timeout", "240"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "seed 3 (one sequence, as gridnav train)" in out.stderr
+    ros, headless = ([json.loads(line) for line in (tmp_path / run / "episodes.jsonl").read_text().splitlines()]
+                     for run in ("ros", "headless"))
+    same = ("steps", "end", "epsilon")
+    assert [[r[k] for k in same] for r in ros] == [[r[k] for k in same] for r in headless]
+    assert [r["return"] for r in ros] == pytest.approx([r["return"] for r in headless], rel=1e-9)
+    assert {r["end"] for r in ros} - {"truncated"}, "a smoke run whose episodes all ran to the step limit"
+    assert json.loads((tmp_path / "ros" / "config.json").read_text())["env"] == "gridnav/NavStage2-v0"
+    plays = [json.loads(_gridnav("play", run, "--episodes", "2", "--max-steps", str(steps), "--json",
+                                 cwd=tmp_path).splitlines()[-1])["episodes"] for run in ("ros", "headless")]
+    assert [(e["steps"], e["success"]) for e in plays[0]] == [(e["steps"], e["success"]) for e in plays[1]]
+
+
 @pytest.mark.parametrize("node, bad, text", [
-    ("agent_node", "mode:=train", "parameter mode='train'"),
-    ("agent_node", "policy:=nowhere", "parameter policy='nowhere'"),
-    ("agent_node", "stepping:=realtime", "parameter reset_service='reset_world' with stepping=realtime"),
-    ("sim_node", "stepping:=realtime", "parameter stepping=realtime")])
+    ("agent_node", ["mode:=train", "algorithm:=sarsa"], "parameter algorithm='sarsa': the nav worlds train a DQN"),
+    ("agent_node", ["mode:=train", "algorithm:=dqn", "stepping:=realtime", "reset_service:=''"],
+     "parameter stepping=realtime: the nav worlds train in lockstep"),
+    ("agent_node", ["mode:=eval", "policy:=nowhere"], "parameter policy='nowhere'"),
+    ("agent_node", ["mode:=eval", "stepping:=realtime"],
+     "parameter reset_service='reset_world' with stepping=realtime"),
+    ("sim_node", ["stepping:=realtime"], "parameter stepping=realtime"),
+    ("sim_node", ["episode_seeds:=both"], "parameter episode_seeds")])
 def test_bad_nav_parameter(tmp_path, node, bad, text):
     with lease_domain() as lease:
-        extra = ["-p", "world:=nav_stage2", "-p", bad] + (["-p", "mode:=eval"] if node == "agent_node" and
-                                                          "mode" not in bad else [])
+        extra = ["-p", "world:=nav_stage2"] + [w for b in bad for w in ("-p", b)]
         proc = NodeProcess.node(node, node_env(lease), extra=extra, cwd=tmp_path)
         rc = proc.wait(30)
     lines = proc.stderr.strip().splitlines()

@@ -146,28 +146,28 @@ def nav_agent_config(p: Mapping[str, Any]):
     if p["stepping"] == "realtime" and p["reset_service"]:
         raise ConfigError(f"parameter reset_service={p['reset_service']!r} with stepping=realtime: a robot's "
                           "episodes start on each new /goal_pose (set reset_service:='')")
+    train = p["mode"] == "train"
+    if train and p["algorithm"] != "dqn":
+        raise ConfigError(f"parameter algorithm={p['algorithm']!r}: the nav worlds train a DQN over ROS "
+                          "(algorithm: dqn); train the others headless (gridnav train --env ...)")
+    if train and p["stepping"] != "lockstep":
+        raise ConfigError("parameter stepping=realtime: the nav worlds train in lockstep (mode eval drives a robot)")
+    if not train and not p["policy"]:
+        raise ConfigError("parameter policy must name a run folder of gridnav train --env gridnav/NavStageN-v0 "
+                          "(or its policy file) in mode eval")
+    target = Path(p["policy"])
+    if not train and not target.exists():
+        raise ConfigError(f"parameter policy={str(target)!r}: no such run folder or policy file")
     if importlib.util.find_spec("gymnasium") is None:
         raise ConfigError("agent_node in the nav worlds drives a policy of a Gymnasium id and gymnasium is not "
                           "installed: pip install -r requirements.txt")
     from ..gym.nav_env import NAV_IDS
 
-    if p["mode"] == "train":
-        if p["algorithm"] != "dqn":
-            raise ConfigError(f"parameter algorithm={p['algorithm']!r}: the nav worlds train a DQN over ROS "
-                              "(algorithm: dqn); train the others headless (gridnav train --env ...)")
-        if p["stepping"] != "lockstep":
-            raise ConfigError("parameter stepping=realtime: the nav worlds train in lockstep (mode eval drives "
-                              "a robot)")
+    if train:
         cfg = make_config(train_config(p).to_dict(), {"env": nav_env_id(p["world"]), "num_envs": 1,
                                                       "workers": 0, "eval_episodes": 0})
         require_torch(cfg)
         return cfg, make_nav_config(dict(NAV_IDS[cfg.env], **({"max_steps": cfg.max_steps} if cfg.max_steps else {})))
-    if not p["policy"]:
-        raise ConfigError("parameter policy must name a run folder of gridnav train --env gridnav/NavStageN-v0 "
-                          "(or its policy file) in mode eval")
-    target = Path(p["policy"])
-    if not target.exists():
-        raise ConfigError(f"parameter policy={str(target)!r}: no such run folder or policy file")
     folder = target if target.is_dir() else target.parent
     if (folder / "config.json").is_file() or target.is_dir():
         settings = read_run_config(folder)
@@ -331,8 +331,9 @@ class NavAgentController(LockstepStates):
             rec.end, rec.success = end, False
         if self.realtime:
             self.port.send((0.0, 0.0, 0.0), None)
-        self.port.publish_result(result_line(rec, self.p, stepping=self.p["stepping"], step_cap=self.config.max_steps,
-                                             session=self.session, env=self.cfg.env))
+        # (no step_cap: that marks the arena's survival task, where reaching the cap is the success)
+        self.port.publish_result(result_line(rec, self.p, stepping=self.p["stepping"], session=self.session,
+                                             env=self.cfg.env))
         if self.episode >= self.p["episodes"]:
             self.phase = Phase.DONE
             self.port.log("info", f"finished {self.episode} episodes")
