@@ -194,6 +194,30 @@ def test_the_launch_files_params_are_checked_together_before_any_node_starts(tmp
     assert "cell_size: 0.2" in good.read_text()
 
 
+def test_the_nav_launch_merge_seeds_the_sim_for_the_agents_mode(tmp_path):
+    """nav.launch.py's merge (``merged_params_file``, as gridnav_launch's): sim_node's episode_seeds follows
+    agent_node's mode (train: gridnav train's sequence; eval: gridnav play's seed + i) unless the file sets it.
+    """
+    from pathlib import Path
+
+    from gridnav_ros.launcher import merged_params_file
+    from gridnav_ros.nodes.nav import nav_world
+
+    nav = Path(__file__).resolve().parents[1] / "config" / "nav.yaml"
+
+    def sim(config, per_node):
+        return read_params_file(merged_params_file(config, {"world": nav_world(4)}, per_node, tmp_path / "m"))
+
+    (tmp_path / "m").mkdir()
+    params = sim(nav, {})
+    assert (params["/**"]["world"], params["sim_node"]["episode_seeds"]) == ("nav_stage4", "train")
+    assert sim(nav, {"agent_node": {"mode": "eval", "policy": "runs/nav4"}})["sim_node"]["episode_seeds"] == "play"
+    own = _ros(tmp_path, nav.read_text() + "sim_node:\n  ros__parameters:\n    episode_seeds: play\n")
+    assert sim(own, {})["sim_node"]["episode_seeds"] == "play"
+    with pytest.raises(ConfigError, match=re.escape("stage 5 is not a nav stage (1 .. 4)")):
+        nav_world(5)
+
+
 @pytest.mark.parametrize("text, message", [
     ("- agent_node\n- ros__parameters\n", "must hold a mapping"), ("just words\n", "must hold a mapping"),
     ("", "is empty: not a ROS parameters file"), ("{}\n", "is empty"), (None, "is a folder"),
