@@ -17,11 +17,13 @@
 
 :class:`NavSim` owns a :class:`~gridnav_ros.core.nav.vec.VecNav` of one world stepped by continuous commands,
 its episode ``i`` (the ``i``-th ``/reset_world``, from 0) seeded ``seed + i`` as ``gridnav play --seed`` seeds
-its ``i``-th, so a lock-step run repeats the headless greedy evaluation episode for episode.  Sim time counts
-steps of ``dt``; the world never truncates (the agent counts its steps).  :class:`NavAgentController` drives a
-policy trained headless (``gridnav train --env gridnav/NavStageN-v0``) from /scan, /odom, /bumper and
+its ``i``-th, so a lock-step run repeats the headless greedy evaluation episode for episode (``episode_seeds:
+train``: one sequence seeded ``seed``, as ``gridnav train --env``'s environment draws its episodes).  Sim time
+counts steps of ``dt``; the world never truncates (the agent counts its steps).  :class:`NavAgentController`
+drives a policy trained headless (``gridnav train --env gridnav/NavStageN-v0``) from /scan, /odom, /bumper and
 /goal_pose, rebuilding the observation as ``VecNav.observe`` builds it: lock-step against sim_node, or
-``realtime`` on a robot (every ``dt`` it acts on the newest messages; each new /goal_pose is an episode).
+``realtime`` on a robot (every ``dt`` it acts on the newest messages; each new /goal_pose is an episode); in
+mode train (lock-step) it trains that run's DQN with the headless learner, in the training loop's call order.
 Topics: docs/ros.md, "The nav worlds".
 """
 
@@ -167,6 +169,11 @@ def nav_agent_config(p: Mapping[str, Any]):
         cfg = make_config(train_config(p).to_dict(), {"env": nav_env_id(p["world"]), "num_envs": 1,
                                                       "workers": 0, "eval_episodes": 0})
         require_torch(cfg)
+        try:
+            if cfg.policy:
+                check_policy_file(cfg.policy)           # the policy it starts from
+        except ConfigError as exc:
+            raise ConfigError(f"parameter policy={cfg.policy!r}: {exc}") from None
         return cfg, make_nav_config(dict(NAV_IDS[cfg.env], **({"max_steps": cfg.max_steps} if cfg.max_steps else {})))
     folder = target if target.is_dir() else target.parent
     if (folder / "config.json").is_file() or target.is_dir():
