@@ -20,9 +20,10 @@
 
 Without ``policy`` agent_node trains a DQN in lock-step (the parameters file's mode, default
 ``config/nav.yaml``: train), repeating ``gridnav train --env gridnav/NavStage<stage>-v0 --algo dqn`` with
-the same seed; the run folder (episodes.jsonl, policy.pt) plays with ``gridnav play RUN``.  ``policy:=RUN``
-(a run folder of that id, or its policy file) evaluates it greedily instead (mode eval unless ``mode`` says
-otherwise), sim_node seeding episode i ``seed + i`` as ``gridnav play --seed`` does.  Arguments left empty
+the same seed until float rounding parts the networks (docs/ros.md); the run folder (episodes.jsonl,
+policy.pt) plays with ``gridnav play RUN``.  ``policy:=RUN`` (a run folder of that id, or its policy file)
+evaluates it greedily instead (mode eval unless ``mode`` says otherwise), sim_node seeding episode i
+``seed + i`` as ``gridnav play --seed`` does.  Arguments left empty
 keep the file's values; given ones reach their nodes whatever the file says (merged by
 ``gridnav_ros.launcher``, as in train.launch.py).  The launch shuts down when the trainer exits (its
 episodes are done and the agent has saved its policy, or Ctrl-C).  ``record:=DIR`` records a rosbag2 bag,

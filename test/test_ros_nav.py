@@ -159,7 +159,8 @@ def test_sim_lockstep_against_vecnav(tmp_path):
 def test_lockstep_nav_training_is_the_headless_training(tmp_path):
     """gridnav_launch with config/nav.yaml (nav.launch.py's nodes and merge; sim_node's episode_seeds follows the
     agent's mode) trains a DQN in lock-step episode for episode as ``gridnav train --env`` does, and the run folder
-    plays (``gridnav play RUN``) the headless policy's greedy episodes.
+    plays (``gridnav play RUN``) the headless policy's greedy episodes: at smoke size (float rounding of /scan and
+    the yaw parts the networks after some tens of episodes, docs/ros.md).
     """
     episodes, seed, steps = 6, 3, 120
     dqn = ("hidden=[32]", "warmup=64", "epsilon=0.0", "epsilon_min=0.0")      # greedy: the network decides
