@@ -5,7 +5,7 @@
 #   gridnav_launch --config config/nav.yaml --world nav_stage4         # from a venv
 #
 # A lock-step training repeats `gridnav train --env gridnav/NavStageN-v0 --algo dqn` with the same seed,
-# episode for episode until float rounding parts the networks (docs/ros.md): sim_node's episode_seeds (train: one sequence, as gridnav train's; eval: seed + i, as
+# episode for episode and weight for weight (docs/ros.md): sim_node's episode_seeds (train: one sequence, as gridnav train's; eval: seed + i, as
 # gridnav play's) follows agent_node's mode unless set here.  The run folder is playable: gridnav play RUN.
 /**:
   ros__parameters:

@@ -20,7 +20,7 @@
 
 Without ``policy`` agent_node trains a DQN in lock-step (the parameters file's mode, default
 ``config/nav.yaml``: train), repeating ``gridnav train --env gridnav/NavStage<stage>-v0 --algo dqn`` with
-the same seed until float rounding parts the networks (docs/ros.md); the run folder (episodes.jsonl,
+the same seed episode for episode, to the same weights (docs/ros.md); the run folder (episodes.jsonl,
 policy.pt) plays with ``gridnav play RUN``.  ``policy:=RUN`` (a run folder of that id, or its policy file)
 evaluates it greedily instead (mode eval unless ``mode`` says otherwise), sim_node seeding episode i
 ``seed + i`` as ``gridnav play --seed`` does.  Arguments left empty

@@ -32,7 +32,7 @@ from gridnav_ros.core.base.errors import ConfigError
 from gridnav_ros.core.training.factory import build_agent, build_world
 from gridnav_ros.core.training.session import run_training
 from gridnav_ros.core.records.runlog import read_records
-from resume_harness import cut_and_resume, records
+from resume_harness import cut_and_resume, differences, records, tensors
 
 FIGURES = ("episode", "steps", "return", "success", "collisions", "epsilon", "greedy_steps", "greedy_optimal",
            "success_rate", "convergence_episode")
@@ -139,34 +139,6 @@ def test_gridnav_train_resume_after_sigkill(tmp_path):
     assert bad.returncode == 2 and "only --episodes and --total-timesteps may change (not alpha)" in bad.stderr
 
 
-def _tensors(path):
-    """A torch checkpoint's values by path (``online/input.weight``, ``replay/states``, ...)."""
-    import torch
-
-    def walk(value, prefix):
-        if isinstance(value, dict):
-            for k, v in value.items():
-                yield from walk(v, f"{prefix}/{k}")
-        elif isinstance(value, (list, tuple)):
-            for i, v in enumerate(value):
-                yield from walk(v, f"{prefix}/{i}")
-        else:
-            yield prefix, value.numpy() if isinstance(value, torch.Tensor) else value
-
-    return dict(walk(torch.load(path, weights_only=True), ""))
-
-
-def _differences(a, b) -> list[str]:
-    """The values two torch checkpoints differ in (NaN equal to NaN)."""
-    x, y = _tensors(a), _tensors(b)
-
-    def same(u, v) -> bool:
-        u, v = np.asarray(u), np.asarray(v)
-        return u.shape == v.shape and np.array_equal(u, v, equal_nan=u.dtype.kind == v.dtype.kind == "f")
-
-    return [k for k in sorted(set(x) | set(y)) if k not in x or k not in y or not same(x[k], y[k])]
-
-
 DQN_SMOKE = {"hidden": [16], "warmup": 16, "batch_size": 16, "buffer_size": 300}
 
 
@@ -184,14 +156,14 @@ def test_a_resumed_dqn_run_is_the_uninterrupted_run(tmp_path, settings):
     run_training(make_config(cfg, {"run_dir": str(tmp_path / "straight")}), checkpoint_every=3)
 
     def replay_saved(folder):
-        saved = _tensors(folder / "checkpoint.pt")
+        saved = tensors(folder / "checkpoint.pt")
         assert any(k.startswith("/replay/") for k in saved) and ("/store/data" in saved) == ("env" in settings)
 
     summary, _, _ = cut_and_resume(cfg, tmp_path / "cut", at=8, every=3, between=replay_saved)  # checkpoint at 6
     assert records(tmp_path / "cut") == records(tmp_path / "straight")
     assert summary["resumed_from"] == 6 and summary["episodes"] == 10 and summary["updates"] > 0
     for name in ("policy.pt", "checkpoint.pt"):         # weights, optimizer, replay, generators
-        assert _differences(tmp_path / "straight" / name, tmp_path / "cut" / name) == [], name
+        assert differences(tmp_path / "straight" / name, tmp_path / "cut" / name) == [], name
     with pytest.raises(ConfigError, match="no checkpoint.pt there"):
         run_training(make_config(cfg, {"run_dir": str(tmp_path / "none"), "episodes": 2}), resume=True)
 
@@ -204,7 +176,7 @@ def test_a_dqn_checkpoint_without_its_replay_resumes_and_says_it_refills(tmp_pat
     assert main(["train", "--world", "grid4", "--algo", "dqn", "--episodes", "8", "--out", str(out),
                  "--no-save-replay", "--dqn", "warmup=16", *args]) == 0
     capsys.readouterr()
-    saved = _tensors(out / "checkpoint.pt")
+    saved = tensors(out / "checkpoint.pt")
     assert not any(k.startswith("/replay") for k in saved) and saved["/episodes_done"] == 8
     assert main(["train", "--resume", str(out), "--episodes", "12", *args]) == 0
     captured = capsys.readouterr()
@@ -213,7 +185,7 @@ def test_a_dqn_checkpoint_without_its_replay_resumes_and_says_it_refills(tmp_pat
                      "(save_replay false): the resumed run refills it"]
     summary = json.loads(captured.out.strip().splitlines()[-1])
     assert summary["resumed_from"] == 8 and summary["buffer"] == summary["env_steps"] - saved["/counters/env_steps"]
-    assert not any(k.startswith("/replay") for k in _tensors(out / "checkpoint.pt"))
+    assert not any(k.startswith("/replay") for k in tensors(out / "checkpoint.pt"))
 
 
 def test_gridnav_train_dqn_resumed_after_sigkill_is_the_uninterrupted_run(tmp_path):
@@ -244,7 +216,7 @@ def test_gridnav_train_dqn_resumed_after_sigkill_is_the_uninterrupted_run(tmp_pa
     a, b = (read_records(p / "episodes.jsonl") for p in (tmp_path / "straight", out))
     assert [{k: v for k, v in r.items() if k not in clock} for r in b] == \
         [{k: v for k, v in r.items() if k not in clock} for r in a]
-    assert _differences(tmp_path / "straight" / "policy.pt", out / "policy.pt") == []
+    assert differences(tmp_path / "straight" / "policy.pt", out / "policy.pt") == []
 
 
 def test_checkpoint_min_s_skips_checkpoints_but_never_the_last_episodes(tmp_path, monkeypatch):

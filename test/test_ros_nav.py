@@ -39,6 +39,7 @@ from std_msgs.msg import String  # noqa: E402
 from gridnav_ros.nodes import qos  # noqa: E402
 from gridnav_ros.nodes.distro import default_stamped_cmd_vel  # noqa: E402
 from gridnav_ros.nodes.domain import lease_domain  # noqa: E402
+from resume_harness import differences  # noqa: E402
 from ros_harness import NodeProcess, Probe, node_env  # noqa: E402
 
 HAS_TORCH = importlib.util.find_spec("torch") is not None
@@ -158,9 +159,9 @@ def test_sim_lockstep_against_vecnav(tmp_path):
 @pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
 def test_lockstep_nav_training_is_the_headless_training(tmp_path):
     """gridnav_launch with config/nav.yaml (nav.launch.py's nodes and merge; sim_node's episode_seeds follows the
-    agent's mode) trains a DQN in lock-step episode for episode as ``gridnav train --env`` does, and the run folder
-    plays (``gridnav play RUN``) the headless policy's greedy episodes: at smoke size (float rounding of /scan and
-    the yaw parts the networks after some tens of episodes, docs/ros.md).
+    agent's mode) trains a DQN in lock-step as ``gridnav train --env`` does: the same episodes and the same
+    weights bit for bit (the headless laser is float32, as /scan is), and the run folder plays (``gridnav play
+    RUN``) the headless policy's greedy episodes.
     """
     episodes, seed, steps = 6, 3, 120
     dqn = ("hidden=[32]", "warmup=64", "epsilon=0.0", "epsilon_min=0.0")      # greedy: the network decides
@@ -181,6 +182,7 @@ def test_lockstep_nav_training_is_the_headless_training(tmp_path):
     assert [[r[k] for k in same] for r in ros] == [[r[k] for k in same] for r in headless]
     assert [r["return"] for r in ros] == pytest.approx([r["return"] for r in headless], rel=1e-9)
     assert {r["end"] for r in ros} - {"truncated"}, "a smoke run whose episodes all ran to the step limit"
+    assert differences(tmp_path / "ros" / "policy.pt", tmp_path / "headless" / "policy.pt") == []
     assert json.loads((tmp_path / "ros" / "config.json").read_text())["env"] == "gridnav/NavStage2-v0"
     plays = [json.loads(_gridnav("play", run, "--episodes", "2", "--max-steps", str(steps), "--json",
                                  cwd=tmp_path).splitlines()[-1])["episodes"] for run in ("ros", "headless")]

@@ -241,7 +241,7 @@ class VecNav:
         tb3 = c.reward == "tb3"
         rewards[idx] = step_rewards(c, self.stage, goal, hit, self.heading()[idx] if tb3 else None, w[idx],
                                     self.distance[idx], before[idx], self.start_distance[idx],
-                                    self.ranges[idx].min(axis=1) if tb3 else None)
+                                    self.laser()[idx].min(axis=1) if tb3 else None)
         terminated, truncated = np.zeros(K, dtype=bool), np.zeros(K, dtype=bool)
         self.success[idx], self.collided[idx] = goal, hit & ~goal
         terminated[idx] = goal | hit
@@ -303,12 +303,18 @@ class VecNav:
         d = self.goal - self.pose[:, :2]
         return wrap(np.arctan2(d[:, 1], d[:, 0]) - self.pose[:, 2])
 
+    def laser(self) -> np.ndarray:
+        """The ranges ``(K, beams)`` as a laser reports them: float32, as sensor_msgs/LaserScan carries them, so
+        that a lock-step run over ROS observes (and is rewarded) bit for bit as the headless one.
+        """
+        return self.ranges.astype(np.float32).astype(np.float64)
+
     def observe(self) -> np.ndarray:
         """``(K, beams + 4)`` float32: ranges / max_range, goal distance / max_range, goal angle / pi, the last
         command ``v / max_speed``, ``ω / max_yaw_rate``.
         """
         c = self.config
-        return np.concatenate([self.ranges / c.max_range, (self.distance / c.max_range)[:, None],
+        return np.concatenate([self.laser() / c.max_range, (self.distance / c.max_range)[:, None],
                                (self.heading() / math.pi)[:, None], self.command / [c.max_speed, c.max_yaw_rate]],
                               axis=1).astype(np.float32)
 
