@@ -14,7 +14,8 @@
 
 """Side by side: gridnav's default DQN against Stable-Baselines3 2.9's DQN on maze25, seed by seed.
 
-Not a test: it prints a table.  Per seed, interleaved (ours, then SB3's), one torch thread each,
+Not a test: it prints a table, one line per seed with both sides and the ratio of their env steps.
+Per seed, interleaved (ours, then SB3's; ``--sides`` runs one), one torch thread each,
 both on maze25 (SB3 on ``gymnasium.make("gridnav/Maze25-v0")``: its Discrete observation is one-hot
 encoded by SB3, as ours is): after every episode the greedy policy of the Q-network over every state
 is scored against the BFS optimum (:class:`~gridnav_ros.core.records.metrics.PolicyScorer`), and
@@ -24,15 +25,16 @@ its last ``--hold`` episodes all were, and its wall seconds (scoring excluded on
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
 SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: off by default), and its
-ε is linear over ``--sb3-exploration-fraction`` of the run's step budget (300 episodes: 15 000 steps,
-our default ``epsilon_decay_steps``).  Then min / median / max over the seeds, the seeds whose first optimum came
-within ``--within`` episodes and held to the end, and the ratios ours / SB3 of the median env steps to
-the first optimum and of the median wall.  ``--dqn KEY=VALUE`` sets our options (SB3's plain targets:
-``--dqn double=false``; the default before issue 24: ``--dqn preset=optimistic``).
+ε is ours (``epsilon`` linear to ``epsilon_min`` over ``epsilon_decay_steps`` transitions, as a fraction of
+the run's step budget; ``--sb3-exploration-fraction`` sets that fraction instead).  Then min / median /
+max over the seeds, the seeds whose first optimum came within ``--within`` episodes and held to the end,
+and the ratios ours / SB3 of the median env steps to the first optimum and of the median wall.
+``--dqn KEY=VALUE`` sets our options (SB3's plain targets: ``--dqn double=false``; the default before
+issue 24: ``--dqn preset=optimistic``).
 
 Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
 
-    python bench/sb3_dqn_maze25.py --episodes 300          # seeds 1-10
+    python bench/sb3_dqn_maze25.py --episodes 100          # seeds 1-10
 """
 
 from __future__ import annotations
@@ -71,7 +73,7 @@ def ours(seed: int, episodes: int, options: dict) -> dict:
     return _figures(optimal, steps, sum(wall))
 
 
-def sb3(seed: int, episodes: int, fraction: float) -> dict:
+def sb3(seed: int, episodes: int, fraction: float | None, cfg) -> dict:
     import gymnasium
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
@@ -97,9 +99,11 @@ def sb3(seed: int, episodes: int, fraction: float) -> dict:
 
     env = gymnasium.wrappers.RecordEpisodeStatistics(gymnasium.make("gridnav/Maze25-v0"))
     budget = episodes * (world.max_steps or 500)
+    fraction = min(1.0, cfg.epsilon_decay_steps / budget) if fraction is None else fraction
     model = DQN("MlpPolicy", env, learning_rate=3e-3, gamma=0.95, batch_size=64, buffer_size=50_000,
                 learning_starts=500, train_freq=1, gradient_steps=1, target_update_interval=100, tau=1.0,
-                exploration_initial_eps=1.0, exploration_final_eps=0.02, exploration_fraction=fraction,
+                exploration_initial_eps=cfg.epsilon, exploration_final_eps=cfg.epsilon_min,
+                exploration_fraction=fraction,
                 max_grad_norm=10.0, policy_kwargs={"net_arch": [64]}, seed=seed, device="cpu")
     t0 = time.perf_counter()
     model.learn(total_timesteps=budget, callback=Score())
@@ -129,21 +133,31 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 11)))
     p.add_argument("--episodes", type=int, default=300)
-    p.add_argument("--sb3-exploration-fraction", type=float, default=0.1)
+    p.add_argument("--sb3-exploration-fraction", type=float, default=None,
+                   help="SB3's ε decay, a fraction of its step budget (default: our epsilon_decay_steps)")
     p.add_argument("--within", type=int, default=50, help="episodes the first optimum must come in")
     p.add_argument("--dqn", action="append", metavar="KEY=VALUE", help="one of our DQN options")
+    p.add_argument("--sides", nargs="+", choices=("gridnav", "sb3"), default=["gridnav", "sb3"],
+                   help="run only these sides (one side: no ratios)")
     args = p.parse_args(argv)
     options = _key_values(args.dqn or [], "--dqn")
     torch.set_num_threads(1)
-    rows = {"gridnav": [], "sb3": []}
-    print(f"{'seed':>4}  {'side':8}{'first ep':>9}{'env steps':>11}{'held':>6}{'wall s':>9}")
+    cfg = make_config(options)
+    rows = {side: [] for side in args.sides}
+    print(f"{'seed':>4}" + "".join(f"  {side + ': first ep':>17}{'env steps':>10}{'held':>6}{'wall s':>7}"
+                                   for side in rows) + ("  steps ratio" if len(rows) == 2 else ""))
     for seed in args.seeds:
+        line = f"{seed:>4}"
         for side, fn in (("gridnav", lambda: ours(seed, args.episodes, options)),
-                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction))):
+                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction, cfg))):
+            if side not in rows:
+                continue
             r = fn()
             rows[side].append(r)
-            print(f"{seed:>4}  {side:8}{r['first'] or '-':>9}{r['first_steps'] or '-':>11}{str(r['held']):>6}"
-                  f"{r['wall']:>9.1f}", flush=True)
+            line += f"  {r['first'] or '-':>17}{r['first_steps'] or '-':>10}{str(r['held']):>6}{r['wall']:>7.1f}"
+        if len(rows) == 2 and rows["gridnav"][-1]["first_steps"] and rows["sb3"][-1]["first_steps"]:
+            line += f"  {rows['gridnav'][-1]['first_steps'] / rows['sb3'][-1]['first_steps']:11.2f}"
+        print(line, flush=True)
     print(f"\nmin / median / max over seeds {args.seeds} ({args.episodes} episodes each; ours {options or 'default'})")
     for side, rs in rows.items():
         print(f"  {side:8} first optimal episode {_spread([r['first'] for r in rs])};  env steps "
@@ -151,7 +165,7 @@ def main(argv=None) -> int:
               f"  within {args.within} and held {sum(r['held'] and (r['first'] or 1e9) <= args.within for r in rs)};"
               f"  wall {_spread([round(r['wall'], 1) for r in rs])} s")
     med = {side: [r["first_steps"] for r in rs if r["first_steps"] is not None] for side, rs in rows.items()}
-    if med["gridnav"] and med["sb3"]:
+    if len(med) == 2 and med["gridnav"] and med["sb3"]:
         print(f"  ratio gridnav / SB3, median env steps to the first optimum: "
               f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f};  median wall: "
               f"{_median_wall(rows['gridnav']) / _median_wall(rows['sb3']):.2f}")
