@@ -20,7 +20,7 @@ both on maze25 (SB3 on ``gymnasium.make("gridnav/Maze25-v0")``: its Discrete obs
 encoded by SB3, as ours is): after every episode the greedy policy of the Q-network over every state
 is scored against the BFS optimum (:class:`~gridnav_ros.core.records.metrics.PolicyScorer`), and
 each side reports the episode and the environment steps of its first optimal greedy path, whether
-its last ``--hold`` episodes all were, and its wall seconds (scoring excluded on both sides).
+its last 20 episodes all were, and its wall seconds (scoring excluded on both sides).
 
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
