@@ -276,6 +276,8 @@ def test_default_epsilon_falls_per_transition_and_an_episode_schedule_given_is_u
     assert make_config({"preset": "arena", "epsilon_decay": 0.8}).epsilon_decay_steps == 300_000
     old = make_config({"preset": "optimistic"})
     assert (old.optimism, old.double, old.init, old.epsilon_decay_steps) == (0.0, True, "glorot", 0)
+    # without count-based optimism seeds 4 and 5 of maze25 never found the goal before ε reached its floor
+    assert (make_config({}).optimism, make_config({}).optimism_decay) == (0.0, 0.5)
 
 
 def test_torch_init_draws_weights_and_biases_within_one_over_root_fan_in():

@@ -89,7 +89,7 @@ class DQNConfig:
     train_freq: int = setting(1, "int", "env steps per learning phase; 0 = one phase at the end of every episode")
     gradient_steps: int = setting(1, "int", "gradient updates per learning phase")
     sequential_fit: bool = setting(False, "bool", "apply a sampled batch as one-transition updates in a row")
-    optimism: float | None = setting(None, "float", "count-based optimistic value q_opt",
+    optimism: float | None = setting(0.0, "float", "count-based optimistic value q_opt",
                                      unset="off: plain ε-greedy")
     optimism_decay: float = setting(0.5, "float", "κ of the optimism, [0, 1]")
     prioritized: bool = setting(False, "bool", "prioritized replay (sum tree)")
