@@ -189,6 +189,57 @@ def test_lockstep_nav_training_is_the_headless_training(tmp_path):
     assert [(e["steps"], e["success"]) for e in plays[0]] == [(e["steps"], e["success"]) for e in plays[1]]
 
 
+@pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")
+def test_a_realtime_sim_node_is_a_robot_the_realtime_agent_drives(tmp_path):
+    """sim_node with ``stepping: realtime`` steps every dt on the newest /cmd_vel and draws a new goal as each
+    episode ends (TB3's environment); agent_node drives it with the robot command (docs/ros.md), one episode per
+    /goal_pose: the sim's account of each episode is the agent's, its goals are seeded seed + i, and a NaN
+    /cmd_vel is one line.
+    """
+    from gridnav_ros.core.nav.config import make_nav_config
+    from gridnav_ros.core.nav.vec import VecNav
+    from ros_nav_campaign import train_policy
+
+    goals, seed = 3, 3
+    run = train_policy(tmp_path / "run", episodes=150)
+    with lease_domain() as lease:
+        env = node_env(lease)
+        probe = Probe(lease.domain_id)
+        sim = NodeProcess.node("sim_node", env, extra=["-p", "world:=nav_stage1", "-p", f"seed:={seed}",
+                                                       "-p", "stepping:=realtime"], cwd=tmp_path)
+        agent = NodeProcess.node("agent_node", env, extra=[
+            "-p", "world:=nav_stage1", "-p", "mode:=eval", "-p", f"policy:={run}", "-p", "stepping:=realtime",
+            "-p", "reset_service:=''", "-p", f"episodes:={goals}"], cwd=tmp_path)
+        probe.watch += [sim, agent]
+        try:
+            results = probe.subscribe(String, "/agent/episode_result", qos.RESULTS)
+            drawn = probe.subscribe(PoseStamped, "/goal_pose", qos.LATCHED)
+            probe.wait_for(lambda: len(results) >= goals, f"{goals} episode results", timeout=300)
+            stamped = default_stamped_cmd_vel()
+            cmd = probe.node.create_publisher(TwistStamped if stamped else Twist, "/cmd_vel", qos.COMMAND)
+            bad = TwistStamped() if stamped else Twist()
+            (bad.twist if stamped else bad).linear.x = math.nan
+            probe.wait_for(lambda: cmd.publish(bad) or "ignoring a /cmd_vel with NaN" in sim.stderr, "sim's line")
+        finally:
+            probe.close()
+            codes = [p.stop() for p in (agent, sim)]
+    assert codes == [0, 0], agent.stderr[-3000:] + sim.stderr[-3000:]
+    recs = [json.loads(m.data) for m in results]
+    assert [r["episode"] for r in recs] == list(range(1, goals + 1))
+    assert all(r["stepping"] == "realtime" and r["steps"] > 0 for r in recs), recs
+    assert any(r["success"] for r in recs), recs        # the policy drove the robot to a goal (measured: all three)
+    ended = [line.split("ended (")[1].split(")")[0] for line in sim.stderr.splitlines() if ") after " in line]
+    assert ended[:goals] == [r["end"] for r in recs], (ended, recs)          # the sim's account is the agent's
+    ref = VecNav(make_nav_config({"stage": "nav_stage1", "actions": "continuous"}), 1)
+    want = []
+    for i in range(goals):
+        ref.reset([seed + i])
+        want.append(list(ref.goal[0]))
+    assert [r["start"]["goal"] for r in recs] == want
+    assert [[g.pose.position.x, g.pose.position.y] for g in drawn][:goals] == want
+    assert sim.stderr.count("ignoring a /cmd_vel with NaN") == 1, sim.stderr[-3000:]
+
+
 @pytest.mark.parametrize("node, bad, text", [
     ("agent_node", ["mode:=train", "algorithm:=sarsa"], "parameter algorithm='sarsa': the nav worlds train a DQN"),
     ("agent_node", ["mode:=train", "algorithm:=dqn", "stepping:=realtime", "reset_service:=''"],
@@ -199,7 +250,6 @@ def test_lockstep_nav_training_is_the_headless_training(tmp_path):
                  marks=pytest.mark.skipif(not HAS_TORCH, reason="torch is not installed")),
     ("agent_node", ["mode:=eval", "stepping:=realtime"],
      "parameter reset_service='reset_world' with stepping=realtime"),
-    ("sim_node", ["stepping:=realtime"], "parameter stepping=realtime"),
     ("sim_node", ["episode_seeds:=both"], "parameter episode_seeds")])
 def test_bad_nav_parameter(tmp_path, node, bad, text):
     with lease_domain() as lease:

@@ -19,7 +19,9 @@
 its episode ``i`` (the ``i``-th ``/reset_world``, from 0) seeded ``seed + i`` as ``gridnav play --seed`` seeds
 its ``i``-th, so a lock-step run repeats the headless greedy evaluation episode for episode (``episode_seeds:
 train``: one sequence seeded ``seed``, as ``gridnav train --env``'s environment draws its episodes).  Sim time
-counts steps of ``dt``; the world never truncates (the agent counts its steps).  :class:`NavAgentController`
+counts steps of ``dt``; in lock-step the world never truncates (the agent counts its steps); ``realtime`` it runs
+on its own, ending an episode at the stage's ``max_steps`` too and starting the next at once, with a new goal
+(TB3's environment respawning it).  :class:`NavAgentController`
 drives a policy trained headless (``gridnav train --env gridnav/NavStageN-v0``) from /scan, /odom, /bumper and
 /goal_pose, rebuilding the observation as ``VecNav.observe`` builds it: lock-step against sim_node, or
 ``realtime`` on a robot (every ``dt`` it acts on the newest messages; each new /goal_pose is an episode); in
@@ -75,8 +77,9 @@ def nav_env_id(world: str) -> str:
 class NavSim:
     """One nav world, its clock and its episodes (see the module docstring)."""
 
-    def __init__(self, world: str, seed: int, episode_seeds: str = "play") -> None:
-        self.config = make_nav_config({"stage": world, "actions": "continuous", "max_steps": NEVER})
+    def __init__(self, world: str, seed: int, episode_seeds: str = "play", realtime: bool = False) -> None:
+        steps = {} if realtime else {"max_steps": NEVER}        # realtime: the stage's own
+        self.config = make_nav_config({"stage": world, "actions": "continuous", **steps})
         self.nav = VecNav(self.config, 1)
         self.seed = int(seed)
         self.sequence = episode_seeds == "train"     # one generator seeded ``seed``, as NavEnv.reset(seed=seed)
@@ -118,6 +121,22 @@ class NavSim:
         """Lock-step: the command held for one ``dt``."""
         self.nav.step(np.array([[v, w]]))
         self.clock += 1
+
+    def tick(self, cmd: tuple[float, float] | None) -> bool:
+        """Realtime, every ``dt``: one step of ``cmd`` (None: stopped), or where the episode has ended (or none
+        has begun) the next episode instead; True: a new one (a new goal).
+        """
+        if self.started and not self.ended:
+            self.step(*(cmd or (0.0, 0.0)))
+            return False
+        self.reset()
+        return True
+
+    def end_line(self) -> str:
+        """How the episode that has ended ended, in words."""
+        nav = self.nav
+        end = "goal" if nav.success[0] else "collision" if nav.collided[0] else "truncated"
+        return f"episode {self.episodes} ended ({end}) after {int(nav.t[0])} steps"
 
     def where(self) -> str:
         (x, y, yaw), (gx, gy) = self.nav.pose[0], self.nav.goal[0]

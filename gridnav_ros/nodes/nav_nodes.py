@@ -16,7 +16,8 @@
 adapters (:mod:`.adapters`) with :mod:`.nav`'s controllers; their ``main`` picks these.
 
 :class:`NavSimNode` publishes /odom (+ /tf), /scan (frame ``base_scan``), /bumper, /obstacles, /goal_pose and
-/map (latched, frame ``map_frame``) and /clock, and steps on /cmd_vel; :class:`NavAgentNode` drives a trained
+/map (latched, frame ``map_frame``) and /clock, and steps on /cmd_vel (``realtime``: every ``dt`` on the newest,
+a new goal as each episode ends); :class:`NavAgentNode` drives a trained
 policy from /odom, /scan (any angles that hold the policy's beams), /bumper and /goal_pose, lock-step or
 (``realtime``, a robot) on a ``dt`` timer.  Topics and commands: docs/ros.md, "The nav worlds".
 """
@@ -31,7 +32,6 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import LaserScan, Range
 
-from ..core.base.errors import ConfigError
 from . import compat, qos
 from .adapters import AgentAdapter, SimAdapter
 from .arena_nodes import LaserTopics, _ns
@@ -47,14 +47,13 @@ class NavSimNode(LaserTopics, SimAdapter):
     @classmethod
     def configure(cls, params):
         """The world (a bad parameter: one line before ROS starts)."""
-        if params["stepping"] != "lockstep":
-            raise ConfigError("parameter stepping=realtime: the nav worlds run in lockstep only")
-        return NavSim(params["world"], params["seed"], params["episode_seeds"])
+        return NavSim(params["world"], params["seed"], params["episode_seeds"], params["stepping"] == "realtime")
 
     def make_world(self) -> None:
         self.sim = self.setup
         self.config = c = self.sim.config
         self.tick_s = c.dt
+        self.cmd_topic = self.resolve_topic_name("cmd_vel")
         inc = 2.0 * math.pi / c.beams
         self._scan = LaserScan(angle_min=0.0, angle_increment=inc, angle_max=inc * (c.beams - 1), range_min=0.0,
                                range_max=float(c.max_range), scan_time=float(c.dt))
@@ -75,9 +74,11 @@ class NavSimNode(LaserTopics, SimAdapter):
     def start_line(self) -> str:
         p, c = self.params, self.config
         seeds = "one sequence, as gridnav train" if self.sim.sequence else "episode i: seed + i"
-        return (f"world {p['world']} ({c.beams} beams to {c.max_range:g} m, dt {c.dt:g} s), lockstep, seed "
+        wait = "waiting for /reset_world" if self.lockstep else \
+            f"episodes of at most {c.max_steps} steps, the first once /cmd_vel has a publisher"
+        return (f"world {p['world']} ({c.beams} beams to {c.max_range:g} m, dt {c.dt:g} s), {p['stepping']}, seed "
                 f"{p['seed']} ({seeds}), /cmd_vel {'TwistStamped' if self.stamped else 'Twist'} "
-                f"(distro {compat.ros_distro()}); waiting for /reset_world")
+                f"(distro {compat.ros_distro()}); {wait}")
 
     # ------------------------------------------------------------- commands
     def command(self, vx: float, vy: float, wz: float):
@@ -89,7 +90,7 @@ class NavSimNode(LaserTopics, SimAdapter):
         if limited:
             self.log("warning", f"/cmd_vel limited to the robot's {c.min_speed:g}..{c.max_speed:g} m/s, "
                                 f"±{c.max_yaw_rate:g} rad/s (linear.y dropped)", 5.0)
-        if not self.sim.started or self.sim.ended:
+        if self.lockstep and (not self.sim.started or self.sim.ended):
             self.log("info", "the episode has ended: /cmd_vel ignored until /reset_world"
                      if self.sim.started else "no episode yet: /cmd_vel ignored until /reset_world", 5.0)
             return None
@@ -99,12 +100,28 @@ class NavSimNode(LaserTopics, SimAdapter):
         self.sim.step(*cmd)
         self._publish()
 
+    def tick(self, cmd) -> None:
+        """Realtime: a step of the newest command; where the episode has ended the next one (its /goal_pose), the
+        first once /cmd_vel has a publisher.
+        """
+        if not self.sim.started and not self.count_publishers(self.cmd_topic):
+            return
+        if self.sim.tick(cmd):
+            self._latest = None             # (a command for the episode that has ended)
+            self._publish_goal()
+        elif self.sim.ended:
+            self.get_logger().info(f"{self.sim.end_line()}: a new goal at the next step")
+        self._publish()
+
     def reset_world(self) -> str:
         self.sim.reset()
-        gx, gy = self.sim.nav.goal[0]
-        self.goal_pub.publish(pose_stamped(self.params["map_frame"], (gx, gy, 0.0), self.sim.stamp_ns))
+        self._publish_goal()
         self._publish()
         return self.sim.where()
+
+    def _publish_goal(self) -> None:
+        gx, gy = self.sim.nav.goal[0]
+        self.goal_pub.publish(pose_stamped(self.params["map_frame"], (gx, gy, 0.0), self.sim.stamp_ns))
 
     def _publish(self) -> None:
         """/clock, /odom (/tf), /scan, /obstacles, /bumper of the world now."""
