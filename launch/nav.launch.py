@@ -17,13 +17,16 @@
     ros2 launch gridnav_ros nav.launch.py stage:=4
     ros2 launch gridnav_ros nav.launch.py stage:=1 episodes:=400 seed:=3 run_dir:=runs/nav1-ros
     ros2 launch gridnav_ros nav.launch.py stage:=1 policy:=runs/nav1 episodes:=100 seed:=10001
+    ros2 launch gridnav_ros nav.launch.py stage:=1 policy:=runs/nav1 stepping:=realtime
 
 Without ``policy`` agent_node trains a DQN in lock-step (the parameters file's mode, default
 ``config/nav.yaml``: train), repeating ``gridnav train --env gridnav/NavStage<stage>-v0 --algo dqn`` with
 the same seed episode for episode, to the same weights (docs/ros.md); the run folder (episodes.jsonl,
 policy.pt) plays with ``gridnav play RUN``.  ``policy:=RUN`` (a run folder of that id, or its policy file)
 evaluates it greedily instead (mode eval unless ``mode`` says otherwise), sim_node seeding episode i
-``seed + i`` as ``gridnav play --seed`` does.  Arguments left empty
+``seed + i`` as ``gridnav play --seed`` does.  ``stepping:=realtime`` runs both nodes in real time (lock-step:
+the default): sim_node as a robot that draws a new goal after each episode, agent_node driving it as a robot
+(``reset_service`` '', mode eval unless ``mode`` says otherwise).  Arguments left empty
 keep the file's values; given ones reach their nodes whatever the file says (merged by
 ``gridnav_ros.launcher``, as in train.launch.py).  The launch shuts down when the trainer exits (its
 episodes are done and the agent has saved its policy, or Ctrl-C).  ``record:=DIR`` records a rosbag2 bag,
@@ -57,7 +60,7 @@ def _nodes(context, *args, **kwargs):
     from gridnav_ros.launcher import launch_extras, merged_params_file, recording_params
     from gridnav_ros.nodes.nav import nav_world
 
-    shared = {name: _value(context, name) for name in ("episodes", "seed")}
+    shared = {name: _value(context, name) for name in ("episodes", "seed", "stepping")}
     shared = {k: v for k, v in shared.items() if v is not None}
     if _value(context, "stage") is not None:
         shared["world"] = nav_world(_value(context, "stage"))
@@ -68,6 +71,8 @@ def _nodes(context, *args, **kwargs):
         agent.update(policy=policy, mode=mode or "eval")
     elif mode is not None:
         agent["mode"] = mode
+    if shared.get("stepping") == "realtime":
+        agent.update(reset_service="", mode=agent.get("mode", "eval"))
     per_node = {"agent_node": agent, "trainer_node": {}}
     if _value(context, "run_dir") is not None:
         per_node["trainer_node"]["run_dir"] = str(_value(context, "run_dir"))
@@ -95,6 +100,8 @@ def generate_launch_description():
         DeclareLaunchArgument("episodes", default_value="", description="episodes ('': from the file)"),
         DeclareLaunchArgument("seed", default_value="", description="seed of the world and the agent ('': from "
                               "the file)"),
+        DeclareLaunchArgument("stepping", default_value="", description="lockstep | realtime (a robot: the agent in "
+                              "mode eval, no reset service) ('': the file's, lockstep)"),
         DeclareLaunchArgument("run_dir", default_value="",
                               description="run folder ('': runs/<world>-<algo>-s<seed>-<time>)"),
         DeclareLaunchArgument("use_sim_time", default_value="true", choices=["true", "false"],

@@ -276,7 +276,7 @@ ROBOT_LAUNCH_FLAGS = {"config": "--config", "episodes": "--episodes", "robot": "
 #: nav.launch.py's arguments (stage:=N is --world nav_stageN)
 NAV_LAUNCH_FLAGS = {"config": "--config", "stage": "--world", "policy": "agent_node.policy", "mode": "agent_node.mode",
                     "episodes": "--episodes", "seed": "--seed", "run_dir": "--out", "use_sim_time": "--use-sim-time",
-                    "record": "--record", "use_rviz": "--rviz"}
+                    "record": "--record", "use_rviz": "--rviz", "stepping": "--stepping"}
 
 
 def launcher_words(command: str) -> list[str]:
@@ -380,6 +380,7 @@ ROS_CLI = "the ros2 CLI has no PyPI wheel"
 PARAM_TOOLS = "test/test_ros_tools.py::test_descriptors_changes_and_a_dump_that_round_trips"
 RAY_CLUSTER = "test/test_ray.py::test_a_sweep_on_a_two_node_cluster_gives_the_local_results"
 NAV_ROBOT = "test/test_ros_nav_robot.py::test_a_headless_dqn_drives_a_standin_burger_to_its_goals"
+NAV_SIM_REALTIME = "test/test_ros_nav.py::test_a_realtime_sim_node_is_a_robot_the_realtime_agent_drives"
 ROBOT_SWAP = "test/test_ros_robot_swap.py::test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle"
 BAG_READ = "test/test_ros_bag.py::test_launcher_records_the_run"
 COLCON = "test/test_ros_install.py::test_colcon_layout"
@@ -598,6 +599,15 @@ CHECKS: dict[str, Check] = {
     "stepping:=realtime -p reset_service:=\"''\" -p map_frame:=wheel_odom -p episodes:=20": Covered(
         NAV_ROBOT, "it drives a robot: test/ros_nav_campaign.py starts agent_node with these parameters (a smoke-size "
         "run folder, 3 goals) on the stand-in burger"),
+    "ros2 run gridnav_ros sim_node --ros-args -p world:=nav_stage1 -p stepping:=realtime -p seed:=3":
+        Node(ready=r"\[sim_node\]: world nav_stage1 .*, realtime, "),
+    "ros2 run gridnav_ros agent_node --ros-args -p world:=nav_stage1 -p mode:=eval -p policy:=runs/nav1 -p "
+    "stepping:=realtime -p reset_service:=\"''\" -p episodes:=20": Covered(
+        NAV_SIM_REALTIME, "it needs a trained run folder: a smoke-size one is trained there and drives the realtime "
+        "sim_node above with these parameters (3 goals)"),
+    "ros2 launch gridnav_ros nav.launch.py stage:=1 policy:=runs/nav1 stepping:=realtime episodes:=20": Covered(
+        NAV_SIM_REALTIME, f"{ROS_CLI}: the launch file starts these two nodes with these parameters (its stepping "
+        "argument: realtime for both, mode eval and reset_service '' for the agent)"),
     "ros2 launch gridnav_ros nav.launch.py stage:=4": Covered(
         "test/test_ros_nav.py::test_lockstep_nav_training_is_the_headless_training",
         f"{ROS_CLI}: gridnav_launch --config config/nav.yaml runs the same nodes and parameter merge there (smoke "
