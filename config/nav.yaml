@@ -13,7 +13,7 @@
     seed: 1
     episodes: 400            # docs/nav.md: the stage-1 DQN learns in 400
     algorithm: dqn           # training over ROS: dqn (the discrete stages); eval: the policy's
-    stepping: lockstep       # one /cmd_vel = one step of dt
+    stepping: lockstep       # one /cmd_vel = one step of dt; realtime: a step every dt (stepping:=realtime)
 
 agent_node:
   ros__parameters:

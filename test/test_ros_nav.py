@@ -240,6 +240,25 @@ def test_a_realtime_sim_node_is_a_robot_the_realtime_agent_drives(tmp_path):
     assert sim.stderr.count("ignoring a /cmd_vel with NaN") == 1, sim.stderr[-3000:]
 
 
+def test_realtime_navsim_runs_its_episodes_on_its_own():
+    """NavSim realtime (sim_node's model): each tick a step (None: stopped), an episode truncated at the stage's
+    max_steps, and the next begun at the next tick with the goal of seed + i; lock-step never truncates.
+    """
+    from gridnav_ros.core.nav.config import make_nav_config
+    from gridnav_ros.core.nav.vec import VecNav
+    from gridnav_ros.nodes.nav import NavSim
+
+    sim = NavSim("nav_stage1", 5, realtime=True)
+    assert sim.tick((0.2, 0.0)) and sim.episodes == 1 and sim.clock == 1
+    steps = sim.config.max_steps
+    assert not any(sim.tick(None) for _ in range(steps)) and sim.ended and sim.clock == 1 + steps
+    assert sim.end_line() == f"episode 1 ended (truncated) after {steps} steps"
+    ref = VecNav(make_nav_config({"stage": "nav_stage1", "actions": "continuous"}), 1)
+    ref.reset([6])
+    assert sim.tick((0.2, 0.0)) and sim.episodes == 2 and tuple(sim.nav.goal[0]) == tuple(ref.goal[0])
+    assert NavSim("nav_stage1", 5).config.max_steps > 10 ** 8
+
+
 @pytest.mark.parametrize("node, bad, text", [
     ("agent_node", ["mode:=train", "algorithm:=sarsa"], "parameter algorithm='sarsa': the nav worlds train a DQN"),
     ("agent_node", ["mode:=train", "algorithm:=dqn", "stepping:=realtime", "reset_service:=''"],
