@@ -241,7 +241,7 @@ def test_a_realtime_sim_node_is_a_robot_the_realtime_agent_drives(tmp_path):
 
 
 def test_realtime_navsim_runs_its_episodes_on_its_own():
-    """NavSim realtime (sim_node's model): each tick a step (None: stopped), an episode truncated at the stage's
+    """A realtime NavSim (sim_node's model): each tick a step (None: stopped), an episode truncated at the stage's
     max_steps, and the next begun at the next tick with the goal of seed + i; lock-step never truncates.
     """
     from gridnav_ros.core.nav.config import make_nav_config
