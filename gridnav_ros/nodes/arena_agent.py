@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,7 +55,7 @@ from ..core.worlds.rewards import Event
 from ..core.training.config import TrainConfig
 from ..core.base.errors import ConfigError
 from .arena_sim import action_velocity, ns_frames, to_pixels
-from .episode import LockstepStates, Phase, StateMsgs, result_line
+from .episode import LearnerFinish, LockstepStates, Phase, StateMsgs, result_line
 from .persistence import PolicyStore
 
 
@@ -112,7 +111,7 @@ class ArenaObservation:
         return np.concatenate(parts)
 
 
-class ArenaAgentController(LockstepStates):
+class ArenaAgentController(LearnerFinish, LockstepStates):
     """The arena learner and its episode loop (see the module docstring); ``port``: an
     :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING (for the reset service and
     the simulator), RESETTING (the start state after the reset begins the episode), RUNNING, DONE.
@@ -218,26 +217,6 @@ class ArenaAgentController(LockstepStates):
         self.agent.buffer.flush(0)          # the episode in flight is recorded as stopped, as the grid's
         self._end_episode(Event.MOVE, False, self.steps * self.config.frame_skip, self.last_ns, now,
                           EpisodeEnd.STOPPED)
-
-    # ------------------------------------------------------------ finishing
-    def save(self) -> Path | None:
-        return self.store.save(self.agent if self.started else None, self.episode, self.phase is Phase.DONE)
-
-    def finish(self) -> tuple[bool, str]:
-        """The trainer's agent/finish: stop and save; ``(success, message)``."""
-        if self.phase is not Phase.DONE:
-            self.learner.finish(self.episode)
-        self.phase = Phase.DONE
-        path = self.save()
-        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
-
-    def stop(self, signal_name: str | None) -> Path | None:
-        """Shutting down: on a signal, the policy saved."""
-        if signal_name and self.phase is not Phase.DONE and self.started:
-            self.learner.finish(self.episode)
-            self.phase = Phase.DONE
-            return self.save()
-        return None
 
 
 __all__ = ["ArenaAgentController", "ArenaObservation", "arena_agent_config"]

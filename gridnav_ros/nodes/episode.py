@@ -353,6 +353,32 @@ class LockstepStates:
             self.sender.tick(now)
 
 
+class LearnerFinish:
+    """save / finish / stop of a lock-step controller that trains a learner (its ``learner``, ``store``,
+    ``agent``, ``started``, ``episode`` and ``phase``): the arena's and the nav worlds' agents.
+    """
+
+    def save(self):
+        """Write the policy; its path, or None: nothing learned yet."""
+        return self.store.save(self.agent if self.started else None, self.episode, self.phase is Phase.DONE)
+
+    def finish(self) -> tuple[bool, str]:
+        """The trainer's agent/finish: stop and save; ``(success, message)``."""
+        if self.phase is not Phase.DONE:
+            self.learner.finish(self.episode)
+        self.phase = Phase.DONE
+        path = self.save()
+        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
+
+    def stop(self, signal_name: str | None):
+        """Shutting down: on a signal, the policy saved (its path, else None)."""
+        if signal_name and self.phase is not Phase.DONE and self.started:
+            self.learner.finish(self.episode)
+            self.phase = Phase.DONE
+            return self.save()
+        return None
+
+
 class ObservedEpisode:
     """The learner's side of one episode at a time (see the module docstring)."""
 

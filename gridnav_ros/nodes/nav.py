@@ -48,7 +48,7 @@ from ..core.training.loop import EpisodeTally
 from ..core.worlds.grid import WALL, GridMap
 from ..core.worlds.rewards import Event
 from .arena_sim import HUGE_FACTOR, frames_ns
-from .episode import LockstepStates, Phase, StateMsgs, result_line
+from .episode import LearnerFinish, LockstepStates, Phase, StateMsgs, result_line
 from .persistence import PolicyStore
 
 #: /map's cell side (m)
@@ -228,7 +228,7 @@ def beam_indices(angle_min: float, increment: float, count: int, beams: int) -> 
     return idx if np.all(np.abs(off[np.arange(beams), idx]) <= 0.5 * increment + 1e-9) else None
 
 
-class NavAgentController(LockstepStates):
+class NavAgentController(LearnerFinish, LockstepStates):
     """A trained policy's greedy episodes in a nav world (see the module docstring); ``port``: an
     :class:`~gridnav_ros.nodes.episode.AgentPort`.  Phases: WAITING, RESETTING (the start state and its
     goal), RUNNING, DONE; realtime: WAITING / WAIT_GOAL (for a /goal_pose not yet driven to), RUNNING, DONE.
@@ -413,27 +413,16 @@ class NavAgentController(LockstepStates):
         self._end_episode(Event.MOVE, False, self.last_ns, now, EpisodeEnd.STOPPED)
 
     # ------------------------------------------------------------ finishing
-    def save(self) -> Path | None:
-        return self.store.save(self.agent if self.started else None, self.episode, self.phase is Phase.DONE)
-
     def finish(self) -> tuple[bool, str]:
         """The trainer's agent/finish: stop (training: and save); ``(success, message)``."""
-        if not self.learn:
-            self.stop(None)
-            return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
-        if self.phase is not Phase.DONE:
-            self.learner.finish(self.episode)
-        self.phase = Phase.DONE
-        path = self.save()
-        return (True, str(path)) if path else (False, "nothing learned yet: not saved")
+        if self.learn:
+            return super().finish()
+        self.stop(None)
+        return True, f"evaluated {self.episode} episodes (nothing learned: nothing saved)"
 
     def stop(self, signal_name: str | None) -> Path | None:
         """Shutting down (training, on a signal: the policy saved)."""
-        saved = None
-        if self.learn and signal_name and self.phase is not Phase.DONE and self.started:
-            self.learner.finish(self.episode)
-            self.phase = Phase.DONE
-            saved = self.save()
+        saved = super().stop(signal_name) if self.learn else None
         self.phase = Phase.DONE
         if self.realtime:
             self.port.send((0.0, 0.0, 0.0), None)
