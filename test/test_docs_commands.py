@@ -530,9 +530,9 @@ CHECKS: dict[str, Check] = {
     # ---------------------------------------------------------------- docs/nav.md
     ".venv/bin/gridnav train --env gridnav/NavStage1-v0 --algo dqn --episodes 400 --out runs/nav1": Run(
         group="nav", sub={"--episodes 400": E2}, add=EVAL, needs=TORCH_GYM, creates=("runs/nav1/policy.pt",)),
-    ".venv/bin/gridnav train --env gridnav/NavStage2-v0 --algo ppo --episodes 1000000 --total-timesteps 500000 --pg "
-    "envs=16 --pg batch_size=256 --pg lr_schedule=linear --pg total_steps=500000 --out runs/nav2": Run(
-        sub={"--total-timesteps 500000": "--total-timesteps 4096"}, add=EVAL, needs=TORCH_GYM,
+    ".venv/bin/gridnav train --env gridnav/NavStage2-v0 --algo ppo --episodes 1000000 --total-timesteps 1000000 "
+    "--pg envs=16 --pg batch_size=256 --pg lr_schedule=linear --pg total_steps=1000000 --out runs/nav2": Run(
+        sub={"--total-timesteps 1000000": "--total-timesteps 4096"}, add=EVAL, needs=TORCH_GYM,
         creates=("runs/nav2/policy.pt",)),
     ".venv/bin/gridnav play runs/nav1 --episodes 100 --json": Run(
         group="nav", sub={"--episodes 100": "--episodes 2"}, needs=TORCH_GYM, shows='"success_rate"'),
