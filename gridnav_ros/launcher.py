@@ -171,11 +171,15 @@ def rviz_command(config: str, use_sim_time: bool) -> list[str]:
     return [exe, "-d", str(path.absolute()), "--ros-args", "-p", f"use_sim_time:={str(use_sim_time).lower()}"]
 
 
-def recording_params(record) -> dict[str, Any]:
-    """agent_node's parameters when a recorder records the run (``record``: its folder, or '' / None: none):
-    the first episode waits for the recorder's recorder/ready, so that the bag holds the run from its start.
+def recording_params(record) -> dict[str, dict[str, Any]]:
+    """The nodes' parameters when a recorder records the run (``record``: its folder, or '' / None: none), by
+    node: agent_node's first episode waits for the recorder's recorder/ready and its first /cmd_vel to reach
+    the recorder, sim_node's first lock-step reset for its /odom to reach it, so that the bag holds the run
+    from its start.
     """
-    return {"recorder_wait": RECORDER_WAIT_S} if record else {}
+    if not record:
+        return {}
+    return {node: {"recorder_wait": RECORDER_WAIT_S} for node in ("agent_node", "sim_node")}
 
 
 def recorder_command(bag: Path, folder: Path, quiet: bool) -> list[str]:
@@ -446,8 +450,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .bag import check_record_dir
 
             bag = check_record_dir(args.record)
-            for key, value in recording_params(bag).items():
-                set_param(params, key, value, "agent_node")
+            for node, values in recording_params(bag).items():
+                for key, value in values.items():
+                    set_param(params, key, value, node)
         if args.rviz is not None:
             sim_time = params.get("agent_node", {}).get("use_sim_time", params.get(SHARED, {}).get("use_sim_time"))
             rviz = rviz_command(args.rviz, bool(sim_time))

@@ -65,7 +65,7 @@ def _nodes(context, *args, **kwargs):
     if _value(context, "stage") is not None:
         shared["world"] = nav_world(_value(context, "stage"))
     record = LaunchConfiguration("record").perform(context)
-    agent = {"use_sim_time": _value(context, "use_sim_time"), **recording_params(record)}
+    agent = {"use_sim_time": _value(context, "use_sim_time")}
     policy, mode = LaunchConfiguration("policy").perform(context), _value(context, "mode")
     if policy:
         agent.update(policy=policy, mode=mode or "eval")
@@ -74,6 +74,8 @@ def _nodes(context, *args, **kwargs):
     if shared.get("stepping") == "realtime":
         agent.update(reset_service="", mode=agent.get("mode", "eval"))
     per_node = {"agent_node": agent, "trainer_node": {}}
+    for node, values in recording_params(record).items():
+        per_node.setdefault(node, {}).update(values)
     if _value(context, "run_dir") is not None:
         per_node["trainer_node"]["run_dir"] = str(_value(context, "run_dir"))
     folder = tempfile.mkdtemp(prefix="gridnav_launch_")

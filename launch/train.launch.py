@@ -80,8 +80,9 @@ def _nodes(context, *args, **kwargs):
     shared = {name: _value(context, name) for name, _ in SHARED_ARGS}
     shared = {k: v for k, v in shared.items() if v is not None}
     record = LaunchConfiguration("record").perform(context)
-    per_node = {"agent_node": {"use_sim_time": _value(context, "use_sim_time"), **recording_params(record)},
-                "trainer_node": {}}
+    per_node = {"agent_node": {"use_sim_time": _value(context, "use_sim_time")}, "trainer_node": {}}
+    for node, values in recording_params(record).items():
+        per_node.setdefault(node, {}).update(values)
     run_dir = _value(context, "run_dir")
     if run_dir is not None:
         per_node["trainer_node"]["run_dir"] = str(run_dir)

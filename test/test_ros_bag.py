@@ -185,7 +185,8 @@ def test_a_recorder_started_last_still_records_the_run_from_its_start(tmp_path):
     bag, run = tmp_path / "bag", tmp_path / "run"
     pfile = write_params(tmp_path / "p.yaml", {
         "/**": {"world": "grid4", "seed": 3, "episodes": EPISODES, "algorithm": "q_learning"},
-        "agent_node": {"status_period": 0.5, **recording_params(bag)},
+        "agent_node": {"status_period": 0.5, **recording_params(bag)["agent_node"]},
+        "sim_node": recording_params(bag)["sim_node"],
         "trainer_node": {"run_dir": str(run), "plot": False, "print_stats": False}})
     with lease_domain() as lease:
         env = node_env(lease)
@@ -256,3 +257,56 @@ def test_qos_of_the_bag():
     assert latched_sub.durability == DurabilityPolicy.TRANSIENT_LOCAL and matches(latched_sub, [qos.STATS])
     assert not matches(latched_sub, [qos.STATE]) and not matches(adapted_qos([qos.STATE], 1), [be])
     assert adapted_qos([qos.STATE, be], 1).reliability == ReliabilityPolicy.BEST_EFFORT
+
+
+class _Graph:
+    """A node's view for RecorderWait: the subscriptions on a topic in its graph, and its own warnings."""
+
+    def __init__(self):
+        self.subscriptions, self.warnings = [], []
+
+    def get_subscriptions_info_by_topic(self, _topic):
+        return self.subscriptions
+
+    def get_logger(self):
+        return self
+
+    def warning(self, text):
+        self.warnings.append(text)
+
+
+class _Publisher:
+    topic_name = "/odom"
+
+    def __init__(self):
+        self.matched = 0
+
+    def get_subscription_count(self):
+        return self.matched
+
+
+def test_recorder_wait_needs_the_publishers_side_matched(monkeypatch):
+    """The recorder matches a publisher first (its reader is made once it sees the publisher): a node with
+    recorder_wait goes on only when its own publisher is matched to every subscription its graph has, one of
+    them recorder_node's -- the first /odom of the run once missed the bag for want of this (1 of 141).
+    """
+    from types import SimpleNamespace
+
+    from gridnav_ros.nodes import adapters
+
+    clock = [100.0]
+    monkeypatch.setattr(adapters.time, "monotonic", lambda: clock[0])
+    node, pub = _Graph(), _Publisher()
+    assert adapters.RecorderWait(node, 0.0).reached(pub)            # no wait
+    wait = adapters.RecorderWait(node, 60.0)
+    agent = SimpleNamespace(node_name="agent_node")
+    node.subscriptions, pub.matched = [agent], 1
+    assert not wait.reached(pub)                                    # no recorder in the graph yet
+    node.subscriptions = [agent, SimpleNamespace(node_name="recorder_node")]
+    assert not wait.reached(pub)                                    # seen, not matched on this side
+    pub.matched = 2
+    assert wait.reached(pub) and wait.reached(pub) and node.warnings == []
+    late = adapters.RecorderWait(node, 60.0)
+    node.subscriptions, pub.matched = [agent], 1
+    clock[0] += 60.5
+    assert late.reached(pub) and len(node.warnings) == 1 and "/odom" in node.warnings[0]

@@ -35,10 +35,36 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from . import compat, qos
-from .common import CmdVelMatcher, GridnavNode
+from .common import RECORDER_NODE, CmdVelMatcher, GridnavNode
 from .convert import NS_PER_S, twist_message
 from .params import agent_specs, sim_specs
 from .robots import Velocity
+
+
+class RecorderWait:
+    """A node's ``recorder_wait``: before the first message of its run on a topic it publishes, wait at
+    most that many seconds until the message would reach recorder_node's bag -- this node's graph has a
+    subscription of recorder_node on the topic and the publisher is matched to every subscription the
+    graph has.  (A recorder subscribes once it has seen the publisher, so its side matches first: its
+    recorder/ready says nothing of this side, where the first message is sent.)
+    """
+
+    def __init__(self, node: GridnavNode, seconds: float) -> None:
+        self.node, self.seconds = node, seconds
+        self.due = time.monotonic() + seconds if seconds else None
+
+    def reached(self, publisher) -> bool:
+        """Whether ``publisher``'s next message reaches the recorder, or the wait is over (said so)."""
+        if self.due is None:
+            return True
+        infos = self.node.get_subscriptions_info_by_topic(publisher.topic_name)
+        if any(i.node_name == RECORDER_NODE for i in infos) and publisher.get_subscription_count() >= len(infos):
+            self.due = None
+        elif time.monotonic() > self.due:
+            self.due = None
+            self.node.get_logger().warning(f"recorder_wait={self.seconds:g} s: {RECORDER_NODE} does not subscribe "
+                                           f"to {publisher.topic_name}: going on (its bag may miss the start)")
+        return self.due is None
 
 
 class SimAdapter(GridnavNode):
@@ -68,6 +94,7 @@ class SimAdapter(GridnavNode):
         self._odom.header.frame_id = p["odom_frame"]
         self._odom.child_frame_id = p["base_frame"]
         self.tick_s = 0.0
+        self._recorder = RecorderWait(self, p["recorder_wait"])
         self.make_world()
         self._make_interfaces()
         self.get_logger().info(self.start_line())
@@ -197,6 +224,10 @@ class SimAdapter(GridnavNode):
             response.success = False
             response.message = "nothing subscribes to /odom yet: not reset (call again)"
             return response
+        if self.lockstep and not self._recorder.reached(self.odom_pub):
+            response.success = False
+            response.message = f"/odom does not reach {RECORDER_NODE} yet (recorder_wait): not reset (call again)"
+            return response
         self._latest = None
         response.message = self.reset_world()
         response.success = True
@@ -232,6 +263,7 @@ class AgentAdapter(GridnavNode):
         self.run_dir_sub = self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir),
                                                     qos.LATCHED)
         self._recorder_due = time.monotonic() + p["recorder_wait"] if p["recorder_wait"] else None
+        self._cmd_recorder = RecorderWait(self, p["recorder_wait"])     # and its first /cmd_vel reaches it
         if self._recorder_due is not None:
             self.create_subscription(String, "recorder/ready", self.guard(self._on_recorder_ready), qos.LATCHED)
         self.create_service(Trigger, "agent/finish", self._on_finish)
@@ -324,10 +356,10 @@ class AgentAdapter(GridnavNode):
 
     def recorder_ready(self) -> bool:
         if self._recorder_due is not None and time.monotonic() > self._recorder_due:
-            self._recorder_due = None
+            self._recorder_due = self._cmd_recorder.due = None
             self.get_logger().warning(f"no recorder/ready in recorder_wait={self.params['recorder_wait']:g} s: "
                                       "starting without the recorder (its bag may miss the start)")
-        return self._recorder_due is None
+        return self._recorder_due is None and (self.cmd_pub is None or self._cmd_recorder.reached(self.cmd_pub))
 
     def peers_ready(self) -> bool:
         return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \

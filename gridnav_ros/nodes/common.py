@@ -49,6 +49,7 @@ from .params import (ALIASES, ROS_BUILTIN, ParamSpec, canonical_params, params_f
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_CONFIG = 2
+RECORDER_NODE = "recorder_node"     # recorder_node's name (what a recorder_wait waits for)
 
 _ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
               "float": ParameterType.PARAMETER_DOUBLE, "str": ParameterType.PARAMETER_STRING}

@@ -314,6 +314,10 @@ def sim_specs() -> list[ParamSpec]:
               "sensor_msgs/Image on /camera/image_raw"),
         _spec("episode_seeds", "play", "str", "nav worlds: play: episode i seeded seed + i (gridnav play's "
               "episodes); train: one sequence seeded seed (gridnav train's)", choices=("play", "train")),
+        _spec("recorder_wait", 0.0, "float", "lock-step: the first reset waits at most this many seconds "
+              "(refused: call again) until /odom reaches recorder_node's subscription, so that its bag holds "
+              "the first odometry (what gridnav_launch --record and record:=DIR set); 0: do not wait",
+              minimum=0.0),
         _executor_spec(),
     ] + _arena_specs()
 

@@ -42,12 +42,12 @@ from std_msgs.msg import String
 from ..bag import BAG_VERSION, DEFAULT_TOPICS, check_record_dir, parse_topics, typestore_for
 from ..core.base.errors import ConfigError
 from . import qos
-from .common import EXIT_FAILURE, GridnavNode, run_node
+from .common import EXIT_FAILURE, RECORDER_NODE, GridnavNode, run_node
 from .compat import optional_message
 from .distro import ros_distro
 from .params import ParamSpec
 
-NODE_NAME = "recorder_node"
+NODE_NAME = RECORDER_NODE
 QUIET_S = 0.3           # on stop: the topics count as quiet after this long without a message
 
 
