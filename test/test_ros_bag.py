@@ -155,9 +155,11 @@ def test_recorder_node_qos_from_the_graph_and_sigint(tmp_path):
             probe.wait_for(lambda: ready, "the recorder's recorder/ready")
             for i in range(3, 5):
                 stats.publish(String(data=f'{{"episode": {i + 1}}}'))
+            # (its recorder/ready says its side matched: this side learns of its subscription a little later)
+            probe.wait_for(lambda: noisy.get_subscription_count() > 0, "the recorder on /noisy")
+            probe.wait_for(lambda: probe.node.get_subscriptions_info_by_topic("/noisy"), "the recorder's /noisy")
             seen = probe.node.get_subscriptions_info_by_topic("/noisy")
             assert [int(i.qos_profile.reliability) for i in seen] == [int(ReliabilityPolicy.BEST_EFFORT)]
-            probe.wait_for(lambda: noisy.get_subscription_count() > 0, "the recorder on /noisy")
             for i in range(5):
                 noisy.publish(String(data=f"n{i}"))
             probe.watch.remove(rec)

@@ -99,6 +99,13 @@ class SimAdapter(GridnavNode):
         self._make_interfaces()
         self.get_logger().info(self.start_line())
 
+    def reset_readers(self) -> list:
+        """The publishers of the state an agent steps on, each of which a reset waits to have a subscriber: /odom
+        (a laser world's adds its /scan: an agent's subscriptions are matched here one by one, so /odom's says
+        nothing of the next one).
+        """
+        return [self.odom_pub]
+
     def static_transforms(self) -> list[tuple[str, str]]:
         """The (parent, child) frames of /tf_static (identities)."""
         return [(self.params["map_frame"], self.params["odom_frame"])]
@@ -220,10 +227,11 @@ class SimAdapter(GridnavNode):
         self.tick(self._latest if fresh else None)
 
     def _on_reset(self, _request, response):
-        if self.odom_pub.get_subscription_count() == 0:
-            response.success = False
-            response.message = "nothing subscribes to /odom yet: not reset (call again)"
-            return response
+        for pub in self.reset_readers():
+            if pub.get_subscription_count() == 0:
+                response.success = False
+                response.message = f"nothing subscribes to {pub.topic_name} yet: not reset (call again)"
+                return response
         if self.lockstep and not self._recorder.reached(self.odom_pub):
             response.success = False
             response.message = f"/odom does not reach {RECORDER_NODE} yet (recorder_wait): not reset (call again)"

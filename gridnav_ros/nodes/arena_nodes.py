@@ -121,6 +121,9 @@ class ArenaSimNode(LaserTopics, SimAdapter):
     def static_transforms(self) -> list[tuple[str, str]]:
         return super().static_transforms() + [(self.params["base_frame"], LASER_FRAME)]
 
+    def reset_readers(self) -> list:
+        return super().reset_readers() + [self.image_pub if self.config.obs == "pixels" else self.scan_pub]
+
     def start_line(self) -> str:
         p, c = self.params, self.config
         return (f"world {p['world']} (arena {c.size:g} px = {c.size * p['arena_scale']:g} m, obs {c.obs}, "

@@ -71,6 +71,9 @@ class NavSimNode(LaserTopics, SimAdapter):
     def static_transforms(self) -> list[tuple[str, str]]:
         return super().static_transforms() + [(self.params["base_frame"], LASER_FRAME)]
 
+    def reset_readers(self) -> list:
+        return super().reset_readers() + [self.scan_pub]
+
     def start_line(self) -> str:
         p, c = self.params, self.config
         seeds = "one sequence, as gridnav train" if self.sim.sequence else "episode i: seed + i"
