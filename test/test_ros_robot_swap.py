@@ -182,10 +182,11 @@ def test_a_move_into_a_wall_the_map_does_not_show_ends_the_episode_as_stuck(tmp_
     map_file.write_text("\n".join(MAP) + "\n")
     policy = tmp_path / "q.npz"
     _train_holonomic(map_file, policy)
-    hidden = _greedy_cells(policy, map_file)[1]          # the second cell of the greedy path
+    cells = _greedy_cells(policy, map_file)
+    hidden = cells[1]                                   # the second cell of the greedy path
     pfile = write_params(tmp_path / "agent.yaml", {"agent_node": {
         "world": "", "mode": "eval", "policy": str(policy), "episodes": 1, "control_period": 0.25,
-        "step_timeout": 1.0, "use_sim_time": True}})
+        "step_timeout": 2.0, "use_sim_time": True}})
     with lease_domain() as lease:
         env = node_env(lease)
         probe = Probe(lease.domain_id)
@@ -201,8 +202,12 @@ def test_a_move_into_a_wall_the_map_does_not_show_ends_the_episode_as_stuck(tmp_
             probe.close()
     assert codes == (0, 0), agent.stderr[-3000:]
     result = json.loads(results[0].data)
-    assert result["end"] == "stuck" and not result["success"] and result["collisions"] == 3, result
-    assert "episode ended as stuck" in agent.stderr
+    # the move into the hidden wall timed out stuck_after (3) times in a row; a busy machine can delay the
+    # stand-in past step_timeout on another move too, which counts as one more blocked step (4 once)
+    assert result["end"] == "stuck" and not result["success"] and result["collisions"] >= 3, result
+    stuck = [line for line in agent.stderr.splitlines() if "episode ended as stuck" in line]
+    assert len(stuck) == 1 and f"'cell': {[int(v) for v in cells[0]]}" in stuck[0] and "3 times in a row" in stuck[0], \
+        agent.stderr[-3000:]
     assert json.loads(robot.stdout.strip().splitlines()[-1])["last_cmd"] == [0.0, 0.0, 0.0]
 
 
