@@ -128,10 +128,15 @@ def test_the_documented_command_drives_maze25_policies_on_a_noisy_unicycle(tmp_p
     from ros_robot_campaign import run_condition, train_policy
 
     policy = train_policy(kind, tmp_path)
+    # the stand-in's clock at most 200 ticks (odometry, pose and /clock each) per wall second: at 8x its 50 Hz
+    # (400 a second) the stand-in and the agent each need about half a core, more than a busy 2-core machine
+    # gives them, and poses queued behind a late agent let the robot overshoot into cells off the path
     with lease_domain() as lease:
-        out = run_condition(lease, policy, kind, noise=0.2, rate=rate, stamped=stamped, episodes=3, seed=7)
+        out = run_condition(lease, policy, kind, noise=0.2, rate=rate, stamped=stamped, episodes=3, seed=7,
+                            clock_speed=min(8.0, 200.0 / rate))
     assert not out.error and out.codes == (0, 0), (out.error, out.agent_log[-3000:])
-    assert [r["success"] for r in out.results] == [True] * 3, [(r["end"], r["steps"]) for r in out.results]
+    assert [r["success"] for r in out.results] == [True] * 3, \
+        [(r["end"], r["steps"], r["collisions"]) for r in out.results]
     assert all(r["start"]["cell"] == [10, 20] for r in out.results)      # driven back to the start
     assert all(r["greedy_steps"] == r["optimal_steps"] for r in out.results)
     assert {r["model"] for r in out.results} == {"world maps/maze25.yaml"}
