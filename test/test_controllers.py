@@ -478,6 +478,27 @@ def test_a_move_without_progress_counts_as_blocked_then_ends_as_stuck(tmp_path):
     assert ctrl.phase is Phase.WAIT_GOAL        # a robot: the next goal starts the next episode
 
 
+def test_an_eval_policy_whose_move_the_map_blocks_ends_as_stuck_not_at_max_steps(tmp_path):
+    """Eval mode: the greedy move from the start is off the map; the same blocked move is chosen again and again."""
+    from gridnav_ros.core.agents.tabular import TabularAgent
+
+    world = make_world("grid4")
+    (r, c), (rows, cols) = world.grid.start, world.grid.cells.shape
+    blocked = next(a for a, (dr, dc) in enumerate(world.moves) if not (0 <= r + dr < rows and 0 <= c + dc < cols))
+    policy = TabularAgent(16, 4)
+    policy.Q[world.start_state, blocked] = 1.0
+    policy.save(tmp_path / "blocked.npz")
+    port = FakeAgentPort(reset_ready=False)
+    ctrl = _controller(tmp_path, port, reset_service="", stepping="realtime", stuck_after=3, episodes=2,
+                       mode="eval", max_steps=50, policy=str(tmp_path / "blocked.npz"))
+    frame = _observe_world(ctrl, world, 0.0)
+    ctrl.on_pose(_pose(frame, world.grid.start), 0.0)      # the episode begins: its first move is blocked
+    assert ctrl.phase is Phase.WAIT_GOAL and len(port.results) == 1
+    result = port.results[-1]
+    assert result["end"] == "stuck" and result["collisions"] == 3 and result["steps"] == 3, result
+    assert port.sent[-1] == ZERO and port.said("is blocked on the map, chosen 3 times in a row", "warning")
+
+
 def test_lockstep_without_a_lockstep_sim_switches_to_realtime_and_says_so(tmp_path):
     port = FakeAgentPort(reset_ready=False, peers_ready=False)
     ctrl = _controller(tmp_path, port, reset_wait=100.0)          # stepping: lockstep (the default)

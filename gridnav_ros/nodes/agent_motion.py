@@ -191,14 +191,31 @@ class MoveDriver:
                                    max_angular_accel=p["max_angular_accel"])
 
     def begin(self, s: int, a: int, now: float) -> None:
-        """Start driving action ``a``; blocked moves complete at once (collisions)."""
+        """Start driving action ``a``; moves the map shows blocked complete at once (collisions).
+
+        In eval the policy does not change: the same blocked move ``stuck_after`` times in a row from one
+        state would be chosen again up to ``max_steps``, so the episode ends there as ``stuck``.
+        """
         c = self.ctrl
         pose = c.pose3()
+        limit = c.p["stuck_after"]
+        tries = 0                           # the blocked tries of ``a`` in a row
         while not self.tracker.begin(s, a, pose):
-            a = c.runner.step(s, c.pose.time_s)
-            if a is None:
+            tries += 1
+            nxt = c.runner.step(s, c.pose.time_s)
+            if nxt is None:
                 c.end_episode(now)
                 return
+            if nxt != a:
+                tries = 0
+            elif not c.learn and limit and tries >= limit:
+                c.port.log("warning", f"the policy's action {a} from {describe_state(c.world, s)} is blocked on "
+                                      f"the map, chosen {tries} times in a row (eval: it does not learn): "
+                                      "episode ended as stuck")
+                c.runner.stop(EpisodeEnd.STUCK)
+                c.end_episode(now)
+                return
+            a = nxt
         self.started = c.port.ros_time()
         self.control(pose, s, now)
 

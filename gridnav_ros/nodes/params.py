@@ -388,7 +388,8 @@ def agent_specs() -> list[ParamSpec]:
         _spec("max_angular_accel", 0.0, "float", "realtime: angular acceleration limit (rad/s²); "
               "0: none", minimum=0.0),
         _spec("stuck_after", 3, "int", "realtime: the same move timing out without progress this "
-              "many times in a row ends the episode as stuck (0: never)", minimum=0, dynamic=True),
+              "many times in a row ends the episode as stuck (in eval also the same move the map blocks; "
+              "0: never)", minimum=0, dynamic=True),
         _spec("status_period", 5.0, "float", "seconds between 'still waiting for ...' messages "
               "while the agent cannot start; 0: never", minimum=0.0, dynamic=True),
         _spec("visualize", True, "bool", "publish /policy_markers, /value_map, /greedy_path (at an "
