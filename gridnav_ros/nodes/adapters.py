@@ -270,9 +270,9 @@ class AgentAdapter(GridnavNode):
         self.make_inputs()
         self.run_dir_sub = self.create_subscription(String, "trainer/run_dir", self.guard(self._on_run_dir),
                                                     qos.LATCHED)
-        self._recorder_due = time.monotonic() + p["recorder_wait"] if p["recorder_wait"] else None
-        self._cmd_recorder = RecorderWait(self, p["recorder_wait"])     # and its first /cmd_vel reaches it
-        if self._recorder_due is not None:
+        self._recorder = RecorderWait(self, p["recorder_wait"])     # recorder/ready, then the first /cmd_vel reaches it
+        self._recorder_started = self._recorder.due is None         # recorder/ready came, or none is waited for
+        if not self._recorder_started:
             self.create_subscription(String, "recorder/ready", self.guard(self._on_recorder_ready), qos.LATCHED)
         self.create_service(Trigger, "agent/finish", self._on_finish)
         service = p["reset_service"] or self.RESET_FALLBACK
@@ -291,8 +291,8 @@ class AgentAdapter(GridnavNode):
         self.controller.on_run_dir(msg.data)
 
     def _on_recorder_ready(self, _msg: String) -> None:
-        if self._recorder_due is not None:
-            self._recorder_due = None
+        if not self._recorder_started:
+            self._recorder_started = True
             self.get_logger().info("recorder_node records the run: starting")
 
     def _on_tick(self) -> None:
@@ -363,11 +363,13 @@ class AgentAdapter(GridnavNode):
         return self.reset_client is not None and self.reset_client.service_is_ready()
 
     def recorder_ready(self) -> bool:
-        if self._recorder_due is not None and time.monotonic() > self._recorder_due:
-            self._recorder_due = self._cmd_recorder.due = None
+        if not self._recorder_started:
+            if time.monotonic() <= self._recorder.due:
+                return False
+            self._recorder_started, self._recorder.due = True, None
             self.get_logger().warning(f"no recorder/ready in recorder_wait={self.params['recorder_wait']:g} s: "
                                       "starting without the recorder (its bag may miss the start)")
-        return self._recorder_due is None and (self.cmd_pub is None or self._cmd_recorder.reached(self.cmd_pub))
+        return self.cmd_pub is None or self._recorder.reached(self.cmd_pub)
 
     def peers_ready(self) -> bool:
         return self.cmd_pub is not None and self.cmd_pub.get_subscription_count() > 0 \
