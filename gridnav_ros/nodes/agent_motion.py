@@ -209,11 +209,8 @@ class MoveDriver:
             if nxt != a:
                 tries = 0
             elif not c.learn and limit and tries >= limit:
-                c.port.log("warning", f"the policy's action {a} from {describe_state(c.world, s)} is blocked on "
-                                      f"the map, chosen {tries} times in a row (eval: it does not learn): "
-                                      "episode ended as stuck")
-                c.runner.stop(EpisodeEnd.STUCK)
-                c.end_episode(now)
+                self._end_as_stuck(f"the policy's action {a} from {describe_state(c.world, s)} is blocked on "
+                                   f"the map, chosen {tries} times in a row (eval: it does not learn)", now)
                 return
             a = nxt
         self.started = c.port.ros_time()
@@ -262,12 +259,17 @@ class MoveDriver:
         limit = c.p["stuck_after"]
         if not limit or self.stuck[1] < limit:
             return False
-        c.port.log("warning", f"the robot made no progress on action {tracker.action} from "
-                              f"{describe_state(c.world, state)} {limit} times in a row: episode ended as stuck")
         c.runner.step(state, c.pose.time_s)        # the last try counts as blocked too
+        self._end_as_stuck(f"the robot made no progress on action {tracker.action} from "
+                           f"{describe_state(c.world, state)} {limit} times in a row", now)
+        return True
+
+    def _end_as_stuck(self, why: str, now: float) -> None:
+        """End the episode as ``stuck``, with one warning saying why."""
+        c = self.ctrl
+        c.port.log("warning", f"{why}: episode ended as stuck")
         c.runner.stop(EpisodeEnd.STUCK)
         c.end_episode(now)
-        return True
 
 
 class ReturnToStart:
