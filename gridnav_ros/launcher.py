@@ -241,15 +241,16 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Every node's checked parameters, and the world the sim will build; ConfigError on the first problem."""
     from .core.training.factory import build_world
 
-    from .nodes.nav import is_nav_world, nav_agent_config
-    from .nodes.params import is_arena_world
+    from .nodes.nav import nav_agent_config
+    from .nodes.params import world_family
 
     checked = check_params(params)
-    if is_arena_world(checked["sim_node"]["world"]):
+    family = world_family(checked["sim_node"]["world"])
+    if family == "arena":
         from .nodes.arena_agent import arena_agent_config
 
         arena_agent_config(checked["agent_node"])       # a DQN in lock-step, an arena that checks
-    elif is_nav_world(checked["sim_node"]["world"]):
+    elif family == "nav":
         nav_agent_config(checked["agent_node"])         # a DQN in lock-step, or a policy trained on the stage
     else:
         build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints

@@ -375,14 +375,13 @@ def world_family(argv: Sequence[str] | None, cls) -> str:
     """``arena``, ``nav`` or ``grid``: the family of the world the parameters of ``argv`` name for node ``cls``
     (``main`` then runs that family's node).  A parameter that does not check: ``grid``, whose start-up reports it.
     """
-    from ..core.arena.config import is_arena_world
-    from .nav import is_nav_world
+    from .params import world_family as family_of
 
     try:
         params = preflight_params(cls.SPECS(), cls.NAME, list(sys.argv if argv is None else argv))
     except ConfigError:
         return "grid"
-    return "arena" if is_arena_world(params["world"]) else "nav" if is_nav_world(params["world"]) else "grid"
+    return family_of(params["world"])
 
 
 def run_node(cls, argv: Sequence[str] | None = None) -> int:

@@ -49,6 +49,7 @@ from ..core.worlds.grid import WALL, GridMap
 from ..core.worlds.rewards import Event
 from .arena_sim import HUGE_FACTOR, frames_ns
 from .episode import LearnerFinish, LockstepStates, Phase, StateMsgs, result_line
+from .params import world_family
 from .persistence import PolicyStore
 
 #: /map's cell side (m)
@@ -58,7 +59,7 @@ NEVER = 10 ** 9
 
 
 def is_nav_world(world: Any) -> bool:
-    return world in STAGES
+    return world_family(world) == "nav"
 
 
 def nav_world(stage) -> str:

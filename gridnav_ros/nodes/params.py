@@ -479,6 +479,13 @@ def train_config(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None)
     return make_config(_options_parsed(_train_values(p, specs)))
 
 
+def world_family(world: Any) -> str:
+    """``arena``, ``nav`` or ``grid``: the family of nodes that run ``world`` (a map or a built-in grid world: grid)."""
+    from ..core.nav.stages import STAGES
+
+    return "arena" if is_arena_world(world) else "nav" if world in STAGES else "grid"
+
+
 def _train_values(p: Mapping[str, Any], specs: Iterable[ParamSpec] | None = None) -> dict[str, Any]:
     by_name = {s.name: s for s in (specs if specs is not None else _all_specs())}
     out: dict[str, Any] = {}
@@ -590,7 +597,7 @@ def check_params(params: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str,
             raise ConfigError(f"{node}: {exc}") from None
         checked[node] = values
     agent, trainer = checked["agent_node"], checked["trainer_node"]
-    scored = trainer["world"] and not is_arena_world(trainer["world"])      # on the trainer's copy of the world
+    scored = trainer["world"] and world_family(trainer["world"]) == "grid"    # on the trainer's copy of the world
     for name in [s.name for s in _cell_specs()] if scored else []:
         if agent[name] != trainer[name]:
             raise ConfigError(f"agent_node has {name}={agent[name]!r}, trainer_node {trainer[name]!r}: the trainer "

@@ -104,11 +104,10 @@ class TrainerSetup:
 
 def trainer_setup(params: dict[str, Any]) -> TrainerSetup:
     """The trainer's :class:`TrainerSetup`; a ConfigError names a bad world or run folder."""
-    from .nav import is_nav_world
-    from .params import is_arena_world, train_config
+    from .params import train_config, world_family
 
     world = params["world"]
-    cfg = train_config(params) if world and not (is_arena_world(world) or is_nav_world(world)) else None
+    cfg = train_config(params) if world and world_family(world) == "grid" else None
     try:
         world = build_world(cfg) if cfg is not None else None
     except MissingEndpoint:
