@@ -100,6 +100,8 @@ class GridWorld:
             raise ConfigError(f"goal {grid.goal} is unreachable from the start {grid.start} "
                               f"in map {grid.name!r}")
         self._goal_dist = self._euclid_to_goal()
+        self._kinds = grid.cells.tolist()       # each cell's kind and distance, as Python numbers (indexed
+        self._dists = self._goal_dist.tolist()  # faster than numpy; the same values)
         self._outcomes = [[self._enumerate(s, a) for a in range(self.n_actions)]
                           for s in range(self.n_states)]
         self._fast = [[self._pack(o) for o in row] for row in self._outcomes]
@@ -175,7 +177,7 @@ class GridWorld:
             r, c = r % rows, c % cols
         elif not (0 <= r < rows and 0 <= c < cols):
             return cell, True
-        if self.grid.cells[r, c] == WALL:
+        if self._kinds[r][c] == WALL:
             return cell, True
         return (r, c), False
 
@@ -194,7 +196,7 @@ class GridWorld:
                 continue
             nxt, hit = self._try_move(cell, move)
             w = 0.0 if self.wind is None else float(self.wind[nxt])
-            if w > 0.0 and self.grid.cells[nxt] == 0 and nxt != self.grid.goal:
+            if w > 0.0 and self._kinds[nxt[0]][nxt[1]] == 0 and nxt != self.grid.goal:
                 pushed, _ = self._try_move(nxt, (0, 1))
                 out.append((p * w, pushed, hit))
                 p *= 1.0 - w
@@ -206,17 +208,18 @@ class GridWorld:
         return [(p, self.state_of(c), hit) for p, c, hit in self._cell_successors(self.cell_of(s), a)]
 
     def _enumerate(self, s: int, a: int) -> list[Outcome]:
-        cell = self.cell_of(s)
-        if cell == self.grid.goal or self.grid.cells[cell] == HOLE:
-            return [Outcome(1.0, s, 0.0, True, Event.GOAL if cell == self.grid.goal else Event.HOLE)]
+        cell, goal, kinds = self.cell_of(s), self.grid.goal, self._kinds
+        if cell == goal or kinds[cell[0]][cell[1]] == HOLE:
+            return [Outcome(1.0, s, 0.0, True, Event.GOAL if cell == goal else Event.HOLE)]
         merged: dict[tuple[int, Event], float] = {}
         for p, s2, hit in self._successors(s, a):
             c2 = self.cell_of(s2)
-            if c2 == self.grid.goal:
+            kind = kinds[c2[0]][c2[1]]
+            if c2 == goal:
                 event = Event.GOAL
-            elif self.grid.cells[c2] == HOLE:
+            elif kind == HOLE:
                 event = Event.HOLE
-            elif self.grid.cells[c2] == CLIFF:
+            elif kind == CLIFF:
                 event, s2 = Event.CLIFF, self.start_state
             else:
                 event = Event.COLLISION if hit else Event.MOVE
@@ -226,7 +229,8 @@ class GridWorld:
             if event == Event.CLIFF:
                 r = self.cliff_penalty
             else:
-                r = self.reward_fn(event, self._goal_dist[cell], self._goal_dist[self.cell_of(s2)])
+                row, col = self.cell_of(s2)
+                r = self.reward_fn(event, self._dists[cell[0]][cell[1]], self._dists[row][col])
             out.append(Outcome(p, s2, float(r), event in (Event.GOAL, Event.HOLE), event))
         return out
 
