@@ -72,10 +72,8 @@ class EpisodeRecord:
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
-        d["return"] = d.pop("return_")
-        d["end"] = None if self.end is None else EpisodeEnd(self.end).value
-        ordered = {k: d[k] for k in RECORD_FIELDS}
+        ordered = {k: getattr(self, a) for k, a in _ATTRIBUTES}      # in RECORD_FIELDS' order
+        ordered["end"] = None if self.end is None else EpisodeEnd(self.end).value
         ordered.update(self.extra)
         return ordered
 
@@ -108,6 +106,8 @@ class EpisodeRecord:
 RECORD_FIELDS = ("episode", "steps", "return", "success", "collisions", "epsilon", "wall_time_s",
                  "greedy_steps", "greedy_optimal", "end", "sim_time_s", "start", "time")
 """The keys of :meth:`EpisodeRecord.to_dict`, in order (before ``extra``)."""
+_ATTRIBUTES = tuple((k, "return_" if k == "return" else k) for k in RECORD_FIELDS)
+assert {a for _, a in _ATTRIBUTES} == {f.name for f in fields(EpisodeRecord)} - {"extra"}
 
 
 class PolicyScorer:

@@ -58,6 +58,9 @@ def default_run_dir(base: str | Path, world: str, algo: str, seed: int) -> Path:
     return path
 
 
+_PLAIN = (int, str, bool, type(None), dict, list)     # taken as they are (a record's nested values are plain)
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -67,11 +70,11 @@ def _jsonable(value: Any) -> Any:
 
 
 def _clean(record: dict[str, Any]) -> dict[str, Any]:
-    return {k: _jsonable(v) for k, v in record.items()}
+    return {k: v if type(v) in _PLAIN else _jsonable(v) for k, v in record.items()}
 
 
-def _compact(clean: dict[str, Any]) -> str:
-    return json.dumps(clean, separators=(",", ":"))
+#: json.dumps(..., separators=(",", ":")) without building an encoder per line
+_compact = json.JSONEncoder(separators=(",", ":")).encode
 
 
 def dumps(record: dict[str, Any]) -> str:
@@ -110,7 +113,8 @@ class RunLogger:
         self.episodes = 0
         self._jsonl = self._csv_file = None
         self._row = io.StringIO()        # one CSV row at a time, written as one line
-        self._csv = csv.DictWriter(self._row, fieldnames=list(csv_fields), extrasaction="ignore")
+        self._fields = tuple(csv_fields)
+        self._csv = csv.writer(self._row)     # DictWriter's rows (missing fields empty, others left out), faster
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
             self._jsonl = LineFile(self.dir / "episodes.jsonl")
@@ -145,10 +149,7 @@ class RunLogger:
     def _csv_line(self, row: dict[str, Any] | None) -> str:
         self._row.seek(0)
         self._row.truncate()
-        if row is None:
-            self._csv.writeheader()
-        else:
-            self._csv.writerow(row)
+        self._csv.writerow(self._fields if row is None else [row.get(f, "") for f in self._fields])
         return self._row.getvalue()
 
     def write(self, record: dict[str, Any]) -> None:
