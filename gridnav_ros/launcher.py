@@ -259,6 +259,35 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return checked
 
 
+def nav_agent_settings(policy: str | None, mode: str | None, stepping: str | None) -> dict[str, Any]:
+    """agent_node's settings in a nav world from the launch's ``policy``, ``mode`` and ``stepping`` (None or '':
+    not given): a policy is evaluated (mode eval unless ``mode`` says otherwise); ``realtime`` drives a robot,
+    with no reset service and mode eval unless ``mode`` says otherwise.
+    """
+    agent: dict[str, Any] = {}
+    if policy:
+        agent.update(policy=policy, mode=mode or "eval")
+    elif mode is not None:
+        agent["mode"] = mode
+    if stepping == "realtime":
+        agent.update(reset_service="", mode=agent.get("mode", "eval"))
+    return agent
+
+
+def _match_nav_stepping(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> None:
+    """``--stepping realtime`` in a nav world: the agent as nav.launch.py's ``stepping:=realtime`` sets it
+    (no reset service, mode eval unless a ``--set`` gives the mode).
+    """
+    from .nodes.params import effective, world_family
+
+    if args.stepping != "realtime" or world_family(effective(params, "sim_node").get("world")) != "nav":
+        return
+    given = {item.partition("=")[0] for item in args.set}
+    mode = effective(params, "agent_node").get("mode") if given & {"mode", "agent_node.mode"} else None
+    for key, value in nav_agent_settings(None, mode, args.stepping).items():
+        set_param(params, key, value, "agent_node")
+
+
 def match_episode_seeds(params: dict[str, dict[str, Any]]) -> None:
     """A nav world's sim_node seeds its episodes for the agent's mode, unless given: train as ``gridnav train``
     (a lock-step run repeats the headless training), eval as ``gridnav play`` (seed + i).
@@ -431,6 +460,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = Path(args.config) if args.config else default_config()
         params = read_params_file(config)
         apply_overrides(params, args)
+        _match_nav_stepping(params, args)
         match_episode_seeds(params)
         checked = check_run(params)
         t, a = checked["trainer_node"], checked["agent_node"]

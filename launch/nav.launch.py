@@ -57,7 +57,7 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import launch_extras, merged_params_file, recording_params
+    from gridnav_ros.launcher import launch_extras, merged_params_file, nav_agent_settings, recording_params
     from gridnav_ros.nodes.nav import nav_world
 
     shared = {name: _value(context, name) for name in ("episodes", "seed", "stepping")}
@@ -65,14 +65,9 @@ def _nodes(context, *args, **kwargs):
     if _value(context, "stage") is not None:
         shared["world"] = nav_world(_value(context, "stage"))
     record = LaunchConfiguration("record").perform(context)
-    agent = {"use_sim_time": _value(context, "use_sim_time")}
-    policy, mode = LaunchConfiguration("policy").perform(context), _value(context, "mode")
-    if policy:
-        agent.update(policy=policy, mode=mode or "eval")
-    elif mode is not None:
-        agent["mode"] = mode
-    if shared.get("stepping") == "realtime":
-        agent.update(reset_service="", mode=agent.get("mode", "eval"))
+    agent = {"use_sim_time": _value(context, "use_sim_time"),
+             **nav_agent_settings(LaunchConfiguration("policy").perform(context), _value(context, "mode"),
+                                  shared.get("stepping"))}
     per_node = {"agent_node": agent, "trainer_node": {}}
     for node, values in recording_params(record).items():
         per_node.setdefault(node, {}).update(values)

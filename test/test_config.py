@@ -218,6 +218,38 @@ def test_the_nav_launch_merge_seeds_the_sim_for_the_agents_mode(tmp_path):
         nav_world(5)
 
 
+def test_realtime_stepping_in_a_nav_world_drives_as_a_robot_in_both_launchers():
+    """nav.launch.py's ``stepping:=realtime`` and gridnav_launch's ``--stepping realtime`` set the agent alike:
+    no reset service, mode eval unless the mode is given; a policy alone means eval; a grid world is left as it is.
+    """
+    from pathlib import Path
+
+    from gridnav_ros.launcher import _match_nav_stepping, apply_overrides, build_parser, nav_agent_settings
+
+    assert nav_agent_settings("", None, None) == {}
+    assert nav_agent_settings("runs/nav1", None, None) == {"policy": "runs/nav1", "mode": "eval"}
+    assert nav_agent_settings("runs/nav1", "train", "realtime") == {"policy": "runs/nav1", "mode": "train",
+                                                                    "reset_service": ""}
+    assert nav_agent_settings(None, None, "realtime") == {"reset_service": "", "mode": "eval"}
+    config = Path(__file__).resolve().parents[1] / "config"
+
+    def agent(file, *argv):
+        args = build_parser().parse_args(["--config", str(config / file), *argv])
+        params = read_params_file(config / file)
+        apply_overrides(params, args)
+        _match_nav_stepping(params, args)
+        return params.get("agent_node", {})
+
+    got = agent("nav.yaml", "--stepping", "realtime", "--set", "agent_node.policy=runs/nav1")
+    assert (got["mode"], got["reset_service"], got["policy"]) == ("eval", "", "runs/nav1")
+    got = agent("nav.yaml", "--stepping", "realtime", "--set", "agent_node.mode=train")
+    assert (got["mode"], got["reset_service"]) == ("train", "")
+    assert agent("nav.yaml", "--stepping", "lockstep")["mode"] == "train"
+    own = read_params_file(config / "train.yaml")["agent_node"]
+    got = agent("train.yaml", "--stepping", "realtime")
+    assert (got["mode"], got.get("reset_service")) == (own["mode"], own.get("reset_service"))
+
+
 @pytest.mark.parametrize("text, message", [
     ("- agent_node\n- ros__parameters\n", "must hold a mapping"), ("just words\n", "must hold a mapping"),
     ("", "is empty: not a ROS parameters file"), ("{}\n", "is empty"), (None, "is a folder"),
