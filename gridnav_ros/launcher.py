@@ -159,6 +159,25 @@ def launch_extras(record: str, use_rviz, use_sim_time) -> list:
     return actions
 
 
+def launch_stops(trainer, finished: str, *needed) -> list:
+    """The launch files' shutdown rules, gridnav_launch's: the launch ends when ``trainer`` exits (``finished``: why),
+    or when one of the ``needed`` nodes (sim_node, agent_node: the run cannot go on without it) exits first,
+    the reason naming it and its exit status.
+    """
+    from launch.actions import EmitEvent, RegisterEventHandler
+    from launch.event_handlers import OnProcessExit
+    from launch.events import Shutdown
+
+    def gone(event, context):
+        if context.is_shutdown:         # stopping already: its exit is part of that
+            return None
+        return [EmitEvent(event=Shutdown(reason=f"{event.action.name} exited with status {event.returncode}"))]
+
+    return [RegisterEventHandler(OnProcessExit(target_action=trainer,
+                                               on_exit=[EmitEvent(event=Shutdown(reason=finished))]))] + [
+        RegisterEventHandler(OnProcessExit(target_action=node, on_exit=gone)) for node in needed]
+
+
 def rviz_command(config: str, use_sim_time: bool) -> list[str]:
     """``rviz2 -d FILE`` (on the agent's clock); ConfigError if rviz2 is not on PATH or FILE is missing."""
     exe = shutil.which("rviz2")
@@ -254,9 +273,13 @@ def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
         nav_agent_config(checked["agent_node"])         # a DQN in lock-step, or a policy trained on the stage
     else:
         build_world(train_config(checked["sim_node"]))      # the map, robot and endpoints
-    if checked["agent_node"]["mode"] == "eval" and not checked["agent_node"]["policy"]:
-        raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
+    _check_eval_policy(checked["agent_node"])
     return checked
+
+
+def _check_eval_policy(agent: dict[str, Any]) -> None:
+    if agent["mode"] == "eval" and not agent["policy"]:
+        raise ConfigError("parameter policy of agent_node must name a policy file in mode eval")
 
 
 def nav_agent_settings(policy: str | None, mode: str | None, stepping: str | None) -> dict[str, Any]:
@@ -316,7 +339,8 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
     What the launch files pass to their nodes, so that every launch argument
     reaches its node whatever the file says (see :func:`set_param`).  The nodes' sections are checked
     together first (:func:`check_params`: what no single node can see, such as an agent and a trainer
-    on different cells), so that ``ros2 launch`` stops with that one line before any node starts.
+    on different cells; and an agent in mode eval with no policy), so that ``ros2 launch`` stops with that
+    one line before any node starts.
     """
     params = read_params_file(config, nodes=None)      # a robot's file may configure other nodes too
     for key, value in shared.items():
@@ -325,7 +349,7 @@ def merged_params_file(config: str | Path, shared: dict[str, Any], per_node: dic
         for key, value in values.items():
             set_param(params, key, value, node)
     match_episode_seeds(params)
-    check_params(params)
+    _check_eval_policy(check_params(params)["agent_node"])
     return write_params_file(params, Path(folder))
 
 

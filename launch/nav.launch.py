@@ -29,8 +29,8 @@ the default): sim_node as a robot that draws a new goal after each episode, agen
 (``reset_service`` '', mode eval unless ``mode`` says otherwise).  Arguments left empty
 keep the file's values; given ones reach their nodes whatever the file says (merged by
 ``gridnav_ros.launcher``, as in train.launch.py).  The launch shuts down when the trainer exits (its
-episodes are done and the agent has saved its policy, or Ctrl-C).  ``record:=DIR`` records a rosbag2 bag,
-``use_rviz:=true`` starts RViz, as in train.launch.py.
+episodes are done and the agent has saved its policy, or Ctrl-C), or when sim_node or agent_node exits first.
+``record:=DIR`` records a rosbag2 bag, ``use_rviz:=true`` starts RViz, as in train.launch.py.
 """
 
 import atexit
@@ -40,9 +40,7 @@ import tempfile
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
-from launch.event_handlers import OnProcessExit
-from launch.events import Shutdown
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -57,7 +55,8 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import launch_extras, merged_params_file, nav_agent_settings, recording_params
+    from gridnav_ros.launcher import (launch_extras, launch_stops, merged_params_file, nav_agent_settings,
+                                      recording_params)
     from gridnav_ros.nodes.nav import nav_world
 
     shared = {name: _value(context, name) for name in ("episodes", "seed", "stepping")}
@@ -78,9 +77,8 @@ def _nodes(context, *args, **kwargs):
     params = str(merged_params_file(LaunchConfiguration("config").perform(context), shared, per_node, folder))
     nodes = [Node(package=PACKAGE, executable=name, name=name, output="screen", parameters=[params])
              for name in ("sim_node", "agent_node", "trainer_node")]
-    stop_all = RegisterEventHandler(OnProcessExit(
-        target_action=nodes[2], on_exit=[EmitEvent(event=Shutdown(reason="navigation run finished"))]))
-    return nodes + [stop_all] + launch_extras(record, _value(context, "use_rviz"), _value(context, "use_sim_time"))
+    return nodes + launch_stops(nodes[2], "navigation run finished", *nodes[:2]) + launch_extras(
+        record, _value(context, "use_rviz"), _value(context, "use_sim_time"))
 
 
 def generate_launch_description():

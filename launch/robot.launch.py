@@ -18,13 +18,13 @@
     ros2 launch gridnav_ros robot.launch.py policy:=q.npz config:=my_robot.yaml episodes:=3
     ros2 launch gridnav_ros robot.launch.py policy:=q.npz record:=runs/robot-bag use_rviz:=true
 
-The robot (or its drivers) must provide a pose (/odom with TF, or pose_topic:=amcl_pose),
-/map and take /cmd_vel; send goals on
-/goal_pose (e.g. RViz's "2D Goal Pose").  The launch ends when the trainer has logged
-``episodes`` goals.  ``policy``, ``episodes``, ``mode``, ``robot``, ``pose_topic``, ``reset_mode`` and
-``use_sim_time`` reach the nodes whatever the parameters file says (merged by ``gridnav_ros.launcher``, as in
-train.launch.py).  ``record:=DIR`` records a rosbag2 bag (MCAP) of the robot's run into the new folder
-DIR (``recorder_node``); ``use_rviz:=true`` starts RViz with the package's ``rviz/gridnav.rviz``.
+The robot (or its drivers) must provide a pose (/odom with TF, or pose_topic:=amcl_pose), /map and take
+/cmd_vel; send goals on /goal_pose (e.g. RViz's "2D Goal Pose").  The launch ends when the trainer has logged
+``episodes`` goals, or when agent_node exits first.  ``policy``, ``episodes``, ``mode``, ``robot``,
+``pose_topic``, ``reset_mode`` and ``use_sim_time`` reach the nodes whatever the parameters file says (merged
+by ``gridnav_ros.launcher``, as in train.launch.py).  ``record:=DIR`` records a rosbag2 bag (MCAP) of the
+robot's run into the new folder DIR (``recorder_node``); ``use_rviz:=true`` starts RViz with the package's
+``rviz/gridnav.rviz``.
 """
 
 import atexit
@@ -34,9 +34,7 @@ import tempfile
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
-from launch.event_handlers import OnProcessExit
-from launch.events import Shutdown
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -51,7 +49,7 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import launch_extras, merged_params_file
+    from gridnav_ros.launcher import launch_extras, launch_stops, merged_params_file
 
     shared = {"use_sim_time": _value(context, "use_sim_time")}
     if _value(context, "episodes") is not None:
@@ -68,9 +66,7 @@ def _nodes(context, *args, **kwargs):
                       parameters=[params])
     trainer = Node(package=PACKAGE, executable="trainer_node", name="trainer_node", output="screen",
                    parameters=[params])
-    stop_all = RegisterEventHandler(OnProcessExit(
-        target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="all goals logged"))]))
-    return [agent_node, trainer, stop_all] + launch_extras(
+    return [agent_node, trainer] + launch_stops(trainer, "all goals logged", agent_node) + launch_extras(
         LaunchConfiguration("record").perform(context), _value(context, "use_rviz"), _value(context, "use_sim_time"))
 
 

@@ -33,7 +33,8 @@ time (its timeouts are steady-clock watchdogs, its records carry the agent's
 times), so both stay on their own clocks: a trainer taking every /clock
 message costs about a tenth of lock-step throughput for nothing
 (``bench/bench_ros_loop.py``).  When the trainer exits (its episodes are done
-and the agent has saved its policy, or Ctrl-C) the whole launch shuts down.
+and the agent has saved its policy, or Ctrl-C) the whole launch shuts down; so it does when sim_node or
+agent_node exits first (a crash: the run cannot go on), as gridnav_launch stops.
 
 ``record:=DIR`` also starts ``recorder_node``, which records a rosbag2 bag
 (MCAP) of /episode_stats, /odom, /cmd_vel, /map, /goal_pose and the
@@ -49,9 +50,7 @@ import tempfile
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
-from launch.event_handlers import OnProcessExit
-from launch.events import Shutdown
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -75,7 +74,7 @@ def _value(context, name):
 
 
 def _nodes(context, *args, **kwargs):
-    from gridnav_ros.launcher import launch_extras, merged_params_file, recording_params
+    from gridnav_ros.launcher import launch_extras, launch_stops, merged_params_file, recording_params
 
     shared = {name: _value(context, name) for name, _ in SHARED_ARGS}
     shared = {k: v for k, v in shared.items() if v is not None}
@@ -96,10 +95,8 @@ def _nodes(context, *args, **kwargs):
                  parameters=[params])
     trainer = Node(package=PACKAGE, executable="trainer_node", name="trainer_node", output="screen",
                    parameters=[params])
-    stop_all = RegisterEventHandler(OnProcessExit(
-        target_action=trainer, on_exit=[EmitEvent(event=Shutdown(reason="training finished"))]))
     extras = launch_extras(record, _value(context, "use_rviz"), _value(context, "use_sim_time"))
-    return [sim, agent, trainer, stop_all] + extras
+    return [sim, agent, trainer] + launch_stops(trainer, "training finished", sim, agent) + extras
 
 
 def generate_launch_description():

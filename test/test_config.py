@@ -192,6 +192,9 @@ def test_the_launch_files_params_are_checked_together_before_any_node_starts(tmp
         merged_params_file(config, {"use_sim_time": False}, {"agent_node": {"policy": "q.npz"}}, tmp_path)
     good = merged_params_file(config, {"cell_size": 0.2}, {"agent_node": {"policy": "q.npz"}}, tmp_path)
     assert "cell_size: 0.2" in good.read_text()
+    with pytest.raises(ConfigError, match=re.escape("parameter policy of agent_node must name a policy file in mode "
+                                                    "eval")):       # nav.launch.py stepping:=realtime, no policy
+        merged_params_file(_ros(tmp_path, "agent_node:\n  ros__parameters:\n    mode: eval\n"), {}, {}, tmp_path)
 
 
 def test_the_nav_launch_merge_seeds_the_sim_for_the_agents_mode(tmp_path):
