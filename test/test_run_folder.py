@@ -15,12 +15,14 @@
 """The run folder never loses work: a full disk, links in the folder, and the plot of a long run."""
 
 import errno
+import io
 import json
 import os
 import resource
 import subprocess
 import sys
 import tracemalloc
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -247,6 +249,44 @@ def test_the_curves_png_shows_the_lines_the_band_and_the_optimum(tmp_path):
     assert share(BLUE) > 1e-3 and share(GREEN) > 1e-4          # the lines, the optimum's dashes
     tinted = (np.abs(img - (200, 221, 236)).sum(axis=2) < 40)     # the band: blue over white at 1/4
     assert tinted.mean() > 1e-3
+
+
+def test_png_bytes_decode_to_the_pixels_given():
+    """The PNG written without Pillow's ``save`` decodes (by Pillow, and by zlib's own check) to the same pixels."""
+    from PIL import Image
+
+    from gridnav_ros.core.records.chart import png_bytes
+
+    rng = np.random.default_rng(7)
+    for rgb in (rng.integers(0, 256, (37, 53, 3), dtype=np.uint8), np.zeros((1, 1, 3), np.uint8),
+                np.broadcast_to(np.arange(256, dtype=np.uint8)[:, None, None], (256, 4, 3)).copy()):
+        data = png_bytes(rgb)
+        img = Image.open(io.BytesIO(data))
+        assert img.mode == "RGB" and np.array_equal(np.asarray(img), rgb)
+        assert zlib.crc32(data[12:29]) == int.from_bytes(data[29:33], "big")        # the header's CRC
+
+
+def test_the_logged_curves_are_the_ones_read_back_from_the_file(tmp_path):
+    """``RunLogger`` plots the records as it wrote them: the same chart as from ``episodes.jsonl``, resumed too."""
+    from gridnav_ros.core.records.runlog import iter_records
+
+    records = [dict(_record(i), steps=np.int64(i % 7), epsilon=np.float64(0.5) if i % 5 else float("nan"))
+               for i in range(1, 2500)]
+    logger = RunLogger(tmp_path / "run")
+    for r in records[:1200]:
+        logger.write(r)
+    logger.close()
+    resumed = RunLogger(tmp_path / "run", keep=iter_records(tmp_path / "run" / "episodes.jsonl"))
+    for r in records[1200:]:
+        resumed.write(r)
+    resumed.close()
+    from_file = Curves()
+    for r in iter_records(tmp_path / "run" / "episodes.jsonl"):
+        from_file.add(r)
+    for mine, theirs in zip(resumed.curves.series(), from_file.series()):
+        assert np.array_equal(mine, theirs, equal_nan=True)
+    assert resumed.curves.width == 4 and resumed.curves.optimal == from_file.optimal == 6
+    assert RunLogger(tmp_path / "bare", curves=False).curves is None       # --no-plot: nothing kept
 
 
 @pytest.mark.parametrize(("lo", "hi", "integer", "ticks"), [

@@ -238,7 +238,7 @@ class TrainerController:
             self._count_goal(_cell(r.get("goal")))
         self.last_episode = self.stats.episodes
         self.logger = RunLogger(self.run_dir, config=run_config(self.p), csv_fields=CSV_COLUMNS,
-                                keep=kept() if last is not None else None)
+                                keep=kept() if last is not None else None, curves=self.p["plot"])
 
     def _count_goal(self, goal: tuple[int, int] | None) -> None:
         self.last_goal = goal

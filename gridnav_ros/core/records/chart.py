@@ -17,12 +17,14 @@
 matplotlib's import alone is most of a short run's time (the studies' reports, drawn once after
 minutes of training, still use it).  Drawn at twice the size and reduced (antialiased), in
 DejaVu Sans where matplotlib's copy of it is installed (found without importing matplotlib),
-else Pillow's own font.
+else Pillow's own font.  The PNG is encoded here (:func:`png_bytes`).
 """
 
 from __future__ import annotations
 
 import math
+import struct
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -206,7 +208,29 @@ def draw(chart: Chart, path: str | Path, size: tuple[int, int] = (800, 700)) -> 
         pen.text(((left + right) / 2, height - 16 * s), chart.xlabel, fill=INK, font=font, anchor="mb")
     if chart.title:
         pen.text(((left + right) / 2, top - 8 * s), chart.title, fill=INK, font=font, anchor="mb")
-    out = img.reduce(s)
+    png = png_bytes(np.asarray(img.reduce(s)))
     with atomic_open(path, "wb") as fh:
-        out.save(fh, format="PNG", compress_level=1)
+        fh.write(png)
     return chart
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """An 8-bit RGB PNG of ``rgb`` (height × width × 3, uint8): each row filtered as the difference from the
+    row above (PNG's "Up"), deflated at zlib's fastest level.
+
+    Written here because Pillow's ``save`` first imports five file-format plugins and filters each row
+    five ways: together about 30 ms of a run's 0.1 s plot, for a file within 5 % of the size.
+    """
+    height, width, _ = rgb.shape
+    flat = rgb.reshape(height, width * 3)
+    rows = np.empty((height, width * 3 + 1), np.uint8)
+    rows[:, 0] = 2                                         # filter type Up
+    rows[0, 1:] = flat[0]                                  # the row above the first is zeros
+    np.subtract(flat[1:], flat[:-1], out=rows[1:, 1:])     # modulo 256, as PNG's filter is
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)      # 8 bits, RGB, deflate, no interlace
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows.tobytes(), 1))
+            + chunk(b"IEND", b""))

@@ -91,9 +91,13 @@ class RunLogger:
 
     def __init__(self, out_dir: str | Path, config: dict[str, Any] | None = None,
                  csv_fields: Iterable[str] = CSV_FIELDS, overwrite: bool = False,
-                 keep: Iterable[dict[str, Any]] | None = None, tensorboard: str | Path | None = None) -> None:
+                 keep: Iterable[dict[str, Any]] | None = None, tensorboard: str | Path | None = None,
+                 curves: bool = True) -> None:
         """A new run folder; with ``keep`` (resuming: records, streamed), the folder's files restart from those
         records (the old files stay in place until all of them are written).
+
+        ``curves``: each record written also goes into a :class:`Curves`, which :meth:`finish` plots
+        (without, it reads them back from ``episodes.jsonl``: the same values, as JSON keeps them).
 
         ``tensorboard`` (default: ``config["tensorboard"]``; None or '': none) is a folder of
         TensorBoard runs: the records also go, as scalars, to its subfolder named like the run folder.
@@ -111,6 +115,7 @@ class RunLogger:
 
             check_tensorboard_dir(tensorboard)      # before the run folder is made
         self.episodes = 0
+        self.curves = Curves() if curves else None
         self._jsonl = self._csv_file = None
         self._row = io.StringIO()        # one CSV row at a time, written as one line
         self._fields = tuple(csv_fields)
@@ -170,17 +175,20 @@ class RunLogger:
         self._jsonl.write(_compact(clean) + "\n")
         self._csv_file.write(self._csv_line(clean))
         self.episodes += 1
+        if self.curves is not None:
+            self.curves.add(clean)
 
     def finish(self, summary: dict[str, Any], plot: bool = True) -> None:
         """Close the episode files, write (``plot``) ``curves.png`` and, last, ``summary.json``.
 
-        The records are not kept in memory (a long run would grow without bound): the plot
-        streams them back from ``episodes.jsonl`` into a bounded :class:`Curves`.
+        The records are not kept in memory (a long run would grow without bound): the plot is of
+        the bounded :class:`Curves` they went into, or else of ``episodes.jsonl`` streamed back into one.
         """
         self.close()
         try:
             if plot and self.episodes:
-                plot_curves(iter_records(self.dir / "episodes.jsonl"), self.dir / "curves.png",
+                records = self.curves if self.curves is not None else iter_records(self.dir / "episodes.jsonl")
+                plot_curves(records, self.dir / "curves.png",
                             title=f"{summary.get('world', '')} {summary.get('algo', '')}".strip())
             write_json(self.dir / "summary.json", summary)
         except OSError as exc:

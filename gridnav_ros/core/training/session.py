@@ -154,11 +154,11 @@ def run_training(cfg: TrainConfig, on_episode: Callable[[dict[str, Any]], None] 
         if survival is not None:
             for r in kept():
                 survival.add(int(r["steps"]))
-        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept())
+        logger = RunLogger(run_dir, config=cfg.to_dict(), keep=kept(), curves=cfg.plot)
     elif write:
         run_dir = Path(cfg.run_dir) if cfg.run_dir else default_run_dir(cfg.out or "runs", parts.name, cfg.algo,
                                                                         cfg.seed)
-        logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite)
+        logger = RunLogger(run_dir, config=cfg.to_dict(), overwrite=overwrite, curves=cfg.plot)
         checkpoints = _Checkpoints(run_dir, agent, pool, cfg.save_replay)
     else:
         checkpoints = _Checkpoints(None, agent, pool)
