@@ -227,8 +227,10 @@ def set_param(params: dict[str, dict[str, Any]], key: str, value: Any, node: str
             params.get(name, {}).pop(key, None)
 
 
-def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> None:
-    """Put the command-line settings into the parameters (shared ones under /**)."""
+def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> set[str]:
+    """Put the command-line settings into the parameters (shared ones under /**); the keys ``--set`` gave
+    (``NODE.KEY`` or ``KEY``).
+    """
     import yaml
 
     for flag, key in (("world", "world"), ("episodes", "episodes"), ("algo", "algorithm"),
@@ -242,6 +244,7 @@ def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace)
         set_param(params, "use_sim_time", args.use_sim_time == "true", "agent_node")
     elif "use_sim_time" not in params.get("agent_node", {}) and "use_sim_time" not in params.get(SHARED, {}):
         set_param(params, "use_sim_time", True, "agent_node")
+    given = set()
     for item in args.set:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -254,6 +257,8 @@ def apply_overrides(params: dict[str, dict[str, Any]], args: argparse.Namespace)
         except yaml.YAMLError:
             value = text
         set_param(params, name, value, node if dot else SHARED)
+        given.add(key)
+    return given
 
 
 def check_run(params: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -297,15 +302,14 @@ def nav_agent_settings(policy: str | None, mode: str | None, stepping: str | Non
     return agent
 
 
-def _match_nav_stepping(params: dict[str, dict[str, Any]], args: argparse.Namespace) -> None:
+def _match_nav_stepping(params: dict[str, dict[str, Any]], args: argparse.Namespace, given: set[str]) -> None:
     """``--stepping realtime`` in a nav world: the agent as nav.launch.py's ``stepping:=realtime`` sets it
-    (no reset service, mode eval unless a ``--set`` gives the mode).
+    (no reset service, mode eval unless ``--set`` gave the mode: ``given``, :func:`apply_overrides`'s keys).
     """
     from .nodes.params import effective, world_family
 
     if args.stepping != "realtime" or world_family(effective(params, "sim_node").get("world")) != "nav":
         return
-    given = {item.partition("=")[0] for item in args.set}
     mode = effective(params, "agent_node").get("mode") if given & {"mode", "agent_node.mode"} else None
     for key, value in nav_agent_settings(None, mode, args.stepping).items():
         set_param(params, key, value, "agent_node")
@@ -483,8 +487,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         config = Path(args.config) if args.config else default_config()
         params = read_params_file(config)
-        apply_overrides(params, args)
-        _match_nav_stepping(params, args)
+        _match_nav_stepping(params, args, apply_overrides(params, args))
         match_episode_seeds(params)
         checked = check_run(params)
         t, a = checked["trainer_node"], checked["agent_node"]

@@ -239,8 +239,8 @@ def test_realtime_stepping_in_a_nav_world_drives_as_a_robot_in_both_launchers():
     def agent(file, *argv):
         args = build_parser().parse_args(["--config", str(config / file), *argv])
         params = read_params_file(config / file)
-        apply_overrides(params, args)
-        _match_nav_stepping(params, args)
+        given = apply_overrides(params, args)
+        _match_nav_stepping(params, args, given)
         return params.get("agent_node", {})
 
     got = agent("nav.yaml", "--stepping", "realtime", "--set", "agent_node.policy=runs/nav1")

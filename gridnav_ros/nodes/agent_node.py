@@ -36,7 +36,7 @@ from ..core.base.errors import ConfigError
 from . import compat, qos
 from .adapters import AgentAdapter
 from .agent_control import AgentController, agent_config
-from .common import run_node, world_family
+from .common import argv_world_family, run_node
 from .convert import occupancy_from_message, stamp_seconds
 from .episode import ObservedPose
 from .pose_source import FrameResolver, PoseSource
@@ -167,7 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``agent_node`` (world ``arena`` / ``arena_random``: :class:`~.arena_nodes.ArenaAgentNode`;
     ``nav_stage1`` .. ``nav_stage4``: :class:`~.nav_nodes.NavAgentNode`).
     """
-    family = world_family(argv, AgentNode)
+    family = argv_world_family(argv, AgentNode)
     if family == "arena":
         from .arena_nodes import ArenaAgentNode
 

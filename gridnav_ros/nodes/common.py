@@ -371,17 +371,17 @@ class CmdVelMatcher:
         return self.stamped
 
 
-def world_family(argv: Sequence[str] | None, cls) -> str:
+def argv_world_family(argv: Sequence[str] | None, cls) -> str:
     """``arena``, ``nav`` or ``grid``: the family of the world the parameters of ``argv`` name for node ``cls``
     (``main`` then runs that family's node).  A parameter that does not check: ``grid``, whose start-up reports it.
     """
-    from .params import world_family as family_of
+    from .params import world_family
 
     try:
         params = preflight_params(cls.SPECS(), cls.NAME, list(sys.argv if argv is None else argv))
     except ConfigError:
         return "grid"
-    return family_of(params["world"])
+    return world_family(params["world"])
 
 
 def run_node(cls, argv: Sequence[str] | None = None) -> int:

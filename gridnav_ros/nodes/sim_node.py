@@ -37,7 +37,7 @@ from ..core.training.factory import build_world
 from ..core.worlds.grid import WALL
 from ..core.worlds.pool import describe_state
 from . import compat, qos
-from .common import run_node, world_family
+from .common import argv_world_family, run_node
 from .convert import NS_PER_S, occupancy_grid, pose_of, pose_stamped, yaw_to_quaternion
 from .params import train_config
 from .robots import ZERO, Command, CommandKind, RobotKind, Velocity, make_model
@@ -185,7 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``sim_node`` (world ``arena`` / ``arena_random``: :class:`~.arena_nodes.ArenaSimNode`;
     ``nav_stage1`` .. ``nav_stage4``: :class:`~.nav_nodes.NavSimNode`).
     """
-    family = world_family(argv, SimNode)
+    family = argv_world_family(argv, SimNode)
     if family == "arena":
         from .arena_nodes import ArenaSimNode
 
