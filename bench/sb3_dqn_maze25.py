@@ -24,7 +24,7 @@ its last 20 episodes all were, and its wall seconds (scoring excluded on both si
 
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
-SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: off by default), and its
+SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: on by default), and its
 ε is ours (``epsilon`` linear to ``epsilon_min`` over ``epsilon_decay_steps`` transitions, as a fraction of
 the run's step budget; ``--sb3-exploration-fraction`` sets that fraction instead).  Then min / median /
 max over the seeds, the seeds whose first optimum came within ``--within`` episodes and held to the end,
@@ -32,9 +32,15 @@ and the ratios ours / SB3 of the median env steps to the first optimum and of th
 ``--dqn KEY=VALUE`` sets our options (SB3's plain targets: ``--dqn double=false``; the default before
 issue 24: ``--dqn preset=optimistic``).
 
+``--env ID`` runs a discrete Gymnasium task in place of maze25, built for both sides as ``gridnav train
+--env`` builds it (its time limit: the env's own, else 1000 steps), e.g. ``CliffWalking-v1`` or the
+slippery ``FrozenLake-v1``; a stochastic task's greedy policy is optimal when its discounted value from
+the start is within 0.1 % of the optimum's (value iteration on ``unwrapped.P``).
+
 Install SB3 into the bench's environment only: ``pip install -r bench/requirements-bench.txt``.
 
     python bench/sb3_dqn_maze25.py --episodes 100          # seeds 1-10
+    python bench/sb3_dqn_maze25.py --episodes 100 --env CliffWalking-v1
 """
 
 from __future__ import annotations
@@ -54,12 +60,18 @@ from gridnav_ros.cli import _key_values  # noqa: E402
 from gridnav_ros.core.agents.dqn import DQNAgent, make_config  # noqa: E402
 from gridnav_ros.core.records.metrics import PolicyScorer  # noqa: E402
 from gridnav_ros.core.training.loop import train  # noqa: E402
+from gridnav_ros.core.worlds.gym_env import make_gym_world  # noqa: E402
 from gridnav_ros.core.worlds.registry import make_world  # noqa: E402
 
 
-def ours(seed: int, episodes: int, options: dict) -> dict:
+def task_world(env_id: str | None, seed: int):
+    """maze25 (``env_id`` None) or the Gymnasium id's world, as ``gridnav train --env`` builds it."""
+    return make_world("maze25", seed=seed) if env_id is None else make_gym_world(env_id, seed=seed)
+
+
+def ours(seed: int, episodes: int, options: dict, env_id: str | None = None) -> dict:
     cfg = make_config(options)
-    world = make_world("maze25", seed=seed)
+    world = task_world(env_id, seed)
     agent = DQNAgent(world.n_states, world.n_actions, cfg, world=world, seed=seed)
     scorer = PolicyScorer(world, agent.gamma)
     optimal, steps, wall = [], [], []
@@ -73,14 +85,14 @@ def ours(seed: int, episodes: int, options: dict) -> dict:
     return _figures(optimal, steps, sum(wall))
 
 
-def sb3(seed: int, episodes: int, fraction: float | None, cfg) -> dict:
+def sb3(seed: int, episodes: int, fraction: float | None, cfg, env_id: str | None = None) -> dict:
     import gymnasium
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
 
     import gridnav_ros.gym  # noqa: F401  (registers gridnav/*)
 
-    world = make_world("maze25", seed=seed)
+    world = task_world(env_id, seed)
     scorer = PolicyScorer(world, 0.95)
     states = torch.arange(world.n_states)           # SB3 one-hot encodes Discrete observations itself
     optimal, steps, scoring = [], [], [0.0]
@@ -97,7 +109,9 @@ def sb3(seed: int, episodes: int, fraction: float | None, cfg) -> dict:
                     scoring[0] += time.perf_counter() - t0
             return len(optimal) < episodes
 
-    env = gymnasium.wrappers.RecordEpisodeStatistics(gymnasium.make("gridnav/Maze25-v0"))
+    env = gymnasium.make("gridnav/Maze25-v0") if env_id is None else \
+        gymnasium.make(env_id, max_episode_steps=world.max_steps)       # ours's time limit
+    env = gymnasium.wrappers.RecordEpisodeStatistics(env)
     budget = episodes * (world.max_steps or 500)
     fraction = min(1.0, cfg.epsilon_decay_steps / budget) if fraction is None else fraction
     model = DQN("MlpPolicy", env, learning_rate=3e-3, gamma=0.95, batch_size=64, buffer_size=50_000,
@@ -133,6 +147,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 11)))
     p.add_argument("--episodes", type=int, default=300)
+    p.add_argument("--env", default=None, metavar="ID",
+                   help="a discrete Gymnasium id (CliffWalking-v1, FrozenLake-v1) in place of maze25, "
+                        "as gridnav train --env builds it; a stochastic one is scored by the greedy policy's value")
     p.add_argument("--sb3-exploration-fraction", type=float, default=None,
                    help="SB3's ε decay, a fraction of its step budget (default: our epsilon_decay_steps)")
     p.add_argument("--within", type=int, default=50, help="episodes the first optimum must come in")
@@ -148,8 +165,8 @@ def main(argv=None) -> int:
                                    for side in rows) + ("  steps ratio" if len(rows) == 2 else ""))
     for seed in args.seeds:
         line = f"{seed:>4}"
-        for side, fn in (("gridnav", lambda: ours(seed, args.episodes, options)),
-                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction, cfg))):
+        for side, fn in (("gridnav", lambda: ours(seed, args.episodes, options, args.env)),
+                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction, cfg, args.env))):
             if side not in rows:
                 continue
             r = fn()
@@ -158,7 +175,8 @@ def main(argv=None) -> int:
         if len(rows) == 2 and rows["gridnav"][-1]["first_steps"] and rows["sb3"][-1]["first_steps"]:
             line += f"  {rows['gridnav'][-1]['first_steps'] / rows['sb3'][-1]['first_steps']:11.2f}"
         print(line, flush=True)
-    print(f"\nmin / median / max over seeds {args.seeds} ({args.episodes} episodes each; ours {options or 'default'})")
+    print(f"\nmin / median / max over seeds {args.seeds} ({args.env or 'maze25'}, {args.episodes} episodes each; "
+          f"ours {options or 'default'})")
     for side, rs in rows.items():
         print(f"  {side:8} first optimal episode {_spread([r['first'] for r in rs])};  env steps "
               f"{_spread([r['first_steps'] for r in rs])};  held to the end {sum(r['held'] for r in rs)}/{len(rs)};"
