@@ -18,9 +18,8 @@ Not a test: it prints tables.  Each task runs ours and SB3's interleaved (seed 1
 seed 1 SB3, seed 2 ours, ...), one torch thread each, both on ``gymnasium.make``
 environments (SB3: ``make_vec_env`` → DummyVecEnv of Monitor-wrapped envs; ours:
 :func:`gridnav_ros.core.worlds.gym_env.gym_pool`), with the rl-baselines3-zoo settings on both
-sides (gridnav's presets ``cartpole`` / ``pendulum`` hold the same numbers; SB3's
-Pendulum setting uses gSDE, which gridnav does not implement: ours uses a plain
-state-independent Gaussian).
+sides (gridnav's presets ``cartpole`` / ``pendulum`` hold the same numbers, the Pendulum
+setting's gSDE included: ``use_sde``, ``sde_sample_freq`` 4).
 
 * ``cartpole-ppo`` / ``cartpole-a2c``: environment steps and wall seconds until the mean
   return of the last 20 finished episodes is >= 475 (capped at ``--cap`` steps);

@@ -341,6 +341,51 @@ def test_pendulum_continuous_actions_stay_in_bounds(tmp_path):
         pool.close()
 
 
+def test_gsde_acts_with_the_features_times_a_matrix_drawn_every_sde_sample_freq_steps():
+    """With gSDE (SB3's ``use_sde``) env k's action is ``μ(s) + h(s) W_k``, each ``W_k[j, i] ~ N(0, σ[j, i]²)``, drawn
+    at each rollout's start and every ``sde_sample_freq`` steps into it; greedy acting is ``μ`` and draws nothing;
+    the update's log-probability is the Gaussian of variance ``Σ_j h_j² σ[j, i]²`` (+ 1e-6).
+    """
+    cfg = make_pg_config("ppo", {"use_sde": True, "sde_sample_freq": 3, "n_steps": 7, "batch_size": 7,
+                                 "hidden": [5], "log_std_init": -0.5, "envs": 2})
+    agent = PolicyAgent(4, ActionSpec(low=(-50.0, -50.0), high=(50.0, 50.0)), cfg, seed=3, num_envs=2)
+    assert tuple(agent.net.log_std.shape) == (5, 2)
+    obs = np.random.default_rng(0).normal(size=(2, 4)).astype(np.float32)
+    h, mean = agent.net.numpy_policy(features=True)(obs)
+    drawn = []
+    for t in range(10):                                 # an update at 7: steps 0, 3, 6, then 0 (7), 3 (10 ...)
+        greedy = agent.act_batch(obs, greedy=True)
+        if t < 7:      # before the update changed the weights
+            np.testing.assert_allclose(greedy, mean, rtol=1e-6)
+        before = None if agent._sde_noise is None else agent._sde_noise.copy()
+        u = agent.act_batch(obs)
+        noise = agent._sde_noise
+        assert noise.shape == (2, 5, 2)
+        drawn.append(before is None or not np.array_equal(before, noise))
+        if t < 7:      # before the update changed the weights
+            np.testing.assert_allclose(u, mean + np.einsum("bj,bji->bi", h, noise), rtol=1e-6, atol=1e-9)
+        agent.observe_batch([0.0, 0.0], obs, [False, False], [False, False])
+    assert drawn == [True, False, False, True, False, False, True, True, False, False]
+    assert agent.updates == 1
+    x = torch.as_tensor(obs)
+    out, _, feats = agent.net.forward_features(x)
+    mean_t, log_std = agent.net.gaussian(out, feats)
+    var = (feats.detach() ** 2) @ torch.exp(2 * agent.net.log_std.detach()) + 1e-6
+    torch.testing.assert_close(log_std, 0.5 * torch.log(var))
+    a = torch.zeros(2, 2)
+    want = torch.distributions.Normal(mean_t, var.sqrt()).log_prob(a).sum(-1)
+    torch.testing.assert_close(agent._log_prob_entropy(out, a, features=feats)[0], want)
+    for options, fragment in (({"use_sde": True, "squash": True}, "use_sde does not combine with squash"),
+                              ({"use_sde": True, "state_dependent_std": True}, "state_dependent_std"),
+                              ({"sde_sample_freq": 0}, "sde_sample_freq=0 must be -1")):
+        with pytest.raises(ConfigError, match=fragment):
+            make_pg_config("ppo", options)
+    with pytest.raises(ConfigError, match="use_sde is for a2c and ppo, not td3"):
+        make_pg_config("td3", {"use_sde": True})
+    with pytest.raises(ConfigError, match="use_sde is for continuous"):
+        PolicyAgent(3, ActionSpec(n=2), make_pg_config("ppo", {"use_sde": True}))
+
+
 def test_policy_agent_refuses_wrong_action_kind():
     with pytest.raises(ConfigError, match="action=gaussian"):
         PolicyAgent(3, ActionSpec(n=2), make_pg_config("ppo", {"action": "gaussian"}))
@@ -353,6 +398,8 @@ def test_policy_agent_refuses_wrong_action_kind():
     {"world": "grid4", "algo": "ppo", "max_steps": 40, "pg": {"n_steps": 100, "batch_size": 25, "hidden": [16]}},
     {"world": "windy5", "algo": "a2c", "max_steps": 40, "pg": {"envs": 1, "n_steps": 5, "hidden": [16]}},
     {"env": "CartPole-v1", "algo": "reinforce", "max_steps": 40, "pg": {"hidden": [16]}},
+    {"env": "Pendulum-v1", "algo": "ppo", "max_steps": 40,            # gSDE: the cut is 2 steps after a draw
+     "pg": {"envs": 1, "n_steps": 26, "batch_size": 13, "hidden": [16], "use_sde": True, "sde_sample_freq": 5}},
 ])
 def test_a_resumed_policy_run_is_the_uninterrupted_run(tmp_path, settings):
     """A policy agent's run checkpoint holds its weights, optimizer, counters, the rollout so far, its

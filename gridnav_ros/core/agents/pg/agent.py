@@ -55,7 +55,8 @@ CHECKPOINT_VERSION = 1
 CHECKPOINT_FIELDS = {"config": dict, "n_in": int, "actions": dict, "network": "weights", "optimizer": dict,
                      "steps?": int, "updates?": int, "next_episode?": int, "episodes_in_rollout?": int,
                      "rollout?": list, "rng?": str, "episodes_done?": int, "world_rng?": str,
-                     "last_stats?": dict, "replay?": dict, "stores?": dict}
+                     "last_stats?": dict, "replay?": dict, "stores?": dict, "sde_noise?": torch.Tensor,
+                     "sde_at?": list}
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,8 @@ class PolicyAgent:
         if actions.continuous and c.action == "discrete" or not actions.continuous and c.action == "gaussian":
             have = "continuous" if actions.continuous else "discrete"
             raise ConfigError(f"pg option action={c.action} does not fit this environment's {have} actions")
+        if c.use_sde and not actions.continuous:
+            raise ConfigError("pg option use_sde is for continuous (Gaussian) actions: this environment's are discrete")
         self.config = c
         self.actions = actions
         self.continuous = actions.continuous
@@ -103,7 +106,7 @@ class PolicyAgent:
         self.net = ActorCriticNet(self.n_in, actions.dim, continuous=self.continuous, hidden=list(c.hidden),
                                   activation=c.activation, shared=c.shared,
                                   state_dependent_std=c.state_dependent_std, log_std_init=c.log_std_init,
-                                  ortho_init=c.ortho_init)
+                                  ortho_init=c.ortho_init, sde=c.use_sde)
         self.optimizer = FlatOptimizer(self.net, c.optimizer, lr=c.lr, eps=1e-5)   # RMSprop: α 0.99 (A3C, SB3)
         self.table = None if table is None else torch.as_tensor(np.asarray(table, dtype=np.float32))
         if self.table is not None and self.table.shape[1] != self.n_in:
@@ -114,7 +117,7 @@ class PolicyAgent:
         self._table_np = None if self.table is None else self.table.numpy()
         self.n_states = None if self.table is None else int(self.table.shape[0])    # the protocol's sizes
         self.n_actions = int(actions.n) if not self.continuous else None
-        self._policy_np = self.net.numpy_policy()        # after the optimizer moved the weights
+        self._policy_np = self.net.numpy_policy(features=self.net.sde)     # after the optimizer moved the weights
         self._log_std_np = self.net.numpy_log_std()
         self.rng = np.random.default_rng([int(seed), 2])
         self.epsilon = 0.0
@@ -125,6 +128,8 @@ class PolicyAgent:
         self._rollout: list[tuple] = []
         self._episodes_in_rollout = 0
         self._pending: tuple[np.ndarray, np.ndarray] | None = None
+        self._sde_noise: np.ndarray | None = None     # gSDE: each environment's noise matrix (K, features, d)
+        self._sde_at: tuple[int, int] | None = None   # (update, rollout step) it was drawn at
 
     # ---------------------------------------------------------------- observations
     def features_numpy(self, obs) -> np.ndarray:
@@ -146,6 +151,15 @@ class PolicyAgent:
         or the policy's mode with ``greedy``.
         """
         x = self.features_numpy(obs)
+        if self.net.sde:
+            h, out = self._policy_np(x)
+            mean = out.astype(np.float64)
+            if greedy:
+                return self._env_actions(mean)
+            noise = self._sde_matrices()
+            u = mean + (np.einsum("bj,bji->bi", h, noise) if len(h) == len(noise) else h @ noise[0])
+            self._pending = (x, u)
+            return self._env_actions(u)
         out = self._policy_np(x)
         if self.continuous:
             n = self.actions.dim
@@ -164,6 +178,19 @@ class PolicyAgent:
             u = sample_categorical(logits, self.rng)
         self._pending = (x, u)
         return self._env_actions(u)
+
+    def _sde_matrices(self) -> np.ndarray:
+        """The gSDE noise matrices, drawn anew (``W[k, j, i] ~ N(0, σ[j, i]²)`` from the agent's generator) at
+        the start of each rollout and every ``sde_sample_freq`` steps into it, as SB3's ``reset_noise``.
+        A batch of other than K observations shares the first environment's matrix.
+        """
+        t, freq = len(self._rollout), self.config.sde_sample_freq
+        at = (self.updates, t)
+        if self._sde_noise is None or (t == 0 or freq > 0 and t % freq == 0) and self._sde_at != at:
+            std = np.exp(np.clip(self._log_std_np.astype(np.float64), LOG_STD_MIN, LOG_STD_MAX))
+            self._sde_noise = std * self.rng.standard_normal((self.K, *std.shape))
+            self._sde_at = at
+        return self._sde_noise
 
     def greedy_obs(self, obs) -> np.ndarray:
         """The greedy actions of a batch of observations (the arena's evaluation calls this)."""
@@ -208,11 +235,11 @@ class PolicyAgent:
             return self.net.value(self.table).double().numpy()
 
     # ---------------------------------------------------------------- learning
-    def _log_prob_entropy(self, out: torch.Tensor, u: torch.Tensor,
-                          entropy: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
+    def _log_prob_entropy(self, out: torch.Tensor, u: torch.Tensor, entropy: bool = True,
+                          features: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor | None]:
         if not self.continuous:
             return categorical_log_prob(out, u), categorical_entropy(out) if entropy else None
-        mean, log_std = self.net.gaussian(out)
+        mean, log_std = self.net.gaussian(out, features)
         logp = gaussian_log_prob(mean, log_std, u)
         if self.config.squash:
             logp = logp - tanh_log_det(u)
@@ -236,10 +263,11 @@ class PolicyAgent:
         trunc = np.stack([step[4] for step in self._rollout])
         x2 = torch.from_numpy(np.concatenate([step[5] for step in self._rollout]))
         K = rewards.shape[1]
+        sde = self.net.sde
         with torch.no_grad():
-            out, v = self.net(x)
+            out, v, feats = self.net.forward_features(x)
             nv = self.net.value(x2)
-            old_logp, _ = self._log_prob_entropy(out, u, entropy=False)
+            old_logp, _ = self._log_prob_entropy(out, u, entropy=False, features=feats if sde else None)
         old_v = v.double().numpy().reshape(T, K)
         adv = gae(rewards, old_v, nv.double().numpy().reshape(T, K), term, trunc, c.gamma, c.gae_lambda)
         ret = torch.as_tensor((adv + old_v).reshape(-1), dtype=torch.float32)
@@ -263,8 +291,11 @@ class PolicyAgent:
                 else:
                     idx = torch.from_numpy(order[start:start + size])
                     xb, ub, ab, rb, olp, ov = x[idx], u[idx], adv_t[idx], ret[idx], old_logp[idx], old_v_t[idx]
-                out_b, v_b = self.net(xb)
-                logp, ent = self._log_prob_entropy(out_b, ub, entropy=bonus)
+                if sde:
+                    out_b, v_b, f_b = self.net.forward_features(xb)
+                else:
+                    (out_b, v_b), f_b = self.net(xb), None
+                logp, ent = self._log_prob_entropy(out_b, ub, entropy=bonus, features=f_b)
                 if c.normalize_advantage and len(ab) > 1:
                     ab = (ab - ab.mean()) / (ab.std() + 1e-8)
                 if ppo:
@@ -284,7 +315,7 @@ class PolicyAgent:
                 self.optimizer.step()
         with torch.no_grad():           # diagnostics of the last minibatch (before its step)
             if ent is None:
-                _, ent = self._log_prob_entropy(out_b.detach(), ub, entropy=True)
+                _, ent = self._log_prob_entropy(out_b.detach(), ub, entropy=True, features=f_b)
             self.last_stats = {"loss": loss.item(), "policy_loss": pg_loss.item(), "value_loss": v_loss.item(),
                                "entropy": ent.mean().item(), "lr": lr}
             if ppo:
@@ -310,7 +341,9 @@ class PolicyAgent:
                 "network": self.net.state_dict(), "optimizer": self.optimizer.state_dict(),
                 "steps": self.steps, "updates": self.updates, "next_episode": self.next_episode,
                 "episodes_in_rollout": self._episodes_in_rollout, "rollout": rollout,
-                "rng": json.dumps(self.rng.bit_generator.state), "last_stats": dict(self.last_stats)}
+                "rng": json.dumps(self.rng.bit_generator.state), "last_stats": dict(self.last_stats),
+                **({} if self._sde_noise is None else {"sde_noise": torch.as_tensor(self._sde_noise),
+                                                       "sde_at": list(self._sde_at or (-1, -1))})}
 
     def save(self, path: str | Path) -> None:
         """Write the weights, optimizer, counters, rollout and generator state (atomic; no pickled objects)."""
@@ -337,6 +370,9 @@ class PolicyAgent:
         self.updates = int(state.get("updates", 0))
         self.next_episode = int(state.get("next_episode", 0))
         self._episodes_in_rollout = int(state.get("episodes_in_rollout", 0))
+        noise = state.get("sde_noise")
+        self._sde_noise = None if noise is None or not self.net.sde else noise.double().numpy().copy()
+        self._sde_at = tuple(int(v) for v in state["sde_at"]) if self._sde_noise is not None else None
         self.last_stats = {str(k): float(v) for k, v in state.get("last_stats", {}).items()
                            if isinstance(v, (int, float)) and not isinstance(v, bool)}
 

@@ -32,6 +32,8 @@ from torch import nn
 
 from .distributions import LOG_STD_MAX, LOG_STD_MIN
 
+SDE_EPS = 1e-6            # gSDE: added to the action variance (SB3's epsilon)
+
 _ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 
 
@@ -87,7 +89,7 @@ class ActorCriticNet(nn.Module):
 
     def __init__(self, n_in: int, n_out: int, *, continuous: bool, hidden: list[int], activation: str = "tanh",
                  shared: bool = False, state_dependent_std: bool = False, log_std_init: float = 0.0,
-                 ortho_init: bool = True) -> None:
+                 ortho_init: bool = True, sde: bool = False) -> None:
         super().__init__()
         self.continuous = bool(continuous)
         self.state_dependent_std = bool(continuous and state_dependent_std)
@@ -101,7 +103,9 @@ class ActorCriticNet(nn.Module):
             width = self.body.width
         self.pi = nn.Linear(width, 2 * n_out if self.state_dependent_std else n_out)
         self.vf = nn.Linear(width, 1)
-        self.log_std = nn.Parameter(torch.full((n_out,), float(log_std_init))) \
+        # gSDE: one log σ per (feature, action) pair, the scale of the noise matrix's entries
+        self.sde = bool(continuous and sde and not self.state_dependent_std)
+        self.log_std = nn.Parameter(torch.full((width, n_out) if self.sde else (n_out,), float(log_std_init))) \
             if continuous and not self.state_dependent_std else None
         if ortho_init:
             self._orthogonal()
@@ -132,6 +136,11 @@ class ActorCriticNet(nn.Module):
         hp, hv = self._features(x)
         return self.pi(hp), self.vf(hv).squeeze(-1)
 
+    def forward_features(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """:meth:`forward`'s ``(policy_out, value)`` and the policy's last hidden features (gSDE's)."""
+        hp, hv = self._features(x)
+        return self.pi(hp), self.vf(hv).squeeze(-1), hp
+
     def policy(self, x: torch.Tensor) -> torch.Tensor:
         """The policy head's output alone."""
         return self.pi(self._features(x)[0])
@@ -139,8 +148,9 @@ class ActorCriticNet(nn.Module):
     def value(self, x: torch.Tensor) -> torch.Tensor:
         return self.vf(self._features(x)[1]).squeeze(-1)
 
-    def numpy_policy(self):
-        """A numpy function ``x (B, n_in) float32 → policy head output``, reading the live weights.
+    def numpy_policy(self, features: bool = False):
+        """A numpy function ``x (B, n_in) float32 → policy head output`` (with ``features``: ``(the policy's
+        last hidden features, that output)``), reading the live weights.
 
         Acting needs one small forward pass per step, where numpy's calls cost a fraction of
         torch's.  The arrays are views of the parameters (taken once: call this after anything
@@ -156,20 +166,32 @@ class ActorCriticNet(nn.Module):
                       for w, b in zip(self.body.weights, self.body.biases)]
         head_w, head_b = self.pi.weight.detach().numpy().T, self.pi.bias.detach().numpy()
 
-        def forward(x: np.ndarray) -> np.ndarray:
+        def forward(x: np.ndarray):
             h = x
             for w, b in layers:
                 h = act(h @ w + b)
-            return h @ head_w + head_b
+            out = h @ head_w + head_b
+            return (h, out) if features else out
 
         return forward
 
     def numpy_log_std(self) -> np.ndarray | None:
-        """A view of the state-independent log σ (None if σ depends on the state)."""
+        """A view of the state-independent log σ (gSDE: of its noise matrix's entries; None if σ depends on
+        the state).
+        """
         return None if self.log_std is None else self.log_std.detach().numpy()
 
-    def gaussian(self, out: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``(mean, log σ)`` of a Gaussian policy's head output."""
+    def gaussian(self, out: torch.Tensor, features: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(mean, log σ)`` of a Gaussian policy's head output (gSDE: and of the policy's ``features``).
+
+        gSDE's action is ``μ + h W`` with ``W[j, i] ~ N(0, σ[j, i]²)``, so given the features ``h`` (held
+        constant: SB3's ``learn_features=False``) it is Gaussian with variance ``Σ_j h_j² σ[j, i]²``
+        (plus 1e-6, as SB3).
+        """
+        if self.sde:
+            std2 = torch.exp(2.0 * self.log_std.clamp(LOG_STD_MIN, LOG_STD_MAX))
+            variance = (features.detach() ** 2) @ std2 + SDE_EPS
+            return out, 0.5 * torch.log(variance)
         if self.state_dependent_std:
             mean, log_std = out[..., :self.n_out], out[..., self.n_out:]
             return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)

@@ -81,6 +81,11 @@ class PGConfig:
     action: str = setting("auto", "str", "auto (the env's action space), discrete, or gaussian", choices=ACTIONS)
     log_std_init: float = setting(0.0, "float", "Gaussian actions: initial log σ, [-20, 2]")
     state_dependent_std: bool = setting(False, "bool", "log σ from the network (else one learned vector)")
+    use_sde: bool = setting(False, "bool", "a2c, ppo, Gaussian actions: generalized state-dependent exploration "
+                            "(gSDE, SB3's use_sde): the noise is the policy's last hidden features times a random "
+                            "matrix of learned scale exp(log_std_init ...), drawn anew every sde_sample_freq steps")
+    sde_sample_freq: int = setting(-1, "int", "gSDE: steps of each environment between new noise matrices "
+                                   "(-1: once per rollout)")
     squash: bool = setting(False, "bool", "tanh-squash Gaussian actions into the action bounds")
     lr: float = setting(3e-4, "float", "learning rate (TrainConfig.alpha is not used)")
     lr_schedule: str = setting("constant", "str", "constant, or linear to 0 at total_steps", choices=SCHEDULES)
@@ -139,6 +144,15 @@ class PGConfig:
         if self.max_grad_norm is not None:
             check_range("max_grad_norm", self.max_grad_norm, 0.0, math.inf, low_open=True)
         check_range("log_std_init", self.log_std_init, -20.0, 2.0)
+        if self.use_sde:
+            if self.algo not in ("a2c", "ppo"):
+                raise ConfigError(f"pg option use_sde is for a2c and ppo, not {self.algo}")
+            for name in ("state_dependent_std", "squash"):
+                if getattr(self, name):
+                    raise ConfigError(f"pg option use_sde does not combine with {name}=true")
+        if self.sde_sample_freq != -1 and self.sde_sample_freq < 1:
+            raise ConfigError(f"pg option sde_sample_freq={self.sde_sample_freq!r} must be -1 (once per rollout) "
+                              "or at least 1")
         check_range("tau", self.tau, 0.0, 1.0, low_open=True)
         for name in ("target_noise", "noise_clip", "action_noise"):
             check_range(name, getattr(self, name), 0.0, 10.0)
@@ -206,13 +220,13 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {
         "actor_critic": {"lr": 1e-3, "gamma": 0.99},
         "td3": {}, "sac": {},             # CartPole's actions are discrete: refused
     },
-    # rl-baselines3-zoo for Pendulum-v1 (without gSDE, which gridnav does not implement)
+    # rl-baselines3-zoo for Pendulum-v1, gSDE included (a2c: without the zoo's VecNormalize)
     "pendulum": {
         "ppo": {"envs": 4, "n_steps": 1024, "gae_lambda": 0.95, "gamma": 0.9, "epochs": 10, "ent_coef": 0.0,
-                "lr": 1e-3, "clip_range": 0.2, "total_steps": 100_000},
+                "lr": 1e-3, "clip_range": 0.2, "use_sde": True, "sde_sample_freq": 4, "total_steps": 100_000},
         "a2c": {"envs": 8, "n_steps": 8, "gamma": 0.9, "gae_lambda": 0.9, "lr": 7e-4, "lr_schedule": "linear",
                 "ent_coef": 0.0, "vf_coef": 0.4, "normalize_advantage": False, "log_std_init": -2.0,
-                "ortho_init": False, "total_steps": 1_000_000},
+                "ortho_init": False, "use_sde": True, "total_steps": 1_000_000},
         "reinforce": {"gamma": 0.9},
         "actor_critic": {"gamma": 0.9},
         "td3": {"gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000, "total_steps": 20_000},
