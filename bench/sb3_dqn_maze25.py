@@ -24,9 +24,10 @@ its last 20 episodes all were, and its wall seconds (scoring excluded on both si
 
 SB3's settings are ours where SB3 has the option (lr, γ, batch, buffer, warm-up, one update per
 step, hard target copy every 100 steps, Huber loss, gradient clip 10, one hidden layer of 64 ReLU);
-SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: on by default), and its
-ε is ours (``epsilon`` linear to ``epsilon_min`` over ``epsilon_decay_steps`` transitions, as a fraction of
-the run's step budget; ``--sb3-exploration-fraction`` sets that fraction instead).  Then min / median /
+SB3 has no Double DQN (ours: on by default) and no count-based optimism (ours: on by default).  Its ε
+runs from 1 (SB3's default; ours starts at 0.5, the optimism exploring the rest; ``--sb3-epsilon``) to
+our ``epsilon_min`` over our ``epsilon_decay_steps`` transitions, as a fraction of the run's step budget
+(``--sb3-exploration-fraction`` sets that fraction instead).  Then min / median /
 max over the seeds, the seeds whose first optimum came within ``--within`` episodes and held to the end,
 and the ratios ours / SB3 of the median env steps to the first optimum and of the median wall.
 ``--dqn KEY=VALUE`` sets our options (SB3's plain targets: ``--dqn double=false``; the default before
@@ -46,6 +47,7 @@ Install SB3 into the bench's environment only: ``pip install -r bench/requiremen
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -85,7 +87,8 @@ def ours(seed: int, episodes: int, options: dict, env_id: str | None = None) -> 
     return _figures(optimal, steps, sum(wall))
 
 
-def sb3(seed: int, episodes: int, fraction: float | None, cfg, env_id: str | None = None) -> dict:
+def sb3(seed: int, episodes: int, fraction: float | None, cfg, env_id: str | None = None,
+        epsilon: float = 1.0) -> dict:
     import gymnasium
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
@@ -116,7 +119,7 @@ def sb3(seed: int, episodes: int, fraction: float | None, cfg, env_id: str | Non
     fraction = min(1.0, cfg.epsilon_decay_steps / budget) if fraction is None else fraction
     model = DQN("MlpPolicy", env, learning_rate=3e-3, gamma=0.95, batch_size=64, buffer_size=50_000,
                 learning_starts=500, train_freq=1, gradient_steps=1, target_update_interval=100, tau=1.0,
-                exploration_initial_eps=cfg.epsilon, exploration_final_eps=cfg.epsilon_min,
+                exploration_initial_eps=epsilon, exploration_final_eps=cfg.epsilon_min,
                 exploration_fraction=fraction,
                 max_grad_norm=10.0, policy_kwargs={"net_arch": [64]}, seed=seed, device="cpu")
     t0 = time.perf_counter()
@@ -152,6 +155,7 @@ def main(argv=None) -> int:
                         "as gridnav train --env builds it; a stochastic one is scored by the greedy policy's value")
     p.add_argument("--sb3-exploration-fraction", type=float, default=None,
                    help="SB3's ε decay, a fraction of its step budget (default: our epsilon_decay_steps)")
+    p.add_argument("--sb3-epsilon", type=float, default=1.0, help="SB3's initial ε (default: its own, 1)")
     p.add_argument("--within", type=int, default=50, help="episodes the first optimum must come in")
     p.add_argument("--dqn", action="append", metavar="KEY=VALUE", help="one of our DQN options")
     p.add_argument("--sides", nargs="+", choices=("gridnav", "sb3"), default=["gridnav", "sb3"],
@@ -166,7 +170,8 @@ def main(argv=None) -> int:
     for seed in args.seeds:
         line = f"{seed:>4}"
         for side, fn in (("gridnav", lambda: ours(seed, args.episodes, options, args.env)),
-                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction, cfg, args.env))):
+                         ("sb3", lambda: sb3(seed, args.episodes, args.sb3_exploration_fraction, cfg, args.env,
+                                             args.sb3_epsilon))):
             if side not in rows:
                 continue
             r = fn()
@@ -182,10 +187,16 @@ def main(argv=None) -> int:
               f"{_spread([r['first_steps'] for r in rs])};  held to the end {sum(r['held'] for r in rs)}/{len(rs)};"
               f"  within {args.within} and held {sum(r['held'] and (r['first'] or 1e9) <= args.within for r in rs)};"
               f"  wall {_spread([round(r['wall'], 1) for r in rs])} s")
+        every = [math.inf if r["first_steps"] is None else r["first_steps"] for r in rs]
+        print(f"  {'':8} median env steps over every seed, one never optimal counted as never: "
+              f"{statistics.median(every):g}")
     med = {side: [r["first_steps"] for r in rs if r["first_steps"] is not None] for side, rs in rows.items()}
     if len(med) == 2 and med["gridnav"] and med["sb3"]:
+        every = {side: statistics.median([math.inf if r["first_steps"] is None else r["first_steps"] for r in rs])
+                 for side, rs in rows.items()}
         print(f"  ratio gridnav / SB3, median env steps to the first optimum: "
-              f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f};  median wall: "
+              f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f} (of the seeds that got "
+              f"there), {every['gridnav'] / every['sb3']:.2f} (of every seed);  median wall: "
               f"{_median_wall(rows['gridnav']) / _median_wall(rows['sb3']):.2f}")
     return 0
 

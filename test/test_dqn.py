@@ -269,13 +269,14 @@ def test_default_epsilon_falls_per_transition_and_an_episode_schedule_given_is_u
     for _ in range(50):
         agent.observe(0, agent.act(0), -1.0, 1, False)
     agent.act(0)
-    assert agent.epsilon == pytest.approx(1.0 - 0.98 * 0.5)
-    assert make_config({}).epsilon_decay_steps == 15_000
+    assert agent.epsilon == pytest.approx(0.5 - 0.48 * 0.5)            # halfway from 0.5 to 0.02
+    assert make_config({}).epsilon_decay_steps == 15_000 and make_config({}).epsilon == 0.5
+    # from 1, maze25 took 8876 env steps to the first optimum (seeds 1-10): 1.23x SB3's; from 0.5, 7235
     assert make_config({}).double           # SB3's plain targets never reach maze25's goal on seeds 3 and 7
     assert make_config({"epsilon_decay": 0.8}).epsilon_decay_steps == 0          # the episode schedule asked for
     assert make_config({"preset": "arena", "epsilon_decay": 0.8}).epsilon_decay_steps == 300_000
     old = make_config({"preset": "optimistic"})
-    assert (old.optimism, old.double, old.init, old.epsilon_decay_steps) == (0.0, True, "glorot", 0)
+    assert (old.optimism, old.double, old.init, old.epsilon, old.epsilon_decay_steps) == (0.0, True, "glorot", 1.0, 0)
     # without count-based optimism seeds 4 and 5 of maze25 never found the goal before ε reached its floor
     assert (make_config({}).optimism, make_config({}).optimism_decay) == (0.0, 0.5)
 

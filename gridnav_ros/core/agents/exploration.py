@@ -23,10 +23,10 @@ Which defaults apply when a user sets none is decided here, once
 * the tabular agents (``random``, ``q_learning``, ``dyna_q``): the thesis's
   0.7 → 0.01 by ×0.9 per episode (seed 003, table 3.1); ``sarsa`` the same down to 0 (on-policy,
   it learns the values of the ε-greedy policy it follows: docs/tabular.md);
-* ``dqn``: 1.0 → 0.02 by ×0.9 (a network needs more exploration at first), which DQN's
-  ``epsilon_decay_steps`` replaces by default (1.0 → 0.02 linear over 15 000 transitions); a DQN
-  preset may set its own (``thesis``: down to 0.001 per episode, ``arena``: over 300 000
-  transitions), and settings a user gives win over the preset's;
+* ``dqn``: 0.5 → 0.02 by ×0.9, which DQN's ``epsilon_decay_steps`` replaces by default (0.5 → 0.02
+  linear over 15 000 transitions: from 0.5, as the count-based optimism explores the untried pairs;
+  docs/dqn.md); a DQN preset may set its own (``thesis``: from 1 down to 0.001 per episode,
+  ``arena``: from 1 over 300 000 transitions), and settings a user gives win over the preset's;
 * the policy-based agents explore by sampling their policy: no ε.
 """
 
@@ -69,7 +69,7 @@ class EpsilonConfig:
 EPSILON_DEFAULTS = {
     "tabular": EpsilonConfig(),
     "sarsa": EpsilonConfig(epsilon_min=0.0),
-    "dqn": EpsilonConfig(epsilon=1.0, epsilon_min=0.02),
+    "dqn": EpsilonConfig(epsilon=0.5, epsilon_min=0.02),
 }
 #: The names of the ε settings (the same in TrainConfig, DQNConfig, the command line and the ROS parameters).
 EPSILON_FIELDS = tuple(settings_of(EpsilonConfig))

@@ -183,7 +183,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         optimism=0.0, max_steps=2000),
 }
 #: The default until issue 24 (count-based optimism, Double targets, Glorot weights, ε per episode).
-PRESETS["optimistic"] = dict(optimism=0.0, double=True, init="glorot", epsilon_decay_steps=0)
+PRESETS["optimistic"] = dict(optimism=0.0, double=True, init="glorot", epsilon=1.0, epsilon_decay_steps=0)
 PRESETS["thesis_literal"] = dict(PRESETS["thesis"], buffer_size=2000, train_freq=0,
                                  sequential_fit=True, optimism=None)
 PRESETS["seed004"] = dict(
