@@ -218,8 +218,8 @@ def png_bytes(rgb: np.ndarray) -> bytes:
     """An 8-bit RGB PNG of ``rgb`` (height × width × 3, uint8): each row filtered as the difference from the
     row above (PNG's "Up"), deflated at zlib's fastest level.
 
-    Written here because Pillow's ``save`` first imports five file-format plugins and filters each row
-    five ways: together about 30 ms of a run's 0.1 s plot, for a file within 5 % of the size.
+    Written here because Pillow's ``save`` first imports five file-format plugins (about 20 ms) and took
+    about 17 ms to encode a run's curves where this takes about 5 ms, for a file within 5 % of the size.
     """
     height, width, _ = rgb.shape
     flat = rgb.reshape(height, width * 3)
