@@ -82,7 +82,7 @@ def test_agent_parameters_make_the_train_config():
 def test_parameters_set_apply_and_unset_ones_leave_the_agents_own():
     """The γ and ε parameters are unset unless given (each family's own then); given, they apply, at any value."""
     dqn = train_config(validate(agent_specs(), {"algorithm": "dqn"})).dqn_config
-    assert (dqn.gamma, dqn.epsilon) == (0.95, 1.0)                  # the DQN preset's, not the tabular 0.9, 0.7
+    assert (dqn.gamma, dqn.epsilon) == (0.95, 0.5)                  # the DQN family's, not the tabular 0.9, 0.7
     dqn = train_config(validate(agent_specs(), {"algorithm": "dqn", "gamma": 0.9, "epsilon": 0.7})).dqn_config
     assert (dqn.gamma, dqn.epsilon) == (0.9, 0.7)
     tabular = train_config(validate(agent_specs(), {"algo": "sarsa"}))          # algo: the CLI's spelling
