@@ -21,7 +21,8 @@ import sys
 import pytest
 
 from gridnav_ros.core.base.errors import ConfigError
-from gridnav_ros.experiments import run_all
+from gridnav_ros.experiments import get_study, run_all, run_study
+from gridnav_ros.experiments.study import StudyContext, available
 from gridnav_ros.runmany import Task, run_tasks
 from gridnav_ros.runmany.engine import check_engine
 
@@ -48,6 +49,30 @@ def test_studies_on_two_local_workers_write_the_serial_results(tmp_path):
     index = json.loads((tmp_path / "pool" / "index.json").read_text())
     assert index["studies"] == json.loads((tmp_path / "serial" / "index.json").read_text())["studies"]
     assert set(index["elapsed_s"]) == set(QUICK)
+
+
+def _untimed(headline: dict) -> dict:
+    return {k: v for k, v in headline.items() if not k.endswith("time_s")}
+
+
+@pytest.mark.skipif(not available("torch"), reason="s004_avoidance needs torch")
+def test_a_study_split_into_parts_on_two_workers_writes_the_serial_results(tmp_path):
+    names = ["s004_avoidance", "s001_grid4"]
+    serial = run_all(tmp_path / "serial", smoke=True, names=names)
+    pooled = run_all(tmp_path / "pool", smoke=True, names=names, engine="local", workers=2)
+    assert [r.name for r in pooled] == names
+    assert [_untimed(r.headline) for r in pooled] == [_untimed(r.headline) for r in serial]
+    got, want = _results(tmp_path / "pool", names), _results(tmp_path / "serial", names)
+    for data in (got, want):
+        data["s004_avoidance"]["headline"] = _untimed(data["s004_avoidance"]["headline"])
+    assert got == want and got["s004_avoidance"]["runs"] == 4          # each part's run counted once
+    parts = [p.key for p in get_study("s004_avoidance").parts(StudyContext(True, (1,)))]
+    index = json.loads((tmp_path / "pool" / "index.json").read_text())
+    assert sorted(index["parts_s"]) == sorted(f"s004_avoidance/{k}" for k in parts)
+    lines = []
+    alone = run_study("s004_avoidance", tmp_path / "alone", smoke=True, workers=2, on_run=lines.append)
+    assert _untimed(alone.headline) == _untimed(serial[0].headline)
+    assert len(lines) == 4 and all("seed 1" in line for line in lines)
 
 
 def test_run_all_starts_the_longest_studies_of_the_last_run_first(tmp_path, monkeypatch):
@@ -85,6 +110,31 @@ def test_outcomes_come_back_in_task_order_with_errors_as_outcomes():
     assert outs[1].error == "x=-1 is negative"
     assert sorted(o.key for o in finished) == ["t0", "t1", "t2", "t3"]
     assert [o.result for o in run_tasks(tasks, workers=1)] == [o.result for o in outs]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_then_releases_tasks_that_run_before_those_waiting(workers):
+    tasks = [Task(f"t{x}", "test_runmany:square", {"x": x}) for x in (1, 2, 3, 4)]
+    order = []
+
+    def then(o):
+        if o.key == "t1":
+            return [Task("after-t1", "test_runmany:square", {"x": 10}),
+                    Task("after-t1b", "test_runmany:square", {"x": 11})]
+        return []
+
+    outs = run_tasks(tasks, workers=workers, on_outcome=lambda o: order.append(o.key), then=then)
+    assert [o.key for o in outs] == ["t1", "t2", "t3", "t4", "after-t1", "after-t1b"]
+    assert [o.index for o in outs] == [0, 1, 2, 3, 4, 5]
+    assert [o.result["square"] for o in outs] == [1, 4, 9, 16, 100, 121]
+    assert sorted(order) == sorted(o.key for o in outs)
+    if workers == 1:        # one at a time: the released tasks run straight after the task that released them
+        assert order == ["t1", "after-t1", "after-t1b", "t2", "t3", "t4"]
+
+
+def test_then_is_refused_on_ray():
+    with pytest.raises(ValueError, match="local engine only"):
+        run_tasks([Task("a", "test_runmany:square", {"x": 1})], engine="ray", then=lambda o: [])
 
 
 @pytest.mark.parametrize("kwargs,message", [

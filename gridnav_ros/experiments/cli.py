@@ -26,6 +26,8 @@ Each study writes ``report.md``, ``results.json`` and its PNG plots into
 studies on a process pool of ``--workers`` (default the core count; ``--workers 1``:
 one after another in this process) or, with ``--engine ray``, as Ray Tune trials;
 each study is seeded by its own seeds alone, so the results are the serial run's.
+A study with parts (its training runs; :attr:`~.study.Study.parts`) spreads them over
+the pool's workers, in ``run all`` and in ``run NAME`` alike.
 """
 
 from __future__ import annotations
@@ -100,7 +102,7 @@ def run_cli(args: argparse.Namespace) -> int:
     progress = RunsProgress(expected_runs(names[0], args.out, args.smoke, args.seeds), "runs",
                             enabled=not args.no_progress)
     try:
-        res = run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds,
+        res = run_study(names[0], args.out, smoke=args.smoke, seeds=args.seeds, workers=workers,
                         on_run=lambda line: progress.show(f"{names[0]} run {progress.n + 1}: {line}"))
     finally:
         progress.close()

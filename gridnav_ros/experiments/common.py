@@ -80,9 +80,14 @@ def runs_reported_to(listener: Callable[[str], None]) -> Iterator[None]:
 
 def report_run(what: str, episodes: int, elapsed_s: float, figure: str = "") -> None:
     """One run ended: ``what`` it was (algorithm, world), its episodes, its time and a ``figure`` (success, ...)."""
-    line = f"{what}: {episodes} episodes{', ' + figure if figure else ''}  ({elapsed_s:.1f} s)"
-    for listener in list(_listeners):
-        listener(line)
+    relay_runs([f"{what}: {episodes} episodes{', ' + figure if figure else ''}  ({elapsed_s:.1f} s)"])
+
+
+def relay_runs(lines: Sequence[str]) -> None:
+    """Tell the listeners of runs that ended elsewhere (a study's parts in pool workers), one line each."""
+    for line in lines:
+        for listener in list(_listeners):
+            listener(line)
 
 
 class ThesisCap:

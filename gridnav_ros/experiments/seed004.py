@@ -41,7 +41,7 @@ from ..core.arena.config import ARENA_WORLDS, ArenaConfig
 from ..core.records.report import Report, fmt
 from ..core.training.arena import evaluate_arena, train_arena
 from .common import report_run
-from .study import StudyContext
+from .study import StudyContext, part
 
 #: seed 004's Table 4-2 as printed (rows in its order: "trained", then "untrained")
 SEED_TABLE = {"trained (as printed)": (82, 7, 21.64), "untrained (as printed)": (1179, 35, 704.51)}
@@ -93,31 +93,56 @@ class AvoidanceResult:
     settings: dict[str, Any]
 
 
-def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
+def _dqn_config(world: str, obs: str, seed: int, num_envs: int, options: dict[str, Any]):
     from ..core.training.config import make_config
+
+    return make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
+                        "dqn": dict(options)})
+
+
+def _ppo_config(world: str, seed: int, num_envs: int, pg: dict[str, Any]):
+    from ..core.training.config import make_config
+
+    return make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
+                        "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
+
+
+def _state_of(agent) -> dict[str, Any]:
+    """A trained agent's weights, optimizer, counters and generators (no replay): what a part hands back."""
+    return agent.checkpoint(include_replay=False) if hasattr(agent, "checkpoint") else agent.state_dict()
+
+
+def _restored(cfg, state: dict[str, Any]):
+    """The agent of ``cfg`` in the trained ``state`` (:func:`_state_of`)."""
     from ..core.training.factory import arena_agent
 
-    cfg = make_config({"world": world, "obs": obs, "algo": "dqn", "seed": seed, "num_envs": num_envs,
-                       "dqn": dict(options)})
+    agent = arena_agent(cfg, cfg.arena_config)
+    agent.load_state(state, "the trained agent")
+    return agent
+
+
+def _train(world: str, obs: str, episodes: int, seed: int, num_envs: int, options: dict[str, Any]):
+    """One DQN training (a part): the arena's config, the agent's state, the survival steps and the time."""
+    from ..core.training.factory import arena_agent
+
+    cfg = _dqn_config(world, obs, seed, num_envs, options)
     config = cfg.arena_config
     agent = arena_agent(cfg, config)
     t0 = time.perf_counter()
     records = train_arena(config, agent, episodes, num_envs=num_envs, seed=seed)
     steps, elapsed = np.array([r.steps for r in records]), time.perf_counter() - t0
     report_run(f"DQN on {world}, seed {seed}", len(steps), elapsed, f"mean survival {steps.mean():.1f} steps")
-    return config, agent, steps, elapsed
+    return config, _state_of(agent), steps, elapsed
 
 
 def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[str, Any]):
-    """PPO on ``world`` for ``transitions`` steps in the noisy training arenas; returns the evaluation
-    arena's config (no noise), the agent, the survival steps of its training episodes and the time.
+    """PPO on ``world`` for ``transitions`` steps in the noisy training arenas (a part); returns the evaluation
+    arena's config (no noise), the agent's state, the survival steps of its training episodes and the time.
     """
     from ..core.arena.config import make_arena_config
-    from ..core.training.config import make_config
     from ..core.training.factory import arena_agent
 
-    cfg = make_config({"world": world, "obs": "scan", "algo": "ppo", "seed": seed, "num_envs": num_envs,
-                       "pg": dict(pg), "arena": dict(STUDY_PPO_ARENA)})
+    cfg = _ppo_config(world, seed, num_envs, pg)
     config = cfg.arena_config
     agent = arena_agent(cfg, config)
     noisy = make_arena_config({**config.to_dict(), "action_noise": STUDY_PPO_NOISE})
@@ -127,7 +152,7 @@ def _train_ppo(world: str, transitions: int, seed: int, num_envs: int, pg: dict[
                 callback=lambda rec: steps.append(rec.steps))
     elapsed = time.perf_counter() - t0
     report_run(f"PPO on {world}, seed {seed}", len(steps), elapsed, f"mean survival {np.mean(steps):.1f} steps")
-    return config, agent, np.array(steps), elapsed
+    return config, _state_of(agent), np.array(steps), elapsed
 
 
 def _track(config: ArenaConfig, agent, seed: int) -> dict[str, Any]:
@@ -145,32 +170,48 @@ def _track(config: ArenaConfig, agent, seed: int) -> dict[str, Any]:
             "collided": collided[0]}
 
 
+def _sizes(ctx: StudyContext) -> dict[str, Any]:
+    return {"episodes": ctx.pick(6000, 24), "num_envs": ctx.pick(16, 4), "evals": ctx.pick(EVAL_EPISODES, 4),
+            "options": dict(STUDY_DQN) if not ctx.smoke else {**STUDY_DQN, "warmup": 200, "hidden": [32, 32]},
+            "ppo_transitions": ctx.pick(3_000_000, 2_048), "ppo_envs": ctx.pick(32, 4),
+            "pg": {} if not ctx.smoke else {"n_steps": 64, "batch_size": 128, "hidden": [32, 32]}}
+
+
+def avoidance_parts(ctx: StudyContext) -> list:
+    """The study's four (per seed) trainings, each seeded by its own arguments: DQN on each arena kind per
+    seed, then PPO on each (first seed).
+    """
+    z = _sizes(ctx)
+    dqn = [part(f"dqn {world} seed {s}", _train, world=world, obs="scan", episodes=z["episodes"], seed=s,
+                num_envs=z["num_envs"], options=z["options"]) for world in ("arena", "arena_random") for s in ctx.seeds]
+    return dqn + [part(f"ppo {world}", _train_ppo, world=world, transitions=z["ppo_transitions"], seed=ctx.seeds[0],
+                       num_envs=z["ppo_envs"], pg=z["pg"]) for world in ("arena", "arena_random")]
+
+
 def compute_avoidance(ctx: StudyContext) -> AvoidanceResult:
     """Train on both arenas, evaluate trained, random and heuristic policies, record one episode."""
     obs = "scan"
-    episodes = ctx.pick(6000, 24)
-    num_envs = ctx.pick(16, 4)
-    evals = ctx.pick(EVAL_EPISODES, 4)
-    options = dict(STUDY_DQN) if not ctx.smoke else {**STUDY_DQN, "warmup": 200, "hidden": [32, 32]}
+    z = _sizes(ctx)
+    episodes, num_envs, evals, options = z["episodes"], z["num_envs"], z["evals"], z["options"]
+    values = iter(ctx.run(avoidance_parts(ctx)))
     rows: list[SurvivalRow] = []
     curves: dict[str, np.ndarray] = {}
     trained: dict[str, Any] = {}
     elapsed = 0.0
     for world in ("arena", "arena_random"):
-        runs = [_train(world, obs, episodes, s, num_envs, options) for s in ctx.seeds]
+        runs = [next(values) for _ in ctx.seeds]
         curves[world] = np.vstack([r[2] for r in runs])
         elapsed += sum(r[3] for r in runs)
-        trained[world] = runs[0][:2]
-    ppo_transitions = ctx.pick(3_000_000, 2_048)
-    ppo_envs = ctx.pick(32, 4)
-    pg = {} if not ctx.smoke else {"n_steps": 64, "batch_size": 128, "hidden": [32, 32]}
+        config, state = runs[0][:2]
+        trained[world] = config, _restored(_dqn_config(world, obs, ctx.seeds[0], num_envs, options), state)
+    ppo_transitions, ppo_envs, pg = z["ppo_transitions"], z["ppo_envs"], z["pg"]
     ppo: dict[str, Any] = {}
     ppo_elapsed = 0.0
     for world in ("arena", "arena_random"):
-        run = _train_ppo(world, ppo_transitions, ctx.seeds[0], ppo_envs, pg)
+        run = next(values)
         curves[f"ppo {world}"] = run[2][None]
         ppo_elapsed += run[3]
-        ppo[world] = run[:2]
+        ppo[world] = run[0], _restored(_ppo_config(world, ctx.seeds[0], ppo_envs, pg), run[1])
     figures: dict[tuple[str, str], np.ndarray] = {}
     for arena in ("arena", "arena_random"):
         config = trained[arena][0]
@@ -295,4 +336,5 @@ def render_avoidance(res: AvoidanceResult, rep: Report) -> None:
     ])
 
 
-__all__ = ["AvoidanceHeadline", "AvoidanceResult", "SEED_TABLE", "compute_avoidance", "render_avoidance"]
+__all__ = ["AvoidanceHeadline", "AvoidanceResult", "SEED_TABLE", "avoidance_parts", "compute_avoidance",
+           "render_avoidance"]

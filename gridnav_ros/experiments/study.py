@@ -24,15 +24,27 @@ study's figures can be tested without reading a report.
 
 ``compute`` reads its sizes through :meth:`StudyContext.pick`, so the same
 code runs at full size and in the tiny ``smoke`` size the tests use.
+
+A study whose training runs are independent of each other (each seeded by its
+own arguments) may name them as *parts*: ``Study.parts(ctx)`` lists them, each
+a top-level function and its keyword arguments (:func:`part`), and ``compute``
+gets what each returns from :meth:`StudyContext.run`.  Run alone, they run one
+after another in this process; ``gridnav experiment run NAME --workers N`` and
+``run all`` spread them over the pool's processes.  Either way every part gets
+the same arguments, so the study's figures are the same.
 """
 
 from __future__ import annotations
 
 import importlib.util
-from dataclasses import asdict, dataclass
-from typing import Any, Callable, Iterable
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Iterable, Sequence
 
 from ..core.records.report import Report
+from ..runmany.task import Task, resolve
+
+#: the run-many task that runs one part in a worker (:func:`part_task`)
+PART_TASK = "gridnav_ros.experiments.study:part_task"
 
 
 def available(module: str) -> bool:
@@ -49,10 +61,41 @@ class StudyContext:
 
     smoke: bool
     seeds: tuple[int, ...]
+    #: runs a list of parts and returns their values in order (None: one after another, here)
+    runner: Callable[[list[Task]], list[Any]] | None = field(default=None, compare=False, repr=False)
 
     def pick(self, full, smoke):
         """``smoke`` in the smoke size, else ``full``."""
         return smoke if self.smoke else full
+
+    def run(self, parts: Sequence[Task]) -> list[Any]:
+        """What each of ``parts`` returns, in their order (here, one after another, or by the runner)."""
+        parts = list(parts)
+        if self.runner is not None:
+            return self.runner(parts)
+        return [resolve(p.fn)(**p.kwargs) for p in parts]
+
+
+def part(key: str, fn: Callable[..., Any], **kwargs: Any) -> Task:
+    """One part of a study: ``fn(**kwargs)``, where ``fn`` is a module's top-level function and ``kwargs``
+    are plain, picklable values holding every seed it uses.
+    """
+    return Task(key, f"{fn.__module__}:{fn.__qualname__}", kwargs)
+
+
+def part_task(fn: str, kwargs: dict[str, Any], report=None) -> dict[str, Any]:
+    """Run one part (in a pool worker): its value and the lines of the training runs it reported."""
+    from .common import runs_reported_to
+
+    lines: list[str] = []
+    with runs_reported_to(lines.append):
+        value = resolve(fn)(**kwargs)
+    return {"value": value, "lines": lines}
+
+
+def as_part_task(key: str, p: Task) -> Task:
+    """The run-many task (key ``key``) that runs part ``p`` through :func:`part_task`."""
+    return Task(key, PART_TASK, {"fn": p.fn, "kwargs": p.kwargs})
 
 
 @dataclass(frozen=True)
@@ -67,6 +110,8 @@ class Study:
     seeds: tuple[int, ...] = (1, 2, 3, 4, 5)
     smoke_seeds: tuple[int, ...] = (1, 2)
     needs: tuple[str, ...] = ()   # optional modules it cannot run without ("torch", "gymnasium")
+    #: its independent training runs (``compute`` runs them through ``ctx.run(parts(ctx))``), or None
+    parts: Callable[[StudyContext], list[Task]] | None = None
 
 
 def find(items: Iterable[Any], **fields: Any) -> Any:

@@ -62,10 +62,13 @@ def check_engine(engine: str, workers: int | None, address: str | None) -> int:
 
 def run_tasks(tasks: Sequence[Task], engine: str = "local", workers: int | None = None,
               address: str | None = None, on_outcome: Callable[[Outcome], None] | None = None,
-              tune: dict[str, Any] | None = None) -> list[Outcome]:
+              tune: dict[str, Any] | None = None,
+              then: Callable[[Outcome], Sequence[Task]] | None = None) -> list[Outcome]:
     """Run every task on ``engine``; returns their outcomes in the order of ``tasks``.
 
     ``on_outcome`` is called as each task finishes (in the order they finish).
+    ``then(outcome)`` (local engine) returns the tasks that outcome makes ready: they
+    run next, before the tasks still waiting, and their outcomes follow the others'.
     ``workers`` defaults to the core count here (on Ray with an ``address``: as many
     as the cluster's CPUs).  ``tune`` (Ray only) holds Tune settings: ``metric``, ``mode``, ``scheduler``
     (``"asha"``), ``grace_period``, ``reduction_factor``, ``max_t``, ``time_attr``,
@@ -78,15 +81,17 @@ def run_tasks(tasks: Sequence[Task], engine: str = "local", workers: int | None 
         raise ConfigError("task keys must be unique")
     if tune and engine != "ray":
         raise ConfigError("Tune settings (a scheduler such as ASHA) need --engine ray")
+    if then and engine == "ray":
+        raise ValueError("then= (tasks made ready by others) runs on the local engine only")
     if engine == "ray":
         from .ray_engine import run_ray
 
         # on a cluster (--address) without --workers, Tune runs as many trials as the cluster has CPUs
         done = run_ray(tasks, given if address else workers, address, on_outcome, dict(tune or {}))
     elif workers == 1 or len(tasks) <= 1:
-        done = _run_here(tasks, on_outcome)
+        done = _run_here(tasks, on_outcome, then)
     else:
-        done = _run_pool(tasks, workers, on_outcome)
+        done = _run_pool(tasks, workers, on_outcome, then)
     return sorted(done, key=lambda o: o.index)
 
 
@@ -104,14 +109,26 @@ def run_one(index: int, task: Task) -> Outcome:
     return Outcome(index, task.key, "done", result=result, elapsed_s=time.perf_counter() - t0)
 
 
-def _run_here(tasks: Sequence[Task], on_outcome) -> list[Outcome]:
+def _release(waiting: list, then, out: Outcome, count: int) -> int:
+    """Put the tasks ``then(out)`` makes ready at the front of ``waiting`` (popped from its end), numbered from
+    ``count``; returns the next number.
+    """
+    ready = list(then(out) if then else ())
+    waiting.extend(reversed(list(enumerate(ready, count))))
+    return count + len(ready)
+
+
+def _run_here(tasks: Sequence[Task], on_outcome, then=None) -> list[Outcome]:
     done: list[Outcome] = []
+    waiting = list(reversed(list(enumerate(tasks))))
+    count = len(tasks)
     try:
-        for i, task in enumerate(tasks):
-            out = run_one(i, task)
+        while waiting:
+            out = run_one(*waiting.pop())
             done.append(out)
             if on_outcome:
                 on_outcome(out)
+            count = _release(waiting, then, out, count)
     except KeyboardInterrupt:
         raise Interrupted(done) from None
     return done
@@ -125,17 +142,39 @@ def _run_indexed(item: tuple[int, Task]) -> Outcome:
     return run_one(*item)
 
 
-def _run_pool(tasks: Sequence[Task], workers: int, on_outcome) -> list[Outcome]:
+def _run_pool(tasks: Sequence[Task], workers: int, on_outcome,
+              then: Callable[[Outcome], Sequence[Task]] | None = None) -> list[Outcome]:
+    """Run ``tasks`` on ``workers`` spawned processes, at most ``workers`` at a time, in the order given.
+
+    ``then(outcome)``, called as each task finishes, returns the tasks it makes ready
+    (a study's last step once its parts are done): they run before the tasks still waiting,
+    and their outcomes' ``index`` follows the ones before.
+    """
     import multiprocessing
+    import queue
 
     ctx = multiprocessing.get_context("spawn")
     done: list[Outcome] = []
-    pool = ctx.Pool(min(workers, len(tasks)), initializer=_ignore_sigint)
+    waiting = list(enumerate(tasks))
+    waiting.reverse()                     # popped from the end: the first task first
+    finished: queue.SimpleQueue = queue.SimpleQueue()
+    size = max(1, min(workers, len(tasks)))
+    pool = ctx.Pool(size, initializer=_ignore_sigint)
+    count, running = len(tasks), 0
     try:
-        for out in pool.imap_unordered(_run_indexed, list(enumerate(tasks)), chunksize=1):
+        while waiting or running:
+            while waiting and running < size:
+                index, task = waiting.pop()
+                pool.apply_async(_run_indexed, ((index, task),), callback=finished.put,
+                                 error_callback=lambda exc, i=index, k=task.key: finished.put(
+                                     Outcome(i, k, "error", error=f"{type(exc).__name__}: {exc}")))
+                running += 1
+            out = finished.get()
+            running -= 1
             done.append(out)
             if on_outcome:
                 on_outcome(out)
+            count = _release(waiting, then, out, count)
     except KeyboardInterrupt:
         pool.terminate()
         pool.join()

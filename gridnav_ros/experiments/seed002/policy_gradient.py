@@ -26,7 +26,7 @@ import numpy as np
 from ...core.records.report import Report, fmt, mean_or_none
 from ...core.training.config import make_config
 from ..common import report_run, window_mean
-from ..study import StudyContext
+from ..study import StudyContext, part
 from .cartpole import SEED_DQN, basic_policy_returns, dqn_returns
 
 
@@ -78,22 +78,35 @@ def _pg_cartpole(algo: str, options: dict, episodes: int, seed: int, max_steps: 
     return np.array(returns), agent.steps, elapsed
 
 
+MAX_STEPS = 200
+RECIPES = (("reinforce", "REINFORCE + baseline (1 env)", "reinforce", {"lr": 1e-3, "gamma": 0.99}),
+           ("ppo", "PPO (rl-zoo CartPole settings, 8 envs)", "ppo", {"preset": "cartpole"}))
+
+
+def policy_gradient_parts(ctx: StudyContext) -> list:
+    """Each recipe's run per seed, then the seed's DQN per seed: each seeded by its own arguments."""
+    episodes = ctx.pick(600, 12)
+    pg = [part(f"{key} seed {s}", _pg_cartpole, algo=algo, options=options, episodes=episodes, seed=s,
+               max_steps=MAX_STEPS) for key, _, algo, options in RECIPES for s in ctx.seeds]
+    return pg + [part(f"dqn seed {s}", dqn_returns, options=SEED_DQN, episodes=episodes, seed=s,
+                      max_steps=MAX_STEPS) for s in ctx.seeds]
+
+
 def compute_policy_gradient(ctx: StudyContext) -> PolicyGradientResult:
     """REINFORCE and PPO on CartPole-v1 beside the hard-coded policy and the seed's DQN."""
-    max_steps = 200
+    max_steps = MAX_STEPS
     episodes = ctx.pick(600, 12)
     tail = max(1, min(100, episodes // 4))
     basic = np.concatenate([basic_policy_returns(ctx.pick(100, 10), s, max_steps) for s in ctx.seeds])
+    values = iter(ctx.run(policy_gradient_parts(ctx)))
     rows, curves, figs = [], {}, {}
-    recipes = (("reinforce", "REINFORCE + baseline (1 env)", "reinforce", {"lr": 1e-3, "gamma": 0.99}),
-               ("ppo", "PPO (rl-zoo CartPole settings, 8 envs)", "ppo", {"preset": "cartpole"}))
-    for key, label, algo, options in recipes:
-        results = [_pg_cartpole(algo, options, episodes, s, max_steps) for s in ctx.seeds]
+    for key, label, algo, options in RECIPES:
+        results = [next(values) for _ in ctx.seeds]
         figs[key], row, curves[label] = _pg_row(label, episodes, results, max_steps, tail)
         rows.append(row)
     dqn = []
-    for s in ctx.seeds:
-        ret, wall = dqn_returns(SEED_DQN, episodes, s, max_steps)
+    for _ in ctx.seeds:
+        ret, wall = next(values)
         dqn.append((ret, int(ret.sum()), wall))
     figs["dqn"], row, curves["seed 002's DQN"] = _pg_row("seed 002's DQN (s002_cartpole)", episodes, dqn,
                                                          max_steps, tail)

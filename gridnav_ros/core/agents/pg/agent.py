@@ -352,9 +352,12 @@ class PolicyAgent:
 
     def load(self, path: str | Path) -> None:
         """Restore a checkpoint written by :meth:`save` (``weights_only``: never unpickles objects)."""
-        self._load_state(read_pg_checkpoint(path), path)
+        self.load_state(read_pg_checkpoint(path), path)
 
-    def _load_state(self, state: dict[str, Any], path) -> None:
+    def load_state(self, state: dict[str, Any], path: str = "checkpoint") -> None:
+        """Restore a state read from a checkpoint or made by :meth:`state_dict` (``path``: where it came
+        from, for errors).
+        """
         if int(state.get("n_in", -1)) != self.n_in or state.get("actions", {}).get("n") != self.actions.n:
             raise ConfigError(f"checkpoint {str(path)!r} is for another world: {state.get('n_in')} inputs, "
                               f"{state.get('actions')}; this one has {self.n_in} inputs, {self.actions}")
@@ -395,7 +398,7 @@ class PolicyAgent:
             raise ConfigError(f"checkpoint {str(path)!r} is a policy, not a run checkpoint")
         from ..dqn.agent import world_state
 
-        self._load_state(state, path)
+        self.load_state(state, path)
         return int(state["episodes_done"]), world_state(state, str(path))
 
 

@@ -245,7 +245,10 @@ class OffPolicyAgent(PolicyAgent):
                 "replay": _to_torch(self.buffer.state_dict()), "stores": stores,
                 "rng": json.dumps(self.rng.bit_generator.state), "last_stats": dict(self.last_stats)}
 
-    def _load_state(self, state: dict[str, Any], path) -> None:
+    def load_state(self, state: dict[str, Any], path: str = "checkpoint") -> None:
+        """Restore a state read from a checkpoint or made by :meth:`state_dict` (``path``: where it came
+        from, for errors).
+        """
         if state.get("config", {}).get("algo") != self.config.algo or int(state.get("n_in", -1)) != self.n_in:
             raise ConfigError(f"checkpoint {str(path)!r} is not a {self.config.algo} policy over {self.n_in} inputs")
         with fitting(str(path)):
