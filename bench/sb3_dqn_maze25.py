@@ -182,18 +182,18 @@ def main(argv=None) -> int:
         print(line, flush=True)
     print(f"\nmin / median / max over seeds {args.seeds} ({args.env or 'maze25'}, {args.episodes} episodes each; "
           f"ours {options or 'default'})")
+    # the median over every seed, one never optimal counted as never
+    every = {side: statistics.median([math.inf if r["first_steps"] is None else r["first_steps"] for r in rs])
+             for side, rs in rows.items() if rs}
     for side, rs in rows.items():
         print(f"  {side:8} first optimal episode {_spread([r['first'] for r in rs])};  env steps "
               f"{_spread([r['first_steps'] for r in rs])};  held to the end {sum(r['held'] for r in rs)}/{len(rs)};"
               f"  within {args.within} and held {sum(r['held'] and (r['first'] or 1e9) <= args.within for r in rs)};"
               f"  wall {_spread([round(r['wall'], 1) for r in rs])} s")
-        every = [math.inf if r["first_steps"] is None else r["first_steps"] for r in rs]
-        print(f"  {'':8} median env steps over every seed, one never optimal counted as never: "
-              f"{statistics.median(every):g}")
+        if rs:
+            print(f"  {'':8} median env steps over every seed, one never optimal counted as never: {every[side]:g}")
     med = {side: [r["first_steps"] for r in rs if r["first_steps"] is not None] for side, rs in rows.items()}
     if len(med) == 2 and med["gridnav"] and med["sb3"]:
-        every = {side: statistics.median([math.inf if r["first_steps"] is None else r["first_steps"] for r in rs])
-                 for side, rs in rows.items()}
         print(f"  ratio gridnav / SB3, median env steps to the first optimum: "
               f"{statistics.median(med['gridnav']) / statistics.median(med['sb3']):.2f} (of the seeds that got "
               f"there), {every['gridnav'] / every['sb3']:.2f} (of every seed);  median wall: "
