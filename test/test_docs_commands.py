@@ -474,6 +474,7 @@ CHECKS: dict[str, Check] = {
     ".venv/bin/python bench/bench_dqn.py --quick": Run(   # the smallest world: 2 episodes per preset
         add="--world grid4 --episodes-default 2 --episodes-thesis 2 --actors 1 --actor-episodes 1", needs=TORCH),
     ".venv/bin/python bench/arena_fps.py": Run(add="--seconds 0.01 --repeats 1 --ks 1"),
+    ".venv/bin/python bench/nav_stage3_bound.py": Run(add="--phases 2 --bearings 4"),
     ".venv/bin/python bench/nav_fps.py --ks 1,64,1024": Run(
         sub={"1,64,1024": "1,2"}, add="--seconds 0.01 --repeats 1 --stages 2"),
     ".venv/bin/python bench/arena_learning.py --minutes 30": Run(
