@@ -69,6 +69,8 @@ def test_a_study_split_into_parts_on_two_workers_writes_the_serial_results(tmp_p
     parts = [p.key for p in get_study("s004_avoidance").parts(StudyContext(True, (1,)))]
     index = json.loads((tmp_path / "pool" / "index.json").read_text())
     assert sorted(index["parts_s"]) == sorted(f"s004_avoidance/{k}" for k in parts)
+    study_time = json.loads((tmp_path / "pool" / "s004_avoidance" / "results.json").read_text())["elapsed_s"]
+    assert study_time > sum(index["parts_s"].values())          # its own time and its parts'
     lines = []
     alone = run_study("s004_avoidance", tmp_path / "alone", smoke=True, workers=2, on_run=lines.append)
     assert _untimed(alone.headline) == _untimed(serial[0].headline)

@@ -124,7 +124,8 @@ def run_study(name: str, out_dir: str | Path, smoke: bool = False, seeds: Sequen
 
     ``on_run(line)`` hears of each of its training runs as it ends; results.json counts them (``runs``).
     A study with parts (:attr:`Study.parts`) runs them on ``workers`` processes, or takes their
-    values from ``parts`` (what ``run all``'s pool computed: part key -> :func:`~.study.part_task`'s dict).
+    values from ``parts`` (what ``run all``'s pool computed: part key -> :func:`~.study.part_task`'s dict);
+    then its time (``elapsed_s``) is its own plus its parts'.
     """
     study = get_study(name)
     ctx = _context(study, smoke, seeds)
@@ -154,7 +155,13 @@ def run_study(name: str, out_dir: str | Path, smoke: bool = False, seeds: Sequen
         computed = study.compute(ctx)
     study.render(computed, report)
     elapsed = time.perf_counter() - t0
-    report.text(f"Wall time: {elapsed:.1f} s.")
+    if parts:           # its parts ran elsewhere: count their time too
+        in_parts = sum(float(p["elapsed_s"]) for p in parts.values())
+        elapsed += in_parts
+        report.text(f"Time: {elapsed:.1f} s, {in_parts:.1f} s of it in its {len(parts)} parts on the pool's "
+                    "workers.")
+    else:
+        report.text(f"Wall time: {elapsed:.1f} s.")
     headline = headline_of(computed)
     path = report.write({"study": study.name, "seed": study.seed_doc, "size": "smoke" if smoke else "full",
                          "seeds": list(ctx.seeds), "elapsed_s": elapsed, "runs": len(runs), "headline": headline})

@@ -84,13 +84,16 @@ def part(key: str, fn: Callable[..., Any], **kwargs: Any) -> Task:
 
 
 def part_task(fn: str, kwargs: dict[str, Any], report=None) -> dict[str, Any]:
-    """Run one part (in a pool worker): its value and the lines of the training runs it reported."""
+    """Run one part (in a pool worker): its value, the lines of the training runs it reported and its time."""
+    import time
+
     from .common import runs_reported_to
 
     lines: list[str] = []
+    t0 = time.perf_counter()
     with runs_reported_to(lines.append):
         value = resolve(fn)(**kwargs)
-    return {"value": value, "lines": lines}
+    return {"value": value, "lines": lines, "elapsed_s": time.perf_counter() - t0}
 
 
 def as_part_task(key: str, p: Task) -> Task:
